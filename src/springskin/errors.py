@@ -1,0 +1,46 @@
+"""The one exception family of springskin.
+
+Every error caused by a user's input (a malformed file, an unknown name, an impossible
+parameter) is a :class:`SpringskinError`. The command line catches this class alone and prints
+its message as one line; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class SpringskinError(Exception):
+    """Base class of every user-facing springskin error."""
+
+
+class InvalidName(SpringskinError, KeyError):
+    """An unknown name (controller, skin preset, scenario, link, ...) was asked for.
+
+    The message lists the valid names.
+    """
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        super().__init__(f"unknown {kind} {name!r}; valid: {', '.join(self.valid) or '(none)'}")
+
+    def __str__(self) -> str:  # KeyError would quote the message otherwise
+        return str(self.args[0])
+
+
+class InvalidFile(SpringskinError, ValueError):
+    """A file (skin, scenario) does not hold what was expected.
+
+    Args:
+        path: the file.
+        field: the offending field path, e.g. ``sensor[3].rest_length``.
+        expected: what was expected there.
+    """
+
+    def __init__(self, path: object, field: str, expected: str) -> None:
+        self.path = str(path)
+        self.field = field
+        self.expected = expected
+        super().__init__(f"{self.path}: {field}: {expected}")

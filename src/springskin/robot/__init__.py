@@ -1,0 +1,30 @@
+"""The robot: models, kinematics (MuJoCo-backed and DH) and the sensor skin."""
+
+from springskin.robot.kinematics import (
+    DHKinematics,
+    FramePose,
+    Kinematics,
+    MujocoKinematics,
+    SensorPoints,
+)
+from springskin.robot.model import RobotInfo, load_model, load_spec, model_path, robot_info
+from springskin.robot.skin import PRESET_NAMES, SensorSpec, Skin, auto_layout, load_skin, preset
+
+__all__ = [
+    "DHKinematics",
+    "FramePose",
+    "Kinematics",
+    "MujocoKinematics",
+    "SensorPoints",
+    "RobotInfo",
+    "load_model",
+    "load_spec",
+    "model_path",
+    "robot_info",
+    "PRESET_NAMES",
+    "SensorSpec",
+    "Skin",
+    "auto_layout",
+    "load_skin",
+    "preset",
+]

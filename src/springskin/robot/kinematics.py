@@ -1,0 +1,283 @@
+"""Kinematics behind one small interface: sensor points and the controlled point.
+
+Two implementations:
+
+* :class:`MujocoKinematics` (used at run time): one ``mj_kinematics`` call, then all sensor
+  points and their Jacobians in a few vectorized array operations from the joints' world axes
+  and anchors. It runs on its own copy of the robot model, never on the simulator's state.
+* :class:`DHKinematics`: the thesis's DH table (:mod:`springskin.robot.dh`), independent of
+  MuJoCo, used to cross-check the first.
+
+For a sensor k on body b at the local offset :math:`\\delta p_k`:
+
+.. math::
+
+    p_{s_k} = p_b + R_b\\,\\delta p_k, \\qquad
+    J_{s_k}[:, j] = \\begin{cases} a_j & \\text{slide joint } j \\\\
+                    a_j \\times (p_{s_k} - o_j) & \\text{hinge joint } j \\end{cases}
+
+for every joint j that moves body b (zero otherwise); :math:`a_j` is the joint's world axis and
+:math:`o_j` its anchor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from springskin.errors import InvalidName
+from springskin.robot.dh import DHChain, youbot_dh_chain
+from springskin.robot.model import RobotInfo, load_model, robot_info
+
+__all__ = [
+    "Kinematics",
+    "SensorPoints",
+    "FramePose",
+    "MujocoKinematics",
+    "DHKinematics",
+]
+
+
+@dataclass(slots=True)
+class SensorPoints:
+    """World positions, outward normals and Jacobians of N sensor points.
+
+    Attributes:
+        pos: (N, 3) positions [m].
+        normal: (N, 3) unit outward normals.
+        jac: (N, 3, n) position Jacobians.
+    """
+
+    pos: np.ndarray
+    normal: np.ndarray
+    jac: np.ndarray
+
+
+@dataclass(slots=True)
+class FramePose:
+    """Pose and geometric Jacobian of a frame (the controlled point, the base centre).
+
+    Attributes:
+        pos: (3,) position [m].
+        R: (3, 3) orientation.
+        jac: (6, n) geometric Jacobian, rows [linear; angular].
+    """
+
+    pos: np.ndarray
+    R: np.ndarray
+    jac: np.ndarray
+
+
+class SkinLike(Protocol):
+    """What kinematics needs of a skin: where each sensor sits."""
+
+    @property
+    def links(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def positions(self) -> np.ndarray: ...  # noqa: D102
+
+    @property
+    def normals(self) -> np.ndarray: ...  # noqa: D102
+
+
+class Kinematics(Protocol):
+    """The kinematics interface the rest of springskin relies on."""
+
+    info: RobotInfo
+
+    def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
+        """All sensor positions, normals and Jacobians at q, in one call."""
+        ...
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
+        """Pose and Jacobian of a named frame ("ee", "base_center", a DH frame "dh0".."dh8")."""
+        ...
+
+
+@dataclass(frozen=True)
+class _BoundSkin:
+    body: np.ndarray  # (N,) body ids
+    offset: np.ndarray  # (N, 3)
+    normal: np.ndarray  # (N, 3)
+    moves: np.ndarray  # (N, n) float mask: joint j moves sensor k's body
+
+
+class MujocoKinematics:
+    """Kinematics of one robot on its own MuJoCo model.
+
+    Args:
+        robot: a shipped model name.
+        model: optionally the robot's compiled model (must be the robot alone, qpos = q).
+    """
+
+    def __init__(self, robot: str = "youbot", model: mujoco.MjModel | None = None) -> None:
+        self.model = load_model(robot) if model is None else model
+        self.data = mujoco.MjData(self.model)
+        self.info = robot_info(robot, self.model)
+        m = self.model
+        self.n = m.nv
+        self._jnt_body = m.jnt_bodyid.copy()
+        self._slide = m.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE
+        self._bound: dict[int, tuple[SkinLike, _BoundSkin]] = {}
+        self._jacp = np.zeros((3, self.n))
+        self._jacr = np.zeros((3, self.n))
+
+    def __repr__(self) -> str:
+        return f"MujocoKinematics(robot={self.info.name!r}, n={self.n})"
+
+    def _moves(self, body: int) -> np.ndarray:
+        """Mask (n,) of the joints that move ``body``."""
+        chain = set()
+        b = body
+        while b > 0:
+            chain.add(b)
+            b = int(self.model.body_parentid[b])
+        return np.array([float(jb in chain) for jb in self._jnt_body])
+
+    def bind(self, skin: SkinLike) -> _BoundSkin:
+        """Resolve a skin's link names once (cached per skin object)."""
+        hit = self._bound.get(id(skin))
+        if hit is not None and hit[0] is skin:
+            return hit[1]
+        bodies = []
+        for link in skin.links:
+            bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, link)
+            if bid < 0:
+                raise InvalidName("link", link, self.info.link_names)
+            bodies.append(bid)
+        body = np.array(bodies, dtype=int)
+        moves = np.array([self._moves(b) for b in body]).reshape(len(body), self.n)
+        bound = _BoundSkin(
+            body, np.asarray(skin.positions, float), np.asarray(skin.normals, float), moves
+        )
+        self._bound[id(skin)] = (skin, bound)
+        return bound
+
+    def _fk(self, q: np.ndarray) -> None:
+        self.data.qpos[:] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
+        """All sensor positions, normals and Jacobians at q (one FK call, vectorized)."""
+        b = self.bind(skin)
+        self._fk(q)
+        d = self.data
+        R = d.xmat[b.body].reshape(-1, 3, 3)
+        pos = np.einsum("kij,kj->ki", R, b.offset) + d.xpos[b.body]
+        normal = np.einsum("kij,kj->ki", R, b.normal)
+        axis = d.xaxis  # (n, 3): one joint per dof for slide/hinge chains
+        r = pos[:, None, :] - d.xanchor[None, :, :]  # (N, n, 3)
+        ax, ay, az = axis[:, 0], axis[:, 1], axis[:, 2]
+        jac = np.empty((len(b.body), 3, self.n))
+        jac[:, 0, :] = ay * r[..., 2] - az * r[..., 1]
+        jac[:, 1, :] = az * r[..., 0] - ax * r[..., 2]
+        jac[:, 2, :] = ax * r[..., 1] - ay * r[..., 0]
+        if self._slide.any():
+            jac[:, :, self._slide] = axis[self._slide].T[None]
+        jac *= b.moves[:, None, :]
+        return SensorPoints(pos, normal, jac)
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
+        """Pose and geometric Jacobian of a site of the model."""
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
+        if sid < 0:
+            valid = [self.model.site(i).name for i in range(self.model.nsite)]
+            raise InvalidName("frame", frame, valid)
+        self._fk(q)
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, sid)
+        return FramePose(
+            self.data.site_xpos[sid].copy(),
+            self.data.site_xmat[sid].reshape(3, 3).copy(),
+            np.vstack([self._jacp, self._jacr]),
+        )
+
+
+#: Where the youBot's bodies sit relative to the DH frames: body -> (DH frame, rotation of the
+#: body in that frame, body origin in that frame). Derived by hand from the DH table and the
+#: model's documented layout, independently of the MJCF file.
+_RX90 = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+_RX180 = np.diag([1.0, -1.0, -1.0])
+_YOUBOT_BODY_IN_DH: dict[str, tuple[int, np.ndarray, np.ndarray]] = {
+    "base_link": (3, np.eye(3), np.array([-0.167, 0.0, -0.014])),
+    "arm_link_1": (4, _RX90.T, _RX90.T @ np.array([-0.033, 0.0, 0.0])),
+    "arm_link_2": (5, _RX90.T, _RX90.T @ np.array([-0.155, 0.0, 0.0])),
+    "arm_link_3": (6, _RX90.T, _RX90.T @ np.array([-0.135, 0.0, 0.0])),
+    "arm_link_4": (7, _RX180, np.zeros(3)),
+    "arm_link_5": (8, _RX180, _RX180 @ np.array([0.0, 0.0, 0.1039])),
+    "gripper": (8, _RX180, _RX180 @ np.array([0.0, 0.0, 0.1039 - 0.05716])),
+}
+# Welded parts of the base, by their offsets in base_link.
+for _name, _off in {
+    "wheel_fl": (0.228, 0.158, -0.034),
+    "wheel_fr": (0.228, -0.158, -0.034),
+    "wheel_bl": (-0.228, 0.158, -0.034),
+    "wheel_br": (-0.228, -0.158, -0.034),
+    "plate": (-0.159, 0.0, 0.046),
+    "arm_base": (0.143, 0.0, 0.046),
+}.items():
+    _YOUBOT_BODY_IN_DH[_name] = (3, np.eye(3), np.array([-0.167, 0.0, -0.014]) + np.array(_off))
+
+
+class DHKinematics:
+    """The youBot's kinematics from the thesis's DH table alone (no MuJoCo).
+
+    Sensor points on a body are mapped into the DH frame fixed to that body; the controlled
+    point "ee" is DH frame 8 and "base_center" sits on the yaw axis at the base frame height.
+    Slow (a Python loop per sensor): meant for cross-checks, not for the control loop.
+    """
+
+    def __init__(self, chain: DHChain | None = None) -> None:
+        self.chain = youbot_dh_chain() if chain is None else chain
+        self.info = robot_info("youbot")
+        self.n = self.chain.n
+
+    def __repr__(self) -> str:
+        return f"DHKinematics(n={self.n})"
+
+    def _in_dh(self, link: str, p_body: np.ndarray) -> tuple[int, np.ndarray]:
+        if link not in _YOUBOT_BODY_IN_DH:
+            raise InvalidName("link", link, _YOUBOT_BODY_IN_DH)
+        frame, R, o = _YOUBOT_BODY_IN_DH[link]
+        return frame, R @ p_body + o
+
+    def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
+        """Sensor positions, normals and Jacobians from the DH chain."""
+        T = self.chain.frames(q)
+        N = len(skin.links)
+        pos, normal, jac = np.zeros((N, 3)), np.zeros((N, 3)), np.zeros((N, 3, self.n))
+        for k, link in enumerate(skin.links):
+            frame, p_local = self._in_dh(link, np.asarray(skin.positions[k], float))
+            pos[k], jac[k] = self.chain.point_jacobian(q, frame, p_local)
+            R = _YOUBOT_BODY_IN_DH[link][1]
+            normal[k] = T[frame, :3, :3] @ (R @ np.asarray(skin.normals[k], float))
+        return SensorPoints(pos, normal, jac)
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
+        """Pose and geometric Jacobian of "ee" (DH frame 8), "base_center" or "dh0".."dh8"."""
+        T = self.chain.frames(q)
+        if frame == "ee":
+            frame = "dh8"
+        if frame == "base_center":
+            p, Jp = self.chain.point_jacobian(q, 3, np.array([-0.167, 0.0, -0.014]))
+            J = np.zeros((6, self.n))
+            J[:3] = Jp
+            J[3:, 2] = T[2, :3, 2]
+            return FramePose(p, T[3, :3, :3], J)
+        if not (frame.startswith("dh") and frame[2:].isdigit() and int(frame[2:]) <= self.n):
+            raise InvalidName("frame", frame, ["ee", "base_center"] + [f"dh{i}" for i in range(9)])
+        i = int(frame[2:])
+        p = T[i, :3, 3]
+        J = np.zeros((6, self.n))
+        for j in range(i):
+            z, o = T[j, :3, 2], T[j, :3, 3]
+            if self.chain.joints[j].prismatic:
+                J[:3, j] = z
+            else:
+                J[:3, j] = np.cross(z, p - o)
+                J[3:, j] = z
+        return FramePose(p.copy(), T[i, :3, :3].copy(), J)

@@ -1,0 +1,352 @@
+"""The sensor skin: where the proximity sensors sit on the robot and their springs.
+
+A skin is a list of sensor placements, read from TOML::
+
+    [[sensor]]
+    name = "base_front"
+    link = "base_link"          # the body the sensor is fixed to
+    position = [0.29, 0.0, 0.0] # in the link's frame [m]
+    normal = [1.0, 0.0, 0.0]    # outward normal in the link's frame (normalised on load)
+    rest_length = 0.9           # r_k [m], the spring's rest length
+    threshold = 0.4             # f_k [m], where the task combination function is 1/2
+    range = 1.0                 # f_s [m], the sensor's field-of-view radius
+    enabled = true
+
+Each placement must satisfy the thesis's constraint :math:`f_k \\le r_k \\le f_{s,k}` and all
+numbers must be finite. Errors name the file, the sensor and the field.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from springskin.errors import InvalidFile, InvalidName
+
+__all__ = [
+    "SensorSpec",
+    "Skin",
+    "load_skin",
+    "parse_skin",
+    "preset",
+    "PRESET_NAMES",
+    "auto_layout",
+    "validation_error_to_invalid_file",
+]
+
+
+class SensorSpec(BaseModel):
+    """One sensor placement (validated)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = Field(min_length=1)
+    link: str = Field(min_length=1)
+    position: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    rest_length: float = Field(gt=0)
+    threshold: float = Field(ge=0)
+    range: float = Field(gt=0)
+    enabled: bool = True
+
+    @field_validator("position", "normal", "rest_length", "threshold", "range", mode="after")
+    @classmethod
+    def _finite(cls, v: Any) -> Any:
+        vals = v if isinstance(v, tuple) else (v,)
+        if not all(math.isfinite(x) for x in vals):
+            raise ValueError("expected finite numbers")
+        return v
+
+    @field_validator("normal", mode="after")
+    @classmethod
+    def _unit(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        n = math.sqrt(sum(x * x for x in v))
+        if n < 1e-9:
+            raise ValueError("expected a non-zero vector")
+        return (v[0] / n, v[1] / n, v[2] / n)
+
+    @model_validator(mode="after")
+    def _order(self) -> SensorSpec:
+        if not self.threshold <= self.rest_length <= self.range:
+            raise ValueError(
+                f"expected threshold <= rest_length <= range (f <= r_k <= f_s), got "
+                f"{self.threshold} <= {self.rest_length} <= {self.range}"
+            )
+        return self
+
+
+class _SkinFile(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str | None = None
+    sensor: list[SensorSpec] = Field(min_length=1)
+
+
+def _loc(loc: Sequence[Any], data: dict[str, Any]) -> str:
+    """Format a pydantic error location, naming the sensor where there is one."""
+    out = ""
+    for i, part in enumerate(loc):
+        if isinstance(part, int):
+            out += f"[{part}]"
+            if i == 1 and loc[0] == "sensor":
+                try:
+                    nm = data["sensor"][part].get("name")
+                except (KeyError, IndexError, TypeError, AttributeError):
+                    nm = None
+                if nm:
+                    out += f" ({nm!r})"
+        else:
+            out += ("." if out else "") + str(part)
+    return out or "(top level)"
+
+
+def validation_error_to_invalid_file(
+    path: object, err: ValidationError, data: dict[str, Any]
+) -> InvalidFile:
+    """Turn pydantic's first error into an :class:`InvalidFile` naming the field."""
+    first = err.errors()[0]
+    msg = first["msg"].removeprefix("Value error, ")
+    return InvalidFile(path, _loc(first["loc"], data), msg)
+
+
+@dataclass(frozen=True)
+class Skin:
+    """A validated skin with its data as read-only arrays.
+
+    Attributes:
+        name: the preset's or file's name.
+        sensors: the placements.
+    """
+
+    name: str
+    sensors: tuple[SensorSpec, ...]
+
+    def __post_init__(self) -> None:
+        arrays = {
+            "positions": np.array([s.position for s in self.sensors], float).reshape(-1, 3),
+            "normals": np.array([s.normal for s in self.sensors], float).reshape(-1, 3),
+            "rest_length": np.array([s.rest_length for s in self.sensors], float),
+            "threshold": np.array([s.threshold for s in self.sensors], float),
+            "range": np.array([s.range for s in self.sensors], float),
+            "enabled": np.array([s.enabled for s in self.sensors], bool),
+        }
+        for key, arr in arrays.items():
+            arr.setflags(write=False)
+            object.__setattr__(self, key, arr)
+
+    positions: np.ndarray = None  # type: ignore[assignment]
+    normals: np.ndarray = None  # type: ignore[assignment]
+    rest_length: np.ndarray = None  # type: ignore[assignment]
+    threshold: np.ndarray = None  # type: ignore[assignment]
+    range: np.ndarray = None  # type: ignore[assignment]
+    enabled: np.ndarray = None  # type: ignore[assignment]
+
+    def __len__(self) -> int:
+        return len(self.sensors)
+
+    def __repr__(self) -> str:
+        return f"Skin({self.name!r}, N={len(self)}, links={sorted(set(self.links))})"
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        """The link of each sensor."""
+        return tuple(s.link for s in self.sensors)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The name of each sensor."""
+        return tuple(s.name for s in self.sensors)
+
+    def with_params(
+        self,
+        *,
+        per_link: dict[str, dict[str, float | bool]] | None = None,
+        **common: float | bool,
+    ) -> Skin:
+        """A copy with spring parameters replaced (validated again).
+
+        Args:
+            per_link: link name -> fields (rest_length, threshold, range, enabled) for the
+                sensors on that link; applied after ``common``.
+            **common: the same fields for every sensor.
+
+        Raises:
+            InvalidFile: a resulting sensor breaks f <= r_k <= f_s.
+            InvalidName: a link in ``per_link`` carries no sensor.
+        """
+        per_link = per_link or {}
+        unknown = set(per_link) - set(self.links)
+        if unknown:
+            raise InvalidName("link with sensors", sorted(unknown)[0], set(self.links))
+        out = []
+        for k, s in enumerate(self.sensors):
+            fields = s.model_dump()
+            fields.update(common)
+            fields.update(per_link.get(s.link, {}))
+            try:
+                out.append(SensorSpec(**fields))
+            except ValidationError as err:
+                first = err.errors()[0]
+                loc = ".".join(str(p) for p in first["loc"])
+                where = f"sensor[{k}] ({s.name!r})" + (f".{loc}" if loc else "")
+                raise InvalidFile(
+                    f"skin {self.name}", where, first["msg"].removeprefix("Value error, ")
+                ) from None
+        return Skin(self.name, tuple(out))
+
+
+def parse_skin(data: dict[str, Any], source: str, links: Iterable[str] | None = None) -> Skin:
+    """Validate a skin given as a dict (the TOML's content).
+
+    Args:
+        data: the parsed document.
+        source: where it came from, for messages.
+        links: the robot's valid link names; None skips that check.
+    """
+    try:
+        doc = _SkinFile(**data)
+    except ValidationError as err:
+        raise validation_error_to_invalid_file(source, err, data) from None
+    names = [s.name for s in doc.sensor]
+    for k, nm in enumerate(names):
+        if names.index(nm) != k:
+            raise InvalidFile(source, f"sensor[{k}] ({nm!r}).name", "expected a unique name")
+    if links is not None:
+        valid = set(links)
+        for k, s in enumerate(doc.sensor):
+            if s.link not in valid:
+                raise InvalidFile(
+                    source,
+                    f"sensor[{k}] ({s.name!r}).link",
+                    f"unknown link {s.link!r}; valid: {', '.join(sorted(valid))}",
+                )
+    return Skin(doc.name or Path(source).stem, tuple(doc.sensor))
+
+
+def load_skin(path: str | Path, links: Iterable[str] | None = None) -> Skin:
+    """Read and validate a skin TOML file.
+
+    Raises:
+        InvalidFile: unreadable, not TOML, or a field is wrong (the message names it).
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except OSError as err:
+        raise InvalidFile(p, "(file)", f"cannot read: {err.strerror}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise InvalidFile(p, "(syntax)", f"expected TOML: {err}") from None
+    return parse_skin(data, str(p), links)
+
+
+def _preset_files() -> dict[str, Path]:
+    root = resources.files("springskin.skins")
+    return {Path(str(f)).stem: Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml")}
+
+
+PRESET_NAMES: tuple[str, ...] = ("base8", "base_arm16", "full17")
+
+
+def preset(name: str, links: Iterable[str] | None = None) -> Skin:
+    """A shipped skin preset by name (``base8``, ``base_arm16``, ``full17``).
+
+    Raises:
+        InvalidName: not a preset; the message lists them.
+    """
+    files = _preset_files()
+    if name not in files:
+        raise InvalidName("skin preset", name, files)
+    return load_skin(files[name], links)
+
+
+def auto_layout(
+    model: Any,
+    links: Sequence[str],
+    n: int,
+    *,
+    seed: int = 0,
+    rest_length: float = 0.3,
+    threshold: float = 0.2,
+    range: float = 0.5,  # noqa: A002 - the field's name
+    candidates_per_point: int = 40,
+) -> Skin:
+    """Spread N sensors evenly over the collision geometry of chosen links.
+
+    Candidates are drawn uniformly over the surfaces of the links' geoms (area-weighted;
+    boxes, spheres, capsules, cylinders), then N of them are kept by farthest-point sampling,
+    which spreads them evenly. Each normal is the surface's outward normal. Deterministic for a
+    given seed.
+
+    Args:
+        model: the robot's ``mujoco.MjModel``.
+        links: bodies to cover.
+        n: number of sensors.
+        seed: random seed.
+        rest_length: r_k for all [m].
+        threshold: f_k for all [m].
+        range: f_s for all [m].
+        candidates_per_point: candidate density.
+
+    Raises:
+        InvalidName: a link is not a body of the model or has no supported geometry.
+    """
+    import mujoco
+
+    from springskin.robot.surface import geom_area, sample_geom_surface
+
+    if n < 1:
+        raise InvalidFile("auto_layout", "n", f"expected at least 1 sensor, got {n}")
+    rng = np.random.default_rng(seed)
+    valid_links = {model.body(i).name for i in range(model.nbody)}
+    geoms: list[tuple[str, int]] = []
+    for link in links:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+        if bid < 0:
+            raise InvalidName("link", link, valid_links)
+        geoms += [(link, int(g)) for g in np.flatnonzero(model.geom_bodyid == bid)]
+    areas = np.array([geom_area(int(model.geom_type[g]), model.geom_size[g]) for _, g in geoms])
+    if len(geoms) == 0 or areas.sum() <= 0:
+        raise InvalidName("link with supported geometry", ",".join(links), valid_links)
+    # Spread the points in the world at the model's reference pose, store them per link.
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    counts = rng.multinomial(n * candidates_per_point, areas / areas.sum())
+    local, normal, world, owner = [], [], [], []
+    for (link, g), c in zip(geoms, counts, strict=True):
+        if c == 0:
+            continue
+        p, nn = sample_geom_surface(int(model.geom_type[g]), model.geom_size[g], c, rng)
+        Rg = np.empty(9)
+        mujoco.mju_quat2Mat(Rg, model.geom_quat[g])
+        Rg = Rg.reshape(3, 3)
+        local.append(p @ Rg.T + model.geom_pos[g])
+        normal.append(nn @ Rg.T)
+        b = int(model.geom_bodyid[g])
+        world.append(local[-1] @ data.xmat[b].reshape(3, 3).T + data.xpos[b])
+        owner += [link] * c
+    P, Nn, W = np.vstack(local), np.vstack(normal), np.vstack(world)
+    chosen = [int(rng.integers(len(P)))]
+    dist = np.full(len(P), np.inf)
+    for _ in range(1, n):
+        dist = np.minimum(dist, np.linalg.norm(W - W[chosen[-1]], axis=1))
+        chosen.append(int(np.argmax(dist)))
+    sensors = tuple(
+        SensorSpec(
+            name=f"auto_{i}",
+            link=owner[c],
+            position=(float(P[c, 0]), float(P[c, 1]), float(P[c, 2])),
+            normal=(float(Nn[c, 0]), float(Nn[c, 1]), float(Nn[c, 2])),
+            rest_length=rest_length,
+            threshold=threshold,
+            range=range,
+        )
+        for i, c in enumerate(chosen)
+    )
+    return Skin(f"auto{n}", sensors)

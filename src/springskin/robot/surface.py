@@ -1,0 +1,80 @@
+"""Surface areas and uniform surface samples of MuJoCo primitives, in the geom's frame.
+
+Size conventions are MuJoCo's: sphere (radius), box (half-extents), capsule and cylinder
+(radius, half-length along z).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from springskin.errors import SpringskinError
+
+__all__ = ["geom_area", "sample_geom_surface"]
+
+_SPHERE, _CAPSULE, _CYLINDER, _BOX = 2, 3, 5, 6  # mujoco.mjtGeom values
+
+
+def geom_area(gtype: int, size: np.ndarray) -> float:
+    """Surface area [m^2] of a primitive; 0 for unsupported types."""
+    r, h = float(size[0]), float(size[1])
+    if gtype == _SPHERE:
+        return 4 * np.pi * r**2
+    if gtype == _CAPSULE:
+        return 4 * np.pi * r**2 + 2 * np.pi * r * 2 * h
+    if gtype == _CYLINDER:
+        return 2 * np.pi * r**2 + 2 * np.pi * r * 2 * h
+    if gtype == _BOX:
+        a, b, c = 2 * np.asarray(size[:3], float)
+        return float(2 * (a * b + b * c + a * c))
+    return 0.0
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def sample_geom_surface(
+    gtype: int, size: np.ndarray, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Draw points uniformly (by area) on a primitive's surface.
+
+    Returns:
+        (points, normals): (count, 3) each, in the geom's frame; normals are outward unit vectors.
+    """
+    r, h = float(size[0]), float(size[1])
+    if gtype == _SPHERE:
+        n = _unit(rng.normal(size=(count, 3)))
+        return r * n, n
+    if gtype in (_CAPSULE, _CYLINDER):
+        side = 2 * np.pi * r * 2 * h
+        caps = 4 * np.pi * r**2 if gtype == _CAPSULE else 2 * np.pi * r**2
+        on_side = rng.random(count) < side / (side + caps)
+        phi = rng.uniform(0, 2 * np.pi, count)
+        z = rng.uniform(-h, h, count)
+        nrm = np.stack([np.cos(phi), np.sin(phi), np.zeros(count)], axis=1)
+        pts = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+        k = int((~on_side).sum())
+        if gtype == _CAPSULE:
+            u = _unit(rng.normal(size=(k, 3)))
+            sign = np.where(u[:, 2] >= 0, 1.0, -1.0)
+            nrm[~on_side] = u
+            pts[~on_side] = r * u + np.stack([0 * sign, 0 * sign, sign * h], axis=1)
+        else:
+            rho = r * np.sqrt(rng.random(k))
+            ang = rng.uniform(0, 2 * np.pi, k)
+            sign = np.where(rng.random(k) < 0.5, 1.0, -1.0)
+            pts[~on_side] = np.stack([rho * np.cos(ang), rho * np.sin(ang), sign * h], axis=1)
+            nrm[~on_side] = np.stack([0 * sign, 0 * sign, sign], axis=1)
+        return pts, nrm
+    if gtype == _BOX:
+        half = np.asarray(size[:3], float)
+        faces = np.array([half[1] * half[2], half[0] * half[2], half[0] * half[1]]).repeat(2)
+        face = rng.choice(6, size=count, p=faces / faces.sum())
+        axis, sign = face // 2, np.where(face % 2 == 0, 1.0, -1.0)
+        pts = rng.uniform(-1, 1, (count, 3)) * half
+        pts[np.arange(count), axis] = sign * half[axis]
+        nrm = np.zeros((count, 3))
+        nrm[np.arange(count), axis] = sign
+        return pts, nrm
+    raise SpringskinError(f"surface sampling supports sphere, capsule, cylinder, box; got {gtype}")
