@@ -1,0 +1,321 @@
+"""The figures of a run (PNG): the thesis's plots, with several controllers overlaid.
+
+Each figure function takes ``recs`` (controller name -> recording, the main one first) and
+writes one PNG; :func:`make_figures` writes those a scenario asks for in its ``figures`` list.
+
+Figure names: ``paths`` (top view: planned and executed paths of every robot and controller,
+obstacles to scale, moving obstacles' tracks), ``paths3d`` (the controlled point in 3-D),
+``energy`` (pseudo-energy eps_k of every sensor over time), ``base_velocity`` (base x and y
+velocity commands, one controller against another), ``lambda`` (the task combination value and
+the smallest margin d_k - f_k), ``error`` (path error over time), ``joints`` (q1..q4 and
+q5..q8 over time), ``snapshots`` (a strip of robot poses over time).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Polygon  # noqa: E402
+
+from springskin.analysis.metrics import path_error  # noqa: E402
+
+__all__ = ["make_figures", "FIGURES"]
+
+Recs = dict[str, Any]
+_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _main(recs: Recs) -> Any:
+    return next(iter(recs.values()))
+
+
+def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
+    """Draw every obstacle geom's footprint (top view) at its initial pose, to scale."""
+    rp = rec.replay
+    owner = rp["geom_owner"]
+    types, sizes = rp["geom_type"], rp["geom_size"]
+    pos0, mat0 = rp["geom_pos"][0], rp["geom_mat"][0]
+    names = rec.world.obstacle_names
+    moving = {int(mv.body_id) for mv in rec.world.movers}
+    model = rec.world.model
+    for g in np.flatnonzero(owner < 0):
+        if int(g) not in names:
+            continue  # the floor
+        t, s, p = int(types[g]), sizes[g], pos0[g]
+        R = mat0[g].reshape(3, 3)
+        kind = rec.world.obstacle_kinds.get(int(g), "obstacle")
+        face = {"person": "#f4a261", "furniture": "#8d6e63", "target": "#2a9d8f"}.get(
+            kind, "#e76f51"
+        )
+        alpha = 0.35 if int(model.geom_bodyid[g]) in moving else 0.8
+        if t == 2 or (t in (3, 5) and abs(R[2, 2]) > 0.9):  # sphere, upright capsule/cylinder
+            ax.add_patch(Circle((p[0], p[1]), s[0], color=face, alpha=alpha, zorder=3))
+        elif t == 6:
+            corners = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * s[:2]
+            xy = corners @ R[:2, :2].T + p[:2]
+            ax.add_patch(Polygon(xy, closed=True, color=face, alpha=alpha, zorder=3))
+        elif t in (3, 5):  # lying capsule or cylinder: its shadow as a rectangle
+            axis = R[:2, 2] * s[1]
+            perp = np.array([-R[1, 2], R[0, 2]])
+            perp = perp / max(np.linalg.norm(perp), 1e-9) * s[0]
+            xy = np.array([axis + perp, axis - perp, -axis - perp, -axis + perp]) + p[:2]
+            ax.add_patch(Polygon(xy, closed=True, color=face, alpha=alpha, zorder=3))
+    for j, mv in enumerate(rec.world.movers):
+        track = rec.obstacle_pos[:, j, :2]
+        ax.plot(track[:, 0], track[:, 1], ":", color="#e76f51", lw=1, zorder=2)
+
+
+def fig_paths(recs: Recs, path: Path) -> Path:
+    """Top view of planned and executed paths of every robot and controller."""
+    fig, ax = plt.subplots(figsize=(7, 6))
+    main = _main(recs)
+    _draw_obstacles_top(ax, main)
+    for r in main.robots:
+        xd = r.rec["x_d"]
+        ax.plot(xd[:, 0], xd[:, 1], "k--", lw=1.2, label=f"{r.name} planned" if True else None)
+    for c, (name, rec) in enumerate(recs.items()):
+        for r in rec.robots:
+            x = r.rec["x"]
+            label = name if len(rec.robots) == 1 else f"{r.name} · {name}"
+            ax.plot(x[:, 0], x[:, 1], color=_COLORS[c % len(_COLORS)], lw=1.6, label=label)
+            ax.plot(x[0, 0], x[0, 1], "o", color=_COLORS[c % len(_COLORS)], ms=4)
+    kind = "base centre" if main.robots[0].world.spec.task == "planar" else "end effector"
+    ax.set_title(f"{main.scenario.name}: planned and executed paths ({kind})")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)
+
+
+def fig_paths3d(recs: Recs, path: Path) -> Path:
+    """The controlled point's planned and executed paths in 3-D, with the obstacles."""
+    from springskin.analysis.draw3d import draw_geoms
+
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    main = _main(recs)
+    rp = main.replay
+    obs = [
+        int(g)
+        for g in np.flatnonzero(rp["geom_owner"] < 0)
+        if int(g) in main.world.obstacle_names
+    ]
+    pts = []
+    for r in main.robots:
+        xd = r.rec["x_d"]
+        ax.plot(xd[:, 0], xd[:, 1], xd[:, 2], "k--", lw=1.2, label=f"{r.name} planned")
+        pts.append(xd)
+    for c, (name, rec) in enumerate(recs.items()):
+        for r in rec.robots:
+            x = r.rec["x"]
+            ax.plot(x[:, 0], x[:, 1], x[:, 2], color=_COLORS[c % len(_COLORS)], lw=1.6, label=name)
+            pts.append(x)
+    allp = np.vstack(pts)
+    lo, hi = allp.min(0), allp.max(0)
+    near = [
+        g
+        for g in obs
+        if np.all(rp["geom_pos"][0, g] > lo - 0.6) and np.all(rp["geom_pos"][0, g] < hi + 0.6)
+    ]
+    if near:
+        draw_geoms(
+            ax,
+            rp["geom_type"][near],
+            rp["geom_size"][near],
+            rp["geom_pos"][0, near],
+            rp["geom_mat"][0, near],
+            rp["geom_rgba"][near],
+            alpha=0.35,
+        )
+    centre, half = (lo + hi) / 2, max((hi - lo).max() / 2, 0.1) * 1.15
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(max(0.0, centre[2] - half), centre[2] + half)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"{main.scenario.name}: end-effector path, planned and executed")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_energy(recs: Recs, path: Path) -> Path:
+    """Pseudo-energy of every sensor over time (the main controller)."""
+    main = _main(recs)
+    n_rob = len(main.robots)
+    fig, axes = plt.subplots(n_rob, 1, figsize=(8, 3.2 * n_rob), squeeze=False)
+    for ax, r in zip(axes[:, 0], main.robots, strict=True):
+        eps = r.rec["eps"]
+        for k, nm in enumerate(r.skin.names):
+            if np.any(eps[:, k] > 0):
+                ax.plot(main.t, eps[:, k], lw=1.2, label=nm)
+        ax.plot(main.t, r.rec["sigma"], "k", lw=0.8, alpha=0.5, label="sigma")
+        ax.set_ylabel("pseudo-energy eps_k [m²]")
+        ax.set_title(f"{r.name}: pseudo-energy of the {len(r.skin)} sensors")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=3)
+    axes[-1, 0].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def fig_base_velocity(recs: Recs, path: Path) -> Path:
+    """Commanded base x and y velocity, every controller overlaid."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for c, (name, rec) in enumerate(recs.items()):
+        r = rec.robots[0]
+        for j, ax in enumerate(axes):
+            ax.plot(
+                rec.t,
+                r.rec["qdot_cmd"][:, j],
+                color=_COLORS[c % len(_COLORS)],
+                lw=0.9,
+                label=name,
+                alpha=0.9,
+            )
+    for j, ax in enumerate(axes):
+        ax.set_ylabel(f"base {'xy'[j]} velocity [m/s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_title("Base velocity: crisp supervisor against the task combination function")
+    axes[1].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
+def fig_lambda(recs: Recs, path: Path) -> Path:
+    """The task combination value and the smallest sensor distance over time."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for c, (name, rec) in enumerate(recs.items()):
+        for r in rec.robots:
+            lbl = name if len(rec.robots) == 1 else f"{r.name} · {name}"
+            col = _COLORS[c % len(_COLORS)]
+            axes[0].plot(rec.t, r.rec["lam"], color=col, lw=1, label=lbl)
+            axes[1].plot(rec.t, r.rec["d_min"], color=col, lw=1, label=lbl)
+    axes[0].set_ylabel("λ")
+    axes[0].set_title("Task combination value λ and smallest sensor distance")
+    axes[1].set_ylabel("min_k d_k [m]")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_error(recs: Recs, path: Path) -> Path:
+    """Path error ||x - x_d|| over time, every controller overlaid."""
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    for c, (name, rec) in enumerate(recs.items()):
+        for r in rec.robots:
+            err = path_error(r.rec, r.world.spec.task == "planar")
+            lbl = name if len(rec.robots) == 1 else f"{r.name} · {name}"
+            ax.plot(rec.t, err, color=_COLORS[c % len(_COLORS)], lw=1.2, label=lbl)
+    ax.axhline(0.01, color="gray", ls=":", lw=1, label="1 cm")
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("position error [m]")
+    ax.set_title("Controlled-point position error against the planned path")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_joints(recs: Recs, path: Path) -> Path:
+    """q1..q4 and q5..q8 over time (the main controller, first robot)."""
+    main = _main(recs)
+    r = main.robots[0]
+    names = r.kin.info.joint_names
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    q = r.rec["q"]
+    for j in range(q.shape[1]):
+        ax = axes[0] if j < 4 else axes[1]
+        unit = "m" if r.kin.info.joint_types[j] == "slide" else "rad"
+        ax.plot(main.t, q[:, j], lw=1.2, label=f"q{j + 1} {names[j]} [{unit}]")
+    axes[0].set_title(f"{r.name}: configuration variables q1..q4 and q5..q8")
+    axes[0].set_ylabel("q1..q4 [m, rad]")
+    axes[1].set_ylabel("q5..q8 [rad]")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_snapshots(recs: Recs, path: Path, count: int = 5) -> Path:
+    """A strip of robot poses over time (the main controller)."""
+    from springskin.analysis.draw3d import draw_geoms
+
+    main = _main(recs)
+    rp = main.replay
+    F = len(rp["t"])
+    idx = np.linspace(0, F - 1, count).round().astype(int)
+    owner = rp["geom_owner"]
+    show = [
+        int(g) for g in range(len(owner)) if owner[g] >= 0 or int(g) in main.world.obstacle_names
+    ]
+    robot_g = [g for g in show if owner[g] >= 0]
+    fig = plt.figure(figsize=(3.2 * count, 3.6))
+    for i, f in enumerate(idx):
+        ax = fig.add_subplot(1, count, i + 1, projection="3d")
+        rpos = rp["geom_pos"][f, robot_g]
+        centre = rpos.mean(0)
+        half = 0.75 if main.robots[0].world.spec.task != "planar" else 1.3
+        near = [g for g in show if np.all(np.abs(rp["geom_pos"][f, g][:2] - centre[:2]) < half)]
+        draw_geoms(
+            ax,
+            rp["geom_type"][near],
+            rp["geom_size"][near],
+            rp["geom_pos"][f, near],
+            rp["geom_mat"][f, near],
+            rp["geom_rgba"][near],
+        )
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(0, 2 * half)
+        ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=9)
+        ax.set_xlabel("x [m]", fontsize=7)
+        ax.set_ylabel("y [m]", fontsize=7)
+        ax.tick_params(labelsize=6)
+    fig.suptitle(f"{main.scenario.name}: snapshots")
+    return _save(fig, path)
+
+
+FIGURES: dict[str, Callable[[Recs, Path], Path]] = {
+    "paths": fig_paths,
+    "paths3d": fig_paths3d,
+    "energy": fig_energy,
+    "base_velocity": fig_base_velocity,
+    "lambda": fig_lambda,
+    "error": fig_error,
+    "joints": fig_joints,
+    "snapshots": fig_snapshots,
+}
+
+
+def make_figures(recs: Recs, main: str, out: Path) -> list[Path]:
+    """Write the figures the scenario lists; returns their paths."""
+    rec = recs[main]
+    ordered = {main: rec} | {k: v for k, v in recs.items() if k != main}
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in rec.scenario.figures:
+        if name not in FIGURES:
+            from springskin.errors import InvalidName
+
+            raise InvalidName("figure", name, FIGURES)
+        written.append(FIGURES[name](ordered, out / f"{name}.png"))
+    return written

@@ -1,0 +1,156 @@
+"""Run metrics (``metrics.json``), computed from a recording.
+
+Keys (SI units; the names carry the unit):
+
+* ``collisions``: robot-obstacle and robot-robot contact events (a pair of geoms that starts
+  touching); ``self_collisions``: contacts between one robot's own links.
+* ``min_clearance_m``: the smallest exact distance between the robot's geometry and any
+  obstacle or other robot over the run (negative: penetration depth).
+* ``min_sensor_distance_m``: the smallest reading of any sensor.
+* ``path_rms_error_m``, ``path_max_error_m``: RMS and maximum of ``||x - x_d||`` (the
+  controlled point's position against the planned path; x, y only for a planar task);
+  ``final_error_m``: at the end.
+* ``return_time_s``: time from the end of the avoidance until the path error stays below
+  :data:`RETURN_TOLERANCE_M` for the rest of the run; null if it never returns. The end of the
+  avoidance is the last tick at which some enabled sensor read closer than its threshold
+  (:math:`\min_k (d_k - f_k) < 0`, where every task combination function gives the avoidance
+  at least half the weight): a geometric criterion, the same for every controller on the same
+  scene. With no such tick, the time is counted from the start.
+* ``chattering``: :func:`springskin.control.chattering` of the commanded joint velocity
+  (total variation per second) [m/s^2 and rad/s^2 summed].
+* ``max_joint_speed``: the largest commanded joint speed [m/s or rad/s].
+* ``joint_limit_violations``: ticks at which some joint was beyond its limit by more than
+  1e-6.
+* ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
+* ``realtime_factor``: simulated time over wall-clock time of the whole loop.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from springskin.control import chattering
+
+__all__ = ["RETURN_TOLERANCE_M", "robot_metrics", "run_metrics", "WORST"]
+
+RETURN_TOLERANCE_M = 0.01
+
+#: How the top-level value is taken from the robots' values: the worst case.
+WORST: dict[str, str] = {
+    "collisions": "sum",
+    "self_collisions": "sum",
+    "min_clearance_m": "min",
+    "min_sensor_distance_m": "min",
+    "path_rms_error_m": "max",
+    "path_max_error_m": "max",
+    "final_error_m": "max",
+    "return_time_s": "max_or_null",
+    "chattering": "max",
+    "max_joint_speed": "max",
+    "joint_limit_violations": "sum",
+    "control_step_us_median": "max",
+    "control_step_us_p99": "max",
+}
+
+
+def _f(x: float) -> float | None:
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+def path_error(rec: dict[str, np.ndarray], planar: bool) -> np.ndarray:
+    """Per-tick distance between the controlled point and the planned path point [m]."""
+    e = rec["x"] - rec["x_d"]
+    if planar:
+        e = e[:, :2]
+    return np.linalg.norm(e, axis=1)
+
+
+def avoidance_end(t: np.ndarray, margin: np.ndarray) -> float:
+    """Last time at which ``margin`` (min_k d_k - f_k) was negative; ``t[0]`` if never [s]."""
+    active = np.flatnonzero(margin < 0)
+    return float(t[active[-1]]) if len(active) else float(t[0])
+
+
+def return_time(t: np.ndarray, margin: np.ndarray, err: np.ndarray, tol: float) -> float | None:
+    """Time from the end of avoidance until the error stays under ``tol`` [s]; None if never."""
+    ok = err < tol
+    if not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    settle = float(t[bad[-1] + 1]) if len(bad) else float(t[0])
+    return max(0.0, settle - avoidance_end(t, margin))
+
+
+def threshold_margin(rec: dict[str, np.ndarray], threshold: np.ndarray) -> np.ndarray:
+    """Per tick, min over enabled sensors of d_k - f_k (inf where nothing is seen) [m]."""
+    d = np.where(np.isfinite(rec["distance"]) & rec["enabled"], rec["distance"], np.inf)
+    return np.min(d - threshold[None, :], axis=1)
+
+
+def robot_metrics(recording: Any, run: Any) -> dict[str, Any]:
+    """The metrics of one robot of a recording."""
+    rec = run.rec
+    t = recording.t
+    planar = run.world.spec.task == "planar"
+    err = path_error(rec, planar)
+    dist = rec["distance"]
+    finite = dist[np.isfinite(dist)]
+    q = rec["q"]
+    lo, hi = run.world.q_min, run.world.q_max
+    viol = int(np.count_nonzero(np.any((q < lo - 1e-6) | (q > hi + 1e-6), axis=1)))
+    dt = recording.scenario.t_s
+    return {
+        "name": run.name,
+        "controller": recording.controller_names[run.world.index],
+        "collisions": sum(1 for e in run.events if e.kind != "self"),
+        "self_collisions": sum(1 for e in run.events if e.kind == "self"),
+        "collision_events": [
+            {"t_s": e.t, "kind": e.kind, "robot_geom": e.geom1, "other_geom": e.geom2}
+            for e in run.events[:50]
+        ],
+        "min_clearance_m": _f(np.min(rec["clearance"])),
+        "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
+        "path_rms_error_m": float(np.sqrt(np.mean(err**2))),
+        "path_max_error_m": float(err.max()),
+        "final_error_m": float(err[-1]),
+        "return_time_s": return_time(
+            t, threshold_margin(rec, np.asarray(run.skin.threshold)), err, RETURN_TOLERANCE_M
+        ),
+        "chattering": float(chattering(rec["qdot_cmd"], dt)),
+        "max_joint_speed": float(np.abs(rec["qdot_cmd"]).max()),
+        "joint_limit_violations": viol,
+        "control_step_us_median": float(np.median(rec["ctrl_us"])),
+        "control_step_us_p99": float(np.percentile(rec["ctrl_us"], 99)),
+    }
+
+
+def _worst(values: list[Any], how: str) -> Any:
+    if how == "max_or_null":
+        return None if any(v is None for v in values) else max(values)
+    vals = [v for v in values if v is not None]
+    if not vals:
+        return None
+    return {"sum": sum, "min": min, "max": max}[how](vals)
+
+
+def run_metrics(recording: Any) -> dict[str, Any]:
+    """``metrics.json`` of a recording: the worst case on top, and per robot when several."""
+    per = [robot_metrics(recording, r) for r in recording.robots]
+    scn = recording.scenario
+    duration = float(len(recording.t) * scn.t_s)
+    out: dict[str, Any] = {
+        "scenario": scn.name,
+        "controller": ",".join(dict.fromkeys(recording.controller_names)),
+        "duration_s": duration,
+        "steps": int(len(recording.t)),
+    }
+    for key, how in WORST.items():
+        out[key] = _worst([p[key] for p in per], how)
+    out["realtime_factor"] = duration / max(recording.wall_time_s, 1e-9)
+    if len(per) > 1:
+        out["robots"] = per
+    else:
+        out["collision_events"] = per[0]["collision_events"]
+    return out

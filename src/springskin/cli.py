@@ -1,0 +1,258 @@
+"""The ``springskin`` command line: one command for every job.
+
+Errors caused by the user's input (:class:`springskin.SpringskinError`) end the command with
+one line on stderr and exit code 2; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from springskin.errors import SpringskinError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Reactive whole-body obstacle avoidance from distributed proximity sensing.",
+)
+console = Console()
+err_console = Console(stderr=True)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _friendly(fn: F) -> F:
+    """Turn a SpringskinError into one line and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except SpringskinError as err:
+            err_console.print(f"[bold red]error:[/] {err}", highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+SUMMARY_KEYS = (
+    ("collisions", "collisions"),
+    ("self_collisions", "self-collisions"),
+    ("min_clearance_m", "min clearance [m]"),
+    ("path_rms_error_m", "path RMS error [m]"),
+    ("path_max_error_m", "path max error [m]"),
+    ("final_error_m", "final error [m]"),
+    ("return_time_s", "return time [s]"),
+    ("chattering", "chattering"),
+    ("control_step_us_median", "step median [µs]"),
+    ("realtime_factor", "realtime factor"),
+)
+
+
+def print_summary(metrics: dict[str, Any], title: str) -> None:
+    """Print a run's metrics as a table."""
+    table = Table(title=title, show_header=True, header_style="bold")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, label in SUMMARY_KEYS:
+        table.add_row(label, _fmt(metrics.get(key)))
+    console.print(table)
+
+
+@app.command("list")
+@_friendly
+def list_scenarios() -> None:
+    """List the shipped scenarios, one line each."""
+    from springskin.sim.scenario import load_scenario, shipped_scenarios
+
+    table = Table(show_header=True, header_style="bold")
+    table.add_column("scenario")
+    table.add_column("story")
+    for name, path in shipped_scenarios().items():
+        table.add_row(name, load_scenario(path).story)
+    console.print(table)
+
+
+@app.command()
+@_friendly
+def run(
+    scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
+    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>].")] = None,
+    controller: Annotated[
+        str | None, typer.Option(help="Override every robot's controller.")
+    ] = None,
+    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly, no dynamics.")] = (
+        False
+    ),
+    duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+    compare: Annotated[
+        bool, typer.Option(help="Also run the scenario's comparison controllers.")
+    ] = True,
+    video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
+) -> None:
+    """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
+    from springskin.pipeline import run_scenario
+
+    result = run_scenario(
+        scenario,
+        out=out,
+        controller=controller,
+        kinematic=kinematic,
+        duration=duration,
+        compare=compare and controller is None,
+        video=video,
+        console=console,
+    )
+    print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
+    if result.compare:
+        print_compare(result.compare)
+    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+
+
+def print_compare(per: dict[str, dict[str, Any]]) -> None:
+    """Print one row per controller."""
+    cols = (
+        ("collisions", "collisions"),
+        ("min_clearance_m", "min clear. [m]"),
+        ("path_max_error_m", "max err [m]"),
+        ("path_rms_error_m", "RMS err [m]"),
+        ("return_time_s", "return [s]"),
+        ("chattering", "chattering"),
+        ("control_step_us_median", "step [µs]"),
+    )
+    table = Table(title="controllers on the same scene", header_style="bold")
+    table.add_column("controller")
+    for _, label in cols:
+        table.add_column(label, justify="right")
+    for name, m in per.items():
+        table.add_row(name, *(_fmt(m.get(k)) for k, _ in cols))
+    console.print(table)
+
+
+@app.command("compare")
+@_friendly
+def compare_cmd(
+    scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
+    controllers: Annotated[
+        str, typer.Option(help="Comma-separated controller names.")
+    ] = "nsb-linear,nsb-arctan,nsb-crisp,apf",
+    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>-compare].")] = (
+        None
+    ),
+    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
+    duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+) -> None:
+    """Run several controllers on one scenario; write compare.json, overlays and a report."""
+    from springskin.pipeline import compare_scenario
+
+    names = [c.strip() for c in controllers.split(",") if c.strip()]
+    result = compare_scenario(
+        scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
+    )
+    print_compare(result.compare)
+    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+
+
+@app.command()
+@_friendly
+def model(
+    robot: Annotated[str, typer.Argument(help="Robot model name.")] = "youbot",
+    skin: Annotated[str, typer.Option(help="Skin preset or TOML file.")] = "full17",
+    q: Annotated[
+        str | None, typer.Option(help="Comma-separated joint values for the picture.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/model"),
+) -> None:
+    """Print the robot's joints and write a picture of it with its sensors."""
+    import numpy as np
+
+    from springskin.robot.model import robot_info
+    from springskin.robot.picture import joint_table, model_picture
+    from springskin.robot.skin import PRESET_NAMES, load_skin, preset
+
+    info = robot_info(robot)
+    sk = preset(skin, info.link_names) if skin in PRESET_NAMES else None
+    if sk is None:
+        if not Path(skin).exists():
+            from springskin.errors import InvalidName
+
+            raise InvalidName("skin preset or file", skin, PRESET_NAMES)
+        sk = load_skin(skin, info.link_names)
+    qv = None
+    if q is not None:
+        try:
+            qv = np.array([float(v) for v in q.split(",")])
+        except ValueError:
+            raise SpringskinError(f"--q: expected {info.n} comma-separated numbers") from None
+        if qv.shape != (info.n,):
+            raise SpringskinError(f"--q: expected {info.n} values, got {qv.size}")
+    table = Table(title=f"{robot}: {info.n} joints", header_style="bold")
+    for col in ("joint", "type", "lower", "upper"):
+        table.add_column(col)
+    for name, kind, lo, hi in joint_table(robot):
+        unit = "°" if kind == "hinge" else " m"
+        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
+    console.print(table)
+    out.mkdir(parents=True, exist_ok=True)
+    png = model_picture(robot, sk, qv, out / f"{robot}_{sk.name}.png")
+    console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
+    console.print(f"wrote {png}")
+
+
+@app.command()
+@_friendly
+def view(
+    scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
+) -> None:
+    """Open MuJoCo's interactive viewer on a scenario's world (needs a display)."""
+    from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.world import build_world
+
+    scn = resolve_scenario(scenario)
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise SpringskinError(
+            "no display here (DISPLAY is not set): the interactive viewer needs one; "
+            "use `springskin run` and open report.html instead"
+        )
+    import mujoco.viewer
+
+    world = build_world(scn)
+    mujoco.viewer.launch(world.model, world.data)
+
+
+@app.command()
+@_friendly
+def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")]) -> None:
+    """Print the metrics of an earlier run."""
+    p = run_dir / "metrics.json"
+    if not p.exists():
+        raise SpringskinError(f"{p}: no such file (expected the output folder of a run)")
+    m = json.loads(p.read_text())
+    print_summary(m, f"{m['scenario']} · {m['controller']}")
+
+
+def main() -> None:  # pragma: no cover - the console script
+    """Entry point."""
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

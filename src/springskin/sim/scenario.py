@@ -1,0 +1,376 @@
+"""Scenario files: the robots, their skins, controllers and paths, the obstacles, the sensors.
+
+A scenario is a TOML file validated by the pydantic models below; every error names the file,
+the field path and what was expected. The shipped case studies live in
+``springskin/scenarios/*.toml`` and are the best examples of the format::
+
+    name = "case1"
+    story = "One robot, one obstacle"
+    t_s = 0.001            # control period [s]
+    duration = 20.0        # [s]
+    physics_dt = 0.001     # physics timestep [s], <= t_s and dividing it
+    seed = 0
+    mode = "dynamic"       # or "kinematic"
+
+    [sensor_model]         # simulated proximity sensors (range per sensor comes from the skin)
+    fov_deg = 180.0
+    noise_std = 0.0
+    dropout = 0.0
+    self_sensing = true
+
+    [[robot]]
+    name = "youbot"
+    skin = "base8"         # a preset or a path relative to this file
+    initial_q = [0, 0, 0, 0, 0, 0, 0, 0]
+    controller = "nsb-arctan"
+    task = "planar"        # "planar" (base x, y), "position" (end effector), "pose"
+    [robot.params]
+    gamma_o = 1.0
+    gamma_g = 2.0
+    [robot.path]
+    points = [[0, 0], [5, 5]]
+    speed = 0.3
+
+    [[obstacle]]
+    name = "ball"
+    type = "sphere"
+    size = [0.15]
+    pos = [2.5, 2.9, 0.15]
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from springskin.errors import InvalidFile, InvalidName
+from springskin.robot.skin import validation_error_to_invalid_file
+
+__all__ = [
+    "Scenario",
+    "RobotSpec",
+    "PathSpec",
+    "ObstacleSpec",
+    "MotionSpec",
+    "TableSpec",
+    "SensorModelSpec",
+    "SensorSwitch",
+    "CompareSpec",
+    "load_scenario",
+    "parse_scenario",
+    "shipped_scenarios",
+    "resolve_scenario",
+]
+
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _finite(value: Any) -> Any:
+    """Reject NaN and inf anywhere in a number or nested list of numbers."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError("expected a finite number")
+    if isinstance(value, list | tuple):
+        for v in value:
+            _finite(v)
+    return value
+
+
+class MotionSpec(_Strict):
+    """Motion of an obstacle along waypoints at a constant speed.
+
+    The obstacle starts at its ``pos``, then visits the waypoints in order. ``loop`` returns to
+    ``pos`` and repeats; otherwise it stops at the last waypoint.
+    """
+
+    waypoints: list[Vec3] = Field(min_length=1)
+    speed: float = Field(gt=0, description="[m/s]")
+    loop: bool = False
+    start_time: float = Field(default=0.0, ge=0)
+
+    _check = field_validator("waypoints", "speed", mode="after")(_finite)
+
+
+class ObstacleSpec(_Strict):
+    """One primitive obstacle (MuJoCo size conventions).
+
+    ``size``: sphere [radius]; box [half x, half y, half z]; cylinder and capsule [radius,
+    half-length]; plane [half x, half y] (an infinite half-space z < 0 in its frame for sensing
+    and contacts; give ``euler`` to make a wall).
+    """
+
+    name: str = Field(min_length=1)
+    type: Literal["sphere", "box", "cylinder", "capsule", "plane"]
+    size: list[float] = Field(min_length=1, max_length=3)
+    pos: Vec3
+    euler: Vec3 = (0.0, 0.0, 0.0)
+    rgba: tuple[float, float, float, float] = (0.35, 0.55, 0.85, 1.0)
+    motion: MotionSpec | None = None
+    kind: Literal["obstacle", "person", "furniture", "target"] = "obstacle"
+
+    _check = field_validator("size", "pos", "euler", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _sizes(self) -> ObstacleSpec:
+        need = {"sphere": 1, "box": 3, "cylinder": 2, "capsule": 2, "plane": 2}[self.type]
+        if len(self.size) != need:
+            raise ValueError(f"a {self.type} needs {need} size value(s), got {len(self.size)}")
+        if any(s <= 0 for s in self.size):
+            raise ValueError("sizes must be positive")
+        if self.type == "plane" and self.motion is not None:
+            raise ValueError("a plane cannot move")
+        return self
+
+
+class TableSpec(_Strict):
+    """A table: a box top on four cylinder legs, standing on the floor."""
+
+    name: str = Field(min_length=1)
+    pos: Vec2 = Field(description="centre of the top in x, y [m]")
+    top: Vec2 = Field(description="top length and width [m]")
+    height: float = Field(gt=0, description="height of the top surface [m]")
+    thickness: float = Field(default=0.02, gt=0)
+    leg_radius: float = Field(default=0.02, gt=0)
+    yaw_deg: float = 0.0
+    rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+
+    _check = field_validator("pos", "top", "height", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _fits(self) -> TableSpec:
+        if self.thickness >= self.height:
+            raise ValueError("thickness must be smaller than height")
+        if min(self.top) <= 4 * self.leg_radius:
+            raise ValueError("the top must be wider than its legs")
+        return self
+
+
+class PathSpec(_Strict):
+    """The desired path of the controlled point.
+
+    The point starts at ``points[0]`` and moves through the others along straight segments at
+    ``speed`` (or taking ``durations[i]`` for segment i), then stays at the last point. One point
+    is a still target. Points are 2-D (x, y) for a planar task, 3-D otherwise.
+    """
+
+    points: list[list[float]] = Field(min_length=1)
+    speed: float | None = Field(default=None, gt=0, description="[m/s]")
+    durations: list[float] | None = None
+    start_time: float = Field(default=0.0, ge=0)
+    euler_deg: Vec3 | None = Field(
+        default=None, description="desired orientation (pose task); default: the initial one"
+    )
+
+    _check = field_validator("points", "speed", "durations", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _timing(self) -> PathSpec:
+        dims = {len(p) for p in self.points}
+        if len(dims) != 1 or dims.pop() not in (2, 3):
+            raise ValueError("all points must have 2 (planar) or 3 coordinates")
+        segs = len(self.points) - 1
+        if segs and (self.speed is None) == (self.durations is None):
+            raise ValueError("give exactly one of speed or durations for a path of segments")
+        if self.durations is not None:
+            if len(self.durations) != segs:
+                raise ValueError(f"expected {segs} durations (one per segment)")
+            if any(d <= 0 for d in self.durations):
+                raise ValueError("durations must be positive")
+        return self
+
+
+class SensorSwitch(_Strict):
+    """Switch a sensor off while the controlled point is within ``off_within`` of a point.
+
+    Case 5 of the thesis turns the end-effector sensor off within 5 cm of the ball.
+    """
+
+    sensor: str
+    off_within: float = Field(gt=0)
+    of: Vec3
+
+
+class LimitsSpec(_Strict):
+    """Joint velocity limits [m/s, rad/s]: the youBot's defaults unless given."""
+
+    qdot_max: list[float] | None = None
+
+    _check = field_validator("qdot_max", mode="after")(_finite)
+
+
+class RobotSpec(_Strict):
+    """One robot with its skin, controller and path."""
+
+    name: str = Field(default="youbot", min_length=1, pattern=r"^[A-Za-z0-9_\-]+$")
+    model: str = "youbot"
+    skin: str = "base8"
+    skin_params: dict[str, float | bool] = Field(default_factory=dict)
+    skin_per_link: dict[str, dict[str, float | bool]] = Field(default_factory=dict)
+    initial_q: list[float] | None = None
+    initial_ik: bool = Field(
+        default=False,
+        description="move the arm (not the base) so the controlled point starts on the path",
+    )
+    controller: str = "nsb-linear"
+    task: Literal["planar", "position", "pose"] = "position"
+    params: dict[str, float] = Field(default_factory=dict)
+    limits: LimitsSpec = LimitsSpec()
+    path: PathSpec
+    sensor_switch: list[SensorSwitch] = Field(default_factory=list)
+
+    _check = field_validator("initial_q", "params", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _dims(self) -> RobotSpec:
+        dim = len(self.path.points[0])
+        if self.task == "planar" and dim != 2:
+            raise ValueError("a planar task needs 2-D path points (x, y)")
+        if self.task != "planar" and dim != 3:
+            raise ValueError(f"a {self.task} task needs 3-D path points (x, y, z)")
+        return self
+
+
+class SensorModelSpec(_Strict):
+    """The simulated sensors' physics."""
+
+    fov_deg: float = Field(default=180.0, gt=0, le=360)
+    noise_std: float = Field(default=0.0, ge=0)
+    dropout: float = Field(default=0.0, ge=0, le=1)
+    self_sensing: bool = True
+
+
+class CompareSpec(_Strict):
+    """Controllers that ``springskin run`` also runs on the scene, for the overlay figures."""
+
+    controllers: list[str] = Field(default_factory=list)
+
+
+class Scenario(_Strict):
+    """A whole scenario (validated)."""
+
+    name: str = Field(min_length=1)
+    story: str = ""
+    t_s: float = Field(default=0.001, gt=0, le=0.1, description="control period [s]")
+    duration: float = Field(gt=0, le=3600)
+    physics_dt: float | None = Field(default=None, gt=0)
+    seed: int = 0
+    mode: Literal["dynamic", "kinematic"] = "dynamic"
+    sensor_model: SensorModelSpec = SensorModelSpec()
+    robot: list[RobotSpec] = Field(min_length=1)
+    obstacle: list[ObstacleSpec] = Field(default_factory=list)
+    table: list[TableSpec] = Field(default_factory=list)
+    floor_size: Vec2 = (10.0, 10.0)
+    compare: CompareSpec = CompareSpec()
+    figures: list[
+        Literal[
+            "paths", "paths3d", "energy", "base_velocity", "lambda", "error", "joints", "snapshots"
+        ]
+    ] = Field(default_factory=lambda: ["paths", "energy", "lambda", "error", "joints", "snapshots"])
+    _source: str = PrivateAttr(default="(scenario)")
+    _base_dir: Path = PrivateAttr(default=Path("."))
+
+    @property
+    def source(self) -> str:
+        """Where the scenario was read from (for messages)."""
+        return self._source
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder that relative paths in the scenario (skins) are resolved against."""
+        return self._base_dir
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Scenario:
+        dt = self.physics_dt or self.t_s
+        if dt > self.t_s * (1 + 1e-9):
+            raise ValueError("physics_dt must not exceed t_s")
+        ratio = self.t_s / dt
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError("t_s must be a whole multiple of physics_dt")
+        names = [r.name for r in self.robot]
+        if len(set(names)) != len(names):
+            raise ValueError("robot names must be unique")
+        obs = [o.name for o in self.obstacle] + [t.name for t in self.table]
+        if len(set(obs)) != len(obs):
+            raise ValueError("obstacle and table names must be unique")
+        return self
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control tick."""
+        return round(self.t_s / (self.physics_dt or self.t_s))
+
+    @property
+    def steps(self) -> int:
+        """Control ticks in the run."""
+        return int(round(self.duration / self.t_s))
+
+
+def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Scenario:
+    """Validate a scenario given as a dict.
+
+    Raises:
+        InvalidFile: a field is wrong; the message names the file and the field path.
+    """
+    try:
+        scn = Scenario(**data)
+    except ValidationError as err:
+        raise validation_error_to_invalid_file(source, err, data) from None
+    except TypeError as err:  # e.g. a table where a list was expected at the top level
+        raise InvalidFile(source, "(top level)", str(err)) from None
+    scn._source = source
+    scn._base_dir = base_dir or Path(".")
+    return scn
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except OSError as err:
+        raise InvalidFile(p, "(file)", f"cannot read: {err.strerror}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise InvalidFile(p, "(syntax)", f"expected TOML: {err}") from None
+    return parse_scenario(data, str(p), p.parent)
+
+
+def shipped_scenarios() -> dict[str, Path]:
+    """The scenarios shipped with springskin: name -> file."""
+    root = resources.files("springskin.scenarios")
+    files = sorted(Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml"))
+    return {f.stem: f for f in files}
+
+
+def resolve_scenario(name_or_path: str) -> Scenario:
+    """Load a shipped scenario by name, or a scenario file by path.
+
+    Raises:
+        InvalidName: neither a shipped name nor an existing file (lists the shipped names).
+    """
+    shipped = shipped_scenarios()
+    if name_or_path in shipped:
+        return load_scenario(shipped[name_or_path])
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        if not p.exists():
+            raise InvalidFile(p, "(file)", "no such file")
+        return load_scenario(p)
+    raise InvalidName("scenario", name_or_path, shipped)

@@ -1,0 +1,257 @@
+"""World assembly with :class:`mujoco.MjSpec`: robots, obstacles, floor and lights.
+
+Every robot is the shipped model attached at the world origin under the prefix
+``"<robot name>/"``; its base joints then hold its world pose, so the controller's own
+kinematics (on the robot model alone) and the world agree without any transform. Static
+obstacles are world geoms, moving ones are mocap bodies that the simulation moves every physics
+step. The floor is visual only: the robots ride on their base joints and nothing rests on it
+physically (tables are static obstacles).
+
+Contacts: every robot and obstacle geom collides with every other (MuJoCo's default bits); the
+simulation counts them as collision events (see :mod:`springskin.sim.runner`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from springskin.errors import InvalidFile
+from springskin.robot.model import load_spec, robot_info
+from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
+from springskin.sim.trajectory import PolylineTrajectory
+
+__all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES"]
+
+GEOM_TYPES = {
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    "plane": mujoco.mjtGeom.mjGEOM_PLANE,
+}
+
+
+@dataclass
+class RobotInWorld:
+    """Where one robot lives inside the world model.
+
+    Attributes:
+        index: position in the scenario's robot list.
+        spec: the robot's scenario entry.
+        prefix: name prefix of its elements in the world.
+        qpos_adr: (n,) indices of its joints in ``data.qpos``.
+        dof_adr: (n,) indices in ``data.qvel``.
+        act_pos: (n,) position-servo actuator ids; act_vel: (n,) velocity-servo ids.
+        geoms: world geom ids of its collision geometry.
+        bodies: local body name -> world body id.
+        rigid_of_geom: world geom id -> world id of the jointed body it moves with.
+        q_min, q_max: joint limits (n,).
+    """
+
+    index: int
+    spec: RobotSpec
+    prefix: str
+    qpos_adr: np.ndarray
+    dof_adr: np.ndarray
+    act_pos: np.ndarray
+    act_vel: np.ndarray
+    geoms: np.ndarray
+    bodies: dict[str, int]
+    rigid_of_geom: dict[int, int]
+    q_min: np.ndarray
+    q_max: np.ndarray
+
+
+@dataclass
+class Mover:
+    """A moving obstacle: a mocap body following a trajectory."""
+
+    mocap_id: int
+    body_id: int
+    trajectory: PolylineTrajectory
+
+
+@dataclass
+class World:
+    """A compiled world with the indices the simulation needs."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    robots: list[RobotInWorld]
+    obstacle_geoms: np.ndarray
+    obstacle_names: dict[int, str]
+    obstacle_kinds: dict[int, str]
+    movers: list[Mover] = field(default_factory=list)
+
+    def move_obstacles(self, t: float) -> None:
+        """Place every moving obstacle where its trajectory is at time t."""
+        for mv in self.movers:
+            pos, _ = mv.trajectory(t)
+            self.data.mocap_pos[mv.mocap_id] = pos
+
+    def geom_name(self, g: int) -> str:
+        """A readable name of a world geom."""
+        return self.model.geom(int(g)).name or f"geom{int(g)}"
+
+
+def _quat(euler_deg: tuple[float, float, float]) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_euler2Quat(q, np.deg2rad(np.asarray(euler_deg, float)), "xyz")
+    return q
+
+
+def _size3(o: ObstacleSpec) -> list[float]:
+    s = list(o.size)
+    if o.type == "plane":
+        return [s[0], s[1], 0.05]
+    return s + [0.0] * (3 - len(s))
+
+
+def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleSpec) -> None:
+    if o.motion is None:
+        spec.worldbody.add_geom(
+            name=o.name,
+            type=GEOM_TYPES[o.type],
+            size=_size3(o),
+            pos=list(o.pos),
+            quat=list(_quat(o.euler)),
+            rgba=list(o.rgba),
+        )
+        return
+    body = spec.worldbody.add_body(
+        name=o.name, mocap=True, pos=list(o.pos), quat=list(_quat(o.euler))
+    )
+    body.add_geom(name=o.name, type=GEOM_TYPES[o.type], size=_size3(o), rgba=list(o.rgba))
+
+
+def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
+    body = spec.worldbody.add_body(
+        name=t.name, pos=[t.pos[0], t.pos[1], 0.0], quat=list(_quat((0, 0, t.yaw_deg)))
+    )
+    hx, hy = t.top[0] / 2, t.top[1] / 2
+    body.add_geom(
+        name=f"{t.name}_top",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[hx, hy, t.thickness / 2],
+        pos=[0, 0, t.height - t.thickness / 2],
+        rgba=list(t.rgba),
+    )
+    leg_h = (t.height - t.thickness) / 2
+    inset = 2 * t.leg_radius
+    for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        body.add_geom(
+            name=f"{t.name}_leg{i}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[t.leg_radius, leg_h, 0],
+            pos=[sx * (hx - inset), sy * (hy - inset), leg_h],
+            rgba=list(t.rgba),
+        )
+
+
+def build_world(scn: Scenario) -> World:
+    """Assemble and compile the MuJoCo world of a scenario.
+
+    Raises:
+        InvalidFile: an initial configuration has the wrong length.
+    """
+    spec = mujoco.MjSpec()
+    spec.modelname = scn.name
+    # the robot model's own options, so attaching raises no conflict; then the scenario's
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.worldbody.add_light(pos=[0, 0, 4], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
+    spec.worldbody.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[scn.floor_size[0], scn.floor_size[1], 0.05],
+        rgba=[0.85, 0.85, 0.82, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    for r in scn.robot:
+        frame = spec.worldbody.add_frame()
+        spec.attach(load_spec(r.model), prefix=f"{r.name}/", frame=frame)
+    spec.option.timestep = scn.physics_dt or scn.t_s
+    for o in scn.obstacle:
+        _add_obstacle(spec, o)
+    for t in scn.table:
+        _add_table(spec, t)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+
+    robots: list[RobotInWorld] = []
+    robot_geoms: set[int] = set()
+    for i, r in enumerate(scn.robot):
+        info = robot_info(r.model)
+        pre = f"{r.name}/"
+        jids = [model.joint(pre + j).id for j in info.joint_names]
+        acts_p = [model.actuator(pre + j + "_pos").id for j in info.joint_names]
+        acts_v = [model.actuator(pre + j + "_vel").id for j in info.joint_names]
+        bodies = {
+            model.body(b).name[len(pre) :]: b
+            for b in range(model.nbody)
+            if model.body(b).name.startswith(pre)
+        }
+        geoms = np.array(
+            [g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies.values()], int
+        )
+        rigid = {}
+        for g in geoms:
+            b = int(model.geom_bodyid[g])
+            while model.body_jntnum[b] == 0 and model.body_parentid[b] != 0:
+                b = int(model.body_parentid[b])
+            rigid[int(g)] = b
+        robot_geoms.update(int(g) for g in geoms)
+        rw = RobotInWorld(
+            index=i,
+            spec=r,
+            prefix=pre,
+            qpos_adr=model.jnt_qposadr[jids].copy(),
+            dof_adr=model.jnt_dofadr[jids].copy(),
+            act_pos=np.array(acts_p),
+            act_vel=np.array(acts_v),
+            geoms=geoms,
+            bodies=bodies,
+            rigid_of_geom=rigid,
+            q_min=info.q_min,
+            q_max=info.q_max,
+        )
+        q0 = np.zeros(info.n) if r.initial_q is None else np.asarray(r.initial_q, float)
+        if q0.shape != (info.n,):
+            raise InvalidFile(
+                scn.source,
+                f"robot[{i}] ({r.name!r}).initial_q",
+                f"expected {info.n} joint values, got {q0.size}",
+            )
+        data.qpos[rw.qpos_adr] = q0
+        data.ctrl[rw.act_pos] = q0
+        robots.append(rw)
+
+    floor = model.geom("floor").id
+    obstacle_geoms = np.array(
+        [g for g in range(model.ngeom) if g not in robot_geoms and g != floor], int
+    )
+    kinds = {o.name: o.kind for o in scn.obstacle} | {t.name: "furniture" for t in scn.table}
+    names, kind_of = {}, {}
+    for g in obstacle_geoms:
+        nm = model.geom(int(g)).name
+        names[int(g)] = nm
+        base = nm.rsplit("_", 1)[0] if nm not in kinds else nm
+        kind_of[int(g)] = kinds.get(nm, kinds.get(base, "obstacle"))
+    movers = []
+    for o in scn.obstacle:
+        if o.motion is None:
+            continue
+        b = model.body(o.name)
+        pts = np.vstack([np.asarray(o.pos, float), np.asarray(o.motion.waypoints, float)])
+        traj = PolylineTrajectory(
+            pts, speed=o.motion.speed, start_time=o.motion.start_time, loop=o.motion.loop
+        )
+        movers.append(Mover(int(model.body_mocapid[b.id]), b.id, traj))
+    world = World(model, data, robots, obstacle_geoms, names, kind_of, movers)
+    world.move_obstacles(0.0)
+    mujoco.mj_forward(model, data)
+    return world
