@@ -74,7 +74,7 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
             perp = perp / max(np.linalg.norm(perp), 1e-9) * s[0]
             xy = np.array([axis + perp, axis - perp, -axis - perp, -axis + perp]) + p[:2]
             ax.add_patch(Polygon(xy, closed=True, color=face, alpha=alpha, zorder=3))
-    for j, mv in enumerate(rec.world.movers):
+    for j in range(len(rec.world.movers)):
         track = rec.obstacle_pos[:, j, :2]
         ax.plot(track[:, 0], track[:, 1], ":", color="#e76f51", lw=1, zorder=2)
 
@@ -112,9 +112,7 @@ def fig_paths3d(recs: Recs, path: Path) -> Path:
     main = _main(recs)
     rp = main.replay
     obs = [
-        int(g)
-        for g in np.flatnonzero(rp["geom_owner"] < 0)
-        if int(g) in main.world.obstacle_names
+        int(g) for g in np.flatnonzero(rp["geom_owner"] < 0) if int(g) in main.world.obstacle_names
     ]
     pts = []
     for r in main.robots:

@@ -1,4 +1,4 @@
-"""Run metrics (``metrics.json``), computed from a recording.
+r"""Run metrics (``metrics.json``), computed from a recording.
 
 Keys (SI units; the names carry the unit):
 

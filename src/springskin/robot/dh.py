@@ -1,4 +1,4 @@
-"""The youBot's Denavit-Hartenberg chain from the thesis, an independent kinematics.
+r"""The youBot's Denavit-Hartenberg chain from the thesis, an independent kinematics.
 
 This module is deliberately separate from MuJoCo: it rebuilds the chain from the thesis's table
 alone so that tests can cross-check the MuJoCo model against it.
@@ -7,8 +7,8 @@ Standard DH convention: the transform from frame i-1 to frame i is
 
 .. math::
 
-    A_i = \\mathrm{Rot}_z(\\theta_i)\\,\\mathrm{Trans}_z(d_i)\\,\\mathrm{Trans}_x(a_i)\\,
-          \\mathrm{Rot}_x(\\alpha_i)
+    A_i = \mathrm{Rot}_z(\theta_i)\,\mathrm{Trans}_z(d_i)\,\mathrm{Trans}_x(a_i)\,
+          \mathrm{Rot}_x(\alpha_i)
 
 and joint i moves along or about :math:`z_{i-1}`. Frame 0 is fixed to the world by
 :data:`YOUBOT_BASE_TRANSFORM`: origin 0.098 m above the floor, axes
@@ -115,10 +115,10 @@ class DHChain:
         return out
 
     def point_jacobian(self, q: np.ndarray, link: int, p_local: np.ndarray) -> np.ndarray:
-        """Position and Jacobian of a point fixed in DH frame ``link``.
+        r"""Position and Jacobian of a point fixed in DH frame ``link``.
 
         Column j is :math:`z_{j-1}` for a prismatic joint and
-        :math:`z_{j-1} \\times (p - o_{j-1})` for a revolute one, for joints j <= link.
+        :math:`z_{j-1} \times (p - o_{j-1})` for a revolute one, for joints j <= link.
 
         Args:
             q: joint values (n,).

@@ -1,4 +1,4 @@
-"""Kinematics behind one small interface: sensor points and the controlled point.
+r"""Kinematics behind one small interface: sensor points and the controlled point.
 
 Two implementations:
 
@@ -8,13 +8,13 @@ Two implementations:
 * :class:`DHKinematics`: the thesis's DH table (:mod:`springskin.robot.dh`), independent of
   MuJoCo, used to cross-check the first.
 
-For a sensor k on body b at the local offset :math:`\\delta p_k`:
+For a sensor k on body b at the local offset :math:`\delta p_k`:
 
 .. math::
 
-    p_{s_k} = p_b + R_b\\,\\delta p_k, \\qquad
-    J_{s_k}[:, j] = \\begin{cases} a_j & \\text{slide joint } j \\\\
-                    a_j \\times (p_{s_k} - o_j) & \\text{hinge joint } j \\end{cases}
+    p_{s_k} = p_b + R_b\,\delta p_k, \qquad
+    J_{s_k}[:, j] = \begin{cases} a_j & \text{slide joint } j \\
+                    a_j \times (p_{s_k} - o_j) & \text{hinge joint } j \end{cases}
 
 for every joint j that moves body b (zero otherwise); :math:`a_j` is the joint's world axis and
 :math:`o_j` its anchor.
@@ -104,6 +104,21 @@ class _BoundSkin:
     offset: np.ndarray  # (N, 3)
     normal: np.ndarray  # (N, 3)
     moves: np.ndarray  # (N, n) float mask: joint j moves sensor k's body
+    local: np.ndarray  # (N, 4, 2) homogeneous columns [offset, 1] and [normal, 0]
+    homog: np.ndarray  # (N, 4) scratch rows [p_k, 1]
+    mask: np.ndarray  # (N, 3, n) moves, repeated over the three rows of each Jacobian
+
+
+def _cross_matrix() -> np.ndarray:
+    """(9, 3) C with (C a).reshape(3, 3)[col, row] = S(a)[row, col], where S(a) p = a x p."""
+    c = np.zeros((3, 3, 3))  # c[col, row, m]: S(a)[row, col] = sum_m c[col, row, m] a_m
+    for row, col, m, sign in [(0, 1, 2, -1), (0, 2, 1, 1), (1, 0, 2, 1), (1, 2, 0, -1)]:
+        c[col, row, m] = sign
+    c[0, 2, 1], c[1, 2, 0] = -1.0, 1.0
+    return c.reshape(9, 3)
+
+
+_CROSS = _cross_matrix()
 
 
 class MujocoKinematics:
@@ -125,6 +140,11 @@ class MujocoKinematics:
         self._bound: dict[int, tuple[SkinLike, _BoundSkin]] = {}
         self._jacp = np.zeros((3, self.n))
         self._jacr = np.zeros((3, self.n))
+        self._hinge = (~self._slide).astype(float)
+        self._slide_idx = np.flatnonzero(self._slide)
+        self._pose = np.zeros((m.nbody, 3, 4))  # [R_b | p_b] of every body
+        self._lin = np.zeros((4, 3, self.n))  # J_k = [p_k, 1] @ _lin, before the mask
+        self._site_ids: dict[str, int] = {}
 
     def __repr__(self) -> str:
         return f"MujocoKinematics(robot={self.info.name!r}, n={self.n})"
@@ -151,9 +171,12 @@ class MujocoKinematics:
             bodies.append(bid)
         body = np.array(bodies, dtype=int)
         moves = np.array([self._moves(b) for b in body]).reshape(len(body), self.n)
-        bound = _BoundSkin(
-            body, np.asarray(skin.positions, float), np.asarray(skin.normals, float), moves
-        )
+        offset, normal = np.asarray(skin.positions, float), np.asarray(skin.normals, float)
+        N = len(body)
+        local = np.zeros((N, 4, 2))
+        local[:, :3, 0], local[:, 3, 0], local[:, :3, 1] = offset, 1.0, normal
+        mask = np.ascontiguousarray(np.broadcast_to(moves[:, None, :], (N, 3, self.n)))
+        bound = _BoundSkin(body, offset, normal, moves, local, np.ones((N, 4)), mask)
         self._bound[id(skin)] = (skin, bound)
         return bound
 
@@ -162,31 +185,41 @@ class MujocoKinematics:
         mujoco.mj_kinematics(self.model, self.data)
 
     def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
-        """All sensor positions, normals and Jacobians at q (one FK call, vectorized)."""
+        r"""All sensor positions, normals and Jacobians at q (one FK call, three products).
+
+        A hinge column is affine in the sensor's position,
+        :math:`a_j \times (p - o_j) = S(a_j)\,p - a_j \times o_j`, so the N Jacobians are
+        one product of the rows :math:`[p_k, 1]` with a (4, 3n) matrix built once per call.
+        """
         b = self.bind(skin)
-        self._fk(q)
         d = self.data
-        R = d.xmat[b.body].reshape(-1, 3, 3)
-        pos = np.einsum("kij,kj->ki", R, b.offset) + d.xpos[b.body]
-        normal = np.einsum("kij,kj->ki", R, b.normal)
-        axis = d.xaxis  # (n, 3): one joint per dof for slide/hinge chains
-        r = pos[:, None, :] - d.xanchor[None, :, :]  # (N, n, 3)
-        ax, ay, az = axis[:, 0], axis[:, 1], axis[:, 2]
-        jac = np.empty((len(b.body), 3, self.n))
-        jac[:, 0, :] = ay * r[..., 2] - az * r[..., 1]
-        jac[:, 1, :] = az * r[..., 0] - ax * r[..., 2]
-        jac[:, 2, :] = ax * r[..., 1] - ay * r[..., 0]
-        if self._slide.any():
-            jac[:, :, self._slide] = axis[self._slide].T[None]
-        jac *= b.moves[:, None, :]
-        return SensorPoints(pos, normal, jac)
+        d.qpos[:] = q
+        mujoco.mj_kinematics(self.model, d)
+        pose = self._pose
+        pose[:, :, :3] = d.xmat.reshape(-1, 3, 3)
+        pose[:, :, 3] = d.xpos
+        out = pose[b.body] @ b.local  # (N, 3, 2): [position, normal]
+        pos = out[:, :, 0]
+        b.homog[:, :3] = pos
+        axis = d.xaxis
+        lin = self._lin
+        np.matmul(_CROSS, (axis * self._hinge[:, None]).T, out=lin[:3].reshape(9, self.n))
+        np.einsum("lij,jl->ij", lin[:3], d.xanchor, out=lin[3])
+        np.negative(lin[3], out=lin[3])
+        lin[3][:, self._slide_idx] = axis[self._slide_idx].T
+        jac = (b.homog @ lin.reshape(4, -1)).reshape(-1, 3, self.n)
+        jac *= b.mask
+        return SensorPoints(pos, out[:, :, 1], jac)
 
     def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
         """Pose and geometric Jacobian of a site of the model."""
-        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
-        if sid < 0:
-            valid = [self.model.site(i).name for i in range(self.model.nsite)]
-            raise InvalidName("frame", frame, valid)
+        sid = self._site_ids.get(frame)
+        if sid is None:
+            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
+            if sid < 0:
+                valid = [self.model.site(i).name for i in range(self.model.nsite)]
+                raise InvalidName("frame", frame, valid)
+            self._site_ids[frame] = sid
         self._fk(q)
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, sid)

@@ -1,4 +1,4 @@
-"""The sensor skin: where the proximity sensors sit on the robot and their springs.
+r"""The sensor skin: where the proximity sensors sit on the robot and their springs.
 
 A skin is a list of sensor placements, read from TOML::
 
@@ -12,12 +12,13 @@ A skin is a list of sensor placements, read from TOML::
     range = 1.0                 # f_s [m], the sensor's field-of-view radius
     enabled = true
 
-Each placement must satisfy the thesis's constraint :math:`f_k \\le r_k \\le f_{s,k}` and all
+Each placement must satisfy the thesis's constraint :math:`f_k \le r_k \le f_{s,k}` and all
 numbers must be finite. Errors name the file, the sensor and the field.
 """
 
 from __future__ import annotations
 
+import builtins
 import math
 import tomllib
 from collections.abc import Iterable, Sequence
@@ -27,7 +28,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictBool,
+    StrictFloat,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from springskin.errors import InvalidFile, InvalidName
 
@@ -50,12 +60,12 @@ class SensorSpec(BaseModel):
 
     name: str = Field(min_length=1)
     link: str = Field(min_length=1)
-    position: tuple[float, float, float]
-    normal: tuple[float, float, float]
-    rest_length: float = Field(gt=0)
-    threshold: float = Field(ge=0)
-    range: float = Field(gt=0)
-    enabled: bool = True
+    position: tuple[StrictFloat, StrictFloat, StrictFloat]
+    normal: tuple[StrictFloat, StrictFloat, StrictFloat]
+    rest_length: StrictFloat = Field(gt=0)
+    threshold: StrictFloat = Field(ge=0)
+    range: StrictFloat = Field(gt=0)
+    enabled: StrictBool = True
 
     @field_validator("position", "normal", "rest_length", "threshold", "range", mode="after")
     @classmethod
@@ -299,12 +309,17 @@ def auto_layout(
     """
     import mujoco
 
-    from springskin.robot.surface import geom_area, sample_geom_surface
+    from springskin.robot.surface import geom_area, geom_signed_distance, sample_geom_surface
 
     if n < 1:
         raise InvalidFile("auto_layout", "n", f"expected at least 1 sensor, got {n}")
+    springs = {"rest_length": rest_length, "threshold": threshold, "range": range}
+    try:
+        SensorSpec(name="auto", link="auto", position=(0, 0, 0), normal=(0, 0, 1), **springs)
+    except ValidationError as err:
+        raise validation_error_to_invalid_file("auto_layout", err, {}) from None
     rng = np.random.default_rng(seed)
-    valid_links = {model.body(i).name for i in range(model.nbody)}
+    valid_links = {model.body(i).name for i in builtins.range(model.nbody)}
     geoms: list[tuple[str, int]] = []
     for link in links:
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
@@ -318,7 +333,7 @@ def auto_layout(
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     counts = rng.multinomial(n * candidates_per_point, areas / areas.sum())
-    local, normal, world, owner = [], [], [], []
+    local, normal, world, owner, source = [], [], [], [], []
     for (link, g), c in zip(geoms, counts, strict=True):
         if c == 0:
             continue
@@ -331,10 +346,23 @@ def auto_layout(
         b = int(model.geom_bodyid[g])
         world.append(local[-1] @ data.xmat[b].reshape(3, 3).T + data.xpos[b])
         owner += [link] * c
+        source += [g] * c
     P, Nn, W = np.vstack(local), np.vstack(normal), np.vstack(world)
+    # Drop candidates buried inside another geom (a wheel's side inside the chassis): blind.
+    src = np.array(source)
+    keep = np.ones(len(W), dtype=bool)
+    for g in builtins.range(model.ngeom):
+        gtype, size = int(model.geom_type[g]), model.geom_size[g]
+        if geom_area(gtype, size) <= 0:
+            continue
+        local_w = (W - data.geom_xpos[g]) @ data.geom_xmat[g].reshape(3, 3)
+        keep &= (geom_signed_distance(gtype, size, local_w) >= -1e-6) | (src == g)
+    idx = np.flatnonzero(keep)
+    P, Nn, W = P[idx], Nn[idx], W[idx]
+    owner = [owner[i] for i in idx]
     chosen = [int(rng.integers(len(P)))]
     dist = np.full(len(P), np.inf)
-    for _ in range(1, n):
+    for _ in builtins.range(1, n):
         dist = np.minimum(dist, np.linalg.norm(W - W[chosen[-1]], axis=1))
         chosen.append(int(np.argmax(dist)))
     sensors = tuple(

@@ -10,7 +10,7 @@ import numpy as np
 
 from springskin.errors import SpringskinError
 
-__all__ = ["geom_area", "sample_geom_surface"]
+__all__ = ["geom_area", "geom_signed_distance", "sample_geom_surface"]
 
 _SPHERE, _CAPSULE, _CYLINDER, _BOX = 2, 3, 5, 6  # mujoco.mjtGeom values
 
@@ -78,3 +78,23 @@ def sample_geom_surface(
         nrm[np.arange(count), axis] = sign
         return pts, nrm
     raise SpringskinError(f"surface sampling supports sphere, capsule, cylinder, box; got {gtype}")
+
+
+def geom_signed_distance(gtype: int, size: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Signed distance [m] of points (M, 3), in the geom's frame, to a primitive's surface.
+
+    Negative inside; exact for sphere, capsule, cylinder and box.
+    """
+    p = np.atleast_2d(np.asarray(p, float))
+    if gtype == _SPHERE:
+        return np.linalg.norm(p, axis=1) - size[0]
+    if gtype == _CAPSULE:
+        z = np.clip(p[:, 2], -size[1], size[1])
+        return np.linalg.norm(p - np.outer(z, [0.0, 0.0, 1.0]), axis=1) - size[0]
+    if gtype in (_CYLINDER, _BOX):
+        if gtype == _CYLINDER:
+            d = np.stack([np.linalg.norm(p[:, :2], axis=1) - size[0], np.abs(p[:, 2]) - size[1]], 1)
+        else:
+            d = np.abs(p) - np.asarray(size[:3], float)
+        return np.linalg.norm(np.maximum(d, 0.0), axis=1) + np.minimum(d.max(axis=1), 0.0)
+    raise SpringskinError(f"signed distance supports sphere, capsule, cylinder, box; got {gtype}")

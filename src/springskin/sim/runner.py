@@ -490,7 +490,9 @@ class Simulation:
         }
         return Recording(
             scenario=scn,
-            controller_names=[self.controller_override or r.world.spec.controller for r in self.runs],
+            controller_names=[
+                self.controller_override or r.world.spec.controller for r in self.runs
+            ],
             t=t_arr,
             robots=self.runs,
             obstacle_pos=obstacle_pos,

@@ -1,0 +1,1 @@
+"""Analysis and figures: drawing the robot, its sensors and the recorded runs."""
