@@ -49,7 +49,8 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
     owner = rp["geom_owner"]
     types, sizes = rp["geom_type"], rp["geom_size"]
     pos0, mat0 = rp["geom_pos"][0], rp["geom_mat"][0]
-    names = rec.world.obstacle_names
+    names = dict(rec.world.obstacle_names)
+    names.update(rec.world.target_names)
     moving = {int(mv.body_id) for mv in rec.world.movers}
     model = rec.world.model
     for g in np.flatnonzero(owner < 0):
@@ -262,9 +263,8 @@ def fig_snapshots(recs: Recs, path: Path, count: int = 5) -> Path:
     F = len(rp["t"])
     idx = np.linspace(0, F - 1, count).round().astype(int)
     owner = rp["geom_owner"]
-    show = [
-        int(g) for g in range(len(owner)) if owner[g] >= 0 or int(g) in main.world.obstacle_names
-    ]
+    visible = set(main.world.obstacle_names) | set(main.world.target_names)
+    show = [int(g) for g in range(len(owner)) if owner[g] >= 0 or int(g) in visible]
     robot_g = [g for g in show if owner[g] >= 0]
     fig = plt.figure(figsize=(3.2 * count, 3.6))
     for i, f in enumerate(idx):
@@ -283,7 +283,9 @@ def fig_snapshots(recs: Recs, path: Path, count: int = 5) -> Path:
         )
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(0, 2 * half)
+        top = max(0.8, float(rpos[:, 2].max()) + 0.3)
+        ax.set_zlim(0, top)
+        ax.set_box_aspect((2 * half, 2 * half, top))
         ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=9)
         ax.set_xlabel("x [m]", fontsize=7)
         ax.set_ylabel("y [m]", fontsize=7)

@@ -8,7 +8,9 @@ step. The floor is visual only: the robots ride on their base joints and nothing
 physically (tables are static obstacles).
 
 Contacts: every robot and obstacle geom collides with every other (MuJoCo's default bits); the
-simulation counts them as collision events (see :mod:`springskin.sim.runner`).
+simulation counts them as collision events (see :mod:`springskin.sim.runner`). An obstacle of
+kind ``"target"`` (the ball to pick in case 5) is the exception: it is drawn, but the sensors do
+not see it and touching it is no collision, since reaching it is the task.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ class World:
     obstacle_names: dict[int, str]
     obstacle_kinds: dict[int, str]
     movers: list[Mover] = field(default_factory=list)
+    target_names: dict[int, str] = field(default_factory=dict)
 
     def move_obstacles(self, t: float) -> None:
         """Place every moving obstacle where its trajectory is at time t."""
@@ -111,20 +114,23 @@ def _size3(o: ObstacleSpec) -> list[float]:
 
 
 def _add_obstacle(spec: mujoco.MjSpec, o: ObstacleSpec) -> None:
+    # a target (the object to grasp) is drawn but neither sensed nor collided with
+    bits = 0 if o.kind == "target" else 1
+    geom = {
+        "name": o.name,
+        "type": GEOM_TYPES[o.type],
+        "size": _size3(o),
+        "rgba": list(o.rgba),
+        "contype": bits,
+        "conaffinity": bits,
+    }
     if o.motion is None:
-        spec.worldbody.add_geom(
-            name=o.name,
-            type=GEOM_TYPES[o.type],
-            size=_size3(o),
-            pos=list(o.pos),
-            quat=list(_quat(o.euler)),
-            rgba=list(o.rgba),
-        )
+        spec.worldbody.add_geom(pos=list(o.pos), quat=list(_quat(o.euler)), **geom)
         return
     body = spec.worldbody.add_body(
         name=o.name, mocap=True, pos=list(o.pos), quat=list(_quat(o.euler))
     )
-    body.add_geom(name=o.name, type=GEOM_TYPES[o.type], size=_size3(o), rgba=list(o.rgba))
+    body.add_geom(**geom)
 
 
 def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
@@ -231,8 +237,14 @@ def build_world(scn: Scenario) -> World:
         robots.append(rw)
 
     floor = model.geom("floor").id
+    targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
     obstacle_geoms = np.array(
-        [g for g in range(model.ngeom) if g not in robot_geoms and g != floor], int
+        [
+            g
+            for g in range(model.ngeom)
+            if g not in robot_geoms and g != floor and g not in targets
+        ],
+        int,
     )
     kinds = {o.name: o.kind for o in scn.obstacle} | {t.name: "furniture" for t in scn.table}
     names, kind_of = {}, {}
@@ -251,7 +263,16 @@ def build_world(scn: Scenario) -> World:
             pts, speed=o.motion.speed, start_time=o.motion.start_time, loop=o.motion.loop
         )
         movers.append(Mover(int(model.body_mocapid[b.id]), b.id, traj))
-    world = World(model, data, robots, obstacle_geoms, names, kind_of, movers)
+    world = World(
+        model,
+        data,
+        robots,
+        obstacle_geoms,
+        names,
+        kind_of,
+        movers,
+        {g: model.geom(g).name for g in targets},
+    )
     world.move_obstacles(0.0)
     mujoco.mj_forward(model, data)
     return world
