@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from springskin.analysis.metrics import run_metrics
-from springskin.control import CONTROLLER_NAMES
+from springskin.control import CONTROLLER_NAMES, controller_names
 from springskin.errors import InvalidName
 from springskin.sim.runner import Recording, Simulation
 from springskin.sim.scenario import Scenario, resolve_scenario
@@ -43,10 +43,7 @@ class RunResult:
 
 
 def _check_controller(name: str) -> None:
-    from springskin.control import registry
-
-    valid = getattr(registry, "CONTROLLER_NAMES_ALL", None) or CONTROLLER_NAMES
-    names = registry.available() if hasattr(registry, "available") else valid
+    names = controller_names()
     if name not in names:
         raise InvalidName("controller", name, names)
 

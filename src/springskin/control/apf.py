@@ -1,0 +1,243 @@
+r"""Khatib's artificial potential field, kinematic form: the baseline (seed notes, chapter 2).
+
+The controlled point is attracted to the path and every sensor point is repelled by the
+obstacle it sees:
+
+.. math::
+
+    U_d = \tfrac12 k_p \|e\|^2, \qquad
+    U_{o,k} = \begin{cases} \tfrac12 \eta \left(\frac{1}{\rho_k} - \frac{1}{\rho_{0,k}}
+        \right)^2 & \rho_k \le \rho_{0,k} \\ 0 & \text{else} \end{cases}
+
+with :math:`\rho_k = d_k` and the FIRAS force on sensor point k (away from the obstacle,
+since :math:`v_k` points from the sensor to it)
+
+.. math::
+
+    F_k = -\eta \left(\frac{1}{\rho_k} - \frac{1}{\rho_{0,k}}\right) \frac{1}{\rho_k^2}\, v_k
+
+Dissipation: the kinematic form is the overdamped limit of Khatib's
+:math:`M \ddot q + B \dot q = \tau` with a joint-space viscous damping
+:math:`B = b I` and no inertia, so the generalised force maps to a velocity through
+:math:`B^{-1}`:
+
+.. math::
+
+    \dot q = J^+ \dot x_d + \frac{1}{b} \left(J^T k_p e + \sum_k J_{s_k}^T F_k\right)
+
+(``b = 1`` is the plain gradient flow :math:`\dot q = -\nabla U`). The feed-forward
+:math:`J^+ \dot x_d` (damped least squares) lets the point keep up with a moving path as the
+NSB controller does; ``feedforward=False`` drops it. :math:`\rho_k` is floored at
+``rho_min`` so the force stays finite at contact. The command then passes the same
+:class:`~springskin.control.safety.SafetyEnvelope`.
+
+Diagnostics: ``lam`` is 1 when any repulsion acts, else 0; ``qdot_o`` is the repulsive
+velocity :math:`\frac1b \sum_k J_{s_k}^T F_k`, ``qdot_g`` the attractive one (with the
+feed-forward); ``sigma``, ``eps``, ``J_o`` are the spring quantities computed exactly as for
+the NSB controllers, for comparison.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from springskin.control import _validate
+from springskin.control.dls import DampedLeastSquares
+from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
+from springskin.control.safety import SafetyEnvelope
+from springskin.control.tasks import DENSE_MAX_N, make_path_task, spring_task
+from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
+
+__all__ = ["APFController"]
+
+_INF = np.inf
+
+
+class APFController:
+    r"""The artificial potential field baseline.
+
+    Args:
+        n: number of joints.
+        limits: joint limits.
+        dt: tick length [s].
+        task: path task name, ``position``, ``pose`` or ``planar``.
+        k_p: attractive gain :math:`k_p` [1/s with b = 1], > 0.
+        eta: repulsive gain :math:`\eta` [m⁴/s with b = 1], > 0.
+        rho_0: influence distance :math:`\rho_0` [m]; None for each sensor's rest length.
+        damping: joint-space viscous damping b (dimensionless scale), > 0.
+        rho_min: floor of :math:`\rho_k` in the force [m], > 0.
+        feedforward: add :math:`J^+ \dot x_d`.
+        dls: the damped least-squares solver for the feed-forward.
+        name: the registry name.
+
+    Raises:
+        InvalidParameter: a parameter has the wrong type or value.
+        InvalidName: unknown task.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        limits: Limits,
+        dt: float,
+        *,
+        task: str = "position",
+        k_p: float = 2.0,
+        eta: float = 0.05,
+        rho_0: float | None = None,
+        damping: float = 1.0,
+        rho_min: float = 1e-3,
+        feedforward: bool = True,
+        dls: DampedLeastSquares | None = None,
+        name: str = "apf",
+    ) -> None:
+        self.n = _validate.positive_int("n", n)
+        self.safety = SafetyEnvelope(limits, dt)
+        if limits.n != self.n:
+            raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
+        self.task = make_path_task(task)
+        self.k_p = _validate.positive("k_p", k_p)
+        self.eta = _validate.positive("eta", eta)
+        self.rho_min = _validate.positive("rho_min", rho_min)
+        self.rho_0 = None if rho_0 is None else _validate.positive("rho_0", rho_0)
+        if self.rho_0 is not None and self.rho_0 <= self.rho_min:
+            raise InvalidParameter("rho_0", f"> rho_min = {self.rho_min}, got {self.rho_0}")
+        self.damping = _validate.positive("damping", damping)
+        self.feedforward = _validate.flag("feedforward", feedforward)
+        self.dls = DampedLeastSquares() if dls is None else dls
+        if not isinstance(self.dls, DampedLeastSquares):
+            raise InvalidParameter("dls", f"a DampedLeastSquares, got {type(dls).__name__}")
+        self.name = name
+        self._N = -1
+        self._readings = ReadingClassifier(0)
+
+    @property
+    def limits(self) -> Limits:
+        """The joint limits."""
+        return self.safety.limits
+
+    @property
+    def dt(self) -> float:
+        """The tick length [s]."""
+        return self.safety.dt
+
+    def reset(self) -> None:
+        """Forget the sensor count seen last (inputs are validated again on the next step)."""
+        self._N = -1
+
+    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
+    def step(self, inp: TickInput) -> Command:
+        """Compute one tick's command (see the module docstring for the law).
+
+        Non-finite readings are legal input: the floating-point warnings they would raise
+        are silenced inside ``step`` and their values never reach the command.
+
+        Args:
+            inp: this tick's readings, kinematics and path.
+
+        Returns:
+            The limited command and its diagnostics.
+
+        Raises:
+            InvalidParameter: the input's shapes do not fit (checked when N changes).
+        """
+        if inp.distance.shape[0] != self._N:
+            self._N = inp.check(self.n)
+            self._readings = ReadingClassifier(self._N)
+        d_eff, failed, d_min, _, clean = self._readings(
+            inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
+        )
+        spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
+        if spring.dropped is not None:
+            failed[spring.dropped] = True
+            d_eff = d_eff.copy()
+            d_eff[spring.dropped] = _INF
+            d_min = float(np.minimum.reduce(d_eff, initial=_INF))
+        # Repulsion of the sensor points within their influence distance.
+        rho_0 = inp.rest_length if self.rho_0 is None else self.rho_0
+        qdot_o, bad = self._repulsion(d_eff, rho_0, inp.direction, inp.sensor_jac, clean)
+        if bad is not None:
+            failed[bad] = True
+        lam = 0.0 if qdot_o is None else 1.0
+        if qdot_o is None:
+            qdot_o = np.zeros(self.n)
+        # Attraction of the controlled point, plus the feed-forward.
+        e, J, xdot = self.task.evaluate(inp)
+        qdot_g = np.dot(e, J)
+        qdot_g *= self.k_p / self.damping
+        if self.feedforward:
+            qdot_g += self.dls.solve(J, xdot)
+        out, limited = self.safety.apply(qdot_g + qdot_o, inp.q)
+        if limited == "zeroed: non-finite command" and not np.isfinite(qdot_g).all():
+            limited = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
+        diag = Diagnostics(
+            spring.sigma,
+            spring.eps,
+            spring.J_o,
+            lam,
+            d_min,
+            spring.active,
+            failed,
+            qdot_o,
+            qdot_g,
+            limited,
+            e,
+        )
+        return Command(out, diag)
+
+    def _repulsion(
+        self,
+        d_eff: np.ndarray,
+        rho_0: np.ndarray | float,
+        direction: np.ndarray,
+        sensor_jac: np.ndarray,
+        dense: bool,
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The repulsive velocity, or None if no sensor is within its influence distance.
+
+        Returns:
+            ``(qdot_o, bad)``: bad lists sensors whose Jacobian made the sum non-finite (left
+            out), or is None.
+        """
+        within = d_eff <= rho_0
+        k = np.count_nonzero(within)
+        if k == 0:
+            return None, None
+        N = d_eff.shape[0]
+        if dense and (N <= DENSE_MAX_N or 4 * k >= N):
+            # (1/rho - 1/rho_0)^+ / rho^2 for every sensor: 0 outside the influence distance
+            inv = 1.0 / np.maximum(d_eff, self.rho_min)
+            mag = np.maximum(inv - 1.0 / rho_0, 0.0)
+            mag *= within
+            mag *= inv * (-self.eta / self.damping)
+            mag *= inv
+            qdot_o = joint_sum(direction * mag[:, None], sensor_jac)
+            if math.isfinite(np.dot(qdot_o, qdot_o)):
+                return qdot_o, None
+        index = np.flatnonzero(within)
+        inv = 1.0 / np.maximum(d_eff[index], self.rho_min)
+        r0 = rho_0 if self.rho_0 is not None else rho_0[index]
+        mag = np.maximum(inv - 1.0 / r0, 0.0)
+        mag *= inv * (-self.eta / self.damping)
+        mag *= inv
+        c = direction[index] * mag[:, None]
+        jac_c = sensor_jac[index]
+        qdot_o = joint_sum(c, jac_c)
+        if math.isfinite(np.dot(qdot_o, qdot_o)):
+            return qdot_o, None
+        broken = nonfinite_rows(c, jac_c)
+        keep = ~broken
+        if not keep.any():
+            return None, index[broken]
+        return joint_sum(c[keep], jac_c[keep]), index[broken]
+
+    def __repr__(self) -> str:
+        return (
+            f"APFController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
+            f"k_p={self.k_p!r}, eta={self.eta!r}, rho_0={self.rho_0!r}, "
+            f"damping={self.damping!r}, rho_min={self.rho_min!r}, "
+            f"feedforward={self.feedforward!r}, dls={self.dls!r}, dt={self.dt!r}, "
+            f"limits={self.limits!r})"
+        )

@@ -1,0 +1,217 @@
+r"""The null-space-based behavioural (NSB) controller of the thesis (chapter 3).
+
+Avoidance is the top-priority behaviour; the path behaviour acts in its null space:
+
+.. math::
+
+    \dot q_o &= J_o^+ \gamma_o (\sigma_d - \sigma) + (I - J_o^+ J_o)\, \dot q_g,
+        \qquad \sigma_d = 0,\ \dot\sigma_d = 0 \\
+    \dot q_g &= J_g^+ (\dot x_d + \gamma_g e) \\
+    \dot q &= \lambda \dot q_o + (1 - \lambda) \dot q_g
+
+:math:`J_o` is a single row, so its pseudo-inverse is the closed form
+:math:`J_o^+ = J_o^T / (J_o J_o^T)`; when :math:`\|J_o\|^2 <` :data:`JO_TINY` (no spring
+compressed, or their pushes cancel) the avoidance task contributes nothing and the projector
+is I. :math:`J_g^+` is the damped least-squares inverse of
+:class:`~springskin.control.dls.DampedLeastSquares`; :math:`\lambda` comes from a
+:mod:`task combination function <springskin.control.combination>`; the result passes the
+:class:`~springskin.control.safety.SafetyEnvelope` last.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from springskin.control import _validate
+from springskin.control.combination import TaskCombination, combination_margin
+from springskin.control.dls import DampedLeastSquares
+from springskin.control.readings import ReadingClassifier
+from springskin.control.safety import SafetyEnvelope
+from springskin.control.tasks import make_path_task, spring_task
+from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
+
+__all__ = ["JO_TINY", "NSBController", "null_projector", "row_pinv"]
+
+#: Below this squared norm of :math:`J_o` [m⁴] the avoidance task is treated as absent.
+JO_TINY = 1e-12
+
+_INF = np.inf
+
+
+def row_pinv(J_o: np.ndarray) -> np.ndarray:
+    """The pseudo-inverse of a 1 x n row: :math:`J_o^T / (J_o J_o^T)`, zero when tiny.
+
+    Args:
+        J_o: (n,) the row.
+
+    Returns:
+        (n,) :math:`J_o^+` (a column, stored flat).
+    """
+    norm2 = float(J_o @ J_o)
+    if not norm2 >= JO_TINY:
+        return np.zeros_like(J_o, dtype=float)
+    return J_o / norm2
+
+
+def null_projector(J_o: np.ndarray) -> np.ndarray:
+    """The null-space projector :math:`P = I - J_o^+ J_o` (I when :math:`J_o` is tiny).
+
+    Args:
+        J_o: (n,) the row.
+
+    Returns:
+        (n, n) P; symmetric, idempotent, :math:`J_o P = 0`.
+    """
+    return np.eye(J_o.shape[0]) - np.outer(row_pinv(J_o), J_o)
+
+
+class NSBController:
+    r"""NSB obstacle avoidance with a task combination function.
+
+    Args:
+        n: number of joints.
+        limits: joint limits (applied by the safety envelope).
+        dt: tick length :math:`t_s` [s].
+        combination: the task combination function :math:`\lambda(m)`.
+        task: path task name, ``position``, ``pose`` or ``planar``.
+        gamma_o: avoidance gain :math:`\gamma_o` [1/s], > 0.
+        gamma_g: path gain :math:`\gamma_g` [1/s], > 0.
+        dls: the path task's damped least-squares solver (default settings when None).
+        name: the registry name; ``nsb-<combination.name>`` when None.
+
+    Raises:
+        InvalidParameter: a parameter has the wrong type or value.
+        InvalidName: unknown task.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        limits: Limits,
+        dt: float,
+        combination: TaskCombination,
+        *,
+        task: str = "position",
+        gamma_o: float = 1.0,
+        gamma_g: float = 2.0,
+        dls: DampedLeastSquares | None = None,
+        name: str | None = None,
+    ) -> None:
+        self.n = _validate.positive_int("n", n)
+        self.safety = SafetyEnvelope(limits, dt)
+        if limits.n != self.n:
+            raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
+        if not callable(combination):
+            raise InvalidParameter("combination", "a task combination function")
+        self.combination = combination
+        self.task = make_path_task(task)
+        self.gamma_o = _validate.positive("gamma_o", gamma_o)
+        self.gamma_g = _validate.positive("gamma_g", gamma_g)
+        self.dls = DampedLeastSquares() if dls is None else dls
+        if not isinstance(self.dls, DampedLeastSquares):
+            raise InvalidParameter("dls", f"a DampedLeastSquares, got {type(dls).__name__}")
+        self.name = name if name is not None else f"nsb-{getattr(combination, 'name', 'custom')}"
+        self._N = -1
+        self._readings = ReadingClassifier(0)
+
+    @property
+    def limits(self) -> Limits:
+        """The joint limits."""
+        return self.safety.limits
+
+    @property
+    def dt(self) -> float:
+        """The tick length [s]."""
+        return self.safety.dt
+
+    def _resize(self, inp: TickInput) -> None:
+        self._N = inp.check(self.n)
+        self._readings = ReadingClassifier(self._N)
+
+    def reset(self) -> None:
+        """Forget the sensor count seen last (inputs are validated again on the next step)."""
+        self._N = -1
+
+    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
+    def step(self, inp: TickInput) -> Command:
+        """Compute one tick's command (see the module docstring for the law).
+
+        Non-finite readings are legal input: the floating-point warnings they would raise
+        are silenced inside ``step`` and their values never reach the command.
+
+        Args:
+            inp: this tick's readings, kinematics and path.
+
+        Returns:
+            The limited command and its diagnostics.
+
+        Raises:
+            InvalidParameter: the input's shapes do not fit (checked when N changes).
+        """
+        if inp.distance.shape[0] != self._N:
+            self._resize(inp)
+        d_eff, failed, d_min, margin, clean = self._readings(
+            inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
+        )
+        spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
+        if spring.dropped is not None:
+            failed[spring.dropped] = True
+            d_eff = d_eff.copy()
+            d_eff[spring.dropped] = _INF
+            d_min = float(np.minimum.reduce(d_eff, initial=_INF))
+            margin = combination_margin(d_eff, inp.threshold)
+        lam = self.combination(margin)
+        e, J, xdot = self.task.evaluate(inp)
+        qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)
+        J_o = spring.J_o
+        sigma = spring.sigma
+        if spring.norm2 >= JO_TINY:
+            coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / spring.norm2
+            corr = J_o * coef  # J_o^+ (gamma_o (0 - sigma) - J_o qdot_g)
+            qdot_o = qdot_g + corr
+            if lam == 1.0:
+                qdot = qdot_o
+            elif lam == 0.0:
+                qdot = qdot_g
+            else:  # lam qdot_o + (1 - lam) qdot_g = qdot_g + lam corr
+                corr *= lam
+                corr += qdot_g
+                qdot = corr
+        else:
+            qdot_o = qdot = qdot_g
+        out, limited = self.safety.apply(qdot, inp.q)
+        if limited is not None and limited[0] == "z":
+            limited = _zero_reason(limited, qdot_g, spring.J_o, sigma)
+        diag = Diagnostics(
+            sigma,
+            spring.eps,
+            J_o,
+            lam,
+            d_min,
+            spring.active,
+            failed,
+            qdot_o,
+            qdot_g,
+            limited,
+            e,
+        )
+        return Command(out, diag)
+
+    def __repr__(self) -> str:
+        return (
+            f"NSBController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
+            f"gamma_o={self.gamma_o!r}, gamma_g={self.gamma_g!r}, "
+            f"combination={self.combination!r}, dls={self.dls!r}, dt={self.dt!r}, "
+            f"limits={self.limits!r})"
+        )
+
+
+def _zero_reason(limited: str, qdot_g: np.ndarray, J_o: np.ndarray, sigma: float) -> str:
+    """Name the stage that produced a non-finite command (slow path, zeroed ticks only)."""
+    if limited != "zeroed: non-finite command":
+        return limited
+    if not np.isfinite(qdot_g).all():
+        return "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
+    if not (np.isfinite(J_o).all() and np.isfinite(sigma)):
+        return "zeroed: non-finite avoidance task"
+    return limited

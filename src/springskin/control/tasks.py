@@ -1,0 +1,258 @@
+r"""The two tasks: the spring (avoidance) task and the path task.
+
+Each task gives its error and its Jacobian; it knows nothing of how the controller combines
+them.
+
+Avoidance (seed notes, chapter 3). Sensor k carries a virtual spring of rest length
+:math:`r_k`; it is compressed when the obstacle comes closer than :math:`r_k`:
+
+.. math::
+
+    \epsilon_k = \tfrac12 (d_k - r_k)^2 \ \text{if } d_k \le r_k \text{ else } 0, \qquad
+    \sigma = \sum_k \epsilon_k, \qquad
+    J_o = \frac{\partial \sigma}{\partial q} = \sum_k -(d_k - r_k)\, v_k^T J_{s_k}
+
+(:math:`\partial d_k / \partial q = -v_k^T J_{s_k}` since :math:`v_k` points from the
+sensor to the obstacle). The desired value is :math:`\sigma_d = 0`.
+
+Path. The controlled point follows :math:`x_d(t)`; a controller turns the task's error e,
+Jacobian J and desired velocity :math:`\dot x_d` into joint velocities (the NSB controller
+by closed-loop inverse kinematics, :math:`J^+ (\dot x_d + \gamma_g e)`). Three variants
+(:data:`PATH_TASK_NAMES`):
+
+- ``position`` (3-D): :math:`e = x_d - x`, Jacobian rows 0:3 of :math:`J_g`.
+- ``pose`` (6-D): position error as above and the orientation error
+  :math:`e_o = \tfrac12 \sum_i R_{:,i} \times R_{d,:,i}` (Luh, Walker and Paul; equal to the
+  vee of the skew part of :math:`R_d R^T`, i.e. :math:`\sin\theta\, u` for the rotation
+  :math:`(\theta, u)` from the current to the desired orientation, world frame); all six
+  rows of :math:`J_g`, desired twist ``xdot_d``.
+- ``planar`` (2-D): :math:`e = (x_d - x)_{0:2}`, rows 0:2 (the base centre of a mobile base).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from springskin.control.readings import joint_sum, nonfinite_rows
+from springskin.control.types import TickInput
+from springskin.errors import InvalidName
+
+__all__ = [
+    "DENSE_MAX_N",
+    "PATH_TASK_NAMES",
+    "PathTask",
+    "PlanarTask",
+    "PoseTask",
+    "PositionTask",
+    "SpringState",
+    "make_path_task",
+    "orientation_error",
+    "spring_task",
+]
+
+
+#: Up to this many sensors the dense evaluation of :func:`spring_task` is always used.
+DENSE_MAX_N = 256
+
+
+class SpringState(NamedTuple):
+    r"""The avoidance task's value at one tick.
+
+    Attributes:
+        sigma: :math:`\sigma` [m²]; 0 when no spring is compressed.
+        eps: (N,) :math:`\epsilon_k` [m²].
+        J_o: (n,) :math:`J_o`; all zeros when no spring is compressed.
+        active: (N,) bool, the compressed springs.
+        count: the number of compressed springs (``active.sum()``).
+        norm2: :math:`\|J_o\|^2`.
+        dropped: indices of compressed sensors whose Jacobian made :math:`J_o` non-finite and
+            which were left out (treat them as failed readings), or None.
+    """
+
+    sigma: float
+    eps: np.ndarray
+    J_o: np.ndarray
+    active: np.ndarray
+    count: int
+    norm2: float
+    dropped: np.ndarray | None
+
+    @property
+    def inactive(self) -> bool:
+        """True when no spring is compressed (the avoidance task asks for nothing)."""
+        return self.count == 0
+
+
+def spring_task(
+    d_eff: np.ndarray,
+    rest_length: np.ndarray,
+    direction: np.ndarray,
+    sensor_jac: np.ndarray,
+    *,
+    dense: bool = False,
+) -> SpringState:
+    r"""Evaluate the pseudo-energy :math:`\sigma` and its Jacobian :math:`J_o`.
+
+    Two equivalent evaluations. The *indexed* one gathers the compressed springs first, so
+    its cost grows with their number and the readings of the other sensors are never read.
+    The *dense* one weighs all N sensors at once (the weights of uncompressed springs are
+    0), which is fewer array operations; it needs finite directions everywhere and falls
+    back to the indexed one when :math:`J_o` comes out non-finite.
+
+    Args:
+        d_eff: (N,) effective distances [m] (inf for ignored sensors; see
+            :func:`~springskin.control.readings.classify_readings`).
+        rest_length: (N,) rest lengths :math:`r_k` [m].
+        direction: (N, 3) unit vectors :math:`v_k`.
+        sensor_jac: (N, 3, n) sensor Jacobians.
+        dense: allow the dense evaluation (only when every direction is finite). It is used
+            when N <= :data:`DENSE_MAX_N` or at least a quarter of the springs are compressed.
+
+    Returns:
+        The :class:`SpringState`.
+    """
+    rd = rest_length - d_eff  # -(d_k - r_k); -inf where nothing counts
+    active = rd >= 0.0
+    k = np.count_nonzero(active)
+    N = d_eff.shape[0]
+    if k == 0:
+        return SpringState(0.0, np.zeros(N), np.zeros(sensor_jac.shape[2]), active, 0, 0.0, None)
+    if dense and (N <= DENSE_MAX_N or 4 * k >= N):
+        u = np.maximum(rd, 0.0)
+        c = direction * u[:, None]
+        J_o = joint_sum(c, sensor_jac)
+        norm2 = float(np.dot(J_o, J_o))
+        uu = float(np.dot(u, u))
+        if math.isfinite(norm2 + uu):
+            eps = u * u
+            eps *= 0.5
+            return SpringState(0.5 * uu, eps, J_o, active, k, norm2, None)
+    return _spring_indexed(rd, active, direction, sensor_jac)
+
+
+def _spring_indexed(
+    rd: np.ndarray, active: np.ndarray, direction: np.ndarray, sensor_jac: np.ndarray
+) -> SpringState:
+    index = np.flatnonzero(active)
+    w = rd[index]
+    c = direction[index] * w[:, None]
+    jac_c = sensor_jac[index]
+    J_o = joint_sum(c, jac_c)
+    dropped = None
+    norm2 = float(np.dot(J_o, J_o))
+    if not math.isfinite(norm2):
+        bad = nonfinite_rows(c, jac_c)
+        dropped = index[bad]
+        keep = ~bad
+        active = active.copy()
+        active[dropped] = False
+        index, w, c, jac_c = index[keep], w[keep], c[keep], jac_c[keep]
+        J_o = joint_sum(c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
+        norm2 = float(np.dot(J_o, J_o))
+    eps = np.zeros(rd.shape[0])
+    eps[index] = 0.5 * w * w
+    return SpringState(0.5 * float(np.dot(w, w)), eps, J_o, active, index.size, norm2, dropped)
+
+
+def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
+    r"""Orientation error :math:`e_o = \tfrac12 \sum_i R_{:,i} \times R_{d,:,i}` (world frame).
+
+    Zero at :math:`R = R_d`; equals :math:`\sin\theta\, u` where :math:`(\theta, u)` is the
+    axis-angle of :math:`R_d R^T`, so the angular velocity :math:`\gamma e_o` turns R toward
+    :math:`R_d` for every error below :math:`\pi`.
+
+    Args:
+        R: (3, 3) current orientation.
+        R_d: (3, 3) desired orientation.
+
+    Returns:
+        (3,) the error [rad-like, dimensionless].
+    """
+    E = (R_d @ R.T).ravel().tolist()
+    return np.array([0.5 * (E[7] - E[5]), 0.5 * (E[2] - E[6]), 0.5 * (E[3] - E[1])])
+
+
+class PathTask(Protocol):
+    """A path task: its error, its Jacobian rows and its desired velocity.
+
+    Attributes:
+        name: the task name (one of :data:`PATH_TASK_NAMES` for the built-in ones).
+        dim: m, the task dimension.
+    """
+
+    name: str
+    dim: int
+
+    def evaluate(self, inp: TickInput) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return ``(e, J, xdot)``: error (m,), Jacobian (m, n) and desired velocity (m,)."""
+        ...
+
+
+class PositionTask:
+    """3-D position of the controlled point: :math:`e = x_d - x`, :math:`J = J_{g,0:3}`."""
+
+    name = "position"
+    dim = 3
+
+    def evaluate(self, inp: TickInput) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`PathTask`."""
+        return inp.x_d - inp.x, inp.jac_g[:3], inp.xdot_d[:3]
+
+    def __repr__(self) -> str:
+        return "PositionTask()"
+
+
+class PoseTask:
+    """6-D pose: position error and :func:`orientation_error`, all rows of :math:`J_g`."""
+
+    name = "pose"
+    dim = 6
+
+    def evaluate(self, inp: TickInput) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`PathTask`."""
+        e = np.empty(6)
+        np.subtract(inp.x_d, inp.x, out=e[:3])
+        e[3:] = orientation_error(inp.R, inp.R_d)
+        return e, inp.jac_g, inp.xdot_d
+
+    def __repr__(self) -> str:
+        return "PoseTask()"
+
+
+class PlanarTask:
+    """Planar position (x, y) of the controlled point, e.g. a mobile base's centre."""
+
+    name = "planar"
+    dim = 2
+
+    def evaluate(self, inp: TickInput) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`PathTask`."""
+        return inp.x_d[:2] - inp.x[:2], inp.jac_g[:2], inp.xdot_d[:2]
+
+    def __repr__(self) -> str:
+        return "PlanarTask()"
+
+
+_PATH_TASKS: dict[str, type[PositionTask] | type[PoseTask] | type[PlanarTask]] = {
+    "position": PositionTask,
+    "pose": PoseTask,
+    "planar": PlanarTask,
+}
+
+#: The path task names accepted by :func:`make_path_task` and the controllers.
+PATH_TASK_NAMES: tuple[str, ...] = tuple(_PATH_TASKS)
+
+
+def make_path_task(name: str) -> PathTask:
+    """Build a path task by name.
+
+    Raises:
+        InvalidName: ``name`` is not in :data:`PATH_TASK_NAMES`.
+    """
+    try:
+        return _PATH_TASKS[name]()
+    except (KeyError, TypeError):
+        raise InvalidName("path task", str(name), PATH_TASK_NAMES) from None

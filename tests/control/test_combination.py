@@ -1,0 +1,94 @@
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from springskin.control import (
+    ArctanCombination,
+    CrispCombination,
+    LinearCombination,
+    combination_margin,
+)
+from springskin.control.types import InvalidParameter
+
+margins = st.floats(-5.0, 5.0, allow_nan=False)
+ks = st.floats(0.1, 500.0)
+epss = st.floats(1e-3, 1.0)
+
+
+def functions(K, eps):
+    return [CrispCombination(), ArctanCombination(K), LinearCombination(eps)]
+
+
+@settings(max_examples=300)
+@given(a=margins, b=margins, K=ks, eps=epss)
+def test_values_in_unit_interval_and_non_increasing(a, b, K, eps):
+    lo, hi = min(a, b), max(a, b)
+    for lam in functions(K, eps):
+        assert 0.0 <= lam(lo) <= 1.0 and 0.0 <= lam(hi) <= 1.0
+        assert lam(hi) <= lam(lo)
+
+
+@settings(max_examples=200)
+@given(m=margins, K=ks, eps=epss)
+def test_arctan_and_linear_are_continuous(m, K, eps):
+    h = 1e-9
+    for lam, slope in (
+        (ArctanCombination(K), K / math.pi),
+        (LinearCombination(eps), 1 / (2 * eps)),
+    ):
+        assert abs(lam(m + h) - lam(m - h)) <= 2 * h * slope * (1 + 1e-6) + 1e-15
+
+
+@given(K=ks, eps=epss)
+def test_half_at_threshold_and_crisp_jump(K, eps):
+    assert ArctanCombination(K)(0.0) == 0.5
+    assert LinearCombination(eps)(0.0) == 0.5
+    crisp = CrispCombination()
+    assert crisp(-1e-12) == 1.0 and crisp(0.0) == 0.0 and crisp(1e-12) == 0.0
+
+
+@given(eps=epss)
+def test_linear_ramp_ends(eps):
+    lam = LinearCombination(eps)
+    assert lam(-eps) == 1.0 and lam(eps) == 0.0
+    assert lam(-eps * 1.01) == 1.0 and lam(eps * 1.01) == 0.0
+    assert math.isclose(lam(eps / 2), 0.25)
+
+
+def test_nothing_seen_gives_zero_for_all_and_matches_thesis_formula():
+    for lam in functions(50.0, 0.08):
+        assert lam(math.inf) == 0.0
+        assert lam(-math.inf) == 1.0
+    # the thesis's lambda(d) with d = min d_k, equal thresholds f
+    f, K, eps = 0.4, 50.0, 0.08
+    for d in np.linspace(0.0, 1.0, 101):
+        assert math.isclose(ArctanCombination(K)(d - f), math.atan(-K * (d - f)) / math.pi + 0.5)
+        thesis = 1.0 if d < f - eps else (0.0 if d > f + eps else -(d - f - eps) / (2 * eps))
+        assert math.isclose(LinearCombination(eps)(d - f), thesis, abs_tol=1e-12)
+        assert CrispCombination()(d - f) == (1.0 if d < f else 0.0)
+
+
+def test_margin_uses_per_sensor_thresholds_and_ignores_unseen():
+    d = np.array([0.5, 0.6, np.inf])
+    f = np.array([0.2, 0.65, 5.0])
+    assert math.isclose(combination_margin(d, f), -0.05)
+    assert combination_margin(np.full(3, np.inf), f) == math.inf
+    assert combination_margin(np.zeros(0), np.zeros(0)) == math.inf
+    # equal thresholds: m = min d - f
+    assert math.isclose(combination_margin(d, np.full(3, 0.4)), 0.5 - 0.4)
+
+
+def test_parameters_validated_and_repr():
+    for bad in (0.0, -1.0, math.nan, math.inf, "2", True):
+        with pytest.raises(InvalidParameter, match="K"):
+            ArctanCombination(bad)
+        with pytest.raises(InvalidParameter, match="eps"):
+            LinearCombination(bad)
+    assert repr(ArctanCombination(20.0)) == "ArctanCombination(K=20.0)"
+    assert repr(LinearCombination(0.05)) == "LinearCombination(eps=0.05)"
+    assert repr(CrispCombination()) == "CrispCombination()"

@@ -1,0 +1,130 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import springskin.control as control
+from springskin.control import (
+    CONTROLLER_NAMES,
+    Controller,
+    Limits,
+    NSBController,
+    controller_names,
+    make_controller,
+    register,
+)
+from springskin.control import registry as registry_module
+from springskin.errors import InvalidName, SpringskinError
+
+LIM = Limits.unbounded(1.0, 3)
+
+
+def test_builtin_names_and_types():
+    assert CONTROLLER_NAMES == ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
+    for name in CONTROLLER_NAMES:
+        ctrl = make_controller(name, n=3, limits=LIM, dt=0.01)
+        assert ctrl.name == name
+        assert isinstance(ctrl, Controller)
+        ctrl.reset()
+
+
+def test_unknown_name_lists_valid_ones():
+    with pytest.raises(InvalidName) as info:
+        make_controller("nsb-fuzzy", n=3, limits=LIM, dt=0.01)
+    for name in CONTROLLER_NAMES:
+        assert name in str(info.value)
+    with pytest.raises(InvalidName, match="planar"):
+        make_controller("nsb-linear", n=3, limits=LIM, dt=0.01, task="joint")
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"gamma_o": -1.0}, "gamma_o"),
+        ({"gamma_g": "2"}, "gamma_g"),
+        ({"K": 0.0}, "K"),
+        ({"eps": np.nan}, "eps"),
+        ({"dt": 0}, "dt"),
+        ({"n": 3.0}, "n"),
+        ({"n": 4}, "limits"),
+        ({"limits": [1, 2, 3]}, "limits"),
+        ({"dls_damping": -1}, "dls_damping"),
+        ({"wobble": 1}, "wobble"),
+        ({"eta": 1.0}, "eta"),  # an apf parameter given to an NSB controller
+    ],
+)
+def test_bad_parameters_are_named(kwargs, name):
+    base = {"n": 3, "limits": LIM, "dt": 0.01}
+    with pytest.raises(SpringskinError, match=name):
+        make_controller("nsb-linear", **{**base, **kwargs})
+
+
+def test_apf_extra_parameters():
+    ctrl = make_controller(
+        "apf",
+        n=3,
+        limits=LIM,
+        dt=0.01,
+        eta=0.3,
+        rho_0=0.5,
+        damping=2.0,
+        dls_threshold=0.1,
+        gamma_g=3.0,
+    )
+    assert (ctrl.eta, ctrl.rho_0, ctrl.damping, ctrl.k_p) == (0.3, 0.5, 2.0, 3.0)
+    assert ctrl.dls.threshold == 0.1
+    with pytest.raises(SpringskinError, match="k_p"):
+        make_controller("apf", n=3, limits=LIM, dt=0.01, k_p="fast")
+    with pytest.raises(SpringskinError, match="bogus"):
+        make_controller("apf", n=3, limits=LIM, dt=0.01, bogus=1)
+
+
+def test_parameters_reach_the_controller():
+    ctrl = make_controller(
+        "nsb-arctan",
+        n=3,
+        limits=LIM,
+        dt=0.002,
+        gamma_o=3.0,
+        gamma_g=4.0,
+        K=20.0,
+        task="pose",
+        dls_damping=0.2,
+    )
+    assert isinstance(ctrl, NSBController)
+    assert (ctrl.gamma_o, ctrl.gamma_g, ctrl.combination.K, ctrl.task.name) == (
+        3.0,
+        4.0,
+        20.0,
+        "pose",
+    )
+    assert ctrl.dt == 0.002 and ctrl.dls.damping == 0.2
+    assert make_controller("nsb-linear", n=3, limits=LIM, dt=0.01, eps=0.05).combination.eps == 0.05
+
+
+def test_register_extends_the_registry(monkeypatch):
+    monkeypatch.setattr(registry_module, "_REGISTRY", dict(registry_module._REGISTRY))
+    seen = {}
+
+    def factory(**params):
+        seen.update(params)
+        return make_controller("nsb-crisp", **{k: params[k] for k in ("n", "limits", "dt")})
+
+    register("qp-damper", factory)
+    assert controller_names()[-1] == "qp-damper"
+    make_controller("qp-damper", n=3, limits=LIM, dt=0.01, horizon=5)
+    assert seen["horizon"] == 5 and seen["gamma_o"] == 1.0 and seen["task"] == "position"
+    with pytest.raises(SpringskinError, match="already registered"):
+        register("qp-damper", factory)
+    register("qp-damper", factory, replace=True)
+    with pytest.raises(SpringskinError):
+        register("", factory)
+    with pytest.raises(SpringskinError):
+        register("x", "not callable")
+    with pytest.raises(InvalidName, match="qp-damper"):
+        make_controller("nope", n=3, limits=LIM, dt=0.01)
+
+
+def test_public_names_exist():
+    for name in control.__all__:
+        assert hasattr(control, name), name

@@ -1,0 +1,54 @@
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from control_helpers import LinearRobot
+
+from springskin.control import InvalidParameter, Limits, make_controller
+from springskin.errors import SpringskinError
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+
+
+def test_control_imports_numpy_only():
+    code = (
+        "import sys; import springskin.control; "
+        "bad = [m for m in ('mujoco', 'scipy') if m in sys.modules]; "
+        "assert not bad, bad"
+    )
+    env = {"PYTHONPATH": str(SRC), "PATH": ""}
+    result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+
+
+def test_tick_shapes_are_checked_when_the_sensor_count_changes():
+    rng = np.random.default_rng(0)
+    robot = LinearRobot.random(rng, 4, 3)
+    inp = robot.tick(np.zeros(3), x_d=np.zeros(3))
+    assert inp.check(3) == 4
+    ctrl = make_controller("nsb-linear", n=3, limits=Limits.unbounded(1.0, 3), dt=0.01)
+    for field, value in (
+        ("sensor_jac", np.zeros((4, 3, 2))),
+        ("direction", np.zeros((4, 2))),
+        ("jac_g", np.zeros((3, 3))),
+        ("q", np.zeros(4)),
+        ("valid", np.ones(4)),
+        ("enabled", [True] * 4),
+    ):
+        bad = robot.tick(np.zeros(3), x_d=np.zeros(3))
+        setattr(bad, field, value)
+        ctrl.reset()
+        with pytest.raises(InvalidParameter, match=field) as info:
+            ctrl.step(bad)
+        assert isinstance(info.value, SpringskinError)
+    ctrl.reset()
+    ctrl.step(inp)
+
+
+def test_limits_size_must_match():
+    with pytest.raises(InvalidParameter, match="limits"):
+        make_controller("apf", n=2, limits=Limits.unbounded(1.0, 3), dt=0.01)
