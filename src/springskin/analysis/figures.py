@@ -32,6 +32,11 @@ Recs = dict[str, Any]
 _COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 
 
+def _color(controller: int, robot: int, robots: int) -> str:
+    """One colour per (controller, robot) pair."""
+    return _COLORS[(controller * robots + robot) % len(_COLORS)]
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -89,11 +94,12 @@ def fig_paths(recs: Recs, path: Path) -> Path:
         xd = r.rec["x_d"]
         ax.plot(xd[:, 0], xd[:, 1], "k--", lw=1.2, label=f"{r.name} planned" if True else None)
     for c, (name, rec) in enumerate(recs.items()):
-        for r in rec.robots:
+        for i, r in enumerate(rec.robots):
             x = r.rec["x"]
             label = name if len(rec.robots) == 1 else f"{r.name} · {name}"
-            ax.plot(x[:, 0], x[:, 1], color=_COLORS[c % len(_COLORS)], lw=1.6, label=label)
-            ax.plot(x[0, 0], x[0, 1], "o", color=_COLORS[c % len(_COLORS)], ms=4)
+            col = _color(c, i, len(rec.robots))
+            ax.plot(x[:, 0], x[:, 1], color=col, lw=1.6, label=label)
+            ax.plot(x[0, 0], x[0, 1], "o", color=col, ms=4)
     kind = "base centre" if main.robots[0].world.spec.task == "planar" else "end effector"
     ax.set_title(f"{main.scenario.name}: planned and executed paths ({kind})")
     ax.set_xlabel("x [m]")
@@ -200,9 +206,9 @@ def fig_lambda(recs: Recs, path: Path) -> Path:
     """The task combination value and the smallest sensor distance over time."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for c, (name, rec) in enumerate(recs.items()):
-        for r in rec.robots:
+        for i, r in enumerate(rec.robots):
             lbl = name if len(rec.robots) == 1 else f"{r.name} · {name}"
-            col = _COLORS[c % len(_COLORS)]
+            col = _color(c, i, len(rec.robots))
             axes[0].plot(rec.t, r.rec["lam"], color=col, lw=1, label=lbl)
             axes[1].plot(rec.t, r.rec["d_min"], color=col, lw=1, label=lbl)
     axes[0].set_ylabel("λ")
@@ -219,10 +225,10 @@ def fig_error(recs: Recs, path: Path) -> Path:
     """Path error ||x - x_d|| over time, every controller overlaid."""
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for c, (name, rec) in enumerate(recs.items()):
-        for r in rec.robots:
+        for i, r in enumerate(rec.robots):
             err = path_error(r.rec, r.world.spec.task == "planar")
             lbl = name if len(rec.robots) == 1 else f"{r.name} · {name}"
-            ax.plot(rec.t, err, color=_COLORS[c % len(_COLORS)], lw=1.2, label=lbl)
+            ax.plot(rec.t, err, color=_color(c, i, len(rec.robots)), lw=1.2, label=lbl)
     ax.axhline(0.01, color="gray", ls=":", lw=1, label="1 cm")
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set_xlabel("t [s]")
@@ -270,8 +276,10 @@ def fig_snapshots(recs: Recs, path: Path, count: int = 5) -> Path:
     for i, f in enumerate(idx):
         ax = fig.add_subplot(1, count, i + 1, projection="3d")
         rpos = rp["geom_pos"][f, robot_g]
-        centre = rpos.mean(0)
+        centre = (rpos.min(0) + rpos.max(0)) / 2
+        spread = float((rpos.max(0) - rpos.min(0))[:2].max()) / 2
         half = 0.75 if main.robots[0].world.spec.task != "planar" else 1.3
+        half = max(half, spread + 0.6)
         near = [g for g in show if np.all(np.abs(rp["geom_pos"][f, g][:2] - centre[:2]) < half)]
         draw_geoms(
             ax,

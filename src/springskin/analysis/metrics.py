@@ -110,7 +110,7 @@ def robot_metrics(recording: Any, run: Any) -> dict[str, Any]:
             {"t_s": e.t, "kind": e.kind, "robot_geom": e.geom1, "other_geom": e.geom2}
             for e in run.events[:50]
         ],
-        "min_clearance_m": _f(np.min(rec["clearance"])),
+        "min_clearance_m": _f(np.nanmin(rec["clearance"])),
         "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
         "path_rms_error_m": float(np.sqrt(np.mean(err**2))),
         "path_max_error_m": float(err.max()),

@@ -15,8 +15,11 @@ integrates the commanded velocity (its lead over the measured position clamped t
 :data:`REF_LEAD_MAX`, an anti-windup) plus velocity feedback on the command itself, and
 gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
 is integrated exactly (no dynamics). Moving obstacles advance every physics step. Contacts are
-counted as collision events after every physics step; the exact clearance between each robot's
-geometry and everything else is computed every control tick.
+counted as collision events after every physics step. The clearance between each robot's
+geometry and everything else is exact: MuJoCo reports every pair within the contact margin
+(:data:`springskin.sim.world.CONTACT_MARGIN`) with its distance, the minimum over the tick's
+physics steps is recorded; while nothing is that close, it is computed every
+:data:`CLEARANCE_EVERY` ticks with ``mj_geomDistance`` (NaN in between).
 """
 
 from __future__ import annotations
@@ -45,6 +48,8 @@ __all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MA
 REF_LEAD_MAX = 0.05
 #: Replay frames per second recorded for the 3D replay.
 REPLAY_FPS = 30.0
+#: Ticks between exact clearance computations while nothing is within the contact margin.
+CLEARANCE_EVERY = 50
 #: Chain distance (in jointed links) up to which a sensor does not see its own robot's links.
 SELF_SENSING_SKIP = 2
 
@@ -336,8 +341,13 @@ class Simulation:
             a = np.repeat(rw.geoms, len(targets))
             b = np.tile(targets, len(rw.geoms))
             self._clear_pairs.append((a, b))
+        rb = m.geom_rbound
+        plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
+        self._clear_rsum = [rb[a] + rb[b] for a, b in self._clear_pairs]
+        self._clear_plane = [m.geom_type[b] == plane for a, b in self._clear_pairs]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
+        self._near = [np.inf] * len(self.world.robots)
 
     # -- per tick ----------------------------------------------------------------------------
     def _sensor_world(self, run: RobotRun) -> tuple[np.ndarray, np.ndarray]:
@@ -347,19 +357,20 @@ class Simulation:
         nrm = np.einsum("kij,kj->ki", R, run.skin.normals)
         return pos, nrm
 
-    def _clearance(self, idx: int) -> float:
-        """Exact minimum distance from robot idx's geometry to everything else [m]."""
+    def _clearance_exact(self, idx: int) -> float:
+        """Exact minimum distance from robot idx's geometry to everything else [m].
+
+        Used when nothing is within the contact margin; pairs are visited in the order of a
+        bounding-sphere lower bound and the search stops once no pair can be closer.
+        """
         m, d = self.world.model, self.world.data
         a, b = self._clear_pairs[idx]
         if len(a) == 0:
             return np.inf
         centre = np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1)
-        rb = m.geom_rbound
-        plane = m.geom_type[b] == mujoco.mjtGeom.mjGEOM_PLANE
-        lower = np.where(plane, -np.inf, centre - rb[a] - rb[b])
-        order = np.argsort(lower)
+        lower = np.where(self._clear_plane[idx], -np.inf, centre - self._clear_rsum[idx])
         best = np.inf
-        for j in order:
+        for j in np.argsort(lower):
             if lower[j] >= best:
                 break
             dist = mujoco.mj_geomDistance(m, d, int(a[j]), int(b[j]), 10.0, self._fromto)
@@ -367,16 +378,34 @@ class Simulation:
         return float(best)
 
     def _check_contacts(self, t: float) -> None:
+        """Collision events and near distances from MuJoCo's contact list (vectorized).
+
+        Every geom carries a margin and an equal gap (:data:`CONTACT_MARGIN`): MuJoCo then
+        reports every pair closer than the margin with its exact distance, and only pairs that
+        touch (distance <= 0) produce contact forces.
+        """
         d = self.world.data
+        ncon = d.ncon
+        if ncon == 0:
+            if self._touching:
+                self._touching = set()
+            return
+        geom = d.contact.geom[:ncon]
+        dist = d.contact.dist[:ncon]
+        own = self._owner[geom]
+        for r in range(len(self.runs)):
+            near = ((own[:, 0] == r) & (own[:, 1] != r)) | ((own[:, 1] == r) & (own[:, 0] != r))
+            if near.any():
+                self._near[r] = min(self._near[r], float(dist[near].min()))
+        hits = np.flatnonzero((dist <= 0) & ((own[:, 0] >= 0) | (own[:, 1] >= 0)))
+        if len(hits) == 0:
+            if self._touching:
+                self._touching = set()
+            return
         now: set[tuple[int, int]] = set()
-        for c in range(d.ncon):
-            con = d.contact[c]
-            if con.dist > 0:
-                continue
-            g1, g2 = int(con.geom1), int(con.geom2)
-            o1, o2 = self._owner[g1], self._owner[g2]
-            if o1 < 0 and o2 < 0:
-                continue
+        for c in hits:
+            g1, g2 = int(geom[c, 0]), int(geom[c, 1])
+            o1, o2 = int(own[c, 0]), int(own[c, 1])
             if o1 < 0:
                 g1, g2, o1, o2 = g2, g1, o2, o1
             pair = (g1, g2)
@@ -472,10 +501,17 @@ class Simulation:
                 else:
                     d.time = ts + dt
                     mujoco.mj_fwdPosition(m, d)
-                if d.ncon:
-                    self._check_contacts(ts + dt)
-                elif self._touching:
-                    self._touching = set()
+                self._check_contacts(ts + dt)
+            for run in self.runs:
+                i = run.world.index
+                near = self._near[i]
+                if np.isfinite(near):
+                    run.rec["clearance"][k] = near
+                elif k % CLEARANCE_EVERY == 0 or k == T - 1:
+                    run.rec["clearance"][k] = self._clearance_exact(i)
+                else:
+                    run.rec["clearance"][k] = np.nan
+                self._near[i] = np.inf
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
@@ -563,7 +599,6 @@ class Simulation:
         rec["failed"][k] = diag.failed
         rec["enabled"][k] = enabled
         rec["limited"][k] = diag.limited is not None
-        rec["clearance"][k] = self._clearance(rw.index)
         rec["ctrl_us"][k] = elapsed
         if record_frame:
             rec["sensor_pos"][fi] = pos_w

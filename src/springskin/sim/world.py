@@ -25,7 +25,11 @@ from springskin.robot.model import load_spec, robot_info
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
-__all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES"]
+__all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES", "CONTACT_MARGIN"]
+
+#: Margin and gap of every geom [m]: MuJoCo reports pairs closer than this with their exact
+#: distance (for the clearance), but only touching pairs produce contact forces.
+CONTACT_MARGIN = 0.2
 
 GEOM_TYPES = {
     "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -185,6 +189,10 @@ def build_world(scn: Scenario) -> World:
         _add_obstacle(spec, o)
     for t in scn.table:
         _add_table(spec, t)
+    for g in spec.geoms:
+        if g.name != "floor":
+            g.margin = CONTACT_MARGIN
+            g.gap = CONTACT_MARGIN
     model = spec.compile()
     data = mujoco.MjData(model)
 

@@ -1,0 +1,495 @@
+"""The report page: one self-contained HTML file per run (or comparison).
+
+Everything the page shows is inside the file: the figures as base64 ``data:`` URIs, the
+replays as viser recordings with one copy of viser's client, the styles inline. Opened from
+disk it makes no network request.
+
+Sections: the scenario (name, story), the parameters used, the metrics (one column per
+controller), the 3D replay (one per controller, chosen with buttons), the figures.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "ReplayEmbed",
+    "split_viser_html",
+    "format_value",
+    "render_page",
+    "DATA_MARKER",
+]
+
+#: Placeholder for a replay's data inside the shared viser client.
+DATA_MARKER = "__SPRINGSKIN_REPLAY_DATA__"
+_EMBED_START = 'window.__VISER_EMBED_DATA__="'
+
+
+@dataclass(frozen=True)
+class ReplayEmbed:
+    """One replay ready to go into the page.
+
+    Attributes:
+        label: the button's text (the controller's name).
+        data: the base64 scene data, to be put in place of :data:`DATA_MARKER` in the shared
+            client; or None when ``document`` holds a whole page of its own.
+        document: a whole self-contained viser page (only when the client could not be
+            shared).
+        frames: number of replay frames kept.
+    """
+
+    label: str
+    data: str | None
+    document: str | None
+    frames: int
+
+
+def split_viser_html(page: str) -> tuple[str, str] | None:
+    """Split a viser page into its client (data replaced by a marker) and its scene data.
+
+    Returns:
+        ``(client, data)``, or None when the page does not have the expected layout.
+    """
+    start = page.find(_EMBED_START)
+    if start < 0:
+        return None
+    start += len(_EMBED_START)
+    end = page.find('"', start)
+    if end < 0:
+        return None
+    return page[:start] + DATA_MARKER + page[end:], page[start:end]
+
+
+def format_value(value: Any) -> str:
+    """A metric or parameter as short text: 4 significant digits, ``—`` for none."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        if math.isnan(v):
+            return "—"
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
+        if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
+            return f"{v:.3e}"
+        return f"{v:.4g}"
+    if isinstance(value, Mapping):
+        return ", ".join(f"{k} = {format_value(v)}" for k, v in value.items()) or "—"
+    if isinstance(value, list | tuple | np.ndarray):
+        items = list(value)
+        if len(items) > 8:
+            return f"[{', '.join(format_value(v) for v in items[:8])}, … ({len(items)} values)]"
+        return "[" + ", ".join(format_value(v) for v in items) + "]"
+    return str(value)
+
+
+def _e(value: Any) -> str:
+    return html.escape(str(value), quote=True)
+
+
+def _table(head: Sequence[str], rows: Iterable[Sequence[str]], cls: str = "") -> str:
+    """An HTML table; cells are already escaped."""
+    h = "".join(f"<th>{c}</th>" for c in head)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+    c = f' class="{cls}"' if cls else ""
+    return f"<table{c}><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _attr(obj: Any, name: str, default: Any = None) -> Any:
+    return getattr(obj, name, default)
+
+
+def _path_text(path: Any) -> str:
+    if path is None:
+        return "—"
+    points = _attr(path, "points", []) or []
+    parts = [f"{len(points)} point(s) {format_value(points)}"]
+    speed = _attr(path, "speed")
+    if speed is not None:
+        parts.append(f"speed {format_value(speed)} m/s")
+    durations = _attr(path, "durations")
+    if durations:
+        parts.append(f"durations {format_value(durations)} s")
+    start = _attr(path, "start_time")
+    if start:
+        parts.append(f"from t = {format_value(start)} s")
+    return ", ".join(parts)
+
+
+def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | None) -> str:
+    """The parameters section: the scene, each robot, the obstacles."""
+    main = next(iter(recordings.values()))
+    mode = _attr(main, "mode", None) or _attr(scenario, "mode", "—")
+    sm = _attr(scenario, "sensor_model")
+    general = [
+        ("control period t_s", f"{format_value(_attr(scenario, 't_s'))} s"),
+        ("duration", f"{format_value(duration)} s"),
+        ("mode", format_value(mode)),
+        ("physics_dt", f"{format_value(_attr(scenario, 'physics_dt') or _attr(scenario, 't_s'))} s"),
+        ("seed", format_value(_attr(scenario, "seed"))),
+    ]
+    if sm is not None:
+        general.append(
+            (
+                "sensor model",
+                f"field of view {format_value(_attr(sm, 'fov_deg'))}°, "
+                f"noise σ {format_value(_attr(sm, 'noise_std'))} m, "
+                f"dropout {format_value(_attr(sm, 'dropout'))}, "
+                f"self-sensing {format_value(_attr(sm, 'self_sensing'))}",
+            )
+        )
+    out = [_table(["scene", ""], [(_e(k), _e(v)) for k, v in general], "kv")]
+
+    rows = []
+    for i, r in enumerate(_attr(scenario, "robot", []) or []):
+        used = sorted(
+            {
+                (_attr(rec, "controller_names") or [_attr(r, "controller")])[i]
+                if i < len(_attr(rec, "controller_names") or [])
+                else _attr(r, "controller")
+                for rec in recordings.values()
+            }
+        )
+        skin = _attr(r, "skin", "—")
+        sp = _attr(r, "skin_params") or {}
+        skin_text = skin + (f" ({format_value(sp)})" if sp else "")
+        per_link = _attr(r, "skin_per_link") or {}
+        if per_link:
+            skin_text += "; per link: " + "; ".join(
+                f"{k}: {format_value(v)}" for k, v in per_link.items()
+            )
+        rows.append(
+            (
+                _e(_attr(r, "name", f"robot{i}")),
+                _e(_attr(r, "model", "—")),
+                _e(skin_text),
+                _e(", ".join(used)),
+                _e(_attr(r, "task", "—")),
+                _e(format_value(_attr(r, "params") or {})),
+                _e(_path_text(_attr(r, "path"))),
+            )
+        )
+    if rows:
+        out.append(
+            _table(
+                ["robot", "model", "skin", "controller", "task", "controller params", "path"],
+                rows,
+            )
+        )
+
+    obs_rows = []
+    for o in _attr(scenario, "obstacle", []) or []:
+        motion = _attr(o, "motion")
+        moving = "—"
+        if motion is not None:
+            moving = (
+                f"{len(_attr(motion, 'waypoints', []))} waypoint(s) at "
+                f"{format_value(_attr(motion, 'speed'))} m/s"
+                + (", loops" if _attr(motion, "loop") else "")
+            )
+        obs_rows.append(
+            (
+                _e(_attr(o, "name", "—")),
+                _e(_attr(o, "type", "—")),
+                _e(format_value(_attr(o, "size"))),
+                _e(format_value(_attr(o, "pos"))),
+                _e(moving),
+            )
+        )
+    for t in _attr(scenario, "table", []) or []:
+        obs_rows.append(
+            (
+                _e(_attr(t, "name", "—")),
+                "table",
+                _e(
+                    f"top {format_value(_attr(t, 'top'))}, "
+                    f"height {format_value(_attr(t, 'height'))}"
+                ),
+                _e(format_value(_attr(t, "pos"))),
+                "—",
+            )
+        )
+    if obs_rows:
+        out.append(_table(["obstacle", "type", "size [m]", "position [m]", "motion"], obs_rows))
+    return "\n".join(out)
+
+
+def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
+    keys: list[str] = []
+    for m in per.values():
+        for k, v in m.items():
+            if k not in keys and not isinstance(v, list | dict):
+                keys.append(k)
+    return [
+        (f"<code>{_e(k)}</code>", *(_e(format_value(m.get(k))) for m in per.values()))
+        for k in keys
+    ]
+
+
+def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
+    """The metrics section: one column per controller; per-robot tables when there are some."""
+    names = [_e(n) for n in per]
+    out = [_table(["metric", *names], _metric_rows(per), "metrics")]
+    robots: dict[str, dict[str, Mapping[str, Any]]] = {}
+    for ctrl, m in per.items():
+        for i, r in enumerate(m.get("robots") or []):
+            robots.setdefault(str(r.get("robot", r.get("name", f"robot {i}"))), {})[ctrl] = r
+    for robot, by_ctrl in robots.items():
+        out.append(f"<h3>robot {_e(robot)}</h3>")
+        out.append(_table(["metric", *[_e(n) for n in by_ctrl]], _metric_rows(by_ctrl), "metrics"))
+    return "\n".join(out)
+
+
+def _figures(figures: Sequence[Path]) -> str:
+    if not figures:
+        return "<p class='note'>No figure was made for this run.</p>"
+    items = []
+    for f in figures:
+        p = Path(f)
+        caption = p.stem.replace("_", " ")
+        if not p.is_file():
+            items.append(f"<figure><p class='note'>missing: {_e(p.name)}</p></figure>")
+            continue
+        data = base64.b64encode(p.read_bytes()).decode("ascii")
+        items.append(
+            f"<figure><img src='data:image/png;base64,{data}' alt='{_e(caption)}' "
+            f"title='{_e(p.name)}'><figcaption>{_e(caption)}</figcaption></figure>"
+        )
+    return "<div class='figures'>" + "\n".join(items) + "</div>"
+
+
+def _script_json(text: str) -> str:
+    """A string as JSON that is safe inside a <script> element (no ``<`` left)."""
+    return json.dumps(text).replace("<", "\\u003c")
+
+
+def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | None) -> str:
+    if not replays:
+        msg = error or "no replay was recorded"
+        return f"<p class='note'>3D replay unavailable: {_e(msg)}</p>"
+    buttons = "".join(
+        f"<button type='button' class='replay-pick' data-index='{i}' "
+        f"aria-pressed='{'true' if i == 0 else 'false'}'>{_e(r.label)}</button>"
+        for i, r in enumerate(replays)
+    )
+    picker = f"<div class='picker' role='group' aria-label='replay'>{buttons}</div>"
+    if len(replays) == 1:
+        picker = ""
+    blobs = []
+    if client is not None:
+        blobs.append(
+            "<script type='application/json' id='replay-client'>"
+            + _script_json(client)
+            + "</script>"
+        )
+    for i, r in enumerate(replays):
+        payload = r.data if r.data is not None else r.document or ""
+        kind = "data" if r.data is not None else "document"
+        blobs.append(
+            f"<script type='application/json' id='replay-{i}' data-kind='{kind}'>"
+            + _script_json(payload)
+            + "</script>"
+        )
+    legend = (
+        "<div class='legend'>"
+        "<span><i class='swatch springs'></i>spring sphere (radius r<sub>k</sub>): "
+        "green idle → yellow → red fully compressed</span>"
+        "<span><i class='swatch planned'></i>planned path and point</span>"
+        "<span><i class='swatch executed'></i>executed path and controlled point</span>"
+        "<span>drag to orbit, scroll to zoom; play/pause, time slider and speed at the "
+        "bottom</span></div>"
+    )
+    frame = (
+        "<iframe id='replay-frame' title='3D replay' "
+        "allow='fullscreen' referrerpolicy='no-referrer'></iframe>"
+        "<noscript><p class='note'>The 3D replay needs JavaScript.</p></noscript>"
+    )
+    return picker + frame + legend + "\n".join(blobs)
+
+
+_SCRIPT = """
+(function () {
+  var frame = document.getElementById('replay-frame');
+  if (!frame) return;
+  var clientEl = document.getElementById('replay-client');
+  var client = clientEl ? JSON.parse(clientEl.textContent) : null;
+  var buttons = document.querySelectorAll('.replay-pick');
+  function show(i) {
+    var el = document.getElementById('replay-' + i);
+    if (!el) return;
+    var payload = JSON.parse(el.textContent);
+    frame.srcdoc = el.dataset.kind === 'data' ? client.split('@MARKER').join(payload) : payload;
+    buttons.forEach(function (b) {
+      b.setAttribute('aria-pressed', String(b.dataset.index === String(i)));
+    });
+    document.body.dataset.replay = String(i);
+  }
+  buttons.forEach(function (b) {
+    b.addEventListener('click', function () { show(Number(b.dataset.index)); });
+  });
+  show(0);
+})();
+""".replace("@MARKER", DATA_MARKER)
+
+_STYLE = """
+:root { color-scheme: light; --fg: #1d232b; --muted: #5b6673; --line: #d8dde3;
+  --accent: #2b6cb0; --bg: #f6f7f9; }
+* { box-sizing: border-box; }
+body { margin: 0; font: 15px/1.45 system-ui, -apple-system, "Segoe UI", Roboto, Helvetica,
+  Arial, sans-serif; color: var(--fg); background: var(--bg); }
+header, main, footer { max-width: 1200px; margin: 0 auto; padding: 0 20px; }
+header { padding-top: 24px; }
+h1 { margin: 0 0 4px; font-size: 26px; }
+h1 small { color: var(--muted); font-weight: normal; font-size: 16px; }
+h2 { margin: 28px 0 10px; font-size: 19px; border-bottom: 1px solid var(--line);
+  padding-bottom: 4px; }
+h3 { font-size: 15px; margin: 16px 0 6px; }
+.story { font-size: 16px; margin: 6px 0 4px; max-width: 60em; }
+.meta, .note, footer { color: var(--muted); font-size: 13px; }
+nav a { margin-right: 14px; color: var(--accent); text-decoration: none; font-size: 14px; }
+table { border-collapse: collapse; margin: 8px 0 14px; background: #fff; font-size: 13.5px; }
+th, td { border: 1px solid var(--line); padding: 4px 9px; text-align: left;
+  vertical-align: top; }
+th { background: #eef1f4; font-weight: 600; }
+table.metrics td:not(:first-child) { text-align: right; font-variant-numeric: tabular-nums; }
+table.kv td:first-child { color: var(--muted); }
+code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace;
+  font-size: 12.5px; }
+#replay-frame { width: 100%; height: 600px; border: 1px solid var(--line);
+  background: #fff; display: block; }
+.picker { margin: 6px 0 8px; display: flex; flex-wrap: wrap; gap: 6px; }
+.picker button { font: inherit; padding: 4px 12px; border: 1px solid var(--accent);
+  background: #fff; color: var(--accent); border-radius: 4px; cursor: pointer; }
+.picker button[aria-pressed="true"] { background: var(--accent); color: #fff; }
+.legend { display: flex; flex-wrap: wrap; gap: 6px 20px; margin: 8px 0; font-size: 13px;
+  color: var(--muted); }
+.swatch { display: inline-block; width: 26px; height: 10px; margin-right: 6px;
+  vertical-align: middle; border-radius: 2px; }
+.swatch.springs { background: linear-gradient(90deg, @IDLE, @HALF, @FULL); opacity: 0.8; }
+.swatch.planned { background: @PLANNED; height: 4px; }
+.swatch.executed { background: @EXECUTED; height: 4px; }
+.figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(460px, 1fr));
+  gap: 14px; }
+figure { margin: 0; background: #fff; border: 1px solid var(--line); padding: 8px; }
+figure img { width: 100%; height: auto; display: block; }
+figcaption { color: var(--muted); font-size: 13px; margin-top: 4px; }
+footer { padding: 24px 20px 40px; }
+.files a { margin-right: 12px; }
+"""
+
+
+def _style() -> str:
+    from springskin.report.replay import (
+        COMPRESSED_RGB,
+        EXECUTED_RGB,
+        HALF_RGB,
+        IDLE_RGB,
+        PLANNED_RGB,
+    )
+
+    def css(c: tuple[int, int, int]) -> str:
+        return f"rgb({c[0]}, {c[1]}, {c[2]})"
+
+    colours = {
+        "@IDLE": IDLE_RGB,
+        "@HALF": HALF_RGB,
+        "@FULL": COMPRESSED_RGB,
+        "@PLANNED": PLANNED_RGB,
+        "@EXECUTED": EXECUTED_RGB,
+    }
+    style = _STYLE
+    for key, c in colours.items():
+        style = style.replace(key, css(c))
+    return style
+
+
+def render_page(
+    *,
+    scenario: Any,
+    recordings: Mapping[str, Any],
+    metrics: Mapping[str, Mapping[str, Any]],
+    figures: Sequence[Path],
+    replays: Sequence[ReplayEmbed],
+    client: str | None,
+    replay_error: str | None = None,
+    files: Sequence[str] = (),
+    duration: float | None = None,
+) -> str:
+    """The whole report page as a string.
+
+    Args:
+        scenario: the scenario (the main recording's).
+        recordings: controller name -> recording, the main one first.
+        metrics: controller name -> metrics (one entry for a single run).
+        figures: PNG files to embed.
+        replays: the replays, in the order of the buttons.
+        client: the shared viser client with :data:`DATA_MARKER` in place of the data, or
+            None when every replay carries a whole page.
+        replay_error: why there is no replay, if there is none.
+        files: names of the run's files next to the report, linked at the bottom.
+        duration: the simulated duration [s].
+    """
+    from springskin import __version__
+
+    name = _attr(scenario, "name", "run")
+    story = _attr(scenario, "story", "") or ""
+    compare = len(metrics) > 1
+    kind = "comparison of " + ", ".join(metrics) if compare else ", ".join(metrics)
+    now = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+    frames = replays[0].frames if replays else 0
+    files_html = ""
+    if files:
+        links = " ".join(f"<a href='{_e(f)}'>{_e(f)}</a>" for f in files)
+        files_html = f"<p class='files'>Files of this run: {links}</p>"
+    return f"""<!doctype html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<meta name="generator" content="springskin {_e(__version__)}">
+<title>springskin · {_e(name)}</title>
+<style>{_style()}</style>
+</head>
+<body>
+<header>
+<h1>{_e(name)} <small>{_e(kind)}</small></h1>
+<p class="story">{_e(story)}</p>
+<p class="meta">springskin {_e(__version__)} · written {_e(now)}</p>
+<nav><a href="#parameters">parameters</a><a href="#metrics">metrics</a>
+<a href="#replay">3D replay</a><a href="#figures">figures</a></nav>
+</header>
+<main>
+<section id="parameters"><h2>Parameters</h2>
+{_parameters(scenario, recordings, duration)}
+</section>
+<section id="metrics"><h2>Metrics</h2>
+{_metrics(metrics)}
+</section>
+<section id="replay"><h2>3D replay</h2>
+<p class="note">{frames} frames{" per controller" if compare else ""}; the robots' links,
+the obstacles, each sensor's spring and the paths.</p>
+{_replays(replays, client, replay_error)}
+</section>
+<section id="figures"><h2>Figures</h2>
+{_figures(figures)}
+</section>
+</main>
+<footer>{files_html}</footer>
+<script>{_SCRIPT}</script>
+</body>
+</html>
+"""

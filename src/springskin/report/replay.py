@@ -1,0 +1,528 @@
+"""The 3D replay of a run: a self-contained viser page with a timeline.
+
+The scene is built with viser's scene API and recorded by its scene serializer
+(:meth:`viser.ViserServer.get_scene_serializer`), which plays the recorded messages back in
+viser's own client (three.js inside, vendored in the viser package) with play/pause, a time
+slider and a speed menu. The page needs no server and makes no network request. Building it
+starts a viser server bound to an ephemeral loopback port for a moment (nothing connects to
+it) and stops it again.
+
+What the replay shows, per replay frame (the recording holds 30 frames/s):
+
+- every visible geom of the world at its recorded pose: the robots' links, the obstacles
+  (moving ones move), the floor as a grid;
+- each sensor's spring as a translucent sphere of radius :math:`r_k` around the sensor point,
+  coloured by its compression
+
+  .. math:: c_k = \\mathrm{clip}\\left(\\frac{r_k - d_k}{r_k}, 0, 1\\right)
+
+  from idle (:math:`d_k \\ge r_k` or nothing seen) to fully compressed (:math:`d_k = 0`);
+- the planned path (the desired point :math:`x_d` over the whole run) and the executed path
+  (the controlled point :math:`x`), with a marker on each at the current time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from springskin.errors import SpringskinError
+
+__all__ = [
+    "ReplayOptions",
+    "MAX_FRAMES",
+    "IDLE_RGB",
+    "COMPRESSED_RGB",
+    "PLANNED_RGB",
+    "EXECUTED_RGB",
+    "compression",
+    "compression_rgb",
+    "spring_alpha",
+    "replay_frames",
+    "mat_to_wxyz",
+    "initial_view",
+    "CAMERA_FOV_DEG",
+    "capsule_mesh",
+    "replay_scene_bytes",
+    "replay_html",
+]
+
+#: Most replay frames kept in one replay; longer runs are played at a lower frame rate.
+MAX_FRAMES = 480
+#: Colour of an idle spring [0-255 RGB].
+IDLE_RGB = (70, 170, 110)
+#: Colour of a half-compressed spring.
+HALF_RGB = (240, 200, 40)
+#: Colour of a fully compressed spring.
+COMPRESSED_RGB = (220, 40, 40)
+#: Colour of the planned path and of its marker.
+PLANNED_RGB = (40, 110, 230)
+#: Colour of the executed path and of its marker.
+EXECUTED_RGB = (235, 120, 20)
+
+_PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = 0, 2, 3, 4, 5, 6, 7
+_POS_TOL = 5e-4  # [m] a pose change below this is not sent again
+_ROT_TOL = 2e-3  # quaternion component change below this is not sent again
+_LEVELS = 20  # compressions are quantized to this many levels (fewer updates)
+_PATH_POINTS = 400  # at most this many vertices per drawn path
+_MARKER_RADIUS = 0.035  # [m]
+_MAX_ALPHA = 0.45  # opacity of a fully compressed spring
+#: Vertical field of view of the replay's camera [deg].
+CAMERA_FOV_DEG = 50.0
+
+
+@dataclass(frozen=True)
+class ReplayOptions:
+    """How a replay is built.
+
+    Attributes:
+        max_frames: the most frames kept; longer recordings are subsampled evenly.
+        spring_opacity: opacity of an idle spring sphere; it rises to 0.45 at full
+            compression while the colour goes from green to red.
+        show_springs: draw the spring spheres.
+        show_paths: draw the planned and executed paths.
+    """
+
+    max_frames: int = MAX_FRAMES
+    spring_opacity: float = 0.06
+    show_springs: bool = True
+    show_paths: bool = True
+
+    def __post_init__(self) -> None:
+        if self.max_frames < 1:
+            raise SpringskinError(f"max_frames must be at least 1, got {self.max_frames}")
+        if not 0.0 < self.spring_opacity <= _MAX_ALPHA:
+            raise SpringskinError(
+                f"spring_opacity must be in (0, {_MAX_ALPHA}], got {self.spring_opacity}"
+            )
+
+
+def compression(distance: np.ndarray, rest_length: np.ndarray) -> np.ndarray:
+    """Spring compression in [0, 1] from distances and rest lengths.
+
+    .. math:: c_k = \\mathrm{clip}\\left(\\frac{r_k - d_k}{r_k}, 0, 1\\right)
+
+    Args:
+        distance: (..., N) measured distances :math:`d_k` [m]; NaN or inf where nothing is
+            seen (idle).
+        rest_length: (N,) rest lengths :math:`r_k` [m].
+
+    Returns:
+        (..., N) compression, 0 for idle, 1 for an obstacle touching the sensor.
+    """
+    d = np.asarray(distance, float)
+    r = np.asarray(rest_length, float)
+    with np.errstate(invalid="ignore"):
+        c = (r - d) / r
+    return np.clip(np.nan_to_num(c, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0)
+
+
+def compression_rgb(c: np.ndarray) -> np.ndarray:
+    """Colours (..., 3) uint8 of compressions c in [0, 1]: green, through yellow, to red."""
+    c = np.clip(np.asarray(c, float), 0.0, 1.0)[..., None]
+    idle, half, full = (np.asarray(x, float) for x in (IDLE_RGB, HALF_RGB, COMPRESSED_RGB))
+    lo = idle + (half - idle) * np.clip(2 * c, 0, 1)
+    rgb = np.where(c < 0.5, lo, half + (full - half) * np.clip(2 * c - 1, 0, 1))
+    return np.round(rgb).astype(np.uint8)
+
+
+def spring_alpha(c: np.ndarray, idle: float) -> np.ndarray:
+    """Opacity of a spring sphere of compression c: ``idle`` at 0, rising to 0.45 at 1."""
+    c = np.clip(np.asarray(c, float), 0.0, 1.0)
+    return np.round(idle + (_MAX_ALPHA - idle) * np.sqrt(c), 3)
+
+
+def replay_frames(n_frames: int, max_frames: int) -> np.ndarray:
+    """Indices of the replay frames kept: every one, or an even subsample of at most max_frames.
+
+    The first and the last frame are always kept.
+    """
+    if n_frames <= 0:
+        return np.zeros(0, int)
+    if n_frames <= max_frames:
+        return np.arange(n_frames)
+    stride = math.ceil((n_frames - 1) / max(max_frames - 1, 1))
+    idx = np.arange(0, n_frames, stride)
+    if idx[-1] != n_frames - 1:
+        idx = np.append(idx, n_frames - 1)
+    return idx
+
+
+def mat_to_wxyz(mat: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) [w, x, y, z] of rotation matrices (..., 9) row-major.
+
+    Shepperd's method (the largest of the four squared components is taken first), with
+    the sign fixed so that w >= 0.
+    """
+    m = np.asarray(mat, float).reshape(*np.shape(mat)[:-1], 3, 3)
+    m00, m01, m02 = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    m10, m11, m12 = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
+    m20, m21, m22 = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
+    cand = np.stack(
+        [
+            np.stack([1 + m00 + m11 + m22, m21 - m12, m02 - m20, m10 - m01], -1),
+            np.stack([m21 - m12, 1 + m00 - m11 - m22, m01 + m10, m02 + m20], -1),
+            np.stack([m02 - m20, m01 + m10, 1 - m00 + m11 - m22, m12 + m21], -1),
+            np.stack([m10 - m01, m02 + m20, m12 + m21, 1 - m00 - m11 + m22], -1),
+        ],
+        -2,
+    )  # (..., 4, 4): row i is 4 q_i q for the candidate i
+    diag = np.stack([cand[..., i, i] for i in range(4)], -1)
+    best = np.argmax(diag, axis=-1)
+    q = np.take_along_axis(cand, best[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)
+
+
+def capsule_mesh(radius: float, half_length: float, n: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and triangles (F, 3) of a capsule along z (MuJoCo's convention).
+
+    Args:
+        radius: radius [m].
+        half_length: half-length of the cylindrical part [m].
+        n: segments around the axis; each hemisphere gets n/4 rings.
+    """
+    rings = max(2, n // 4)
+    phi = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    lat: list[tuple[float, float]] = []  # (z, ring radius), top to bottom
+    for i in range(1, rings + 1):
+        a = 0.5 * np.pi * i / rings
+        lat.append((half_length + radius * np.cos(a), radius * np.sin(a)))
+    for i in range(rings, 0, -1):
+        a = 0.5 * np.pi * i / rings
+        lat.append((-half_length - radius * np.cos(a), radius * np.sin(a)))
+    verts = [np.array([[0.0, 0.0, half_length + radius]])]
+    for z, r in lat:
+        verts.append(np.stack([r * np.cos(phi), r * np.sin(phi), np.full(n, z)], -1))
+    verts.append(np.array([[0.0, 0.0, -half_length - radius]]))
+    v = np.concatenate(verts)
+    faces = []
+    j = np.arange(n)
+    k = (j + 1) % n
+    faces.append(np.stack([np.zeros(n, int), 1 + j, 1 + k], -1))
+    for ring in range(len(lat) - 1):
+        a0, b0 = 1 + ring * n, 1 + (ring + 1) * n
+        faces.append(np.stack([a0 + j, b0 + j, b0 + k], -1))
+        faces.append(np.stack([a0 + j, b0 + k, a0 + k], -1))
+    last = len(v) - 1
+    base = 1 + (len(lat) - 1) * n
+    faces.append(np.stack([np.full(n, last), base + k, base + j], -1))
+    return v.astype(np.float32), np.concatenate(faces).astype(np.uint32)
+
+
+def _rgb(rgba: Sequence[float]) -> tuple[int, int, int]:
+    return tuple(int(round(255 * float(np.clip(c, 0, 1)))) for c in rgba[:3])  # type: ignore[return-value]
+
+
+def _opacity(rgba: Sequence[float]) -> float | None:
+    a = float(rgba[3])
+    return None if a >= 0.999 else a
+
+
+def _geom_names(model: Any, n: int) -> list[str]:
+    names = []
+    for g in range(n):
+        name = ""
+        if model is not None:
+            import mujoco
+
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        names.append(_safe(name) or f"geom{g}")
+    return names
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+
+
+@contextlib.contextmanager
+def _quiet_server() -> Iterator[Any]:
+    """A viser server on an ephemeral loopback port, its console output swallowed."""
+    try:
+        import viser
+    except ImportError as err:  # pragma: no cover - viser is a dependency
+        raise SpringskinError(
+            "the 3D replay needs the 'viser' package: pip install 'viser>=1.1'"
+        ) from err
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        yield server
+    finally:
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+            server.stop()
+
+
+def _add_geom(scene: Any, name: str, gtype: int, size: np.ndarray, rgba: np.ndarray,
+              model: Any, g: int, wxyz: np.ndarray, pos: np.ndarray) -> Any | None:  # fmt: skip
+    """Add one MuJoCo geom to a viser scene; None for types that are not drawn."""
+    color, opacity = _rgb(rgba), _opacity(rgba)
+    kw = {"color": color, "opacity": opacity, "wxyz": wxyz, "position": pos}
+    if gtype == _SPHERE:
+        return scene.add_icosphere(name, radius=float(size[0]), subdivisions=3, **kw)
+    if gtype == _ELLIPSOID:
+        return scene.add_icosphere(
+            name, radius=1.0, subdivisions=3, scale=tuple(float(s) for s in size), **kw
+        )
+    if gtype == _BOX:
+        return scene.add_box(name, dimensions=tuple(2 * float(s) for s in size), **kw)
+    if gtype == _CYLINDER:
+        return scene.add_cylinder(
+            name, radius=float(size[0]), height=2 * float(size[1]), radial_segments=24, **kw
+        )
+    if gtype == _CAPSULE:
+        v, f = capsule_mesh(float(size[0]), float(size[1]))
+        return scene.add_mesh_simple(name, v, f, **kw)
+    if gtype == _PLANE:
+        hx = float(size[0]) or 5.0
+        hy = float(size[1]) or 5.0
+        return scene.add_box(name, dimensions=(2 * hx, 2 * hy, 0.004), **kw)
+    if gtype == _MESH and model is not None:
+        mid = int(model.geom_dataid[g])
+        if mid < 0:
+            return None
+        va, vn = int(model.mesh_vertadr[mid]), int(model.mesh_vertnum[mid])
+        fa, fn = int(model.mesh_faceadr[mid]), int(model.mesh_facenum[mid])
+        v = np.asarray(model.mesh_vert[va : va + vn], np.float32)
+        f = np.asarray(model.mesh_face[fa : fa + fn], np.uint32)
+        return scene.add_mesh_simple(name, v, f, flat_shading=True, **kw)
+    return None
+
+
+def _polyline(points: np.ndarray) -> np.ndarray:
+    """Line segments (S, 2, 3) through at most _PATH_POINTS of the finite points."""
+    p = np.asarray(points, float)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) < 2:
+        return np.zeros((0, 2, 3), np.float32)
+    idx = replay_frames(len(p), _PATH_POINTS)
+    p = p[idx]
+    return np.stack([p[:-1], p[1:]], axis=1).astype(np.float32)
+
+
+def initial_view(
+    points: np.ndarray,
+    margin: float,
+    *,
+    fov_deg: float = CAMERA_FOV_DEG,
+    aspect: float = 2.0,
+    elevation_deg: float = 32.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """A camera (position, look-at point) that frames the given points from the side.
+
+    The camera looks across the points' main horizontal direction (their first principal
+    axis), so that a path runs left to right through the wide view, from ``elevation_deg``
+    above the horizon, and stands back just far enough for the points plus ``margin`` to fit.
+
+    Args:
+        points: (P, 3) world points to frame [m].
+        margin: extra room around them [m].
+        fov_deg: the camera's vertical field of view [deg].
+        aspect: the view's width over its height.
+        elevation_deg: the camera's angle above the horizon [deg].
+    """
+    p = np.asarray(points, float).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) == 0:
+        p = np.zeros((1, 3))
+    xy = p[:, :2] - p[:, :2].mean(axis=0)
+    u = np.array([1.0, 0.0])
+    if len(p) > 1 and np.ptp(xy, axis=0).max() > 1e-6:
+        _, _, vt = np.linalg.svd(xy, full_matrices=False)
+        u = vt[0]
+    v = np.array([-u[1], u[0]])
+    if v[1] > 0 or (v[1] == 0 and v[0] > 0):
+        v = -v  # look from the -y side, as MuJoCo's default view does
+    pu, pv = p[:, :2] @ u, p[:, :2] @ v
+    half_u = (pu.max() - pu.min()) / 2 + margin
+    half_v = (pv.max() - pv.min()) / 2 + margin
+    half_z = (p[:, 2].max() - p[:, 2].min()) / 2 + margin / 2
+    mid_uv = np.array([(pu.max() + pu.min()) / 2, (pv.max() + pv.min()) / 2])
+    centre = np.array([*(mid_uv[0] * u + mid_uv[1] * v), (p[:, 2].max() + p[:, 2].min()) / 2])
+    tan_v = np.tan(np.radians(fov_deg) / 2)
+    el = np.radians(elevation_deg)
+    dist = max(
+        half_u / (tan_v * aspect) + 0.5 * half_v,
+        (half_v * np.sin(el) + half_z * np.cos(el)) / tan_v + 0.5 * half_v,
+        1.5,
+    )
+    direction = np.array([*(v * np.cos(el)), np.sin(el)])
+    return centre + dist * direction, centre
+
+
+def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
+    """Add the recording's scene to the server and record its motion; return the serializer."""
+    rep = recording.replay
+    t_s = float(recording.scenario.t_s)
+    frame_t = np.asarray(rep["t"], float)
+    keep = replay_frames(len(frame_t), options.max_frames)
+    if len(keep) == 0:
+        raise SpringskinError("the recording holds no replay frame")
+    model = getattr(getattr(recording, "world", None), "model", None)
+    gtype = np.asarray(rep["geom_type"]).astype(int)
+    gsize = np.asarray(rep["geom_size"], float)
+    grgba = np.asarray(rep["geom_rgba"], float)
+    owner = np.asarray(rep["geom_owner"]).astype(int)
+    gpos = np.asarray(rep["geom_pos"], float)[keep]
+    gquat = mat_to_wxyz(np.asarray(rep["geom_mat"], float)[keep])
+    n_geom = len(gtype)
+    names = _geom_names(model, n_geom)
+    robots = list(recording.robots)
+    ticks = np.clip(np.round(frame_t[keep] / t_s).astype(int), 0, len(recording.t) - 1)
+
+    scene = server.scene
+    scene.set_up_direction("+z")
+    with contextlib.suppress(Exception):
+        scene.configure_environment_map(hdri=None)
+    moving = np.ones(n_geom, bool) if (owner < 0).all() else owner >= 0
+    framed = gpos[:, (gtype != _PLANE) & moving].reshape(-1, 3)
+    statics = gpos[0, (gtype != _PLANE) & (owner < 0)]
+    rest = [np.max(r.skin.rest_length, initial=0.0) for r in robots if len(r.skin.names)]
+    position, look_at = initial_view(
+        np.concatenate([framed, statics]), margin=max([0.3, *rest])
+    )
+    cam = server.initial_camera
+    cam.fov = float(np.radians(CAMERA_FOV_DEG))
+    cam.look_at = tuple(float(x) for x in look_at)
+    cam.position = tuple(float(x) for x in position)
+    cam.up = (0.0, 0.0, 1.0)
+
+    handles: dict[int, Any] = {}
+    for g in range(n_geom):
+        if grgba[g, 3] <= 0.0:
+            continue
+        group = "obstacles" if owner[g] < 0 else f"robots/{_safe(robots[owner[g]].name)}"
+        if gtype[g] == _PLANE and owner[g] < 0 and names[g] == "floor":
+            hx = float(gsize[g, 0]) or 10.0
+            hy = float(gsize[g, 1]) or 10.0
+            scene.add_grid(
+                "/floor",
+                width=2 * hx,
+                height=2 * hy,
+                cell_size=0.5,
+                section_size=1.0,
+                cell_color=(215, 215, 215),
+                section_color=(165, 165, 165),
+                plane_color=_rgb(grgba[g]),
+                plane_opacity=0.6,
+                position=tuple(float(x) for x in gpos[0, g]),
+                wxyz=tuple(float(x) for x in gquat[0, g]),
+            )
+            continue
+        h = _add_geom(
+            scene,
+            f"/{group}/{names[g]}",
+            int(gtype[g]),
+            gsize[g],
+            grgba[g],
+            model,
+            g,
+            gquat[0, g],
+            gpos[0, g],
+        )
+        if h is not None:
+            handles[g] = h
+
+    springs: list[tuple[Any, np.ndarray, np.ndarray, np.ndarray]] = []
+    markers: list[tuple[Any, Any, np.ndarray, np.ndarray]] = []
+    for i, run in enumerate(robots):
+        rname = _safe(run.name)
+        rec = run.rec
+        if options.show_springs and "sensor_pos" in rec and len(run.skin.names):
+            r_k = np.asarray(run.skin.rest_length, float)
+            spos = np.asarray(rec["sensor_pos"], float)[keep]
+            dist = np.asarray(rec["distance"], float)[ticks]
+            c = np.round(compression(dist, r_k) * _LEVELS) / _LEVELS
+            rgb = compression_rgb(c)
+            alpha = spring_alpha(c, options.spring_opacity)
+            for k, sname in enumerate(run.skin.names):
+                h = scene.add_icosphere(
+                    f"/robots/{rname}/springs/{_safe(sname)}",
+                    radius=float(r_k[k]),
+                    color=tuple(int(v) for v in rgb[0, k]),
+                    opacity=float(alpha[0, k]),
+                    subdivisions=2,
+                    position=spos[0, k],
+                    cast_shadow=False,
+                    receive_shadow=False,
+                )
+                springs.append((h, spos[:, k], rgb[:, k], alpha[:, k]))
+        if options.show_paths and "x" in rec and "x_d" in rec:
+            for label, key, colour in (
+                ("planned", "x_d", PLANNED_RGB),
+                ("executed", "x", EXECUTED_RGB),
+            ):
+                seg = _polyline(np.asarray(rec[key], float))
+                if len(seg):
+                    scene.add_line_segments(
+                        f"/robots/{rname}/{label}_path", seg, colors=colour, thickness=0.025
+                    )
+            xd = np.asarray(rec["x_d"], float)[ticks]
+            x = np.asarray(rec["x"], float)[ticks]
+            md = scene.add_icosphere(
+                f"/robots/{rname}/planned_point",
+                radius=_MARKER_RADIUS,
+                color=PLANNED_RGB,
+                position=np.nan_to_num(xd[0]),
+                cast_shadow=False,
+            )
+            mx = scene.add_icosphere(
+                f"/robots/{rname}/controlled_point",
+                radius=_MARKER_RADIUS,
+                color=EXECUTED_RGB,
+                position=np.nan_to_num(x[0]),
+                cast_shadow=False,
+            )
+            markers.append((md, mx, np.nan_to_num(xd), np.nan_to_num(x)))
+        del i
+
+    serializer = server.get_scene_serializer()
+    last_pos = gpos[0].copy()
+    last_quat = gquat[0].copy()
+    for j in range(1, len(keep)):
+        serializer.insert_sleep(max(float(frame_t[keep[j]] - frame_t[keep[j - 1]]), 0.0))
+        dp = np.linalg.norm(gpos[j] - last_pos, axis=1) > _POS_TOL
+        dq = np.max(np.abs(gquat[j] - last_quat), axis=1) > _ROT_TOL
+        for g, h in handles.items():
+            if dp[g]:
+                h.position = gpos[j, g]
+                last_pos[g] = gpos[j, g]
+            if dq[g]:
+                h.wxyz = gquat[j, g]
+                last_quat[g] = gquat[j, g]
+        for h, spos, rgb, alpha in springs:
+            if np.max(np.abs(spos[j] - spos[j - 1])) > _POS_TOL:
+                h.position = spos[j]
+            if not np.array_equal(rgb[j], rgb[j - 1]):
+                h.color = tuple(int(v) for v in rgb[j])
+            if alpha[j] != alpha[j - 1]:
+                h.opacity = float(alpha[j])
+        for md, mx, xd, x in markers:
+            if np.linalg.norm(xd[j] - xd[j - 1]) > _POS_TOL:
+                md.position = xd[j]
+            if np.linalg.norm(x[j] - x[j - 1]) > _POS_TOL:
+                mx.position = x[j]
+    # Hold the last frame a little so that the slider's end shows the final state.
+    serializer.insert_sleep(0.5)
+    return serializer
+
+
+def replay_scene_bytes(recording: Any, options: ReplayOptions | None = None) -> bytes:
+    """The replay as a viser recording (``.viser`` bytes, zstd-compressed)."""
+    with _quiet_server() as server:
+        serializer = _build_scene(server, recording, options or ReplayOptions())
+        return serializer.serialize()
+
+
+def replay_html(recording: Any, options: ReplayOptions | None = None) -> str:
+    """The replay as one self-contained HTML document (viser's client with the scene inside)."""
+    with _quiet_server() as server:
+        serializer = _build_scene(server, recording, options or ReplayOptions())
+        return serializer.as_html()
