@@ -16,10 +16,11 @@ integrates the commanded velocity (its lead over the measured position clamped t
 gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
 is integrated exactly (no dynamics). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
-geometry and everything else is exact: MuJoCo reports every pair within the contact margin
-(:data:`springskin.sim.world.CONTACT_MARGIN`) with its distance, the minimum over the tick's
-physics steps is recorded; while nothing is that close, it is computed every
-:data:`CLEARANCE_EVERY` ticks with ``mj_geomDistance`` (NaN in between).
+geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
+contact margin (:data:`springskin.sim.world.CONTACT_MARGIN`) with its distance, robot-robot
+pairs within it are measured with ``mj_geomDistance`` every tick, and the minimum over the
+tick is recorded; while nothing is that close, it is computed every :data:`CLEARANCE_EVERY`
+ticks (NaN in between).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.sensing import ProximitySensors, SensorModel
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
+from springskin.sim.world import CONTACT_MARGIN as MARGIN
 from springskin.sim.world import RobotInWorld, World, build_world
 
 __all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
@@ -334,17 +336,21 @@ class Simulation:
         for rw in self.world.robots:
             owner[rw.geoms] = rw.index
         self._owner = owner
-        self._clear_pairs = []
-        for rw in self.world.robots:
-            others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
-            targets = np.array(list(self.world.obstacle_geoms) + others, int)
-            a = np.repeat(rw.geoms, len(targets))
-            b = np.tile(targets, len(rw.geoms))
-            self._clear_pairs.append((a, b))
         rb = m.geom_rbound
         plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
-        self._clear_rsum = [rb[a] + rb[b] for a, b in self._clear_pairs]
-        self._clear_plane = [m.geom_type[b] == plane for a, b in self._clear_pairs]
+
+        def pairs(rw: RobotInWorld, with_obstacles: bool) -> tuple[np.ndarray, ...]:
+            others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
+            targets = np.array(
+                (list(self.world.obstacle_geoms) if with_obstacles else []) + others, int
+            )
+            a = np.repeat(rw.geoms, len(targets))
+            b = np.tile(targets, len(rw.geoms))
+            return a, b, rb[a] + rb[b], m.geom_type[b] == plane
+
+        # robot-robot pairs (checked every tick when close), and all pairs (sparse fallback)
+        self._robot_pairs = [pairs(rw, False) for rw in self.world.robots]
+        self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
         self._near = [np.inf] * len(self.world.robots)
@@ -357,25 +363,25 @@ class Simulation:
         nrm = np.einsum("kij,kj->ki", R, run.skin.normals)
         return pos, nrm
 
-    def _clearance_exact(self, idx: int) -> float:
-        """Exact minimum distance from robot idx's geometry to everything else [m].
+    def _clearance_exact(self, pairs: tuple[np.ndarray, ...], within: float = np.inf) -> float:
+        """Exact minimum distance over geom pairs [m] (inf if none is closer than ``within``).
 
-        Used when nothing is within the contact margin; pairs are visited in the order of a
-        bounding-sphere lower bound and the search stops once no pair can be closer.
+        Pairs are visited in the order of a bounding-sphere lower bound and the search stops
+        once no pair can be closer.
         """
         m, d = self.world.model, self.world.data
-        a, b = self._clear_pairs[idx]
+        a, b, rsum, plane = pairs
         if len(a) == 0:
             return np.inf
         centre = np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1)
-        lower = np.where(self._clear_plane[idx], -np.inf, centre - self._clear_rsum[idx])
-        best = np.inf
+        lower = np.where(plane, -np.inf, centre - rsum)
+        best = within
         for j in np.argsort(lower):
             if lower[j] >= best:
                 break
             dist = mujoco.mj_geomDistance(m, d, int(a[j]), int(b[j]), 10.0, self._fromto)
             best = min(best, dist)
-        return float(best)
+        return float(best) if best < within else np.inf
 
     def _check_contacts(self, t: float) -> None:
         """Collision events and near distances from MuJoCo's contact list (vectorized).
@@ -504,11 +510,11 @@ class Simulation:
                 self._check_contacts(ts + dt)
             for run in self.runs:
                 i = run.world.index
-                near = self._near[i]
+                near = min(self._near[i], self._clearance_exact(self._robot_pairs[i], MARGIN))
                 if np.isfinite(near):
                     run.rec["clearance"][k] = near
                 elif k % CLEARANCE_EVERY == 0 or k == T - 1:
-                    run.rec["clearance"][k] = self._clearance_exact(i)
+                    run.rec["clearance"][k] = self._clearance_exact(self._all_pairs[i])
                 else:
                     run.rec["clearance"][k] = np.nan
                 self._near[i] = np.inf

@@ -27,8 +27,8 @@ from springskin.sim.trajectory import PolylineTrajectory
 
 __all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES", "CONTACT_MARGIN"]
 
-#: Margin and gap of every geom [m]: MuJoCo reports pairs closer than this with their exact
-#: distance (for the clearance), but only touching pairs produce contact forces.
+#: Margin and gap of every obstacle geom [m]: MuJoCo reports robot-obstacle pairs closer than
+#: this with their exact distance (for the clearance), but only touching pairs produce forces.
 CONTACT_MARGIN = 0.2
 
 GEOM_TYPES = {
@@ -189,8 +189,12 @@ def build_world(scn: Scenario) -> World:
         _add_obstacle(spec, o)
     for t in scn.table:
         _add_table(spec, t)
+    robot_prefixes = tuple(f"{r.name}/" for r in scn.robot)
     for g in spec.geoms:
-        if g.name != "floor":
+        # A pair's margin is the larger of its geoms': obstacles carry it, so robot-obstacle
+        # pairs are reported within the margin while a robot's own link pairs are not (they
+        # would be many, every step).
+        if g.name != "floor" and not g.name.startswith(robot_prefixes):
             g.margin = CONTACT_MARGIN
             g.gap = CONTACT_MARGIN
     model = spec.compile()
@@ -247,11 +251,7 @@ def build_world(scn: Scenario) -> World:
     floor = model.geom("floor").id
     targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
     obstacle_geoms = np.array(
-        [
-            g
-            for g in range(model.ngeom)
-            if g not in robot_geoms and g != floor and g not in targets
-        ],
+        [g for g in range(model.ngeom) if g not in robot_geoms and g != floor and g not in targets],
         int,
     )
     kinds = {o.name: o.kind for o in scn.obstacle} | {t.name: "furniture" for t in scn.table}
