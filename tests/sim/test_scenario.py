@@ -62,9 +62,7 @@ MALFORMED = [
 
 
 @pytest.mark.parametrize(("old", "new", "field"), MALFORMED)
-def test_malformed_scenario_names_the_field(
-    tmp_path: Path, old: str, new: str, field: str
-) -> None:
+def test_malformed_scenario_names_the_field(tmp_path: Path, old: str, new: str, field: str) -> None:
     assert old in GOOD
     p = write(tmp_path, GOOD.replace(old, new, 1))
     with pytest.raises(InvalidFile) as err:
