@@ -91,9 +91,10 @@ def test_case5_free_space_the_ball_is_reached() -> None:
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "with the thesis's f = 0.35 m on the base, the base stops about 0.3 m from the table, "
-        "and the youBot's end effector reaches at most about 0.19 m beyond the chassis at the "
-        "ball's height: the ball stays about 9 cm out of reach"
+        "the thesis's thresholds keep the base (f = 0.35 m) and the first arm link "
+        "(f = 0.30 m) so far from the table that the ball, 5 cm inside the table's edge, stays "
+        "about 9 cm out of the youBot's reach; with f = 0.15 m on the base and 0.10 m on the "
+        "first link the final error is 6 mm (measured)"
     ),
 )
 @pytest.mark.parametrize("case", ["case5", "case5-table"])

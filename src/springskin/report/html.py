@@ -139,7 +139,10 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
         ("control period t_s", f"{format_value(_attr(scenario, 't_s'))} s"),
         ("duration", f"{format_value(duration)} s"),
         ("mode", format_value(mode)),
-        ("physics_dt", f"{format_value(_attr(scenario, 'physics_dt') or _attr(scenario, 't_s'))} s"),
+        (
+            "physics_dt",
+            f"{format_value(_attr(scenario, 'physics_dt') or _attr(scenario, 't_s'))} s",
+        ),
         ("seed", format_value(_attr(scenario, "seed"))),
     ]
     if sm is not None:
@@ -235,8 +238,7 @@ def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
             if k not in keys and not isinstance(v, list | dict):
                 keys.append(k)
     return [
-        (f"<code>{_e(k)}</code>", *(_e(format_value(m.get(k))) for m in per.values()))
-        for k in keys
+        (f"<code>{_e(k)}</code>", *(_e(format_value(m.get(k))) for m in per.values())) for k in keys
     ]
 
 

@@ -1,4 +1,4 @@
-"""The 3D replay of a run: a self-contained viser page with a timeline.
+r"""The 3D replay of a run: a self-contained viser page with a timeline.
 
 The scene is built with viser's scene API and recorded by its scene serializer
 (:meth:`viser.ViserServer.get_scene_serializer`), which plays the recorded messages back in
@@ -14,9 +14,9 @@ What the replay shows, per replay frame (the recording holds 30 frames/s):
 - each sensor's spring as a translucent sphere of radius :math:`r_k` around the sensor point,
   coloured by its compression
 
-  .. math:: c_k = \\mathrm{clip}\\left(\\frac{r_k - d_k}{r_k}, 0, 1\\right)
+  .. math:: c_k = \mathrm{clip}\left(\frac{r_k - d_k}{r_k}, 0, 1\right)
 
-  from idle (:math:`d_k \\ge r_k` or nothing seen) to fully compressed (:math:`d_k = 0`);
+  from idle (:math:`d_k \ge r_k` or nothing seen) to fully compressed (:math:`d_k = 0`);
 - the planned path (the desired point :math:`x_d` over the whole run) and the executed path
   (the controlled point :math:`x`), with a marker on each at the current time.
 """
@@ -30,6 +30,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from springskin.errors import SpringskinError
@@ -54,7 +55,7 @@ __all__ = [
 ]
 
 #: Most replay frames kept in one replay; longer runs are played at a lower frame rate.
-MAX_FRAMES = 480
+MAX_FRAMES = 1200
 #: Colour of an idle spring [0-255 RGB].
 IDLE_RGB = (70, 170, 110)
 #: Colour of a half-compressed spring.
@@ -72,7 +73,8 @@ _ROT_TOL = 2e-3  # quaternion component change below this is not sent again
 _LEVELS = 20  # compressions are quantized to this many levels (fewer updates)
 _PATH_POINTS = 400  # at most this many vertices per drawn path
 _MARKER_RADIUS = 0.035  # [m]
-_MAX_ALPHA = 0.45  # opacity of a fully compressed spring
+_HIDDEN_GROUP = 3  # geoms in this group and above are not drawn (as in MuJoCo's viewer)
+_MAX_ALPHA = 0.3  # opacity of a fully compressed spring
 #: Vertical field of view of the replay's camera [deg].
 CAMERA_FOV_DEG = 50.0
 
@@ -83,7 +85,7 @@ class ReplayOptions:
 
     Attributes:
         max_frames: the most frames kept; longer recordings are subsampled evenly.
-        spring_opacity: opacity of an idle spring sphere; it rises to 0.45 at full
+        spring_opacity: opacity of an idle spring sphere; it rises to 0.3 at full
             compression while the colour goes from green to red.
         show_springs: draw the spring spheres.
         show_paths: draw the planned and executed paths.
@@ -104,9 +106,9 @@ class ReplayOptions:
 
 
 def compression(distance: np.ndarray, rest_length: np.ndarray) -> np.ndarray:
-    """Spring compression in [0, 1] from distances and rest lengths.
+    r"""Spring compression in [0, 1] from distances and rest lengths.
 
-    .. math:: c_k = \\mathrm{clip}\\left(\\frac{r_k - d_k}{r_k}, 0, 1\\right)
+    .. math:: c_k = \mathrm{clip}\left(\frac{r_k - d_k}{r_k}, 0, 1\right)
 
     Args:
         distance: (..., N) measured distances :math:`d_k` [m]; NaN or inf where nothing is
@@ -133,7 +135,7 @@ def compression_rgb(c: np.ndarray) -> np.ndarray:
 
 
 def spring_alpha(c: np.ndarray, idle: float) -> np.ndarray:
-    """Opacity of a spring sphere of compression c: ``idle`` at 0, rising to 0.45 at 1."""
+    """Opacity of a spring sphere of compression c: ``idle`` at 0, rising to 0.3 at 1."""
     c = np.clip(np.asarray(c, float), 0.0, 1.0)
     return np.round(idle + (_MAX_ALPHA - idle) * np.sqrt(c), 3)
 
@@ -226,14 +228,18 @@ def _opacity(rgba: Sequence[float]) -> float | None:
 
 
 def _geom_names(model: Any, n: int) -> list[str]:
-    names = []
+    """Scene-tree-safe, unique names of the geoms (``geom<i>`` for unnamed ones)."""
+    names: list[str] = []
+    seen: set[str] = set()
     for g in range(n):
         name = ""
         if model is not None:
-            import mujoco
-
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
-        names.append(_safe(name) or f"geom{g}")
+        name = _safe(name) or f"geom{g}"
+        if name in seen:
+            name = f"{name}_{g}"
+        seen.add(name)
+        names.append(name)
     return names
 
 
@@ -357,6 +363,20 @@ def initial_view(
     return centre + dist * direction, centre
 
 
+class _Follow:
+    """A scene node that follows recorded positions, sent only when they moved enough."""
+
+    def __init__(self, handle: Any, positions: np.ndarray) -> None:
+        self.handle = handle
+        self.positions = positions
+        self.last = positions[0]
+
+    def update(self, j: int) -> None:
+        if np.linalg.norm(self.positions[j] - self.last) > _POS_TOL:
+            self.handle.position = self.positions[j]
+            self.last = self.positions[j]
+
+
 def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
     """Add the recording's scene to the server and record its motion; return the serializer."""
     rep = recording.replay
@@ -379,15 +399,11 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
 
     scene = server.scene
     scene.set_up_direction("+z")
-    with contextlib.suppress(Exception):
-        scene.configure_environment_map(hdri=None)
     moving = np.ones(n_geom, bool) if (owner < 0).all() else owner >= 0
     framed = gpos[:, (gtype != _PLANE) & moving].reshape(-1, 3)
     statics = gpos[0, (gtype != _PLANE) & (owner < 0)]
     rest = [np.max(r.skin.rest_length, initial=0.0) for r in robots if len(r.skin.names)]
-    position, look_at = initial_view(
-        np.concatenate([framed, statics]), margin=max([0.3, *rest])
-    )
+    position, look_at = initial_view(np.concatenate([framed, statics]), margin=max([0.3, *rest]))
     cam = server.initial_camera
     cam.fov = float(np.radians(CAMERA_FOV_DEG))
     cam.look_at = tuple(float(x) for x in look_at)
@@ -396,7 +412,7 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
 
     handles: dict[int, Any] = {}
     for g in range(n_geom):
-        if grgba[g, 3] <= 0.0:
+        if grgba[g, 3] <= 0.0 or (model is not None and model.geom_group[g] >= _HIDDEN_GROUP):
             continue
         group = "obstacles" if owner[g] < 0 else f"robots/{_safe(robots[owner[g]].name)}"
         if gtype[g] == _PLANE and owner[g] < 0 and names[g] == "floor":
@@ -430,9 +446,9 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
         if h is not None:
             handles[g] = h
 
-    springs: list[tuple[Any, np.ndarray, np.ndarray, np.ndarray]] = []
-    markers: list[tuple[Any, Any, np.ndarray, np.ndarray]] = []
-    for i, run in enumerate(robots):
+    springs: list[tuple[_Follow, np.ndarray, np.ndarray]] = []
+    markers: list[_Follow] = []
+    for run in robots:
         rname = _safe(run.name)
         rec = run.rec
         if options.show_springs and "sensor_pos" in rec and len(run.skin.names):
@@ -453,7 +469,7 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
                     cast_shadow=False,
                     receive_shadow=False,
                 )
-                springs.append((h, spos[:, k], rgb[:, k], alpha[:, k]))
+                springs.append((_Follow(h, spos[:, k]), rgb[:, k], alpha[:, k]))
         if options.show_paths and "x" in rec and "x_d" in rec:
             for label, key, colour in (
                 ("planned", "x_d", PLANNED_RGB),
@@ -480,8 +496,7 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
                 position=np.nan_to_num(x[0]),
                 cast_shadow=False,
             )
-            markers.append((md, mx, np.nan_to_num(xd), np.nan_to_num(x)))
-        del i
+            markers += [_Follow(md, np.nan_to_num(xd)), _Follow(mx, np.nan_to_num(x))]
 
     serializer = server.get_scene_serializer()
     last_pos = gpos[0].copy()
@@ -497,18 +512,14 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
             if dq[g]:
                 h.wxyz = gquat[j, g]
                 last_quat[g] = gquat[j, g]
-        for h, spos, rgb, alpha in springs:
-            if np.max(np.abs(spos[j] - spos[j - 1])) > _POS_TOL:
-                h.position = spos[j]
+        for follow, rgb, alpha in springs:
+            follow.update(j)
             if not np.array_equal(rgb[j], rgb[j - 1]):
-                h.color = tuple(int(v) for v in rgb[j])
+                follow.handle.color = tuple(int(v) for v in rgb[j])
             if alpha[j] != alpha[j - 1]:
-                h.opacity = float(alpha[j])
-        for md, mx, xd, x in markers:
-            if np.linalg.norm(xd[j] - xd[j - 1]) > _POS_TOL:
-                md.position = xd[j]
-            if np.linalg.norm(x[j] - x[j - 1]) > _POS_TOL:
-                mx.position = x[j]
+                follow.handle.opacity = float(alpha[j])
+        for follow in markers:
+            follow.update(j)
     # Hold the last frame a little so that the slider's end shows the final state.
     serializer.insert_sleep(0.5)
     return serializer
