@@ -249,6 +249,44 @@ def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.
     print_summary(m, f"{m['scenario']} · {m['controller']}")
 
 
+@app.command()
+@_friendly
+def bench(
+    out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/bench"),
+    peers: Annotated[bool, typer.Option(help="Also time the QP peer and mink.")] = False,
+    quick: Annotated[bool, typer.Option(help="A short smoke run, not for reporting.")] = False,
+) -> None:
+    """Time the controller, kinematics, sensing and the full tick; write bench.json."""
+    from springskin.bench import run_bench
+
+    with console.status("benchmarking") as status:
+        res = run_bench(out, peers=peers, quick=quick, progress=status.update)
+    table = Table(title="median / p99 per tick [µs]", header_style="bold")
+    table.add_column("part")
+    table.add_column("controller")
+    for n in (8, 17, 100, 1000):
+        table.add_column(f"N = {n}", justify="right")
+    for kind, block in (
+        ("controller step", res["controller"]["results"]),
+        ("full tick", res["full_tick"]),
+    ):
+        for name, rows in block.items():
+            cells = [
+                f"{rows[n]['median_us']:.1f} / {rows[n]['p99_us']:.0f}" if n in rows else "-"
+                for n in (8, 17, 100, 1000)
+            ]
+            table.add_row(kind, name, *cells)
+    console.print(table)
+    rt = res["realtime_factor"]
+    console.print(
+        f"case 1 realtime factor: {rt['case1_dynamic']:.1f}x with dynamics, "
+        f"{rt['case1_kinematic']:.1f}x kinematic"
+    )
+    if "peers" in res:
+        console.print_json(json.dumps(res["peers"], default=str))
+    console.print(f"wrote {out / 'bench.json'} and {out / 'bench.png'}")
+
+
 def main() -> None:  # pragma: no cover - the console script
     """Entry point."""
     app()

@@ -85,7 +85,6 @@ class RobotRun:
     path: PolylineTrajectory
     frame: str
     sensors: ProximitySensors
-    sensor_bodies: np.ndarray
     switches: list[tuple[int, float, np.ndarray]]
     R_d: np.ndarray
     z_planar: float
@@ -256,7 +255,7 @@ class Simulation:
             raise
         except SpringskinError as err:
             raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
-        sensors, bodies = self._make_sensors(rw, skin)
+        sensors = self._make_sensors(rw, skin)
         switches = []
         for j, sw in enumerate(r.sensor_switch):
             if sw.sensor not in skin.names:
@@ -274,13 +273,12 @@ class Simulation:
             path=path,
             frame=frame,
             sensors=sensors,
-            sensor_bodies=bodies,
             switches=switches,
             R_d=R_d,
             z_planar=float(fp.pos[2]),
         )
 
-    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> tuple[ProximitySensors, np.ndarray]:
+    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> ProximitySensors:
         m = self.world.model
         own = set(int(g) for g in rw.geoms)
         others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
@@ -327,7 +325,7 @@ class Simulation:
             dropout=sm.dropout,
             seed=self.scn.seed * 1009 + rw.index,
         )
-        return ProximitySensors(m, seen_arr, exclude=exclude, sensor_model=model), bodies
+        return ProximitySensors(m, seen_arr, exclude=exclude, sensor_model=model)
 
     def _setup_geometry_pairs(self) -> None:
         """Index pairs for collision accounting and clearance."""
@@ -356,13 +354,6 @@ class Simulation:
         self._near = [np.inf] * len(self.world.robots)
 
     # -- per tick ----------------------------------------------------------------------------
-    def _sensor_world(self, run: RobotRun) -> tuple[np.ndarray, np.ndarray]:
-        d = self.world.data
-        R = d.xmat[run.sensor_bodies].reshape(-1, 3, 3)
-        pos = np.einsum("kij,kj->ki", R, run.skin.positions) + d.xpos[run.sensor_bodies]
-        nrm = np.einsum("kij,kj->ki", R, run.skin.normals)
-        return pos, nrm
-
     def _clearance_exact(self, pairs: tuple[np.ndarray, ...], within: float = np.inf) -> float:
         """Exact minimum distance over geom pairs [m] (inf if none is closer than ``within``).
 
@@ -547,14 +538,15 @@ class Simulation:
         d = self.world.data
         rw = run.world
         q = d.qpos[rw.qpos_adr].copy()
-        pos_w, nrm_w = self._sensor_world(run)
-        readings = run.sensors.read(d, pos_w, nrm_w)
+        sp = run.kin.sensor_points(q, run.skin)
+        fp = run.kin.frame_pose(q, run.frame)
+        # The simulated sensors sit where the kinematics puts them: in simulation the joint
+        # positions are exact and the robot model is the world's, so this is the true pose.
+        readings = run.sensors.read(d, sp.pos, sp.normal)
         dist = readings.distance
         beyond = dist > run.skin.range
         if beyond.any():
             dist = np.where(beyond, np.inf, dist)
-        sp = run.kin.sensor_points(q, run.skin)
-        fp = run.kin.frame_pose(q, run.frame)
         x_d, v_d = run.path(t)
         if x_d.shape[0] == 2:
             x_d = np.array([x_d[0], x_d[1], run.z_planar])
@@ -607,7 +599,7 @@ class Simulation:
         rec["limited"][k] = diag.limited is not None
         rec["ctrl_us"][k] = elapsed
         if record_frame:
-            rec["sensor_pos"][fi] = pos_w
+            rec["sensor_pos"][fi] = sp.pos
 
 
 def simulate(

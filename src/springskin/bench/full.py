@@ -1,0 +1,106 @@
+"""The full control tick on the youBot: kinematics + simulated sensing + control.
+
+One tick is what the simulator (and a real robot's loop) does every t_s: read the sensors, take
+the sensor points, their Jacobians and the controlled point from the kinematics, step the
+controller. The scene is case 1's world with the robot placed 0.55 m from the sphere so that
+springs are compressed; N = 8 and 17 are the presets, larger N an even layout over every link.
+Also measured: the simulation's realtime factor for case 1 with dynamics and in kinematic mode.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from springskin.control import TickInput
+from springskin.robot.skin import auto_layout, preset
+from springskin.sim.runner import Simulation, simulate
+from springskin.sim.scenario import resolve_scenario
+
+__all__ = ["bench_full_tick", "bench_realtime", "LAYOUT_LINKS"]
+
+LAYOUT_LINKS = ("base_link", "arm_link_1", "arm_link_2", "arm_link_3", "arm_link_4", "gripper")
+
+
+def _stats(ns: np.ndarray) -> dict[str, float]:
+    us = ns / 1e3
+    return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99))}
+
+
+def bench_full_tick(
+    Ns: tuple[int, ...] = (8, 17, 100, 1000),
+    controllers: tuple[str, ...] = ("nsb-linear", "nsb-arctan", "apf"),
+    ticks: int = 3000,
+    warmup: int = 300,
+) -> dict[str, dict[int, dict[str, float]]]:
+    """Median and p99 of one full tick [µs] per controller and sensor count N."""
+    scn = resolve_scenario("case1")
+    robot = scn.robot[0].model_copy(update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0]})
+    scn = scn.model_copy(update={"robot": [robot]})
+    out: dict[str, dict[int, dict[str, float]]] = {}
+    for name in controllers:
+        sim = Simulation(scn, controller=name, kinematic=True)
+        run = sim.runs[0]
+        d = sim.world.data
+        info = run.kin.info
+        out[name] = {}
+        for N in Ns:
+            if N == 8:
+                skin = preset("base8", info.link_names)
+            elif N == 17:
+                skin = preset("full17", info.link_names)
+            else:
+                skin = auto_layout(
+                    run.kin.model,
+                    LAYOUT_LINKS,
+                    N,
+                    seed=0,
+                    rest_length=0.9,
+                    threshold=0.4,
+                    range=1.0,
+                )
+            run.skin = skin
+            run.sensors = sim._make_sensors(run.world, skin)
+            q = d.qpos[run.world.qpos_adr].copy()
+            x_d, _ = run.path(0.0)
+            x_d3 = np.array([x_d[0], x_d[1], run.z_planar])
+            samples = np.empty(ticks + warmup, np.int64)
+            for k in range(ticks + warmup):
+                t0 = time.perf_counter_ns()
+                sp = run.kin.sensor_points(q, skin)
+                fp = run.kin.frame_pose(q, run.frame)
+                rd = run.sensors.read(d, sp.pos, sp.normal)
+                inp = TickInput(
+                    q=q,
+                    sensor_pos=sp.pos,
+                    sensor_jac=sp.jac,
+                    distance=rd.distance,
+                    direction=rd.direction,
+                    valid=rd.valid,
+                    rest_length=skin.rest_length,
+                    threshold=skin.threshold,
+                    enabled=skin.enabled,
+                    x=fp.pos,
+                    R=fp.R,
+                    jac_g=fp.jac,
+                    x_d=x_d3,
+                    R_d=run.R_d,
+                    xdot_d=np.zeros(6),
+                    t=0.0,
+                )
+                run.controller.step(inp)
+                samples[k] = time.perf_counter_ns() - t0
+            out[name][N] = _stats(samples[warmup:])
+    return out
+
+
+def bench_realtime(duration: float = 8.0) -> dict[str, float]:
+    """Realtime factor (simulated over wall-clock time) of case 1, dynamic and kinematic."""
+    scn = resolve_scenario("case1")
+    out = {}
+    for mode, kin in (("dynamic", False), ("kinematic", True)):
+        t0 = time.perf_counter()
+        simulate(scn, kinematic=kin, duration=duration)
+        out[f"case1_{mode}"] = duration / (time.perf_counter() - t0)
+    return out
