@@ -212,7 +212,7 @@ def model(
         table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
     console.print(table)
     out.mkdir(parents=True, exist_ok=True)
-    png = model_picture(robot, sk, qv, out / f"{robot}_{sk.name}.png")
+    png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}.png")
     console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
     console.print(f"wrote {png}")
 

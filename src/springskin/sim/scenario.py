@@ -355,7 +355,9 @@ def load_scenario(path: str | Path) -> Scenario:
 def shipped_scenarios() -> dict[str, Path]:
     """The scenarios shipped with springskin: name -> file."""
     root = resources.files("springskin.scenarios")
-    files = sorted(Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml"))
+    files = sorted(
+        (Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml")), key=lambda p: p.stem
+    )
     return {f.stem: f for f in files}
 
 
