@@ -130,16 +130,16 @@ def run(
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
     """Print one row per controller."""
     cols = (
-        ("collisions", "collisions"),
-        ("min_clearance_m", "min clear. [m]"),
-        ("path_max_error_m", "max err [m]"),
-        ("path_rms_error_m", "RMS err [m]"),
-        ("return_time_s", "return [s]"),
-        ("chattering", "chattering"),
-        ("control_step_us_median", "step [µs]"),
+        ("collisions", "hits"),
+        ("min_clearance_m", "clear. m"),
+        ("path_max_error_m", "max err m"),
+        ("path_rms_error_m", "RMS m"),
+        ("return_time_s", "return s"),
+        ("chattering", "chatter"),
+        ("control_step_us_median", "step µs"),
     )
     table = Table(title="controllers on the same scene", header_style="bold")
-    table.add_column("controller")
+    table.add_column("controller", no_wrap=True, min_width=10)
     for _, label in cols:
         table.add_column(label, justify="right")
     for name, m in per.items():
