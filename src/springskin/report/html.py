@@ -159,14 +159,12 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
 
     rows = []
     for i, r in enumerate(_attr(scenario, "robot", []) or []):
-        used = sorted(
-            {
-                (_attr(rec, "controller_names") or [_attr(r, "controller")])[i]
-                if i < len(_attr(rec, "controller_names") or [])
-                else _attr(r, "controller")
-                for rec in recordings.values()
-            }
-        )
+        used: list[str] = []
+        for rec in recordings.values():
+            names = _attr(rec, "controller_names") or []
+            name = names[i] if i < len(names) else _attr(r, "controller", "—")
+            if name not in used:
+                used.append(name)
         skin = _attr(r, "skin", "—")
         sp = _attr(r, "skin_params") or {}
         skin_text = skin + (f" ({format_value(sp)})" if sp else "")

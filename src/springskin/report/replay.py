@@ -257,8 +257,13 @@ def _quiet_server() -> Iterator[Any]:
             "the 3D replay needs the 'viser' package: pip install 'viser>=1.1'"
         ) from err
     sink = io.StringIO()
-    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
-        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+            server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    except Exception as err:  # noqa: BLE001 - no socket, no thread: say so, write the rest
+        raise SpringskinError(
+            f"the 3D replay could not be built (viser did not start: {type(err).__name__}: {err})"
+        ) from err
     try:
         yield server
     finally:

@@ -37,6 +37,7 @@ __all__ = ["write_video", "gl_context", "VIDEO_SIZE"]
 #: Default frame size (width, height) [px]; both multiples of 16 for H.264.
 VIDEO_SIZE = (1024, 576)
 _PATH_SEGMENTS = 160
+_IDLE_ALPHA = 0.035  # an idle spring: faint, so that many of them still let the robot show
 _PLANE = int(mujoco.mjtGeom.mjGEOM_PLANE)
 
 
@@ -228,7 +229,7 @@ def _render(
                 r_k,
                 np.asarray(rec.get("sensor_pos", np.zeros((len(frame_t), 0, 3))), float),
                 compression_rgb(c),
-                spring_alpha(c, 0.08),
+                spring_alpha(c, _IDLE_ALPHA),
                 _path_points(rec["x_d"]) if "x_d" in rec else np.zeros((0, 3)),
                 _path_points(rec["x"]) if "x" in rec else np.zeros((0, 3)),
                 np.asarray(rec["x_d"], float)[ticks] if "x_d" in rec else None,

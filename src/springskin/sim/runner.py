@@ -111,6 +111,8 @@ class Recording:
         obstacle_pos: (T, M, 3) positions of the moving obstacles.
         replay: geometry frames for the 3D replay (see :meth:`Simulation.replay_arrays`).
         wall_time_s: wall-clock time of the loop [s].
+        world: the simulated world.
+        mode: "dynamic" or "kinematic", as run.
     """
 
     scenario: Scenario
@@ -121,6 +123,7 @@ class Recording:
     replay: dict[str, np.ndarray]
     wall_time_s: float
     world: World
+    mode: str = "dynamic"
 
     def arrays(self) -> dict[str, np.ndarray]:
         """All signals as named arrays (``<robot>/<signal>``), for ``trajectory.npz``."""
@@ -532,6 +535,7 @@ class Simulation:
             replay=replay,
             wall_time_s=wall,
             world=world,
+            mode=self.mode,
         )
 
     def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:

@@ -276,7 +276,8 @@ class Scenario(_Strict):
     robot: list[RobotSpec] = Field(min_length=1)
     obstacle: list[ObstacleSpec] = Field(default_factory=list)
     table: list[TableSpec] = Field(default_factory=list)
-    floor_size: Vec2 = (10.0, 10.0)
+    floor_size: Vec2 = Field(default=(10.0, 10.0), description="half extents [m]")
+    floor_center: Vec2 = (0.0, 0.0)
     compare: CompareSpec = CompareSpec()
     figures: list[
         Literal[

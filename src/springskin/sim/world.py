@@ -177,6 +177,7 @@ def build_world(scn: Scenario) -> World:
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[scn.floor_size[0], scn.floor_size[1], 0.05],
+        pos=[scn.floor_center[0], scn.floor_center[1], 0.0],
         rgba=[0.85, 0.85, 0.82, 1],
         contype=0,
         conaffinity=0,

@@ -1,0 +1,213 @@
+"""report.html as a file: what it holds, that it is self-contained, that it stays small."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from report_fakes import fake_result
+
+from springskin.errors import SpringskinError
+from springskin.report import REPORT_NAME, write_report
+from springskin.report.html import DATA_MARKER, format_value, split_viser_html
+from springskin.report.replay import ReplayOptions
+
+
+def page_of(path: Path) -> str:
+    return path.read_text(encoding="utf-8")
+
+
+def skeleton(page: str) -> str:
+    """The page without its embedded JSON blobs (viser's client, the replay data)."""
+    return re.sub(r"<script type='application/json'[^>]*>.*?</script>", "", page, flags=re.S)
+
+
+def blobs(page: str) -> dict[str, str]:
+    found = re.findall(
+        r"<script type='application/json' id='([^']+)'[^>]*>(.*?)</script>", page, re.S
+    )
+    return {k: json.loads(v) for k, v in found}
+
+
+@pytest.fixture(scope="module")
+def single(tmp_path_factory):
+    result = fake_result(tmp_path_factory.mktemp("single"))
+    (result.out / "metrics.json").write_text(json.dumps(result.metrics))
+    return result, write_report(result)
+
+
+@pytest.fixture(scope="module")
+def compared(tmp_path_factory):
+    result = fake_result(tmp_path_factory.mktemp("compare"), ("nsb-arctan", "nsb-linear", "apf"))
+    return result, write_report(result)
+
+
+def test_report_is_written_in_the_run_folder(single):
+    result, path = single
+    assert path == result.out / REPORT_NAME
+    assert path.is_file()
+
+
+def test_report_shows_scenario_parameters_and_metrics(single):
+    result, path = single
+    page = html.unescape(skeleton(page_of(path)))
+    scn = result.recordings["nsb-arctan"].scenario
+    assert scn.name in page and scn.story in page
+    for text in ("0.01 s", "kinematic", "bot0", "two (rest_length = 0.6)", "nsb-arctan", "planar"):
+        assert text in page, text
+    assert "gamma_o = 1" in page and "gamma_g = 2" in page
+    assert "ball" in page and "crate" in page and "waypoint" in page
+    for key in result.metrics:
+        assert key in page, key
+    assert "0.12" in page  # min_clearance_m
+    assert "metrics.json" in page  # the run's files are linked
+
+
+def test_every_figure_is_embedded_as_a_png_data_uri(single):
+    result, path = single
+    imgs = re.findall(r"<img src='([^']+)'", page_of(path))
+    assert len(imgs) == len(result.figures)
+    for src, fig in zip(imgs, result.figures, strict=True):
+        assert src.startswith("data:image/png;base64,")
+        assert base64.b64decode(src.split(",", 1)[1]) == Path(fig).read_bytes()
+
+
+def test_page_refers_to_nothing_outside(single, compared):
+    for _, path in (single, compared):
+        page = skeleton(page_of(path))
+        refs = re.findall(r"""(?:src|href)\s*=\s*['"]([^'"]+)['"]""", page)
+        refs += re.findall(r"url\(([^)]+)\)", page)
+        for ref in refs:
+            assert not re.match(r"^(https?:|wss?:|//)", ref.strip()), ref
+        assert "<link" not in page
+        assert "@import" not in page
+
+
+def test_one_replay_shares_the_client(single):
+    _, path = single
+    page = page_of(path)
+    found = blobs(page)
+    assert set(found) == {"replay-client", "replay-0"}
+    assert DATA_MARKER in found["replay-client"]
+    raw = re.findall(r"<script type='application/json'[^>]*>(.*?)</script>", page, re.S)
+    assert raw and all("<" not in r for r in raw), "a blob could end its script element early"
+    assert "class='replay-pick'" not in page  # no buttons for a single replay
+
+
+def test_comparison_has_one_replay_per_controller_and_all_metrics(compared):
+    result, path = compared
+    page = page_of(path)
+    found = blobs(page)
+    assert {f"replay-{i}" for i in range(3)} <= set(found)
+    buttons = re.findall(r"<button type='button' class='replay-pick'[^>]*>([^<]+)</button>", page)
+    assert buttons == ["nsb-arctan", "nsb-linear", "apf"]
+    head = re.search(r"<table class=\"metrics\"><thead><tr>(.*?)</tr>", page).group(1)
+    assert re.findall(r"<th>([^<]+)</th>", head) == ["metric", "nsb-arctan", "nsb-linear", "apf"]
+    # The replays differ (each controller's own motion).
+    assert len({found[f"replay-{i}"] for i in range(3)}) == 3
+    # One copy of viser's client for all three.
+    assert page.count("__VISER_EMBED_DATA__") == 1
+
+
+def test_per_robot_metrics_get_their_own_table(tmp_path):
+    result = fake_result(tmp_path, n_robots=2)
+    result.metrics["robots"] = [
+        dict(result.metrics, robot="bot0", min_clearance_m=0.5),
+        dict(result.metrics, robot="bot1", min_clearance_m=0.7),
+    ]
+    page = skeleton(page_of(write_report(result)))
+    assert "<h3>robot bot0</h3>" in page and "<h3>robot bot1</h3>" in page
+    assert "0.7" in page
+
+
+def test_report_stays_small(tmp_path):
+    result = fake_result(tmp_path, ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf"), duration=8.0)
+    size = write_report(result).stat().st_size
+    assert size < 10_000_000
+    # The replays are the bulk, one client shared by all: well under a megabyte each.
+    assert size < 900_000 + 4 * 600_000
+
+
+def test_replays_get_fewer_frames_when_over_budget(tmp_path, monkeypatch):
+    import springskin.report as report
+
+    result = fake_result(tmp_path, ("a", "b"))
+    monkeypatch.setattr(report, "REPLAY_BUDGET_BYTES", 40_000)
+    small = page_of(write_report(result))
+    frames = int(re.search(r"(\d+) frames per controller", small).group(1))
+    assert frames < 134 / 2
+
+
+def test_explicit_options_are_used(tmp_path):
+    result = fake_result(tmp_path)
+    page = page_of(write_report(result, ReplayOptions(max_frames=12)))
+    assert "12 frames" in page or "13 frames" in page
+
+
+def test_missing_replay_still_gives_a_report(tmp_path, monkeypatch):
+    import springskin.report as report
+
+    def no_viser(*_a, **_k):
+        raise SpringskinError("the 3D replay needs the 'viser' package")
+
+    monkeypatch.setattr(report, "replay_html", no_viser)
+    page = page_of(write_report(fake_result(tmp_path)))
+    assert "3D replay unavailable" in page and "viser" in page
+    assert "<img src='data:image/png" in page
+
+
+def test_missing_figure_is_named(tmp_path):
+    result = fake_result(tmp_path)
+    result.figures.append(tmp_path / "gone.png")
+    page = page_of(write_report(result))
+    assert "missing: gone.png" in page
+
+
+def test_no_recording_is_an_error(tmp_path):
+    result = fake_result(tmp_path)
+    result.recordings = {}
+    with pytest.raises(SpringskinError, match="no recording"):
+        write_report(result)
+
+
+def test_text_is_escaped(tmp_path):
+    result = fake_result(tmp_path)
+    result.recordings["nsb-arctan"].scenario.story = "<script>alert(1)</script> & more"
+    page = skeleton(page_of(write_report(result)))
+    assert "<script>alert(1)" not in page
+    assert "&lt;script&gt;alert(1)&lt;/script&gt; &amp; more" in page
+
+
+@pytest.mark.parametrize(
+    "value, text",
+    [
+        (None, "—"),
+        (float("nan"), "—"),
+        (True, "yes"),
+        (3, "3"),
+        (np.int64(7), "7"),
+        (0.123456, "0.1235"),
+        (2.5e-5, "2.500e-05"),
+        (0.0, "0"),
+        (float("inf"), "∞"),
+        ([1.0, 2.5], "[1, 2.5]"),
+        ({"a": 1.0}, "a = 1"),
+        (list(range(20)), "[0, 1, 2, 3, 4, 5, 6, 7, … (20 values)]"),
+        ("apf", "apf"),
+    ],
+)
+def test_format_value(value, text):
+    assert format_value(value) == text
+
+
+def test_split_viser_html():
+    page = '<html><head><script>window.__VISER_EMBED_DATA__="QUJD";x</script></head></html>'
+    client, data = split_viser_html(page)
+    assert data == "QUJD"
+    assert client.replace(DATA_MARKER, data) == page
+    assert split_viser_html("<html></html>") is None
