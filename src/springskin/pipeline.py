@@ -43,6 +43,9 @@ class RunResult:
 
 
 def _check_controller(name: str) -> None:
+    from springskin.peers import register_peers
+
+    register_peers()
     names = controller_names()
     if name not in names:
         raise InvalidName("controller", name, names)

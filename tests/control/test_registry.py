@@ -110,18 +110,18 @@ def test_register_extends_the_registry(monkeypatch):
         seen.update(params)
         return make_controller("nsb-crisp", **{k: params[k] for k in ("n", "limits", "dt")})
 
-    register("qp-damper", factory)
-    assert controller_names()[-1] == "qp-damper"
-    make_controller("qp-damper", n=3, limits=LIM, dt=0.01, horizon=5)
+    register("test-peer", factory)
+    assert controller_names()[-1] == "test-peer"
+    make_controller("test-peer", n=3, limits=LIM, dt=0.01, horizon=5)
     assert seen["horizon"] == 5 and seen["gamma_o"] == 1.0 and seen["task"] == "position"
     with pytest.raises(SpringskinError, match="already registered"):
-        register("qp-damper", factory)
-    register("qp-damper", factory, replace=True)
+        register("test-peer", factory)
+    register("test-peer", factory, replace=True)
     with pytest.raises(SpringskinError):
         register("", factory)
     with pytest.raises(SpringskinError):
         register("x", "not callable")
-    with pytest.raises(InvalidName, match="qp-damper"):
+    with pytest.raises(InvalidName, match="test-peer"):
         make_controller("nope", n=3, limits=LIM, dt=0.01)
 
 

@@ -178,6 +178,9 @@ class Simulation:
         kinematic: bool = False,
         duration: float | None = None,
     ) -> None:
+        from springskin.peers import register_peers
+
+        register_peers()  # qp-damper becomes a controller name
         self.scn = scn
         self.mode = "kinematic" if kinematic else scn.mode
         self.duration = scn.duration if duration is None else float(duration)

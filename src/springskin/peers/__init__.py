@@ -1,0 +1,112 @@
+"""Peer methods to compare springskin's controllers with, on the same readings and scenes.
+
+- :mod:`~springskin.peers.qp_damper`: ``qp-damper``, the velocity-damper avoidance of mink's
+  ``CollisionAvoidanceLimit`` and the NEO controller as one QP per tick, on the same
+  :class:`~springskin.control.TickInput` as every controller. It needs ``qpsolvers`` and
+  ``daqp``, imported when a controller is built.
+- :mod:`~springskin.peers.mink_peer`: mink itself on the same youBot and scene, timed per
+  tick (needs ``mink``).
+
+:func:`register_peers` adds ``qp-damper`` to the controller registry (importing this package
+does not; a second call does nothing), so that ``make_controller("qp-damper", ...)`` and
+``springskin run --controller qp-damper`` work like the built-in names. Its ``extra``
+parameters: ``d_i``, ``d_s``, ``d_s_fraction``, ``xi``, ``mu``, ``solver``, ``via_qpsolvers``,
+``primal_tol`` (see :class:`QPDamperController`); ``gamma_o``, ``K``, ``eps``,
+``dls_damping`` and ``dls_threshold`` are accepted and ignored, as for the built-in
+controllers that do not use them.
+
+This package imports numpy and :mod:`springskin.control` only; the solvers, MuJoCo and mink
+are imported where they are used.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from springskin.control import _validate
+from springskin.control.registry import controller_names, register
+from springskin.control.types import Controller, InvalidParameter, Limits
+from springskin.peers.mink_peer import bench_mink, mink_available
+from springskin.peers.qp_damper import (
+    DAMPER_DEFAULTS,
+    MIN_DAMPER_SPAN,
+    DamperProblem,
+    PeerUnavailable,
+    QPDamperController,
+    qp_damper_available,
+)
+
+__all__ = [
+    "DAMPER_DEFAULTS",
+    "MIN_DAMPER_SPAN",
+    "PEER_CONTROLLERS",
+    "QP_DAMPER_KEYS",
+    "DamperProblem",
+    "PeerUnavailable",
+    "QPDamperController",
+    "bench_mink",
+    "mink_available",
+    "qp_damper_available",
+    "qp_damper_factory",
+    "register_peers",
+]
+
+#: The controller names :func:`register_peers` adds.
+PEER_CONTROLLERS: tuple[str, ...] = ("qp-damper",)
+
+#: The ``extra`` parameters ``qp-damper`` reads.
+QP_DAMPER_KEYS: tuple[str, ...] = (
+    "d_i",
+    "d_s",
+    "d_s_fraction",
+    "xi",
+    "mu",
+    "solver",
+    "via_qpsolvers",
+    "primal_tol",
+)
+_IGNORED_KEYS = ("dls_damping", "dls_threshold")
+
+
+def qp_damper_factory(
+    *,
+    n: int,
+    limits: Limits,
+    dt: float,
+    task: str,
+    gamma_o: float,
+    gamma_g: float,
+    K: float,
+    eps: float,
+    **extra: Any,
+) -> Controller:
+    """The registry factory of ``qp-damper`` (see :func:`register_peers`).
+
+    Raises:
+        InvalidParameter: an unknown or invalid parameter (the message names it).
+        PeerUnavailable: qpsolvers or daqp is not installed.
+    """
+    unknown = sorted(set(extra) - set(QP_DAMPER_KEYS + _IGNORED_KEYS))
+    if unknown:
+        valid = ", ".join(sorted(QP_DAMPER_KEYS + _IGNORED_KEYS))
+        raise InvalidParameter(
+            unknown[0], f"a parameter of controller 'qp-damper'; unknown {unknown}, valid: {valid}"
+        )
+    params = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
+    if "via_qpsolvers" in params and not isinstance(params["via_qpsolvers"], bool):
+        # scenario files give numbers only: accept 0 and 1
+        value = params["via_qpsolvers"]
+        if value in (0, 1):
+            params["via_qpsolvers"] = bool(value)
+        _validate.flag("via_qpsolvers", params["via_qpsolvers"])
+    return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, **params)
+
+
+def register_peers() -> None:
+    """Register the peer controllers (``qp-damper``) by name; calling it again does nothing.
+
+    A name already registered (by an earlier call, or by the user) is left as it is.
+    """
+    names = controller_names()
+    if "qp-damper" not in names:
+        register("qp-damper", qp_damper_factory)
