@@ -287,6 +287,40 @@ def bench(
     console.print(f"wrote {out / 'bench.json'} and {out / 'bench.png'}")
 
 
+@app.command()
+@_friendly
+def sweep(
+    scenes: Annotated[int, typer.Option(help="Number of random scenes.")] = 100,
+    seed: Annotated[int, typer.Option(help="The sweep's seed.")] = 0,
+    controllers: Annotated[
+        str | None, typer.Option(help="Comma-separated controllers [all].")
+    ] = None,
+    workers: Annotated[int | None, typer.Option(help="Local processes [all cores].")] = None,
+    ray: Annotated[
+        str | None, typer.Option(help="Run on Ray: 'auto' or an address (extra 'cluster').")
+    ] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder [runs/sweep-<seed>].")] = None,
+    replay: Annotated[
+        int | None, typer.Option(help="Rerun one scene (a seed from sweep.json) alone.")
+    ] = None,
+    dynamic: Annotated[bool, typer.Option(help="Simulate the dynamics.")] = False,
+) -> None:
+    """Run every controller on many random scenes; write sweep.json and a summary."""
+    from springskin.sweep import sweep_command
+
+    sweep_command(
+        scenes=scenes,
+        seed=seed,
+        controllers=controllers,
+        workers=workers,
+        ray=ray,
+        out=out,
+        replay=replay,
+        dynamic=dynamic,
+        console=console,
+    )
+
+
 def main() -> None:  # pragma: no cover - the console script
     """Entry point."""
     app()
