@@ -87,6 +87,28 @@ def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> None:
     rec.save(out / "trajectory.npz")
 
 
+def _run_one(
+    scn: Scenario,
+    controller: str,
+    out: Path,
+    kinematic: bool,
+    duration: float | None,
+    console: Console | None,
+) -> tuple[Recording, dict[str, Any]]:
+    """Simulate the scene under one controller, write its metrics and trajectory to ``out``."""
+    rec = simulate_with_progress(
+        scn,
+        controller=controller,
+        kinematic=kinematic,
+        duration=duration,
+        console=console,
+        label=f"{scn.name} · {controller}",
+    )
+    metrics = run_metrics(rec)
+    _write_run(out, rec, metrics)
+    return rec, metrics
+
+
 def run_scenario(
     scenario: str | Scenario,
     *,
@@ -126,16 +148,9 @@ def run_scenario(
             if name == main_name:
                 continue
             _check_controller(name)
-            recs[name] = simulate_with_progress(
-                scn,
-                controller=name,
-                kinematic=kinematic,
-                duration=duration,
-                console=console,
-                label=f"{scn.name} · {name}",
+            recs[name], per[name] = _run_one(
+                scn, name, out / "compare" / name, kinematic, duration, console
             )
-            per[name] = run_metrics(recs[name])
-            _write_run(out / "compare" / name, recs[name], per[name])
         (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
     result = RunResult(out=out, metrics=metrics, recordings=recs, compare=per)
     _finish(result, main_name, video=video, console=console)
@@ -161,16 +176,7 @@ def compare_scenario(
     recs: dict[str, Recording] = {}
     per: dict[str, dict[str, Any]] = {}
     for name in controllers:
-        recs[name] = simulate_with_progress(
-            scn,
-            controller=name,
-            kinematic=kinematic,
-            duration=duration,
-            console=console,
-            label=f"{scn.name} · {name}",
-        )
-        per[name] = run_metrics(recs[name])
-        _write_run(out / name, recs[name], per[name])
+        recs[name], per[name] = _run_one(scn, name, out / name, kinematic, duration, console)
     out.mkdir(parents=True, exist_ok=True)
     (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
     result = RunResult(out=out, metrics=per[controllers[0]], recordings=recs, compare=per)

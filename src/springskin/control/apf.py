@@ -47,12 +47,10 @@ from springskin.control import _validate
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
 from springskin.control.safety import SafetyEnvelope
-from springskin.control.tasks import DENSE_MAX_N, make_path_task, spring_task
+from springskin.control.tasks import DENSE_MAX_N, make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
 __all__ = ["APFController"]
-
-_INF = np.inf
 
 
 class APFController:
@@ -146,15 +144,7 @@ class APFController:
         if inp.distance.shape[0] != self._N:
             self._N = inp.check(self.n)
             self._readings = ReadingClassifier(self._N)
-        d_eff, failed, d_min, _, clean = self._readings(
-            inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
-        )
-        spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
-        if spring.dropped is not None:
-            failed[spring.dropped] = True
-            d_eff = d_eff.copy()
-            d_eff[spring.dropped] = _INF
-            d_min = float(np.minimum.reduce(d_eff, initial=_INF))
+        d_eff, failed, d_min, _, clean, spring = sensed_springs(self._readings, inp)
         # Repulsion of the sensor points within their influence distance.
         rho_0 = inp.rest_length if self.rho_0 is None else self.rho_0
         qdot_o, bad = self._repulsion(d_eff, rho_0, inp.direction, inp.sensor_jac, clean)

@@ -23,19 +23,17 @@ from __future__ import annotations
 import numpy as np
 
 from springskin.control import _validate
-from springskin.control.combination import TaskCombination, combination_margin
+from springskin.control.combination import TaskCombination
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.readings import ReadingClassifier
 from springskin.control.safety import SafetyEnvelope
-from springskin.control.tasks import make_path_task, spring_task
+from springskin.control.tasks import make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
 __all__ = ["JO_TINY", "NSBController", "null_projector", "row_pinv"]
 
 #: Below this squared norm of :math:`J_o` [m⁴] the avoidance task is treated as absent.
 JO_TINY = 1e-12
-
-_INF = np.inf
 
 
 def row_pinv(J_o: np.ndarray) -> np.ndarray:
@@ -150,16 +148,7 @@ class NSBController:
         """
         if inp.distance.shape[0] != self._N:
             self._resize(inp)
-        d_eff, failed, d_min, margin, clean = self._readings(
-            inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
-        )
-        spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
-        if spring.dropped is not None:
-            failed[spring.dropped] = True
-            d_eff = d_eff.copy()
-            d_eff[spring.dropped] = _INF
-            d_min = float(np.minimum.reduce(d_eff, initial=_INF))
-            margin = combination_margin(d_eff, inp.threshold)
+        d_eff, failed, d_min, margin, _, spring = sensed_springs(self._readings, inp)
         lam = self.combination(margin)
         e, J, xdot = self.task.evaluate(inp)
         qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)

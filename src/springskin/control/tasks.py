@@ -36,7 +36,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from springskin.control.readings import joint_sum, nonfinite_rows
+from springskin.control.combination import combination_margin
+from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
 from springskin.control.types import TickInput
 from springskin.errors import InvalidName
 
@@ -256,3 +257,33 @@ def make_path_task(name: str) -> PathTask:
         return _PATH_TASKS[name]()
     except (KeyError, TypeError):
         raise InvalidName("path task", str(name), PATH_TASK_NAMES) from None
+
+
+def sensed_springs(
+    readings: ReadingClassifier, inp: TickInput
+) -> tuple[np.ndarray, np.ndarray, float, float, bool, SpringState]:
+    """Classify a tick's readings and evaluate the springs, as every controller does first.
+
+    A compressed sensor whose Jacobian turns out non-finite is marked failed and left out
+    (of :math:`J_o`, of the smallest distance and of the combination margin).
+
+    Args:
+        readings: the controller's classifier (sized for this N).
+        inp: the tick's input.
+
+    Returns:
+        ``(d_eff, failed, d_min, margin, clean, spring)``: effective distances (inf where
+        ignored), failed flags, the smallest distance, the smallest :math:`d_k - f_k` [m],
+        whether every reading was clean, and the :class:`SpringState`.
+    """
+    d_eff, failed, d_min, margin, clean = readings(
+        inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
+    )
+    spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
+    if spring.dropped is not None:
+        failed[spring.dropped] = True
+        d_eff = d_eff.copy()
+        d_eff[spring.dropped] = np.inf
+        d_min = float(np.minimum.reduce(d_eff, initial=np.inf))
+        margin = combination_margin(d_eff, inp.threshold)
+    return d_eff, failed, d_min, margin, clean, spring

@@ -88,7 +88,7 @@ import numpy as np
 
 from springskin.control import _validate
 from springskin.control.readings import ReadingClassifier
-from springskin.control.tasks import make_path_task, spring_task
+from springskin.control.tasks import make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 from springskin.errors import SpringskinError
 
@@ -119,7 +119,6 @@ MIN_DAMPER_SPAN = 1e-3
 _ACTIVE_TOL = 1e-12
 #: DAQP's "no bound".
 _NO_BOUND = 1e30
-_INF = np.inf
 _sum = np.add.reduce
 _min = np.minimum.reduce
 _max = np.maximum.reduce
@@ -479,15 +478,7 @@ class QPDamperController:
         """
         if inp.distance.shape[0] != self._N:
             self._resize(inp)
-        d_eff, failed, d_min, _, clean = self._readings(
-            inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
-        )
-        spring = spring_task(d_eff, inp.rest_length, inp.direction, inp.sensor_jac, dense=clean)
-        if spring.dropped is not None:
-            failed[spring.dropped] = True
-            d_eff = d_eff.copy()
-            d_eff[spring.dropped] = _INF
-            d_min = float(np.minimum.reduce(d_eff, initial=_INF))
+        d_eff, failed, d_min, _, _, spring = sensed_springs(self._readings, inp)
         index, h = self._rows(inp, d_eff, failed)
         f, e, dropped = self._cost(inp)
         if math.isfinite(_sum(inp.q)):

@@ -247,13 +247,17 @@ def load_skin(path: str | Path, links: Iterable[str] | None = None) -> Skin:
         InvalidFile: unreadable, not TOML, or a field is wrong (the message names it).
     """
     p = Path(path)
+    return parse_skin(read_toml(p), str(p), links)
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Read a TOML file; an unreadable file or bad syntax is an :class:`InvalidFile`."""
     try:
-        data = tomllib.loads(p.read_text())
+        return tomllib.loads(path.read_text())
     except OSError as err:
-        raise InvalidFile(p, "(file)", f"cannot read: {err.strerror}") from None
+        raise InvalidFile(path, "(file)", f"cannot read: {err.strerror}") from None
     except tomllib.TOMLDecodeError as err:
-        raise InvalidFile(p, "(syntax)", f"expected TOML: {err}") from None
-    return parse_skin(data, str(p), links)
+        raise InvalidFile(path, "(syntax)", f"expected TOML: {err}") from None
 
 
 def _preset_files() -> dict[str, Path]:

@@ -41,7 +41,6 @@ the field path and what was expected. The shipped case studies live in
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -57,7 +56,7 @@ from pydantic import (
 )
 
 from springskin.errors import InvalidFile, InvalidName
-from springskin.robot.skin import validation_error_to_invalid_file
+from springskin.robot.skin import read_toml, validation_error_to_invalid_file
 
 __all__ = [
     "Scenario",
@@ -344,13 +343,7 @@ def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = No
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text())
-    except OSError as err:
-        raise InvalidFile(p, "(file)", f"cannot read: {err.strerror}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise InvalidFile(p, "(syntax)", f"expected TOML: {err}") from None
-    return parse_scenario(data, str(p), p.parent)
+    return parse_scenario(read_toml(p), str(p), p.parent)
 
 
 def shipped_scenarios() -> dict[str, Path]:

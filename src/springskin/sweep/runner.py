@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -219,37 +220,43 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_ray(
-    seeds: list[int],
-    controllers: list[str],
-    dynamic: bool,
-    address: str,
-    workers: int | None,
-    done: Done,
-) -> int:
-    """Run on Ray; returns the cluster's CPU count."""
-    ray = _import_ray()
-    owned = False
-    if not ray.is_initialized():
-        try:
-            if address == "local":
-                ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
-            else:
-                ray.init(address=address, log_to_driver=False)
-        except (ConnectionError, RuntimeError, ValueError) as err:
-            raise SpringskinError(f"--ray {address}: cannot reach a Ray cluster ({err})") from None
-        owned = True
+def _reachable(address: str, timeout: float = 5.0) -> None:
+    """Fail fast on a ``host:port`` nobody listens on (Ray would wait for it indefinitely)."""
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        return  # not host:port; Ray reports what it makes of it
     try:
-        cpus = int(ray.cluster_resources().get("CPU", 0))
-        remote = ray.remote(num_cpus=1)(run_scene)
-        pending = [remote.remote(s, controllers, dynamic) for s in seeds]
-        while pending:
-            finished, pending = ray.wait(pending, num_returns=1)
-            for ref in finished:
-                done(ray.get(ref))
-    finally:
-        if owned:
-            ray.shutdown()
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as err:
+        raise SpringskinError(f"--ray {address}: nothing answers there ({err})") from None
+
+
+def _connect_ray(address: str, workers: int | None) -> tuple[Any, bool]:
+    """Join (or, for ``local``, start) a Ray cluster; returns ray and whether we started it."""
+    ray = _import_ray()
+    if ray.is_initialized():
+        return ray, False
+    try:
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            if address != "auto":
+                _reachable(address)
+            ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as err:
+        raise SpringskinError(f"--ray {address}: cannot reach a Ray cluster ({err})") from None
+    return ray, True
+
+
+def _run_ray(ray: Any, seeds: list[int], controllers: list[str], dynamic: bool, done: Done) -> int:
+    """Run the scenes as Ray tasks; returns the cluster's CPU count."""
+    cpus = int(ray.cluster_resources().get("CPU", 0))
+    remote = ray.remote(num_cpus=1)(run_scene)
+    pending = [remote.remote(s, controllers, dynamic) for s in seeds]
+    while pending:
+        finished, pending = ray.wait(pending, num_returns=1)
+        for ref in finished:
+            done(ray.get(ref))
     return cpus
 
 
@@ -293,8 +300,7 @@ def run_sweep(
         raise SpringskinError(f"--workers must be >= 1, got {workers}")
     names = _check_controllers(controllers)
     seeds = [scene_seed(seed, i) for i in range(scenes)]
-    if ray_address is not None:
-        _import_ray()
+    ray, owned = _connect_ray(ray_address, workers) if ray_address is not None else (None, False)
     n_workers = workers or os.cpu_count() or 1
     infos: list[dict[str, Any]] = []
     results: list[dict[str, Any]] = []
@@ -320,11 +326,13 @@ def run_sweep(
             backend = {"backend": "local", "workers": n_workers}
             _run_local(seeds, names, dynamic, n_workers, done)
         else:
-            cpus = _run_ray(seeds, names, dynamic, ray_address, workers, done)
+            cpus = _run_ray(ray, seeds, names, dynamic, done)
             backend = {"backend": "ray", "address": ray_address, "cluster_cpus": cpus}
     finally:
         if progress is not None:
             progress.stop()
+        if owned:
+            ray.shutdown()
     wall = time.perf_counter() - wall0
     meta = {
         "seed": seed,
