@@ -149,3 +149,50 @@ def test_dropout_marks_failed_sensors_and_the_run_stays_finite() -> None:
     assert r["failed"].mean() == pytest.approx(0.2, abs=0.03)
     assert np.isfinite(r["qdot_cmd"]).all()
     assert run_metrics(rec)["collisions"] == 0
+
+
+def test_self_sensing_sees_the_robots_own_far_links_but_not_adjacent_ones() -> None:
+    from springskin.sim.runner import Simulation
+
+    def folded(self_sensing: bool) -> Simulation:
+        return Simulation(
+            parse_scenario(
+                {
+                    "name": "folded",
+                    "t_s": 0.01,
+                    "duration": 1.0,
+                    "mode": "kinematic",
+                    "sensor_model": {"fov_deg": 360.0, "self_sensing": self_sensing},
+                    "robot": [
+                        {
+                            "skin": "full17",
+                            "skin_params": {"rest_length": 0.3, "threshold": 0.1, "range": 1.0},
+                            # the arm folded back and down: the gripper hangs over the base
+                            "initial_q": [0, 0, 0, 0, 1.2, 2.2, 1.4, 0],
+                            "path": {"points": [[0.0, 0.0, 0.3]]},
+                        }
+                    ],
+                },
+                "inline",
+            )
+        )
+
+    sim = folded(True)
+    run = sim.runs[0]
+    q = sim.world.data.qpos[run.world.qpos_adr].copy()
+    sp = run.kin.sensor_points(q, run.skin)
+    rd = run.sensors.read(sim.world.data, sp.pos, sp.normal)
+    m = sim.world.model
+    tip = run.skin.names.index("ee_tip")
+    assert np.isfinite(rd.distance[tip])
+    seen_body = m.body(int(m.geom_bodyid[rd.geom[tip]])).name
+    assert seen_body.startswith("youbot/")
+    assert seen_body not in ("youbot/gripper", "youbot/arm_link_5", "youbot/arm_link_4")
+    # no sensor ever reports its own link
+    for k, link in enumerate(run.skin.links):
+        if rd.geom[k] >= 0:
+            assert m.body(int(m.geom_bodyid[rd.geom[k]])).name != f"youbot/{link}"
+    # with self-sensing off, the lone robot sees nothing at all
+    off = folded(False)
+    rd_off = off.runs[0].sensors.read(off.world.data, sp.pos, sp.normal)
+    assert np.all(np.isinf(rd_off.distance))
