@@ -91,6 +91,8 @@ def test_bad_requests_fail_with_one_clear_error(tmp_path: Path) -> None:
         run_sweep(0, 0, None, 1, None, tmp_path)
     with pytest.raises(SpringskinError, match="--workers"):
         run_sweep(1, 0, None, 0, None, tmp_path)
+    with pytest.raises(SpringskinError, match="--ray"):  # refused at once, or ray missing
+        run_sweep(1, 0, ["nsb-linear"], 1, "127.0.0.1:1", tmp_path)
     assert {"nsb-linear", "nsb-arctan", "nsb-crisp", "apf"} <= set(available_controllers())
 
 

@@ -154,10 +154,20 @@ def run_scene(seed: int, controllers: list[str], dynamic: bool = False) -> dict[
     return out
 
 
+def _usable_by_default() -> list[str]:
+    """All registered controllers, less ``qp-damper`` when its solver is not installed."""
+    names = available_controllers()
+    try:
+        from springskin.peers import qp_damper_available
+    except ImportError:
+        return names
+    return [n for n in names if n != "qp-damper" or qp_damper_available()]
+
+
 def _check_controllers(controllers: Iterable[str] | None) -> list[str]:
     known = available_controllers()
     if controllers is None:
-        return known
+        return _usable_by_default()
     names = list(dict.fromkeys(controllers))
     if not names:
         raise InvalidName("controller", "(none given)", known)
@@ -278,7 +288,8 @@ def run_sweep(
     Args:
         scenes: number of scenes (scene i has the seed ``seed * 100000 + i``).
         seed: the sweep's seed (>= 0).
-        controllers: controller names; all registered ones when None.
+        controllers: controller names; when None, every registered one (``qp-damper`` when
+            :mod:`springskin.peers` and its solver are installed).
         workers: local worker processes (all cores when None; 1 runs in this process).
             With Ray and ``ray_address == "local"``, the CPUs of the local Ray instance.
         ray_address: None for a local pool; ``"auto"``, ``"local"`` or ``host:port`` for
@@ -292,7 +303,7 @@ def run_sweep(
 
     Raises:
         SpringskinError: no scenes, a bad seed or worker count, an unknown controller, or
-            ``ray`` missing when asked for.
+            ``ray`` missing or its cluster unreachable when asked for.
     """
     if scenes < 1:
         raise SpringskinError(f"--scenes must be >= 1, got {scenes}")
