@@ -23,7 +23,9 @@ import pytest
 CHROMIUM = os.environ.get("SPRINGSKIN_CHROMIUM", "/usr/bin/chromium")
 CHROMEDRIVER = os.environ.get("SPRINGSKIN_CHROMEDRIVER", "/usr/bin/chromedriver")
 #: Where the tests leave their screenshots for a person to look at.
-SHOTS = Path(os.environ.get("SPRINGSKIN_SHOTS", "/tmp/report-shots"))
+SHOTS = Path(
+    os.environ.get("SPRINGSKIN_SHOTS", Path(tempfile.gettempdir()) / "springskin-report-shots")
+)
 #: Schemes a self-contained page may load from; "about" is the srcdoc of the replay frame.
 LOCAL_SCHEMES = frozenset({"file", "data", "about"})
 

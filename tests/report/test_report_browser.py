@@ -3,7 +3,7 @@
 Checked: no console error, no request other than file:, data: (and about:srcdoc, the replay
 frame), a 3D canvas that is not blank, a time slider that changes the picture, every figure
 image loaded, and the controller buttons of a comparison switching the replay. Screenshots go
-to ``/tmp/report-shots/`` (``SPRINGSKIN_SHOTS``).
+to ``springskin-report-shots`` in the temporary folder (or ``SPRINGSKIN_SHOTS``).
 """
 
 from __future__ import annotations
