@@ -3,10 +3,10 @@
 Every control period t_s, for every robot:
 
 1. read its joint positions (what a real robot's encoders give);
-2. simulate its proximity sensors against the world's geometry
-   (:class:`springskin.sensing.ProximitySensors`);
-3. compute its sensor points, their Jacobians and the controlled point's pose with its *own*
+2. compute its sensor points, their Jacobians and the controlled point's pose with its *own*
    kinematics (:class:`springskin.robot.MujocoKinematics` on the robot model alone);
+3. simulate its proximity sensors, sitting at those points, against the world's geometry
+   (:class:`springskin.sensing.ProximitySensors`): the controller never sees the obstacles;
 4. step its controller and hold the command for the period.
 
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
