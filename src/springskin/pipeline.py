@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from springskin.analysis.metrics import run_metrics
-from springskin.control import CONTROLLER_NAMES, controller_names
+from springskin.control import controller_names
 from springskin.errors import InvalidName
 from springskin.sim.runner import Recording, Simulation
 from springskin.sim.scenario import Scenario, resolve_scenario
@@ -169,7 +169,7 @@ def compare_scenario(
     """Run each controller on the same scenario; write ``compare.json``, overlays, a report."""
     scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
     if not controllers:
-        raise InvalidName("controller", "(none given)", CONTROLLER_NAMES)
+        _check_controller("(none given)")
     for name in controllers:
         _check_controller(name)
     out = Path(out) if out is not None else Path("runs") / f"{scn.name}-compare"
