@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.control import _validate
 from springskin.control.combination import TaskCombination
 from springskin.control.dls import DampedLeastSquares
@@ -34,6 +35,19 @@ __all__ = ["JO_TINY", "NSBController", "null_projector", "row_pinv"]
 
 #: Below this squared norm of :math:`J_o` [m⁴] the avoidance task is treated as absent.
 JO_TINY = 1e-12
+
+
+_kernels = None  # springskin.control._kernels, imported when a controller first needs it
+
+
+def _load_kernels():
+    """Import the compiled kernels (and numba) on first use."""
+    global _kernels
+    if _kernels is None:
+        from springskin.control import _kernels as kernels
+
+        _kernels = kernels
+    return _kernels
 
 
 def row_pinv(J_o: np.ndarray) -> np.ndarray:
@@ -76,6 +90,9 @@ class NSBController:
         gamma_g: path gain :math:`\gamma_g` [1/s], > 0.
         dls: the path task's damped least-squares solver (default settings when None).
         name: the registry name; ``nsb-<combination.name>`` when None.
+        jit: step with the compiled kernels of :mod:`springskin.control._kernels` (same law,
+            same numbers to rounding, a few times faster); None follows
+            :func:`springskin._jit.jit_enabled`. False runs the numpy reference.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -94,6 +111,7 @@ class NSBController:
         gamma_g: float = 2.0,
         dls: DampedLeastSquares | None = None,
         name: str | None = None,
+        jit: bool | None = None,
     ) -> None:
         self.n = _validate.positive_int("n", n)
         self.safety = SafetyEnvelope(limits, dt)
@@ -111,6 +129,15 @@ class NSBController:
         self.name = name if name is not None else f"nsb-{getattr(combination, 'name', 'custom')}"
         self._N = -1
         self._readings = ReadingClassifier(0)
+        if jit is not None and not isinstance(jit, bool):
+            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
+        self.jit = jit_enabled() if jit is None else jit
+        if self.jit:
+            kernels = _load_kernels()
+            self._task_code = kernels.TASK_CODES[self.task.name]
+            self._lo_dt, self._hi_dt = self.safety.bounds_per_tick
+            self._mu2 = self.dls.damping * self.dls.damping
+            self._inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
 
     @property
     def limits(self) -> Limits:
@@ -130,7 +157,6 @@ class NSBController:
         """Forget the sensor count seen last (inputs are validated again on the next step)."""
         self._N = -1
 
-    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
     def step(self, inp: TickInput) -> Command:
         """Compute one tick's command (see the module docstring for the law).
 
@@ -146,6 +172,13 @@ class NSBController:
         Raises:
             InvalidParameter: the input's shapes do not fit (checked when N changes).
         """
+        if self.jit:
+            return self._step_jit(inp)
+        return self._step_numpy(inp)
+
+    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
+    def _step_numpy(self, inp: TickInput) -> Command:
+        """:meth:`step` as numpy expressions: the reference the kernels are tested against."""
         if inp.distance.shape[0] != self._N:
             self._resize(inp)
         d_eff, failed, d_min, margin, _, spring = sensed_springs(self._readings, inp)
@@ -184,6 +217,51 @@ class NSBController:
             limited,
             e,
         )
+        return Command(out, diag)
+
+    def _step_jit(self, inp: TickInput) -> Command:
+        """:meth:`step` through the compiled kernels of :mod:`springskin.control._kernels`."""
+        if inp.distance.shape[0] != self._N:
+            self._resize(inp)
+        k = _kernels
+        eps, active, failed, J_o, sigma, norm2, d_min, margin = k.springs(
+            inp.distance,
+            inp.direction,
+            inp.valid,
+            inp.enabled,
+            inp.threshold,
+            inp.rest_length,
+            inp.sensor_jac,
+        )
+        lam = float(self.combination(margin))
+        safety = self.safety
+        out, qdot_o, qdot_g, e, code = k.command(
+            J_o,
+            norm2,
+            sigma,
+            lam,
+            self.gamma_o,
+            JO_TINY,
+            self._task_code,
+            inp.x,
+            inp.x_d,
+            inp.R,
+            inp.R_d,
+            inp.jac_g,
+            inp.xdot_d,
+            self.gamma_g,
+            self._mu2,
+            self._inv_t2,
+            inp.q,
+            self._lo_dt,
+            self._hi_dt,
+            safety.inv_dt,
+            safety.inv_vmax,
+        )
+        limited = k.SAFETY_REASONS[code]
+        if code == 4:
+            limited = _zero_reason(limited, qdot_g, J_o, sigma)
+        diag = Diagnostics(sigma, eps, J_o, lam, d_min, active, failed, qdot_o, qdot_g, limited, e)
         return Command(out, diag)
 
     def __repr__(self) -> str:

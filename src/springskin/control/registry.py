@@ -81,7 +81,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
         eps: float,
         **extra: Any,
     ) -> Controller:
-        _check_extra(name, extra, _DLS_KEYS)
+        _check_extra(name, extra, _DLS_KEYS + ("jit",))
         return NSBController(
             n,
             limits,
@@ -92,6 +92,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
             gamma_g=gamma_g,
             dls=_dls(extra),
             name=name,
+            jit=extra.get("jit"),
         )
 
     return factory

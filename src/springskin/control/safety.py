@@ -91,6 +91,23 @@ class SafetyEnvelope:
         )
         self._scalar = self._n <= SCALAR_MAX_N
 
+    @property
+    def bounds_per_tick(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_min / t_s, q_max / t_s)``, the position limits as rates (read-only views)."""
+        lo, hi = self._bounds[0], self._bounds[1]
+        lo.flags.writeable = hi.flags.writeable = False
+        return lo, hi
+
+    @property
+    def inv_dt(self) -> float:
+        """:math:`1 / t_s` [1/s]."""
+        return self._inv_dt
+
+    @property
+    def inv_vmax(self) -> np.ndarray:
+        r"""(n,) :math:`1 / \dot q_{max}`."""
+        return self._inv_vmax
+
     def apply(self, qdot: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, str | None]:
         """Limit one command.
 

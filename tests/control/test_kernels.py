@@ -1,0 +1,158 @@
+"""The compiled NSB kernels give the numpy reference's commands and diagnostics."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from control_helpers import LinearRobot
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from springskin.control import Limits, make_controller
+from springskin.control import _kernels as kernels
+from springskin.control.dls import DampedLeastSquares
+
+seeds = st.integers(0, 2**32 - 1)
+NSB = ("nsb-linear", "nsb-arctan", "nsb-crisp")
+FIELDS = ("distance", "direction", "sensor_jac", "jac_g", "x", "x_d", "valid", "enabled")
+
+
+def _pair(name, n, lim, task, **kw):
+    return (
+        make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=False, **kw),
+        make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=True, **kw),
+    )
+
+
+def _assert_same(a, b):
+    ca, cb = a.diagnostics, b.diagnostics
+    np.testing.assert_allclose(b.qdot, a.qdot, rtol=1e-9, atol=1e-12)
+    assert cb.limited == ca.limited
+    for f in ("eps", "J_o", "qdot_o", "qdot_g", "task_error"):
+        np.testing.assert_allclose(getattr(cb, f), getattr(ca, f), rtol=1e-9, atol=1e-12)
+    for f in ("active", "failed"):
+        np.testing.assert_array_equal(getattr(cb, f), getattr(ca, f))
+    for f in ("sigma", "lam", "d_min"):
+        np.testing.assert_allclose(getattr(cb, f), getattr(ca, f), rtol=1e-12, atol=1e-15)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=seeds,
+    N=st.integers(1, 40),
+    n=st.integers(2, 9),
+    name=st.sampled_from(NSB),
+    task=st.sampled_from(["position", "planar", "pose"]),
+    vmax=st.floats(0.01, 10.0),
+    rest=st.floats(0.05, 1.5),
+)
+def test_kernel_equals_reference_on_clean_ticks(seed, N, n, name, task, vmax, rest):
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    lim = Limits(np.full(n, vmax), q - rng.uniform(0, 0.5, n), q + rng.uniform(1e-3, 0.5, n))
+    threshold = rng.uniform(0.1, 1.0, N)
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=rest, threshold=threshold)
+    axis = rng.normal(size=3)
+    inp.R_d = _rot(axis, rng.uniform(0, 3.0))
+    inp.xdot_d = rng.normal(size=6) * 0.1
+    a, b = _pair(name, n, lim, task)
+    _assert_same(a.step(inp), b.step(inp))
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    seed=seeds,
+    N=st.integers(1, 20),
+    n=st.integers(2, 9),
+    name=st.sampled_from(NSB),
+    task=st.sampled_from(["position", "planar", "pose"]),
+    fields=st.lists(st.sampled_from(FIELDS), min_size=1, max_size=4, unique=True),
+    bad=st.sampled_from([np.nan, np.inf, -np.inf]),
+    share=st.floats(0.01, 0.5),
+)
+def test_kernel_equals_reference_on_broken_ticks(seed, N, n, name, task, fields, bad, share):
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
+    for field in fields:
+        arr = getattr(inp, field)
+        mask = rng.random(arr.shape) < share
+        mask.flat[rng.integers(arr.size)] = True
+        arr[mask] = False if arr.dtype == bool else bad
+    a, b = _pair(name, n, lim, task)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        cb = b.step(inp)
+    _assert_same(a.step(inp), cb)
+
+
+def test_kernel_equals_reference_near_a_singularity():
+    """Damped solutions (all three task sizes) agree where the damping rule is active."""
+    rng = np.random.default_rng(3)
+    n = 8
+    lim = Limits.unbounded(1e6, n)
+    for task in ("position", "planar", "pose"):
+        for scale in (1e-1, 1e-3, 0.0):
+            robot = LinearRobot.random(rng, 5, n)
+            robot.G[1] = robot.G[0] + scale * rng.normal(size=n)  # two rows nearly equal
+            q = rng.normal(size=n) * 0.1
+            inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
+            a, b = _pair("nsb-linear", n, lim, task)
+            _assert_same(a.step(inp), b.step(inp))
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=seeds, m=st.integers(1, 7), rank=st.integers(0, 7))
+def test_jacobi_smallest_eigenvalue_matches_lapack(seed, m, rank):
+    rng = np.random.default_rng(seed)
+    B = rng.normal(size=(m, min(rank, m)))
+    A = B @ B.T + np.diag(rng.uniform(0, 1e-6, m)) * (rng.random() < 0.5)
+    low = kernels._min_eig_jacobi(A)
+    assert low == pytest.approx(np.linalg.eigvalsh(A)[0], abs=1e-12 * max(1.0, np.abs(A).max()))
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=seeds, m=st.integers(1, 7))
+def test_lu_solve_matches_numpy(seed, m):
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(m, m))
+    v = rng.normal(size=m)
+    np.testing.assert_allclose(
+        kernels._solve_lu(A, v), np.linalg.solve(A, v), rtol=1e-8, atol=1e-10
+    )
+    assert np.isnan(kernels._solve_lu(np.zeros((m, m)), v)).all()
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=seeds, m=st.sampled_from([2, 3, 6]), n=st.integers(1, 9), rank=st.integers(0, 6))
+def test_dls_kernel_matches_the_solver(seed, m, n, rank):
+    rng = np.random.default_rng(seed)
+    J = rng.normal(size=(m, min(rank, m))) @ rng.normal(size=(min(rank, m), n))
+    v = rng.normal(size=m)
+    dls = DampedLeastSquares(damping=0.05, threshold=0.1)
+    ref = dls.solve(J, v)
+    got = kernels._dls(J, v, 0.05**2, 1.0 / 0.1**2)
+    np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-9)
+
+
+def test_controllers_switch_between_kernel_and_reference(monkeypatch):
+    lim = Limits.unbounded(1.0, 3)
+    assert make_controller("nsb-linear", n=3, limits=lim, dt=0.01, jit=True).jit
+    assert not make_controller("nsb-linear", n=3, limits=lim, dt=0.01, jit=False).jit
+    monkeypatch.setenv("SPRINGSKIN_NO_JIT", "1")
+    assert not make_controller("nsb-linear", n=3, limits=lim, dt=0.01).jit
+    monkeypatch.setenv("SPRINGSKIN_NO_JIT", "0")
+    assert make_controller("nsb-linear", n=3, limits=lim, dt=0.01).jit
+    with pytest.raises(Exception, match="jit"):
+        make_controller("nsb-linear", n=3, limits=lim, dt=0.01, jit="yes")
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    u = axis / np.linalg.norm(axis)
+    K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
