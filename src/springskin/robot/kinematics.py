@@ -3,8 +3,11 @@ r"""Kinematics behind one small interface: sensor points and the controlled poin
 Two implementations:
 
 * :class:`MujocoKinematics` (used at run time): one ``mj_kinematics`` call, then all sensor
-  points and their Jacobians in a few vectorized array operations from the joints' world axes
-  and anchors. It runs on its own copy of the robot model, never on the simulator's state.
+  points and their Jacobians from the joints' world axes and anchors, in one compiled kernel
+  (:mod:`springskin.robot._kernels`) or, with ``jit=False``, in a few vectorized numpy
+  operations, the readable reference the kernel is tested against. :meth:`MujocoKinematics.tick`
+  gives a control tick's sensor points and controlled frame from one FK and one kernel call.
+  It runs on its own copy of the robot model, never on the simulator's state.
 * :class:`DHKinematics`: the thesis's DH table (:mod:`springskin.robot.dh`), independent of
   MuJoCo, used to cross-check the first.
 
@@ -23,11 +26,12 @@ for every joint j that moves body b (zero otherwise); :math:`a_j` is the joint's
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.errors import InvalidName
 from springskin.robot.dh import DHChain, youbot_dh_chain
 from springskin.robot.model import RobotInfo, load_model, robot_info
@@ -97,16 +101,32 @@ class Kinematics(Protocol):
         """Pose and Jacobian of a named frame ("ee", "base_center", a DH frame "dh0".."dh8")."""
         ...
 
+    def tick(self, q: np.ndarray, skin: SkinLike, frame: str) -> tuple[SensorPoints, FramePose]:
+        """``(sensor_points(q, skin), frame_pose(q, frame))``, as cheaply as the backend can."""
+        ...
+
 
 @dataclass(frozen=True)
 class _BoundSkin:
-    body: np.ndarray  # (N,) body ids
+    body: np.ndarray  # (N,) body ids (int64)
     offset: np.ndarray  # (N, 3)
     normal: np.ndarray  # (N, 3)
     moves: np.ndarray  # (N, n) float mask: joint j moves sensor k's body
     local: np.ndarray  # (N, 4, 2) homogeneous columns [offset, 1] and [normal, 0]
     homog: np.ndarray  # (N, 4) scratch rows [p_k, 1]
     mask: np.ndarray  # (N, 3, n) moves, repeated over the three rows of each Jacobian
+
+
+class _TickPlan(NamedTuple):
+    """What :meth:`MujocoKinematics.tick` needs for one skin and one frame, resolved once."""
+
+    skin: SkinLike  # the skin object itself (the cache is keyed on its id)
+    bound: _BoundSkin
+    site: int
+    args: tuple  # the inputs of tick_kernel before its outputs
+    vec_shape: tuple[int, int]  # (N, 3)
+    jac_shape: tuple[int, int, int]  # (N, 3, n)
+    frame_jac_shape: tuple[int, int]  # (6, n)
 
 
 def _cross_matrix() -> np.ndarray:
@@ -124,15 +144,27 @@ _CROSS = _cross_matrix()
 class MujocoKinematics:
     """Kinematics of one robot on its own MuJoCo model.
 
+    Each query runs ``mj_kinematics`` on the model's own MjData, then evaluates the points
+    and Jacobians either with the compiled kernels of :mod:`springskin.robot._kernels` (one
+    fused loop) or with the numpy reference below; both give the same numbers to rounding.
+
     Args:
         robot: a shipped model name.
         model: optionally the robot's compiled model (must be the robot alone, qpos = q).
+        jit: use the compiled kernels; None follows :func:`springskin._jit.jit_enabled`.
     """
 
-    def __init__(self, robot: str = "youbot", model: mujoco.MjModel | None = None) -> None:
+    def __init__(
+        self,
+        robot: str = "youbot",
+        model: mujoco.MjModel | None = None,
+        *,
+        jit: bool | None = None,
+    ) -> None:
         self.model = load_model(robot) if model is None else model
         self.data = mujoco.MjData(self.model)
         self.info = robot_info(robot, self.model)
+        self.jit = jit_enabled() if jit is None else bool(jit)
         m = self.model
         self.n = m.nv
         self._jnt_body = m.jnt_bodyid.copy()
@@ -145,9 +177,23 @@ class MujocoKinematics:
         self._pose = np.zeros((m.nbody, 3, 4))  # [R_b | p_b] of every body
         self._lin = np.zeros((4, 3, self.n))  # J_k = [p_k, 1] @ _lin, before the mask
         self._site_ids: dict[str, int] = {}
+        # The kernels' inputs. MjData allocates its buffers once, so these views stay valid.
+        d = self.data
+        self._qpos = d.qpos
+        moves = np.array([self._moves(b) for b in range(m.nbody)], dtype=np.bool_)
+        joints = (moves.reshape(m.nbody, m.njnt), self._slide.copy(), m.jnt_dofadr.astype(np.int64))
+        self._body_moves = joints[0]
+        self._sensor_inputs = (d.xpos, d.xmat, d.xanchor, d.xaxis, *joints)
+        self._site_inputs = (d.site_xpos, d.site_xmat, d.xanchor, d.xaxis, *joints)
+        self._plans: dict[tuple[int, str], _TickPlan] = {}
+        self._kernels = None
+        if self.jit:
+            from springskin.robot import _kernels
+
+            self._kernels = _kernels
 
     def __repr__(self) -> str:
-        return f"MujocoKinematics(robot={self.info.name!r}, n={self.n})"
+        return f"MujocoKinematics(robot={self.info.name!r}, n={self.n}, jit={self.jit})"
 
     def _moves(self, body: int) -> np.ndarray:
         """Mask (n,) of the joints that move ``body``."""
@@ -159,7 +205,11 @@ class MujocoKinematics:
         return np.array([float(jb in chain) for jb in self._jnt_body])
 
     def bind(self, skin: SkinLike) -> _BoundSkin:
-        """Resolve a skin's link names once (cached per skin object)."""
+        """Resolve a skin's link names once (cached per skin object).
+
+        Raises:
+            InvalidName: a sensor's link is not a body of the model.
+        """
         hit = self._bound.get(id(skin))
         if hit is not None and hit[0] is skin:
             return hit[1]
@@ -169,10 +219,11 @@ class MujocoKinematics:
             if bid < 0:
                 raise InvalidName("link", link, self.info.link_names)
             bodies.append(bid)
-        body = np.array(bodies, dtype=int)
-        moves = np.array([self._moves(b) for b in body]).reshape(len(body), self.n)
-        offset, normal = np.asarray(skin.positions, float), np.asarray(skin.normals, float)
+        body = np.array(bodies, dtype=np.int64)
         N = len(body)
+        moves = self._body_moves[body].astype(float).reshape(N, self.n)
+        offset = np.array(skin.positions, dtype=float, order="C").reshape(N, 3)
+        normal = np.array(skin.normals, dtype=float, order="C").reshape(N, 3)
         local = np.zeros((N, 4, 2))
         local[:, :3, 0], local[:, 3, 0], local[:, :3, 1] = offset, 1.0, normal
         mask = np.ascontiguousarray(np.broadcast_to(moves[:, None, :], (N, 3, self.n)))
@@ -180,21 +231,28 @@ class MujocoKinematics:
         self._bound[id(skin)] = (skin, bound)
         return bound
 
+    def site_id(self, frame: str) -> int:
+        """The id of a site of the model (cached per name).
+
+        Raises:
+            InvalidName: no site has that name; the message lists the sites.
+        """
+        sid = self._site_ids.get(frame)
+        if sid is None:
+            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
+            if sid < 0:
+                valid = [self.model.site(i).name for i in range(self.model.nsite)]
+                raise InvalidName("frame", frame, valid)
+            self._site_ids[frame] = sid
+        return sid
+
     def _fk(self, q: np.ndarray) -> None:
-        self.data.qpos[:] = q
+        self._qpos[:] = q
         mujoco.mj_kinematics(self.model, self.data)
 
-    def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
-        r"""All sensor positions, normals and Jacobians at q (one FK call, three products).
-
-        A hinge column is affine in the sensor's position,
-        :math:`a_j \times (p - o_j) = S(a_j)\,p - a_j \times o_j`, so the N Jacobians are
-        one product of the rows :math:`[p_k, 1]` with a (4, 3n) matrix built once per call.
-        """
-        b = self.bind(skin)
+    def _sensors_numpy(self, b: _BoundSkin) -> SensorPoints:
+        """The numpy reference for the sensor points, on the poses of the last FK."""
         d = self.data
-        d.qpos[:] = q
-        mujoco.mj_kinematics(self.model, d)
         pose = self._pose
         pose[:, :, :3] = d.xmat.reshape(-1, 3, 3)
         pose[:, :, 3] = d.xpos
@@ -211,16 +269,8 @@ class MujocoKinematics:
         jac *= b.mask
         return SensorPoints(pos, out[:, :, 1], jac)
 
-    def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
-        """Pose and geometric Jacobian of a site of the model."""
-        sid = self._site_ids.get(frame)
-        if sid is None:
-            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
-            if sid < 0:
-                valid = [self.model.site(i).name for i in range(self.model.nsite)]
-                raise InvalidName("frame", frame, valid)
-            self._site_ids[frame] = sid
-        self._fk(q)
+    def _frame_numpy(self, sid: int) -> FramePose:
+        """The reference for the site pose (mj_comPos, mj_jacSite), on the last FK."""
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, sid)
         return FramePose(
@@ -228,6 +278,89 @@ class MujocoKinematics:
             self.data.site_xmat[sid].reshape(3, 3).copy(),
             np.vstack([self._jacp, self._jacr]),
         )
+
+    def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
+        r"""All sensor positions, normals and Jacobians at q (one FK call).
+
+        The numpy reference uses that a hinge column is affine in the sensor's position,
+        :math:`a_j \times (p - o_j) = S(a_j)\,p - a_j \times o_j`, so the N Jacobians are
+        one product of the rows :math:`[p_k, 1]` with a (4, 3n) matrix built once per call.
+
+        Raises:
+            InvalidName: a sensor's link is not a body of the model.
+        """
+        b = self.bind(skin)
+        self._fk(q)
+        if self._kernels is None:
+            return self._sensors_numpy(b)
+        N = len(b.body)
+        pts = SensorPoints(np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3, self.n)))
+        self._kernels.sensor_kernel(
+            *self._sensor_inputs, b.body, b.offset, b.normal, pts.pos, pts.normal, pts.jac
+        )
+        return pts
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
+        """Pose and geometric Jacobian of a site of the model.
+
+        Raises:
+            InvalidName: no site has that name.
+        """
+        sid = self.site_id(frame)
+        self._fk(q)
+        if self._kernels is None:
+            return self._frame_numpy(sid)
+        fp = FramePose(np.empty(3), np.empty((3, 3)), np.empty((6, self.n)))
+        self._kernels.site_kernel(
+            *self._site_inputs, sid, int(self.model.site_bodyid[sid]), fp.pos, fp.R, fp.jac
+        )
+        return fp
+
+    def _plan(self, skin: SkinLike, frame: str) -> _TickPlan:
+        """Bind a skin and a frame for :meth:`tick` (cached per skin object and frame name)."""
+        b, sid = self.bind(skin), self.site_id(frame)
+        N, n = len(b.body), self.n
+        args = (
+            *self._sensor_inputs[:4],
+            *self._site_inputs[:2],
+            *self._sensor_inputs[4:],
+            b.body,
+            b.offset,
+            b.normal,
+            sid,
+            int(self.model.site_bodyid[sid]),
+        )
+        plan = _TickPlan(skin, b, sid, args, (N, 3), (N, 3, n), (6, n))
+        self._plans[(id(skin), frame)] = plan
+        return plan
+
+    def tick(self, q: np.ndarray, skin: SkinLike, frame: str) -> tuple[SensorPoints, FramePose]:
+        """What a control tick needs at q: the sensor points and the controlled frame.
+
+        The same numbers as ``(sensor_points(q, skin), frame_pose(q, frame))``, from one
+        ``mj_kinematics`` call and, with the kernels on, one kernel call. Every returned array
+        is new: the next call does not overwrite it.
+
+        Args:
+            q: (n,) joint positions [m, rad].
+            skin: the sensors (bound once per skin object, see :meth:`bind`).
+            frame: the controlled site's name.
+
+        Raises:
+            InvalidName: a sensor's link or the frame is not in the model.
+        """
+        plan = self._plans.get((id(skin), frame))
+        if plan is None or plan.skin is not skin:
+            plan = self._plan(skin, frame)
+        self._qpos[:] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        if self._kernels is None:
+            return self._sensors_numpy(plan.bound), self._frame_numpy(plan.site)
+        empty = np.empty
+        pts = SensorPoints(empty(plan.vec_shape), empty(plan.vec_shape), empty(plan.jac_shape))
+        fp = FramePose(empty(3), empty((3, 3)), empty(plan.frame_jac_shape))
+        self._kernels.tick_kernel(*plan.args, pts.pos, pts.normal, pts.jac, fp.pos, fp.R, fp.jac)
+        return pts, fp
 
 
 #: Where the youBot's bodies sit relative to the DH frames: body -> (DH frame, rotation of the
@@ -314,3 +447,7 @@ class DHKinematics:
                 J[:3, j] = np.cross(z, p - o)
                 J[3:, j] = z
         return FramePose(p.copy(), T[i, :3, :3].copy(), J)
+
+    def tick(self, q: np.ndarray, skin: SkinLike, frame: str) -> tuple[SensorPoints, FramePose]:
+        """The sensor points and a frame at q (two separate evaluations of the chain)."""
+        return self.sensor_points(q, skin), self.frame_pose(q, frame)
