@@ -121,6 +121,7 @@ class _TickPlan(NamedTuple):
     """What :meth:`MujocoKinematics.tick` needs for one skin and one frame, resolved once."""
 
     skin: SkinLike  # the skin object itself (the cache is keyed on its id)
+    frame: str
     bound: _BoundSkin
     site: int
     args: tuple  # the inputs of tick_kernel before its outputs
@@ -139,6 +140,8 @@ def _cross_matrix() -> np.ndarray:
 
 
 _CROSS = _cross_matrix()
+_empty = np.empty
+_mj_kinematics = mujoco.mj_kinematics
 
 
 class MujocoKinematics:
@@ -186,11 +189,13 @@ class MujocoKinematics:
         self._sensor_inputs = (d.xpos, d.xmat, d.xanchor, d.xaxis, *joints)
         self._site_inputs = (d.site_xpos, d.site_xmat, d.xanchor, d.xaxis, *joints)
         self._plans: dict[tuple[int, str], _TickPlan] = {}
-        self._kernels = None
+        self._last_plan: _TickPlan | None = None
+        self._kernels = self._tick_kernel = None
         if self.jit:
             from springskin.robot import _kernels
 
             self._kernels = _kernels
+            self._tick_kernel = _kernels.tick_kernel
 
     def __repr__(self) -> str:
         return f"MujocoKinematics(robot={self.info.name!r}, n={self.n}, jit={self.jit})"
@@ -330,7 +335,7 @@ class MujocoKinematics:
             sid,
             int(self.model.site_bodyid[sid]),
         )
-        plan = _TickPlan(skin, b, sid, args, (N, 3), (N, 3, n), (6, n))
+        plan = _TickPlan(skin, frame, b, sid, args, (N, 3), (N, 3, n), (6, n))
         self._plans[(id(skin), frame)] = plan
         return plan
 
@@ -349,17 +354,21 @@ class MujocoKinematics:
         Raises:
             InvalidName: a sensor's link or the frame is not in the model.
         """
-        plan = self._plans.get((id(skin), frame))
-        if plan is None or plan.skin is not skin:
-            plan = self._plan(skin, frame)
+        plan = self._last_plan
+        if plan is None or plan.skin is not skin or plan.frame != frame:
+            plan = self._plans.get((id(skin), frame))
+            if plan is None or plan.skin is not skin:
+                plan = self._plan(skin, frame)
+            self._last_plan = plan
         self._qpos[:] = q
-        mujoco.mj_kinematics(self.model, self.data)
-        if self._kernels is None:
+        _mj_kinematics(self.model, self.data)
+        kernel = self._tick_kernel
+        if kernel is None:
             return self._sensors_numpy(plan.bound), self._frame_numpy(plan.site)
-        empty = np.empty
-        pts = SensorPoints(empty(plan.vec_shape), empty(plan.vec_shape), empty(plan.jac_shape))
-        fp = FramePose(empty(3), empty((3, 3)), empty(plan.frame_jac_shape))
-        self._kernels.tick_kernel(*plan.args, pts.pos, pts.normal, pts.jac, fp.pos, fp.R, fp.jac)
+        vec, jac = plan.vec_shape, plan.jac_shape
+        pts = SensorPoints(_empty(vec), _empty(vec), _empty(jac))
+        fp = FramePose(_empty(3), _empty((3, 3)), _empty(plan.frame_jac_shape))
+        kernel(*plan.args, pts.pos, pts.normal, pts.jac, fp.pos, fp.R, fp.jac)
         return pts, fp
 
 
