@@ -1,9 +1,14 @@
 """Timing of the kinematics the control loop calls every tick.
 
-Measures :meth:`MujocoKinematics.sensor_points` for the 17 sensors of ``full17`` and for 1000
-sensors spread by ``auto_layout`` over the base and the arm, and ``frame_pose("ee")``. Each case
-is warmed up, then timed call by call with ``perf_counter_ns`` at random configurations; the
-median and the 99th percentile are reported in microseconds against the targets.
+Measures :meth:`MujocoKinematics.tick` (all sensor points with their Jacobians and the
+controlled point "ee", from one FK call) for N = 8 (``base8``), 17 (``full17``), 100 and 1000
+sensors (spread by ``auto_layout`` over the base and the arm), with the compiled kernel and
+with the numpy reference (``jit=False``). The two take turns every 50 calls over the same random
+configurations, so their ratio comes from one run under the same conditions. Every case is
+warmed up first; medians and 99th percentiles are in microseconds.
+
+Also times the separate calls ``sensor_points`` (N = 17 and 1000) and ``frame_pose("ee")`` on
+the default path (the kernel unless ``SPRINGSKIN_NO_JIT`` is set).
 
 Run ``python benchmarks/bench_kinematics.py``; ``bench_kinematics()`` returns the numbers.
 """
@@ -12,7 +17,7 @@ from __future__ import annotations
 
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -21,9 +26,13 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import robot_info
 from springskin.robot.skin import auto_layout, preset
 
-#: Median targets [us].
+#: The sensor counts of the tick timings.
+TICK_SIZES = (8, 17, 100, 1000)
+#: Median targets [us] of the kernel's tick (kinematics' share of a ~30 us control tick).
+TICK_TARGETS_US: dict[int, float | None] = {8: 6.0, 17: 6.0, 100: None, 1000: None}
+#: Median targets [us] of the separate calls.
 TARGETS_US = {"sensor_points_N17": 20.0, "sensor_points_N1000": 300.0, "frame_pose_ee": None}
-#: The links the 1000-sensor layout covers: the base and the whole arm.
+#: The links the auto_layout skins cover: the base and the whole arm.
 LAYOUT_LINKS = (
     "base_link",
     "arm_link_1",
@@ -33,18 +42,39 @@ LAYOUT_LINKS = (
     "arm_link_5",
     "gripper",
 )
+#: The shipped presets used for the small sizes.
+PRESETS = {8: "base8", 17: "full17"}
 
 
 def _time(fn: Callable[[np.ndarray], object], qs: np.ndarray, warmup: int) -> np.ndarray:
     """Per-call durations [ns] of fn over the configurations qs, after a warm-up."""
+    return _time_alternating([fn], qs, warmup)[0]
+
+
+def _time_alternating(
+    fns: Sequence[Callable[[np.ndarray], object]],
+    qs: np.ndarray,
+    warmup: int,
+    block: int = 50,
+) -> list[np.ndarray]:
+    """Per-call durations [ns] of each fn over qs, the fns taking turns every ``block`` calls.
+
+    Every fn sees the same configurations under the same conditions (load, clock, cache
+    state), so ratios between them hold within one run; blocks rather than single calls keep
+    one fn from evicting the other's working set between two of its calls.
+    """
     for i in range(warmup):
-        fn(qs[i % len(qs)])
-    out = np.empty(len(qs), dtype=np.int64)
+        for fn in fns:
+            fn(qs[i % len(qs)])
+    out = [np.empty(len(qs), dtype=np.int64) for _ in fns]
     clock = time.perf_counter_ns
-    for i, q in enumerate(qs):
-        t0 = clock()
-        fn(q)
-        out[i] = clock() - t0
+    for start in range(0, len(qs), block):
+        for fn, ns in zip(fns, out, strict=True):
+            for i in range(start, min(start + block, len(qs))):
+                q = qs[i]
+                t0 = clock()
+                fn(q)
+                ns[i] = clock() - t0
     return out
 
 
@@ -60,55 +90,95 @@ def _summary(ns: np.ndarray, target: float | None) -> dict[str, float | int | bo
     }
 
 
+def _skin(n: int, model: mujoco.MjModel, links: Sequence[str], seed: int):
+    if n in PRESETS:
+        return preset(PRESETS[n], links)
+    return auto_layout(model, LAYOUT_LINKS, n, seed=seed)
+
+
 def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dict:
     """Time the kinematics calls of the control loop.
 
     Args:
-        calls: timed calls per case (the 1000-sensor case uses a fifth of them).
+        calls: timed calls per case (the 1000-sensor cases use a fifth of them).
         warmup: untimed calls first.
-        seed: seed of the random configurations.
+        seed: seed of the random configurations and of the auto_layout skins.
 
     Returns:
-        ``{case: {median_us, p99_us, min_us, calls, target_us, met}}`` for the cases
-        ``sensor_points_N17``, ``sensor_points_N1000`` and ``frame_pose_ee``, plus ``env``
-        (versions and machine).
+        ``tick``: ``{N: {"kernel": s, "numpy": s, "speedup": numpy median / kernel median}}``
+        with s = ``{median_us, p99_us, min_us, calls, target_us, met}``; the separate calls
+        ``sensor_points_N17``, ``sensor_points_N1000`` and ``frame_pose_ee`` (each an s);
+        ``jit`` (the default path) and ``env`` (versions and machine).
     """
-    kin = MujocoKinematics("youbot")
-    info = robot_info("youbot", kin.model)
+    kernel = MujocoKinematics("youbot", jit=True)
+    numpy_ref = MujocoKinematics("youbot", jit=False)
+    default = MujocoKinematics("youbot")
+    info = robot_info("youbot", kernel.model)
+    frame = info.ee_site
     rng = np.random.default_rng(seed)
     lo = np.where(np.isfinite(info.q_min), info.q_min, -3.0)
     hi = np.where(np.isfinite(info.q_max), info.q_max, 3.0)
     qs = rng.uniform(lo, hi, (calls, info.n))
-    skin17 = preset("full17", info.link_names)
-    skin1000 = auto_layout(kin.model, LAYOUT_LINKS, 1000, seed=seed)
+    small = qs[: max(calls // 5, 1)]
+    skins = {n: _skin(n, kernel.model, info.link_names, seed) for n in TICK_SIZES}
+    out: dict = {"tick": {}}
+    for n, skin in skins.items():
+        fast, ref = _time_alternating(
+            [
+                lambda q, s=skin: kernel.tick(q, s, frame),
+                lambda q, s=skin: numpy_ref.tick(q, s, frame),
+            ],
+            small if n >= 1000 else qs,
+            warmup,
+        )
+        k, r = _summary(fast, TICK_TARGETS_US[n]), _summary(ref, None)
+        out["tick"][n] = {"kernel": k, "numpy": r, "speedup": r["median_us"] / k["median_us"]}
     cases = {
-        "sensor_points_N17": (lambda q: kin.sensor_points(q, skin17), qs),
-        "sensor_points_N1000": (lambda q: kin.sensor_points(q, skin1000), qs[: max(calls // 5, 1)]),
-        "frame_pose_ee": (lambda q: kin.frame_pose(q, "ee"), qs),
+        "sensor_points_N17": (lambda q: default.sensor_points(q, skins[17]), qs),
+        "sensor_points_N1000": (lambda q: default.sensor_points(q, skins[1000]), small),
+        "frame_pose_ee": (lambda q: default.frame_pose(q, frame), qs),
     }
-    out: dict = {}
     for name, (fn, q_set) in cases.items():
         out[name] = _summary(_time(fn, q_set, warmup), TARGETS_US[name])
+    out["jit"] = default.jit
     out["env"] = {
         "python": platform.python_version(),
         "numpy": np.__version__,
         "mujoco": mujoco.__version__,
+        "numba": _numba_version(),
         "machine": platform.machine(),
         "processor": platform.processor() or platform.machine(),
     }
     return out
 
 
+def _numba_version() -> str | None:
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba.__version__
+
+
 def main() -> None:
-    """Print the table."""
+    """Print the tables."""
     res = bench_kinematics()
-    print(f"{'case':<22}{'median':>12}{'p99':>12}{'target':>12}  met")
-    for name, r in res.items():
-        if name == "env":
-            continue
+    print("tick (sensor points + ee frame), median / p99 [us]")
+    print(f"{'N':>6}{'kernel':>18}{'numpy':>18}{'speedup':>10}{'target':>10}  met")
+    for n, row in res["tick"].items():
+        k, r = row["kernel"], row["numpy"]
+        target = "-" if k["target_us"] is None else f"{k['target_us']:.0f} us"
+        met = "-" if k["met"] is None else ("yes" if k["met"] else "NO")
+        print(
+            f"{n:>6}{k['median_us']:>9.2f} / {k['p99_us']:>5.1f}{r['median_us']:>9.2f} / "
+            f"{r['p99_us']:>5.1f}{row['speedup']:>9.1f}x{target:>10}  {met}"
+        )
+    print(f"separate calls (jit={res['jit']}), median / p99 [us]")
+    for name in TARGETS_US:
+        r = res[name]
         target = "-" if r["target_us"] is None else f"{r['target_us']:.0f} us"
         met = "-" if r["met"] is None else ("yes" if r["met"] else "NO")
-        print(f"{name:<22}{r['median_us']:>9.1f} us{r['p99_us']:>9.1f} us{target:>12}  {met}")
+        print(f"{name:<22}{r['median_us']:>9.2f} / {r['p99_us']:>6.1f}{target:>10}  {met}")
     print(" ".join(f"{k}={v}" for k, v in res["env"].items()))
 
 
