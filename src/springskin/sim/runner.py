@@ -33,6 +33,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.control import Limits, TickInput, make_controller
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
@@ -76,7 +77,13 @@ class CollisionEvent:
 
 @dataclass
 class RobotRun:
-    """One robot's run-time pieces and its recorded signals."""
+    """One robot's run-time pieces and its recorded signals.
+
+    ``range_cut`` holds the per-sensor ranges when they differ (the simulated sensors see up to
+    the largest; farther readings are cut to "nothing seen"), None when all are equal. ``log``
+    collects one tuple per tick during a run (references to that tick's fresh arrays); the run
+    turns it into the arrays of ``rec`` at its end.
+    """
 
     world: RobotInWorld
     skin: Skin
@@ -92,6 +99,8 @@ class RobotRun:
     events: list[CollisionEvent] = field(default_factory=list)
     q_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))
     qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    range_cut: np.ndarray | None = None
+    log: list[tuple] = field(default_factory=list)
 
     @property
     def name(self) -> str:
@@ -271,7 +280,9 @@ class Simulation:
                     f"unknown sensor {sw.sensor!r}; valid: {', '.join(skin.names)}",
                 )
             switches.append((skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of)))
+        rng = np.asarray(skin.range, float)
         return RobotRun(
+            range_cut=None if np.all(rng == rng.max()) else rng,
             world=rw,
             skin=skin,
             kin=kin,
@@ -357,7 +368,13 @@ class Simulation:
         self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
-        self._near = [np.inf] * len(self.world.robots)
+        self._near = np.full(len(self.world.robots), np.inf)
+        if jit_enabled():
+            from springskin.sim._kernels import scan_contacts
+
+            self._scan = scan_contacts
+        else:
+            self._scan = None
 
     # -- per tick ----------------------------------------------------------------------------
     def _clearance_exact(self, pairs: tuple[np.ndarray, ...], within: float = np.inf) -> float:
@@ -381,7 +398,7 @@ class Simulation:
         return float(best) if best < within else np.inf
 
     def _check_contacts(self, t: float) -> None:
-        """Collision events and near distances from MuJoCo's contact list (vectorized).
+        """Collision events and near distances from MuJoCo's contact list.
 
         Every geom carries a margin and an equal gap (:data:`CONTACT_MARGIN`): MuJoCo then
         reports every pair closer than the margin with its exact distance, and only pairs that
@@ -393,14 +410,20 @@ class Simulation:
             if self._touching:
                 self._touching = set()
             return
-        geom = d.contact.geom[:ncon]
-        dist = d.contact.dist[:ncon]
-        own = self._owner[geom]
-        for r in range(len(self.runs)):
-            near = ((own[:, 0] == r) & (own[:, 1] != r)) | ((own[:, 1] == r) & (own[:, 0] != r))
-            if near.any():
-                self._near[r] = min(self._near[r], float(dist[near].min()))
-        hits = np.flatnonzero((dist <= 0) & ((own[:, 0] >= 0) | (own[:, 1] >= 0)))
+        contact = d.contact
+        geom = contact.geom[:ncon]
+        dist = contact.dist[:ncon]
+        owner = self._owner
+        if self._scan is not None:
+            hits = self._scan(geom, dist, owner, self._near)
+        else:
+            own = owner[geom]
+            for r in range(len(self.runs)):
+                mine = own == r
+                near = mine[:, 0] ^ mine[:, 1]
+                if near.any():
+                    self._near[r] = min(self._near[r], float(dist[near].min()))
+            hits = np.flatnonzero((dist <= 0) & ((own[:, 0] >= 0) | (own[:, 1] >= 0)))
         if len(hits) == 0:
             if self._touching:
                 self._touching = set()
@@ -408,7 +431,7 @@ class Simulation:
         now: set[tuple[int, int]] = set()
         for c in hits:
             g1, g2 = int(geom[c, 0]), int(geom[c, 1])
-            o1, o2 = int(own[c, 0]), int(own[c, 1])
+            o1, o2 = int(owner[g1]), int(owner[g2])
             if o1 < 0:
                 g1, g2, o1, o2 = g2, g1, o2, o1
             pair = (g1, g2)
@@ -444,80 +467,74 @@ class Simulation:
         t_arr = np.arange(T) * t_s
         obstacle_pos = np.zeros((T, len(world.movers), 3))
         for run in self.runs:
-            n, N = run.kin.n, len(run.skin)
-            run.rec = {
-                "q": np.zeros((T, n)),
-                "qdot_cmd": np.zeros((T, n)),
-                "qdot": np.zeros((T, n)),
-                "x": np.zeros((T, 3)),
-                "x_d": np.zeros((T, 3)),
-                "distance": np.zeros((T, N)),
-                "eps": np.zeros((T, N)),
-                "sigma": np.zeros(T),
-                "lam": np.zeros(T),
-                "d_min": np.zeros(T),
-                "active": np.zeros((T, N), bool),
-                "failed": np.zeros((T, N), bool),
-                "enabled": np.zeros((T, N), bool),
-                "limited": np.zeros(T, bool),
-                "clearance": np.zeros(T),
-                "ctrl_us": np.zeros(T),
-                "sensor_pos": np.zeros((len(frames), N, 3), np.float32),
-            }
+            run.log = []
+            run.rec = {"sensor_pos": np.zeros((len(frames), len(run.skin), 3), np.float32)}
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
-            run.qdot_cmd = np.zeros(n)
+            run.qdot_cmd = np.zeros(run.kin.n)
             if hasattr(run.controller, "reset"):
                 run.controller.reset()
+        kinematic = self.mode == "kinematic"
+        clearance = [np.zeros(T) for _ in self.runs]
+        slices = [_Slices.of(run.world) for run in self.runs]
+        movers = len(world.movers) > 0
+        mocap_ids = np.array([mv.mocap_id for mv in world.movers], int)
         frame_i = 0
         wall0 = time.perf_counter()
         for k in range(T):
             t = k * t_s
-            record_frame = frame_i < len(frames) and frames[frame_i] == k
+            record_frame = k % every == 0
             for run in self.runs:
                 self._control_tick(run, k, t, record_frame, frame_i)
             if record_frame:
                 replay_pos[frame_i] = d.geom_xpos
                 replay_mat[frame_i] = d.geom_xmat
                 frame_i += 1
-            for j, mv in enumerate(world.movers):
-                obstacle_pos[k, j] = d.mocap_pos[mv.mocap_id]
+            if movers:
+                obstacle_pos[k] = d.mocap_pos[mocap_ids]
             for s in range(sub):
                 ts = t + s * dt
                 world.move_obstacles(ts)
-                for run in self.runs:
-                    rw = run.world
+                for run, sl in zip(self.runs, slices, strict=True):
                     qdot = run.qdot_cmd
-                    if self.mode == "dynamic":
-                        q = d.qpos[rw.qpos_adr]
-                        run.q_ref = np.clip(
-                            run.q_ref + qdot * dt,
-                            q - REF_LEAD_MAX,
-                            q + REF_LEAD_MAX,
-                        )
-                        d.ctrl[rw.act_pos] = run.q_ref
-                        d.ctrl[rw.act_vel] = qdot
+                    if kinematic:
+                        d.qpos[sl.qpos] += qdot * dt
+                        d.qvel[sl.dof] = qdot
                     else:
-                        d.qpos[rw.qpos_adr] += qdot * dt
-                        d.qvel[rw.dof_adr] = qdot
-                if self.mode == "dynamic":
-                    mujoco.mj_step(m, d)
-                else:
+                        q = d.qpos[sl.qpos]
+                        ref = run.q_ref + qdot * dt
+                        np.minimum(ref, q + REF_LEAD_MAX, out=ref)
+                        np.maximum(ref, q - REF_LEAD_MAX, out=ref)
+                        run.q_ref = ref
+                        d.ctrl[sl.act_pos] = ref
+                        d.ctrl[sl.act_vel] = qdot
+                if kinematic:  # geometry and contacts are all that is read: no inertia, no forces
                     d.time = ts + dt
-                    mujoco.mj_fwdPosition(m, d)
-                self._check_contacts(ts + dt)
-            for run in self.runs:
-                i = run.world.index
-                near = min(self._near[i], self._clearance_exact(self._robot_pairs[i], MARGIN))
-                if np.isfinite(near):
-                    run.rec["clearance"][k] = near
-                elif k % CLEARANCE_EVERY == 0 or k == T - 1:
-                    run.rec["clearance"][k] = self._clearance_exact(self._all_pairs[i])
+                    mujoco.mj_kinematics(m, d)
+                    mujoco.mj_collision(m, d)
                 else:
-                    run.rec["clearance"][k] = np.nan
+                    mujoco.mj_step(m, d)
+                if d.ncon:
+                    self._check_contacts(ts + dt)
+                elif self._touching:
+                    self._touching = set()
+            for i in range(len(self.runs)):
+                near = self._near[i]
+                if len(self._robot_pairs[i][0]):
+                    near = min(near, self._clearance_exact(self._robot_pairs[i], MARGIN))
+                if near < np.inf:
+                    clearance[i][k] = near
+                elif k % CLEARANCE_EVERY == 0 or k == T - 1:
+                    clearance[i][k] = self._clearance_exact(self._all_pairs[i])
+                else:
+                    clearance[i][k] = np.nan
                 self._near[i] = np.inf
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
+        for run, c in zip(self.runs, clearance, strict=True):
+            run.rec.update(_assemble(run.log, len(run.skin), run.kin.n))
+            run.rec["clearance"] = c
+            run.log = []
         replay = {
             "t": frames * t_s,
             "geom_pos": replay_pos,
@@ -544,22 +561,23 @@ class Simulation:
     def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:
         d = self.world.data
         rw = run.world
-        q = d.qpos[rw.qpos_adr].copy()
-        sp = run.kin.sensor_points(q, run.skin)
-        fp = run.kin.frame_pose(q, run.frame)
+        q = d.qpos[rw.qpos_adr]  # a copy (fancy indexing)
+        sp, fp = run.kin.tick(q, run.skin, run.frame)
         # The simulated sensors sit where the kinematics puts them: in simulation the joint
         # positions are exact and the robot model is the world's, so this is the true pose.
         readings = run.sensors.read(d, sp.pos, sp.normal)
         dist = readings.distance
-        beyond = dist > run.skin.range
-        if beyond.any():
-            dist = np.where(beyond, np.inf, dist)
+        if run.range_cut is not None:
+            beyond = dist > run.range_cut
+            if beyond.any():
+                dist = np.where(beyond, np.inf, dist)
         x_d, v_d = run.path(t)
+        xdot_d = np.zeros(6)
         if x_d.shape[0] == 2:
             x_d = np.array([x_d[0], x_d[1], run.z_planar])
-            v_d = np.array([v_d[0], v_d[1], 0.0])
-        xdot_d = np.zeros(6)
-        xdot_d[:3] = v_d
+            xdot_d[:2] = v_d
+        else:
+            xdot_d[:3] = v_d
         enabled = run.skin.enabled
         if run.switches:
             enabled = enabled.copy()
@@ -567,46 +585,93 @@ class Simulation:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
         inp = TickInput(
-            q=q,
-            sensor_pos=sp.pos,
-            sensor_jac=sp.jac,
-            distance=dist,
-            direction=readings.direction,
-            valid=readings.valid,
-            rest_length=run.skin.rest_length,
-            threshold=run.skin.threshold,
-            enabled=enabled,
-            x=fp.pos,
-            R=fp.R,
-            jac_g=fp.jac,
-            x_d=x_d,
-            R_d=run.R_d,
-            xdot_d=xdot_d,
-            t=t,
+            q,
+            sp.pos,
+            sp.jac,
+            dist,
+            readings.direction,
+            readings.valid,
+            run.skin.rest_length,
+            run.skin.threshold,
+            enabled,
+            fp.pos,
+            fp.R,
+            fp.jac,
+            x_d,
+            run.R_d,
+            xdot_d,
+            t,
         )
-        t0 = time.perf_counter_ns()
+        clock = time.perf_counter_ns
+        t0 = clock()
         cmd = run.controller.step(inp)
-        elapsed = (time.perf_counter_ns() - t0) / 1e3
-        run.qdot_cmd = cmd.qdot.copy()
-        diag = cmd.diagnostics
-        rec = run.rec
-        rec["q"][k] = q
-        rec["qdot_cmd"][k] = cmd.qdot
-        rec["qdot"][k] = d.qvel[rw.dof_adr]
-        rec["x"][k] = fp.pos
-        rec["x_d"][k] = x_d
-        rec["distance"][k] = np.where(np.isfinite(dist), dist, np.nan)
-        rec["eps"][k] = diag.eps
-        rec["sigma"][k] = diag.sigma
-        rec["lam"][k] = diag.lam
-        rec["d_min"][k] = diag.d_min if np.isfinite(diag.d_min) else np.nan
-        rec["active"][k] = diag.active
-        rec["failed"][k] = diag.failed
-        rec["enabled"][k] = enabled
-        rec["limited"][k] = diag.limited is not None
-        rec["ctrl_us"][k] = elapsed
+        elapsed = clock() - t0
+        run.qdot_cmd = qdot = cmd.qdot.copy()
+        run.log.append(
+            (q, qdot, d.qvel[rw.dof_adr], fp.pos, x_d, dist, cmd.diagnostics, enabled, elapsed)
+        )
         if record_frame:
-            rec["sensor_pos"][fi] = sp.pos
+            run.rec["sensor_pos"][fi] = sp.pos
+
+
+@dataclass(frozen=True)
+class _Slices:
+    """Where a robot's joints sit in MjData: slices when contiguous (cheaper), else indices."""
+
+    qpos: slice | np.ndarray
+    dof: slice | np.ndarray
+    act_pos: slice | np.ndarray
+    act_vel: slice | np.ndarray
+
+    @staticmethod
+    def _one(idx: np.ndarray) -> slice | np.ndarray:
+        idx = np.asarray(idx, int)
+        if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+            return slice(int(idx[0]), int(idx[0]) + len(idx))
+        return idx
+
+    @classmethod
+    def of(cls, rw: RobotInWorld) -> _Slices:
+        one = cls._one
+        return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
+
+
+def _assemble(log: list[tuple], N: int, n: int) -> dict[str, np.ndarray]:
+    """Turn the per-tick log of a run into the recorded signals (one array each)."""
+    T = len(log)
+    if T == 0:
+        empty = {"q": (0, n), "qdot_cmd": (0, n), "qdot": (0, n), "x": (0, 3), "x_d": (0, 3)}
+        out = {key: np.zeros(shape) for key, shape in empty.items()}
+        for key in ("distance", "eps"):
+            out[key] = np.zeros((0, N))
+        for key in ("active", "failed", "enabled"):
+            out[key] = np.zeros((0, N), bool)
+        for key in ("sigma", "lam", "d_min", "ctrl_us"):
+            out[key] = np.zeros(0)
+        out["limited"] = np.zeros(0, bool)
+        return out
+    q, qdot_cmd, qdot, x, x_d, dist, diags, enabled, elapsed = zip(*log, strict=True)
+    distance = np.array(dist, float).reshape(T, N)
+    distance[~np.isfinite(distance)] = np.nan
+    d_min = np.array([g.d_min for g in diags], float)
+    d_min[~np.isfinite(d_min)] = np.nan
+    return {
+        "q": np.array(q, float),
+        "qdot_cmd": np.array(qdot_cmd, float),
+        "qdot": np.array(qdot, float),
+        "x": np.array(x, float),
+        "x_d": np.array(x_d, float),
+        "distance": distance,
+        "eps": np.array([g.eps for g in diags], float).reshape(T, N),
+        "sigma": np.array([g.sigma for g in diags], float),
+        "lam": np.array([g.lam for g in diags], float),
+        "d_min": d_min,
+        "active": np.array([g.active for g in diags], bool).reshape(T, N),
+        "failed": np.array([g.failed for g in diags], bool).reshape(T, N),
+        "enabled": np.array(enabled, bool).reshape(T, N),
+        "limited": np.array([g.limited is not None for g in diags], bool),
+        "ctrl_us": np.array(elapsed, float) / 1e3,
+    }
 
 
 def simulate(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
 __all__ = ["PolylineTrajectory"]
@@ -49,6 +51,10 @@ class PolylineTrajectory:
         self.start_time = start_time
         self.loop = loop and len(seg) > 0
         self.dim = pts.shape[1]
+        # per-call lookups on Python lists (cheaper than numpy indexing on these short arrays)
+        self._knots = self.t_knots.tolist()
+        self._pts = list(self.points)
+        self._vel = list(self.velocities)
 
     @property
     def end_time(self) -> float:
@@ -64,7 +70,7 @@ class PolylineTrajectory:
             t = self.start_time + (t - self.start_time) % period
         elif t >= self.t_knots[-1]:
             return self.points[-1].copy(), np.zeros(self.dim)
-        i = int(np.searchsorted(self.t_knots, t, side="right") - 1)
+        i = bisect.bisect_right(self._knots, t) - 1
         i = min(max(i, 0), len(self.durations) - 1)
-        v = self.velocities[i]
-        return self.points[i] + v * (t - self.t_knots[i]), v.copy()
+        v = self._vel[i]
+        return v * (t - self._knots[i]) + self._pts[i], v.copy()
