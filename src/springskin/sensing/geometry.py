@@ -33,6 +33,11 @@ Sphere, capsule, box, plane and cylinder are computed together in one pass: each
 axis-aligned (possibly unbounded) core box in the geom frame, optionally rounded by a radius,
 with a radial clamp for the cylinder. Ellipsoids need a root search (a safeguarded Newton
 iteration, a few dozen array operations per iteration) and are only computed when present.
+
+This numpy code is the reference. :mod:`._kernels` holds the same computation as one compiled
+loop over points and shapes (numba), which :class:`PrimitiveDistance` uses when ``jit`` is on;
+the two agree to rounding (the kernel stops each ellipsoid's root search on its own rather than
+when all have converged, and sums in a different order than BLAS, both far below 1e-12 m).
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.errors import SpringskinError
 
 __all__ = [
@@ -142,19 +148,24 @@ class PrimitiveDistance:
     """Signed distances from points to a fixed set of primitive shapes.
 
     Types and sizes are fixed at construction (all per-type parameters are precomputed); the
-    poses are given at each call, so the shapes may move. Calls reuse internal buffers: the
+    poses are given at each call, so the shapes may move.
+
+    Two implementations compute the same numbers (to rounding): the numpy code of this module,
+    the readable reference, and a compiled kernel (:mod:`._kernels`, numba) that is much faster
+    for small and large queries alike. With the numpy code, calls reuse internal buffers: the
     arrays returned by :meth:`__call__` are views that the next call overwrites (copy them to
-    keep them). Buffers are sized for the last number of points seen.
+    keep them), sized for the last number of points seen. The kernel returns fresh arrays.
 
     Args:
         types: (G,) MuJoCo geom types, each one of :data:`PRIMITIVE_TYPES`.
         sizes: (G, 3) MuJoCo geom sizes [m] (see the module docstring).
+        jit: use the compiled kernel; None: when :func:`springskin._jit.jit_enabled`.
 
     Raises:
         SpringskinError: on a shape mismatch, an unsupported type or an invalid size.
     """
 
-    def __init__(self, types: np.ndarray, sizes: np.ndarray) -> None:
+    def __init__(self, types: np.ndarray, sizes: np.ndarray, *, jit: bool | None = None) -> None:
         types = np.asarray(types)
         sizes = np.asarray(sizes, dtype=float)
         if types.ndim != 1:
@@ -216,11 +227,17 @@ class PrimitiveDistance:
             self._ell_order = order  # sorted axis j is original axis order[:, j]
             self._ell_axes = np.take_along_axis(e, order, axis=1)  # descending semi-axes
         self._buf: _Buffers | None = None
+        self.jit = jit_enabled() if jit is None else bool(jit)
+        if self.jit:
+            from springskin.sensing import _kernels
+
+            self._kernels = _kernels
+            self._par, self._ints = _kernels.shape_tables(self)
 
     def __repr__(self) -> str:
         counts = {name: int(np.count_nonzero(self.types == t)) for t, name in _TYPE_NAMES.items()}
         shown = ", ".join(f"{k}={v}" for k, v in counts.items() if v)
-        return f"PrimitiveDistance(n_geoms={self.n_geoms}, {shown or 'empty'})"
+        return f"PrimitiveDistance(n_geoms={self.n_geoms}, {shown or 'empty'}, jit={self.jit})"
 
     def _buffers(self, n_points: int) -> _Buffers:
         buf = self._buf
@@ -237,12 +254,24 @@ class PrimitiveDistance:
             rot: (G, 3, 3) shape rotations, local to world (MuJoCo ``geom_xmat`` reshaped).
 
         Returns:
-            The :class:`Nearest` answer in (P, G) layout, as views of internal buffers.
+            The :class:`Nearest` answer in (P, G) layout: views of internal buffers with the
+            numpy code, fresh arrays with the kernel.
 
         Raises:
             SpringskinError: on a shape mismatch.
         """
         self._check(points, pos, rot)
+        if self.jit:
+            f64 = np.float64
+            return Nearest(
+                *self._kernels.nearest_points(
+                    np.ascontiguousarray(points, dtype=f64),
+                    np.ascontiguousarray(pos, dtype=f64),
+                    np.ascontiguousarray(rot, dtype=f64).reshape(-1, 9),
+                    self._par,
+                    self._ints,
+                )
+            )
         b = self._compute(points, pos, rot)
         point = np.multiply(b.signed3, b.direction, out=b.point)
         np.add(point, points, out=point)
@@ -453,6 +482,8 @@ def point_distances(
     sizes: np.ndarray,
     pos: np.ndarray,
     rot: np.ndarray,
+    *,
+    jit: bool | None = None,
 ) -> Nearest:
     """Signed distances, nearest points and directions from points to primitive shapes.
 
@@ -464,6 +495,7 @@ def point_distances(
         sizes: (G, 3) MuJoCo geom sizes [m].
         pos: (G, 3) shape origins in the world frame [m].
         rot: (G, 3, 3) shape rotations, local to world.
+        jit: use the compiled kernel; None: when :func:`springskin._jit.jit_enabled`.
 
     Returns:
         The :class:`Nearest` answer in (P, G) layout.
@@ -471,10 +503,12 @@ def point_distances(
     Raises:
         SpringskinError: on a shape mismatch, an unsupported type or an invalid size.
     """
-    query = PrimitiveDistance(types, sizes)
+    query = PrimitiveDistance(types, sizes, jit=jit)
     res = query(
         np.asarray(points, dtype=float),
         np.asarray(pos, dtype=float),
         np.asarray(rot, dtype=float),
     )
+    if query.jit:
+        return res
     return Nearest(res.distance.copy(), res.point.copy(), res.direction.copy())

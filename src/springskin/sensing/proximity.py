@@ -29,6 +29,11 @@ values per tick, so the readings are reproducible for a given seed.
 
 Poses are read from ``data.geom_xpos`` and ``data.geom_xmat`` at every call, so moving
 obstacles and the robot's own links are always current; nothing is cached between ticks.
+
+Steps 1 to 4 and the noise and dropout run either as the numpy code of this module and of
+:mod:`.geometry` (the readable reference) or as compiled kernels (:mod:`._kernels`, numba), one
+loop over sensors and primitives that reads the poses in place; both give the same readings
+(to rounding) and draw the same random numbers. ``ProximitySensors(..., jit=...)`` chooses.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES, PrimitiveDistance
 
@@ -54,6 +60,9 @@ __all__ = [
 ]
 
 _ONES3 = np.ones(3)
+_NO_DRAWS = np.empty(0)
+_NO_EXCLUSION = np.zeros((0, 0), dtype=bool)
+_NO_EXCLUSION.flags.writeable = False  # as the exclusion masks, so one compiled signature
 
 PROBE_NAME = "springskin_probe"
 """Name of the probe geom that non-primitive obstacles need (see :func:`add_probe`)."""
@@ -175,6 +184,10 @@ class ProximitySensors:
             (its own link, adjacent links); fixes the number of sensors N. None: nothing is
             excluded and N is free.
         sensor_model: the sensor physics.
+        jit: compute the primitives, the field of view, the exclusion, the range, noise and
+            dropout with the compiled kernels of :mod:`._kernels`; False: with the numpy
+            reference; None: when :func:`springskin._jit.jit_enabled`. The readings and the
+            random numbers drawn are the same either way (to rounding).
 
     Raises:
         SpringskinError: on a shape mismatch, an unknown or duplicated geom id, or a geom type
@@ -187,6 +200,8 @@ class ProximitySensors:
         seen_geoms: np.ndarray,
         exclude: np.ndarray | None = None,
         sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
+        *,
+        jit: bool | None = None,
     ) -> None:
         if not isinstance(sensor_model, SensorModel):
             raise SpringskinError(
@@ -241,7 +256,8 @@ class ProximitySensors:
             )
         self._prim_cols = np.flatnonzero(prim)
         self._prim_ids = ids[prim]
-        self._prim = PrimitiveDistance(types[prim], model.geom_size[self._prim_ids])
+        self.jit = jit_enabled() if jit is None else bool(jit)
+        self._prim = PrimitiveDistance(types[prim], model.geom_size[self._prim_ids], jit=self.jit)
         self._fb_cols = np.flatnonzero(fallback)
         self._fb_ids = ids[fallback]
         self._probe = -1
@@ -280,6 +296,20 @@ class ProximitySensors:
         self._pos = np.empty((self._prim_ids.size, 3))
         self._rot = np.empty((self._prim_ids.size, 9))
         self._work_n = -1
+        if self.jit:
+            from springskin.sensing import _kernels
+
+            self._kernels = _kernels
+            # Without meshes, noise or dropout, one kernel call does the whole reading.
+            self._one_call = not (
+                self._fb_ids.size or sensor_model.noise_std > 0.0 or sensor_model.dropout > 0.0
+            )
+            # The cone as the kernel's code: 0 none, 1 a hemisphere, 2 cos_half * |n|.
+            self._cone_code = 0 if not self._cone else (1 if self._cos_half == 0.0 else 2)
+            self._excl_kernel = _NO_EXCLUSION
+            if self.exclude is not None:
+                self._excl_kernel = np.ascontiguousarray(self.exclude[:, self._prim_cols])
+                self._excl_kernel.flags.writeable = False
 
     def __repr__(self) -> str:
         s = self.sensor_model
@@ -287,7 +317,7 @@ class ProximitySensors:
             f"ProximitySensors(n_geoms={self.seen_geoms.size}, "
             f"n_fallback={self._fb_ids.size}, n_sensors={self.n_sensors}, range={s.range}, "
             f"fov_deg={s.fov_deg}, noise_std={s.noise_std}, dropout={s.dropout}, "
-            f"seed={s.seed})"
+            f"seed={s.seed}, jit={self.jit})"
         )
 
     def reset(self, seed: int | None = None) -> None:
@@ -344,7 +374,81 @@ class ProximitySensors:
                 raise SpringskinError(
                     f"positions: expected {self.n_sensors} sensors (the exclude mask), got {n}"
                 )
-            self._work(n)
+            if self.jit:
+                self._work_n = n
+            else:
+                self._work(n)
+        if self.jit:
+            return self._read_kernel(data, positions, normals)
+        return self._read_numpy(data, positions, normals)
+
+    def _read_kernel(
+        self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray
+    ) -> Readings:
+        """:meth:`read` with the compiled kernels (checked arguments)."""
+        kern = self._kernels
+        if not positions.flags.c_contiguous:
+            positions = np.ascontiguousarray(positions)
+        if not normals.flags.c_contiguous:
+            normals = np.ascontiguousarray(normals)
+        sm = self.sensor_model
+        args = (
+            positions,
+            normals,
+            data.geom_xpos,
+            data.geom_xmat,
+            self._prim_ids,
+            self._prim._par,
+            self._prim._ints,
+            self._excl_kernel,
+            self._cone_code,
+            self._cos_half,
+            sm.range,
+        )
+        if self._one_call:
+            status, distance, dirs, point, valid, geom = kern.read(*args)
+            if status:
+                self._raise(status, data, positions)
+            return Readings(distance, dirs, point, valid, geom)
+        # Nothing is drawn before the checks, as in the numpy reference.
+        status, dist, dirs, geom = kern.sense(*args)
+        if status:
+            self._raise(status, data, positions)
+        if self._fb_ids.size:
+            thresh: float | np.ndarray | None = None
+            if self._cone_code == 1:
+                thresh = 0.0
+            elif self._cone_code == 2:
+                thresh = self._cos_half * np.sqrt(np.einsum("ij,ij->i", normals, normals))
+            unseen = np.where(geom < 0, np.inf, 0.0)
+            self._fallback(data, positions, normals, thresh, dist, dirs, geom, unseen)
+        # The same draws, in the same order, as the numpy reference.
+        rng = self._rng
+        noise = rng.standard_normal(positions.shape[0]) if sm.noise_std > 0.0 else _NO_DRAWS
+        uniform = rng.random(positions.shape[0]) if sm.dropout > 0.0 else _NO_DRAWS
+        distance, point, valid = kern.finish(
+            positions, dist, dirs, geom, noise, sm.noise_std, uniform, sm.dropout, sm.range
+        )
+        return Readings(distance, dirs, point, valid, geom)
+
+    def _raise(self, status: int, data: mujoco.MjData, positions: np.ndarray) -> None:
+        """Raise the error of a kernel's status code."""
+        kern = self._kernels
+        if status == kern.BAD_NORMALS:
+            raise SpringskinError("normals: expected non-zero, finite sensor normals")
+        if status == kern.BAD_DATA:
+            raise SpringskinError(
+                f"data: expected geom poses of the sensors' model ({self.model.ngeom} geoms), "
+                f"got geom_xpos {data.geom_xpos.shape} and geom_xmat {data.geom_xmat.shape}"
+            )
+        _check_finite(positions)
+        raise SpringskinError(f"unexpected sensing kernel status {status}")
+
+    def _read_numpy(
+        self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray
+    ) -> Readings:
+        """:meth:`read` with the numpy reference (checked arguments)."""
+        n = positions.shape[0]
         sm = self.sensor_model
         thresh: float | np.ndarray | None = None
         if self._cone:
