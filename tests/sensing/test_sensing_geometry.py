@@ -21,6 +21,9 @@ from springskin.errors import SpringskinError
 from springskin.sensing import geometry
 from springskin.sensing.geometry import PrimitiveDistance, point_distances
 
+# Every test runs with the numpy reference and with the compiled kernels.
+pytestmark = pytest.mark.usefixtures("both_paths")
+
 NAME_OF = {v: k for k, v in TYPE_IDS.items()}
 SETTINGS = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much]

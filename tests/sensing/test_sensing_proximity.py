@@ -17,6 +17,9 @@ from springskin.sensing import (
     add_probe,
 )
 
+# Every test runs with the numpy reference and with the compiled kernels.
+pytestmark = pytest.mark.usefixtures("both_paths")
+
 SCENE = """
 <mujoco>
   <worldbody>
