@@ -1,9 +1,15 @@
 """Timing of the simulated proximity sensors (``ProximitySensors.read``).
 
 Scene: a floor plane and nine primitive obstacles of mixed types (spheres, boxes, cylinders,
-capsules) around sensors placed in a 1 m cube above the floor. Measures the median and the
-99th percentile of one ``read`` (geometry, field of view, exclusion, range, noise, dropout)
-for N = 17 sensors (the thesis' case 5) and N = 1000, and of the bare geometry pass.
+capsules) around sensors placed in a 1 m cube above the floor. Measures one ``read`` (geometry,
+field of view, exclusion, range, noise, dropout) for N = 17 sensors (the thesis' case 5) and
+N = 1000, and the bare geometry pass (``PrimitiveDistance``), each with the compiled kernels
+(``jit=True``) and with the numpy reference (``jit=False``). The two take turns every 50 calls
+on the same inputs, so their ratio comes from one run under the same conditions. Every case is
+warmed up first (which also loads or compiles the kernels); medians, 99th percentiles and
+minima are in microseconds.
+
+Target: the kernel's ``read`` for N = 17 at most 10 us median (30 us is the hard limit).
 
 Run: ``python benchmarks/bench_sensing.py`` (or through ``springskin bench``).
 """
@@ -11,7 +17,9 @@ Run: ``python benchmarks/bench_sensing.py`` (or through ``springskin bench``).
 from __future__ import annotations
 
 import json
+import platform
 import time
+from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -35,40 +43,67 @@ SCENE = """
 </mujoco>
 """
 
+#: The cases, in order.
+CASES = ("read_n17", "read_n17_noise_dropout", "geometry_n17", "read_n1000", "geometry_n1000")
+#: Median targets [us] of the kernel path.
+TARGETS_US: dict[str, float | None] = {
+    "read_n17": 10.0,
+    "read_n17_noise_dropout": None,
+    "geometry_n17": None,
+    "read_n1000": None,
+    "geometry_n1000": None,
+}
 
-def _time(fn, calls: int, warmup: int) -> dict[str, float]:
+
+def _time_alternating(
+    fns: Sequence[Callable[[], object]], calls: int, warmup: int, block: int = 50
+) -> list[np.ndarray]:
+    """Per-call durations [ns] of each fn, the fns taking turns every ``block`` calls."""
     for _ in range(warmup):
-        fn()
-    samples = np.empty(calls)
+        for fn in fns:
+            fn()
+    out = [np.empty(calls, dtype=np.int64) for _ in fns]
     clock = time.perf_counter_ns
-    for i in range(calls):
-        t0 = clock()
-        fn()
-        samples[i] = clock() - t0
+    for start in range(0, calls, block):
+        for fn, ns in zip(fns, out, strict=True):
+            for i in range(start, min(start + block, calls)):
+                t0 = clock()
+                fn()
+                ns[i] = clock() - t0
+    return out
+
+
+def _summary(ns: np.ndarray, target: float | None) -> dict[str, float | int | bool | None]:
+    median = float(np.median(ns)) / 1e3
     return {
-        "median_us": float(np.median(samples) / 1e3),
-        "p99_us": float(np.percentile(samples, 99) / 1e3),
-        "calls": calls,
+        "median_us": median,
+        "p99_us": float(np.percentile(ns, 99)) / 1e3,
+        "min_us": float(ns.min()) / 1e3,
+        "calls": int(len(ns)),
+        "target_us": target,
+        "met": None if target is None else median <= target,
     }
 
 
-def bench_sensing(calls: int = 5000, seed: int = 0) -> dict[str, dict[str, float]]:
-    """Time ``ProximitySensors.read`` and the geometry pass.
+def bench_sensing(calls: int = 5000, seed: int = 0, warmup: int | None = None) -> dict:
+    """Time ``ProximitySensors.read`` and the geometry pass, kernel against numpy.
 
     Args:
-        calls: timed calls for N = 17 (a tenth of them, at least 200, for N = 1000).
+        calls: timed calls per path for N = 17 (a tenth of them, at least 200, for N = 1000).
         seed: seed of the sensor placement.
+        warmup: untimed calls per path first; None: a tenth of the timed calls, at least 100.
 
     Returns:
-        ``{case: {"median_us", "p99_us", "calls"}}`` for the cases ``read_n17``,
-        ``read_n17_noise_dropout``, ``geometry_n17``, ``read_n1000`` and ``geometry_n1000``.
+        ``{case: {"kernel": s, "numpy": s, "speedup": numpy median / kernel median}}`` for the
+        cases of :data:`CASES`, with s = ``{median_us, p99_us, min_us, calls, target_us,
+        met}``; and ``env`` (versions and machine).
     """
     model = mujoco.MjModel.from_xml_string(SCENE)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     seen = np.arange(model.ngeom)
     rng = np.random.default_rng(seed)
-    out: dict[str, dict[str, float]] = {}
+    out: dict = {}
     for n in (17, 1000):
         positions = np.column_stack(
             [rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n), rng.uniform(0.2, 1.2, n)]
@@ -77,32 +112,63 @@ def bench_sensing(calls: int = 5000, seed: int = 0) -> dict[str, dict[str, float
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         exclude = np.zeros((n, seen.size), dtype=bool)
         k = calls if n == 17 else max(200, calls // 10)
-        warm = max(100, k // 10)
-        plain = ProximitySensors(model, seen, exclude, SensorModel(range=1.0))
-        out[f"read_n{n}"] = _time(
-            lambda s=plain, p=positions, q=normals: s.read(data, p, q), k, warm
-        )
+        warm = max(100, k // 10) if warmup is None else warmup
+        models = {f"read_n{n}": SensorModel(range=1.0)}
         if n == 17:
-            noisy = ProximitySensors(
-                model, seen, exclude, SensorModel(range=1.0, noise_std=0.005, dropout=0.01)
-            )
-            out["read_n17_noise_dropout"] = _time(
-                lambda s=noisy, p=positions, q=normals: s.read(data, p, q), k, warm
-            )
-        shapes = PrimitiveDistance(model.geom_type[seen], model.geom_size[seen])
+            models["read_n17_noise_dropout"] = SensorModel(range=1.0, noise_std=0.005, dropout=0.01)
+        for case, sm in models.items():
+            fns = []
+            for jit in (True, False):
+                sensors = ProximitySensors(model, seen, exclude, sm, jit=jit)
+                fns.append(lambda s=sensors, p=positions, q=normals: s.read(data, p, q))
+            out[case] = _pair(_time_alternating(fns, k, warm), TARGETS_US[case])
         pos = data.geom_xpos[seen].copy()
         rot = data.geom_xmat[seen].reshape(-1, 3, 3).copy()
-        out[f"geometry_n{n}"] = _time(
-            lambda s=shapes, p=positions, x=pos, r=rot: s(p, x, r), k, warm
-        )
+        fns = []
+        for jit in (True, False):
+            shapes = PrimitiveDistance(model.geom_type[seen], model.geom_size[seen], jit=jit)
+            fns.append(lambda s=shapes, p=positions, x=pos, r=rot: s(p, x, r))
+        case = f"geometry_n{n}"
+        out[case] = _pair(_time_alternating(fns, k, warm), TARGETS_US[case])
+    out["env"] = {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "numba": _numba_version(),
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.machine(),
+    }
     return out
+
+
+def _pair(samples: list[np.ndarray], target: float | None) -> dict:
+    kernel, ref = _summary(samples[0], target), _summary(samples[1], None)
+    return {"kernel": kernel, "numpy": ref, "speedup": ref["median_us"] / kernel["median_us"]}
+
+
+def _numba_version() -> str | None:
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba.__version__
 
 
 def main() -> None:
     """Print the timings as a table and as JSON."""
     res = bench_sensing()
-    for case, r in res.items():
-        print(f"{case:24s} median {r['median_us']:8.1f} us   p99 {r['p99_us']:8.1f} us")
+    print("ProximitySensors.read and the geometry pass, median / p99 [us]")
+    print(f"{'case':<24}{'kernel':>18}{'numpy':>18}{'speedup':>10}{'target':>10}  met")
+    for case in CASES:
+        row = res[case]
+        k, r = row["kernel"], row["numpy"]
+        target = "-" if k["target_us"] is None else f"{k['target_us']:.0f} us"
+        met = "-" if k["met"] is None else ("yes" if k["met"] else "NO")
+        print(
+            f"{case:<24}{k['median_us']:>9.2f} / {k['p99_us']:>6.1f}{r['median_us']:>9.2f} / "
+            f"{r['p99_us']:>6.1f}{row['speedup']:>9.1f}x{target:>10}  {met}"
+        )
+    print(" ".join(f"{key}={v}" for key, v in res["env"].items()))
     print(json.dumps(res, indent=2))
 
 
