@@ -68,8 +68,7 @@ def bench_full_tick(
             samples = np.empty(ticks + warmup, np.int64)
             for k in range(ticks + warmup):
                 t0 = time.perf_counter_ns()
-                sp = run.kin.sensor_points(q, skin)
-                fp = run.kin.frame_pose(q, run.frame)
+                sp, fp = run.kin.tick(q, skin, run.frame)
                 rd = run.sensors.read(d, sp.pos, sp.normal)
                 inp = TickInput(
                     q=q,
@@ -95,12 +94,22 @@ def bench_full_tick(
     return out
 
 
-def bench_realtime(duration: float = 8.0) -> dict[str, float]:
-    """Realtime factor (simulated over wall-clock time) of case 1, dynamic and kinematic."""
+def bench_realtime(duration: float = 8.0, repeats: int = 3) -> dict[str, float]:
+    """Realtime factor (simulated over wall-clock time) of case 1, dynamic and kinematic.
+
+    ``case1_<mode>`` is the factor of the control loop, as ``realtime_factor`` in a run's
+    ``metrics.json``; ``case1_<mode>_with_setup`` also counts building the world, the robot and
+    its controller. Each is the median of ``repeats`` runs of ``duration`` simulated seconds.
+    """
     scn = resolve_scenario("case1")
     out = {}
     for mode, kin in (("dynamic", False), ("kinematic", True)):
-        t0 = time.perf_counter()
-        simulate(scn, kinematic=kin, duration=duration)
-        out[f"case1_{mode}"] = duration / (time.perf_counter() - t0)
+        loop, total = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            rec = simulate(scn, kinematic=kin, duration=duration)
+            total.append(duration / (time.perf_counter() - t0))
+            loop.append(duration / rec.wall_time_s)
+        out[f"case1_{mode}"] = float(np.median(loop))
+        out[f"case1_{mode}_with_setup"] = float(np.median(total))
     return out
