@@ -156,3 +156,47 @@ def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
     u = axis / np.linalg.norm(axis)
     K = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+class _Wrapped:
+    """A user-defined combination function: it takes the two-kernel path."""
+
+    name = "wrapped"
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def __call__(self, margin):
+        return self.inner(margin)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=seeds, N=st.integers(1, 30), n=st.integers(2, 9), which=st.integers(0, 2))
+def test_fused_kernel_equals_the_two_kernel_path(seed, N, n, which):
+    from springskin.control import ArctanCombination, CrispCombination, LinearCombination
+    from springskin.control.nsb import NSBController
+
+    comb = (CrispCombination(), ArctanCombination(40.0), LinearCombination(0.05))[which]
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
+    fused = NSBController(n, lim, 0.01, comb, jit=True)
+    split = NSBController(n, lim, 0.01, _Wrapped(comb), jit=True)
+    assert fused._comb_code >= 0 and split._comb_code < 0
+    _assert_same(split.step(inp), fused.step(inp))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    margin=st.one_of(st.floats(-1.0, 1.0), st.sampled_from([np.nan, np.inf, -np.inf, 0.0])),
+    K=st.floats(0.1, 500.0),
+    eps=st.floats(1e-3, 0.5),
+)
+def test_combination_kernel_equals_the_classes(margin, K, eps):
+    from springskin.control import ArctanCombination, CrispCombination, LinearCombination
+
+    assert kernels.combination(0, 0.0, margin) == CrispCombination()(margin)
+    assert kernels.combination(1, K, margin) == ArctanCombination(K)(margin)
+    assert kernels.combination(2, eps, margin) == LinearCombination(eps)(margin)

@@ -22,7 +22,8 @@ Keys (SI units; the names carry the unit):
 * ``joint_limit_violations``: ticks at which some joint was beyond its limit by more than
   1e-6.
 * ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
-* ``realtime_factor``: simulated time over wall-clock time of the whole loop.
+* ``realtime_factor``: simulated time over wall-clock time of the whole loop (the compiled
+  kernels are loaded by one untimed tick before it starts).
 """
 
 from __future__ import annotations

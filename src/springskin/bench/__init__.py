@@ -61,7 +61,9 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
     say("full tick")
     res["full_tick"] = bench_full_tick(ticks=max(ticks // 2, 100), warmup=50 if quick else 300)
     say("realtime factor")
-    res["realtime_factor"] = bench_realtime(duration=1.0 if quick else 8.0, repeats=1 if quick else 3)
+    res["realtime_factor"] = bench_realtime(
+        duration=1.0 if quick else 8.0, repeats=1 if quick else 3
+    )
     if peers:
         say("peers")
         try:

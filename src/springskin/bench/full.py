@@ -63,8 +63,7 @@ def bench_full_tick(
             run.skin = skin
             run.sensors = sim._make_sensors(run.world, skin)
             q = d.qpos[run.world.qpos_adr].copy()
-            x_d, _ = run.path(0.0)
-            x_d3 = np.array([x_d[0], x_d[1], run.z_planar])
+            x_d3, _ = run.path(0.0)
             samples = np.empty(ticks + warmup, np.int64)
             for k in range(ticks + warmup):
                 t0 = time.perf_counter_ns()

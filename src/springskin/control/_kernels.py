@@ -6,7 +6,8 @@ whose Jacobian is non-finite, the smallest distance and the combination margin) 
 pass over the sensors. :func:`command` fuses the path task's error, the damped least-squares
 CLIK of :class:`~springskin.control.dls.DampedLeastSquares`, the NSB combination and the
 :class:`~springskin.control.safety.SafetyEnvelope`. The task combination function is called in
-Python between the two, so any callable works. Every rule is the one documented in the numpy
+Python between the two, so any callable works; for the three built-in ones :func:`step` runs
+all of it in one call. Every rule is the one documented in the numpy
 modules named above; the tests compare the two paths number for number.
 """
 
@@ -18,7 +19,15 @@ import numpy as np
 
 from springskin._jit import njit
 
-__all__ = ["SAFETY_REASONS", "TASK_CODES", "command", "springs"]
+__all__ = [
+    "COMBINATION_CODES",
+    "SAFETY_REASONS",
+    "TASK_CODES",
+    "combination",
+    "command",
+    "springs",
+    "step",
+]
 
 #: Path task name -> the kernel's task code (its dimension).
 TASK_CODES = {"planar": 2, "position": 3, "pose": 6}
@@ -33,6 +42,7 @@ SAFETY_REASONS = (
 )
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
+_INV_PI = 1.0 / math.pi
 _SHRINK = 1.0 - 2.0**-47
 
 
@@ -413,3 +423,109 @@ def command(
             qdot[j] *= f
         code += 2
     return qdot, qdot_o, qdot_g, e, code
+
+
+#: Built-in task combination class name -> the kernel's combination code.
+COMBINATION_CODES = {"CrispCombination": 0, "ArctanCombination": 1, "LinearCombination": 2}
+
+
+@njit
+def combination(code, param, margin):
+    """The built-in task combination functions (:mod:`springskin.control.combination`).
+
+    Args:
+        code: 0 crisp, 1 arctan (``param`` = K), 2 linear (``param`` = eps).
+        param: the function's parameter.
+        margin: the margin m [m].
+    """
+    if margin != margin:  # NaN: err on the side of avoidance
+        return 1.0
+    if code == 0:
+        return 0.0 if margin >= 0.0 else 1.0
+    if code == 1:
+        return _INV_PI * math.atan(-param * margin) + 0.5
+    if margin < -param:
+        return 1.0
+    if margin > param:
+        return 0.0
+    return (param - margin) / (2.0 * param)
+
+
+@njit
+def step(
+    distance,
+    direction,
+    valid,
+    enabled,
+    threshold,
+    rest_length,
+    sensor_jac,
+    comb_code,
+    comb_param,
+    gamma_o,
+    jo_tiny,
+    m,
+    x,
+    x_d,
+    R,
+    R_d,
+    jac_g,
+    xdot_d,
+    gamma_g,
+    mu2_max,
+    inv_t2,
+    q,
+    lo_dt,
+    hi_dt,
+    inv_dt,
+    inv_vmax,
+    fbuf,
+    bbuf,
+):
+    """:func:`springs`, :func:`combination` and :func:`command` in one call.
+
+    The arrays go into two buffers the caller allocates (handing arrays back from a compiled
+    function costs more than the law itself): ``fbuf`` (4n + m + N,) receives
+    ``[qdot | qdot_o | qdot_g | J_o | e | eps]``, ``bbuf`` (2N,) ``[active | failed]``.
+
+    Returns:
+        ``(code, sigma, lam, d_min)``.
+    """
+    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(
+        distance, direction, valid, enabled, threshold, rest_length, sensor_jac
+    )
+    lam = combination(comb_code, comb_param, margin)
+    qdot, qdot_o, qdot_g, e, code = command(
+        J_o,
+        norm2,
+        sigma,
+        lam,
+        gamma_o,
+        jo_tiny,
+        m,
+        x,
+        x_d,
+        R,
+        R_d,
+        jac_g,
+        xdot_d,
+        gamma_g,
+        mu2_max,
+        inv_t2,
+        q,
+        lo_dt,
+        hi_dt,
+        inv_dt,
+        inv_vmax,
+    )
+    n = q.shape[0]
+    N = distance.shape[0]
+    fbuf[0:n] = qdot
+    fbuf[n : 2 * n] = qdot_o
+    fbuf[2 * n : 3 * n] = qdot_g
+    fbuf[3 * n : 4 * n] = J_o
+    fbuf[4 * n : 4 * n + m] = e
+    fbuf[4 * n + m :] = eps
+    bbuf[:N] = active
+    bbuf[N:] = failed
+    return code, sigma, lam, d_min

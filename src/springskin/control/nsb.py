@@ -24,7 +24,12 @@ import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.control import _validate
-from springskin.control.combination import TaskCombination
+from springskin.control.combination import (
+    ArctanCombination,
+    CrispCombination,
+    LinearCombination,
+    TaskCombination,
+)
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.readings import ReadingClassifier
 from springskin.control.safety import SafetyEnvelope
@@ -138,6 +143,13 @@ class NSBController:
             self._lo_dt, self._hi_dt = self.safety.bounds_per_tick
             self._mu2 = self.dls.damping * self.dls.damping
             self._inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
+            # a built-in combination runs inside the fused kernel; any other callable between
+            # the two kernels
+            comb = type(combination)
+            self._comb_code = -1
+            if comb in (CrispCombination, ArctanCombination, LinearCombination):
+                self._comb_code = kernels.COMBINATION_CODES[comb.__name__]
+                self._comb_param = float(getattr(combination, "K", getattr(combination, "eps", 0)))
 
     @property
     def limits(self) -> Limits:
@@ -224,6 +236,64 @@ class NSBController:
         if inp.distance.shape[0] != self._N:
             self._resize(inp)
         k = _kernels
+        safety = self.safety
+        if self._comb_code >= 0:
+            n, N, m = self.n, self._N, self._task_code
+            fbuf = np.empty(4 * n + m + N)
+            bbuf = np.empty(2 * N, np.bool_)
+            code, sigma, lam, d_min = k.step(
+                inp.distance,
+                inp.direction,
+                inp.valid,
+                inp.enabled,
+                inp.threshold,
+                inp.rest_length,
+                inp.sensor_jac,
+                self._comb_code,
+                self._comb_param,
+                self.gamma_o,
+                JO_TINY,
+                m,
+                inp.x,
+                inp.x_d,
+                inp.R,
+                inp.R_d,
+                inp.jac_g,
+                inp.xdot_d,
+                self.gamma_g,
+                self._mu2,
+                self._inv_t2,
+                inp.q,
+                self._lo_dt,
+                self._hi_dt,
+                safety.inv_dt,
+                safety.inv_vmax,
+                fbuf,
+                bbuf,
+            )
+            out, qdot_o, qdot_g, J_o = (
+                fbuf[:n],
+                fbuf[n : 2 * n],
+                fbuf[2 * n : 3 * n],
+                fbuf[3 * n : 4 * n],
+            )
+            limited = k.SAFETY_REASONS[code]
+            if code == 4:
+                limited = _zero_reason(limited, qdot_g, J_o, sigma)
+            diag = Diagnostics(
+                sigma,
+                fbuf[4 * n + m :],
+                J_o,
+                lam,
+                d_min,
+                bbuf[:N],
+                bbuf[N:],
+                qdot_o,
+                qdot_g,
+                limited,
+                fbuf[4 * n : 4 * n + m],
+            )
+            return Command(out, diag)
         eps, active, failed, J_o, sigma, norm2, d_min, margin = k.springs(
             inp.distance,
             inp.direction,
@@ -234,7 +304,6 @@ class NSBController:
             inp.sensor_jac,
         )
         lam = float(self.combination(margin))
-        safety = self.safety
         out, qdot_o, qdot_g, e, code = k.command(
             J_o,
             norm2,

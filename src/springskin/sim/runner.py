@@ -82,7 +82,8 @@ class RobotRun:
     ``range_cut`` holds the per-sensor ranges when they differ (the simulated sensors see up to
     the largest; farther readings are cut to "nothing seen"), None when all are equal. ``log``
     collects one tuple per tick during a run (references to that tick's fresh arrays); the run
-    turns it into the arrays of ``rec`` at its end.
+    turns it into the arrays of ``rec`` at its end. ``slices`` locates the robot's joints in
+    the world's MjData during a run.
     """
 
     world: RobotInWorld
@@ -101,6 +102,7 @@ class RobotRun:
     qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
     range_cut: np.ndarray | None = None
     log: list[tuple] = field(default_factory=list)
+    slices: _Slices | None = None
 
     @property
     def name(self) -> str:
@@ -232,13 +234,15 @@ class Simulation:
             self.world.data.qpos[rw.qpos_adr] = q0
             self.world.data.ctrl[rw.act_pos] = q0
             mujoco.mj_forward(self.world.model, self.world.data)
+        fp = kin.frame_pose(q0, frame)
+        if pts.shape[1] == 2:  # a planar path runs at the controlled point's initial height
+            pts = np.column_stack([pts, np.full(len(pts), fp.pos[2])])
         path = PolylineTrajectory(
             pts,
             speed=r.path.speed,
             durations=None if r.path.durations is None else np.asarray(r.path.durations),
             start_time=r.path.start_time,
         )
-        fp = kin.frame_pose(q0, frame)
         if r.path.euler_deg is not None:
             quat = np.zeros(4)
             mujoco.mju_euler2Quat(quat, np.deg2rad(np.asarray(r.path.euler_deg)), "xyz")
@@ -470,12 +474,22 @@ class Simulation:
             run.log = []
             run.rec = {"sensor_pos": np.zeros((len(frames), len(run.skin), 3), np.float32)}
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
+        kinematic = self.mode == "kinematic"
+        clearance = [np.zeros(T) for _ in self.runs]
+        for run in self.runs:
+            run.slices = _Slices.of(run.world)
+        slices = [run.slices for run in self.runs]
+        for run in self.runs:
+            # One dry tick loads the compiled kernels (a one-time cost of the process) before
+            # the clock starts; then the controller and the sensor noise start afresh.
+            self._control_tick(run, 0, 0.0, False, 0)
+            run.log.clear()
             run.qdot_cmd = np.zeros(run.kin.n)
             if hasattr(run.controller, "reset"):
                 run.controller.reset()
-        kinematic = self.mode == "kinematic"
-        clearance = [np.zeros(T) for _ in self.runs]
-        slices = [_Slices.of(run.world) for run in self.runs]
+            run.sensors.reset()
+        if self._scan is not None:
+            self._scan(d.contact.geom[:0], d.contact.dist[:0], self._owner, self._near)
         movers = len(world.movers) > 0
         mocap_ids = np.array([mv.mocap_id for mv in world.movers], int)
         frame_i = 0
@@ -560,8 +574,8 @@ class Simulation:
 
     def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:
         d = self.world.data
-        rw = run.world
-        q = d.qpos[rw.qpos_adr]  # a copy (fancy indexing)
+        sl = run.slices
+        q = d.qpos[sl.qpos].copy()
         sp, fp = run.kin.tick(q, run.skin, run.frame)
         # The simulated sensors sit where the kinematics puts them: in simulation the joint
         # positions are exact and the robot model is the world's, so this is the true pose.
@@ -573,11 +587,7 @@ class Simulation:
                 dist = np.where(beyond, np.inf, dist)
         x_d, v_d = run.path(t)
         xdot_d = np.zeros(6)
-        if x_d.shape[0] == 2:
-            x_d = np.array([x_d[0], x_d[1], run.z_planar])
-            xdot_d[:2] = v_d
-        else:
-            xdot_d[:3] = v_d
+        xdot_d[:3] = v_d
         enabled = run.skin.enabled
         if run.switches:
             enabled = enabled.copy()
@@ -608,7 +618,7 @@ class Simulation:
         elapsed = clock() - t0
         run.qdot_cmd = qdot = cmd.qdot.copy()
         run.log.append(
-            (q, qdot, d.qvel[rw.dof_adr], fp.pos, x_d, dist, cmd.diagnostics, enabled, elapsed)
+            (q, qdot, d.qvel[sl.dof].copy(), fp.pos, x_d, dist, cmd.diagnostics, enabled, elapsed)
         )
         if record_frame:
             run.rec["sensor_pos"][fi] = sp.pos
