@@ -553,16 +553,28 @@ def read(
     cone: int,
     cos_half: float,
     reach: float,
-) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    distance_out: np.ndarray,
+    vectors_out: np.ndarray,
+    valid_out: np.ndarray,
+    geom_out: np.ndarray,
+) -> int:
     """:func:`sense` then :func:`finish` without noise or dropout, in one call.
 
+    The results go into arrays the caller allocates (handing arrays back from a compiled
+    function costs more than filling them): the (N,) distance read, the (2, N, 3) direction
+    and obstacle point, the (N,) validity and the (N,) geom id seen.
+
     Returns:
-        The status of :func:`sense`, then the (N,) distance read, the (N, 3) direction, the
-        (N, 3) obstacle points, the (N,) validity and the (N,) geom id seen.
+        The status of :func:`sense`.
     """
     status, dist, direction, geom = sense(
         positions, normals, xpos, xmat, ids, par, ints, exclude, cone, cos_half, reach
     )
     none = np.empty(0)
     distance, point, valid = finish(positions, dist, direction, geom, none, 0.0, none, 0.0, reach)
-    return status, distance, direction, point, valid, geom
+    distance_out[:] = distance
+    vectors_out[0] = direction
+    vectors_out[1] = point
+    valid_out[:] = valid
+    geom_out[:] = geom
+    return status

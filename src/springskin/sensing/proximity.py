@@ -406,10 +406,15 @@ class ProximitySensors:
             sm.range,
         )
         if self._one_call:
-            status, distance, dirs, point, valid, geom = kern.read(*args)
+            n = positions.shape[0]
+            distance = np.empty(n)
+            vectors = np.empty((2, n, 3))
+            valid = np.empty(n, np.bool_)
+            geom = np.empty(n, np.int64)
+            status = kern.read(*args, distance, vectors, valid, geom)
             if status:
                 self._raise(status, data, positions)
-            return Readings(distance, dirs, point, valid, geom)
+            return Readings(distance, vectors[0], vectors[1], valid, geom)
         # Nothing is drawn before the checks, as in the numpy reference.
         status, dist, dirs, geom = kern.sense(*args)
         if status:
