@@ -478,7 +478,8 @@ class Simulation:
         clearance = [np.zeros(T) for _ in self.runs]
         for run in self.runs:
             run.slices = _Slices.of(run.world)
-        slices = [run.slices for run in self.runs]
+        # views into MjData's arrays (the buffers stay put); fancy indexing would copy
+        views = [sl.views(d) for sl in (run.slices for run in self.runs)]
         for run in self.runs:
             # One dry tick loads the compiled kernels (a one-time cost of the process) before
             # the clock starts; then the controller and the sensor noise start afresh.
@@ -508,19 +509,18 @@ class Simulation:
             for s in range(sub):
                 ts = t + s * dt
                 world.move_obstacles(ts)
-                for run, sl in zip(self.runs, slices, strict=True):
+                for run, (qpos, qvel, ctrl_pos, ctrl_vel) in zip(self.runs, views, strict=True):
                     qdot = run.qdot_cmd
                     if kinematic:
-                        d.qpos[sl.qpos] += qdot * dt
-                        d.qvel[sl.dof] = qdot
+                        qpos += qdot * dt
+                        qvel[:] = qdot
                     else:
-                        q = d.qpos[sl.qpos]
                         ref = run.q_ref + qdot * dt
-                        np.minimum(ref, q + REF_LEAD_MAX, out=ref)
-                        np.maximum(ref, q - REF_LEAD_MAX, out=ref)
+                        np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
+                        np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
                         run.q_ref = ref
-                        d.ctrl[sl.act_pos] = ref
-                        d.ctrl[sl.act_vel] = qdot
+                        ctrl_pos[:] = ref
+                        ctrl_vel[:] = qdot
                 if kinematic:  # geometry and contacts are all that is read: no inertia, no forces
                     d.time = ts + dt
                     mujoco.mj_kinematics(m, d)
@@ -585,9 +585,7 @@ class Simulation:
             beyond = dist > run.range_cut
             if beyond.any():
                 dist = np.where(beyond, np.inf, dist)
-        x_d, v_d = run.path(t)
-        xdot_d = np.zeros(6)
-        xdot_d[:3] = v_d
+        x_d, xdot_d = run.path.pose_and_twist(t)
         enabled = run.skin.enabled
         if run.switches:
             enabled = enabled.copy()
@@ -626,7 +624,7 @@ class Simulation:
 
 @dataclass(frozen=True)
 class _Slices:
-    """Where a robot's joints sit in MjData: slices when contiguous (cheaper), else indices."""
+    """Where a robot's joints sit in MjData: slices when evenly spaced (views), else indices."""
 
     qpos: slice | np.ndarray
     dof: slice | np.ndarray
@@ -636,9 +634,26 @@ class _Slices:
     @staticmethod
     def _one(idx: np.ndarray) -> slice | np.ndarray:
         idx = np.asarray(idx, int)
-        if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
-            return slice(int(idx[0]), int(idx[0]) + len(idx))
+        if len(idx) == 1:
+            return slice(int(idx[0]), int(idx[0]) + 1)
+        if len(idx) > 1:
+            step = int(idx[1] - idx[0])
+            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+                return slice(int(idx[0]), int(idx[-1]) + 1, step)
         return idx
+
+    def views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Writable views of the robot's qpos, qvel and servo controls in ``d``.
+
+        Raises:
+            SpringskinError: the robot's joints or actuators are not evenly spaced in MjData
+                (the world builder attaches each robot as one block, so they are).
+        """
+        parts = ((d.qpos, self.qpos), (d.qvel, self.dof), (d.ctrl, self.act_pos))
+        parts += ((d.ctrl, self.act_vel),)
+        if not all(isinstance(idx, slice) for _, idx in parts):
+            raise SpringskinError("robot joints and actuators must be evenly spaced in MjData")
+        return tuple(arr[idx] for arr, idx in parts)
 
     @classmethod
     def of(cls, rw: RobotInWorld) -> _Slices:

@@ -55,6 +55,7 @@ class PolylineTrajectory:
         self._knots = self.t_knots.tolist()
         self._pts = list(self.points)
         self._vel = list(self.velocities)
+        self._twists: list[np.ndarray] | None = None
 
     @property
     def end_time(self) -> float:
@@ -74,3 +75,28 @@ class PolylineTrajectory:
         i = min(max(i, 0), len(self.durations) - 1)
         v = self._vel[i]
         return v * (t - self._knots[i]) + self._pts[i], v.copy()
+
+    def pose_and_twist(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Position (D,) and the desired twist (6,): the velocity padded with zeros.
+
+        The same numbers as :meth:`__call__`, shaped as a controller's ``x_d`` and ``xdot_d``
+        (D <= 3).
+        """
+        if self._twists is None:
+            if self.dim > 3:
+                raise ValueError(f"a twist needs points of at most 3 dimensions, got {self.dim}")
+            self._twists = []
+            for v in [*self._vel, np.zeros(self.dim)]:
+                tw = np.zeros(6)
+                tw[: self.dim] = v
+                self._twists.append(tw)
+        if len(self.durations) == 0 or t <= self.start_time:
+            return self.points[0].copy(), self._twists[-1].copy()
+        if self.loop:
+            period = self.t_knots[-1] - self.start_time
+            t = self.start_time + (t - self.start_time) % period
+        elif t >= self.t_knots[-1]:
+            return self.points[-1].copy(), self._twists[-1].copy()
+        i = bisect.bisect_right(self._knots, t) - 1
+        i = min(max(i, 0), len(self.durations) - 1)
+        return self._vel[i] * (t - self._knots[i]) + self._pts[i], self._twists[i].copy()
