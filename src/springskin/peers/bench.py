@@ -122,33 +122,55 @@ def bench_in_loop(duration: float = 10.0) -> dict[str, Any]:
     return out
 
 
-def bench_against_mink(ticks: int = 2000, warmup: int = 200) -> dict[str, Any]:
-    """The full tick of springskin (N = 8 and 17) and mink's step on case 1's world."""
+def bench_against_mink(ticks: int = 2000, warmup: int = 200, rounds: int = 3) -> dict[str, Any]:
+    """The full tick of springskin (N = 8 and 17) and mink's step on case 1's world.
+
+    The two take turns: ``rounds`` times springskin's full ticks then mink's steps, each round
+    ``ticks / rounds`` timed ticks, so that a change of machine load touches both. Reported:
+    the medians of each round's medians, and each ratio as the median of the rounds' ratios.
+    """
     from springskin.bench.full import bench_full_tick
 
-    full = bench_full_tick(
-        Ns=(8, 17), controllers=("nsb-linear", "qp-damper"), ticks=ticks, warmup=warmup
-    )
+    per = max(1, ticks // rounds)
+    names = ("nsb-linear", "qp-damper")
+    fulls, starts, nears = [], [], []
+    for _ in range(rounds):
+        fulls.append(bench_full_tick(Ns=(8, 17), controllers=names, ticks=per, warmup=warmup))
+        try:
+            starts.append(bench_mink("case1", per, warmup=warmup))
+            nears.append(
+                bench_mink("case1", per, warmup=warmup, initial_q=NEAR_SPHERE_Q, t0=NEAR_SPHERE_T)
+            )
+        except SpringskinError as err:
+            starts = nears = []
+            mink_error = str(err)
     out: dict[str, Any] = {
+        "rounds": rounds,
         "springskin_full_tick": {
-            name: {str(N): row for N, row in rows.items()} for name, rows in full.items()
-        }
+            name: {str(N): _median_rows([f[name][N] for f in fulls]) for N in (8, 17)}
+            for name in names
+        },
     }
-    try:
-        out["mink_path_start"] = bench_mink("case1", ticks, warmup=warmup)
-        out["mink_near_sphere"] = bench_mink(
-            "case1", ticks, warmup=warmup, initial_q=NEAR_SPHERE_Q, t0=NEAR_SPHERE_T
-        )
-    except SpringskinError as err:
-        out["mink"] = {"error": str(err)}
+    if not nears:
+        out["mink"] = {"error": mink_error}
         return out
-    ours = out["springskin_full_tick"]["qp-damper"]["8"]
-    out["ratio mink near sphere / springskin qp-damper full tick N=8"] = _ratio(
-        out["mink_near_sphere"], ours
-    )
-    out["ratio mink near sphere / springskin nsb-linear full tick N=8"] = _ratio(
-        out["mink_near_sphere"], out["springskin_full_tick"]["nsb-linear"]["8"]
-    )
+    out["mink_path_start"] = _median_rows(starts)
+    out["mink_near_sphere"] = _median_rows(nears)
+    for name in names:
+        for N in (8, 17):
+            ratios = [_ratio(m, f[name][N]) for m, f in zip(nears, fulls, strict=True)]
+            out[f"ratio mink near sphere / springskin {name} full tick N={N}"] = {
+                key: float(np.median([r[key] for r in ratios])) for key in ("median", "p99")
+            }
+    return out
+
+
+def _median_rows(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per numeric key, the median over rounds of the rounds' statistics (others: round 1's)."""
+    out = {}
+    for key, first in rows[0].items():
+        numeric = isinstance(first, (int, float)) and not isinstance(first, bool)
+        out[key] = float(np.median([r[key] for r in rows])) if numeric else first
     return out
 
 
