@@ -14,15 +14,37 @@ from springskin.errors import SpringskinError
 SRC = Path(__file__).resolve().parents[2] / "src"
 
 
-def test_control_imports_numpy_only():
-    code = (
-        "import sys; import springskin.control; "
-        "bad = [m for m in ('mujoco', 'scipy') if m in sys.modules]; "
-        "assert not bad, bad"
-    )
-    env = {"PYTHONPATH": str(SRC), "PATH": ""}
+_STEP = (
+    "import sys, numpy as np; import springskin.control as c; "
+    "from springskin.bench.controller import _tick; "
+    "ctrl = c.make_controller('nsb-linear', n=8, limits=c.Limits.unbounded(1.0, 8), dt=0.01); "
+    "ctrl.step(_tick(np.random.default_rng(0), 17, 'active')); "
+)
+
+
+def _run(code: str, **env: str) -> None:
+    env = {"PYTHONPATH": str(SRC), "PATH": "", **env}
     result = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_control_imports_numpy_only():
+    _run(
+        "import sys; import springskin.control; "
+        "bad = [m for m in ('mujoco', 'scipy', 'numba') if m in sys.modules]; "
+        "assert not bad, bad"
+    )
+
+
+def test_a_controller_step_needs_numpy_and_numba_only():
+    """With the kernels on, numba comes in at the first controller (it may load scipy itself,
+    when installed); MuJoCo never. With them off, numpy alone."""
+    _run(_STEP + "assert 'mujoco' not in sys.modules, 'mujoco imported'")
+    _run(
+        _STEP + "bad = [m for m in ('mujoco', 'scipy', 'numba') if m in sys.modules]; "
+        "assert not bad, bad",
+        SPRINGSKIN_NO_JIT="1",
+    )
 
 
 def test_tick_shapes_are_checked_when_the_sensor_count_changes():

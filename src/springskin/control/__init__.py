@@ -1,4 +1,4 @@
-r"""Controllers: joint velocities from proximity readings, kinematics and a path, in numpy only.
+r"""Controllers: joint velocities from proximity readings, kinematics and a path (no simulator).
 
 One :class:`TickInput` per tick goes into a controller's ``step``; a :class:`Command` with
 :class:`Diagnostics` comes out. The pieces, one module each:
@@ -13,9 +13,12 @@ One :class:`TickInput` per tick goes into a controller's ``step``; a :class:`Com
 - :mod:`~springskin.control.safety`: the safety envelope applied to every command.
 - :mod:`~springskin.control.metrics`: chattering and total variation.
 - :mod:`~springskin.control.registry`: controllers by name.
+- :mod:`~springskin.control._kernels`: the NSB step compiled with numba (same law, same
+  numbers; the numpy modules above are the reference it is tested against).
 
-This package imports numpy alone (no simulator), so the same controller drives a simulated
-robot, a real one or a benchmark.
+This package imports numpy alone; the NSB controllers bring in numba for their compiled step
+(``jit=False`` or ``SPRINGSKIN_NO_JIT=1``: numpy only). Nothing here needs a simulator, so the
+same controller drives a simulated robot, a real one or a benchmark.
 """
 
 from springskin.control.apf import APFController
