@@ -14,13 +14,19 @@ the forward dynamics with the robots' joint servos: a position servo on a refere
 integrates the commanded velocity (its lead over the measured position clamped to
 :data:`REF_LEAD_MAX`, an anti-windup) plus velocity feedback on the command itself, and
 gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
-is integrated exactly (no dynamics). Moving obstacles advance every physics step. Contacts are
+is integrated exactly (no dynamics), and only the geometry and the contacts are computed
+(``mj_kinematics`` and ``mj_collision``: the contacts equal those of the full position stage,
+tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
 contact margin (:data:`springskin.sim.world.CONTACT_MARGIN`) with its distance, robot-robot
 pairs within it are measured with ``mj_geomDistance`` every tick, and the minimum over the
 tick is recorded; while nothing is that close, it is computed every :data:`CLEARANCE_EVERY`
 ticks (NaN in between).
+
+Before the clock of a run starts, one untimed tick per robot loads the compiled kernels
+(:mod:`springskin._jit`); the controller and the sensor noise are then reset, so the run is
+exactly what it would be without it.
 """
 
 from __future__ import annotations
