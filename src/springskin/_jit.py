@@ -19,7 +19,7 @@ import os
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["jit_enabled", "njit"]
+__all__ = ["jit_enabled", "njit", "njit_reference"]
 
 
 def jit_enabled() -> bool:
@@ -38,3 +38,25 @@ def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     import numba
 
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+def njit_reference(fn: Callable[..., Any], **calls: Callable[..., Any]) -> Callable[..., Any]:
+    """Compile a reference function written in plain float arithmetic, unchanged, as a kernel.
+
+    The numpy reference modules keep some of their scalar closed forms as plain Python
+    functions; the kernels compile those very functions instead of carrying a copy. A function
+    that calls other such functions gets their compiled versions through ``calls`` (global
+    name -> kernel), since compiled code cannot call Python functions.
+
+    Args:
+        fn: the plain function (math and arithmetic only).
+        **calls: the compiled versions of the functions it calls, by their global names.
+    """
+    import types
+
+    namespace = dict(fn.__globals__)
+    namespace.update(calls)
+    clone = types.FunctionType(fn.__code__, namespace, fn.__name__, fn.__defaults__)
+    clone.__qualname__ = fn.__qualname__
+    clone.__module__ = fn.__module__
+    return njit(clone)

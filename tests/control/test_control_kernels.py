@@ -159,7 +159,7 @@ def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 class _Wrapped:
-    """A user-defined combination function: it takes the two-kernel path."""
+    """A user-defined combination function: the controller then runs the numpy step."""
 
     name = "wrapped"
 
@@ -172,7 +172,7 @@ class _Wrapped:
 
 @settings(max_examples=100, deadline=None)
 @given(seed=seeds, N=st.integers(1, 30), n=st.integers(2, 9), which=st.integers(0, 2))
-def test_fused_kernel_equals_the_two_kernel_path(seed, N, n, which):
+def test_custom_combinations_run_the_reference_with_the_same_result(seed, N, n, which):
     from springskin.control import ArctanCombination, CrispCombination, LinearCombination
     from springskin.control.nsb import NSBController
 
@@ -183,9 +183,9 @@ def test_fused_kernel_equals_the_two_kernel_path(seed, N, n, which):
     lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
     inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
     fused = NSBController(n, lim, 0.01, comb, jit=True)
-    split = NSBController(n, lim, 0.01, _Wrapped(comb), jit=True)
-    assert fused._comb_code >= 0 and split._comb_code < 0
-    _assert_same(split.step(inp), fused.step(inp))
+    custom = NSBController(n, lim, 0.01, _Wrapped(comb), jit=True)
+    assert fused.jit and not custom.jit
+    _assert_same(custom.step(inp), fused.step(inp))
 
 
 @settings(max_examples=300, deadline=None)

@@ -1,14 +1,15 @@
-r"""The NSB control law as two compiled kernels (see :mod:`springskin._jit`).
+r"""The NSB control law as one compiled kernel (see :mod:`springskin._jit`).
 
-:func:`springs` fuses what :func:`~springskin.control.tasks.sensed_springs` does (classify the
-readings, evaluate :math:`\epsilon_k`, :math:`\sigma`, :math:`J_o`, drop compressed sensors
-whose Jacobian is non-finite, the smallest distance and the combination margin) into one
-pass over the sensors. :func:`command` fuses the path task's error, the damped least-squares
+:func:`step` runs, in one call, what the numpy modules do in many: :func:`springs` (classify
+the readings, evaluate :math:`\epsilon_k`, :math:`\sigma`, :math:`J_o`, drop compressed
+sensors whose Jacobian is non-finite, the smallest distance and the combination margin, as
+:func:`~springskin.control.tasks.sensed_springs`), :func:`combination` (the three built-in task
+combination functions) and :func:`command` (the path task's error, the damped least-squares
 CLIK of :class:`~springskin.control.dls.DampedLeastSquares`, the NSB combination and the
-:class:`~springskin.control.safety.SafetyEnvelope`. The task combination function is called in
-Python between the two, so any callable works; for the three built-in ones :func:`step` runs
-all of it in one call. Every rule is the one documented in the numpy
-modules named above; the tests compare the two paths number for number.
+:class:`~springskin.control.safety.SafetyEnvelope`). The scalar closed forms of the
+least-squares solve and the safety rules are not copied: the kernels compile the reference
+modules' own plain-float functions (:func:`springskin._jit.njit_reference`). The tests compare
+the kernel with the numpy step number for number.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import math
 
 import numpy as np
 
-from springskin._jit import njit
+from springskin._jit import njit, njit_reference
+from springskin.control import dls, safety
 
 __all__ = [
     "COMBINATION_CODES",
@@ -32,14 +34,7 @@ __all__ = [
 #: Path task name -> the kernel's task code (its dimension).
 TASK_CODES = {"planar": 2, "position": 3, "pose": 6}
 #: The kernel's safety code -> the ``limited`` reason of :class:`~springskin.control.Diagnostics`.
-SAFETY_REASONS = (
-    None,
-    "position",
-    "velocity",
-    "velocity+position",
-    "zeroed: non-finite command",
-    "zeroed: non-finite joint position",
-)
+SAFETY_REASONS = safety.REASONS
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 _INV_PI = 1.0 / math.pi
@@ -107,33 +102,11 @@ def springs(distance, direction, valid, enabled, threshold, rest_length, sensor_
     return eps, active, failed, J_o, 0.5 * uu, norm2, d_min, margin
 
 
-@njit
-def _damping2(smin2, mu2_max, inv_t2):
-    if smin2 < 0.0:
-        smin2 = 0.0
-    ratio = smin2 * inv_t2
-    return 0.0 if ratio >= 1.0 else (1.0 - ratio) * mu2_max
-
-
-@njit
-def _min_eig_sym3(a00, a01, a02, a11, a12, a22):
-    q = (a00 + a11 + a22) / 3.0
-    b00 = a00 - q
-    b11 = a11 - q
-    b22 = a22 - q
-    p1 = a01 * a01 + a02 * a02 + a12 * a12
-    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
-    if p2 <= 1e-30 * q * q or p2 == 0.0:
-        return q
-    p = math.sqrt(p2 / 6.0)
-    det_b = (
-        b00 * (b11 * b22 - a12 * a12)
-        - a01 * (a01 * b22 - a12 * a02)
-        + a02 * (a01 * a12 - b11 * a02)
-    )
-    r = det_b / (2.0 * p * p * p)
-    r = -1.0 if r < -1.0 else (1.0 if r > 1.0 else r)
-    return q + 2.0 * p * math.cos(math.acos(r) / 3.0 + _TWO_PI_3)
+_min_eig_sym3 = njit_reference(dls._min_eig_sym3)
+_damping2 = njit_reference(dls.damping2)
+_solve3 = njit_reference(dls.solve3, _min_eig_sym3=_min_eig_sym3, damping2=_damping2)
+_solve2 = njit_reference(dls.solve2, damping2=_damping2)
+_limit = njit_reference(safety.limit)
 
 
 @njit
@@ -230,60 +203,15 @@ def _dls(J, v, mu2_max, inv_t2):
             A[j, i] = s
     y = np.empty(m)
     if m == 3:
-        a00 = A[0, 0]
-        a01 = A[0, 1]
-        a02 = A[0, 2]
-        a11 = A[1, 1]
-        a12 = A[1, 2]
-        a22 = A[2, 2]
-        v0 = v[0]
-        v1 = v[1]
-        v2 = v[2]
-        if not math.isfinite(a00 + a11 + a22 + a01 + a02 + a12 + v0 + v1 + v2):
+        ok, y[0], y[1], y[2] = _solve3(
+            A[0, 0], A[0, 1], A[0, 2], A[1, 1], A[1, 2], A[2, 2], v[0], v[1], v[2], mu2_max, inv_t2
+        )
+        if not ok:
             return np.full(n, np.nan)
-        c00 = a11 * a22 - a12 * a12
-        c01 = a02 * a12 - a01 * a22
-        c02 = a01 * a12 - a02 * a11
-        det = a00 * c00 + a01 * c01 + a02 * c02
-        tr = a00 + a11 + a22
-        if not 4.0 * det * inv_t2 >= tr * tr:
-            mu2 = _damping2(_min_eig_sym3(a00, a01, a02, a11, a12, a22), mu2_max, inv_t2)
-            if mu2 > 0.0:
-                a00 += mu2
-                a11 += mu2
-                a22 += mu2
-                c00 = a11 * a22 - a12 * a12
-                c01 = a02 * a12 - a01 * a22
-                c02 = a01 * a12 - a02 * a11
-                det = a00 * c00 + a01 * c01 + a02 * c02
-        c11 = a00 * a22 - a02 * a02
-        c12 = a01 * a02 - a00 * a12
-        c22 = a00 * a11 - a01 * a01
-        if det == 0.0:
-            return np.full(n, np.nan)
-        inv = 1.0 / det
-        y[0] = (c00 * v0 + c01 * v1 + c02 * v2) * inv
-        y[1] = (c01 * v0 + c11 * v1 + c12 * v2) * inv
-        y[2] = (c02 * v0 + c12 * v1 + c22 * v2) * inv
     elif m == 2:
-        a00 = A[0, 0]
-        a01 = A[0, 1]
-        a11 = A[1, 1]
-        if not math.isfinite(a00 + a01 + a11):
+        ok, y[0], y[1] = _solve2(A[0, 0], A[0, 1], A[1, 1], v[0], v[1], mu2_max, inv_t2)
+        if not ok:
             return np.full(n, np.nan)
-        half = 0.5 * (a00 - a11)
-        smin2 = 0.5 * (a00 + a11) - math.sqrt(half * half + a01 * a01)
-        mu2 = _damping2(smin2, mu2_max, inv_t2)
-        a00 += mu2
-        a11 += mu2
-        det = a00 * a11 - a01 * a01
-        v0 = v[0]
-        v1 = v[1]
-        if det == 0.0 or not math.isfinite(v0 + v1):
-            return np.full(n, np.nan)
-        inv = 1.0 / det
-        y[0] = (a11 * v0 - a01 * v1) * inv
-        y[1] = (a00 * v1 - a01 * v0) * inv
     else:
         s = 0.0
         for i in range(m):
@@ -386,43 +314,9 @@ def command(
                 qdot[j] = qdot_o[j]
             elif lam != 0.0:
                 qdot[j] = qdot_g[j] + lam * corr
-    # the safety envelope
-    sq = 0.0
-    sp = 0.0
-    for j in range(n):
-        sq += qdot[j]
-        sp += q[j]
-    if not math.isfinite(sq):
-        return np.zeros(n), qdot_o, qdot_g, e, 4
-    if not math.isfinite(sp):
-        return np.zeros(n), qdot_o, qdot_g, e, 5
-    clamped = False
-    ratio = 0.0
-    for j in range(n):
-        vj = qdot[j]
-        lo = lo_dt[j] - q[j] * inv_dt
-        if lo > 0.0:
-            lo = 0.0
-        hi = hi_dt[j] - q[j] * inv_dt
-        if hi < 0.0:
-            hi = 0.0
-        if vj < lo:
-            vj = lo
-            clamped = True
-        elif vj > hi:
-            vj = hi
-            clamped = True
-        r = (vj if vj >= 0.0 else -vj) * inv_vmax[j]
-        if r > ratio:
-            ratio = r
-        qdot[j] = vj
-    code = 1 if clamped else 0
-    if ratio > 1.0:
-        f = _SHRINK / ratio
-        for j in range(n):
-            qdot[j] *= f
-        code += 2
-    return qdot, qdot_o, qdot_g, e, code
+    out = np.empty(n)
+    code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, inv_dt, out)
+    return out, qdot_o, qdot_g, e, code
 
 
 #: Built-in task combination class name -> the kernel's combination code.

@@ -16,7 +16,8 @@ threshold :math:`\epsilon_s` (Nakamura and Hanafusa 1986; the rule of Chiaverini
 so away from singularities the solution is the exact minimum-norm one. With
 :math:`\epsilon_s = \infty` the damping is fixed at :math:`\mu_{max}`. For m = 2 and m = 3
 task rows (planar and position tasks) :math:`s_{min}^2` (the smallest eigenvalue of
-:math:`J J^T`) and the solve are closed forms on scalars; m = 6 uses ``numpy.linalg``.
+:math:`J J^T`) and the solve are closed forms on scalars (:func:`solve2`, :func:`solve3`: plain
+float code that the compiled NSB kernel runs too); m = 6 uses ``numpy.linalg``.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ import numpy as np
 
 from springskin.control import _validate
 
-__all__ = ["DampedLeastSquares"]
+__all__ = ["DampedLeastSquares", "damping2", "solve2", "solve3"]
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 
@@ -55,6 +56,95 @@ def _min_eig_sym3(a00: float, a01: float, a02: float, a11: float, a12: float, a2
     return q + 2.0 * p * math.cos(math.acos(r) / 3.0 + _TWO_PI_3)
 
 
+def damping2(smin2: float, mu2_max: float, inv_t2: float) -> float:
+    r"""The squared damping :math:`\mu^2` of the rule above.
+
+    Args:
+        smin2: :math:`s_{min}^2`, the squared smallest singular value (clipped at 0).
+        mu2_max: :math:`\mu_{max}^2`.
+        inv_t2: :math:`1 / \epsilon_s^2` (0 for fixed damping).
+    """
+    if smin2 < 0.0:
+        smin2 = 0.0
+    ratio = smin2 * inv_t2
+    return 0.0 if ratio >= 1.0 else (1.0 - ratio) * mu2_max
+
+
+def solve3(
+    a00: float,
+    a01: float,
+    a02: float,
+    a11: float,
+    a12: float,
+    a22: float,
+    v0: float,
+    v1: float,
+    v2: float,
+    mu2_max: float,
+    inv_t2: float,
+) -> tuple[bool, float, float, float]:
+    r"""Solve :math:`(A + \mu^2 I) y = v` for a symmetric 3 x 3 :math:`A = J J^T`.
+
+    Plain float arithmetic, so that the compiled kernels run this very function.
+
+    Returns:
+        ``(ok, y0, y1, y2)``; ``ok`` is False for non-finite input or a singular system.
+    """
+    if not math.isfinite(a00 + a11 + a22 + a01 + a02 + a12 + v0 + v1 + v2):
+        return False, 0.0, 0.0, 0.0
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    tr = a00 + a11 + a22
+    # s_min^2 >= det / (s_1^2 s_2^2) >= 4 det / tr^2: skip the eigenvalue when that bound
+    # already says "no damping".
+    if not 4.0 * det * inv_t2 >= tr * tr:
+        mu2 = damping2(_min_eig_sym3(a00, a01, a02, a11, a12, a22), mu2_max, inv_t2)
+        if mu2 > 0.0:
+            a00 += mu2
+            a11 += mu2
+            a22 += mu2
+            c00 = a11 * a22 - a12 * a12
+            c01 = a02 * a12 - a01 * a22
+            c02 = a01 * a12 - a02 * a11
+            det = a00 * c00 + a01 * c01 + a02 * c02
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    if det == 0.0:
+        return False, 0.0, 0.0, 0.0
+    inv = 1.0 / det
+    return (
+        True,
+        (c00 * v0 + c01 * v1 + c02 * v2) * inv,
+        (c01 * v0 + c11 * v1 + c12 * v2) * inv,
+        (c02 * v0 + c12 * v1 + c22 * v2) * inv,
+    )
+
+
+def solve2(
+    a00: float, a01: float, a11: float, v0: float, v1: float, mu2_max: float, inv_t2: float
+) -> tuple[bool, float, float]:
+    r"""Solve :math:`(A + \mu^2 I) y = v` for a symmetric 2 x 2 :math:`A = J J^T`.
+
+    Returns:
+        ``(ok, y0, y1)``; ``ok`` is False for non-finite input or a singular system.
+    """
+    if not math.isfinite(a00 + a01 + a11):
+        return False, 0.0, 0.0
+    half = 0.5 * (a00 - a11)
+    smin2 = 0.5 * (a00 + a11) - math.sqrt(half * half + a01 * a01)
+    mu2 = damping2(smin2, mu2_max, inv_t2)
+    a00 += mu2
+    a11 += mu2
+    det = a00 * a11 - a01 * a01
+    if det == 0.0 or not math.isfinite(v0 + v1):
+        return False, 0.0, 0.0
+    inv = 1.0 / det
+    return True, (a11 * v0 - a01 * v1) * inv, (a00 * v1 - a01 * v0) * inv
+
+
 class DampedLeastSquares:
     r"""Damped least-squares solver with singular-value-dependent damping.
 
@@ -78,10 +168,7 @@ class DampedLeastSquares:
 
     def damping2(self, smin2: float) -> float:
         r"""The squared damping :math:`\mu^2` for a squared smallest singular value."""
-        if smin2 < 0.0:
-            smin2 = 0.0
-        ratio = smin2 * self._inv_t2
-        return 0.0 if ratio >= 1.0 else (1.0 - ratio) * self._mu2
+        return damping2(smin2, self._mu2, self._inv_t2)
 
     def clik(self, J: np.ndarray, xdot: np.ndarray, e: np.ndarray, gain: float) -> np.ndarray:
         r"""Closed-loop inverse kinematics: :math:`J^+_{DLS} (\dot x_d + gain\, e)`.
@@ -117,51 +204,15 @@ class DampedLeastSquares:
         if m == 3:
             a00, a01, a02, _, a11, a12, _, _, a22 = A.ravel().tolist()
             v0, v1, v2 = v.tolist() if isinstance(v, np.ndarray) else v
-            if not math.isfinite(a00 + a11 + a22 + a01 + a02 + a12 + v0 + v1 + v2):
+            ok, *y = solve3(a00, a01, a02, a11, a12, a22, v0, v1, v2, self._mu2, self._inv_t2)
+            if not ok:
                 return np.full(J.shape[1], np.nan)
-            c00 = a11 * a22 - a12 * a12
-            c01 = a02 * a12 - a01 * a22
-            c02 = a01 * a12 - a02 * a11
-            det = a00 * c00 + a01 * c01 + a02 * c02
-            tr = a00 + a11 + a22
-            # s_min^2 >= det / (s_1^2 s_2^2) >= 4 det / tr^2: skip the eigenvalue when that
-            # bound already says "no damping".
-            if not 4.0 * det * self._inv_t2 >= tr * tr:
-                mu2 = self.damping2(_min_eig_sym3(a00, a01, a02, a11, a12, a22))
-                if mu2 > 0.0:
-                    a00 += mu2
-                    a11 += mu2
-                    a22 += mu2
-                    c00 = a11 * a22 - a12 * a12
-                    c01 = a02 * a12 - a01 * a22
-                    c02 = a01 * a12 - a02 * a11
-                    det = a00 * c00 + a01 * c01 + a02 * c02
-            c11 = a00 * a22 - a02 * a02
-            c12 = a01 * a02 - a00 * a12
-            c22 = a00 * a11 - a01 * a01
-            if det == 0.0:
-                return np.full(J.shape[1], np.nan)
-            inv = 1.0 / det
-            y = [
-                (c00 * v0 + c01 * v1 + c02 * v2) * inv,
-                (c01 * v0 + c11 * v1 + c12 * v2) * inv,
-                (c02 * v0 + c12 * v1 + c22 * v2) * inv,
-            ]
         elif m == 2:
             a00, a01, _, a11 = A.ravel().tolist()
-            if not math.isfinite(a00 + a01 + a11):
-                return np.full(J.shape[1], np.nan)
-            half = 0.5 * (a00 - a11)
-            smin2 = 0.5 * (a00 + a11) - math.sqrt(half * half + a01 * a01)
-            mu2 = self.damping2(smin2)
-            a00 += mu2
-            a11 += mu2
-            det = a00 * a11 - a01 * a01
             v0, v1 = v.tolist() if isinstance(v, np.ndarray) else v
-            if det == 0.0 or not math.isfinite(v0 + v1):
+            ok, *y = solve2(a00, a01, a11, v0, v1, self._mu2, self._inv_t2)
+            if not ok:
                 return np.full(J.shape[1], np.nan)
-            inv = 1.0 / det
-            y = [(a11 * v0 - a01 * v1) * inv, (a00 * v1 - a01 * v0) * inv]
         else:
             if not np.isfinite(A).all():
                 return np.full(J.shape[1], np.nan)

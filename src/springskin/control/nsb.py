@@ -95,9 +95,10 @@ class NSBController:
         gamma_g: path gain :math:`\gamma_g` [1/s], > 0.
         dls: the path task's damped least-squares solver (default settings when None).
         name: the registry name; ``nsb-<combination.name>`` when None.
-        jit: step with the compiled kernels of :mod:`springskin.control._kernels` (same law,
+        jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
-            :func:`springskin._jit.jit_enabled`. False runs the numpy reference.
+            :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
+            combination function other than the three built-in ones.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -136,20 +137,19 @@ class NSBController:
         self._readings = ReadingClassifier(0)
         if jit is not None and not isinstance(jit, bool):
             raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
-        self.jit = jit_enabled() if jit is None else jit
+        # The kernel knows the three built-in combination functions; any other callable runs
+        # the numpy step.
+        builtin = type(combination) in (CrispCombination, ArctanCombination, LinearCombination)
+        self.jit = (jit_enabled() if jit is None else jit) and builtin
         if self.jit:
             kernels = _load_kernels()
             self._task_code = kernels.TASK_CODES[self.task.name]
             self._lo_dt, self._hi_dt = self.safety.bounds_per_tick
             self._mu2 = self.dls.damping * self.dls.damping
             self._inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
-            # a built-in combination runs inside the fused kernel; any other callable between
-            # the two kernels
             comb = type(combination)
-            self._comb_code = -1
-            if comb in (CrispCombination, ArctanCombination, LinearCombination):
-                self._comb_code = kernels.COMBINATION_CODES[comb.__name__]
-                self._comb_param = float(getattr(combination, "K", getattr(combination, "eps", 0)))
+            self._comb_code = kernels.COMBINATION_CODES[comb.__name__]
+            self._comb_param = float(getattr(combination, "K", getattr(combination, "eps", 0)))
 
     @property
     def limits(self) -> Limits:
@@ -232,69 +232,15 @@ class NSBController:
         return Command(out, diag)
 
     def _step_jit(self, inp: TickInput) -> Command:
-        """:meth:`step` through the compiled kernels of :mod:`springskin.control._kernels`."""
+        """:meth:`step` through the fused kernel :func:`springskin.control._kernels.step`."""
         if inp.distance.shape[0] != self._N:
             self._resize(inp)
         k = _kernels
         safety = self.safety
-        if self._comb_code >= 0:
-            n, N, m = self.n, self._N, self._task_code
-            fbuf = np.empty(4 * n + m + N)
-            bbuf = np.empty(2 * N, np.bool_)
-            code, sigma, lam, d_min = k.step(
-                inp.distance,
-                inp.direction,
-                inp.valid,
-                inp.enabled,
-                inp.threshold,
-                inp.rest_length,
-                inp.sensor_jac,
-                self._comb_code,
-                self._comb_param,
-                self.gamma_o,
-                JO_TINY,
-                m,
-                inp.x,
-                inp.x_d,
-                inp.R,
-                inp.R_d,
-                inp.jac_g,
-                inp.xdot_d,
-                self.gamma_g,
-                self._mu2,
-                self._inv_t2,
-                inp.q,
-                self._lo_dt,
-                self._hi_dt,
-                safety.inv_dt,
-                safety.inv_vmax,
-                fbuf,
-                bbuf,
-            )
-            out, qdot_o, qdot_g, J_o = (
-                fbuf[:n],
-                fbuf[n : 2 * n],
-                fbuf[2 * n : 3 * n],
-                fbuf[3 * n : 4 * n],
-            )
-            limited = k.SAFETY_REASONS[code]
-            if code == 4:
-                limited = _zero_reason(limited, qdot_g, J_o, sigma)
-            diag = Diagnostics(
-                sigma,
-                fbuf[4 * n + m :],
-                J_o,
-                lam,
-                d_min,
-                bbuf[:N],
-                bbuf[N:],
-                qdot_o,
-                qdot_g,
-                limited,
-                fbuf[4 * n : 4 * n + m],
-            )
-            return Command(out, diag)
-        eps, active, failed, J_o, sigma, norm2, d_min, margin = k.springs(
+        n, N, m = self.n, self._N, self._task_code
+        fbuf = np.empty(4 * n + m + N)
+        bbuf = np.empty(2 * N, np.bool_)
+        code, sigma, lam, d_min = k.step(
             inp.distance,
             inp.direction,
             inp.valid,
@@ -302,16 +248,11 @@ class NSBController:
             inp.threshold,
             inp.rest_length,
             inp.sensor_jac,
-        )
-        lam = float(self.combination(margin))
-        out, qdot_o, qdot_g, e, code = k.command(
-            J_o,
-            norm2,
-            sigma,
-            lam,
+            self._comb_code,
+            self._comb_param,
             self.gamma_o,
             JO_TINY,
-            self._task_code,
+            m,
             inp.x,
             inp.x_d,
             inp.R,
@@ -326,11 +267,31 @@ class NSBController:
             self._hi_dt,
             safety.inv_dt,
             safety.inv_vmax,
+            fbuf,
+            bbuf,
+        )
+        out, qdot_o, qdot_g, J_o = (
+            fbuf[:n],
+            fbuf[n : 2 * n],
+            fbuf[2 * n : 3 * n],
+            fbuf[3 * n : 4 * n],
         )
         limited = k.SAFETY_REASONS[code]
         if code == 4:
             limited = _zero_reason(limited, qdot_g, J_o, sigma)
-        diag = Diagnostics(sigma, eps, J_o, lam, d_min, active, failed, qdot_o, qdot_g, limited, e)
+        diag = Diagnostics(
+            sigma,
+            fbuf[4 * n + m :],
+            J_o,
+            lam,
+            d_min,
+            bbuf[:N],
+            bbuf[N:],
+            qdot_o,
+            qdot_g,
+            limited,
+            fbuf[4 * n : 4 * n + m],
+        )
         return Command(out, diag)
 
     def __repr__(self) -> str:

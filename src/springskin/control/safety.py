@@ -22,21 +22,22 @@ Three rules, in this order:
 
 Both 2 and 3 together read ``"velocity+position"``.
 
-For up to :data:`SCALAR_MAX_N` joints the rules run on Python floats (fewer interpreter round
-trips than array operations on such short vectors); above, on arrays. Both give the same
-numbers.
+For up to :data:`SCALAR_MAX_N` joints the rules run on Python floats (:func:`limit`, fewer
+interpreter round trips than array operations on such short vectors; the compiled NSB kernel
+runs the same function on arrays); above, on arrays. All give the same numbers.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import MutableSequence, Sequence
 
 import numpy as np
 
 from springskin.control import _validate
 from springskin.control.types import InvalidParameter, Limits
 
-__all__ = ["SCALAR_MAX_N", "SafetyEnvelope"]
+__all__ = ["REASONS", "SCALAR_MAX_N", "SafetyEnvelope", "limit"]
 
 #: Up to this many joints the envelope works on Python floats.
 SCALAR_MAX_N = 16
@@ -44,6 +45,83 @@ SCALAR_MAX_N = 16
 # The speed scaling factor is shrunk by 64 ulp so that rounding never leaves an entry above
 # its limit (an error analysis of |v_i| * (1/ratio) gives at most 5 ulp).
 _SHRINK = 1.0 - 2.0**-47
+
+
+#: The reasons :func:`limit` reports, by its return code.
+REASONS = (
+    None,
+    "position",
+    "velocity",
+    "velocity+position",
+    "zeroed: non-finite command",
+    "zeroed: non-finite joint position",
+)
+
+
+def limit(
+    qdot: Sequence[float],
+    q: Sequence[float],
+    lo_dt: Sequence[float],
+    hi_dt: Sequence[float],
+    inv_vmax: Sequence[float],
+    inv_dt: float,
+    out: MutableSequence[float],
+) -> int:
+    """The three rules on sequences of floats (lists here, arrays in the compiled kernel).
+
+    Args:
+        qdot: (n,) the raw command.
+        q: (n,) the joint positions.
+        lo_dt: (n,) the lower position limits divided by t_s.
+        hi_dt: (n,) the upper position limits divided by t_s.
+        inv_vmax: (n,) one over the speed limits.
+        inv_dt: one over t_s.
+        out: (n,) receives the limited command (zeros when zeroed).
+
+    Returns:
+        The index of the reason in :data:`REASONS`.
+    """
+    n = len(out)
+    sq = 0.0
+    sp = 0.0
+    for j in range(n):
+        sq += qdot[j]
+        sp += q[j]
+    if not math.isfinite(sq):
+        for j in range(n):
+            out[j] = 0.0
+        return 4
+    if not math.isfinite(sp):
+        for j in range(n):
+            out[j] = 0.0
+        return 5
+    clamped = False
+    ratio = 0.0
+    for j in range(n):
+        v = qdot[j]
+        lo = lo_dt[j] - q[j] * inv_dt
+        if lo > 0.0:
+            lo = 0.0
+        hi = hi_dt[j] - q[j] * inv_dt
+        if hi < 0.0:
+            hi = 0.0
+        if v < lo:
+            v = lo
+            clamped = True
+        elif v > hi:
+            v = hi
+            clamped = True
+        r = (v if v >= 0.0 else -v) * inv_vmax[j]
+        if r > ratio:
+            ratio = r
+        out[j] = v
+    code = 1 if clamped else 0
+    if ratio > 1.0:
+        f = _SHRINK / ratio
+        for j in range(n):
+            out[j] *= f
+        code += 2
+    return code
 
 
 class SafetyEnvelope:
@@ -81,13 +159,10 @@ class SafetyEnvelope:
         self._vmax = limits.qdot_max
         self._inv_vmax = 1.0 / limits.qdot_max
         self._ones = np.ones(self._n)
-        self._rows = list(
-            zip(
-                self._bounds[0].tolist(),
-                self._bounds[1].tolist(),
-                self._inv_vmax.tolist(),
-                strict=True,
-            )
+        self._rows = (
+            self._bounds[0].tolist(),
+            self._bounds[1].tolist(),
+            self._inv_vmax.tolist(),
         )
         self._scalar = self._n <= SCALAR_MAX_N
 
@@ -140,38 +215,10 @@ class SafetyEnvelope:
         return out, limited
 
     def _apply_scalar(self, qdot: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, str | None]:
-        qd = qdot.tolist()
-        qs = q.tolist()
-        if not math.isfinite(sum(qd)):
-            return np.zeros(self._n), "zeroed: non-finite command"
-        if not math.isfinite(sum(qs)):
-            return np.zeros(self._n), "zeroed: non-finite joint position"
-        inv_dt = self._inv_dt
-        out = []
-        clamped = False
-        ratio = 0.0
-        for v, qi, (lo_dt, hi_dt, inv_vmax) in zip(qd, qs, self._rows, strict=True):
-            lo = lo_dt - qi * inv_dt
-            if lo > 0.0:
-                lo = 0.0
-            hi = hi_dt - qi * inv_dt
-            if hi < 0.0:
-                hi = 0.0
-            if v < lo:
-                v = lo
-                clamped = True
-            elif v > hi:
-                v = hi
-                clamped = True
-            r = (v if v >= 0.0 else -v) * inv_vmax
-            if r > ratio:
-                ratio = r
-            out.append(v)
-        arr = np.array(out)
-        if ratio > 1.0:
-            arr *= _SHRINK / ratio
-            return arr, "velocity+position" if clamped else "velocity"
-        return arr, "position" if clamped else None
+        out = [0.0] * self._n
+        lo_dt, hi_dt, inv_vmax = self._rows
+        code = limit(qdot.tolist(), q.tolist(), lo_dt, hi_dt, inv_vmax, self._inv_dt, out)
+        return np.array(out), REASONS[code]
 
     def __repr__(self) -> str:
         return f"SafetyEnvelope(dt={self.dt!r}, limits={self.limits!r})"
