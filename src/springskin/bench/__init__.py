@@ -22,10 +22,15 @@ def environment() -> dict[str, Any]:
     import numpy as np
 
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    try:
+        import numba
+    except ImportError:
+        numba = None
     return {
         "python": platform.python_version(),
         "numpy": np.__version__,
         "mujoco": mujoco.__version__,
+        "numba": None if numba is None else numba.__version__,
         "matplotlib": matplotlib.__version__,
         "machine": platform.machine(),
         "processor": platform.processor() or platform.machine(),

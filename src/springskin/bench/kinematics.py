@@ -15,13 +15,13 @@ Run ``python benchmarks/bench_kinematics.py``; ``bench_kinematics()`` returns th
 
 from __future__ import annotations
 
-import platform
-import time
 from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
 
+from springskin.bench import environment
+from springskin.bench.timing import alternate, summary
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import robot_info
 from springskin.robot.skin import auto_layout, preset
@@ -48,46 +48,7 @@ PRESETS = {8: "base8", 17: "full17"}
 
 def _time(fn: Callable[[np.ndarray], object], qs: np.ndarray, warmup: int) -> np.ndarray:
     """Per-call durations [ns] of fn over the configurations qs, after a warm-up."""
-    return _time_alternating([fn], qs, warmup)[0]
-
-
-def _time_alternating(
-    fns: Sequence[Callable[[np.ndarray], object]],
-    qs: np.ndarray,
-    warmup: int,
-    block: int = 50,
-) -> list[np.ndarray]:
-    """Per-call durations [ns] of each fn over qs, the fns taking turns every ``block`` calls.
-
-    Every fn sees the same configurations under the same conditions (load, clock, cache
-    state), so ratios between them hold within one run; blocks rather than single calls keep
-    one fn from evicting the other's working set between two of its calls.
-    """
-    for i in range(warmup):
-        for fn in fns:
-            fn(qs[i % len(qs)])
-    out = [np.empty(len(qs), dtype=np.int64) for _ in fns]
-    clock = time.perf_counter_ns
-    for start in range(0, len(qs), block):
-        for fn, ns in zip(fns, out, strict=True):
-            for i in range(start, min(start + block, len(qs))):
-                q = qs[i]
-                t0 = clock()
-                fn(q)
-                ns[i] = clock() - t0
-    return out
-
-
-def _summary(ns: np.ndarray, target: float | None) -> dict[str, float | int | bool | None]:
-    median = float(np.median(ns)) / 1e3
-    return {
-        "median_us": median,
-        "p99_us": float(np.percentile(ns, 99)) / 1e3,
-        "min_us": float(ns.min()) / 1e3,
-        "calls": int(len(ns)),
-        "target_us": target,
-        "met": None if target is None else median <= target,
-    }
+    return alternate([fn], qs, warmup)[0]
 
 
 def _skin(n: int, model: mujoco.MjModel, links: Sequence[str], seed: int):
@@ -123,7 +84,7 @@ def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dic
     skins = {n: _skin(n, kernel.model, info.link_names, seed) for n in TICK_SIZES}
     out: dict = {"tick": {}}
     for n, skin in skins.items():
-        fast, ref = _time_alternating(
+        fast, ref = alternate(
             [
                 lambda q, s=skin: kernel.tick(q, s, frame),
                 lambda q, s=skin: numpy_ref.tick(q, s, frame),
@@ -131,7 +92,7 @@ def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dic
             small if n >= 1000 else qs,
             warmup,
         )
-        k, r = _summary(fast, TICK_TARGETS_US[n]), _summary(ref, None)
+        k, r = summary(fast, TICK_TARGETS_US[n]), summary(ref, None)
         out["tick"][n] = {"kernel": k, "numpy": r, "speedup": r["median_us"] / k["median_us"]}
     cases = {
         "sensor_points_N17": (lambda q: default.sensor_points(q, skins[17]), qs),
@@ -139,25 +100,10 @@ def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dic
         "frame_pose_ee": (lambda q: default.frame_pose(q, frame), qs),
     }
     for name, (fn, q_set) in cases.items():
-        out[name] = _summary(_time(fn, q_set, warmup), TARGETS_US[name])
+        out[name] = summary(_time(fn, q_set, warmup), TARGETS_US[name])
     out["jit"] = default.jit
-    out["env"] = {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "mujoco": mujoco.__version__,
-        "numba": _numba_version(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-    }
+    out["env"] = environment()
     return out
-
-
-def _numba_version() -> str | None:
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba.__version__
 
 
 def main() -> None:

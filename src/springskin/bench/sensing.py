@@ -17,13 +17,12 @@ Run: ``python benchmarks/bench_sensing.py`` (or through ``springskin bench``).
 from __future__ import annotations
 
 import json
-import platform
-import time
-from collections.abc import Callable, Sequence
 
 import mujoco
 import numpy as np
 
+from springskin.bench import environment
+from springskin.bench.timing import alternate, summary
 from springskin.sensing import PrimitiveDistance, ProximitySensors, SensorModel
 
 SCENE = """
@@ -53,36 +52,6 @@ TARGETS_US: dict[str, float | None] = {
     "read_n1000": None,
     "geometry_n1000": None,
 }
-
-
-def _time_alternating(
-    fns: Sequence[Callable[[], object]], calls: int, warmup: int, block: int = 50
-) -> list[np.ndarray]:
-    """Per-call durations [ns] of each fn, the fns taking turns every ``block`` calls."""
-    for _ in range(warmup):
-        for fn in fns:
-            fn()
-    out = [np.empty(calls, dtype=np.int64) for _ in fns]
-    clock = time.perf_counter_ns
-    for start in range(0, calls, block):
-        for fn, ns in zip(fns, out, strict=True):
-            for i in range(start, min(start + block, calls)):
-                t0 = clock()
-                fn()
-                ns[i] = clock() - t0
-    return out
-
-
-def _summary(ns: np.ndarray, target: float | None) -> dict[str, float | int | bool | None]:
-    median = float(np.median(ns)) / 1e3
-    return {
-        "median_us": median,
-        "p99_us": float(np.percentile(ns, 99)) / 1e3,
-        "min_us": float(ns.min()) / 1e3,
-        "calls": int(len(ns)),
-        "target_us": target,
-        "met": None if target is None else median <= target,
-    }
 
 
 def bench_sensing(calls: int = 5000, seed: int = 0, warmup: int | None = None) -> dict:
@@ -120,38 +89,23 @@ def bench_sensing(calls: int = 5000, seed: int = 0, warmup: int | None = None) -
             fns = []
             for jit in (True, False):
                 sensors = ProximitySensors(model, seen, exclude, sm, jit=jit)
-                fns.append(lambda s=sensors, p=positions, q=normals: s.read(data, p, q))
-            out[case] = _pair(_time_alternating(fns, k, warm), TARGETS_US[case])
+                fns.append(lambda _, s=sensors, p=positions, q=normals: s.read(data, p, q))
+            out[case] = _pair(alternate(fns, range(k), warm), TARGETS_US[case])
         pos = data.geom_xpos[seen].copy()
         rot = data.geom_xmat[seen].reshape(-1, 3, 3).copy()
         fns = []
         for jit in (True, False):
             shapes = PrimitiveDistance(model.geom_type[seen], model.geom_size[seen], jit=jit)
-            fns.append(lambda s=shapes, p=positions, x=pos, r=rot: s(p, x, r))
+            fns.append(lambda _, s=shapes, p=positions, x=pos, r=rot: s(p, x, r))
         case = f"geometry_n{n}"
-        out[case] = _pair(_time_alternating(fns, k, warm), TARGETS_US[case])
-    out["env"] = {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "mujoco": mujoco.__version__,
-        "numba": _numba_version(),
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-    }
+        out[case] = _pair(alternate(fns, range(k), warm), TARGETS_US[case])
+    out["env"] = environment()
     return out
 
 
 def _pair(samples: list[np.ndarray], target: float | None) -> dict:
-    kernel, ref = _summary(samples[0], target), _summary(samples[1], None)
+    kernel, ref = summary(samples[0], target), summary(samples[1], None)
     return {"kernel": kernel, "numpy": ref, "speedup": ref["median_us"] / kernel["median_us"]}
-
-
-def _numba_version() -> str | None:
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba.__version__
 
 
 def main() -> None:
