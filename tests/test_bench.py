@@ -1,0 +1,33 @@
+"""`springskin bench --quick` runs every part and writes what it says (no timing asserted)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from springskin.bench import run_bench
+
+
+def _numbers(tree):
+    if isinstance(tree, dict):
+        for v in tree.values():
+            yield from _numbers(v)
+    elif isinstance(tree, float):
+        yield tree
+
+
+def test_quick_bench_writes_every_part(tmp_path):
+    res = run_bench(tmp_path, quick=True)
+    saved = json.loads((tmp_path / "bench.json").read_text())
+    assert (tmp_path / "bench.png").stat().st_size > 10_000
+    assert set(saved) >= {"environment", "controller", "kinematics", "sensing", "full_tick"}
+    assert saved["environment"]["numba"]
+    for name, rows in res["full_tick"].items():
+        assert set(rows) == {8, 17, 100, 1000}, name
+        assert all(row["median_us"] > 0 for row in rows.values())
+    assert res["kinematics"]["tick"][17]["numpy"]["median_us"] > 0
+    assert res["sensing"]["read_n17"]["kernel"]["median_us"] > 0
+    rt = res["realtime_factor"]
+    assert {"case1_dynamic", "case1_kinematic"} <= set(rt)
+    assert all(v > 0 for v in rt.values())
+    assert all(math.isfinite(v) for v in _numbers(saved["controller"]))
