@@ -61,9 +61,12 @@ def simulate_with_progress(
     label: str,
 ) -> Recording:
     """Run one simulation with a rich progress bar."""
-    sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
     if console is None:
+        sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
         return sim.run()
+    # The first run on a machine also compiles the kernels here (cached afterwards).
+    with console.status(f"{label}: building the world, loading the compiled kernels"):
+        sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
