@@ -278,3 +278,16 @@ def test_the_numpy_path_does_not_import_numba() -> None:
     env = {**os.environ, "SPRINGSKIN_NO_JIT": "1"}
     res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
+
+
+def test_models_with_multi_dof_joints_are_refused_by_name():
+    import mujoco
+    import pytest
+
+    from springskin.errors import SpringskinError
+    from springskin.robot.kinematics import MujocoKinematics
+
+    xml = """<mujoco><worldbody><body name="b"><joint name="swivel" type="ball"/>
+      <geom type="sphere" size=".1"/></body></worldbody></mujoco>"""
+    with pytest.raises(SpringskinError, match="slide or hinge expected"):
+        MujocoKinematics(model=mujoco.MjModel.from_xml_string(xml))
