@@ -280,7 +280,7 @@ def test_the_numpy_path_does_not_import_numba() -> None:
     assert res.returncode == 0, res.stderr
 
 
-def test_models_with_multi_dof_joints_are_refused_by_name():
+def test_models_with_multi_dof_joints_are_refused():
     import mujoco
     import pytest
 
