@@ -26,6 +26,7 @@ def test_quick_bench_writes_every_part(tmp_path):
         assert set(rows) == {8, 17, 100, 1000}, name
         assert all(row["median_us"] > 0 for row in rows.values())
     assert res["kinematics"]["tick"][17]["numpy"]["median_us"] > 0
+    assert res["controller"]["kernel_vs_numpy"][17]["speedup"] > 0
     assert res["sensing"]["read_n17"]["kernel"]["median_us"] > 0
     rt = res["realtime_factor"]
     assert {"case1_dynamic", "case1_kinematic"} <= set(rt)

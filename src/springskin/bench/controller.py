@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from springskin.bench.timing import alternate, summary
 from springskin.control import Limits, TickInput, make_controller
 
 N_JOINTS = 8
@@ -131,7 +132,37 @@ def bench_controller(
         "ticks": ticks,
         "reference_op_us": reference_op_us(),
         "results": results,
+        "kernel_vs_numpy": kernel_vs_numpy(Ns, ticks, scenario=scenario, warmup=warmup),
     }
+
+
+def kernel_vs_numpy(
+    Ns: tuple[int, ...] = (8, 17, 100, 1000),
+    ticks: int = 5000,
+    *,
+    name: str = "nsb-linear",
+    scenario: str = "active",
+    warmup: int = 500,
+    seed: int = 1,
+) -> dict[int, dict]:
+    """The compiled step against the numpy reference, taking turns on the same inputs.
+
+    Returns:
+        ``{N: {"kernel": stats, "numpy": stats, "speedup": numpy / kernel median}}``.
+    """
+    rng = np.random.default_rng(seed)
+    out: dict[int, dict] = {}
+    for N in Ns:
+        pool = [_tick(rng, N, scenario) for _ in range(64)]
+        inputs = [pool[i % len(pool)] for i in range(ticks)]
+        fast, ref = (
+            make_controller(name, n=N_JOINTS, limits=_limits(), dt=0.001, jit=jit).step
+            for jit in (True, False)
+        )
+        k_ns, r_ns = alternate([fast, ref], inputs, warmup)
+        k, r = summary(k_ns, None), summary(r_ns, None)
+        out[N] = {"kernel": k, "numpy": r, "speedup": r["median_us"] / k["median_us"]}
+    return out
 
 
 def main() -> None:
@@ -150,6 +181,10 @@ def main() -> None:
     for name, rows in report["results"].items():
         for N, row in rows.items():
             print(f"{name:<12} {N:>5} {row['median_us']:>10.1f} {row['p99_us']:>8.1f}")
+    print("nsb-linear, compiled kernel against the numpy reference (taking turns), median us")
+    for N, row in report["kernel_vs_numpy"].items():
+        k, r = row["kernel"]["median_us"], row["numpy"]["median_us"]
+        print(f"{N:>5} kernel {k:8.1f} numpy {r:8.1f} speedup {row['speedup']:5.1f}x")
 
 
 if __name__ == "__main__":
