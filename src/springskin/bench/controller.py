@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from springskin.bench.timing import alternate, summary
+from springskin.bench.timing import alternate, kernel_row
 from springskin.control import Limits, TickInput, make_controller
 
 N_JOINTS = 8
@@ -63,21 +63,6 @@ def _tick(rng: np.random.Generator, N: int, scenario: str) -> TickInput:
     )
 
 
-def _time_steps(controller, inputs: list[TickInput], ticks: int, warmup: int) -> np.ndarray:
-    step = controller.step
-    pool = len(inputs)
-    for i in range(warmup):
-        step(inputs[i % pool])
-    out = np.empty(ticks)
-    clock = time.perf_counter_ns
-    for i in range(ticks):
-        inp = inputs[i % pool]
-        t0 = clock()
-        step(inp)
-        out[i] = clock() - t0
-    return out / 1000.0
-
-
 def reference_op_us(repeats: int = 20000) -> float:
     """Median time of one small numpy ufunc call [µs], to compare machines."""
     a = np.ones(N_JOINTS)
@@ -120,7 +105,8 @@ def bench_controller(
         for N in Ns:
             inputs = [_tick(rng, N, scenario) for _ in range(64)]
             ctrl = make_controller(name, n=N_JOINTS, limits=_limits(), dt=0.001)
-            us = _time_steps(ctrl, inputs, ticks, warmup)
+            pool = [inputs[i % len(inputs)] for i in range(ticks)]
+            us = alternate([ctrl.step], pool, warmup)[0] / 1000.0
             results[name][N] = {
                 "median_us": float(np.median(us)),
                 "p99_us": float(np.percentile(us, 99)),
@@ -159,9 +145,7 @@ def kernel_vs_numpy(
             make_controller(name, n=N_JOINTS, limits=_limits(), dt=0.001, jit=jit).step
             for jit in (True, False)
         )
-        k_ns, r_ns = alternate([fast, ref], inputs, warmup)
-        k, r = summary(k_ns, None), summary(r_ns, None)
-        out[N] = {"kernel": k, "numpy": r, "speedup": r["median_us"] / k["median_us"]}
+        out[N] = kernel_row(alternate([fast, ref], inputs, warmup), None)
     return out
 
 

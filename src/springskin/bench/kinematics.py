@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from springskin.bench import environment
-from springskin.bench.timing import alternate, summary
+from springskin.bench.timing import alternate, kernel_row, summary
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import robot_info
 from springskin.robot.skin import auto_layout, preset
@@ -84,7 +84,7 @@ def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dic
     skins = {n: _skin(n, kernel.model, info.link_names, seed) for n in TICK_SIZES}
     out: dict = {"tick": {}}
     for n, skin in skins.items():
-        fast, ref = alternate(
+        samples = alternate(
             [
                 lambda q, s=skin: kernel.tick(q, s, frame),
                 lambda q, s=skin: numpy_ref.tick(q, s, frame),
@@ -92,8 +92,7 @@ def bench_kinematics(calls: int = 5000, warmup: int = 500, seed: int = 0) -> dic
             small if n >= 1000 else qs,
             warmup,
         )
-        k, r = summary(fast, TICK_TARGETS_US[n]), summary(ref, None)
-        out["tick"][n] = {"kernel": k, "numpy": r, "speedup": r["median_us"] / k["median_us"]}
+        out["tick"][n] = kernel_row(samples, TICK_TARGETS_US[n])
     cases = {
         "sensor_points_N17": (lambda q: default.sensor_points(q, skins[17]), qs),
         "sensor_points_N1000": (lambda q: default.sensor_points(q, skins[1000]), small),

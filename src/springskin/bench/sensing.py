@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from springskin.bench import environment
-from springskin.bench.timing import alternate, summary
+from springskin.bench.timing import alternate, kernel_row
 from springskin.sensing import PrimitiveDistance, ProximitySensors, SensorModel
 
 SCENE = """
@@ -90,7 +90,7 @@ def bench_sensing(calls: int = 5000, seed: int = 0, warmup: int | None = None) -
             for jit in (True, False):
                 sensors = ProximitySensors(model, seen, exclude, sm, jit=jit)
                 fns.append(lambda _, s=sensors, p=positions, q=normals: s.read(data, p, q))
-            out[case] = _pair(alternate(fns, range(k), warm), TARGETS_US[case])
+            out[case] = kernel_row(alternate(fns, range(k), warm), TARGETS_US[case])
         pos = data.geom_xpos[seen].copy()
         rot = data.geom_xmat[seen].reshape(-1, 3, 3).copy()
         fns = []
@@ -98,14 +98,9 @@ def bench_sensing(calls: int = 5000, seed: int = 0, warmup: int | None = None) -
             shapes = PrimitiveDistance(model.geom_type[seen], model.geom_size[seen], jit=jit)
             fns.append(lambda _, s=shapes, p=positions, x=pos, r=rot: s(p, x, r))
         case = f"geometry_n{n}"
-        out[case] = _pair(alternate(fns, range(k), warm), TARGETS_US[case])
+        out[case] = kernel_row(alternate(fns, range(k), warm), TARGETS_US[case])
     out["env"] = environment()
     return out
-
-
-def _pair(samples: list[np.ndarray], target: float | None) -> dict:
-    kernel, ref = summary(samples[0], target), summary(samples[1], None)
-    return {"kernel": kernel, "numpy": ref, "speedup": ref["median_us"] / kernel["median_us"]}
 
 
 def main() -> None:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["alternate", "summary"]
+__all__ = ["alternate", "kernel_row", "summary"]
 
 
 def alternate(
@@ -56,3 +56,17 @@ def summary(ns: np.ndarray, target: float | None) -> dict[str, float | int | boo
         "target_us": target,
         "met": None if target is None else median <= target,
     }
+
+
+def kernel_row(samples: list[np.ndarray], target: float | None) -> dict[str, Any]:
+    """The row of a compiled kernel timed against its numpy reference.
+
+    Args:
+        samples: ``[kernel_ns, numpy_ns]``, as :func:`alternate` returns them.
+        target: the kernel's target median [µs], or None.
+
+    Returns:
+        ``{"kernel": summary, "numpy": summary, "speedup": numpy median / kernel median}``.
+    """
+    kernel, ref = summary(samples[0], target), summary(samples[1], None)
+    return {"kernel": kernel, "numpy": ref, "speedup": ref["median_us"] / kernel["median_us"]}
