@@ -19,7 +19,7 @@ is integrated exactly (no dynamics), and only the geometry and the contacts are 
 tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
-contact margin (:data:`springskin.sim.world.CONTACT_MARGIN`) with its distance, robot-robot
+contact band (:data:`springskin.sim.contacts.CONTACT_MARGIN`) with its distance, robot-robot
 pairs within it are measured with ``mj_geomDistance`` every tick, and the minimum over the
 tick is recorded; while nothing is that close, it is computed every :data:`CLEARANCE_EVERY`
 ticks (NaN in between).
@@ -48,7 +48,7 @@ from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.sensing import ProximitySensors, SensorModel
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
-from springskin.sim.world import CONTACT_MARGIN as MARGIN
+from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.world import RobotInWorld, World, build_world
 
 __all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
@@ -410,9 +410,10 @@ class Simulation:
     def _check_contacts(self, t: float) -> None:
         """Collision events and near distances from MuJoCo's contact list.
 
-        Every geom carries a margin and an equal gap (:data:`CONTACT_MARGIN`): MuJoCo then
-        reports every pair closer than the margin with its exact distance, and only pairs that
-        touch (distance <= 0) produce contact forces.
+        Obstacle geoms carry the margin and gap of :func:`springskin.sim.contacts.
+        near_contact_settings`: MuJoCo then reports every robot-obstacle pair closer than
+        :data:`CONTACT_MARGIN` with its exact distance, and only pairs that touch
+        (distance <= 0) produce contact forces.
         """
         d = self.world.data
         ncon = d.ncon

@@ -22,14 +22,12 @@ import numpy as np
 
 from springskin.errors import InvalidFile
 from springskin.robot.model import load_spec, robot_info
+from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
 __all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES", "CONTACT_MARGIN"]
 
-#: Margin and gap of every obstacle geom [m]: MuJoCo reports robot-obstacle pairs closer than
-#: this with their exact distance (for the clearance), but only touching pairs produce forces.
-CONTACT_MARGIN = 0.2
 
 GEOM_TYPES = {
     "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
@@ -191,13 +189,15 @@ def build_world(scn: Scenario) -> World:
     for t in scn.table:
         _add_table(spec, t)
     robot_prefixes = tuple(f"{r.name}/" for r in scn.robot)
+    near = near_contact_settings(CONTACT_MARGIN)
     for g in spec.geoms:
-        # A pair's margin is the larger of its geoms': obstacles carry it, so robot-obstacle
-        # pairs are reported within the margin while a robot's own link pairs are not (they
-        # would be many, every step).
+        # A pair's margin and gap are the larger of its geoms': obstacles carry them, so
+        # robot-obstacle pairs are reported within CONTACT_MARGIN (inactive: no force unless
+        # they touch) while a robot's own link pairs are not (they would be many, every step).
+        # The recipe depends on the MuJoCo version (springskin.sim.contacts).
         if g.name != "floor" and not g.name.startswith(robot_prefixes):
-            g.margin = CONTACT_MARGIN
-            g.gap = CONTACT_MARGIN
+            g.margin = near.margin
+            g.gap = near.gap
     model = spec.compile()
     data = mujoco.MjData(model)
 
