@@ -46,9 +46,9 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.sensing import ProximitySensors, SensorModel
+from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
-from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.world import RobotInWorld, World, build_world
 
 __all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
