@@ -107,6 +107,9 @@ def run(
         bool, typer.Option(help="Also run the scenario's comparison controllers.")
     ] = True,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
+    mcap: Annotated[
+        bool, typer.Option(help="Also write run.mcap, ROS 2 messages (extra 'ros2').")
+    ] = False,
 ) -> None:
     """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
     from springskin.pipeline import run_scenario
@@ -119,6 +122,7 @@ def run(
         duration=duration,
         compare=compare and controller is None,
         video=video,
+        mcap=mcap,
         console=console,
     )
     print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")

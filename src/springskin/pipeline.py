@@ -121,12 +121,15 @@ def run_scenario(
     duration: float | None = None,
     compare: bool = True,
     video: bool = False,
+    mcap: bool = False,
     console: Console | None = None,
 ) -> RunResult:
     """Simulate a scenario and write metrics, trajectory, figures and the report.
 
     When ``compare`` is set and the scenario lists comparison controllers, they run too (on
     the same scene) and the figures overlay them; their data go to ``<out>/compare/<name>/``.
+    With ``mcap``, the main run is also written as ``run.mcap`` (ROS 2 messages, see
+    :mod:`springskin.report.mcap`).
     """
     scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
     if controller is not None:
@@ -144,6 +147,10 @@ def run_scenario(
     )
     metrics = run_metrics(recs[main_name])
     _write_run(out, recs[main_name], metrics)
+    if mcap:
+        from springskin.report.mcap import write_mcap
+
+        write_mcap(out / "run.mcap", recs[main_name].arrays(), scn)
     per: dict[str, dict[str, Any]] = {}
     if compare and scn.compare.controllers:
         per[main_name] = metrics

@@ -51,7 +51,15 @@ from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World, build_world
 
-__all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
+__all__ = [
+    "Simulation",
+    "RobotRun",
+    "Recording",
+    "CollisionEvent",
+    "REF_LEAD_MAX",
+    "scenario_skin",
+    "simulate",
+]
 
 #: Largest lead of a servo's reference over the measured joint position [m or rad].
 REF_LEAD_MAX = 0.05
@@ -151,6 +159,7 @@ class Recording:
             out[f"{r.name}/sensor_names"] = np.array(r.skin.names)
             out[f"{r.name}/rest_length"] = np.asarray(r.skin.rest_length)
             out[f"{r.name}/threshold"] = np.asarray(r.skin.threshold)
+            out[f"{r.name}/range"] = np.asarray(r.skin.range, float)
         for k, v in self.replay.items():
             out[f"replay/{k}"] = v
         return out
@@ -175,6 +184,31 @@ def _solve_arm_ik(
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
         q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
     return q
+
+
+def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
+    """The skin of the scenario's robot ``i`` (preset or file, with its parameter overrides).
+
+    Raises:
+        InvalidName: neither a preset nor an existing file.
+        InvalidFile: the skin parameters do not apply.
+    """
+    r = scn.robot[i]
+    if r.skin in PRESET_NAMES:
+        skin = preset(r.skin, links)
+    else:
+        p = Path(r.skin)
+        if not p.is_absolute():
+            p = scn.base_dir / p
+        if not p.exists():
+            raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
+        skin = load_skin(p, links)
+    if r.skin_params or r.skin_per_link:
+        try:
+            skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+        except SpringskinError as err:
+            raise InvalidFile(scn.source, f"robot[{i}].skin_params", str(err)) from None
+    return skin
 
 
 class Simulation:
@@ -210,21 +244,7 @@ class Simulation:
 
     # -- set-up ------------------------------------------------------------------------------
     def _skin(self, r: RobotSpec, i: int, links: tuple[str, ...]) -> Skin:
-        if r.skin in PRESET_NAMES:
-            skin = preset(r.skin, links)
-        else:
-            p = Path(r.skin)
-            if not p.is_absolute():
-                p = self.scn.base_dir / p
-            if not p.exists():
-                raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
-            skin = load_skin(p, links)
-        if r.skin_params or r.skin_per_link:
-            try:
-                skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
-            except SpringskinError as err:
-                raise InvalidFile(self.scn.source, f"robot[{i}].skin_params", str(err)) from None
-        return skin
+        return scenario_skin(self.scn, i, links)
 
     def _make_run(self, rw: RobotInWorld) -> RobotRun:
         r, i, scn = rw.spec, rw.index, self.scn
