@@ -325,6 +325,12 @@ def sweep(
     )
 
 
+# ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
+from springskin.ros2.cli import register as _register_ros2  # noqa: E402
+
+_register_ros2(app, _friendly, console)
+
+
 def main() -> None:  # pragma: no cover - the console script
     """Entry point."""
     app()

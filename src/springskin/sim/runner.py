@@ -57,6 +57,7 @@ __all__ = [
     "Recording",
     "CollisionEvent",
     "REF_LEAD_MAX",
+    "robot_skin",
     "scenario_skin",
     "simulate",
 ]
@@ -187,19 +188,25 @@ def _solve_arm_ik(
 
 
 def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
-    """The skin of the scenario's robot ``i`` (preset or file, with its parameter overrides).
+    """The skin of the scenario's robot ``i`` (see :func:`robot_skin`)."""
+    return robot_skin(scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i)
+
+
+def robot_skin(
+    r: RobotSpec, links: tuple[str, ...], *, base_dir: Path, source: str, i: int = 0
+) -> Skin:
+    """A robot's skin: a preset or a file (relative to ``base_dir``), with its overrides.
 
     Raises:
         InvalidName: neither a preset nor an existing file.
-        InvalidFile: the skin parameters do not apply.
+        InvalidFile: the skin parameters do not apply (names ``source`` and the field).
     """
-    r = scn.robot[i]
     if r.skin in PRESET_NAMES:
         skin = preset(r.skin, links)
     else:
         p = Path(r.skin)
         if not p.is_absolute():
-            p = scn.base_dir / p
+            p = base_dir / p
         if not p.exists():
             raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
         skin = load_skin(p, links)
@@ -207,7 +214,7 @@ def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
         try:
             skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
         except SpringskinError as err:
-            raise InvalidFile(scn.source, f"robot[{i}].skin_params", str(err)) from None
+            raise InvalidFile(source, f"robot[{i}].skin_params", str(err)) from None
     return skin
 
 

@@ -1,0 +1,132 @@
+"""The ROS 2 commands of the command line: ``ros2``, ``ros2-sim``, ``ros2-demo``.
+
+:func:`register` adds them to springskin's typer app; nothing here imports rclpy until a
+command runs, so the rest of the command line works without the ``ros2`` extra.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+
+__all__ = ["register"]
+
+
+def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console) -> None:
+    """Add the ROS 2 commands to ``app`` (``friendly`` turns SpringskinError into one line)."""
+
+    @app.command("ros2")
+    @friendly
+    def ros2_node(
+        config: Annotated[Path, typer.Argument(help="The node's TOML configuration.")],
+        use_sim_time: Annotated[
+            bool, typer.Option(help="Follow /clock (the simulator's time).")
+        ] = False,
+    ) -> None:
+        """Run the controller as a ROS 2 node: JointState + Range in, velocity commands out."""
+        from springskin.ros2.config import load_config
+
+        cfg = load_config(config)
+        from springskin.ros2.node import run_node
+
+        run_node(cfg, use_sim_time=True if use_sim_time else None)
+
+    @app.command("ros2-sim")
+    @friendly
+    def ros2_sim(
+        scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
+        out: Annotated[
+            Path | None, typer.Option(help="Output folder [runs/<scenario>-ros2].")
+        ] = None,
+        rate: Annotated[float, typer.Option(help="The control rate of the node [Hz].")] = 100.0,
+        config: Annotated[
+            Path | None, typer.Option(help="A node configuration to take topic names from.")
+        ] = None,
+        duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+        kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
+        timeout: Annotated[
+            float, typer.Option(help="Longest wait for the node's answer to one tick [s].")
+        ] = 10.0,
+    ) -> None:
+        """Run a scenario's world as a ROS 2 robot, in lockstep with the node on /clock."""
+        from springskin.sim.scenario import resolve_scenario
+
+        scn = resolve_scenario(scenario)
+        topics = None
+        if config is not None:
+            from springskin.ros2.config import load_config
+
+            topics = load_config(config).topics
+        from springskin.analysis.metrics import run_metrics
+        from springskin.pipeline import _write_run
+        from springskin.ros2 import import_rclpy
+
+        rclpy = import_rclpy()
+        from springskin.ros2.sim import SimBridge
+
+        rclpy.init()
+        try:
+            bridge = SimBridge(
+                scn,
+                rate_hz=rate,
+                topics=topics,
+                duration=duration,
+                kinematic=kinematic,
+                timeout_s=timeout,
+            )
+            console.print(f"{scn.name}: waiting for the springskin node ...")
+            rec = bridge.run()
+            wait_ms = 1e3 * bridge.wait_s / max(bridge.exchanges, 1)
+            bridge.destroy_node()
+        finally:
+            rclpy.try_shutdown()
+        metrics = run_metrics(rec)
+        metrics["ros2"] = {
+            "rate_hz": rate,
+            "exchanges": bridge.exchanges,
+            "late_ticks": bridge.late,
+            "round_trip_ms_mean": wait_ms,
+        }
+        dest = out if out is not None else Path("runs") / f"{scn.name}-ros2"
+        _write_run(dest, rec, metrics)
+        from springskin.cli import print_summary
+
+        print_summary(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}")
+        console.print(
+            f"{bridge.exchanges} exchanges with the node, {wait_ms:.2f} ms each on average; "
+            f"wrote {dest}/"
+        )
+
+    @app.command("ros2-demo")
+    @friendly
+    def ros2_demo(
+        scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
+        out: Annotated[
+            Path | None, typer.Option(help="Output folder [runs/<scenario>-ros2-demo].")
+        ] = None,
+        rate: Annotated[float, typer.Option(help="The node's control rate [Hz].")] = 100.0,
+        duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+        domain_id: Annotated[
+            int | None, typer.Option(help="ROS_DOMAIN_ID of the two processes [random].")
+        ] = None,
+    ) -> None:
+        """Run the simulator and the node as two processes over ROS 2; write metrics.json."""
+        from springskin.ros2 import import_rclpy
+        from springskin.ros2.demo import run_demo
+        from springskin.sim.scenario import resolve_scenario
+
+        import_rclpy()  # fail early, with the install hint, when the extra is missing
+        scn = resolve_scenario(scenario)
+        dest = out if out is not None else Path("runs") / f"{scn.name}-ros2-demo"
+        with console.status(f"{scn.name}: simulator and node over ROS 2"):
+            res = run_demo(
+                scenario, scn, dest, rate_hz=rate, duration=duration, domain_id=domain_id
+            )
+        from springskin.cli import print_summary
+
+        print_summary(res, f"{scn.name} over ROS 2 · {res['controller']}")
+        console.print(f"{res['wall_time_s']:.1f} s wall; wrote {dest}/ (metrics.json, logs)")

@@ -1,0 +1,174 @@
+"""``springskin ros2-demo SCENARIO``: the simulator and the node as two processes over ROS 2.
+
+The demo derives the node's configuration from the scenario's robot
+(:func:`config_from_scenario`, written as ``node.toml``), starts ``springskin ros2-sim`` and
+``springskin ros2 node.toml --use-sim-time`` as two processes on a ROS_DOMAIN_ID of their own
+with discovery limited to this machine, waits for the simulation to end (bounded in time),
+stops the node, and leaves in the output folder what the simulator wrote (``metrics.json``,
+``trajectory.npz``) and both processes' logs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from springskin.ros2 import Ros2Error
+from springskin.sim.scenario import Scenario
+
+__all__ = ["config_from_scenario", "to_toml", "ros2_environment", "run_demo", "DemoResult"]
+
+
+def config_from_scenario(scn: Scenario, rate_hz: float, *, base: str = "cmd_vel") -> dict[str, Any]:
+    """The node configuration that drives the scenario's (first) robot as the scenario does.
+
+    A skin given as a file is made absolute (the configuration is written elsewhere).
+    """
+    r = scn.robot[0]
+    robot = r.model_dump(exclude_defaults=True, exclude={"initial_q", "initial_ik", "name"})
+    robot.setdefault("model", r.model)
+    robot.setdefault("skin", r.skin)
+    robot["controller"] = r.controller
+    robot["task"] = r.task
+    if r.skin and not Path(r.skin).is_absolute() and r.skin.endswith(".toml"):
+        robot["skin"] = str((scn.base_dir / r.skin).resolve())
+    return {
+        "name": "springskin",
+        "rate_hz": float(rate_hz),
+        "stale_after_s": max(0.05, 3.0 / rate_hz),
+        "base": base,
+        "robot": robot,
+    }
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+#: Keys below the top level that are written as tables (the others inline).
+TABLES = ("path", "limits", "ranges")
+
+
+def to_toml(data: dict[str, Any]) -> str:
+    """A small TOML writer for configurations: scalars and lists, tables two levels deep."""
+    lines: list[str] = []
+
+    def table(prefix: str, d: dict[str, Any], depth: int) -> None:
+        sub = [k for k, v in d.items() if isinstance(v, dict) and (depth == 0 or k in TABLES)]
+        if prefix:
+            lines.append(f"\n[{prefix}]")
+        lines.extend(f"{k} = {_value(v)}" for k, v in d.items() if k not in sub)
+        for k in sub:
+            table(f"{prefix}.{k}" if prefix else k, d[k], depth + 1)
+
+    table("", data, 0)
+    return "\n".join(lines).lstrip() + "\n"
+
+
+def ros2_environment(domain_id: int | None = None) -> dict[str, str]:
+    """The environment of the two processes: their own domain, discovery on this machine only."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None else random.randint(1, 101))
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"  # Kilted; ROS_LOCALHOST_ONLY is gone
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env.pop("ROS_STATIC_PEERS", None)
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    return env
+
+
+class DemoResult(dict):
+    """``metrics.json`` of the run over ROS 2, plus ``wall_time_s`` and ``out``."""
+
+
+def _stop(proc: subprocess.Popen, grace_s: float = 5.0) -> None:
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(grace_s)
+
+
+def run_demo(
+    scenario: str,
+    scn: Scenario,
+    out: Path,
+    *,
+    rate_hz: float = 100.0,
+    duration: float | None = None,
+    kinematic: bool = False,
+    domain_id: int | None = None,
+    timeout_s: float | None = None,
+) -> DemoResult:
+    """Run the scenario over ROS 2 in two processes; return the simulator's metrics.
+
+    Args:
+        scenario: the scenario's name or path (as given to ``ros2-sim``).
+        scn: the loaded scenario.
+        out: the output folder.
+        rate_hz: the node's control rate [Hz].
+        duration: override the duration [s].
+        kinematic: kinematic mode.
+        domain_id: the ROS_DOMAIN_ID (a random one in 1..101 when None).
+        timeout_s: wall-clock bound of the whole run [s] (default: 300 s plus 10 s per
+            simulated second).
+
+    Raises:
+        Ros2Error: a process failed or the run took longer than ``timeout_s``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg_path = out / "node.toml"
+    cfg_path.write_text(to_toml(config_from_scenario(scn, rate_hz)))
+    env = ros2_environment(domain_id)
+    dur = scn.duration if duration is None else duration
+    limit = timeout_s if timeout_s is not None else 300.0 + 10.0 * dur
+    exe = [sys.executable, "-m", "springskin.cli"]
+    sim_cmd = [*exe, "ros2-sim", scenario, "--out", str(out), "--rate", f"{rate_hz:g}"]
+    if duration is not None:
+        sim_cmd += ["--duration", f"{duration:g}"]
+    if kinematic:
+        sim_cmd += ["--kinematic"]
+    node_cmd = [*exe, "ros2", str(cfg_path), "--use-sim-time"]
+    t0 = time.monotonic()
+    with open(out / "node.log", "wb") as node_log, open(out / "sim.log", "wb") as sim_log:
+        node = subprocess.Popen(node_cmd, env=env, stdout=node_log, stderr=subprocess.STDOUT)
+        try:
+            sim = subprocess.Popen(sim_cmd, env=env, stdout=sim_log, stderr=subprocess.STDOUT)
+            try:
+                rc = sim.wait(limit)
+            except subprocess.TimeoutExpired:
+                _stop(sim)
+                raise Ros2Error(f"the run over ROS 2 took longer than {limit:g} s") from None
+            finally:
+                _stop(sim)
+        finally:
+            _stop(node)
+    wall = time.monotonic() - t0
+    if rc != 0:
+        tail = (out / "sim.log").read_text(errors="replace").strip().splitlines()[-3:]
+        raise Ros2Error(f"ros2-sim failed (exit {rc}): {' / '.join(tail)} (logs in {out})")
+    metrics = json.loads((out / "metrics.json").read_text())
+    res = DemoResult(metrics)
+    res["wall_time_s"] = wall
+    res["out"] = str(out)
+    return res
