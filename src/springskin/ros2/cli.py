@@ -113,6 +113,9 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         domain_id: Annotated[
             int | None, typer.Option(help="ROS_DOMAIN_ID of the two processes [random].")
         ] = None,
+        compare: Annotated[
+            bool, typer.Option(help="Also run the scenario in one process, side by side.")
+        ] = True,
     ) -> None:
         """Run the simulator and the node as two processes over ROS 2; write metrics.json."""
         from springskin.ros2 import import_rclpy
@@ -128,5 +131,30 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             )
         from springskin.cli import print_summary
 
-        print_summary(res, f"{scn.name} over ROS 2 · {res['controller']}")
-        console.print(f"{res['wall_time_s']:.1f} s wall; wrote {dest}/ (metrics.json, logs)")
+        if not compare:
+            print_summary(res, f"{scn.name} over ROS 2 · {res['controller']}")
+        else:
+            import json
+
+            from rich.table import Table
+
+            from springskin.analysis.metrics import run_metrics
+            from springskin.cli import SUMMARY_KEYS, _fmt
+            from springskin.sim.runner import simulate
+
+            with console.status(f"{scn.name}: the same scene in one process"):
+                ref = run_metrics(simulate(scn, duration=duration))
+            (dest / "in_process_metrics.json").write_text(
+                json.dumps(ref, indent=2, allow_nan=False)
+            )
+            table = Table(title=f"{scn.name} · {res['controller']}", header_style="bold")
+            for col in ("metric", "over ROS 2", "in one process"):
+                table.add_column(col, justify="left" if col == "metric" else "right")
+            for key, label in SUMMARY_KEYS:
+                table.add_row(label, _fmt(res.get(key)), _fmt(ref.get(key)))
+            console.print(table)
+        r = res["ros2"]
+        console.print(
+            f"{r['exchanges']} exchanges at {r['rate_hz']:g} Hz ({r['round_trip_ms_mean']:.1f} ms "
+            f"each), {res['wall_time_s']:.1f} s wall; wrote {dest}/ (metrics.json, logs)"
+        )

@@ -76,12 +76,16 @@ class SkinNode(Node):
     Args:
         cfg: the validated configuration.
         use_sim_time: follow ``/clock`` (overrides the configuration's ``use_sim_time``).
+        context: the rclpy context (the default one when None).
     """
 
-    def __init__(self, cfg: NodeConfig, *, use_sim_time: bool | None = None) -> None:
+    def __init__(
+        self, cfg: NodeConfig, *, use_sim_time: bool | None = None, context: Any = None
+    ) -> None:
         sim_time = cfg.use_sim_time if use_sim_time is None else use_sim_time
         super().__init__(
             cfg.name,
+            context=context,
             parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, sim_time)],
         )
         self.cfg = cfg

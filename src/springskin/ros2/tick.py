@@ -60,7 +60,7 @@ class ControllerTick:
     """Kinematics, tick input and controller step of one robot.
 
     Args:
-        spec: the robot (model, skin, controller, task, params, limits).
+        spec: the robot (model, skin, controller, task, params, limits, sensor switches).
         dt: the control period [s].
         base_dir: folder that a skin file's path is relative to.
         source: the configuration file (for messages).
@@ -93,6 +93,17 @@ class ControllerTick:
         except SpringskinError as err:
             raise InvalidFile(source, "robot.params", str(err)) from None
         self.n = info.n
+        self.switches = []
+        for j, sw in enumerate(spec.sensor_switch):
+            if sw.sensor not in self.skin.names:
+                raise InvalidFile(
+                    source,
+                    f"robot.sensor_switch[{j}].sensor",
+                    f"unknown sensor {sw.sensor!r}; valid: {', '.join(self.skin.names)}",
+                )
+            self.switches.append(
+                (self.skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of))
+            )
 
     def frame_pose(self, q: np.ndarray) -> FramePose:
         """The controlled frame's pose at ``q``."""
@@ -120,6 +131,12 @@ class ControllerTick:
             t: time [s].
         """
         sp, fp = self.kin.tick(q, self.skin, self.frame)
+        enabled = self.skin.enabled
+        if self.switches:  # as the simulator: a sensor off near a point of the task
+            enabled = enabled.copy()
+            for idx, radius, point in self.switches:
+                if np.linalg.norm(fp.pos - point) < radius:
+                    enabled[idx] = False
         inp = TickInput(
             q,
             sp.pos,
@@ -129,7 +146,7 @@ class ControllerTick:
             valid,
             self.skin.rest_length,
             self.skin.threshold,
-            self.skin.enabled,
+            enabled,
             fp.pos,
             fp.R,
             fp.jac,

@@ -1,0 +1,107 @@
+"""The node's configuration, the demo's TOML, the in-process reference loop (no rclpy needed)."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from springskin.cli import app
+from springskin.errors import InvalidFile
+from springskin.ros2.config import load_config, parse_config
+from springskin.ros2.demo import config_from_scenario, to_toml
+from springskin.ros2.reference import NodeInTheLoop, simulate_node_in_process
+from springskin.sim.scenario import parse_scenario, resolve_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ros2"
+
+
+def test_the_example_is_case_1s_robot_as_the_demo_derives_it() -> None:
+    cfg = load_config(EXAMPLES / "youbot.toml")
+    derived = parse_config(config_from_scenario(resolve_scenario("case1"), 100.0), "derived")
+    assert cfg.robot == derived.robot
+    assert cfg.rate_hz == derived.rate_hz == 100.0
+    assert cfg.topics.range_topic("base_front") == "/skin/base_front"
+    assert cfg.topics.commands == "/forward_velocity_controller/commands"
+
+
+def test_the_controller_yaml_lists_the_joints_the_node_commands() -> None:
+    yaml = pytest.importorskip("yaml")
+    ctl = yaml.safe_load((EXAMPLES / "youbot_controllers.yaml").read_text())
+    joints = ctl["forward_velocity_controller"]["ros__parameters"]["joints"]
+    from springskin.robot.model import robot_info
+
+    arm = [j for j in robot_info("youbot").joint_names if not j.startswith("base_")]
+    assert joints == arm
+    assert ctl["controller_manager"]["ros__parameters"]["update_rate"] == 100
+
+
+def test_demo_toml_reads_back_to_the_same_configuration() -> None:
+    data = config_from_scenario(resolve_scenario("case5"), 250.0, base="joints")
+    text = to_toml(data)
+    back = parse_config(tomllib.loads(text), "back")
+    assert back.model_dump() == parse_config(data, "orig").model_dump()
+    assert back.base == "joints" and back.rate_hz == 250.0
+
+
+@pytest.mark.parametrize(
+    ("patch", "field"),
+    [
+        ({"rate_hz": -5}, "rate_hz"),
+        ({"base": "wheels"}, "base"),
+        ({"colour": "red"}, "colour"),
+        ({"robot": {"task": "planar", "path": {"points": [[0, 0, 0]]}}}, "robot"),
+        ({"topics": {"joint_states": 3}}, "topics.joint_states"),
+    ],
+)
+def test_bad_fields_are_named(patch: dict, field: str) -> None:
+    data = tomllib.loads((EXAMPLES / "youbot.toml").read_text()) | patch
+    with pytest.raises(InvalidFile) as err:
+        parse_config(data, "node.toml")
+    assert str(err.value).startswith(f"node.toml: {field}")
+
+
+def test_ros2_command_with_a_bad_file_gives_one_line(tmp_path: Path) -> None:
+    p = tmp_path / "node.toml"
+    p.write_text('rate_hz = "fast"\n')
+    res = CliRunner().invoke(app, ["ros2", str(p)])
+    assert res.exit_code == 2
+    assert "rate_hz" in res.output and "Traceback" not in res.output
+    res = CliRunner().invoke(app, ["ros2", str(tmp_path / "missing.toml")])
+    assert res.exit_code == 2 and "no such file" in res.output
+
+
+SCENE = {
+    "name": "ros2-ref",
+    "t_s": 0.002,
+    "duration": 4.0,
+    "mode": "kinematic",
+    "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
+    "robot": [
+        {
+            "skin": "base8",
+            "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": 1.0},
+            "initial_q": [0, 0, 0, 0, 1.4, 1.0, 0.5, 0],
+            "controller": "nsb-linear",
+            "task": "planar",
+            "path": {"points": [[0, 0], [1.5, 0]], "speed": 0.5},
+        }
+    ],
+}
+
+
+def test_the_reference_loop_holds_each_command_for_a_period_and_follows_the_path() -> None:
+    scn = parse_scenario(SCENE, "ros2-ref")
+    cfg = parse_config(config_from_scenario(scn, 50.0), "ref")
+    loop = NodeInTheLoop(cfg, scn.t_s)
+    assert loop.every == 10
+    rec = simulate_node_in_process(scn, cfg)
+    cmd = rec.robots[0].rec["qdot_cmd"]
+    assert np.all(cmd[:10] == 0)  # tick 0's answer is zero, held for a period
+    changes = np.flatnonzero(np.any(np.diff(cmd, axis=0) != 0, axis=1)) + 1
+    assert len(changes) > 50 and np.all(changes % 10 == 0)
+    err = np.linalg.norm(rec.robots[0].rec["x"][:, :2] - rec.robots[0].rec["x_d"][:, :2], axis=1)
+    assert err[-1] < 0.02 and err.max() < 0.1
