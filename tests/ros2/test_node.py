@@ -59,7 +59,7 @@ def node():
 @pytest.fixture()
 def sinks(node):
     node.pub_cmd, node.pub_twist, node.pub_diag = _Sink(), _Sink(), _Sink()
-    node.q_stamp = -math.inf
+    node.q_stamp = node.js_stamp = node.odom_stamp = -math.inf
     node.r_stamp[:] = -math.inf
     node.path = None
     node.target = None
@@ -99,8 +99,19 @@ def _range(r, t, max_range=1.0):
     return msg
 
 
+def _odometry(q, t):
+    from nav_msgs.msg import Odometry
+
+    od = Odometry()
+    od.header.stamp = _stamp(t)
+    od.pose.pose.position.x, od.pose.pose.position.y = float(q[0]), float(q[1])
+    od.pose.pose.orientation.z, od.pose.pose.orientation.w = math.sin(q[2] / 2), math.cos(q[2] / 2)
+    return od
+
+
 def _feed(node, q, ranges, t_q, t_r):
     node._on_joint_state(_joint_state(node, q, t_q))
+    node._on_odom(_odometry(q, t_q))
     for k, r in enumerate(ranges):
         node._on_range(k, _range(r, t_r))
 
@@ -167,6 +178,20 @@ def test_stale_readings_or_joint_states_give_zero(node, sinks) -> None:
     level, message, _ = _diag(diag)
     assert level == 2 and "joint state is" in message
     assert twist.msgs[-1].linear.x == 0.0
+
+
+def test_the_base_pose_comes_from_odometry(node, sinks) -> None:
+    cmd, twist, diag = sinks
+    now = _now(node)
+    node._on_joint_state(_joint_state(node, Q0, now))
+    node._on_timer()
+    level, message, _ = _diag(diag)
+    assert level == 2 and "no odometry" in message
+    q = Q0.copy()
+    q[:3] = (1.0, -2.0, 0.7)
+    node._on_odom(_odometry(q, now))
+    np.testing.assert_allclose(node.q[:3], q[:3])
+    np.testing.assert_allclose(node.q[3:], Q0[3:])
 
 
 def test_failed_and_out_of_range_readings(node, sinks) -> None:

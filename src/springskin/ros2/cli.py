@@ -84,7 +84,13 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             bridge.destroy_node()
         finally:
             rclpy.try_shutdown()
+        import numpy as np
+
         metrics = run_metrics(rec)
+        # the controller ran in the node: its tick's time, not this side's relay
+        us = np.asarray(bridge.step_us or [np.nan])
+        metrics["control_step_us_median"] = float(np.median(us)) if bridge.step_us else None
+        metrics["control_step_us_p99"] = float(np.percentile(us, 99)) if bridge.step_us else None
         metrics["ros2"] = {
             "rate_hz": rate,
             "exchanges": bridge.exchanges,

@@ -24,6 +24,7 @@ ros2_control (its controller yaml beside it) is ``examples/ros2/youbot.toml``::
     joint_states = "/joint_states"
     range_prefix = "/skin/"  # sensor_msgs/Range on <prefix><sensor name>
     target = "/target_pose"
+    odom = "/odom"           # the base's pose (nav_msgs/Odometry); "" : base joints in joint_states
     commands = "/forward_velocity_controller/commands"
     cmd_vel = "/cmd_vel"
     diagnostics = "/diagnostics"
@@ -59,6 +60,9 @@ class Topics(_Strict):
         default_factory=dict, description="per-sensor topic overrides: sensor name -> topic"
     )
     target: str = "/target_pose"
+    odom: str = Field(
+        default="", description="nav_msgs/Odometry for the base's pose ('' : joint states)"
+    )
     commands: str = "/forward_velocity_controller/commands"
     cmd_vel: str = "/cmd_vel"
     diagnostics: str = "/diagnostics"

@@ -3,8 +3,9 @@
 Subscribes (topic names from :class:`springskin.ros2.config.Topics`):
 
 * ``sensor_msgs/JointState`` on ``joint_states``: the positions of the model's joints, matched
-  by name (a mobile base reports its planar pose as the virtual joints ``base_x``,
-  ``base_y``, ``base_yaw``, e.g. from odometry);
+  by name; a mobile base's planar pose comes either as the virtual joints ``base_x``,
+  ``base_y``, ``base_yaw`` in the same message, or, when ``odom`` names a topic, from
+  ``nav_msgs/Odometry`` there (x, y and the yaw of its pose);
 * one ``sensor_msgs/Range`` per sensor on ``range_prefix + <sensor name>``: ``range`` as REP 117
   has it (``+inf`` nothing within range, ``NaN`` or ``-inf`` a failed reading, a value beyond
   ``max_range`` is nothing seen); the direction of each reading is its sensor's axis
@@ -22,7 +23,7 @@ Publishes, every ``1 / rate_hz`` (a timer on the node's clock; with ``use_sim_ti
   frame (x forward, y left, yaw rate);
 * ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``: σ [m²], λ, the closest reading [m],
   the active sensors, whether the safety envelope changed the command, the age of the
-  joint state used [s].
+  joint state used [s], the tick's wall time [µs].
 
 Missing or stale joint states or readings (older than ``stale_after_s`` by the node's clock)
 give a zero command, a warning (at most once a second) and an ERROR diagnostic: never a stale
@@ -33,6 +34,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -47,6 +49,7 @@ __all__ = ["SkinNode", "make_executor", "run_node"]
 rclpy = import_rclpy()
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
 from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -108,7 +111,18 @@ class SkinNode(Node):
         self.dist = np.full(self.N, np.inf)
         self.valid = np.ones(self.N, bool)
         self.r_stamp = np.full(self.N, -math.inf)
-        self._name_map: tuple[list[int], list[int]] | None = None
+        # the base's pose from odometry (topics.odom), or from joint states like the others
+        self.odom_idx = [names.index(j) for j in BASE_JOINTS] if cfg.topics.odom else []
+        if cfg.topics.odom and len(base) != 3:
+            raise Ros2Error(
+                f"{cfg.source}: topics.odom needs the joints {', '.join(BASE_JOINTS)} in the "
+                f"model; it has {', '.join(names)}"
+            )
+        self.from_js = [i for i in range(self.n) if i not in self.odom_idx]
+        self.js_stamp = -math.inf
+        self.odom_stamp = -math.inf if self.odom_idx else math.inf
+        self._names_seen: tuple[str, ...] | None = None
+        self._src: list[int] = []
         self.path: PolylineTrajectory | None = None
         self.t0 = 0.0
         self.R_d = np.eye(3)
@@ -123,6 +137,8 @@ class SkinNode(Node):
                 Range, t.range_topic(s), lambda msg, k=k: self._on_range(k, msg), 10
             )
         self.create_subscription(PoseStamped, t.target, self._on_target, 10)
+        if self.odom_idx:
+            self.create_subscription(Odometry, t.odom, self._on_odom, 10)
         self.pub_cmd = self.create_publisher(Float64MultiArray, t.commands, 10)
         self.pub_twist = self.create_publisher(Twist, t.cmd_vel, 10) if self.base_idx else None
         self.pub_diag = self.create_publisher(DiagnosticArray, t.diagnostics, 10)
@@ -130,23 +146,29 @@ class SkinNode(Node):
 
     # -- inputs ------------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState) -> None:
-        if self._name_map is None or len(msg.name) != len(self._name_map[1]):
-            names = list(msg.name)
-            missing = [j for j in self.tick.joint_names if j not in names]
+        names = tuple(msg.name)
+        if names != self._names_seen:
+            want = [self.tick.joint_names[i] for i in self.from_js]
+            missing = [j for j in want if j not in names]
             if missing:
                 self._warn(f"joint_states lacks {', '.join(missing)}: commands stay zero")
                 return
-            self._name_map = (
-                list(range(self.n)),
-                [names.index(j) for j in self.tick.joint_names],
-            )
-        src = self._name_map[1]
-        if len(msg.position) < len(msg.name):
+            self._src = [names.index(j) for j in want]
+            self._names_seen = names
+        if len(msg.position) < len(names):
             self._warn("joint_states without positions")
             return
         pos = msg.position
-        self.q = np.array([pos[i] for i in src], float)
-        self.q_stamp = _seconds(msg.header.stamp)
+        self.q[self.from_js] = [pos[i] for i in self._src]
+        self.js_stamp = _seconds(msg.header.stamp)
+        self.q_stamp = min(self.js_stamp, self.odom_stamp)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+        self.q[self.odom_idx] = (p.x, p.y, yaw)
+        self.odom_stamp = _seconds(msg.header.stamp)
+        self.q_stamp = min(self.js_stamp, self.odom_stamp)
 
     def _on_range(self, k: int, msg: Range) -> None:
         r = float(msg.range)
@@ -191,7 +213,7 @@ class SkinNode(Node):
         """Why the data cannot be used now (None when they can)."""
         stale = self.cfg.stale_after_s
         if self.q_stamp == -math.inf:
-            return "no joint state yet"
+            return "no joint state yet" if self.js_stamp == -math.inf else "no odometry yet"
         if now - self.q_stamp > stale:
             return f"joint state is {now - self.q_stamp:.3f} s old"
         old = now - self.r_stamp > stale
@@ -215,7 +237,9 @@ class SkinNode(Node):
             if self.path is None:
                 self._start_path()
             x_d, R_d, xdot_d = self._desired(now, self.z0)
+            c0 = time.perf_counter_ns()
             cmd = self.tick.step(self.q, self.dist, self.valid, x_d, R_d, xdot_d, now - self.t0)
+            step_us = (time.perf_counter_ns() - c0) / 1e3
             qdot = cmd.qdot
             g = cmd.diagnostics
             active = [s for s, a in zip(self.tick.skin.names, g.active, strict=True) if a]
@@ -228,6 +252,7 @@ class SkinNode(Node):
                 "active": active,
                 "limited": g.limited,
                 "joint_state_age_s": now - self.q_stamp,
+                "step_us": step_us,
             }
         self.ticks += 1
         self._publish(now_t, qdot, level, message, values)

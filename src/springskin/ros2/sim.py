@@ -7,7 +7,8 @@ and returns the command the ROS 2 node sends back. Every control period ``1 / ra
 simulated time:
 
 1. ``sensor_msgs/JointState`` on ``joint_states`` (every joint of the model, the base as its
-   virtual joints ``base_x``, ``base_y``, ``base_yaw``), one ``sensor_msgs/Range`` per
+   virtual joints ``base_x``, ``base_y``, ``base_yaw``), the base's pose and body-frame
+   velocity as ``nav_msgs/Odometry`` on ``odom`` (``/odom``), one ``sensor_msgs/Range`` per
    sensor on ``range_prefix + <name>`` (``+inf`` nothing seen, ``NaN`` a failed reading),
    then ``rosgraph_msgs/Clock`` on ``/clock``, all stamped with the simulated time;
 2. it waits for the node's answer to that tick: the ``std_msgs/Float64MultiArray`` on
@@ -43,6 +44,7 @@ rclpy = import_rclpy()
 from builtin_interfaces.msg import Time  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import Twist  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState, Range  # noqa: E402
@@ -107,6 +109,9 @@ class SimBridge(Node):
         self.pub_js = self.create_publisher(JointState, t.joint_states, 10)
         self.pub_range = [self.create_publisher(Range, t.range_topic(s), 10) for s in skin.names]
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.pub_odom = (
+            self.create_publisher(Odometry, t.odom or "/odom", 10) if self.base_idx else None
+        )
         self.n_cmd = self.n_twist = self.n_diag = 0
         self.cmd: list[float] | None = None
         self.twist: Twist | None = None
@@ -120,6 +125,7 @@ class SimBridge(Node):
         self.run_.controller = self.remote
         self.exchanges = 0
         self.late = 0
+        self.step_us: list[float] = []  # the node's tick [µs], from its diagnostics
         self.wait_s = 0.0
         # one executor for the whole run (rclpy.spin_once(node) would make one per call)
         from springskin.ros2.node import make_executor
@@ -174,6 +180,23 @@ class SimBridge(Node):
         js.position = [float(v) for v in q]
         js.velocity = [float(v) for v in qdot]
         self.pub_js.publish(js)
+        if self.pub_odom is not None:
+            ix, iy, iyaw = self.base_idx
+            od = Odometry()
+            od.header.stamp = stamp
+            od.header.frame_id = "odom"
+            od.child_frame_id = "base_link"
+            od.pose.pose.position.x, od.pose.pose.position.y = float(q[ix]), float(q[iy])
+            yaw = float(q[iyaw])
+            od.pose.pose.orientation.z, od.pose.pose.orientation.w = (
+                math.sin(yaw / 2),
+                math.cos(yaw / 2),
+            )
+            c, s = math.cos(yaw), math.sin(yaw)
+            od.twist.twist.linear.x = c * float(qdot[ix]) + s * float(qdot[iy])
+            od.twist.twist.linear.y = -s * float(qdot[ix]) + c * float(qdot[iy])
+            od.twist.twist.angular.z = float(qdot[iyaw])
+            self.pub_odom.publish(od)
         skin = self.run_.skin
         for k, pub in enumerate(self.pub_range):
             r = Range()
@@ -208,6 +231,8 @@ class SimBridge(Node):
             self._exec.spin_once(timeout_sec=0.01)
         self.wait_s += time.monotonic() - t0
         self.exchanges += 1
+        if "step_us" in self.diag_values:
+            self.step_us.append(float(self.diag_values["step_us"]))
         if float(self.diag_values.get("joint_state_age_s") or 0.0) > 1e-9:
             self.late += 1  # the node's timer fired before this tick's data arrived
         n = len(q)
