@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import rich.markup
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -39,7 +40,8 @@ def _friendly(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except SpringskinError as err:
-            err_console.print(f"[bold red]error:[/] {err}", highlight=False, soft_wrap=True)
+            msg = rich.markup.escape(str(err))  # keep brackets such as "springskin[ros2]"
+            err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]

@@ -105,3 +105,18 @@ def test_the_reference_loop_holds_each_command_for_a_period_and_follows_the_path
     assert len(changes) > 50 and np.all(changes % 10 == 0)
     err = np.linalg.norm(rec.robots[0].rec["x"][:, :2] - rec.robots[0].rec["x_d"][:, :2], axis=1)
     assert err[-1] < 0.02 and err.max() < 0.1
+
+
+def test_without_rclpy_the_commands_say_how_to_install_it(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    import sys
+
+    from springskin.ros2 import Ros2Unavailable, import_rclpy
+
+    monkeypatch.setitem(sys.modules, "rclpy", None)  # import rclpy now fails
+    with pytest.raises(Ros2Unavailable, match=r"pip install 'springskin\[ros2\]'"):
+        import_rclpy()
+    res = CliRunner().invoke(app, ["ros2-demo", "case1", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "springskin[ros2]" in res.output
+    assert "Traceback" not in res.output

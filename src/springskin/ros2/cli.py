@@ -6,6 +6,7 @@ command runs, so the rest of the command line works without the ``ros2`` extra.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
@@ -51,6 +52,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         timeout: Annotated[
             float, typer.Option(help="Longest wait for the node's answer to one tick [s].")
         ] = 10.0,
+        mcap: Annotated[bool, typer.Option(help="Also write run.mcap.")] = False,
     ) -> None:
         """Run a scenario's world as a ROS 2 robot, in lockstep with the node on /clock."""
         from springskin.sim.scenario import resolve_scenario
@@ -62,7 +64,6 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
 
             topics = load_config(config).topics
         from springskin.analysis.metrics import run_metrics
-        from springskin.pipeline import _write_run
         from springskin.ros2 import import_rclpy
 
         rclpy = import_rclpy()
@@ -98,7 +99,13 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             "round_trip_ms_mean": wait_ms,
         }
         dest = out if out is not None else Path("runs") / f"{scn.name}-ros2"
-        _write_run(dest, rec, metrics)
+        dest.mkdir(parents=True, exist_ok=True)
+        (dest / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))
+        rec.save(dest / "trajectory.npz")
+        if mcap:
+            from springskin.report.mcap import write_mcap
+
+            write_mcap(dest / "run.mcap", rec.arrays(), scn)
         from springskin.cli import print_summary
 
         print_summary(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}")
@@ -140,8 +147,6 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         if not compare:
             print_summary(res, f"{scn.name} over ROS 2 · {res['controller']}")
         else:
-            import json
-
             from rich.table import Table
 
             from springskin.analysis.metrics import run_metrics

@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from springskin.ros2 import Ros2Error, import_rclpy
+from springskin.ros2 import Ros2Error, Ros2Unavailable, import_rclpy
 from springskin.ros2.config import BASE_JOINTS, NodeConfig
 from springskin.ros2.tick import ControllerTick, desired_path
 from springskin.sim.trajectory import PolylineTrajectory
@@ -47,14 +47,17 @@ from springskin.sim.trajectory import PolylineTrajectory
 __all__ = ["SkinNode", "make_executor", "run_node"]
 
 rclpy = import_rclpy()
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue  # noqa: E402
-from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
-from sensor_msgs.msg import JointState, Range  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+try:
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import PoseStamped, Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from sensor_msgs.msg import JointState, Range
+    from std_msgs.msg import Float64MultiArray
+except ImportError as _err:  # a message package of the extra is missing
+    raise Ros2Unavailable(str(_err)) from None
 
 
 def _seconds(stamp: Any) -> float:

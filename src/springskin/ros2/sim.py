@@ -33,7 +33,7 @@ import numpy as np
 
 from springskin.control import Command, Diagnostics
 from springskin.errors import SpringskinError
-from springskin.ros2 import Ros2Error, import_rclpy
+from springskin.ros2 import Ros2Error, Ros2Unavailable, import_rclpy
 from springskin.ros2.config import BASE_JOINTS, Topics
 from springskin.sim.runner import Recording, RobotRun, Simulation
 from springskin.sim.scenario import Scenario
@@ -41,14 +41,17 @@ from springskin.sim.scenario import Scenario
 __all__ = ["RemoteController", "SimBridge"]
 
 rclpy = import_rclpy()
-from builtin_interfaces.msg import Time  # noqa: E402
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import Twist  # noqa: E402
-from nav_msgs.msg import Odometry  # noqa: E402
-from rclpy.node import Node  # noqa: E402
-from rosgraph_msgs.msg import Clock  # noqa: E402
-from sensor_msgs.msg import JointState, Range  # noqa: E402
-from std_msgs.msg import Float64MultiArray  # noqa: E402
+try:
+    from builtin_interfaces.msg import Time
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState, Range
+    from std_msgs.msg import Float64MultiArray
+except ImportError as _err:  # a message package of the extra is missing
+    raise Ros2Unavailable(str(_err)) from None
 
 
 def _time(t: float) -> Time:
@@ -97,14 +100,14 @@ class SimBridge(Node):
         self.timeout_s = timeout_s
         self.startup_s = startup_s
         self.sim = Simulation(scn, duration=duration, kinematic=kinematic)
-        self.run_ = self.sim.runs[0]
-        names = self.run_.kin.info.joint_names
+        self.robot_run = self.sim.runs[0]
+        names = self.robot_run.kin.info.joint_names
         self.joint_names = list(names)
         self.base_idx = (
             [names.index(j) for j in BASE_JOINTS] if set(BASE_JOINTS) <= set(names) else []
         )
         self.arm_idx = [i for i in range(len(names)) if i not in self.base_idx]
-        skin = self.run_.skin
+        skin = self.robot_run.skin
         t = self.topics
         self.pub_js = self.create_publisher(JointState, t.joint_states, 10)
         self.pub_range = [self.create_publisher(Range, t.range_topic(s), 10) for s in skin.names]
@@ -121,8 +124,8 @@ class SimBridge(Node):
         self.create_subscription(Twist, t.cmd_vel, self._on_twist, 10)
         self.create_subscription(DiagnosticArray, t.diagnostics, self._on_diag, 10)
         self.fov = float(np.deg2rad(min(scn.sensor_model.fov_deg, 360.0)))
-        self.remote = RemoteController(self, self.run_)
-        self.run_.controller = self.remote
+        self.remote = RemoteController(self, self.robot_run)
+        self.robot_run.controller = self.remote
         self.exchanges = 0
         self.late = 0
         self.step_us: list[float] = []  # the node's tick [µs], from its diagnostics
@@ -197,7 +200,7 @@ class SimBridge(Node):
             od.twist.twist.linear.y = -s * float(qdot[ix]) + c * float(qdot[iy])
             od.twist.twist.angular.z = float(qdot[iyaw])
             self.pub_odom.publish(od)
-        skin = self.run_.skin
+        skin = self.robot_run.skin
         for k, pub in enumerate(self.pub_range):
             r = Range()
             r.header.stamp = stamp
