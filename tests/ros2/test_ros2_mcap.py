@@ -223,3 +223,23 @@ def test_run_mcap_option_writes_run_mcap(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     got = {m.channel.topic for m in mcap_ros2_reader.read_ros2_messages(str(out / "run.mcap"))}
     assert "/youbot/joint_states" in got and "/tf" in got and "/youbot/skin/base_front" in got
+
+
+def test_the_embedded_definitions_are_the_installed_message_packages() -> None:
+    """tools/ros2_msgdefs.py regenerates them; they must match the wheels that are installed."""
+    import importlib.util
+    import sys
+
+    from springskin.report._msgdefs import MSGDEFS
+
+    share = Path(sys.prefix) / "share"
+    if not (share / "sensor_msgs" / "msg" / "JointState.msg").exists():
+        pytest.skip("the ROS 2 message wheels are not installed (extra 'ros2')")
+    tool = Path(__file__).resolve().parents[2] / "tools" / "ros2_msgdefs.py"
+    spec = importlib.util.spec_from_file_location("ros2_msgdefs", tool)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert set(MSGDEFS) == set(mod.TYPES)
+    for name in mod.TYPES:
+        assert MSGDEFS[name] == mod.definition(share, name), name
+    assert "MSG: geometry_msgs/TransformStamped" in MSGDEFS["tf2_msgs/TFMessage"]
