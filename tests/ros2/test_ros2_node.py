@@ -197,10 +197,11 @@ def test_the_base_pose_comes_from_odometry(node, sinks) -> None:
 def test_failed_and_out_of_range_readings(node, sinks) -> None:
     now = _now(node)
     ranges = [math.inf] * 8
-    ranges[1], ranges[2] = math.nan, 5.0  # failed; beyond max_range 1.0
+    ranges[1], ranges[2], ranges[3] = math.nan, 5.0, -math.inf  # failed; beyond 1.0; too close
     _feed(node, Q0, ranges, now, now)
     assert not node.valid[1] and np.isnan(node.dist[1])
     assert node.valid[2] and node.dist[2] == math.inf
+    assert node.valid[3] and node.dist[3] == 0.0  # REP 117's -inf: at min_range, here 0
 
 
 def test_the_twist_is_in_the_base_frame(node, sinks) -> None:

@@ -7,8 +7,9 @@ Subscribes (topic names from :class:`springskin.ros2.config.Topics`):
   ``base_y``, ``base_yaw`` in the same message, or, when ``odom`` names a topic, from
   ``nav_msgs/Odometry`` there (x, y and the yaw of its pose);
 * one ``sensor_msgs/Range`` per sensor on ``range_prefix + <sensor name>``: ``range`` as REP 117
-  has it (``+inf`` nothing within range, ``NaN`` or ``-inf`` a failed reading, a value beyond
-  ``max_range`` is nothing seen); the direction of each reading is its sensor's axis
+  has it (``+inf`` nothing within range, ``-inf`` something closer than the sensor can
+  measure, read as ``min_range``, ``NaN`` a failed reading, a value beyond ``max_range``
+  nothing seen); the direction of each reading is its sensor's axis
   (:mod:`springskin.ros2.tick`);
 * ``geometry_msgs/PoseStamped`` on ``target``: a goal that replaces the configured path from
   then on (position; the orientation too for a ``pose`` task).
@@ -175,8 +176,10 @@ class SkinNode(Node):
 
     def _on_range(self, k: int, msg: Range) -> None:
         r = float(msg.range)
-        if math.isnan(r) or r == -math.inf:
+        if math.isnan(r):
             self.dist[k], self.valid[k] = np.nan, False
+        elif r == -math.inf:  # REP 117: too close to measure, the closest it could be
+            self.dist[k], self.valid[k] = max(float(msg.min_range), 0.0), True
         elif r == math.inf or (msg.max_range > 0 and r > msg.max_range):
             self.dist[k], self.valid[k] = np.inf, True
         else:
