@@ -26,7 +26,15 @@ from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
-__all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES", "CONTACT_MARGIN"]
+__all__ = [
+    "World",
+    "RobotInWorld",
+    "Mover",
+    "build_world",
+    "world_spec",
+    "GEOM_TYPES",
+    "CONTACT_MARGIN",
+]
 
 
 GEOM_TYPES = {
@@ -159,11 +167,12 @@ def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
         )
 
 
-def build_world(scn: Scenario) -> World:
-    """Assemble and compile the MuJoCo world of a scenario.
+def world_spec(scn: Scenario) -> mujoco.MjSpec:
+    """The uncompiled world of a scenario: robots, obstacles, tables, floor and light.
 
-    Raises:
-        InvalidFile: an initial configuration has the wrong length.
+    Obstacle geoms carry the near-contact margin and gap of
+    :func:`springskin.sim.contacts.near_contact_settings`. :func:`build_world` compiles it;
+    tests add bodies to it (a dropped ball) before compiling.
     """
     spec = mujoco.MjSpec()
     spec.modelname = scn.name
@@ -198,7 +207,16 @@ def build_world(scn: Scenario) -> World:
         if g.name != "floor" and not g.name.startswith(robot_prefixes):
             g.margin = near.margin
             g.gap = near.gap
-    model = spec.compile()
+    return spec
+
+
+def build_world(scn: Scenario) -> World:
+    """Assemble and compile the MuJoCo world of a scenario.
+
+    Raises:
+        InvalidFile: an initial configuration has the wrong length.
+    """
+    model = world_spec(scn).compile()
     data = mujoco.MjData(model)
 
     robots: list[RobotInWorld] = []
