@@ -247,6 +247,7 @@ def command(
     jac_g,
     xdot_d,
     gamma_g,
+    path_scale,
     mu2_max,
     inv_t2,
     q,
@@ -272,6 +273,8 @@ def command(
         jac_g: (6, n) its geometric Jacobian.
         xdot_d: (6,) desired twist.
         gamma_g: the path gain.
+        path_scale: (n,) :math:`S = W^{-1/2}` of the joint weights (all ones: unweighted); the
+            metric of both pseudo-inverses.
         mu2_max: the largest squared damping of the least-squares solver.
         inv_t2: one over the squared singular-value threshold where damping starts.
         q: (n,) joint positions.
@@ -299,16 +302,33 @@ def command(
     v = np.empty(m)
     for i in range(m):
         v[i] = xdot_d[i] + gamma_g * e[i]
-    qdot_g = _dls(jac_g[:m], v, mu2_max, inv_t2)
+    weighted = False
+    for j in range(n):
+        if path_scale[j] != 1.0:
+            weighted = True
+    if weighted:  # S (J S)^+ v, S = W^-1/2: the weighted least-norm solution
+        Js = np.empty((m, n))
+        for i in range(m):
+            for j in range(n):
+                Js[i, j] = jac_g[i, j] * path_scale[j]
+        qdot_g = _dls(Js, v, mu2_max, inv_t2)
+        for j in range(n):
+            qdot_g[j] *= path_scale[j]
+    else:
+        qdot_g = _dls(jac_g[:m], v, mu2_max, inv_t2)
     qdot_o = qdot_g.copy()
     qdot = qdot_g.copy()
     if norm2 >= jo_tiny:
         dot = 0.0
+        norm2_w = 0.0  # J_o W^-1 J_o^T (norm2 when unweighted)
         for j in range(n):
             dot += J_o[j] * qdot_g[j]
-        coef = (-gamma_o * sigma - dot) / norm2
+            norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
+        coef = (-gamma_o * sigma - dot) / (norm2_w if weighted else norm2)
         for j in range(n):
             corr = J_o[j] * coef
+            if weighted:
+                corr *= path_scale[j] * path_scale[j]
             qdot_o[j] = qdot_g[j] + corr
             if lam == 1.0:
                 qdot[j] = qdot_o[j]
@@ -366,6 +386,7 @@ def step(
     jac_g,
     xdot_d,
     gamma_g,
+    path_scale,
     mu2_max,
     inv_t2,
     q,
@@ -404,6 +425,7 @@ def step(
         jac_g,
         xdot_d,
         gamma_g,
+        path_scale,
         mu2_max,
         inv_t2,
         q,

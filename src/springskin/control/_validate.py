@@ -7,7 +7,7 @@ from numbers import Integral, Real
 
 from springskin.control.types import InvalidParameter
 
-__all__ = ["positive", "positive_int", "nonnegative", "flag"]
+__all__ = ["positive", "positive_int", "positive_vector", "nonnegative", "flag"]
 
 
 def _real(name: str, value: object) -> float:
@@ -50,3 +50,13 @@ def flag(name: str, value: object) -> bool:
     if not isinstance(value, bool):
         raise InvalidParameter(name, f"True or False, got {type(value).__name__} {value!r}")
     return value
+
+
+def positive_vector(name: str, value: object, n: int) -> tuple[float, ...]:
+    """Return ``value`` as a tuple of ``n`` floats after checking each is finite and > 0."""
+    if isinstance(value, str) or not hasattr(value, "__len__"):
+        raise InvalidParameter(name, f"{n} positive numbers, got {type(value).__name__}")
+    items = list(value)  # type: ignore[call-overload]
+    if len(items) != n:
+        raise InvalidParameter(name, f"{n} positive numbers (one per joint), got {len(items)}")
+    return tuple(positive(f"{name}[{i}]", v) for i, v in enumerate(items))

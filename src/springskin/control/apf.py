@@ -62,12 +62,17 @@ class APFController:
         dt: tick length [s].
         task: path task name, ``position``, ``pose`` or ``planar``.
         k_p: attractive gain :math:`k_p` [1/s with b = 1], > 0.
-        eta: repulsive gain :math:`\eta` [m⁴/s with b = 1], > 0.
+        eta: repulsive gain :math:`\eta` [m⁴/s with b = 1], > 0. The default is tuned on case
+            1 (:mod:`springskin.analysis.studies`, ``benchmarks/study_apf.py``).
         rho_0: influence distance :math:`\rho_0` [m]; None for each sensor's rest length.
         damping: joint-space viscous damping b (dimensionless scale), > 0.
         rho_min: floor of :math:`\rho_k` in the force [m], > 0.
         feedforward: add :math:`J^+ \dot x_d`.
         dls: the damped least-squares solver for the feed-forward.
+        joint_weights: (n,) per-joint costs :math:`w_j > 0`, as in
+            :class:`~springskin.control.nsb.NSBController`: a joint-space viscous damping
+            :math:`b\,w_j` per joint (both forces move joint j by :math:`1 / (b w_j)`) and the
+            weighted least-norm feed-forward; None for all ones (Khatib's law).
         name: the registry name.
 
     Raises:
@@ -83,15 +88,24 @@ class APFController:
         *,
         task: str = "position",
         k_p: float = 2.0,
-        eta: float = 0.05,
+        eta: float = 0.02,
         rho_0: float | None = None,
         damping: float = 1.0,
         rho_min: float = 1e-3,
         feedforward: bool = True,
         dls: DampedLeastSquares | None = None,
+        joint_weights: object = None,
         name: str = "apf",
     ) -> None:
         self.n = _validate.positive_int("n", n)
+        self.joint_weights = (
+            None
+            if joint_weights is None
+            else _validate.positive_vector("joint_weights", joint_weights, self.n)
+        )
+        w = np.ones(self.n) if self.joint_weights is None else np.array(self.joint_weights)
+        self._inv_w = 1.0 / w
+        self._scale = np.sqrt(self._inv_w)
         self.safety = SafetyEnvelope(limits, dt)
         if limits.n != self.n:
             raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
@@ -153,12 +167,19 @@ class APFController:
         lam = 0.0 if qdot_o is None else 1.0
         if qdot_o is None:
             qdot_o = np.zeros(self.n)
+        elif self.joint_weights is not None:
+            qdot_o = qdot_o * self._inv_w
         # Attraction of the controlled point, plus the feed-forward.
         e, J, xdot = self.task.evaluate(inp)
         qdot_g = np.dot(e, J)
         qdot_g *= self.k_p / self.damping
-        if self.feedforward:
-            qdot_g += self.dls.solve(J, xdot)
+        if self.joint_weights is None:
+            if self.feedforward:
+                qdot_g += self.dls.solve(J, xdot)
+        else:
+            qdot_g *= self._inv_w
+            if self.feedforward:
+                qdot_g += self._scale * self.dls.solve(J * self._scale, xdot)
         out, limited = self.safety.apply(qdot_g + qdot_o, inp.q)
         if limited == "zeroed: non-finite command" and not np.isfinite(qdot_g).all():
             limited = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
@@ -228,6 +249,7 @@ class APFController:
             f"APFController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
             f"k_p={self.k_p!r}, eta={self.eta!r}, rho_0={self.rho_0!r}, "
             f"damping={self.damping!r}, rho_min={self.rho_min!r}, "
-            f"feedforward={self.feedforward!r}, dls={self.dls!r}, dt={self.dt!r}, "
+            f"feedforward={self.feedforward!r}, dls={self.dls!r}, "
+            f"joint_weights={self.joint_weights!r}, dt={self.dt!r}, "
             f"limits={self.limits!r})"
         )

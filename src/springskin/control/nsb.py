@@ -13,9 +13,30 @@ Avoidance is the top-priority behaviour; the path behaviour acts in its null spa
 :math:`J_o^+ = J_o^T / (J_o J_o^T)`; when :math:`\|J_o\|^2 <` :data:`JO_TINY` (no spring
 compressed, or their pushes cancel) the avoidance task contributes nothing and the projector
 is I. :math:`J_g^+` is the damped least-squares inverse of
-:class:`~springskin.control.dls.DampedLeastSquares`; :math:`\lambda` comes from a
+:class:`~springskin.control.dls.DampedLeastSquares`, optionally weighted per joint (below);
+:math:`\lambda` comes from a
 :mod:`task combination function <springskin.control.combination>`; the result passes the
 :class:`~springskin.control.safety.SafetyEnvelope` last.
+
+Joint weights (an option of springskin, not of the thesis, whose pseudo-inverses are the plain
+:math:`J^T (J J^T)^{-1}`): a per-joint cost :math:`W = \mathrm{diag}(w)` is the joint-space
+metric of both behaviours' least-norm solutions,
+
+.. math::
+
+    J_{g,W}^+ = W^{-1} J_g^T (J_g W^{-1} J_g^T + \mu^2 I)^{-1}, \qquad
+    J_{o,W}^+ = W^{-1} J_o^T / (J_o W^{-1} J_o^T),
+
+the first computed as the plain damped solution for :math:`J_g S` scaled by
+:math:`S = W^{-1/2}`; :math:`J_o J_{o,W}^+ = 1` still, so the avoidance task keeps its exact
+decay :math:`\dot\sigma = -\gamma_o \sigma` at :math:`\lambda = 1`, and
+:math:`I - J_{o,W}^+ J_o` is still a projector onto the null space of :math:`J_o`. On a
+mobile manipulator the plain solution puts most of the path velocity on the base's prismatic
+joints (1 m of motion per m, against a lever arm of a few decimetres for a revolute arm joint);
+when springs hold the base back, only the arm's small share of that solution remains after the
+null-space projection and the path error decays many times slower than :math:`\gamma_g`
+(case 5: 96 % of the path velocity on the base, the error falling 7 cm in 60 s). A larger cost
+on the base joints hands the reach to the arm. ``None`` (all ones) is the thesis's law.
 """
 
 from __future__ import annotations
@@ -95,6 +116,9 @@ class NSBController:
         gamma_g: path gain :math:`\gamma_g` [1/s], > 0.
         dls: the path task's damped least-squares solver (default settings when None).
         name: the registry name; ``nsb-<combination.name>`` when None.
+        joint_weights: (n,) per-joint costs :math:`w_j > 0`, the joint-space metric of both
+            behaviours' least-norm solutions (see the module docstring); None is the thesis's
+            unweighted law.
         jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
             :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
@@ -117,9 +141,17 @@ class NSBController:
         gamma_g: float = 2.0,
         dls: DampedLeastSquares | None = None,
         name: str | None = None,
+        joint_weights: object = None,
         jit: bool | None = None,
     ) -> None:
         self.n = _validate.positive_int("n", n)
+        if joint_weights is None:
+            self.joint_weights: tuple[float, ...] | None = None
+            self._path_scale = np.ones(self.n)
+        else:
+            self.joint_weights = _validate.positive_vector("joint_weights", joint_weights, self.n)
+            self._path_scale = 1.0 / np.sqrt(np.array(self.joint_weights))
+        self._path_scale.setflags(write=False)
         self.safety = SafetyEnvelope(limits, dt)
         if limits.n != self.n:
             raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
@@ -196,12 +228,23 @@ class NSBController:
         d_eff, failed, d_min, margin, _, spring = sensed_springs(self._readings, inp)
         lam = self.combination(margin)
         e, J, xdot = self.task.evaluate(inp)
-        qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)
+        if self.joint_weights is None:
+            qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)
+        else:  # W^-1 J^T (J W^-1 J^T + mu^2 I)^-1 v = S (J S)^+_DLS v, S = W^-1/2
+            scale = self._path_scale
+            qdot_g = scale * self.dls.clik(J * scale, xdot, e, self.gamma_g)
         J_o = spring.J_o
         sigma = spring.sigma
         if spring.norm2 >= JO_TINY:
-            coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / spring.norm2
-            corr = J_o * coef  # J_o^+ (gamma_o (0 - sigma) - J_o qdot_g)
+            if self.joint_weights is None:
+                coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / spring.norm2
+                corr = J_o * coef  # J_o^+ (gamma_o (0 - sigma) - J_o qdot_g)
+            else:  # the same with J_o^+_W = W^-1 J_o^T / (J_o W^-1 J_o^T)
+                winv_J_o = self._path_scale * self._path_scale * J_o
+                coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / float(
+                    np.dot(J_o, winv_J_o)
+                )
+                corr = winv_J_o * coef
             qdot_o = qdot_g + corr
             if lam == 1.0:
                 qdot = qdot_o
@@ -260,6 +303,7 @@ class NSBController:
             inp.jac_g,
             inp.xdot_d,
             self.gamma_g,
+            self._path_scale,
             self._mu2,
             self._inv_t2,
             inp.q,
@@ -298,7 +342,8 @@ class NSBController:
         return (
             f"NSBController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
             f"gamma_o={self.gamma_o!r}, gamma_g={self.gamma_g!r}, "
-            f"combination={self.combination!r}, dls={self.dls!r}, dt={self.dt!r}, "
+            f"combination={self.combination!r}, dls={self.dls!r}, "
+            f"joint_weights={self.joint_weights!r}, dt={self.dt!r}, "
             f"limits={self.limits!r})"
         )
 

@@ -10,7 +10,8 @@ Built in (:data:`CONTROLLER_NAMES`):
 - ``apf``: :class:`~springskin.control.apf.APFController`.
 
 ``extra`` keyword arguments: ``dls_damping`` and ``dls_threshold`` (the path task's
-:class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller; for
+:class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller;
+``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
 ``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
 for ``apf``, ...) are accepted and ignored; unknown ones are an error.
@@ -50,7 +51,7 @@ ControllerFactory = Callable[..., Controller]
 CONTROLLER_NAMES: tuple[str, ...] = ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
 
 _DLS_KEYS = ("dls_damping", "dls_threshold")
-_APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward")
+_APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
 
 
 def _check_extra(name: str, extra: dict[str, Any], allowed: tuple[str, ...]) -> None:
@@ -81,7 +82,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
         eps: float,
         **extra: Any,
     ) -> Controller:
-        _check_extra(name, extra, _DLS_KEYS + ("jit",))
+        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit"))
         return NSBController(
             n,
             limits,
@@ -92,6 +93,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
             gamma_g=gamma_g,
             dls=_dls(extra),
             name=name,
+            joint_weights=extra.get("joint_weights"),
             jit=extra.get("jit"),
         )
 
