@@ -6,6 +6,9 @@ Keys (SI units; the names carry the unit):
   touching); ``self_collisions``: contacts between one robot's own links.
 * ``min_clearance_m``: the smallest exact distance between the robot's geometry and any
   obstacle or other robot over the run (negative: penetration depth).
+* ``min_self_clearance_m``: the smallest exact distance between two of the robot's own links
+  that could collide (not on one rigid body, not parent and child), sampled at the replay's
+  frame rate (30 Hz).
 * ``min_sensor_distance_m``: the smallest reading of any sensor.
 * ``path_rms_error_m``, ``path_max_error_m``: RMS and maximum of ``||x - x_d||`` (the
   controlled point's position against the planned path; x, y only for a planar task);
@@ -20,7 +23,9 @@ Keys (SI units; the names carry the unit):
   (total variation per second) [m/s^2 and rad/s^2 summed].
 * ``max_joint_speed``: the largest commanded joint speed [m/s or rad/s].
 * ``joint_limit_violations``: ticks at which some joint was beyond its limit by more than
-  1e-6.
+  :data:`LIMIT_TOLERANCE` (1 mrad or 1 mm). In dynamic mode a joint held at its limit rests a
+  fraction of that past it (MuJoCo's joint limits are soft constraints: about 1e-4 rad on the
+  youBot's arm joint 2 under its own weight), which is no violation.
 * ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
 * ``realtime_factor``: simulated time over wall-clock time of the whole loop (the compiled
   kernels are loaded by one untimed tick before it starts).
@@ -34,15 +39,18 @@ import numpy as np
 
 from springskin.control import chattering
 
-__all__ = ["RETURN_TOLERANCE_M", "robot_metrics", "run_metrics", "WORST"]
+__all__ = ["RETURN_TOLERANCE_M", "LIMIT_TOLERANCE", "robot_metrics", "run_metrics", "WORST"]
 
 RETURN_TOLERANCE_M = 0.01
+#: How far past a joint limit counts as a violation [rad or m].
+LIMIT_TOLERANCE = 1e-3
 
 #: How the top-level value is taken from the robots' values: the worst case.
 WORST: dict[str, str] = {
     "collisions": "sum",
     "self_collisions": "sum",
     "min_clearance_m": "min",
+    "min_self_clearance_m": "min",
     "min_sensor_distance_m": "min",
     "path_rms_error_m": "max",
     "path_max_error_m": "max",
@@ -100,7 +108,8 @@ def robot_metrics(recording: Any, run: Any) -> dict[str, Any]:
     finite = dist[np.isfinite(dist)]
     q = rec["q"]
     lo, hi = run.world.q_min, run.world.q_max
-    viol = int(np.count_nonzero(np.any((q < lo - 1e-6) | (q > hi + 1e-6), axis=1)))
+    tol = LIMIT_TOLERANCE
+    viol = int(np.count_nonzero(np.any((q < lo - tol) | (q > hi + tol), axis=1)))
     dt = recording.scenario.t_s
     return {
         "name": run.name,
@@ -112,6 +121,9 @@ def robot_metrics(recording: Any, run: Any) -> dict[str, Any]:
             for e in run.events[:50]
         ],
         "min_clearance_m": _f(np.nanmin(rec["clearance"])),
+        "min_self_clearance_m": _f(np.min(rec["self_clearance"], initial=np.inf))
+        if "self_clearance" in rec
+        else None,
         "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
         "path_rms_error_m": float(np.sqrt(np.mean(err**2))),
         "path_max_error_m": float(err.max()),

@@ -12,10 +12,11 @@ Every control period t_s, for every robot:
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
 the forward dynamics with the robots' joint servos: a position servo on a reference that
 integrates the commanded velocity (its lead over the measured position clamped to
-:data:`REF_LEAD_MAX`, an anti-windup) plus velocity feedback on the command itself, and
-gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
-is integrated exactly (no dynamics), and only the geometry and the contacts are computed
-(``mj_kinematics`` and ``mj_collision``: the contacts equal those of the full position stage,
+:data:`REF_LEAD_MAX`, an anti-windup, and the reference kept within the joint limits) plus
+velocity feedback on the command itself, and gravity compensation on the arm (gains in the
+robot's MJCF). In ``kinematic`` mode the command is integrated exactly (no dynamics), and only
+the geometry and the contacts are computed (``mj_kinematics`` and ``mj_collision``: the
+contacts equal those of the full position stage,
 tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
@@ -375,6 +376,7 @@ class Simulation:
 
         # robot-robot pairs (checked every tick when close), and all pairs (sparse fallback)
         self._robot_pairs = [pairs(rw, False) for rw in self.world.robots]
+        self._self_pairs = [_self_pairs(m, rw.geoms) for rw in self.world.robots]
         self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
@@ -483,6 +485,7 @@ class Simulation:
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
         kinematic = self.mode == "kinematic"
         clearance = [np.zeros(T) for _ in self.runs]
+        self_clearance = [np.full(len(frames), np.inf) for _ in self.runs]
         for run in self.runs:
             run.slices = _Slices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
@@ -510,6 +513,8 @@ class Simulation:
             if record_frame:
                 replay_pos[frame_i] = d.geom_xpos
                 replay_mat[frame_i] = d.geom_xmat
+                for i, sp in enumerate(self._self_pairs):
+                    self_clearance[i][frame_i] = self._clearance_exact(sp)
                 frame_i += 1
             if movers:
                 obstacle_pos[k] = d.mocap_pos[mocap_ids]
@@ -525,6 +530,7 @@ class Simulation:
                         ref = run.q_ref + qdot * dt
                         np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
                         np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
+                        np.clip(ref, run.world.q_min, run.world.q_max, out=ref)
                         run.q_ref = ref
                         ctrl_pos[:] = ref
                         ctrl_vel[:] = qdot
@@ -552,9 +558,10 @@ class Simulation:
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
-        for run, c in zip(self.runs, clearance, strict=True):
+        for run, c, sc in zip(self.runs, clearance, self_clearance, strict=True):
             run.rec.update(_assemble(run.log, len(run.skin), run.kin.n))
             run.rec["clearance"] = c
+            run.rec["self_clearance"] = sc
             run.log = []
         replay = {
             "t": frames * t_s,
@@ -627,6 +634,33 @@ class Simulation:
         )
         if record_frame:
             run.rec["sensor_pos"][fi] = sp.pos
+
+
+def _self_pairs(m: mujoco.MjModel, geoms: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A robot's own geom pairs that MuJoCo would collide: what a self-collision can be.
+
+    Pairs on one rigid body, on a parent and its child (MuJoCo's parent filter) or excluded by
+    the model are left out, as are pairs whose contype and conaffinity bits never meet.
+    """
+    weld = m.body_weldid
+    excluded = {int(sig) for sig in m.exclude_signature}
+    a, b = [], []
+    for i, g1 in enumerate(geoms):
+        for g2 in geoms[i + 1 :]:
+            w1, w2 = int(weld[m.geom_bodyid[g1]]), int(weld[m.geom_bodyid[g2]])
+            if w1 == w2 or weld[m.body_parentid[w1]] == w2 or weld[m.body_parentid[w2]] == w1:
+                continue
+            if ((min(w1, w2) << 16) + max(w1, w2)) in excluded:
+                continue
+            bits = (m.geom_contype[g1] & m.geom_conaffinity[g2]) | (
+                m.geom_contype[g2] & m.geom_conaffinity[g1]
+            )
+            if bits:
+                a.append(int(g1))
+                b.append(int(g2))
+    a_arr, b_arr = np.array(a, int), np.array(b, int)
+    rsum = m.geom_rbound[a_arr] + m.geom_rbound[b_arr]
+    return a_arr, b_arr, rsum, np.zeros(len(a_arr), bool)
 
 
 @dataclass(frozen=True)
