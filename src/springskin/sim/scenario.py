@@ -229,7 +229,7 @@ class RobotSpec(_Strict):
     )
     controller: str = "nsb-linear"
     task: Literal["planar", "position", "pose"] = "position"
-    params: dict[str, float] = Field(default_factory=dict)
+    params: dict[str, float | list[float]] = Field(default_factory=dict)
     limits: LimitsSpec = LimitsSpec()
     path: PathSpec
     sensor_switch: list[SensorSwitch] = Field(default_factory=list)
