@@ -3,8 +3,9 @@ r"""Parameter studies behind the README's claims: APF tuning, the linear ramp's 
 Each study runs shipped scenarios through :func:`springskin.sim.runner.simulate` with some
 parameters replaced, in the mode users run (dynamic) unless told otherwise, and returns plain
 rows (dicts of numbers) that a plot function draws and a test can check. The scripts
-``benchmarks/study_apf.py`` and ``benchmarks/study_epsilon.py`` run them at full size and write
-``docs/apf_tuning.png`` and ``docs/epsilon_sweep.png``.
+``benchmarks/study_apf.py``, ``benchmarks/study_epsilon.py`` and ``benchmarks/study_case5.py``
+run them at full size and write ``docs/apf_tuning.png``, ``docs/epsilon_sweep.png`` and
+``docs/case5_error.png``.
 
 APF tuning rule (:func:`pick_apf`): among the settings of :math:`(\eta, \rho_0)` with no
 collision and a minimum clearance at least the smaller of the two NSB controllers' (the same
@@ -31,6 +32,8 @@ __all__ = [
     "epsilon_sweep",
     "plot_epsilon_sweep",
     "deviation_locality",
+    "case5_errors",
+    "plot_case5_errors",
     "ROW_KEYS",
 ]
 
@@ -218,3 +221,47 @@ def deviation_locality(
         return 0.0, 0.0
     dist = np.linalg.norm(rec["x_d"][off] - np.asarray(centre, float), axis=1)
     return float(dist.max()), float(off.mean())
+
+
+def case5_errors(*, kinematic: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """End-effector error against time on the case-5 variants.
+
+    The three shipped variants and case5-table with the thesis's unweighted pseudo-inverses.
+
+    Returns:
+        label -> (t [s], error [m]).
+    """
+    runs = {
+        "case5 (table and box)": ("case5", {}),
+        "case5-table": ("case5-table", {}),
+        "case5-free": ("case5-free", {}),
+        "case5-table, unweighted (the thesis's J⁺)": ("case5-table", {"joint_weights": [1.0] * 8}),
+    }
+    out = {}
+    for label, (case, params) in runs.items():
+        scn = with_params(resolve_scenario(case), **params)
+        rec = simulate(scn, kinematic=kinematic)
+        out[label] = (rec.t, path_error(rec.robots[0].rec, planar=False))
+    return out
+
+
+def plot_case5_errors(errors: dict[str, tuple[np.ndarray, np.ndarray]], path: Path) -> Path:
+    """The case-5 end-effector errors over time, log scale, with the 1 cm line."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, (t, err) in errors.items():
+        ls = "--" if "unweighted" in label else "-"
+        ax.plot(t, np.maximum(err, 1e-5), ls, label=label)
+    ax.axhline(0.01, color="k", lw=0.8, ls=":", label="1 cm")
+    ax.set_yscale("log")
+    ax.set_ylim(1e-5, 1.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("end-effector position error [m]")
+    ax.set_title("Case 5: the end effector reaches the ball (dynamic mode)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
