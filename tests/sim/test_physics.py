@@ -131,10 +131,14 @@ def test_a_dropped_ball_comes_to_rest_touching_each_obstacle_primitive(kind: str
 
 def test_recorded_clearance_equals_mujocos_exact_distance() -> None:
     """One physics step per tick: the clearance recorded for tick k is the exact
-    robot-obstacle distance after that tick's step, as mj_geomDistance gives it."""
+    robot-obstacle distance after that tick's step, as mj_geomDistance gives it.
+
+    The pillar is a box: MuJoCo 3.3.7's mj_geomDistance returns 0 for some cylinder-cylinder
+    pairs 0.1 m apart (the youBot's wheels against a cylinder) while its contacts are right.
+    """
     scn = parse_scenario(
         drop_scene(
-            {"name": "pillar", "type": "cylinder", "size": [0.15, 0.5], "pos": [1.0, 0.05, 0.5]}
+            {"name": "pillar", "type": "box", "size": [0.15, 0.15, 0.5], "pos": [1.0, 0.05, 0.5]}
         )
         | {"duration": 6.0, "t_s": 0.005, "physics_dt": 0.005},
         "inline",

@@ -20,8 +20,11 @@ picks the recipe whose behaviour it observes: a pair 0.1 m apart must come back 
 (``exclude = 1``, no constraint rows, zero ``qfrc_constraint``). If neither recipe behaves so,
 the MuJoCo in use is refused with a :class:`~springskin.errors.SpringskinError`.
 
-Checked on MuJoCo 3.3.7 (``margin = gap = M``) and 4.0.1 (``margin = 0, gap = M``):
-tests/sim/test_physics.py runs the probe and the physics it guards on the installed version.
+Checked on MuJoCo 3.3.7 (the probe picks ``margin = gap = M``) and 4.0.1 (``margin = 0,
+gap = M``); tests/sim/test_physics.py runs the probe and the physics it guards on the installed
+version. ``pyproject.toml`` admits MuJoCo >= 4.0.1 only: on 3.3.7 the clearance check of those
+tests failed (its ``mj_geomDistance`` gave 0 for box pairs 0.1-0.2 m apart in a world), so the
+3.x recipe is kept for the probe's sake, not as a supported configuration.
 """
 
 from __future__ import annotations
