@@ -30,7 +30,7 @@ def test_repulsion_pushes_the_sensor_away(seed, n, d, rho_0):
         jac_g=robot.G.copy(),
         rest_length=0.8,
     )
-    extra = {} if rho_0 is None else {"rho_0": rho_0}
+    extra = {"eta": 0.05} if rho_0 is None else {"eta": 0.05, "rho_0": rho_0}
     cmd = make_controller("apf", n=n, limits=wide_limits(n), dt=0.01, **extra).step(inp)
     approach = v[0] @ robot.B[0] @ cmd.qdot  # rate of change of -d (v points to the obstacle)
     if np.linalg.norm(v[0] @ robot.B[0]) < 1e-6:
