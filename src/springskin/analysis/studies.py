@@ -3,9 +3,8 @@ r"""Parameter studies behind the README's claims: APF tuning, the linear ramp's 
 Each study runs shipped scenarios through :func:`springskin.sim.runner.simulate` with some
 parameters replaced, in the mode users run (dynamic) unless told otherwise, and returns plain
 rows (dicts of numbers) that a plot function draws and a test can check. The scripts
-``benchmarks/study_apf.py``, ``benchmarks/study_epsilon.py`` and ``benchmarks/study_case5.py``
-run them at full size and write ``docs/apf_tuning.png``, ``docs/epsilon_sweep.png`` and
-``docs/case5_error.png``.
+``python benchmarks/study.py apf|epsilon|case5`` runs them at full size and writes
+``docs/apf_tuning.png``, ``docs/epsilon_sweep.png`` and ``docs/case5_error.png``.
 
 APF tuning rule (:func:`pick_apf`): among the settings of :math:`(\eta, \rho_0)` with no
 collision and a minimum clearance at least the smaller of the two NSB controllers' (the same

@@ -63,7 +63,7 @@ class APFController:
         task: path task name, ``position``, ``pose`` or ``planar``.
         k_p: attractive gain :math:`k_p` [1/s with b = 1], > 0.
         eta: repulsive gain :math:`\eta` [m⁴/s with b = 1], > 0. The default is tuned on case
-            1 (:mod:`springskin.analysis.studies`, ``benchmarks/study_apf.py``).
+            1 (:mod:`springskin.analysis.studies`, ``benchmarks/study.py apf``).
         rho_0: influence distance :math:`\rho_0` [m]; None for each sensor's rest length.
         damping: joint-space viscous damping b (dimensionless scale), > 0.
         rho_min: floor of :math:`\rho_k` in the force [m], > 0.
