@@ -73,7 +73,7 @@ def test_every_topic_is_there_with_one_message_per_sample(written: tuple) -> Non
     assert set(msgs) == set(expect)
     for topic, typ in expect.items():
         assert len(msgs[topic]) == len(frames) == counts[topic], topic
-        assert msgs[topic][0].schema.name == typ
+        assert msgs[topic][0].schema.name == typ.replace("/", "/msg/")  # as rosbag2 names it
         times = [m.log_time_ns for m in msgs[topic]]
         assert times == [int(round(arrays["t"][k] * 1e9)) for k in frames]
 

@@ -4,7 +4,8 @@ The file is written from the plain recorded data of a run (the arrays of
 :meth:`springskin.sim.runner.Recording.arrays`, the same as ``trajectory.npz``) and its
 scenario, never from live simulator objects, so a run can be converted again from its folder
 (:func:`write_mcap_from_dir`). Messages use the ``cdr`` encoding with ``ros2msg`` schemas (the
-definitions of ROS 2 Kilted, embedded in :mod:`springskin.report._msgdefs`), so writing needs
+definitions of ROS 2 Kilted, embedded in :mod:`springskin.report._msgdefs`; schema names as
+rosbag2 writes them, ``sensor_msgs/msg/JointState``), so writing needs
 the ``mcap`` and ``mcap-ros2-support`` packages only, no ROS 2 installation.
 
 Topics, per robot ``R`` (times are the simulated time, from 0 s), every ``1/rate_hz``:
@@ -43,7 +44,14 @@ from springskin.errors import SpringskinError
 from springskin.report._msgdefs import MSGDEFS
 from springskin.sim.scenario import Scenario
 
-__all__ = ["DEFAULT_RATE_HZ", "McapUnavailable", "write_mcap", "write_mcap_from_dir", "topics"]
+__all__ = [
+    "DEFAULT_RATE_HZ",
+    "McapUnavailable",
+    "schema_name",
+    "topics",
+    "write_mcap",
+    "write_mcap_from_dir",
+]
 
 #: Messages per second on every topic, by default [Hz].
 DEFAULT_RATE_HZ = 50.0
@@ -157,6 +165,12 @@ def topics(scn: Scenario, sensor_names: dict[str, tuple[str, ...]]) -> dict[str,
         for s in sensor_names[r.name]:
             out[f"/{r.name}/skin/{s}"] = "sensor_msgs/Range"
     return out
+
+
+def schema_name(typ: str) -> str:
+    """The schema name rosbag2 and Foxglove use: ``pkg/msg/Type`` for ``pkg/Type``."""
+    pkg, name = typ.split("/")
+    return f"{pkg}/msg/{name}"
 
 
 def _color(r: float, g: float, b: float, a: float) -> dict[str, float]:
@@ -411,7 +425,7 @@ def write_mcap(
         for topic, typ, t, msg in _messages(arrays, scn, rate_hz):
             schema = schemas.get(typ)
             if schema is None:
-                schema = schemas[typ] = writer.register_msgdef(typ, MSGDEFS[typ])
+                schema = schemas[typ] = writer.register_msgdef(schema_name(typ), MSGDEFS[typ])
             ns = int(round(t * 1e9))
             writer.write_message(
                 topic, schema, msg, log_time=ns, publish_time=ns, sequence=counts.get(topic, 0)
