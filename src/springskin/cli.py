@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import rich.markup
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -39,7 +40,8 @@ def _friendly(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except SpringskinError as err:
-            err_console.print(f"[bold red]error:[/] {err}", highlight=False, soft_wrap=True)
+            msg = rich.markup.escape(str(err))  # keep brackets such as "springskin[ros2]"
+            err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
@@ -107,6 +109,9 @@ def run(
         bool, typer.Option(help="Also run the scenario's comparison controllers.")
     ] = True,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
+    mcap: Annotated[
+        bool, typer.Option(help="Also write run.mcap, ROS 2 messages (extra 'ros2').")
+    ] = False,
 ) -> None:
     """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
     from springskin.pipeline import run_scenario
@@ -119,6 +124,7 @@ def run(
         duration=duration,
         compare=compare and controller is None,
         video=video,
+        mcap=mcap,
         console=console,
     )
     print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
@@ -319,6 +325,12 @@ def sweep(
         dynamic=dynamic,
         console=console,
     )
+
+
+# ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
+from springskin.ros2.cli import register as _register_ros2  # noqa: E402
+
+_register_ros2(app, _friendly, console)
 
 
 def main() -> None:  # pragma: no cover - the console script
