@@ -45,7 +45,7 @@ from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
-from springskin.sensing import ProximitySensors, SensorModel
+from springskin.sensing import SensorModel
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
@@ -98,7 +98,7 @@ class RobotRun:
     controller: object
     path: PolylineTrajectory
     frame: str
-    sensors: ProximitySensors
+    sensors: object  # springskin.sensing.system: IdealSensors, ToFSensors or MixedSensors
     switches: list[tuple[int, float, np.ndarray]]
     R_d: np.ndarray
     z_planar: float
@@ -109,6 +109,7 @@ class RobotRun:
     range_cut: np.ndarray | None = None
     log: list[tuple] = field(default_factory=list)
     slices: _Slices | None = None
+    margin: object | None = None  # springskin.control.latency.LatencyMargin when on
 
     @property
     def name(self) -> str:
@@ -291,7 +292,13 @@ class Simulation:
                 )
             switches.append((skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of)))
         rng = np.asarray(skin.range, float)
+        margin = None
+        if scn.sensor_model.latency_margin:  # [sensor-model hook] the latency-aware margin
+            from springskin.control.latency import LatencyMargin
+
+            margin = LatencyMargin(scn.sensor_model.margin_max, scn.sensor_model.obstacle_speed)
         return RobotRun(
+            margin=margin,
             range_cut=None if np.all(rng == rng.max()) else rng,
             world=rw,
             skin=skin,
@@ -305,7 +312,7 @@ class Simulation:
             z_planar=float(fp.pos[2]),
         )
 
-    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> ProximitySensors:
+    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:
         m = self.world.model
         own = set(int(g) for g in rw.geoms)
         others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
@@ -352,7 +359,16 @@ class Simulation:
             dropout=sm.dropout,
             seed=self.scn.seed * 1009 + rw.index,
         )
-        return ProximitySensors(m, seen_arr, exclude=exclude, sensor_model=model)
+        # [sensor-model hook] ideal (today's ProximitySensors) or time-of-flight, per group
+        from springskin.sensing.system import make_sensor_system
+
+        try:
+            return make_sensor_system(
+                m, seen_arr, exclude, sorted(own), skin.links, skin.names,
+                float(np.max(skin.range)), sm, model, self.scn.seed * 1009 + rw.index,
+            )  # fmt: skip
+        except SpringskinError as err:
+            raise InvalidFile(self.scn.source, "sensor_model", str(err)) from None
 
     def _setup_geometry_pairs(self) -> None:
         """Index pairs for collision accounting and clearance."""
@@ -480,6 +496,13 @@ class Simulation:
         for run in self.runs:
             run.log = []
             run.rec = {"sensor_pos": np.zeros((len(frames), len(run.skin), 3), np.float32)}
+            if run.sensors.kind != "ideal":  # [sensor-model hook] zones for the replay
+                nf, ns = len(frames), len(run.skin)
+                run.rec["sensor_normal"] = np.zeros((nf, ns, 3), np.float32)
+                run.rec["sensor_age"] = np.zeros((nf, ns), np.float32)
+                run.rec["zone_distance"] = np.full(
+                    (nf, ns, run.sensors.n_zones), np.nan, np.float32
+                )
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
         kinematic = self.mode == "kinematic"
         clearance = [np.zeros(T) for _ in self.runs]
@@ -586,7 +609,8 @@ class Simulation:
         sp, fp = run.kin.tick(q, run.skin, run.frame)
         # The simulated sensors sit where the kinematics puts them: in simulation the joint
         # positions are exact and the robot model is the world's, so this is the true pose.
-        readings = run.sensors.read(d, sp.pos, sp.normal)
+        # [sensor-model hook] read at time t: distance, direction, valid and the readings' age
+        readings = run.sensors.read(d, sp.pos, sp.normal, t)
         dist = readings.distance
         if run.range_cut is not None:
             beyond = dist > run.range_cut
@@ -599,6 +623,12 @@ class Simulation:
             for idx, radius, point in run.switches:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
+        rest, thresh = run.skin.rest_length, run.skin.threshold
+        if run.margin is not None:  # [sensor-model hook] springs grow with closing speed x age
+            thresh, rest = run.margin.apply(
+                thresh, rest, readings.direction, sp.jac, run.qdot_cmd, readings.age,
+                readings.valid,
+            )  # fmt: skip
         inp = TickInput(
             q,
             sp.pos,
@@ -606,8 +636,8 @@ class Simulation:
             dist,
             readings.direction,
             readings.valid,
-            run.skin.rest_length,
-            run.skin.threshold,
+            rest,
+            thresh,
             enabled,
             fp.pos,
             fp.R,
@@ -627,6 +657,14 @@ class Simulation:
         )
         if record_frame:
             run.rec["sensor_pos"][fi] = sp.pos
+            # [sensor-model hook] what the replay draws: normals, held zone distances, age
+            rec = run.rec
+            if "sensor_normal" in rec:
+                rec["sensor_normal"][fi] = sp.normal
+                rec["sensor_age"][fi] = readings.age
+                zones = run.sensors.zone_distances()
+                if zones is not None and "zone_distance" in rec:
+                    rec["zone_distance"][fi] = zones
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,7 @@ __all__ = [
     "MotionSpec",
     "TableSpec",
     "SensorModelSpec",
+    "SensorGroupSpec",
     "SensorSwitch",
     "CompareSpec",
     "load_scenario",
@@ -246,13 +247,78 @@ class RobotSpec(_Strict):
         return self
 
 
-class SensorModelSpec(_Strict):
-    """The simulated sensors' physics."""
+SensorKind = Literal["ideal", "vl53l1x", "vl53l5cx-4x4", "vl53l5cx-8x8", "vl53l7cx-8x8"]
 
+
+class SensorGroupSpec(_Strict):
+    """Sensors picked by link or name that get their own sensor model.
+
+    The models are those of :mod:`springskin.sensing.tof`; the overrides as in
+    :class:`SensorModelSpec`.
+    """
+
+    links: list[str] = Field(default_factory=list)
+    sensors: list[str] = Field(default_factory=list)
+    kind: SensorKind
+    rate_hz: float | None = Field(default=None, gt=0, le=10000)
+    latency_s: float | None = Field(default=None, ge=0, le=10)
+    noise: float | None = Field(default=None, ge=0, le=1)
+    dropout: float | None = Field(default=None, ge=0, le=1)
+    rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
+    timeout_s: float | None = Field(default=None, gt=0, le=100)
+    self_mask: bool | None = None
+
+    _check = field_validator("rate_hz", "latency_s", "noise", "timeout_s", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _picks(self) -> SensorGroupSpec:
+        if not self.links and not self.sensors:
+            raise ValueError("a sensor group needs links or sensors")
+        if self.rays_per_zone is not None and math.isqrt(self.rays_per_zone) ** 2 != (
+            self.rays_per_zone
+        ):
+            raise ValueError("rays_per_zone must be a square number (1, 4, 9, 16, ...)")
+        return self
+
+
+class SensorModelSpec(_Strict):
+    """The simulated sensors' physics.
+
+    ``kind``: ``ideal`` (the exact nearest point in a cone of ``fov_deg``, every tick, with
+    ``noise_std`` and ``dropout``) or a time-of-flight model (:mod:`springskin.sensing.tof`)
+    with the overrides ``rate_hz``, ``latency_s``, ``noise`` (σ at zero distance [m]),
+    ``dropout`` (per zone and frame), ``rays_per_zone`` (a square number), ``timeout_s`` and
+    ``self_mask``; unset overrides keep the model's datasheet figures. ``group`` gives sensors
+    picked by link or name their own model. ``latency_margin`` turns on the controller's
+    latency-aware margin (:mod:`springskin.control.latency`) with ``margin_max`` [m] and
+    ``obstacle_speed`` [m/s].
+    """
+
+    kind: SensorKind = "ideal"
     fov_deg: float = Field(default=180.0, gt=0, le=360)
     noise_std: float = Field(default=0.0, ge=0)
     dropout: float = Field(default=0.0, ge=0, le=1)
     self_sensing: bool = True
+    rate_hz: float | None = Field(default=None, gt=0, le=10000)
+    latency_s: float | None = Field(default=None, ge=0, le=10)
+    noise: float | None = Field(default=None, ge=0, le=1)
+    rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
+    timeout_s: float | None = Field(default=None, gt=0, le=100)
+    self_mask: bool | None = None
+    group: list[SensorGroupSpec] = Field(default_factory=list)
+    latency_margin: bool = False
+    margin_max: float = Field(default=0.3, ge=0, le=5)
+    obstacle_speed: float = Field(default=0.0, ge=0, le=20)
+
+    _check = field_validator("rate_hz", "latency_s", "noise", "timeout_s", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _square(self) -> SensorModelSpec:
+        if self.rays_per_zone is not None and math.isqrt(self.rays_per_zone) ** 2 != (
+            self.rays_per_zone
+        ):
+            raise ValueError("rays_per_zone must be a square number (1, 4, 9, 16, ...)")
+        return self
 
 
 class CompareSpec(_Strict):

@@ -1,0 +1,139 @@
+r"""The latency-aware margin: springs that grow with the closing speed times the reading's age.
+
+A time-of-flight reading is old when the controller uses it: its scene was sampled ``age``
+seconds ago (at least the sensor's latency, up to a frame period more). While it was in
+flight the sensor kept closing in on the obstacle, so the true distance is smaller than the
+reading by up to the closing speed times the age. The margin adds exactly that to the
+supervisor threshold and to the spring's rest length of each sensor:
+
+.. math::
+
+    m_k = \min\bigl(m_{\max},\ (\max(0,\ v_k^\top J_{s_k} \dot q) + u_o)\, a_k\bigr),
+    \qquad f_k' = f_k + m_k, \qquad r_k' = r_k + m_k,
+
+where :math:`v_k` is the reading's direction (towards the obstacle), :math:`J_{s_k}\dot q` the
+sensor's own velocity under the last command :math:`\dot q` (known to the controller),
+:math:`u_o` an assumed bound on the obstacles' speed towards the robot (``obstacle_speed``,
+0 for static scenes) and :math:`a_k` the reading's age. Sensors moving away, ideal sensors
+(age 0) and failed readings get no margin, so with the ideal model every result is unchanged.
+:math:`m_{\max}` bounds the margin (a reading hours old must not inflate a spring without
+end); the rest length may then exceed the sensor's range, which only means the spring is
+compressed as soon as anything is seen.
+
+Off by default; ``[sensor_model] latency_margin = true`` (or ``--latency-margin``) turns it
+on. numpy only; :mod:`._latency_kernel` holds the same loop compiled (numba), which
+:class:`LatencyMargin` uses when ``jit`` is on.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from springskin._jit import jit_enabled
+from springskin.control import _validate
+
+__all__ = ["LatencyMargin", "latency_margin"]
+
+
+def latency_margin(
+    direction: np.ndarray,
+    sensor_jac: np.ndarray,
+    qdot: np.ndarray,
+    age: np.ndarray,
+    valid: np.ndarray,
+    margin_max: float,
+    obstacle_speed: float,
+) -> np.ndarray:
+    r"""The margin :math:`m_k` of every sensor [m] (the numpy reference).
+
+    Args:
+        direction: (N, 3) unit directions towards the obstacles (zeros where none).
+        sensor_jac: (N, 3, n) sensor Jacobians.
+        qdot: (n,) the last joint velocity command.
+        age: (N,) reading ages [s] (inf: no reading yet).
+        valid: (N,) False for failed readings.
+        margin_max: the bound :math:`m_{\max}` [m].
+        obstacle_speed: :math:`u_o` [m/s].
+
+    Returns:
+        (N,) margins in [0, margin_max].
+    """
+    velocity = sensor_jac @ qdot  # (N, 3)
+    closing = np.maximum(np.einsum("ij,ij->i", direction, velocity), 0.0) + obstacle_speed
+    seen = valid & np.isfinite(age) & (np.abs(direction).sum(axis=1) > 0)
+    with np.errstate(invalid="ignore"):
+        m = np.where(seen, closing * np.where(seen, age, 0.0), 0.0)
+    return np.minimum(m, margin_max)
+
+
+class LatencyMargin:
+    r"""Inflate thresholds and rest lengths by the latency-aware margin.
+
+    Args:
+        margin_max: the bound :math:`m_{\max}` [m], >= 0.
+        obstacle_speed: assumed obstacle speed towards the robot :math:`u_o` [m/s], >= 0.
+        jit: use the compiled loop; None: when :func:`springskin._jit.jit_enabled`.
+
+    Raises:
+        InvalidParameter: a negative or non-finite parameter.
+    """
+
+    def __init__(
+        self, margin_max: float = 0.3, obstacle_speed: float = 0.0, *, jit: bool | None = None
+    ) -> None:
+        self.margin_max = _validate.nonnegative("margin_max", margin_max)
+        self.obstacle_speed = _validate.nonnegative("obstacle_speed", obstacle_speed)
+        self.jit = jit_enabled() if jit is None else bool(jit)
+        if self.jit:
+            from springskin.control import _latency_kernel
+
+            self._kernel = _latency_kernel.inflate
+
+    def __repr__(self) -> str:
+        return (
+            f"LatencyMargin(margin_max={self.margin_max}, "
+            f"obstacle_speed={self.obstacle_speed}, jit={self.jit})"
+        )
+
+    def apply(
+        self,
+        threshold: np.ndarray,
+        rest_length: np.ndarray,
+        direction: np.ndarray,
+        sensor_jac: np.ndarray,
+        qdot: np.ndarray,
+        age: np.ndarray,
+        valid: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The inflated thresholds :math:`f_k'` and rest lengths :math:`r_k'` (fresh arrays).
+
+        Args:
+            threshold: (N,) :math:`f_k` [m].
+            rest_length: (N,) :math:`r_k` [m].
+            direction: (N, 3) reading directions.
+            sensor_jac: (N, 3, n) sensor Jacobians.
+            qdot: (n,) the last joint velocity command.
+            age: (N,) reading ages [s].
+            valid: (N,) False for failed readings.
+        """
+        if self.jit:
+            f = np.empty(threshold.shape[0])
+            r = np.empty(threshold.shape[0])
+            self._kernel(
+                np.ascontiguousarray(threshold, dtype=float),
+                np.ascontiguousarray(rest_length, dtype=float),
+                np.ascontiguousarray(direction, dtype=float),
+                np.ascontiguousarray(sensor_jac, dtype=float),
+                np.ascontiguousarray(qdot, dtype=float),
+                np.ascontiguousarray(age, dtype=float),
+                np.ascontiguousarray(valid, dtype=np.bool_),
+                self.margin_max,
+                self.obstacle_speed,
+                f,
+                r,
+            )
+            return f, r
+        m = latency_margin(
+            direction, sensor_jac, qdot, age, valid, self.margin_max, self.obstacle_speed
+        )
+        return threshold + m, rest_length + m

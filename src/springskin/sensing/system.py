@@ -1,0 +1,652 @@
+r"""The sensor system the simulator reads every tick: ideal or time-of-flight, with time.
+
+One interface for every sensor model: :func:`make_sensor_system` builds it from a scenario's
+``[sensor_model]`` section, and ``read(data, positions, normals, t)`` returns a
+:class:`SensorReading` (distance, direction, valid, age) for the controller.
+
+- ``kind = "ideal"``: :class:`IdealSensors`, today's :class:`~.proximity.ProximitySensors`
+  unchanged (the exact nearest point in a cone, every tick), with age 0.
+- a time-of-flight kind (:data:`~.tof.TOF_KINDS`): :class:`ToFSensors`. Sensor k ranges in
+  frames :math:`j = 0, 1, \dots` starting at :math:`t_{kj} = \phi_k + j/\text{rate}`, with a
+  phase offset :math:`\phi_k` drawn uniformly in one period from the seed. At the first tick
+  at or after :math:`t_{kj}` the frame samples the scene: every zone casts its rays
+  (:mod:`._raycast`), its distance is the nearest hit (see :mod:`.tof` for failures, noise
+  and the minimum range); the frame's reading is the nearest valid zone. It is handed to the
+  controller at :math:`t_{kj} + \text{latency}`. Between frames the controller sees the held
+  reading and its *age* (time since its scene was sampled); a reading older than the timeout,
+  or none yet, fails (``valid`` False, distance NaN). The direction is the held zone's axis in
+  the sensor's *current* pose (a real driver reports a zone index; the host maps it with the
+  pose it knows now).
+- groups (``[[sensor_model.group]]``): sensors picked by link or name get their own kind and
+  overrides; :class:`MixedSensors` reads each part and assembles the result.
+
+Self-hits and the self-mask. Time-of-flight rays hit whatever is in their way, the robot's own
+links included (when ``self_sensing`` is on, the robot's geoms are among the seen geoms). With
+``self_mask`` (on by default) a zone is discarded when the robot's own geometry at the current
+pose explains its return: its measured distance is at least the distance the zone's rays have
+to the robot's own geoms minus ``mask_tol``. This is the pose-dependent mask a real skin
+calibrates from its robot model (expected self-distance per zone and pose); here it is
+computed from the same rays cast against the robot's geoms alone. The floor is not seen (as in
+the ideal model; a real skin masks the ground plane the same way).
+
+The compiled path (:func:`._raycast.tof_tick`, one call per tick) and the reference
+(:meth:`ToFSensors._tick_numpy`, MuJoCo's own ``mju_rayGeom`` per ray and geom, and numpy)
+give the same readings: same rays, same hash-based random numbers, same schedule.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from springskin._jit import jit_enabled
+from springskin.errors import SpringskinError
+from springskin.sensing.geometry import PRIMITIVE_TYPES
+from springskin.sensing.proximity import ProximitySensors
+from springskin.sensing.tof import SENSOR_KINDS, TOF_KINDS, ToFSpec, tof_spec
+
+__all__ = [
+    "IdealSensors",
+    "MixedSensors",
+    "SensorReading",
+    "ToFSensors",
+    "make_sensor_system",
+    "with_sensor_model",
+    "zone_rays",
+    "RAY_OFFSET",
+]
+
+#: Rays start this far out along the sensor's normal [m] (the surface it sits on is not hit);
+#: distances are counted from the sensor point.
+RAY_OFFSET = 1e-6
+_M64 = (1 << 64) - 1
+
+
+@dataclass(slots=True)
+class SensorReading:
+    """One tick of readings of N sensors, as the controller sees them.
+
+    Attributes:
+        distance: (N,) [m]; inf where nothing is seen, NaN where the reading failed.
+        direction: (N, 3) unit vector towards the obstacle (zeros where none).
+        valid: (N,) False where the reading failed (dropout, timeout, no reading yet).
+        age: (N,) time since the held reading's scene was sampled [s] (0 for ideal sensors,
+            inf before a sensor's first reading).
+    """
+
+    distance: np.ndarray
+    direction: np.ndarray
+    valid: np.ndarray
+    age: np.ndarray
+
+
+class IdealSensors:
+    """Today's ideal sensors behind the time-aware interface (age 0, every tick).
+
+    Args:
+        sensors: the :class:`~.proximity.ProximitySensors` to read.
+    """
+
+    kind = "ideal"
+
+    def __init__(self, sensors: ProximitySensors) -> None:
+        self.sensors = sensors
+        self.n_zones = 0
+        self._age = np.zeros(0)
+
+    def __repr__(self) -> str:
+        return f"IdealSensors({self.sensors!r})"
+
+    def reset(self) -> None:
+        """Restart the noise and dropout generator."""
+        self.sensors.reset()
+
+    def read(
+        self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray, t: float = 0.0
+    ) -> SensorReading:
+        """Read every sensor (see :meth:`.ProximitySensors.read`); ``t`` is not used."""
+        r = self.sensors.read(data, positions, normals)
+        n = r.distance.shape[0]
+        if self._age.shape[0] != n:
+            self._age = np.zeros(n)
+            self._age.flags.writeable = False
+        return SensorReading(r.distance, r.direction, r.valid, self._age)
+
+    def zone_distances(self) -> np.ndarray | None:
+        """Ideal sensors have no zones."""
+        return None
+
+
+def zone_rays(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Ray directions of one sensor in its own frame (z along the normal).
+
+    The zone grid spans ``fov_deg`` in x and y (rows along y); zone (i, j) covers the angles
+    between its grid lines and casts an s x s grid of rays at the centres of its sub-cells
+    (``s**2 = rays_per_zone``), on the tangent plane (equal steps of :math:`\tan\theta`).
+    A circular field of view keeps the rays within its cone (at least the axis ray).
+
+    Returns:
+        (R, 3) unit ray directions, (R,) their zone, (Z, 3) unit zone axes.
+    """
+    rows, cols = spec.zones
+    s = math.isqrt(spec.rays_per_zone)
+    half = math.tan(math.radians(spec.fov_deg) / 2.0)
+    rays, zone, axes = [], [], []
+    for i in range(rows):
+        for j in range(cols):
+            z = i * cols + j
+            cx = -half + (j + 0.5) * 2 * half / cols
+            cy = -half + (i + 0.5) * 2 * half / rows
+            axes.append((cx, cy, 1.0))
+            for a in range(s):
+                for b in range(s):
+                    x = -half + (j + (b + 0.5) / s) * 2 * half / cols
+                    y = -half + (i + (a + 0.5) / s) * 2 * half / rows
+                    if spec.circular and math.hypot(x, y) > half * (1 + 1e-12):
+                        continue
+                    rays.append((x, y, 1.0))
+                    zone.append(z)
+            if spec.circular and z not in zone:
+                rays.append((cx, cy, 1.0))
+                zone.append(z)
+    r = np.array(rays, float)
+    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    ax = np.array(axes, float)
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    return r, np.array(zone, np.int64), ax
+
+
+def _hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
+    """:func:`._raycast.hash_uniform` in Python integers (the reference)."""
+    prime, m = 0x100000001B3, _M64
+    key = (seed * prime) & m
+    key = ((key ^ sensor) * prime) & m
+    key = ((key ^ frame) * prime) & m
+    key = ((key ^ slot) + 0x9E3779B97F4A7C15) & m
+    z = ((key ^ (key >> 30)) * 0xBF58476D1CE4E5B9) & m
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & m
+    z ^= z >> 31
+    return float((z >> 11) + 1) * (1.0 / 9007199254740992.0)
+
+
+def _basis(n: np.ndarray) -> np.ndarray:
+    """(3, 3) rows x, y, z of a sensor frame (as :func:`._raycast.sensor_basis`)."""
+    z = n / math.sqrt(float(n @ n))
+    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(up, z)
+    x /= math.sqrt(float(x @ x))
+    return np.array([x, np.cross(z, x), z])
+
+
+class ToFSensors:
+    """N time-of-flight sensors of one model, simulated by ray casting.
+
+    Args:
+        model: the compiled MuJoCo model.
+        seen_geoms: (G,) ids of the geoms the rays can hit (primitives only).
+        own_geoms: ids among them that belong to the robot carrying the sensors (for the
+            self-mask and to tell self-hits apart).
+        spec: the sensor model.
+        n_sensors: N.
+        reach: the longest distance the rays go [m] (at most ``spec.range``; the skin's
+            range, when shorter, saves work).
+        seed: seed of the phase offsets, noise and dropout.
+        jit: the compiled kernel; False: the reference; None: when
+            :func:`springskin._jit.jit_enabled`.
+
+    Raises:
+        SpringskinError: a geom that is no primitive, or bad sizes.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        seen_geoms: np.ndarray,
+        own_geoms: Sequence[int],
+        spec: ToFSpec,
+        n_sensors: int,
+        *,
+        reach: float | None = None,
+        seed: int = 0,
+        jit: bool | None = None,
+    ) -> None:
+        ids = np.asarray(seen_geoms, np.int64)
+        for g in ids:
+            if int(model.geom_type[g]) not in PRIMITIVE_TYPES:
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, int(g))
+                raise SpringskinError(
+                    f"sensor_model.kind = {spec.kind!r}: geom {int(g)} ({name!r}) is a "
+                    f"{mujoco.mjtGeom(int(model.geom_type[g])).name}; time-of-flight rays are "
+                    "cast against primitives only (plane, sphere, capsule, ellipsoid, "
+                    "cylinder, box)"
+                )
+        if n_sensors < 0:
+            raise SpringskinError(f"n_sensors: expected >= 0, got {n_sensors}")
+        self.model = model
+        self.spec = spec
+        self.kind = spec.kind
+        self.n = int(n_sensors)
+        self.seed = int(seed)
+        self.reach = float(spec.range if reach is None else min(reach, spec.range))
+        self.jit = jit_enabled() if jit is None else bool(jit)
+        own = set(int(g) for g in own_geoms)
+        self.ids = ids
+        self.kinds = model.geom_type[ids].astype(np.int64)
+        self.sizes = np.ascontiguousarray(model.geom_size[ids], float)
+        self.rbound = np.ascontiguousarray(model.geom_rbound[ids], float)
+        self.is_self = np.array([int(g) in own for g in ids], np.bool_)
+        self.rays, self.ray_zone, self.axes = zone_rays(spec)
+        self.n_zones = spec.n_zones
+        self.ring = int(math.floor(spec.latency_s / spec.period_s)) + 2
+        self._fpar = np.array(
+            [
+                spec.period_s,
+                spec.latency_s,
+                spec.timeout,
+                self.reach,
+                spec.min_range,
+                spec.noise,
+                spec.noise_rel,
+                spec.dropout,
+                spec.mask_tol,
+                RAY_OFFSET,
+            ]
+        )
+        self._ipar = np.array([self.seed, int(spec.self_mask), self.ring], np.int64)
+        self.reset()
+        if self.jit:
+            from springskin.sensing import _raycast
+
+            self._kern = _raycast
+
+    def __repr__(self) -> str:
+        s = self.spec
+        return (
+            f"ToFSensors(kind={s.kind!r}, n={self.n}, zones={s.zones}, "
+            f"rays_per_zone={s.rays_per_zone}, rate_hz={s.rate_hz:g}, "
+            f"latency_s={s.latency_s:.4g}, timeout_s={s.timeout:.4g}, reach={self.reach:g}, "
+            f"noise={s.noise:g}+{s.noise_rel:g}d, dropout={s.dropout:g}, "
+            f"self_mask={s.self_mask}, geoms={self.ids.size}, jit={self.jit})"
+        )
+
+    def reset(self) -> None:
+        """Restart the schedule: no frame cast, no reading held (the phases stay)."""
+        n, q, z = self.n, self.ring, self.n_zones
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x70F]))
+        self.phase = rng.uniform(0.0, self.spec.period_s, n)
+        self.last_cast = np.full(n, -1, np.int64)
+        self.slot_frame = np.full((n, q), -1, np.int64)
+        self.slot_t = np.zeros((n, q))
+        self.slot_dist = np.zeros((n, q))
+        self.slot_zone = np.full((n, q), -1, np.int64)
+        self.slot_valid = np.zeros((n, q), np.bool_)
+        self.slot_zones = np.full((n, q, z), np.nan)
+        self.held = np.zeros((n, 3))
+        self.held[:, 0] = -np.inf
+        self.held_frame = np.full(n, -1, np.int64)
+        self.held_zone = np.full(n, -1, np.int64)
+        self.held_zones = np.full((n, z), np.nan)
+        self._work = np.empty((2, z))
+        self.casts = 0
+
+    def zone_distances(self) -> np.ndarray:
+        """(N, Z) zone distances of the held frames [m] (NaN: failed or none yet)."""
+        return self.held_zones
+
+    def read(
+        self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray, t: float
+    ) -> SensorReading:
+        """Advance the sensors to time ``t`` and return what the controller sees.
+
+        Args:
+            data: the simulation state (geom poses current for ``t``).
+            positions: (N, 3) sensor positions [m].
+            normals: (N, 3) outward normals (non-zero).
+            t: time [s], not decreasing between calls (after :meth:`reset`).
+
+        Raises:
+            SpringskinError: wrong shapes.
+        """
+        positions = np.ascontiguousarray(positions, dtype=float)
+        normals = np.ascontiguousarray(normals, dtype=float)
+        if positions.shape != (self.n, 3) or normals.shape != (self.n, 3):
+            raise SpringskinError(
+                f"positions, normals: expected shapes ({self.n}, 3), got {positions.shape} "
+                f"and {normals.shape}"
+            )
+        n = self.n
+        out = SensorReading(np.empty(n), np.empty((n, 3)), np.empty(n, np.bool_), np.empty(n))
+        if self.jit:
+            self.casts += self._kern.tof_tick(
+                float(t), positions, normals, data.geom_xpos, data.geom_xmat, self.ids,
+                self.kinds, self.sizes, self.rbound, self.is_self, self.rays, self.ray_zone,
+                self.axes, self._fpar, self._ipar, self.phase, self.last_cast,
+                self.slot_frame, self.slot_t, self.slot_dist, self.slot_zone,
+                self.slot_valid, self.slot_zones, self.held, self.held_frame,
+                self.held_zone, self.held_zones, self._work, out.distance, out.direction,
+                out.valid, out.age,
+            )  # fmt: skip
+        else:
+            self._tick_numpy(float(t), data, positions, normals, out)
+        return out
+
+    # -- the reference ------------------------------------------------------------------------
+    def _cast_numpy(
+        self, data: mujoco.MjData, p: np.ndarray, n: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Zone distances to other geoms and to the robot itself, with ``mju_rayGeom``."""
+        basis = _basis(n)
+        origin = p + RAY_OFFSET * basis[2]
+        dirs = self.rays @ basis
+        limit = self.reach - RAY_OFFSET
+        other = np.full(self.n_zones, np.inf)
+        own = np.full(self.n_zones, np.inf)
+        for r, u in enumerate(dirs):
+            best = {False: limit, True: limit}
+            for g, row in enumerate(self.ids):
+                x = mujoco.mju_rayGeom(
+                    data.geom_xpos[row],
+                    data.geom_xmat[row],
+                    self.sizes[g],
+                    origin,
+                    u,
+                    int(self.kinds[g]),
+                )
+                s = bool(self.is_self[g])
+                if 0 <= x < best[s]:
+                    best[s] = x
+            z = self.ray_zone[r]
+            if best[False] < limit:
+                other[z] = min(other[z], best[False] + RAY_OFFSET)
+            if best[True] < limit:
+                own[z] = min(own[z], best[True] + RAY_OFFSET)
+        return other, own
+
+    def _zones_numpy(
+        self, other: np.ndarray, own: np.ndarray, k: int, frame: int
+    ) -> tuple[np.ndarray, float, int, bool]:
+        """Zone distances of a frame and its reading (as :func:`._raycast.zone_reading`)."""
+        s = self.spec
+        d = np.minimum(other, own)
+        if s.self_mask:
+            d = np.where(own - s.mask_tol <= d, np.inf, d)
+        zones = np.full(self.n_zones, np.nan)
+        best, best_z, any_valid = np.inf, -1, False
+        for z in range(self.n_zones):
+            u_drop = _hash_uniform(self.seed, k, frame, 3 * z)
+            dz = float(d[z])
+            if dz < s.min_range or u_drop <= s.dropout:
+                continue
+            any_valid = True
+            if dz < np.inf:
+                u1 = _hash_uniform(self.seed, k, frame, 3 * z + 1)
+                u2 = _hash_uniform(self.seed, k, frame, 3 * z + 2)
+                g = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+                dz = min(max(dz + (s.noise + s.noise_rel * dz) * g, 0.0), self.reach)
+            zones[z] = dz
+            if dz < best or best_z < 0:
+                best, best_z = dz, z
+        if not any_valid:
+            return zones, np.nan, -1, False
+        if best == np.inf:
+            return zones, np.inf, -1, True
+        return zones, best, best_z, True
+
+    def _tick_numpy(
+        self,
+        t: float,
+        data: mujoco.MjData,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        out: SensorReading,
+    ) -> None:
+        """:meth:`read` in numpy and MuJoCo calls (the reference of the compiled tick).
+
+        Per sensor: the frame started last (``floor((t - phase) / period)``) is cast if it was
+        not yet, into slot ``frame % ring``; the frame due last (``floor((t - phase -
+        latency) / period)``) becomes the held reading if it was cast; the held reading is
+        reported with its age and fails past the timeout.
+        """
+        s = self.spec
+        period, latency, timeout = s.period_s, s.latency_s, s.timeout
+        since = t - self.phase
+        started = np.where(since >= 0, np.floor(since / period + 1e-9), -1).astype(np.int64)
+        due = since - latency
+        done = np.where(due >= 0, np.floor(due / period + 1e-9), -1).astype(np.int64)
+        for k in np.flatnonzero(started > self.last_cast):
+            f = int(started[k])
+            other, own = self._cast_numpy(data, positions[k], normals[k])
+            zones, d, z, ok = self._zones_numpy(other, own, int(k), f)
+            slot = f % self.ring
+            self.slot_frame[k, slot] = f
+            self.slot_t[k, slot] = t
+            self.slot_dist[k, slot] = d
+            self.slot_zone[k, slot] = z
+            self.slot_valid[k, slot] = ok
+            self.slot_zones[k, slot] = zones
+            self.last_cast[k] = f
+            self.casts += 1
+        for k in np.flatnonzero(done > self.held_frame):
+            f = int(done[k])
+            slot = f % self.ring
+            if self.slot_frame[k, slot] == f:
+                self.held[k] = (
+                    self.slot_t[k, slot],
+                    self.slot_dist[k, slot],
+                    float(self.slot_valid[k, slot]),
+                )
+                self.held_zone[k] = self.slot_zone[k, slot]
+                self.held_zones[k] = self.slot_zones[k, slot]
+                self.held_frame[k] = f
+        age = t - self.held[:, 0]
+        ok = (self.held[:, 2] > 0.5) & (age <= timeout)
+        out.age[:] = age
+        out.valid[:] = ok
+        out.distance[:] = np.where(ok, self.held[:, 1], np.nan)
+        out.direction[:] = 0.0
+        for k in np.flatnonzero(ok & (self.held_zone >= 0)):
+            out.direction[k] = self.axes[self.held_zone[k]] @ _basis(normals[k])
+
+
+class MixedSensors:
+    """Sensor groups of different models read as one system.
+
+    Args:
+        parts: (indices, system) pairs covering the N sensors exactly once.
+        n_sensors: N.
+    """
+
+    kind = "mixed"
+
+    def __init__(self, parts: list[tuple[np.ndarray, Any]], n_sensors: int) -> None:
+        self.parts = parts
+        self.n = n_sensors
+        self.n_zones = max((getattr(s, "n_zones", 0) for _, s in parts), default=0)
+
+    def __repr__(self) -> str:
+        inner = ", ".join(f"{len(i)} x {s!r}" for i, s in self.parts)
+        return f"MixedSensors({inner})"
+
+    def reset(self) -> None:
+        """Reset every part."""
+        for _, s in self.parts:
+            s.reset()
+
+    def read(
+        self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray, t: float
+    ) -> SensorReading:
+        """Read every part and assemble the N readings."""
+        n = self.n
+        out = SensorReading(np.empty(n), np.zeros((n, 3)), np.empty(n, np.bool_), np.empty(n))
+        for idx, s in self.parts:
+            r = s.read(data, positions[idx], normals[idx], t)
+            out.distance[idx] = r.distance
+            out.direction[idx] = r.direction
+            out.valid[idx] = r.valid
+            out.age[idx] = r.age
+        return out
+
+    def zone_distances(self) -> np.ndarray | None:
+        """(N, Z) zone distances (NaN padded; NaN rows for ideal sensors)."""
+        if self.n_zones == 0:
+            return None
+        out = np.full((self.n, self.n_zones), np.nan)
+        for idx, s in self.parts:
+            z = s.zone_distances()
+            if z is not None:
+                out[idx, : z.shape[1]] = z
+        return out
+
+
+_OVERRIDES = ("rate_hz", "latency_s", "noise", "dropout", "rays_per_zone", "timeout_s")
+
+
+def _spec_of(cfg: Any, explicit: set[str]) -> ToFSpec:
+    """The ToF spec of a config object (a scenario's sensor-model section or a group)."""
+    over = {k: getattr(cfg, k, None) for k in _OVERRIDES if k in explicit}
+    if getattr(cfg, "self_mask", None) is not None:
+        over["self_mask"] = cfg.self_mask
+    return tof_spec(cfg.kind, **over)
+
+
+def make_sensor_system(
+    model: mujoco.MjModel,
+    seen_geoms: np.ndarray,
+    exclude: np.ndarray,
+    own_geoms: Sequence[int],
+    sensor_links: Sequence[str],
+    sensor_names: Sequence[str],
+    reach: float,
+    cfg: Any,
+    ideal: Any,
+    seed: int,
+    *,
+    jit: bool | None = None,
+) -> IdealSensors | ToFSensors | MixedSensors:
+    """Build the sensor system of one robot from its scenario's ``[sensor_model]``.
+
+    Args:
+        model: the compiled world model.
+        seen_geoms: (G,) geoms the sensors can see.
+        exclude: (N, G) the ideal model's exclusion of a sensor's own and adjacent links
+            (time-of-flight rays need none: they see what is in their way).
+        own_geoms: the robot's own geoms (self-hits, self-mask).
+        sensor_links: (N,) the link of each sensor (for groups).
+        sensor_names: (N,) sensor names (for groups).
+        reach: the skin's longest range [m].
+        cfg: the ``[sensor_model]`` section: ``kind``, the overrides, ``group`` (a list of
+            sections with ``links`` or ``sensors``), and ``model_fields_set`` (the fields the
+            file gives).
+        ideal: the :class:`~.proximity.SensorModel` of ideal sensors.
+        seed: the robot's seed.
+        jit: as in :class:`ToFSensors`.
+
+    Raises:
+        SpringskinError: an unknown kind or link or sensor in a group, a sensor in two
+            groups, or a bad override.
+    """
+    n = len(sensor_names)
+    kinds = np.array([getattr(cfg, "kind", "ideal")] * n, dtype=object)
+    configs: list[Any] = [cfg] * n
+    for gi, grp in enumerate(getattr(cfg, "group", None) or []):
+        links = set(getattr(grp, "links", None) or [])
+        names = set(getattr(grp, "sensors", None) or [])
+        unknown = sorted((links - set(sensor_links)) | (names - set(sensor_names)))
+        if unknown:
+            raise SpringskinError(
+                f"sensor_model.group[{gi}]: {unknown[0]!r} is no link or sensor of the skin; "
+                f"links: {', '.join(sorted(set(sensor_links)))}"
+            )
+        for k in range(n):
+            if sensor_links[k] in links or sensor_names[k] in names:
+                if configs[k] is not cfg:
+                    raise SpringskinError(
+                        f"sensor_model.group[{gi}]: sensor {sensor_names[k]!r} is already in "
+                        "another group"
+                    )
+                configs[k] = grp
+                kinds[k] = grp.kind
+    for k in set(kinds):
+        if k not in SENSOR_KINDS:
+            raise SpringskinError(
+                f"sensor_model.kind: unknown sensor model {k!r}; valid: {', '.join(SENSOR_KINDS)}"
+            )
+    parts: list[tuple[np.ndarray, Any]] = []
+    for part_id, c in enumerate(dict.fromkeys(id(c) for c in configs)):
+        idx = np.array([k for k in range(n) if id(configs[k]) == c], np.int64)
+        conf = configs[int(idx[0])]
+        kind = kinds[int(idx[0])]
+        if kind == "ideal":
+            sys: Any = IdealSensors(
+                ProximitySensors(model, seen_geoms, exclude=exclude[idx], sensor_model=ideal)
+            )
+        else:
+            explicit = set(getattr(conf, "model_fields_set", set(_OVERRIDES)))
+            # Rays hit the robot's own links whatever ``self_sensing`` says; the self-mask
+            # decides whether those returns count.
+            seen_tof = np.array(sorted(set(map(int, seen_geoms)) | set(map(int, own_geoms))))
+            sys = ToFSensors(
+                model,
+                seen_tof,
+                own_geoms,
+                _spec_of(conf, explicit),
+                len(idx),
+                reach=reach,
+                seed=seed * 7919 + part_id,
+                jit=jit,
+            )
+        parts.append((idx, sys))
+    if len(parts) == 1:
+        return parts[0][1]
+    return MixedSensors(parts, n)
+
+
+def with_sensor_model(
+    scn: Any, kind: str | None = None, latency_margin: bool | None = None, **overrides: Any
+) -> Any:
+    """A copy of a scenario with another sensor model (for ``--sensor-model`` and sweeps).
+
+    The scenario's own ``[sensor_model]`` fields stay, except that a time-of-flight kind keeps
+    its datasheet dropout (the file's ``dropout`` is the ideal model's).
+
+    Args:
+        scn: a :class:`springskin.sim.scenario.Scenario`.
+        kind: the sensor model; None keeps the scenario's.
+        latency_margin: turn the latency-aware margin on or off; None keeps the scenario's.
+        **overrides: other ``[sensor_model]`` fields (None values ignored).
+
+    Raises:
+        SpringskinError: an unknown kind or a bad value.
+    """
+    from pydantic import ValidationError
+
+    sm = scn.sensor_model
+    data = sm.model_dump(exclude_unset=True)
+    if kind is not None:
+        if kind not in SENSOR_KINDS:
+            raise SpringskinError(
+                f"--sensor-model: unknown sensor model {kind!r}; valid: {', '.join(SENSOR_KINDS)}"
+            )
+        data["kind"] = kind
+        if kind != "ideal":
+            data.pop("dropout", None)
+    if latency_margin is not None:
+        data["latency_margin"] = bool(latency_margin)
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    try:
+        new = type(sm)(**data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        where = ".".join(str(x) for x in first["loc"])
+        raise SpringskinError(f"sensor_model.{where}: {first['msg']}") from None
+    return scn.model_copy(update={"sensor_model": new})
+
+
+def is_tof(kind: str) -> bool:
+    """True for a time-of-flight model name."""
+    return kind in TOF_KINDS

@@ -1,0 +1,275 @@
+r"""Time-of-flight sensor models: the parameter sets of ST's VL53L1X, VL53L5CX and VL53L7CX.
+
+A time-of-flight (ToF) sensor does not return the nearest obstacle point in a cone. It splits
+its field of view into a grid of *zones* (1 for the single-zone VL53L1X, 4x4 or 8x8 for the
+multizone parts) and reports, per zone, the distance to the first surface along that zone's
+rays, a few tens of times a second, some milliseconds after the light left. springskin
+simulates each zone by casting ``rays_per_zone`` rays (an s x s grid over the zone) against
+the world's geometry (:mod:`._raycast`); the zone's distance is the minimum over its rays, and
+the reading the controller gets from a sensor is its nearest valid zone, with that zone's axis
+as the direction (:mod:`.system`).
+
+Each model is a :class:`ToFSpec`. Figures and where they come from (checked against ST's own
+pages where one was found; the rest is marked *not checked* and is a modelling choice):
+
+============== ======= ========== ======= ======= ======== ========= ==================
+kind           zones   FoV        range   rate    budget   min range noise σ(d)
+============== ======= ========== ======= ======= ======== ========= ==================
+vl53l1x        1       27° cone   1.3 m   50 Hz   20 ms    40 mm     8 mm + 0.5 % d
+vl53l5cx-4x4   4x4     45° x 45°  4.0 m   60 Hz   16.7 ms  20 mm     5 mm + 1 % d
+vl53l5cx-8x8   8x8     45° x 45°  4.0 m   15 Hz   66.7 ms  20 mm     5 mm + 1 % d
+vl53l7cx-8x8   8x8     60° x 60°  3.5 m   15 Hz   66.7 ms  20 mm     5 mm + 1 % d
+============== ======= ========== ======= ======= ======== ========= ==================
+
+Sources:
+
+- VL53L1X: ST datasheet DocID031281 (rev 2/3): "up to 400 cm", "up to 50 Hz ranging
+  frequency", "typical full field-of-view 27°", I²C up to 400 kHz (rev 3) or 1 MHz (rev 2);
+  ST's VL53L1X user manual: timing budget 20 ms to 1000 ms, 20 ms only in short distance mode,
+  33 ms the minimum for every mode. The model is the short distance mode (the mode that reaches
+  50 Hz): its range, about 1.3 m in the dark and little less in bright light, is the figure of
+  the seed notes, *not checked* against the datasheet's table here. Minimum range 40 mm and the
+  ranging error of about ±20-25 mm: seed notes, *not checked*; σ is chosen so that ±2.5 σ spans
+  about ±25 mm at short range.
+- VL53L5CX: ST's product description: "accurate ranging up to 400 cm", "fast speeds (60 Hz)",
+  "up to 8x8 zones with a wide 63° diagonal FoV" (a 45° x 45° square). 4x4 at up to 60 Hz and
+  8x8 at up to 15 Hz: driver documentation (SparkFun, ESP-IDF ``espp/vl53l``), *not checked*
+  against ST's datasheet. The range in bright light is much shorter (not modelled: the dark
+  figure is used). Minimum range 20 mm and the noise: *not checked* (a modelling choice).
+- VL53L7CX: ST's STSW-IMG036 page: "90° diagonal FoV", "60° x 60° square FoV", "8x8 zones",
+  "fast speeds (60 Hz) up to 350 cm". That page does not say whether 60 Hz holds for 8x8; the
+  model uses the L5CX's 15 Hz for 8x8, as the seed notes do (*not checked*).
+
+Time. A sensor ranges continuously: a new frame every ``1 / rate_hz`` seconds from its own
+phase offset. The frame samples the scene when it starts and is delivered to the controller
+``latency_s`` later; the latency is the measurement time (``budget_s``: the timing budget of
+the L1X, the whole frame period in the multizone parts' continuous mode) plus the bus transfer
+(``bus_s``: *estimated* from the bytes of one result, about 20 for the L1X at 400 kHz I²C and
+a few hundred for a multizone result at 1 MHz, one sensor per bus; several sensors on one bus
+take turns, which is not modelled). Readings older than ``timeout_s`` (by default the latency
+plus two frame periods) count as failed.
+
+Readings. A zone with no surface within range reports nothing seen (valid, infinite); one
+whose surface is nearer than ``min_range`` fails (the part cannot range it); otherwise it
+fails with probability ``dropout`` per frame (published characterisations report a few per
+cent of invalid readings), and its distance carries Gaussian noise of standard deviation
+:math:`\sigma(d) = \sigma_0 + \sigma_1 d` (``noise`` and ``noise_rel``). Not modelled: the bias
+growing with range, the dependence on reflectance and incidence angle, multiple targets per
+zone, interference between sensors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from springskin.errors import SpringskinError
+
+__all__ = ["TOF_KINDS", "SENSOR_KINDS", "ToFSpec", "tof_spec"]
+
+
+@dataclass(frozen=True)
+class ToFSpec:
+    r"""One time-of-flight sensor model.
+
+    Attributes:
+        kind: the model's name.
+        zones: (rows, columns) of the zone grid.
+        fov_deg: full field of view [deg] of the square zone grid (or of the cone).
+        circular: the field of view is a cone of full angle ``fov_deg`` (rays outside it are
+            dropped), not a square.
+        range: the longest distance ranged [m] (in the dark).
+        min_range: nearer surfaces make the zone fail [m].
+        rate_hz: frames per second.
+        budget_s: measurement time of one frame [s].
+        bus_s: transfer of one result to the host [s].
+        noise: noise standard deviation at zero distance, :math:`\sigma_0` [m].
+        noise_rel: growth of the standard deviation with distance, :math:`\sigma_1` [m/m].
+        dropout: probability that a zone fails in a frame.
+        rays_per_zone: rays cast per zone, a square number (an s x s grid).
+        timeout_s: readings older than this fail [s]; None: latency + 2 frame periods.
+        self_mask: discard zones whose return the robot's own geometry explains.
+        mask_tol: tolerance of the self-mask [m].
+    """
+
+    kind: str
+    zones: tuple[int, int]
+    fov_deg: float
+    circular: bool
+    range: float
+    min_range: float
+    rate_hz: float
+    budget_s: float
+    bus_s: float
+    noise: float
+    noise_rel: float
+    dropout: float
+    rays_per_zone: int
+    timeout_s: float | None = None
+    self_mask: bool = True
+    mask_tol: float = 0.01
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str, got: object) -> SpringskinError:
+            return SpringskinError(f"sensor_model.{name}: expected {expected}, got {got}")
+
+        def positive(name: str, v: float) -> None:
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise bad(name, "a finite value > 0", v)
+
+        def non_negative(name: str, v: float) -> None:
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise bad(name, "a finite value >= 0", v)
+
+        positive("rate_hz", self.rate_hz)
+        positive("range", self.range)
+        non_negative("min_range", self.min_range)
+        non_negative("budget_s", self.budget_s)
+        non_negative("bus_s", self.bus_s)
+        non_negative("noise", self.noise)
+        non_negative("noise_rel", self.noise_rel)
+        non_negative("mask_tol", self.mask_tol)
+        if not 0.0 < self.fov_deg < 180.0:
+            raise bad("fov_deg", "a value in (0, 180) for a time-of-flight sensor", self.fov_deg)
+        if not 0.0 <= self.dropout <= 1.0:
+            raise bad("dropout", "a value in [0, 1]", self.dropout)
+        s = math.isqrt(int(self.rays_per_zone)) if self.rays_per_zone >= 1 else 0
+        if not (isinstance(self.rays_per_zone, int) and s * s == self.rays_per_zone and s >= 1):
+            raise bad(
+                "rays_per_zone", "a square number >= 1 (1, 4, 9, 16, ...)", self.rays_per_zone
+            )
+        if self.timeout_s is not None:
+            positive("timeout_s", self.timeout_s)
+        if self.min_range >= self.range:
+            raise bad("min_range", f"less than the range {self.range}", self.min_range)
+
+    @property
+    def latency_s(self) -> float:
+        """Measurement time plus bus transfer [s]."""
+        return self.budget_s + self.bus_s
+
+    @property
+    def period_s(self) -> float:
+        """Time between frames [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def timeout(self) -> float:
+        """Age beyond which a held reading fails [s]."""
+        if self.timeout_s is not None:
+            return self.timeout_s
+        return self.latency_s + 2.0 * self.period_s
+
+    @property
+    def n_zones(self) -> int:
+        """Zones per sensor."""
+        return self.zones[0] * self.zones[1]
+
+
+_SPECS: dict[str, ToFSpec] = {
+    "vl53l1x": ToFSpec(
+        kind="vl53l1x",
+        zones=(1, 1),
+        fov_deg=27.0,
+        circular=True,
+        range=1.3,
+        min_range=0.04,
+        rate_hz=50.0,
+        budget_s=0.020,
+        bus_s=0.0005,
+        noise=0.008,
+        noise_rel=0.005,
+        dropout=0.02,
+        rays_per_zone=25,
+    ),
+    "vl53l5cx-4x4": ToFSpec(
+        kind="vl53l5cx-4x4",
+        zones=(4, 4),
+        fov_deg=45.0,
+        circular=False,
+        range=4.0,
+        min_range=0.02,
+        rate_hz=60.0,
+        budget_s=1.0 / 60.0,
+        bus_s=0.0015,
+        noise=0.005,
+        noise_rel=0.01,
+        dropout=0.02,
+        rays_per_zone=4,
+    ),
+    "vl53l5cx-8x8": ToFSpec(
+        kind="vl53l5cx-8x8",
+        zones=(8, 8),
+        fov_deg=45.0,
+        circular=False,
+        range=4.0,
+        min_range=0.02,
+        rate_hz=15.0,
+        budget_s=1.0 / 15.0,
+        bus_s=0.005,
+        noise=0.005,
+        noise_rel=0.01,
+        dropout=0.02,
+        rays_per_zone=1,
+    ),
+    "vl53l7cx-8x8": ToFSpec(
+        kind="vl53l7cx-8x8",
+        zones=(8, 8),
+        fov_deg=60.0,
+        circular=False,
+        range=3.5,
+        min_range=0.02,
+        rate_hz=15.0,
+        budget_s=1.0 / 15.0,
+        bus_s=0.005,
+        noise=0.005,
+        noise_rel=0.01,
+        dropout=0.02,
+        rays_per_zone=1,
+    ),
+}
+
+#: The time-of-flight models by name.
+TOF_KINDS: tuple[str, ...] = tuple(_SPECS)
+#: Every sensor model: the ideal nearest-point sensor and the time-of-flight models.
+SENSOR_KINDS: tuple[str, ...] = ("ideal", *TOF_KINDS)
+
+
+def tof_spec(kind: str, **overrides: object) -> ToFSpec:
+    """The parameter set of a time-of-flight model, with overrides.
+
+    Args:
+        kind: one of :data:`TOF_KINDS`.
+        **overrides: fields of :class:`ToFSpec` to change (e.g. ``rate_hz``, ``noise``,
+            ``dropout``, ``rays_per_zone``, ``self_mask``); ``latency_s`` sets the bus time
+            so that budget + bus equals it. None values are ignored.
+
+    Raises:
+        SpringskinError: an unknown kind, an unknown field or a value out of its domain.
+    """
+    if kind not in _SPECS:
+        raise SpringskinError(
+            f"sensor_model.kind: unknown sensor model {kind!r}; valid: {', '.join(SENSOR_KINDS)}"
+        )
+    spec = _SPECS[kind]
+    fields = {k: v for k, v in overrides.items() if v is not None}
+    latency = fields.pop("latency_s", None)
+    rate = fields.get("rate_hz")
+    if rate is not None and spec.budget_s == spec.period_s and "budget_s" not in fields:
+        # continuous multizone ranging: the measurement fills the frame
+        fields["budget_s"] = 1.0 / float(rate)  # type: ignore[arg-type]
+    known = set(ToFSpec.__dataclass_fields__) - {"kind"}
+    unknown = sorted(set(fields) - known)
+    if unknown:
+        raise SpringskinError(
+            f"sensor_model: unknown override {unknown[0]!r}; valid: "
+            f"{', '.join(sorted(known | {'latency_s'}))}"
+        )
+    spec = replace(spec, **fields)  # type: ignore[arg-type]
+    if latency is not None:
+        lat = float(latency)  # type: ignore[arg-type]
+        if not (math.isfinite(lat) and lat >= 0):
+            raise SpringskinError(f"sensor_model.latency_s: expected a value >= 0, got {lat}")
+        budget = min(spec.budget_s, lat)
+        spec = replace(spec, budget_s=budget, bus_s=lat - budget)
+    return spec
