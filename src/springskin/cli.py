@@ -107,12 +107,24 @@ def run(
         bool, typer.Option(help="Also run the scenario's comparison controllers.")
     ] = True,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
+    sensor_model: Annotated[
+        str | None,
+        typer.Option(help="Override the sensor model: ideal, vl53l1x, vl53l5cx-4x4, ..."),
+    ] = None,
+    latency_margin: Annotated[
+        bool | None, typer.Option(help="Turn the latency-aware margin on or off.")
+    ] = None,
 ) -> None:
     """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
     from springskin.pipeline import run_scenario
+    from springskin.sensing.system import with_sensor_model
+    from springskin.sim.scenario import resolve_scenario
 
+    scn: Any = scenario
+    if sensor_model is not None or latency_margin is not None:
+        scn = with_sensor_model(resolve_scenario(scenario), sensor_model, latency_margin)
     result = run_scenario(
-        scenario,
+        scn,
         out=out,
         controller=controller,
         kinematic=kinematic,
@@ -180,6 +192,10 @@ def model(
         str | None, typer.Option(help="Comma-separated joint values for the picture.")
     ] = None,
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/model"),
+    sensor_model: Annotated[
+        str | None,
+        typer.Option(help="Draw the zone cones of a time-of-flight model (e.g. vl53l5cx-4x4)."),
+    ] = None,
 ) -> None:
     """Print the robot's joints and write a picture of it with its sensors."""
     import numpy as np
@@ -212,7 +228,13 @@ def model(
         table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
     console.print(table)
     out.mkdir(parents=True, exist_ok=True)
-    png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}.png")
+    spec = None
+    if sensor_model is not None and sensor_model != "ideal":
+        from springskin.sensing.tof import tof_spec
+
+        spec = tof_spec(sensor_model)
+    suffix = "" if spec is None else f"_{spec.kind}"
+    png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}{suffix}.png", tof=spec)
     console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
     console.print(f"wrote {png}")
 
@@ -277,6 +299,18 @@ def bench(
             ]
             table.add_row(kind, name, *cells)
     console.print(table)
+    tof = res["tof_tick"]
+    ttable = Table(title="full tick, case 1's world, N = 17, by sensor model [µs]")
+    ttable.add_column("sensor model")
+    ttable.add_column("median / p99", justify="right")
+    for label, row in tof.items():
+        if isinstance(row, dict) and "median_us" in row:
+            ttable.add_row(label, f"{row['median_us']:.1f} / {row['p99_us']:.0f}")
+    console.print(ttable)
+    console.print(
+        f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
+        f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
+    )
     rt = res["realtime_factor"]
     console.print(
         f"case 1 realtime factor: {rt['case1_dynamic']:.1f}x with dynamics, "
@@ -304,11 +338,20 @@ def sweep(
         int | None, typer.Option(help="Rerun one scene (a seed from sweep.json) alone.")
     ] = None,
     dynamic: Annotated[bool, typer.Option(help="Simulate the dynamics.")] = False,
+    sensor_model: Annotated[
+        str | None,
+        typer.Option(help="Sensor model of every scene: ideal, vl53l1x, vl53l5cx-4x4, ..."),
+    ] = None,
+    latency_margin: Annotated[
+        bool, typer.Option(help="Turn on the controllers' latency-aware margin.")
+    ] = False,
 ) -> None:
     """Run every controller on many random scenes; write sweep.json and a summary."""
     from springskin.sweep import sweep_command
 
     sweep_command(
+        sensor_model=sensor_model,
+        latency_margin=latency_margin,
         scenes=scenes,
         seed=seed,
         controllers=controllers,

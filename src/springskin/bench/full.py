@@ -18,7 +18,13 @@ from springskin.robot.skin import auto_layout, preset
 from springskin.sim.runner import Simulation, simulate
 from springskin.sim.scenario import resolve_scenario
 
-__all__ = ["bench_full_tick", "bench_realtime", "LAYOUT_LINKS"]
+__all__ = [
+    "bench_full_tick",
+    "bench_realtime",
+    "bench_tof_tick",
+    "LAYOUT_LINKS",
+    "TOF_BENCH_MODELS",
+]
 
 LAYOUT_LINKS = ("base_link", "arm_link_1", "arm_link_2", "arm_link_3", "arm_link_4", "gripper")
 
@@ -68,7 +74,7 @@ def bench_full_tick(
             for k in range(ticks + warmup):
                 t0 = time.perf_counter_ns()
                 sp, fp = run.kin.tick(q, skin, run.frame)
-                rd = run.sensors.read(d, sp.pos, sp.normal)
+                rd = run.sensors.read(d, sp.pos, sp.normal, 0.0)
                 inp = TickInput(
                     q=q,
                     sensor_pos=sp.pos,
@@ -111,4 +117,107 @@ def bench_realtime(duration: float = 8.0, repeats: int = 3) -> dict[str, float]:
             loop.append(duration / rec.wall_time_s)
         out[f"case1_{mode}"] = float(np.median(loop))
         out[f"case1_{mode}_with_setup"] = float(np.median(total))
+    return out
+
+
+#: The sensor models of the time-of-flight tick benchmark, with their labels.
+TOF_BENCH_MODELS: tuple[tuple[str, str, dict], ...] = (
+    ("ideal", "ideal", {}),
+    ("vl53l5cx-4x4", "vl53l5cx-4x4", {}),
+    ("vl53l5cx-8x8", "vl53l5cx-8x8", {}),
+    ("vl53l1x", "vl53l1x", {}),
+    ("vl53l5cx-4x4 every tick", "vl53l5cx-4x4", {"rate_hz": 1000.0}),
+)
+
+
+def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-linear") -> dict:
+    """The full tick of case 1's world with 17 sensors, per sensor model, side by side.
+
+    The robot stands 0.55 m from the sphere (as :func:`bench_full_tick`) with the ``full17``
+    skin; each call is one tick at t = k t_s (1 ms): kinematics, ``read(data, pos, normal,
+    t)`` of the sensor system, the controller step. The time-of-flight models cast the rays of
+    the sensors whose frame starts in that tick (at 60 Hz about one sensor in 17 per tick);
+    ``every tick`` runs the 4x4 model at 1 kHz, so all 17 sensors cast 64 rays every tick
+    (the worst case). ``mj_multiRay`` times MuJoCo's own ray casting for the same 17 x 64 rays
+    from Python (one call per sensor), the path the compiled kernel replaces. The models take
+    turns every 50 ticks.
+
+    Returns:
+        ``{label: {median_us, p99_us, min_us, calls, ...}}``, ``ratio_4x4_to_ideal`` and
+        ``env``-free figures.
+    """
+    import mujoco
+
+    from springskin.bench.timing import alternate, summary
+    from springskin.sensing.system import with_sensor_model
+
+    base = resolve_scenario("case1")
+    robot = base.robot[0].model_copy(
+        update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0], "skin": "full17"}
+    )
+    base = base.model_copy(update={"robot": [robot]})
+    fns = []
+    labels = []
+    for label, kind, over in TOF_BENCH_MODELS:
+        scn = with_sensor_model(base, kind, **over)
+        sim = Simulation(scn, controller=controller, kinematic=True)
+        run = sim.runs[0]
+        d = sim.world.data
+        q = d.qpos[run.world.qpos_adr].copy()
+        x_d3, _ = run.path(0.0)
+        skin = run.skin
+
+        def tick(k: int, run=run, d=d, q=q, x_d3=x_d3, skin=skin) -> None:
+            t = k * 0.001
+            sp, fp = run.kin.tick(q, skin, run.frame)
+            rd = run.sensors.read(d, sp.pos, sp.normal, t)
+            run.controller.step(
+                TickInput(
+                    q=q,
+                    sensor_pos=sp.pos,
+                    sensor_jac=sp.jac,
+                    distance=rd.distance,
+                    direction=rd.direction,
+                    valid=rd.valid,
+                    rest_length=skin.rest_length,
+                    threshold=skin.threshold,
+                    enabled=skin.enabled,
+                    x=fp.pos,
+                    R=fp.R,
+                    jac_g=fp.jac,
+                    x_d=x_d3,
+                    R_d=run.R_d,
+                    xdot_d=np.zeros(6),
+                    t=t,
+                )
+            )
+
+        fns.append(tick)
+        labels.append(label)
+    # MuJoCo's own ray casting of the same rays, one mj_multiRay per sensor.
+    scn = with_sensor_model(base, "vl53l5cx-4x4")
+    sim = Simulation(scn, controller=controller, kinematic=True)
+    run = sim.runs[0]
+    m, d = sim.world.model, sim.world.data
+    q = d.qpos[run.world.qpos_adr].copy()
+    sp, _ = run.kin.tick(q, run.skin, run.frame)
+    from springskin.sensing.system import _basis
+
+    n_rays = run.sensors.rays.shape[0]
+    vecs = [np.ascontiguousarray((run.sensors.rays @ _basis(n)).reshape(-1)) for n in sp.normal]
+    geomid = np.zeros(n_rays, np.int32)
+    dist = np.zeros(n_rays)
+
+    def multiray(_k: int) -> None:
+        for p, v in zip(sp.pos, vecs, strict=True):
+            mujoco.mj_multiRay(m, d, p, v, None, 1, -1, geomid, dist, None, n_rays, 1.0)
+
+    fns.append(multiray)
+    labels.append("mj_multiRay, 17 x 64 rays")
+    samples = alternate(fns, list(range(ticks)), warmup)
+    out: dict = {label: summary(ns, None) for label, ns in zip(labels, samples, strict=True)}
+    ideal = out["ideal"]["median_us"]
+    out["ratio_4x4_to_ideal"] = out["vl53l5cx-4x4"]["median_us"] / ideal
+    out["target"] = {"median_us": 60.0, "ratio": 3.0}
+    out["met"] = bool(out["vl53l5cx-4x4"]["median_us"] <= 60.0 and out["ratio_4x4_to_ideal"] <= 3)
     return out

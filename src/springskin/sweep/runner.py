@@ -114,13 +114,21 @@ def scene_result(seed: int, controller: str, metrics: dict[str, Any]) -> dict[st
     return out
 
 
-def run_scene(seed: int, controllers: list[str], dynamic: bool = False) -> dict[str, Any]:
+def run_scene(
+    seed: int,
+    controllers: list[str],
+    dynamic: bool = False,
+    sensor_model: str | None = None,
+    latency_margin: bool = False,
+) -> dict[str, Any]:
     """Run the controllers on one scene; the unit of work of both back ends.
 
     Args:
         seed: the scene seed.
         controllers: controller names.
         dynamic: simulate the dynamics instead of the kinematic mode.
+        sensor_model: the sensor model of the scene (None: the scene's own, ideal).
+        latency_margin: turn on the latency-aware margin.
 
     Returns:
         ``scene``: the scene's record (:func:`~springskin.sweep.scenes.scene_info`);
@@ -133,7 +141,12 @@ def run_scene(seed: int, controllers: list[str], dynamic: bool = False) -> dict[
 
     _register_peers()
     scn = generate_scene(seed, dynamic=dynamic)
-    out: dict[str, Any] = {"scene": scene_info(seed, scn), "results": [], "timing": []}
+    info = scene_info(seed, scn)
+    if sensor_model is not None or latency_margin:
+        from springskin.sensing.system import with_sensor_model
+
+        scn = with_sensor_model(scn, sensor_model, latency_margin or None)
+    out: dict[str, Any] = {"scene": info, "results": [], "timing": []}
     for name in controllers:
         t0 = time.perf_counter()
         try:
@@ -195,11 +208,16 @@ Done = Callable[[dict[str, Any]], None]
 
 
 def _run_local(
-    seeds: list[int], controllers: list[str], dynamic: bool, workers: int, done: Done
+    seeds: list[int],
+    controllers: list[str],
+    dynamic: bool,
+    workers: int,
+    done: Done,
+    extra: tuple = (),
 ) -> None:
     if workers == 1:
         for s in seeds:
-            done(run_scene(s, controllers, dynamic))
+            done(run_scene(s, controllers, dynamic, *extra))
         return
     with ProcessPoolExecutor(
         max_workers=workers, mp_context=get_context("spawn"), initializer=_register_peers
@@ -208,7 +226,7 @@ def _run_local(
         todo = iter(seeds)
         pending = set()
         for s in todo:
-            pending.add(pool.submit(run_scene, s, controllers, dynamic))
+            pending.add(pool.submit(run_scene, s, controllers, dynamic, *extra))
             if len(pending) >= 4 * workers:
                 break
         while pending:
@@ -217,7 +235,7 @@ def _run_local(
                 done(fut.result())
                 nxt = next(todo, None)
                 if nxt is not None:
-                    pending.add(pool.submit(run_scene, nxt, controllers, dynamic))
+                    pending.add(pool.submit(run_scene, nxt, controllers, dynamic, *extra))
 
 
 def _import_ray() -> Any:
@@ -258,11 +276,18 @@ def _connect_ray(address: str, workers: int | None) -> tuple[Any, bool]:
     return ray, True
 
 
-def _run_ray(ray: Any, seeds: list[int], controllers: list[str], dynamic: bool, done: Done) -> int:
+def _run_ray(
+    ray: Any,
+    seeds: list[int],
+    controllers: list[str],
+    dynamic: bool,
+    done: Done,
+    extra: tuple = (),
+) -> int:
     """Run the scenes as Ray tasks; returns the cluster's CPU count."""
     cpus = int(ray.cluster_resources().get("CPU", 0))
     remote = ray.remote(num_cpus=1)(run_scene)
-    pending = [remote.remote(s, controllers, dynamic) for s in seeds]
+    pending = [remote.remote(s, controllers, dynamic, *extra) for s in seeds]
     while pending:
         finished, pending = ray.wait(pending, num_returns=1)
         for ref in finished:
@@ -279,6 +304,8 @@ def run_sweep(
     out: Path,
     dynamic: bool = False,
     console: Console | None = None,
+    sensor_model: str | None = None,
+    latency_margin: bool = False,
 ) -> dict[str, Any]:
     """Run every controller on ``scenes`` random scenes; write ``out/sweep.json``.
 
@@ -297,6 +324,8 @@ def run_sweep(
         out: output folder.
         dynamic: simulate the dynamics instead of the kinematic mode.
         console: where the progress bar and the summary go (quiet when None).
+        sensor_model: the sensor model of every scene (None: the scenes' own, ideal).
+        latency_margin: turn on the controllers' latency-aware margin.
 
     Returns:
         The content of ``sweep.json`` (see :mod:`springskin.sweep.report`).
@@ -310,6 +339,15 @@ def run_sweep(
     if workers is not None and workers < 1:
         raise SpringskinError(f"--workers must be >= 1, got {workers}")
     names = _check_controllers(controllers)
+    if sensor_model is not None:
+        from springskin.sensing.tof import SENSOR_KINDS
+
+        if sensor_model not in SENSOR_KINDS:
+            raise SpringskinError(
+                f"--sensor-model: unknown sensor model {sensor_model!r}; valid: "
+                f"{', '.join(SENSOR_KINDS)}"
+            )
+    extra = (sensor_model, bool(latency_margin))
     seeds = [scene_seed(seed, i) for i in range(scenes)]
     ray, owned = _connect_ray(ray_address, workers) if ray_address is not None else (None, False)
     n_workers = workers or os.cpu_count() or 1
@@ -335,9 +373,9 @@ def run_sweep(
     try:
         if ray_address is None:
             backend = {"backend": "local", "workers": n_workers}
-            _run_local(seeds, names, dynamic, n_workers, done)
+            _run_local(seeds, names, dynamic, n_workers, done, extra)
         else:
-            cpus = _run_ray(ray, seeds, names, dynamic, done)
+            cpus = _run_ray(ray, seeds, names, dynamic, done, extra)
             backend = {"backend": "ray", "address": ray_address, "cluster_cpus": cpus}
     finally:
         if progress is not None:
@@ -350,6 +388,8 @@ def run_sweep(
         "scenes": scenes,
         "controllers": names,
         "mode": "dynamic" if dynamic else "kinematic",
+        "sensor_model": sensor_model or "ideal",
+        "latency_margin": bool(latency_margin),
     }
     run_info = {
         **backend,
@@ -381,6 +421,8 @@ def replay_scene(
     out: Path,
     console: Console | None = None,
     dynamic: bool = False,
+    sensor_model: str | None = None,
+    latency_margin: bool = False,
 ) -> dict[str, Any]:
     """Run one scene of a sweep alone, through the normal pipeline (figures, report).
 
@@ -394,6 +436,8 @@ def replay_scene(
         out: output folder.
         console: progress bars and tables (quiet when None).
         dynamic: simulate the dynamics.
+        sensor_model: the sensor model (None: the scene's own, ideal).
+        latency_margin: turn on the latency-aware margin.
 
     Returns:
         The content of ``replay.json``.
@@ -407,6 +451,10 @@ def replay_scene(
     data = generate_scene_data(seed, dynamic=dynamic)
     (out / "scene.toml").write_text(scene_toml(data))
     scn = generate_scene(seed, dynamic=dynamic)
+    if sensor_model is not None or latency_margin:
+        from springskin.sensing.system import with_sensor_model
+
+        scn = with_sensor_model(scn, sensor_model, latency_margin or None)
     results = []
     for name in names:
         run = run_scenario(
@@ -439,6 +487,8 @@ def sweep_command(
     replay: int | None = None,
     dynamic: bool = False,
     console: Console | None = None,
+    sensor_model: str | None = None,
+    latency_margin: bool = False,
 ) -> dict[str, Any]:
     """The body of ``springskin sweep``: a sweep, or with ``replay`` one scene alone.
 
@@ -453,6 +503,8 @@ def sweep_command(
             pipeline (figures, report) instead of a sweep.
         dynamic: simulate the dynamics instead of the kinematic mode.
         console: progress bars and tables.
+        sensor_model: the sensor model of every scene (None: ideal).
+        latency_margin: turn on the controllers' latency-aware margin.
 
     Returns:
         The content of ``sweep.json`` (or of ``replay.json``).
@@ -462,6 +514,25 @@ def sweep_command(
         names = [c.strip() for c in controllers.split(",") if c.strip()]
     if replay is not None:
         where = Path(out) if out is not None else Path("runs") / f"sweep-replay-{replay}"
-        return replay_scene(replay, names, where, console=console, dynamic=dynamic)
+        return replay_scene(
+            replay,
+            names,
+            where,
+            console=console,
+            dynamic=dynamic,
+            sensor_model=sensor_model,
+            latency_margin=latency_margin,
+        )
     where = Path(out) if out is not None else Path("runs") / f"sweep-{seed}"
-    return run_sweep(scenes, seed, names, workers, ray, where, dynamic=dynamic, console=console)
+    return run_sweep(
+        scenes,
+        seed,
+        names,
+        workers,
+        ray,
+        where,
+        dynamic=dynamic,
+        console=console,
+        sensor_model=sensor_model,
+        latency_margin=latency_margin,
+    )
