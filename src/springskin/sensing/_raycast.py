@@ -420,17 +420,19 @@ def tof_tick(
             slot_valid[k, s] = ok
             last_cast[k] = started
             cast += 1
-        due = since - latency
-        done = int(math.floor(due / period + 1e-9)) if due >= 0 else -1
-        if done > held_frame[k]:
-            s = done % ring
-            if slot_frame[k, s] == done:
-                held[k, 0] = slot_t[k, s]
-                held[k, 1] = slot_dist[k, s]
-                held[k, 2] = 1.0 if slot_valid[k, s] else 0.0
-                held_zone[k] = slot_zone[k, s]
-                held_zones[k] = slot_zones[k, s]
-                held_frame[k] = done
+        # hand over, in order, every cast frame whose latency has passed since it sampled
+        for f in range(max(held_frame[k] + 1, last_cast[k] - ring + 1), last_cast[k] + 1):
+            s = f % ring
+            if slot_frame[k, s] != f:
+                continue  # never cast (the tick skipped it)
+            if slot_t[k, s] + latency > t + 1e-12:
+                break
+            held[k, 0] = slot_t[k, s]
+            held[k, 1] = slot_dist[k, s]
+            held[k, 2] = 1.0 if slot_valid[k, s] else 0.0
+            held_zone[k] = slot_zone[k, s]
+            held_zones[k] = slot_zones[k, s]
+            held_frame[k] = f
         a = t - held[k, 0]
         age[k] = a
         ok = held[k, 2] > 0.5 and a <= timeout

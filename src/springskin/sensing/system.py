@@ -12,16 +12,16 @@ One interface for every sensor model: :func:`make_sensor_system` builds it from 
   at or after :math:`t_{kj}` the frame samples the scene: every zone casts its rays
   (:mod:`._raycast`), its distance is the nearest hit (see :mod:`.tof` for failures, noise
   and the minimum range); the frame's reading is the nearest valid zone. It is handed to the
-  controller at :math:`t_{kj} + \text{latency}`. Between frames the controller sees the held
-  reading and its *age* (time since its scene was sampled); a reading older than the timeout,
-  or none yet, fails (``valid`` False, distance NaN). The direction is the held zone's axis in
-  the sensor's *current* pose (a real driver reports a zone index; the host maps it with the
-  pose it knows now).
+  controller at the first tick at least ``latency`` after it sampled. Between frames the
+  controller sees the held reading and its *age* (time since its scene was sampled); a
+  reading older than the timeout, or none yet, fails (``valid`` False, distance NaN). The
+  direction is the held zone's axis in the sensor's *current* pose (a real driver reports a
+  zone index; the host maps it with the pose it knows now).
 - groups (``[[sensor_model.group]]``): sensors picked by link or name get their own kind and
   overrides; :class:`MixedSensors` reads each part and assembles the result.
 
 Self-hits and the self-mask. Time-of-flight rays hit whatever is in their way, the robot's own
-links included (when ``self_sensing`` is on, the robot's geoms are among the seen geoms). With
+links included, whatever ``self_sensing`` says (that switch belongs to the ideal model). With
 ``self_mask`` (on by default) a zone is discarded when the robot's own geometry at the current
 pose explains its return: its measured distance is at least the distance the zone's rays have
 to the robot's own geoms minus ``mask_tol``. This is the pose-dependent mask a real skin
@@ -408,16 +408,14 @@ class ToFSensors:
         """:meth:`read` in numpy and MuJoCo calls (the reference of the compiled tick).
 
         Per sensor: the frame started last (``floor((t - phase) / period)``) is cast if it was
-        not yet, into slot ``frame % ring``; the frame due last (``floor((t - phase -
-        latency) / period)``) becomes the held reading if it was cast; the held reading is
-        reported with its age and fails past the timeout.
+        not yet, into slot ``frame % ring``, sampled at this tick's time; every cast frame
+        whose latency has passed since it was sampled becomes, in order, the held reading;
+        the held reading is reported with its age and fails past the timeout.
         """
         s = self.spec
         period, latency, timeout = s.period_s, s.latency_s, s.timeout
         since = t - self.phase
         started = np.where(since >= 0, np.floor(since / period + 1e-9), -1).astype(np.int64)
-        due = since - latency
-        done = np.where(due >= 0, np.floor(due / period + 1e-9), -1).astype(np.int64)
         for k in np.flatnonzero(started > self.last_cast):
             f = int(started[k])
             other, own = self._cast_numpy(data, positions[k], normals[k])
@@ -431,10 +429,14 @@ class ToFSensors:
             self.slot_zones[k, slot] = zones
             self.last_cast[k] = f
             self.casts += 1
-        for k in np.flatnonzero(done > self.held_frame):
-            f = int(done[k])
-            slot = f % self.ring
-            if self.slot_frame[k, slot] == f:
+        for k in np.flatnonzero(self.last_cast > self.held_frame):
+            first = max(int(self.held_frame[k]) + 1, int(self.last_cast[k]) - self.ring + 1)
+            for f in range(first, int(self.last_cast[k]) + 1):
+                slot = f % self.ring
+                if self.slot_frame[k, slot] != f:
+                    continue  # never cast (the tick skipped it)
+                if self.slot_t[k, slot] + latency > t + 1e-12:
+                    break
                 self.held[k] = (
                     self.slot_t[k, slot],
                     self.slot_dist[k, slot],
@@ -503,7 +505,15 @@ class MixedSensors:
         return out
 
 
-_OVERRIDES = ("rate_hz", "latency_s", "noise", "dropout", "rays_per_zone", "timeout_s")
+_OVERRIDES = (
+    "rate_hz",
+    "latency_s",
+    "noise",
+    "noise_rel",
+    "dropout",
+    "rays_per_zone",
+    "timeout_s",
+)
 
 
 def _spec_of(cfg: Any, explicit: set[str]) -> ToFSpec:

@@ -255,9 +255,10 @@ def tof_spec(kind: str, **overrides: object) -> ToFSpec:
     fields = {k: v for k, v in overrides.items() if v is not None}
     latency = fields.pop("latency_s", None)
     rate = fields.get("rate_hz")
-    if rate is not None and spec.budget_s == spec.period_s and "budget_s" not in fields:
+    multizone = spec.n_zones > 1
+    if multizone and isinstance(rate, int | float) and rate > 0 and "budget_s" not in fields:
         # continuous multizone ranging: the measurement fills the frame
-        fields["budget_s"] = 1.0 / float(rate)  # type: ignore[arg-type]
+        fields["budget_s"] = 1.0 / float(rate)
     known = set(ToFSpec.__dataclass_fields__) - {"kind"}
     unknown = sorted(set(fields) - known)
     if unknown:

@@ -263,6 +263,7 @@ class SensorGroupSpec(_Strict):
     rate_hz: float | None = Field(default=None, gt=0, le=10000)
     latency_s: float | None = Field(default=None, ge=0, le=10)
     noise: float | None = Field(default=None, ge=0, le=1)
+    noise_rel: float | None = Field(default=None, ge=0, le=1)
     dropout: float | None = Field(default=None, ge=0, le=1)
     rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
     timeout_s: float | None = Field(default=None, gt=0, le=100)
@@ -287,6 +288,7 @@ class SensorModelSpec(_Strict):
     ``kind``: ``ideal`` (the exact nearest point in a cone of ``fov_deg``, every tick, with
     ``noise_std`` and ``dropout``) or a time-of-flight model (:mod:`springskin.sensing.tof`)
     with the overrides ``rate_hz``, ``latency_s``, ``noise`` (σ at zero distance [m]),
+    ``noise_rel`` (its growth with distance [m/m]),
     ``dropout`` (per zone and frame), ``rays_per_zone`` (a square number), ``timeout_s`` and
     ``self_mask``; unset overrides keep the model's datasheet figures. ``group`` gives sensors
     picked by link or name their own model. ``latency_margin`` turns on the controller's
@@ -302,6 +304,7 @@ class SensorModelSpec(_Strict):
     rate_hz: float | None = Field(default=None, gt=0, le=10000)
     latency_s: float | None = Field(default=None, ge=0, le=10)
     noise: float | None = Field(default=None, ge=0, le=1)
+    noise_rel: float | None = Field(default=None, ge=0, le=1)
     rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
     timeout_s: float | None = Field(default=None, gt=0, le=100)
     self_mask: bool | None = None
