@@ -18,7 +18,11 @@ What the replay shows, per replay frame (the recording holds 30 frames/s):
 
   from idle (:math:`d_k \ge r_k` or nothing seen) to fully compressed (:math:`d_k = 0`);
 - the planned path (the desired point :math:`x_d` over the whole run) and the executed path
-  (the controlled point :math:`x`), with a marker on each at the current time.
+  (the controlled point :math:`x`), with a marker on each at the current time;
+- with a time-of-flight sensor model, every zone of every sensor as a ray along the zone's
+  axis out to the zone's held distance, coloured as the springs by :math:`c = \mathrm{clip}
+  ((r_k - d)/r_k, 0, 1)`; zones that see nothing are short grey rays
+  (:data:`ZONE_IDLE_LENGTH`), failed zones are not drawn.
 """
 
 from __future__ import annotations
@@ -52,6 +56,8 @@ __all__ = [
     "capsule_mesh",
     "replay_scene_bytes",
     "replay_html",
+    "zone_segments",
+    "ZONE_IDLE_LENGTH",
 ]
 
 #: Most replay frames kept in one replay; longer runs are played at a lower frame rate.
@@ -75,6 +81,9 @@ _PATH_POINTS = 400  # at most this many vertices per drawn path
 _MARKER_RADIUS = 0.035  # [m]
 _HIDDEN_GROUP = 3  # geoms in this group and above are not drawn (as in MuJoCo's viewer)
 _MAX_ALPHA = 0.3  # opacity of a fully compressed spring
+#: Length of a zone ray that sees nothing [m].
+ZONE_IDLE_LENGTH = 0.12
+_ZONE_IDLE_RGB = (170, 170, 170)
 #: Vertical field of view of the replay's camera [deg].
 CAMERA_FOV_DEG = 50.0
 
@@ -89,12 +98,14 @@ class ReplayOptions:
             compression while the colour goes from green to red.
         show_springs: draw the spring spheres.
         show_paths: draw the planned and executed paths.
+        show_zones: draw the zones of time-of-flight sensors as rays (when recorded).
     """
 
     max_frames: int = MAX_FRAMES
     spring_opacity: float = 0.06
     show_springs: bool = True
     show_paths: bool = True
+    show_zones: bool = True
 
     def __post_init__(self) -> None:
         if self.max_frames < 1:
@@ -453,9 +464,23 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
 
     springs: list[tuple[_Follow, np.ndarray, np.ndarray]] = []
     markers: list[_Follow] = []
+    zones: list[tuple[Any, np.ndarray, np.ndarray]] = []
     for run in robots:
         rname = _safe(run.name)
         rec = run.rec
+        axes = getattr(getattr(run, "sensors", None), "axes", None)
+        if options.show_zones and "zone_distance" in rec and axes is not None:
+            seg, col = zone_segments(
+                np.asarray(rec["sensor_pos"], float)[keep],
+                np.asarray(rec["sensor_normal"], float)[keep],
+                np.asarray(rec["zone_distance"], float)[keep],
+                np.asarray(axes, float),
+                np.asarray(run.skin.rest_length, float),
+            )
+            h = scene.add_line_segments(
+                f"/robots/{rname}/zones", seg[0], colors=col[0], thickness=0.004
+            )
+            zones.append((h, seg, col))
         if options.show_springs and "sensor_pos" in rec and len(run.skin.names):
             r_k = np.asarray(run.skin.rest_length, float)
             spos = np.asarray(rec["sensor_pos"], float)[keep]
@@ -525,9 +550,58 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
                 follow.handle.opacity = float(alpha[j])
         for follow in markers:
             follow.update(j)
+        for h, seg, col in zones:
+            if not np.array_equal(seg[j], seg[j - 1]):
+                h.points = seg[j]
+            if not np.array_equal(col[j], col[j - 1]):
+                h.colors = col[j]
     # Hold the last frame a little so that the slider's end shows the final state.
     serializer.insert_sleep(0.5)
     return serializer
+
+
+def zone_segments(
+    sensor_pos: np.ndarray,
+    sensor_normal: np.ndarray,
+    zone_distance: np.ndarray,
+    axes: np.ndarray,
+    rest_length: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The zone rays of every frame: segments and their colours.
+
+    Args:
+        sensor_pos: (F, N, 3) sensor positions [m].
+        sensor_normal: (F, N, 3) sensor normals.
+        zone_distance: (F, N, Z) held zone distances [m] (inf nothing seen, NaN failed).
+        axes: (Z, 3) zone axes in the sensor frame (:func:`springskin.sensing.system.
+            zone_rays`).
+        rest_length: (N,) spring rest lengths :math:`r_k` [m] (for the colours).
+
+    Returns:
+        (F, N*Z, 2, 3) float32 segments (quantized to 5 mm, zero length for failed zones)
+        and (F, N*Z, 2, 3) uint8 colours.
+    """
+    from springskin.sensing.system import _basis
+
+    f, n, z = zone_distance.shape
+    seg = np.zeros((f, n, z, 2, 3), np.float32)
+    col = np.zeros((f, n, z, 2, 3), np.uint8)
+    r_k = np.asarray(rest_length, float)[None, :, None]
+    d = np.asarray(zone_distance, float)
+    seen = np.isfinite(d)
+    idle = np.isposinf(d)
+    length = np.where(seen, d, np.where(idle, ZONE_IDLE_LENGTH, 0.0))
+    c = np.round(compression(np.where(seen, d, np.inf), r_k) * _LEVELS) / _LEVELS
+    rgb = np.where(idle[..., None], np.array(_ZONE_IDLE_RGB), compression_rgb(c))
+    for j in range(f):
+        for k in range(n):
+            world = axes @ _basis(sensor_normal[j, k])
+            p = sensor_pos[j, k]
+            seg[j, k, :, 0] = p
+            seg[j, k, :, 1] = p + world * length[j, k, :, None]
+    seg = np.round(seg / 0.005) * 0.005
+    col[:] = rgb[..., None, :].astype(np.uint8)
+    return seg.reshape(f, n * z, 2, 3).astype(np.float32), col.reshape(f, n * z, 2, 3)
 
 
 def replay_scene_bytes(recording: Any, options: ReplayOptions | None = None) -> bytes:

@@ -9,6 +9,7 @@ Rendering uses matplotlib's Agg canvas directly, never pyplot's global state.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -75,14 +76,22 @@ def model_picture(
     q: np.ndarray | None = None,
     *,
     out: Path | str,
+    tof: Any = None,
+    cone_length: float = 0.25,
 ) -> Path:
     """Write a PNG (1000 x 800 px) of the robot at q with its sensors and their normals.
+
+    With a time-of-flight model (``tof``) each sensor's zones are drawn as cones: the zone
+    grid's edges from the sensor out to ``cone_length`` (:func:`springskin.sensing.system.
+    zone_cones`).
 
     Args:
         robot: a shipped model name.
         skin: the sensor skin to draw; None draws the robot alone.
         q: joint values (n,) [m, rad]; default zeros.
         out: the PNG file to write (its folder is created).
+        tof: a :class:`springskin.sensing.tof.ToFSpec`, or None for no cones.
+        cone_length: length of the drawn cones [m].
 
     Returns:
         The path written.
@@ -114,7 +123,8 @@ def model_picture(
         )[0].reshape(-1, 3)
         for g in visible
     ]
-    extent = np.vstack([*robot_pts, sensor_pos, sensor_pos + 0.06 * sensor_n])
+    reach = cone_length if tof is not None else 0.06
+    extent = np.vstack([*robot_pts, sensor_pos, sensor_pos + reach * sensor_n])
     # A floor patch a little larger than the robot's footprint.
     lo, hi = extent[:, :2].min(axis=0) - 0.08, extent[:, :2].max(axis=0) + 0.08
     floor_pos = np.array([[(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0]])
@@ -132,6 +142,15 @@ def model_picture(
             facing = sensor_n @ _view_direction(elev, azim) >= 0
             colours = np.where(facing[:, None], _FRONT, _BACK)
             draw_sensors(ax, sensor_pos, sensor_n, length=0.06, colors=colours)
+            if tof is not None:
+                from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+                from springskin.sensing.system import zone_cones
+
+                segs = zone_cones(sensor_pos, sensor_n, tof, cone_length)
+                ax.add_collection3d(
+                    Line3DCollection(segs, colors=[(0.12, 0.44, 0.86, 0.35)], linewidths=0.5)
+                )
         set_equal_aspect(ax, np.vstack([extent, floor_corners]), margin=0.03, zoom=0.88)
         ax.view_init(elev=elev, azim=azim)
         ax.set_proj_type(proj)
@@ -145,6 +164,9 @@ def model_picture(
             ax.set_ylabel("")
             ax.xaxis.labelpad = 14
     name = "no skin" if skin is None else f"skin {skin.name}"
+    if tof is not None:
+        r, c = tof.zones
+        name += f", {tof.kind} zones ({r}x{c}, {tof.fov_deg:g}°) to {cone_length:g} m"
     n_sensors = 0 if skin is None else len(skin)
     fig.suptitle(f"{robot}: {name}, N = {n_sensors}", fontsize=14)
     fig.text(

@@ -57,6 +57,7 @@ __all__ = [
     "ToFSensors",
     "make_sensor_system",
     "with_sensor_model",
+    "zone_cones",
     "zone_rays",
     "RAY_OFFSET",
 ]
@@ -159,6 +160,49 @@ def zone_rays(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ax = np.array(axes, float)
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)
     return r, np.array(zone, np.int64), ax
+
+
+def zone_cones(
+    positions: np.ndarray, normals: np.ndarray, spec: ToFSpec, length: float
+) -> np.ndarray:
+    """Line segments that draw every sensor's zones: the zone grid's edges out to ``length``.
+
+    For each sensor the rays along the corners of every zone (the grid lines of the field of
+    view, or for a cone its rim at 16 points) from the sensor point to ``length`` [m], and the
+    grid (or rim) at that distance.
+
+    Args:
+        positions: (N, 3) sensor positions [m].
+        normals: (N, 3) outward normals.
+        spec: the sensor model.
+        length: how far the cones are drawn [m].
+
+    Returns:
+        (S, 2, 3) segments [m].
+    """
+    rows, cols = spec.zones
+    half = math.tan(math.radians(spec.fov_deg) / 2.0)
+    if spec.circular:
+        a = np.linspace(0.0, 2 * math.pi, 17)
+        rim = np.column_stack([half * np.cos(a), half * np.sin(a), np.ones_like(a)])
+        corners = rim[:-1:4]
+        loops = [rim]
+    else:
+        xs = np.linspace(-half, half, cols + 1)
+        ys = np.linspace(-half, half, rows + 1)
+        corners = np.array([(x, y, 1.0) for x in xs for y in ys])
+        loops = [np.array([(x, y, 1.0) for y in ys]) for x in xs]
+        loops += [np.array([(x, y, 1.0) for x in xs]) for y in ys]
+    segs = []
+    for p, n in zip(np.asarray(positions, float), np.asarray(normals, float), strict=True):
+        basis = _basis(n)
+        far = corners / np.linalg.norm(corners, axis=1, keepdims=True) * length
+        for c in far @ basis:
+            segs.append((p, p + c))
+        for loop in loops:
+            pts = p + (loop / np.linalg.norm(loop, axis=1, keepdims=True) * length) @ basis
+            segs.extend(zip(pts[:-1], pts[1:], strict=True))
+    return np.array(segs, float).reshape(-1, 2, 3)
 
 
 def _hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
