@@ -78,12 +78,17 @@ class SensorReading:
         valid: (N,) False where the reading failed (dropout, timeout, no reading yet).
         age: (N,) time since the held reading's scene was sampled [s] (0 for ideal sensors,
             inf before a sensor's first reading).
+        geom: (N,) the geom seen (ideal sensors only, as :class:`~.proximity.Readings`;
+            None for time-of-flight sensors, which report distances, not geoms).
+        point: (N, 3) the exact nearest obstacle point (ideal sensors only; None otherwise).
     """
 
     distance: np.ndarray
     direction: np.ndarray
     valid: np.ndarray
     age: np.ndarray
+    geom: np.ndarray | None = None
+    point: np.ndarray | None = None
 
 
 class IdealSensors:
@@ -116,7 +121,7 @@ class IdealSensors:
         if self._age.shape[0] != n:
             self._age = np.zeros(n)
             self._age.flags.writeable = False
-        return SensorReading(r.distance, r.direction, r.valid, self._age)
+        return SensorReading(r.distance, r.direction, r.valid, self._age, r.geom, r.point)
 
     def zone_distances(self) -> np.ndarray | None:
         """Ideal sensors have no zones."""
