@@ -114,6 +114,9 @@ def run(
     latency_margin: Annotated[
         bool | None, typer.Option(help="Turn the latency-aware margin on or off.")
     ] = None,
+    self_mask: Annotated[
+        bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
+    ] = None,
 ) -> None:
     """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
     from springskin.pipeline import run_scenario
@@ -121,8 +124,10 @@ def run(
     from springskin.sim.scenario import resolve_scenario
 
     scn: Any = scenario
-    if sensor_model is not None or latency_margin is not None:
-        scn = with_sensor_model(resolve_scenario(scenario), sensor_model, latency_margin)
+    if sensor_model is not None or latency_margin is not None or self_mask is not None:
+        scn = with_sensor_model(
+            resolve_scenario(scenario), sensor_model, latency_margin, self_mask=self_mask
+        )
     result = run_scenario(
         scn,
         out=out,
