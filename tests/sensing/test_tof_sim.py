@@ -121,3 +121,29 @@ def test_cli_sensor_model_option(tmp_path: Path) -> None:
     )
     assert res.exit_code == 0, res.output
     assert (tmp_path / "youbot_full17_vl53l5cx-4x4.png").stat().st_size > 10_000
+
+
+def test_the_margin_changes_nothing_for_ideal_sensors() -> None:
+    scn = resolve_scenario("case1")
+    robot = scn.robot[0].model_copy(update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0]})
+    scn = scn.model_copy(update={"robot": [robot]})
+    runs = []
+    for margin in (False, True):
+        s = with_sensor_model(scn, None, margin)
+        runs.append(Simulation(s, kinematic=True, duration=0.3).run().robots[0].rec)
+    assert runs[0]["eps"].max() > 0  # springs are compressed, so the margin had work to do
+    np.testing.assert_array_equal(runs[0]["q"], runs[1]["q"])
+
+
+def test_the_margin_raises_lambda_for_old_readings_of_a_closing_robot() -> None:
+    scn = resolve_scenario("case1")
+    robot = scn.robot[0].model_copy(update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0]})
+    scn = scn.model_copy(update={"robot": [robot]})
+    lam = []
+    for margin in (False, True):
+        s = with_sensor_model(scn, "vl53l5cx-4x4", margin, obstacle_speed=0.5)
+        lam.append(Simulation(s, kinematic=True, duration=0.4).run().robots[0].rec["lam"])
+    # until the runs part, the states are the same; where they part, the margin (an assumed
+    # obstacle speed times the reading's age) has raised the threshold and with it λ
+    differ = np.flatnonzero(lam[1] != lam[0])
+    assert differ.size and lam[1][differ[0]] > lam[0][differ[0]]
