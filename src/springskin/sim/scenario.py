@@ -13,6 +13,7 @@ the field path and what was expected. The shipped case studies live in
     mode = "dynamic"       # or "kinematic"
 
     [sensor_model]         # simulated proximity sensors (range per sensor comes from the skin)
+    kind = "ideal"         # or a time-of-flight model: "vl53l1x", "vl53l5cx-4x4", ...
     fov_deg = 180.0
     noise_std = 0.0
     dropout = 0.0
