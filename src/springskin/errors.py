@@ -44,3 +44,21 @@ class InvalidFile(SpringskinError, ValueError):
         self.field = field
         self.expected = expected
         super().__init__(f"{self.path}: {field}: {expected}")
+
+
+class InvalidParameter(SpringskinError, ValueError):
+    """A parameter or input has the wrong type, shape or value.
+
+    Args:
+        name: the parameter, e.g. ``gamma_o`` or ``TickInput.sensor_jac``.
+        expected: what was expected, including what was given.
+    """
+
+    def __init__(self, name: str, expected: str) -> None:
+        self.name = name
+        self.expected = expected
+        super().__init__(f"{name}: expected {expected}")
+
+
+class UnsupportedRobot(SpringskinError, ValueError):
+    """A robot model springskin cannot drive (a ball or free joint, no joint, no geometry)."""

@@ -15,7 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from springskin.errors import SpringskinError
+from springskin.errors import InvalidParameter
 
 __all__ = [
     "Command",
@@ -25,20 +25,6 @@ __all__ = [
     "Limits",
     "TickInput",
 ]
-
-
-class InvalidParameter(SpringskinError, ValueError):
-    """A controller parameter or input has the wrong type, shape or value.
-
-    Args:
-        name: the parameter, e.g. ``gamma_o`` or ``TickInput.sensor_jac``.
-        expected: what was expected, including what was given.
-    """
-
-    def __init__(self, name: str, expected: str) -> None:
-        self.name = name
-        self.expected = expected
-        super().__init__(f"{name}: expected {expected}")
 
 
 @dataclass(slots=True)

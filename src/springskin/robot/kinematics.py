@@ -75,6 +75,16 @@ class FramePose:
     jac: np.ndarray
 
 
+class RobotModelLike(Protocol):
+    """What kinematics needs of a resolved robot (:class:`springskin.robot.resolve.RobotModel`)."""
+
+    @property
+    def model(self) -> mujoco.MjModel: ...  # noqa: D102
+
+    @property
+    def info(self) -> RobotInfo: ...  # noqa: D102
+
+
 class SkinLike(Protocol):
     """What kinematics needs of a skin: where each sensor sits."""
 
@@ -123,7 +133,7 @@ class _TickPlan(NamedTuple):
     skin: SkinLike  # the skin object itself (the cache is keyed on its id)
     frame: str
     bound: _BoundSkin
-    site: int
+    site: tuple[int, int, bool]  # the frame: (id, body, is_body)
     args: tuple  # the inputs of tick_kernel before its outputs
     vec_shape: tuple[int, int]  # (N, 3)
     jac_shape: tuple[int, int, int]  # (N, 3, n)
@@ -151,22 +161,29 @@ class MujocoKinematics:
     and Jacobians either with the compiled kernels of :mod:`springskin.robot._kernels` (one
     fused loop) or with the numpy reference below; both give the same numbers to rounding.
 
+    The controlled frame is a site or a body of the model (a site first when both exist).
+
     Args:
-        robot: a shipped model name.
+        robot: a shipped model name, or a :class:`springskin.robot.resolve.RobotModel`
+            (any robot, see :func:`springskin.robot.resolve.resolve_robot`).
         model: optionally the robot's compiled model (must be the robot alone, qpos = q).
         jit: use the compiled kernels; None follows :func:`springskin._jit.jit_enabled`.
     """
 
     def __init__(
         self,
-        robot: str = "youbot",
+        robot: str | RobotModelLike = "youbot",
         model: mujoco.MjModel | None = None,
         *,
         jit: bool | None = None,
     ) -> None:
-        self.model = load_model(robot) if model is None else model
+        if not isinstance(robot, str):
+            self.model = robot.model if model is None else model
+            self.info = robot.info
+        else:
+            self.model = load_model(robot) if model is None else model
+            self.info = robot_info(robot, self.model)
         self.data = mujoco.MjData(self.model)
-        self.info = robot_info(robot, self.model)
         self.jit = jit_enabled() if jit is None else bool(jit)
         m = self.model
         self.n = m.nv
@@ -179,7 +196,7 @@ class MujocoKinematics:
         self._slide_idx = np.flatnonzero(self._slide)
         self._pose = np.zeros((m.nbody, 3, 4))  # [R_b | p_b] of every body
         self._lin = np.zeros((4, 3, self.n))  # J_k = [p_k, 1] @ _lin, before the mask
-        self._site_ids: dict[str, int] = {}
+        self._frames: dict[str, tuple[int, int, bool]] = {}
         # The kernels' inputs. MjData allocates its buffers once, so these views stay valid.
         d = self.data
         self._qpos = d.qpos
@@ -236,20 +253,39 @@ class MujocoKinematics:
         self._bound[id(skin)] = (skin, bound)
         return bound
 
+    def frame_ref(self, frame: str) -> tuple[int, int, bool]:
+        """``(id, body, is_body)`` of a controlled frame: a site, else a body (cached).
+
+        Raises:
+            InvalidName: no site or body has that name; the message lists both.
+        """
+        ref = self._frames.get(frame)
+        if ref is None:
+            m = self.model
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, frame)
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, frame)
+            if sid >= 0:
+                ref = (sid, int(m.site_bodyid[sid]), False)
+            elif bid > 0:
+                ref = (bid, bid, True)
+            else:
+                valid = [m.site(i).name for i in range(m.nsite)]
+                valid += [m.body(i).name for i in range(1, m.nbody)]
+                raise InvalidName("frame", frame, [v for v in valid if v])
+            self._frames[frame] = ref
+        return ref
+
     def site_id(self, frame: str) -> int:
         """The id of a site of the model (cached per name).
 
         Raises:
             InvalidName: no site has that name; the message lists the sites.
         """
-        sid = self._site_ids.get(frame)
-        if sid is None:
-            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
-            if sid < 0:
-                valid = [self.model.site(i).name for i in range(self.model.nsite)]
-                raise InvalidName("frame", frame, valid)
-            self._site_ids[frame] = sid
-        return sid
+        fid, _, is_body = self.frame_ref(frame)
+        if is_body:
+            valid = [self.model.site(i).name for i in range(self.model.nsite)]
+            raise InvalidName("site", frame, valid)
+        return fid
 
     def _fk(self, q: np.ndarray) -> None:
         self._qpos[:] = q
@@ -274,15 +310,23 @@ class MujocoKinematics:
         jac *= b.mask
         return SensorPoints(pos, out[:, :, 1], jac)
 
-    def _frame_numpy(self, sid: int) -> FramePose:
-        """The reference for the site pose (mj_comPos, mj_jacSite), on the last FK."""
-        mujoco.mj_comPos(self.model, self.data)
-        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, sid)
-        return FramePose(
-            self.data.site_xpos[sid].copy(),
-            self.data.site_xmat[sid].reshape(3, 3).copy(),
-            np.vstack([self._jacp, self._jacr]),
-        )
+    def _frame_numpy(self, ref: tuple[int, int, bool]) -> FramePose:
+        """The reference for the frame pose (mj_comPos, mj_jacSite/Body), on the last FK."""
+        fid, _, is_body = ref
+        d = self.data
+        mujoco.mj_comPos(self.model, d)
+        if is_body:
+            mujoco.mj_jacBody(self.model, d, self._jacp, self._jacr, fid)
+            pos, mat = d.xpos[fid], d.xmat[fid]
+        else:
+            mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, fid)
+            pos, mat = d.site_xpos[fid], d.site_xmat[fid]
+        return FramePose(pos.copy(), mat.reshape(3, 3).copy(), np.vstack([self._jacp, self._jacr]))
+
+    def _frame_arrays(self, is_body: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The pose arrays of MjData the frame's kernel reads: sites', or bodies'."""
+        d = self.data
+        return (d.xpos, d.xmat) if is_body else (d.site_xpos, d.site_xmat)
 
     def sensor_points(self, q: np.ndarray, skin: SkinLike) -> SensorPoints:
         r"""All sensor positions, normals and Jacobians at q (one FK call).
@@ -306,36 +350,42 @@ class MujocoKinematics:
         return pts
 
     def frame_pose(self, q: np.ndarray, frame: str) -> FramePose:
-        """Pose and geometric Jacobian of a site of the model.
+        """Pose and geometric Jacobian of a site (or body) of the model.
 
         Raises:
-            InvalidName: no site has that name.
+            InvalidName: no site or body has that name.
         """
-        sid = self.site_id(frame)
+        ref = self.frame_ref(frame)
         self._fk(q)
         if self._kernels is None:
-            return self._frame_numpy(sid)
+            return self._frame_numpy(ref)
         fp = FramePose(np.empty(3), np.empty((3, 3)), np.empty((6, self.n)))
         self._kernels.site_kernel(
-            *self._site_inputs, sid, int(self.model.site_bodyid[sid]), fp.pos, fp.R, fp.jac
+            *self._frame_arrays(ref[2]),
+            *self._site_inputs[2:],
+            ref[0],
+            ref[1],
+            fp.pos,
+            fp.R,
+            fp.jac,
         )
         return fp
 
     def _plan(self, skin: SkinLike, frame: str) -> _TickPlan:
         """Bind a skin and a frame for :meth:`tick` (cached per skin object and frame name)."""
-        b, sid = self.bind(skin), self.site_id(frame)
+        b, ref = self.bind(skin), self.frame_ref(frame)
         N, n = len(b.body), self.n
         args = (
             *self._sensor_inputs[:4],
-            *self._site_inputs[:2],
+            *self._frame_arrays(ref[2]),
             *self._sensor_inputs[4:],
             b.body,
             b.offset,
             b.normal,
-            sid,
-            int(self.model.site_bodyid[sid]),
+            ref[0],
+            ref[1],
         )
-        plan = _TickPlan(skin, frame, b, sid, args, (N, 3), (N, 3, n), (6, n))
+        plan = _TickPlan(skin, frame, b, ref, args, (N, 3), (N, 3, n), (6, n))
         self._plans[(id(skin), frame)] = plan
         return plan
 

@@ -19,6 +19,8 @@ __all__ = [
     "load_spec",
     "load_model",
     "robot_info",
+    "default_frames",
+    "FRAME_CANDIDATES",
 ]
 
 #: Shipped robot models: name -> (MJCF file, controlled-point site, base-centre site).
@@ -84,8 +86,44 @@ class RobotInfo:
         return len(self.joint_names)
 
 
+#: Site names tried, in order, for the default controlled frame of a robot that is not shipped.
+FRAME_CANDIDATES = ("ee", "tool", "tcp", "flange", "end_effector", "attachment_site")
+
+
+def default_frames(m: mujoco.MjModel) -> tuple[str, str]:
+    """The default controlled frame and base frame of a robot that is not shipped.
+
+    The controlled frame is the first site of :data:`FRAME_CANDIDATES` the model has, else its
+    deepest body; the base frame is a site ``base_center``, else the first body.
+    """
+    sites = {m.site(i).name for i in range(m.nsite)}
+    ee = next((s for s in FRAME_CANDIDATES if s in sites), None)
+    if ee is None:
+        depth = np.zeros(m.nbody, int)
+        for b in range(1, m.nbody):
+            depth[b] = depth[m.body_parentid[b]] + 1
+        deepest = int(np.flatnonzero(depth == depth.max())[-1])
+        ee = m.body(deepest).name
+    base = "base_center" if "base_center" in sites else m.body(min(1, m.nbody - 1)).name
+    return ee, base
+
+
+def _has_site(m: mujoco.MjModel, name: str) -> bool:
+    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name) >= 0
+
+
 def robot_info(name: str, model: mujoco.MjModel | None = None) -> RobotInfo:
-    """Read joint names, types and limits of a shipped robot from its model."""
+    """Read joint names, types and limits of a robot from its model.
+
+    Args:
+        name: a shipped model's name (its model is loaded when ``model`` is None), or any
+            name for the robot of ``model``.
+        model: the robot's compiled model.
+
+    Raises:
+        InvalidName: no model given and ``name`` is not shipped; or a joint is neither a
+            hinge nor a slide.
+    """
     m = load_model(name) if model is None else model
     names, types, lo, hi = [], [], [], []
     for j in range(m.njnt):
@@ -106,5 +144,8 @@ def robot_info(name: str, model: mujoco.MjModel | None = None) -> RobotInfo:
     q_min, q_max = np.array(lo), np.array(hi)
     q_min.setflags(write=False)
     q_max.setflags(write=False)
-    _, ee, base = ROBOT_MODELS[name]
+    if name in ROBOT_MODELS and _has_site(m, ROBOT_MODELS[name][1]):
+        _, ee, base = ROBOT_MODELS[name]
+    else:
+        ee, base = default_frames(m)
     return RobotInfo(name, tuple(names), tuple(types), q_min, q_max, ee, base, links)
