@@ -40,11 +40,13 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
-from springskin.control import Limits, TickInput, make_controller
+from springskin.control import Controller, Limits
+from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
-from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.model import DEFAULT_QDOT_MAX
-from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
+from springskin.robot.kinematics import MujocoKinematics, SensorPoints
+from springskin.robot.resolve import RobotModel
+from springskin.robot.skin import Skin
+from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import ProximitySensors, SensorModel
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.scenario import RobotSpec, Scenario
@@ -85,19 +87,18 @@ class CollisionEvent:
 class RobotRun:
     """One robot's run-time pieces and its recorded signals.
 
-    ``range_cut`` holds the per-sensor ranges when they differ (the simulated sensors see up to
-    the largest; farther readings are cut to "nothing seen"), None when all are equal. ``log``
-    collects one tuple per tick during a run (references to that tick's fresh arrays); the run
-    turns it into the arrays of ``rec`` at its end. ``slices`` locates the robot's joints in
-    the world's MjData during a run.
+    ``ctl`` is the robot's :class:`springskin.SkinController` (its kinematics, skin and
+    controller; the loop calls its ``prepare`` and ``step``). ``range_cut`` holds the
+    per-sensor ranges when they differ (the simulated sensors see up to the largest; farther
+    readings are cut to "nothing seen"), None when all are equal. ``log`` collects one tuple
+    per tick during a run (references to that tick's fresh arrays); the run turns it into the
+    arrays of ``rec`` at its end. ``slices`` locates the robot's joints in the world's MjData
+    during a run.
     """
 
     world: RobotInWorld
-    skin: Skin
-    kin: MujocoKinematics
-    controller: object
+    ctl: SkinController
     path: PolylineTrajectory
-    frame: str
     sensors: ProximitySensors
     switches: list[tuple[int, float, np.ndarray]]
     R_d: np.ndarray
@@ -109,11 +110,32 @@ class RobotRun:
     range_cut: np.ndarray | None = None
     log: list[tuple] = field(default_factory=list)
     slices: _Slices | None = None
+    target: Target = field(default_factory=lambda: Target(np.zeros(3)))
 
     @property
     def name(self) -> str:
         """The robot's name."""
         return self.world.spec.name
+
+    @property
+    def skin(self) -> Skin:
+        """The robot's sensor skin."""
+        return self.ctl.skin
+
+    @property
+    def kin(self) -> MujocoKinematics:
+        """The controller's own kinematics (on the robot model alone)."""
+        return self.ctl.kin
+
+    @property
+    def controller(self) -> Controller:
+        """The control law (the registry's controller inside :attr:`ctl`)."""
+        return self.ctl.controller
+
+    @property
+    def frame(self) -> str:
+        """The controlled frame."""
+        return self.ctl.frame
 
 
 @dataclass
@@ -195,9 +217,6 @@ class Simulation:
         kinematic: bool = False,
         duration: float | None = None,
     ) -> None:
-        from springskin.peers import register_peers
-
-        register_peers()  # qp-damper becomes a controller name
         self.scn = scn
         self.mode = "kinematic" if kinematic else scn.mode
         self.duration = scn.duration if duration is None else float(duration)
@@ -209,16 +228,19 @@ class Simulation:
         self._setup_geometry_pairs()
 
     # -- set-up ------------------------------------------------------------------------------
-    def _skin(self, r: RobotSpec, i: int, links: tuple[str, ...]) -> Skin:
-        if r.skin in PRESET_NAMES:
-            skin = preset(r.skin, links)
-        else:
-            p = Path(r.skin)
-            if not p.is_absolute():
-                p = self.scn.base_dir / p
-            if not p.exists():
-                raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
-            skin = load_skin(p, links)
+    def _skin(self, r: RobotSpec, i: int, rm: RobotModel) -> Skin:
+        try:
+            skin = resolve_skin(
+                r.skin,
+                rm.model,
+                rm.info.link_names,
+                base_dir=self.scn.base_dir,
+                seed=self.scn.seed * 1009 + i,
+            )
+        except (InvalidFile, InvalidName):
+            raise
+        except SpringskinError as err:
+            raise InvalidFile(self.scn.source, f"robot[{i}].skin", str(err)) from None
         if r.skin_params or r.skin_per_link:
             try:
                 skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
@@ -228,11 +250,35 @@ class Simulation:
 
     def _make_run(self, rw: RobotInWorld) -> RobotRun:
         r, i, scn = rw.spec, rw.index, self.scn
-        kin = MujocoKinematics(r.model)
-        info = kin.info
-        skin = self._skin(r, i, info.link_names)
+        rm = rw.robot
+        info = rm.info
+        skin = self._skin(r, i, rm)
+        qdot_max = (
+            np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
+        )
+        if qdot_max.shape != (info.n,):
+            raise InvalidFile(
+                scn.source, f"robot[{i}].limits.qdot_max", f"expected {info.n} values"
+            )
+        name = self.controller_override or r.controller
+        try:
+            ctl = SkinController(
+                rm,
+                skin,
+                name,
+                params=r.params,
+                task=r.task,
+                limits=Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max),
+                dt=scn.t_s,
+            )
+        except InvalidName as err:
+            if err.kind == "controller":
+                raise
+            raise InvalidFile(scn.source, f"robot[{i}]", str(err)) from None
+        except SpringskinError as err:
+            raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
+        kin, frame = ctl.kin, ctl.frame
         q0 = self.world.data.qpos[rw.qpos_adr].copy()
-        frame = info.base_site if r.task == "planar" else info.ee_site
         pts = np.asarray(r.path.points, float)
         if r.initial_ik and r.task != "planar":
             arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
@@ -257,29 +303,7 @@ class Simulation:
             R_d = R_d.reshape(3, 3)
         else:
             R_d = fp.R.copy()
-        qdot_max = (
-            np.asarray(r.limits.qdot_max, float)
-            if r.limits.qdot_max is not None
-            else np.asarray(DEFAULT_QDOT_MAX[r.model], float)
-        )
-        if qdot_max.shape != (info.n,):
-            raise InvalidFile(
-                scn.source, f"robot[{i}].limits.qdot_max", f"expected {info.n} values"
-            )
-        name = self.controller_override or r.controller
-        try:
-            ctrl = make_controller(
-                name,
-                n=info.n,
-                limits=Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max),
-                dt=scn.t_s,
-                task=r.task,
-                **r.params,
-            )
-        except InvalidName:
-            raise
-        except SpringskinError as err:
-            raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
+        ctl.hold_orientation(R_d)
         sensors = self._make_sensors(rw, skin)
         switches = []
         for j, sw in enumerate(r.sensor_switch):
@@ -294,11 +318,8 @@ class Simulation:
         return RobotRun(
             range_cut=None if np.all(rng == rng.max()) else rng,
             world=rw,
-            skin=skin,
-            kin=kin,
-            controller=ctrl,
+            ctl=ctl,
             path=path,
-            frame=frame,
             sensors=sensors,
             switches=switches,
             R_d=R_d,
@@ -493,8 +514,7 @@ class Simulation:
             self._control_tick(run, 0, 0.0, False, 0)
             run.log.clear()
             run.qdot_cmd = np.zeros(run.kin.n)
-            if hasattr(run.controller, "reset"):
-                run.controller.reset()
+            run.ctl.reset()
             run.sensors.reset()
         if self._scan is not None:
             self._scan(d.contact.geom[:0], d.contact.dist[:0], self._owner, self._near)
@@ -579,51 +599,56 @@ class Simulation:
             mode=self.mode,
         )
 
-    def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:
-        d = self.world.data
-        sl = run.slices
-        q = d.qpos[sl.qpos].copy()
-        sp, fp = run.kin.tick(q, run.skin, run.frame)
-        # The simulated sensors sit where the kinematics puts them: in simulation the joint
-        # positions are exact and the robot model is the world's, so this is the true pose.
-        readings = run.sensors.read(d, sp.pos, sp.normal)
+    def _sense(self, run: RobotRun, sp: SensorPoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sensing step: the simulated sensors read at the sensor poses.
+
+        Returns:
+            ``(distance, direction, valid)`` as :meth:`SkinController.step` takes them;
+            readings beyond a sensor's own range are cut to "nothing seen" (inf).
+        """
+        readings = run.sensors.read(self.world.data, sp.pos, sp.normal)
         dist = readings.distance
         if run.range_cut is not None:
             beyond = dist > run.range_cut
             if beyond.any():
                 dist = np.where(beyond, np.inf, dist)
-        x_d, xdot_d = run.path.pose_and_twist(t)
-        enabled = run.skin.enabled
+        return dist, readings.direction, readings.valid
+
+    def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:
+        d = self.world.data
+        sl = run.slices
+        ctl = run.ctl
+        q = d.qpos[sl.qpos].copy()
+        # The simulated sensors sit where the kinematics puts them: in simulation the joint
+        # positions are exact and the robot model is the world's, so this is the true pose.
+        sp = ctl.prepare(q)
+        fp = ctl.frame_pose
+        dist, direction, valid = self._sense(run, sp)
+        target = run.target
+        target.pos, target.twist = run.path.pose_and_twist(t)
+        enabled = None
         if run.switches:
-            enabled = enabled.copy()
+            enabled = run.skin.enabled.copy()
             for idx, radius, point in run.switches:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
-        inp = TickInput(
-            q,
-            sp.pos,
-            sp.jac,
-            dist,
-            readings.direction,
-            readings.valid,
-            run.skin.rest_length,
-            run.skin.threshold,
-            enabled,
-            fp.pos,
-            fp.R,
-            fp.jac,
-            x_d,
-            run.R_d,
-            xdot_d,
-            t,
-        )
         clock = time.perf_counter_ns
         t0 = clock()
-        cmd = run.controller.step(inp)
+        cmd = ctl.step(dist, direction, valid, target, t, enabled=enabled)
         elapsed = clock() - t0
         run.qdot_cmd = qdot = cmd.qdot.copy()
         run.log.append(
-            (q, qdot, d.qvel[sl.dof].copy(), fp.pos, x_d, dist, cmd.diagnostics, enabled, elapsed)
+            (
+                q,
+                qdot,
+                d.qvel[sl.dof].copy(),
+                fp.pos,
+                target.pos,
+                dist,
+                cmd.diagnostics,
+                run.skin.enabled if enabled is None else enabled,
+                elapsed,
+            )
         )
         if record_frame:
             run.rec["sensor_pos"][fi] = sp.pos

@@ -218,8 +218,11 @@ class RobotSpec(_Strict):
     """One robot with its skin, controller and path."""
 
     name: str = Field(default="youbot", min_length=1, pattern=r"^[A-Za-z0-9_\-]+$")
-    model: str = "youbot"
-    skin: str = "base8"
+    model: str = Field(
+        default="youbot", description="a shipped robot or an MJCF/URDF path relative to the file"
+    )
+    frame: str | None = Field(default=None, description="the controlled site or body")
+    skin: str = Field(default="base8", description="a preset, a TOML path, or auto:N")
     skin_params: dict[str, float | bool] = Field(default_factory=dict)
     skin_per_link: dict[str, dict[str, float | bool]] = Field(default_factory=dict)
     initial_q: list[float] | None = None

@@ -21,8 +21,9 @@ import mujoco
 import numpy as np
 
 from springskin.errors import InvalidFile
-from springskin.robot.model import load_spec, robot_info
+from springskin.robot.resolve import RobotModel
 from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
+from springskin.sim.robots import resolve_scenario_robots, servo_spec
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
@@ -53,6 +54,7 @@ class RobotInWorld:
         bodies: local body name -> world body id.
         rigid_of_geom: world geom id -> world id of the jointed body it moves with.
         q_min, q_max: joint limits (n,).
+        robot: the resolved robot (model, joint data, default frames, speed limits).
     """
 
     index: int
@@ -67,6 +69,7 @@ class RobotInWorld:
     rigid_of_geom: dict[int, int]
     q_min: np.ndarray
     q_max: np.ndarray
+    robot: RobotModel | None = None
 
 
 @dataclass
@@ -159,12 +162,20 @@ def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
         )
 
 
-def build_world(scn: Scenario) -> World:
+def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
     """Assemble and compile the MuJoCo world of a scenario.
 
+    Args:
+        scn: the scenario.
+        robots: its robots, resolved (:func:`springskin.sim.robots.resolve_scenario_robots`);
+            resolved here when None.
+
     Raises:
-        InvalidFile: an initial configuration has the wrong length.
+        InvalidFile: a robot's model or frame is wrong, or an initial configuration has the
+            wrong length.
     """
+    if robots is None:
+        robots = resolve_scenario_robots(scn)
     spec = mujoco.MjSpec()
     spec.modelname = scn.name
     # the robot model's own options, so attaching raises no conflict; then the scenario's
@@ -180,9 +191,9 @@ def build_world(scn: Scenario) -> World:
         contype=0,
         conaffinity=0,
     )
-    for r in scn.robot:
+    for r, rm in zip(scn.robot, robots, strict=True):
         frame = spec.worldbody.add_frame()
-        spec.attach(load_spec(r.model), prefix=f"{r.name}/", frame=frame)
+        spec.attach(servo_spec(rm), prefix=f"{r.name}/", frame=frame)
     spec.option.timestep = scn.physics_dt or scn.t_s
     for o in scn.obstacle:
         _add_obstacle(spec, o)
@@ -201,10 +212,10 @@ def build_world(scn: Scenario) -> World:
     model = spec.compile()
     data = mujoco.MjData(model)
 
-    robots: list[RobotInWorld] = []
+    placed: list[RobotInWorld] = []
     robot_geoms: set[int] = set()
-    for i, r in enumerate(scn.robot):
-        info = robot_info(r.model)
+    for i, (r, rm) in enumerate(zip(scn.robot, robots, strict=True)):
+        info = rm.info
         pre = f"{r.name}/"
         jids = [model.joint(pre + j).id for j in info.joint_names]
         acts_p = [model.actuator(pre + j + "_pos").id for j in info.joint_names]
@@ -237,6 +248,7 @@ def build_world(scn: Scenario) -> World:
             rigid_of_geom=rigid,
             q_min=info.q_min,
             q_max=info.q_max,
+            robot=rm,
         )
         q0 = np.zeros(info.n) if r.initial_q is None else np.asarray(r.initial_q, float)
         if q0.shape != (info.n,):
@@ -247,7 +259,7 @@ def build_world(scn: Scenario) -> World:
             )
         data.qpos[rw.qpos_adr] = q0
         data.ctrl[rw.act_pos] = q0
-        robots.append(rw)
+        placed.append(rw)
 
     floor = model.geom("floor").id
     targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
@@ -275,7 +287,7 @@ def build_world(scn: Scenario) -> World:
     world = World(
         model,
         data,
-        robots,
+        placed,
         obstacle_geoms,
         names,
         kind_of,

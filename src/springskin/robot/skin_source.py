@@ -1,0 +1,97 @@
+"""Where a robot's skin comes from: a preset, a TOML file, or an automatic layout.
+
+``auto:N`` spreads N sensors evenly over the collision geometry of the robot's moving links
+(:func:`springskin.robot.skin.auto_layout`; links welded to the world are left bare, since
+their sensors could not move away from anything); ``auto`` alone lays out
+:data:`AUTO_DEFAULT_N`. The springs of an automatic skin start at :data:`AUTO_SPRINGS` and
+are usually set with :class:`springskin.control.params.Springs` or a scenario's
+``skin_params``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+
+from springskin.errors import InvalidName, InvalidParameter
+from springskin.robot.skin import PRESET_NAMES, Skin, auto_layout, load_skin, preset
+
+__all__ = ["AUTO_DEFAULT_N", "AUTO_SPRINGS", "moving_links", "parse_auto", "resolve_skin"]
+
+#: Sensors of ``skin = "auto"`` without a count.
+AUTO_DEFAULT_N = 24
+#: Springs of an automatic skin [m]: r_k, f, f_s.
+AUTO_SPRINGS = {"rest_length": 0.3, "threshold": 0.15, "range": 0.5}
+
+
+def moving_links(model: mujoco.MjModel, links: tuple[str, ...]) -> tuple[str, ...]:
+    """The links (bodies with geometry) that some joint moves."""
+    out = []
+    for link in links:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+        if bid > 0 and model.body_weldid[bid] != 0:
+            out.append(link)
+    return tuple(out)
+
+
+def parse_auto(spec: str) -> int | None:
+    """The sensor count of ``auto`` / ``auto:N``, None if ``spec`` is not automatic.
+
+    Raises:
+        InvalidParameter: ``auto:`` followed by anything but an integer >= 1.
+    """
+    if spec == "auto":
+        return AUTO_DEFAULT_N
+    if not spec.startswith("auto:"):
+        return None
+    tail = spec[5:]
+    if not tail.isdigit() or int(tail) < 1:
+        raise InvalidParameter("skin", f"'auto:N' with N an integer >= 1, got {spec!r}")
+    return int(tail)
+
+
+def resolve_skin(
+    spec: Skin | str | Path,
+    model: mujoco.MjModel,
+    links: tuple[str, ...],
+    *,
+    base_dir: Path | None = None,
+    seed: int = 0,
+) -> Skin:
+    """A skin for the robot of ``model``.
+
+    Args:
+        spec: a :class:`Skin`; a preset name (``base8``, ...); a TOML path (relative to
+            ``base_dir``); or ``auto`` / ``auto:N``.
+        model: the robot alone, compiled.
+        links: the robot's links with geometry (:attr:`springskin.robot.model.RobotInfo.
+            link_names`); a sensor's link must be one of them.
+        base_dir: folder a relative skin path is resolved against.
+        seed: the automatic layout's seed.
+
+    Raises:
+        InvalidName: not a preset, not a file, not ``auto``; or a sensor's link is unknown.
+        InvalidFile: the skin file is malformed.
+        InvalidParameter: a malformed ``auto:N``.
+    """
+    if isinstance(spec, Skin):
+        unknown = sorted(set(spec.links) - set(links))
+        if unknown:
+            raise InvalidName("link", unknown[0], links)
+        return spec
+    text = str(spec)
+    n = parse_auto(text)
+    if n is not None:
+        moving = moving_links(model, links) or links
+        return auto_layout(model, moving, n, seed=seed, **AUTO_SPRINGS)
+    if text in PRESET_NAMES:
+        return preset(text, links)
+    p = Path(text)
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    if not p.is_file():
+        raise InvalidName(
+            "skin (a preset, a TOML file or auto:N)", text, PRESET_NAMES + ("auto:N",)
+        )
+    return load_skin(p, links)
