@@ -28,6 +28,9 @@ def test_quick_bench_writes_every_part(tmp_path):
     assert res["kinematics"]["tick"][17]["numpy"]["median_us"] > 0
     assert res["controller"]["kernel_vs_numpy"][17]["speedup"] > 0
     assert res["sensing"]["read_n17"]["kernel"]["median_us"] > 0
+    sc = saved["skin_controller"]
+    assert sc["N"] == 17 and sc["skin_controller"]["median_us"] > 0 and sc["glue"]["median_us"] > 0
+    assert math.isclose(sc["ratio"], sc["skin_controller"]["median_us"] / sc["glue"]["median_us"])
     rt = res["realtime_factor"]
     assert {"case1_dynamic", "case1_kinematic"} <= set(rt)
     assert all(v > 0 for v in rt.values())

@@ -277,6 +277,13 @@ def bench(
             ]
             table.add_row(kind, name, *cells)
     console.print(table)
+    sc = res["skin_controller"]
+    console.print(
+        f"SkinController step (kinematics + control, N = {sc['N']}, {sc['controller']}): "
+        f"{sc['skin_controller']['median_us']:.1f} µs against "
+        f"{sc['glue']['median_us']:.1f} µs for the earlier hand-written tick "
+        f"(ratio {sc['ratio']:.2f}, taking turns)"
+    )
     rt = res["realtime_factor"]
     console.print(
         f"case 1 realtime factor: {rt['case1_dynamic']:.1f}x with dynamics, "

@@ -48,6 +48,10 @@ __all__ = ["SkinController", "Target"]
 
 _ZERO_TWIST = np.zeros(6)
 _ZERO_TWIST.setflags(write=False)
+_ndarray = np.ndarray
+_bool = np.dtype(bool)
+_SHAPE3 = (3,)
+_SHAPE6 = (6,)
 
 
 @dataclass(slots=True)
@@ -145,7 +149,8 @@ class SkinController:
             try:
                 skin_obj = skin_obj.with_params(**springs.overrides())
             except InvalidFile as err:
-                raise InvalidParameter("springs", err.expected) from None
+                msg = err.expected.removeprefix("expected ")
+                raise InvalidParameter("springs", f"{msg}, at {err.field}") from None
         self.skin = skin_obj
         if params is None:
             params = ControllerParams.from_flat(controller, {})
@@ -180,6 +185,10 @@ class SkinController:
         self._fp: FramePose | None = None
         self._R_hold: np.ndarray | None = None
         self._R_explicit: np.ndarray | None = None
+        self._qshape = (info.n,)
+        self._Nshape = (len(self.skin),)
+        self._tick = self.kin.tick
+        self._step = self.controller.step
 
     # -- what it is --------------------------------------------------------------------------
     @property
@@ -227,12 +236,14 @@ class SkinController:
             The sensor points: ``pos`` (N, 3) [m], ``normal`` (N, 3), ``jac`` (N, 3, n).
 
         Raises:
-            InvalidParameter: q is not n finite numbers.
+            InvalidParameter: q is not n numbers.
         """
-        if type(q) is not np.ndarray or q.shape != (self.kin.n,) or q.dtype != np.float64:
-            q = _vector("q", q, (self.kin.n,))
-        sp, fp = self.kin.tick(q, self.skin, self.frame)
-        self._q, self._sp, self._fp = q, sp, fp
+        if q.__class__ is not _ndarray or q.shape != self._qshape:
+            q = _vector("q", q, self._qshape)
+        sp, fp = self._tick(q, self.skin, self.frame)
+        self._q = q
+        self._sp = sp
+        self._fp = fp
         if self._R_hold is None:
             self._R_hold = fp.R.copy()
         return sp
@@ -262,49 +273,50 @@ class SkinController:
 
         Raises:
             SpringskinError: :meth:`prepare` was not called; a reading or the target has the
-                wrong shape (checked when N changes, and always for the target).
+                wrong shape or type (the message names it).
         """
         fp = self._fp
         if fp is None:
             raise SpringskinError("SkinController.step: call prepare(q) first")
-        if type(target) is Target:
+        if target.__class__ is Target:
             x_d, twist, R_d = target.pos, target.twist, target.R
+            if twist is None:
+                twist = _ZERO_TWIST
+            elif twist.__class__ is not _ndarray or twist.shape != _SHAPE6:
+                twist = _vector("target.twist", twist, _SHAPE6)
+            if R_d is None:
+                R_d = self._R_hold
         else:
-            x_d, twist, R_d = target, None, None
-        if type(x_d) is not np.ndarray or x_d.shape != (3,):
-            x_d = _vector("target.pos", x_d, (3,))
-        if twist is None:
-            twist = _ZERO_TWIST
-        elif type(twist) is not np.ndarray or twist.shape != (6,):
-            twist = _vector("target.twist", twist, (6,))
-        if R_d is None:
-            R_d = self._R_hold
-        if type(distance) is not np.ndarray:
-            distance = _vector("distance", distance, (self.N,))
-        if type(direction) is not np.ndarray:
+            x_d, twist, R_d = target, _ZERO_TWIST, self._R_hold
+        if x_d.__class__ is not _ndarray or x_d.shape != _SHAPE3:
+            x_d = _vector("target.pos", x_d, _SHAPE3)
+        if distance.__class__ is not _ndarray or distance.shape != self._Nshape:
+            distance = _vector("distance", distance, self._Nshape)
+        if direction.__class__ is not _ndarray:
             direction = _vector("direction", direction, (self.N, 3))
-        if type(valid) is not np.ndarray or valid.dtype != np.bool_:
+        if valid.__class__ is not _ndarray or valid.dtype != _bool:
             valid = np.asarray(valid, dtype=bool)
         sp = self._sp
-        inp = TickInput(
-            self._q,
-            sp.pos,
-            sp.jac,
-            distance,
-            direction,
-            valid,
-            self._rest,
-            self._threshold,
-            self._enabled if enabled is None else enabled,
-            fp.pos,
-            fp.R,
-            fp.jac,
-            x_d,
-            R_d,
-            twist,
-            t,
+        return self._step(
+            TickInput(
+                self._q,
+                sp.pos,
+                sp.jac,
+                distance,
+                direction,
+                valid,
+                self._rest,
+                self._threshold,
+                self._enabled if enabled is None else enabled,
+                fp.pos,
+                fp.R,
+                fp.jac,
+                x_d,
+                R_d,
+                twist,
+                t,
+            )
         )
-        return self.controller.step(inp)
 
     def reset(self) -> None:
         """Forget the state kept between ticks (the controller's, the held orientation)."""

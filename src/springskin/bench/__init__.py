@@ -50,7 +50,7 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
         progress: called with a short label before each part.
     """
     from springskin.bench.controller import bench_controller
-    from springskin.bench.full import bench_full_tick, bench_realtime
+    from springskin.bench.full import bench_controller_object, bench_full_tick, bench_realtime
     from springskin.bench.kinematics import bench_kinematics
     from springskin.bench.sensing import bench_sensing
 
@@ -65,6 +65,8 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
     res["sensing"] = bench_sensing(calls=ticks)
     say("full tick")
     res["full_tick"] = bench_full_tick(ticks=max(ticks // 2, 100), warmup=50 if quick else 300)
+    say("SkinController step against the earlier tick")
+    res["skin_controller"] = bench_controller_object(ticks=ticks, warmup=50 if quick else 500)
     say("realtime factor")
     res["realtime_factor"] = bench_realtime(
         duration=1.0 if quick else 8.0, repeats=1 if quick else 3

@@ -1,8 +1,10 @@
 """The full control tick on the youBot: kinematics + simulated sensing + control.
 
-One tick is what the simulator (and a real robot's loop) does every t_s: read the sensors, take
-the sensor points, their Jacobians and the controlled point from the kinematics, step the
-controller. The scene is case 1's world with the robot placed 0.55 m from the sphere so that
+One tick is what the simulator (and a real robot's loop) does every t_s: the
+:class:`~springskin.controller.SkinController` gives the sensor poses, the sensors are read
+there, the controller steps. :func:`bench_controller_object` times the SkinController's own
+step (kinematics + control) beside the hand-written tick it replaced. The scene is case 1's
+world with the robot placed 0.55 m from the sphere so that
 springs are compressed; N = 8 and 17 are the presets, larger N an even layout over every link.
 Also measured: the simulation's realtime factor for case 1 with dynamics and in kinematic mode.
 """
@@ -13,12 +15,15 @@ import time
 
 import numpy as np
 
-from springskin.control import TickInput
-from springskin.robot.skin import auto_layout, preset
+from springskin.bench.timing import alternate, summary
+from springskin.control import TickInput, make_controller
+from springskin.controller import SkinController, Target
+from springskin.robot.kinematics import MujocoKinematics
+from springskin.robot.skin import Skin, auto_layout, preset
 from springskin.sim.runner import Simulation, simulate
 from springskin.sim.scenario import resolve_scenario
 
-__all__ = ["bench_full_tick", "bench_realtime", "LAYOUT_LINKS"]
+__all__ = ["bench_full_tick", "bench_controller_object", "bench_realtime", "LAYOUT_LINKS"]
 
 LAYOUT_LINKS = ("base_link", "arm_link_1", "arm_link_2", "arm_link_3", "arm_link_4", "gripper")
 
@@ -28,69 +33,144 @@ def _stats(ns: np.ndarray) -> dict[str, float]:
     return {"median_us": float(np.median(us)), "p99_us": float(np.percentile(us, 99))}
 
 
+def _bench_scene():
+    scn = resolve_scenario("case1")
+    robot = scn.robot[0].model_copy(update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0]})
+    return scn.model_copy(update={"robot": [robot]})
+
+
+def _skin_for(N: int, model, links: tuple[str, ...]) -> Skin:
+    if N == 8:
+        return preset("base8", links)
+    if N == 17:
+        return preset("full17", links)
+    return auto_layout(model, LAYOUT_LINKS, N, seed=0, rest_length=0.9, threshold=0.4, range=1.0)
+
+
+def _controller(run, name: str, skin: Skin) -> SkinController:
+    """A SkinController like the simulation's, on another skin."""
+    ctl = run.ctl
+    out = SkinController(
+        ctl.robot,
+        skin,
+        name,
+        params=ctl.params,
+        task=ctl.task,
+        frame=ctl.frame,
+        limits=ctl.limits,
+        dt=ctl.dt,
+    )
+    out.hold_orientation(run.R_d)
+    return out
+
+
 def bench_full_tick(
     Ns: tuple[int, ...] = (8, 17, 100, 1000),
     controllers: tuple[str, ...] = ("nsb-linear", "nsb-arctan", "apf"),
     ticks: int = 3000,
     warmup: int = 300,
 ) -> dict[str, dict[int, dict[str, float]]]:
-    """Median and p99 of one full tick [µs] per controller and sensor count N."""
-    scn = resolve_scenario("case1")
-    robot = scn.robot[0].model_copy(update={"initial_q": [2.0, 2.2, 0.9, 0, 1.4, 1.0, 0.5, 0]})
-    scn = scn.model_copy(update={"robot": [robot]})
+    """Median and p99 of one full tick [µs] per controller and sensor count N.
+
+    A tick is the simulator's: :meth:`SkinController.prepare`, the simulated sensors read at
+    the returned poses, :meth:`SkinController.step`.
+    """
+    scn = _bench_scene()
     out: dict[str, dict[int, dict[str, float]]] = {}
     for name in controllers:
         sim = Simulation(scn, controller=name, kinematic=True)
         run = sim.runs[0]
         d = sim.world.data
-        info = run.kin.info
         out[name] = {}
         for N in Ns:
-            if N == 8:
-                skin = preset("base8", info.link_names)
-            elif N == 17:
-                skin = preset("full17", info.link_names)
-            else:
-                skin = auto_layout(
-                    run.kin.model,
-                    LAYOUT_LINKS,
-                    N,
-                    seed=0,
-                    rest_length=0.9,
-                    threshold=0.4,
-                    range=1.0,
-                )
-            run.skin = skin
-            run.sensors = sim._make_sensors(run.world, skin)
+            skin = _skin_for(N, run.kin.model, run.kin.info.link_names)
+            ctl = _controller(run, name, skin)
+            sensors = sim._make_sensors(run.world, skin)
             q = d.qpos[run.world.qpos_adr].copy()
-            x_d3, _ = run.path(0.0)
+            target = Target(run.path(0.0)[0], np.zeros(6))
             samples = np.empty(ticks + warmup, np.int64)
             for k in range(ticks + warmup):
                 t0 = time.perf_counter_ns()
-                sp, fp = run.kin.tick(q, skin, run.frame)
-                rd = run.sensors.read(d, sp.pos, sp.normal)
-                inp = TickInput(
-                    q=q,
-                    sensor_pos=sp.pos,
-                    sensor_jac=sp.jac,
-                    distance=rd.distance,
-                    direction=rd.direction,
-                    valid=rd.valid,
-                    rest_length=skin.rest_length,
-                    threshold=skin.threshold,
-                    enabled=skin.enabled,
-                    x=fp.pos,
-                    R=fp.R,
-                    jac_g=fp.jac,
-                    x_d=x_d3,
-                    R_d=run.R_d,
-                    xdot_d=np.zeros(6),
-                    t=0.0,
-                )
-                run.controller.step(inp)
+                sp = ctl.prepare(q)
+                rd = sensors.read(d, sp.pos, sp.normal)
+                ctl.step(rd.distance, rd.direction, rd.valid, target, 0.0)
                 samples[k] = time.perf_counter_ns() - t0
             out[name][N] = _stats(samples[warmup:])
     return out
+
+
+def bench_controller_object(
+    N: int = 17, name: str = "nsb-linear", ticks: int = 5000, warmup: int = 500
+) -> dict[str, dict[str, float]]:
+    """The SkinController's step against the tick as the simulator wrote it before, in turns.
+
+    Both compute kinematics + control at the same q on the same readings (case 1's world,
+    springs compressed): ``skin_controller`` is :meth:`SkinController.prepare` then
+    :meth:`SkinController.step`; ``glue`` is the earlier hand-written tick
+    (``MujocoKinematics.tick``, a 16-field :class:`TickInput`, the registry controller's
+    ``step``). They take turns in blocks (:func:`springskin.bench.timing.alternate`).
+
+    Returns:
+        ``{"skin_controller": stats, "glue": stats, "ratio": skin_controller / glue median}``.
+    """
+    scn = _bench_scene()
+    sim = Simulation(scn, controller=name, kinematic=True)
+    run = sim.runs[0]
+    d = sim.world.data
+    skin = _skin_for(N, run.kin.model, run.kin.info.link_names)
+    ctl = _controller(run, name, skin)
+    sensors = sim._make_sensors(run.world, skin)
+    q = d.qpos[run.world.qpos_adr].copy()
+    rd = sensors.read(d, *(lambda sp: (sp.pos, sp.normal))(ctl.prepare(q)))
+    x_d = run.path(0.0)[0]
+    twist = np.zeros(6)
+    target = Target(x_d, twist)
+    kin = MujocoKinematics(ctl.robot)
+    ref = make_controller(
+        name,
+        n=kin.n,
+        limits=ctl.limits,
+        dt=ctl.dt,
+        task=ctl.task,
+        **ctl.params.registry_kwargs(),
+    )
+    frame, R_d = ctl.frame, run.R_d
+
+    def glue(_: object) -> None:
+        sp, fp = kin.tick(q, skin, frame)
+        inp = TickInput(
+            q,
+            sp.pos,
+            sp.jac,
+            rd.distance,
+            rd.direction,
+            rd.valid,
+            skin.rest_length,
+            skin.threshold,
+            skin.enabled,
+            fp.pos,
+            fp.R,
+            fp.jac,
+            x_d,
+            R_d,
+            twist,
+            0.0,
+        )
+        ref.step(inp)
+
+    def skin_controller(_: object) -> None:
+        ctl.prepare(q)
+        ctl.step(rd.distance, rd.direction, rd.valid, target, 0.0)
+
+    ns = alternate([skin_controller, glue], [None] * ticks, warmup)
+    new, old = summary(ns[0], None), summary(ns[1], None)
+    return {
+        "N": N,
+        "controller": name,
+        "skin_controller": new,
+        "glue": old,
+        "ratio": new["median_us"] / old["median_us"],
+    }
 
 
 def bench_realtime(duration: float = 8.0, repeats: int = 3) -> dict[str, float]:

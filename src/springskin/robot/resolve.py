@@ -15,7 +15,8 @@ checked once:
   limits from a custom numeric ``qdot_max`` in the MJCF (one value per joint), a URDF's
   ``<limit velocity=...>``, the shipped defaults, or :data:`FALLBACK_QDOT_MAX`.
 
-MuJoCo compiles URDF itself; mesh files are found relative to the robot file.
+MuJoCo compiles URDF itself (with its fixed links kept as bodies, so a tool link can be the
+controlled frame); mesh files are found relative to the robot file.
 """
 
 from __future__ import annotations
@@ -92,11 +93,23 @@ class RobotModel:
                 f"robot {self.name!r}: a simulated world needs the robot's MJCF or URDF file, "
                 "not a compiled MjModel"
             )
-        return mujoco.MjSpec.from_file(str(self.source))
+        return _load_spec(self.source)
 
     def __repr__(self) -> str:
         src = "shipped" if self.shipped else (str(self.source) if self.source else "MjModel")
         return f"RobotModel({self.name!r}, n={self.n}, frame={self.info.ee_site!r}, {src})"
+
+
+def _load_spec(path: Path) -> mujoco.MjSpec:
+    """An MJCF or URDF file as a spec; a URDF's links joined by fixed joints stay bodies.
+
+    MuJoCo fuses a URDF's fixed links into their parents by default, which would remove the
+    tool frames users name; springskin keeps them (``fusestatic`` off).
+    """
+    spec = mujoco.MjSpec.from_file(str(path))
+    if path.suffix.lower() == ".urdf":
+        spec.compiler.fusestatic = False
+    return spec
 
 
 def _frame_names(m: mujoco.MjModel) -> tuple[list[str], list[str]]:
@@ -233,7 +246,7 @@ def resolve_robot(
                     )
                 source, nm = p, p.stem
             try:
-                m = mujoco.MjModel.from_xml_path(str(source))
+                m = _load_spec(source).compile()
             except ValueError as err:
                 msg = str(err).strip().splitlines()
                 raise InvalidFile(

@@ -81,7 +81,10 @@ def servo_spec(rm: RobotModel) -> mujoco.MjSpec:
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     M = np.zeros((m.nv, m.nv))
-    mujoco.mj_fullM(m, M, d.qM)
+    if hasattr(d, "qM"):  # MuJoCo 3.x
+        mujoco.mj_fullM(m, M, d.qM)
+    else:  # MuJoCo 4.x
+        mujoco.mj_fullM(m, d, M)
     w2 = (2 * math.pi * SERVO_HZ) ** 2
     for j, name in enumerate(joints):
         inertia = max(float(M[m.jnt_dofadr[j], m.jnt_dofadr[j]]), MIN_INERTIA)

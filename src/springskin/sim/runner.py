@@ -342,9 +342,10 @@ class Simulation:
             return b
 
         def chain(b: int) -> list[int]:
+            # the jointed bodies up to the world, and a robot's root welded to the world
             out = []
             while b > 0:
-                if m.body_jntnum[b] > 0:
+                if m.body_jntnum[b] > 0 or m.body_parentid[b] == 0:
                     out.append(b)
                 b = int(m.body_parentid[b])
             return out
