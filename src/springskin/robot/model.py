@@ -26,6 +26,8 @@ __all__ = [
 #: Shipped robot models: name -> (MJCF file, controlled-point site, base-centre site).
 ROBOT_MODELS: dict[str, tuple[str, str, str]] = {
     "youbot": ("youbot.xml", "ee", "base_center"),
+    "panda": ("panda.xml", "ee", "base_center"),
+    "panda-mobile": ("panda_mobile.xml", "ee", "base_center"),
 }
 
 #: Default joint velocity limits [m/s, rad/s]: the youBot base's 0.8 m/s, about 1 rad/s of yaw,
