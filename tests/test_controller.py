@@ -137,7 +137,7 @@ def test_any_robot_file_drives(arm3_xml: Path) -> None:
         ({"frame": "hand"}, InvalidName, "unknown frame 'hand'"),
         ({"task": "walk"}, InvalidName, "unknown task 'walk'"),
         ({"robot": "robots/none.xml"}, SpringskinError, "no such robot file"),
-        ({"robot": 42}, InvalidName, "unknown robot"),
+        ({"robot": 42}, InvalidName, "unknown robot model"),
         ({"springs": Springs(rest_length=0.2)}, InvalidParameter, "springs: expected threshold"),
         ({"limits": "fast"}, InvalidParameter, "limits"),
         ({"controller": "nsb-arctan", "params": ControllerParams(

@@ -174,47 +174,36 @@ def compare_cmd(
 @app.command()
 @_friendly
 def model(
-    robot: Annotated[str, typer.Argument(help="Robot model name.")] = "youbot",
-    skin: Annotated[str, typer.Option(help="Skin preset or TOML file.")] = "full17",
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")] = "youbot",
+    skin: Annotated[
+        str | None, typer.Option(help="Skin preset, TOML file or auto:N [full17 / auto:24].")
+    ] = None,
     q: Annotated[
         str | None, typer.Option(help="Comma-separated joint values for the picture.")
     ] = None,
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/model"),
 ) -> None:
     """Print the robot's joints and write a picture of it with its sensors."""
-    import numpy as np
+    from springskin.robot.commands import model_command
 
-    from springskin.robot.model import robot_info
-    from springskin.robot.picture import joint_table, model_picture
-    from springskin.robot.skin import PRESET_NAMES, load_skin, preset
+    model_command(robot, skin, q, out, console)
 
-    info = robot_info(robot)
-    sk = preset(skin, info.link_names) if skin in PRESET_NAMES else None
-    if sk is None:
-        if not Path(skin).exists():
-            from springskin.errors import InvalidName
 
-            raise InvalidName("skin preset or file", skin, PRESET_NAMES)
-        sk = load_skin(skin, info.link_names)
-    qv = None
-    if q is not None:
-        try:
-            qv = np.array([float(v) for v in q.split(",")])
-        except ValueError:
-            raise SpringskinError(f"--q: expected {info.n} comma-separated numbers") from None
-        if qv.shape != (info.n,):
-            raise SpringskinError(f"--q: expected {info.n} values, got {qv.size}")
-    table = Table(title=f"{robot}: {info.n} joints", header_style="bold")
-    for col in ("joint", "type", "lower", "upper"):
-        table.add_column(col)
-    for name, kind, lo, hi in joint_table(robot):
-        unit = "°" if kind == "hinge" else " m"
-        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
-    console.print(table)
-    out.mkdir(parents=True, exist_ok=True)
-    png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}.png")
-    console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
-    console.print(f"wrote {png}")
+@app.command(name="skin")
+@_friendly
+def skin_cmd(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    sensors: Annotated[int, typer.Option(help="Number of sensors N.")] = 24,
+    out: Annotated[Path | None, typer.Option(help="The skin TOML to write.")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the layout.")] = 0,
+    rest_length: Annotated[float, typer.Option(help="r_k of every spring [m].")] = 0.3,
+    threshold: Annotated[float, typer.Option(help="f of every sensor [m].")] = 0.15,
+    range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
+) -> None:
+    """Lay N sensors out over a robot's moving links; write the skin TOML and a picture."""
+    from springskin.robot.commands import skin_command
+
+    skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
 
 
 @app.command()

@@ -119,7 +119,7 @@ def test_a_missing_frame_lists_sites_and_bodies(arm3_xml: Path) -> None:
 def test_bad_paths_and_files(tmp_path: Path) -> None:
     with pytest.raises(InvalidFile, match="no such robot file"):
         resolve_robot(tmp_path / "arm.xml")
-    with pytest.raises(InvalidName, match="valid: youbot"):
+    with pytest.raises(InvalidName, match="unknown robot model .*valid: an MJCF.URDF path, panda"):
         resolve_robot("not-a-robot")
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body><joint type='bogus'/></body></worldbody></mujoco>")

@@ -24,7 +24,7 @@ from springskin.analysis.draw3d import (
 )
 from springskin.errors import SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.model import load_model, robot_info
+from springskin.robot.resolve import RobotModel, resolve_robot
 from springskin.robot.skin import Skin
 
 __all__ = ["model_picture", "joint_table", "VIEWS"]
@@ -42,17 +42,17 @@ _SIZE_PX = (1000, 800)
 _DPI = 100
 
 
-def joint_table(robot: str = "youbot") -> list[tuple[str, str, float, float]]:
+def joint_table(robot: str | Path | RobotModel = "youbot") -> list[tuple[str, str, float, float]]:
     """The robot's joints as read from its model.
 
     Args:
-        robot: a shipped model name.
+        robot: a shipped model name, an MJCF/URDF path or a resolved robot.
 
     Returns:
         One row ``(name, type, lower, upper)`` per joint in q order; limits in degrees for
         hinges and metres for slides, ``-inf``/``inf`` where the joint is unlimited.
     """
-    info = robot_info(robot)
+    info = resolve_robot(robot).info
     rows = []
     for name, kind, lo, hi in zip(
         info.joint_names, info.joint_types, info.q_min, info.q_max, strict=True
@@ -70,7 +70,7 @@ def _view_direction(elev: float, azim: float) -> np.ndarray:
 
 
 def model_picture(
-    robot: str = "youbot",
+    robot: str | Path | RobotModel = "youbot",
     skin: Skin | None = None,
     q: np.ndarray | None = None,
     *,
@@ -79,9 +79,9 @@ def model_picture(
     """Write a PNG (1000 x 800 px) of the robot at q with its sensors and their normals.
 
     Args:
-        robot: a shipped model name.
+        robot: a shipped model name, an MJCF/URDF path or a resolved robot.
         skin: the sensor skin to draw; None draws the robot alone.
-        q: joint values (n,) [m, rad]; default zeros.
+        q: joint values (n,) [m, rad]; default zeros (moved into the joint limits).
         out: the PNG file to write (its folder is created).
 
     Returns:
@@ -91,18 +91,19 @@ def model_picture(
         SpringskinError: q has the wrong length or is not finite.
         InvalidName: the robot or a skin link is unknown.
     """
-    model = load_model(robot)
-    info = robot_info(robot, model)
-    q = np.zeros(info.n) if q is None else np.asarray(q, float)
+    rm = resolve_robot(robot)
+    model, info = rm.model, rm.info
+    q = np.clip(np.zeros(info.n), info.q_min, info.q_max) if q is None else np.asarray(q, float)
     if q.shape != (info.n,) or not np.all(np.isfinite(q)):
         raise SpringskinError(
-            f"expected q as {info.n} finite joint values for {robot}, got {np.asarray(q).tolist()}"
+            f"expected q as {info.n} finite joint values for {info.name}, "
+            f"got {np.asarray(q).tolist()}"
         )
     data = mujoco.MjData(model)
     data.qpos[:] = q
     mujoco.mj_kinematics(model, data)
     if skin is not None and len(skin) > 0:
-        pts = MujocoKinematics(robot, model=model).sensor_points(q, skin)
+        pts = MujocoKinematics(rm).sensor_points(q, skin)
         sensor_pos, sensor_n = pts.pos, pts.normal
     else:
         sensor_pos, sensor_n = np.zeros((0, 3)), np.zeros((0, 3))
@@ -146,7 +147,7 @@ def model_picture(
             ax.xaxis.labelpad = 14
     name = "no skin" if skin is None else f"skin {skin.name}"
     n_sensors = 0 if skin is None else len(skin)
-    fig.suptitle(f"{robot}: {name}, N = {n_sensors}", fontsize=14)
+    fig.suptitle(f"{info.name}: {name}, N = {n_sensors}", fontsize=14)
     fig.text(
         0.5,
         0.03,

@@ -241,9 +241,7 @@ def resolve_robot(
                 if not p.is_file():
                     if p.suffix.lower() in (".xml", ".urdf", ".mjcf"):
                         raise InvalidFile(p, "(file)", "no such robot file")
-                    raise InvalidName(
-                        "robot (a shipped name or an MJCF/URDF path)", key, ROBOT_MODELS
-                    )
+                    raise InvalidName("robot model", key, [*ROBOT_MODELS, "an MJCF/URDF path"])
                 source, nm = p, p.stem
             try:
                 m = _load_spec(source).compile()
@@ -254,9 +252,7 @@ def resolve_robot(
                 ) from None
         else:
             raise InvalidName(
-                "robot (a shipped name, an MJCF/URDF path or an MjModel)",
-                type(robot).__name__,
-                ROBOT_MODELS,
+                "robot model", type(robot).__name__, [*ROBOT_MODELS, "an MJCF/URDF path", "MjModel"]
             )
         nm = name or nm
     where = f"robot {nm!r}" + (f" ({source})" if source is not None and not shipped else "")

@@ -17,7 +17,14 @@ import mujoco
 from springskin.errors import InvalidName, InvalidParameter
 from springskin.robot.skin import PRESET_NAMES, Skin, auto_layout, load_skin, preset
 
-__all__ = ["AUTO_DEFAULT_N", "AUTO_SPRINGS", "moving_links", "parse_auto", "resolve_skin"]
+__all__ = [
+    "AUTO_DEFAULT_N",
+    "AUTO_SPRINGS",
+    "moving_links",
+    "parse_auto",
+    "resolve_skin",
+    "skin_toml",
+]
 
 #: Sensors of ``skin = "auto"`` without a count.
 AUTO_DEFAULT_N = 24
@@ -91,7 +98,35 @@ def resolve_skin(
     if not p.is_absolute() and base_dir is not None:
         p = Path(base_dir) / p
     if not p.is_file():
-        raise InvalidName(
-            "skin (a preset, a TOML file or auto:N)", text, PRESET_NAMES + ("auto:N",)
-        )
+        raise InvalidName("skin preset or file", text, PRESET_NAMES + ("auto:N",))
     return load_skin(p, links)
+
+
+def _num(v: float) -> str:
+    return repr(float(round(v, 6)))
+
+
+def skin_toml(skin: Skin, *, comment: str = "") -> str:
+    """A skin as the TOML that :func:`springskin.robot.skin.load_skin` reads back.
+
+    Args:
+        skin: the skin.
+        comment: a first comment line (where the skin came from).
+    """
+    lines = [f"# {comment}"] if comment else []
+    lines.append(f"name = {skin.name!r}".replace("'", '"'))
+    for s in skin.sensors:
+        lines += [
+            "",
+            "[[sensor]]",
+            f'name = "{s.name}"',
+            f'link = "{s.link}"',
+            "position = [" + ", ".join(_num(v) for v in s.position) + "]",
+            "normal = [" + ", ".join(_num(v) for v in s.normal) + "]",
+            f"rest_length = {_num(s.rest_length)}",
+            f"threshold = {_num(s.threshold)}",
+            f"range = {_num(s.range)}",
+        ]
+        if not s.enabled:
+            lines.append("enabled = false")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,94 @@
+"""The robot commands of the command line: ``springskin model`` and ``springskin skin``.
+
+Both work for any robot (a shipped name or an MJCF/URDF file): ``model`` prints the joints read
+from the model and draws the robot with a skin; ``skin`` lays N sensors out automatically over
+the moving links, writes the skin as TOML (readable by ``load_skin`` and usable as a scenario's
+``skin``) and draws it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from springskin.errors import InvalidParameter, SpringskinError
+from springskin.robot.picture import joint_table, model_picture
+from springskin.robot.resolve import resolve_robot
+from springskin.robot.skin import auto_layout
+from springskin.robot.skin_source import moving_links, resolve_skin, skin_toml
+
+__all__ = ["model_command", "skin_command"]
+
+
+def _parse_q(q: str, n: int) -> np.ndarray:
+    try:
+        qv = np.array([float(v) for v in q.split(",")])
+    except ValueError:
+        raise SpringskinError(f"--q: expected {n} comma-separated numbers") from None
+    if qv.shape != (n,):
+        raise SpringskinError(f"--q: expected {n} values, got {qv.size}")
+    return qv
+
+
+def model_command(robot: str, skin: str | None, q: str | None, out: Path, console: Console) -> Path:
+    """Print the joints of ``robot`` and write ``<out>/<robot>_<skin>.png``."""
+    rm = resolve_robot(robot)
+    info = rm.info
+    if skin is None:
+        skin = "full17" if rm.name == "youbot" else "auto:24"
+    sk = resolve_skin(skin, rm.model, info.link_names)
+    qv = None if q is None else _parse_q(q, info.n)
+    table = Table(title=f"{rm.name}: {info.n} joints", header_style="bold")
+    for col in ("joint", "type", "lower", "upper", "speed"):
+        table.add_column(col)
+    for (name, kind, lo, hi), vmax in zip(joint_table(rm), rm.qdot_max, strict=True):
+        unit = "°" if kind == "hinge" else " m"
+        speed = f"{vmax:.3g} rad/s" if kind == "hinge" else f"{vmax:.3g} m/s"
+        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}", speed)
+    console.print(table)
+    console.print(f"controlled frame {info.ee_site!r}, base frame {info.base_site!r}")
+    out.mkdir(parents=True, exist_ok=True)
+    png = model_picture(rm, sk, qv, out=out / f"{rm.name}_{sk.name}.png")
+    console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
+    console.print(f"wrote {png}")
+    return png
+
+
+def skin_command(
+    robot: str,
+    sensors: int,
+    out: Path | None,
+    seed: int,
+    springs: tuple[float, float, float],
+    console: Console,
+) -> tuple[Path, Path]:
+    """Write an automatic skin of ``sensors`` sensors for ``robot`` and its picture.
+
+    Returns:
+        The TOML and PNG written (default ``runs/skin/<robot>_auto<N>.toml``).
+
+    Raises:
+        InvalidParameter: fewer than one sensor.
+    """
+    if sensors < 1:
+        raise InvalidParameter("--sensors", f"an integer >= 1, got {sensors}")
+    rm = resolve_robot(robot)
+    links = moving_links(rm.model, rm.info.link_names) or rm.info.link_names
+    r, f, fs = springs
+    sk = auto_layout(rm.model, links, sensors, seed=seed, rest_length=r, threshold=f, range=fs)
+    out = Path("runs/skin") / f"{rm.name}_auto{sensors}.toml" if out is None else Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    source = robot if rm.shipped else Path(robot).name
+    out.write_text(
+        skin_toml(sk, comment=f"springskin skin {source} --sensors {sensors} --seed {seed}")
+    )
+    png = model_picture(rm, sk, out=out.with_suffix(".png"))
+    per = {link: sk.links.count(link) for link in dict.fromkeys(sk.links)}
+    console.print(
+        f"{rm.name}: {sensors} sensors on " + ", ".join(f"{k} ({v})" for k, v in per.items())
+    )
+    console.print(f"wrote {out} and {png}")
+    return out, png
