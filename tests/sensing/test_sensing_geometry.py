@@ -107,8 +107,10 @@ def test_inside_matches_mujoco(type_name, size, quat, pos, offset) -> None:
     check_consistent(type_name, size, pos, rot, p, d, q, v)
 
 
-def _ellipsoid_surface(axes: np.ndarray, n: int = 200) -> np.ndarray:
-    theta, phi = np.meshgrid(np.linspace(0, np.pi, n), np.linspace(-np.pi, np.pi, 2 * n))
+def _ellipsoid_surface(axes: np.ndarray, n: int = 201) -> np.ndarray:
+    # odd counts put the six axis points on the grid (an even grid misses them by 5.6 mm on a
+    # 0.5 m sphere, more than the test's 5 mm)
+    theta, phi = np.meshgrid(np.linspace(0, np.pi, n), np.linspace(-np.pi, np.pi, 2 * n + 1))
     return np.stack(
         [
             axes[0] * np.sin(theta) * np.cos(phi),

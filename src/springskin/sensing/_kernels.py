@@ -20,15 +20,11 @@ import math
 import numpy as np
 
 from springskin._jit import njit
-from springskin.sensing.geometry import (
-    _ELL_MAX_ITER,
-    _ELL_SNAP,
-    _ELL_TOL,
-    _ON_SURFACE,
-    CYLINDER,
-    ELLIPSOID,
-    PrimitiveDistance,
-)
+from springskin.sensing.shapes import CYLINDER, ELLIPSOID
+from springskin.sensing.shapes import ELL_MAX_ITER as _ELL_MAX_ITER
+from springskin.sensing.shapes import ELL_SNAP as _ELL_SNAP
+from springskin.sensing.shapes import ELL_TOL as _ELL_TOL
+from springskin.sensing.shapes import ON_SURFACE as _ON_SURFACE
 
 # Kinds of shape in ints[:, KIND]: a (possibly unbounded) core box rounded by a radius (plane,
 # sphere, capsule, box), the same with a radial clamp (cylinder), an ellipsoid.
@@ -64,36 +60,52 @@ BAD_POSITIONS = 2
 BAD_DATA = 3
 
 
-def shape_tables(shapes: PrimitiveDistance) -> tuple[np.ndarray, np.ndarray]:
+def shape_tables(
+    types: np.ndarray,
+    sizes: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    radius: np.ndarray,
+    cyl_radius: np.ndarray,
+    ell_axes: np.ndarray | None,
+    ell_order: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray]:
     """The ``par`` and ``ints`` tables of a set of shapes (read-only arrays).
 
     Args:
-        shapes: the shapes, with their precomputed per-type parameters.
+        types: (G,) geom types.
+        sizes: (G, 3) MuJoCo sizes [m].
+        lo: (G, 3) core box lower bounds [m].
+        hi: (G, 3) core box upper bounds [m].
+        radius: (G,) rounding radii [m].
+        cyl_radius: (G,) cylinder radii (0 for other shapes) [m].
+        ell_axes: (E, 3) the ellipsoids' semi-axes in descending order (None: no ellipsoid).
+        ell_order: (E, 3) the original axis of each sorted one (None: no ellipsoid).
 
     Returns:
         (G, N_PAR) float parameters and (G, 4) integer kinds and axis orders.
     """
-    g = shapes.n_geoms
+    g = len(types)
     par = np.zeros((g, N_PAR))
     ints = np.zeros((g, 4), dtype=np.int64)
-    par[:, LO : LO + 3] = shapes._lo
-    par[:, HI : HI + 3] = shapes._hi
-    par[:, RADIUS] = shapes._radius
-    par[:, CYL_R] = shapes._cyl_radius
-    cyl = shapes.types == CYLINDER
-    par[cyl, INV_CYL_R] = 1.0 / shapes._cyl_radius[cyl]
-    par[:, AXES : AXES + 3] = shapes.sizes
+    par[:, LO : LO + 3] = lo
+    par[:, HI : HI + 3] = hi
+    par[:, RADIUS] = radius
+    par[:, CYL_R] = cyl_radius
+    cyl = types == CYLINDER
+    par[cyl, INV_CYL_R] = 1.0 / cyl_radius[cyl]
+    par[:, AXES : AXES + 3] = sizes
     ints[cyl, KIND] = KIND_CYLINDER
-    ell = shapes.types == ELLIPSOID
+    ell = types == ELLIPSOID
     ints[ell, KIND] = KIND_ELLIPSOID
     if np.any(ell):
-        par[ell, SORTED_AXES : SORTED_AXES + 3] = shapes._ell_axes
-        ints[ell, ORDER : ORDER + 3] = shapes._ell_order
+        par[ell, SORTED_AXES : SORTED_AXES + 3] = ell_axes
+        ints[ell, ORDER : ORDER + 3] = ell_order
     # Bounding balls: the core box's corner plus the rounding radius; for cylinders the rim.
-    corner = np.maximum(np.abs(shapes._lo), np.abs(shapes._hi))
-    bound = np.sqrt(np.sum(corner * corner, axis=1)) + shapes._radius
-    bound[cyl] = np.hypot(shapes._cyl_radius[cyl], shapes._hi[cyl, 2])
-    bound[ell] = shapes.sizes[ell].max(axis=1)
+    corner = np.maximum(np.abs(lo), np.abs(hi))
+    bound = np.sqrt(np.sum(corner * corner, axis=1)) + radius
+    bound[cyl] = np.hypot(cyl_radius[cyl], hi[cyl, 2])
+    bound[ell] = sizes[ell].max(axis=1)
     par[:, BOUND] = bound * (1.0 + 1e-12)
     par.flags.writeable = False
     ints.flags.writeable = False

@@ -48,6 +48,18 @@ import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.errors import SpringskinError
+from springskin.sensing.shapes import (
+    BOX,
+    CAPSULE,
+    CYLINDER,
+    ELL_MAX_ITER,
+    ELL_SNAP,
+    ELL_TOL,
+    ELLIPSOID,
+    ON_SURFACE,
+    PLANE,
+    SPHERE,
+)
 
 __all__ = [
     "BOX",
@@ -62,14 +74,8 @@ __all__ = [
     "point_distances",
 ]
 
-# MuJoCo's mjtGeom values (checked against the mujoco package by the tests).
-PLANE = 0
-SPHERE = 2
-CAPSULE = 3
-ELLIPSOID = 4
-CYLINDER = 5
-BOX = 6
-
+# MuJoCo's mjtGeom values and the numerical constants shared with the compiled kernels live in
+# springskin.sensing.shapes, which both import (the kernels do not import this module).
 PRIMITIVE_TYPES: frozenset[int] = frozenset({PLANE, SPHERE, CAPSULE, ELLIPSOID, CYLINDER, BOX})
 _TYPE_NAMES = {
     PLANE: "plane",
@@ -79,16 +85,9 @@ _TYPE_NAMES = {
     CYLINDER: "cylinder",
     BOX: "box",
 }
-
-# Ellipsoid root search: coordinates below this fraction of the largest semi-axis count as zero
-# (moves the answer by at most that much), relative step that ends the iteration, iteration cap.
-_ELL_SNAP = 1e-10
-_ELL_TOL = 1e-14
-_ELL_MAX_ITER = 200
+_ELL_SNAP, _ELL_TOL, _ELL_MAX_ITER, _ON_SURFACE = ELL_SNAP, ELL_TOL, ELL_MAX_ITER, ON_SURFACE
 # From this many points on, the transform into the geom frames uses homogeneous coordinates.
 _HOMOGENEOUS_FROM = 64
-# A point nearer than this to a core counts as on it (squares of smaller numbers underflow).
-_ON_SURFACE = 1e-140
 # Right-multiplied with squared coordinates: the sum over the axes, or over x and y, repeated.
 _ONES33 = np.ones((3, 3))
 _XY_SUM = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, 0.0, 0.0]])
@@ -232,7 +231,17 @@ class PrimitiveDistance:
             from springskin.sensing import _kernels
 
             self._kernels = _kernels
-            self._par, self._ints = _kernels.shape_tables(self)
+            ell = self._ell.size > 0
+            self._par, self._ints = _kernels.shape_tables(
+                self.types,
+                self.sizes,
+                self._lo,
+                self._hi,
+                self._radius,
+                self._cyl_radius,
+                self._ell_axes if ell else None,
+                self._ell_order if ell else None,
+            )
 
     def __repr__(self) -> str:
         counts = {name: int(np.count_nonzero(self.types == t)) for t, name in _TYPE_NAMES.items()}
