@@ -1,6 +1,6 @@
-"""Benchmark script: see :mod:`springskin.peers.bench` (``springskin bench --peers``)."""
+"""Benchmark script: see :mod:`springskin.bench.peers` (``springskin bench --peers``)."""
 
-from springskin.peers.bench import main
+from springskin.bench.peers import main
 
 if __name__ == "__main__":
     main()

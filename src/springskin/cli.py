@@ -184,7 +184,7 @@ def model(
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/model"),
 ) -> None:
     """Print the robot's joints and write a picture of it with its sensors."""
-    from springskin.robot.commands import model_command
+    from springskin.analysis.robot_commands import model_command
 
     model_command(robot, skin, q, out, console)
 
@@ -201,7 +201,7 @@ def skin_cmd(
     range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
 ) -> None:
     """Lay N sensors out over a robot's moving links; write the skin TOML and a picture."""
-    from springskin.robot.commands import skin_command
+    from springskin.analysis.robot_commands import skin_command
 
     skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from springskin.peers import bench_mink, mink_available
+from springskin.bench.mink import bench_mink
+from springskin.peers import mink_available
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 
@@ -32,7 +33,7 @@ def test_without_mink_the_benchmark_says_so():
                 """
                 import sys
                 sys.modules["mink"] = None  # as if not installed
-                from springskin.peers import bench_mink
+                from springskin.bench.mink import bench_mink
                 from springskin.errors import SpringskinError
                 try:
                     bench_mink(ticks=5)

@@ -23,8 +23,8 @@ from springskin.analysis.draw3d import (  # noqa: E402
     geom_mesh,
     set_equal_aspect,
 )
+from springskin.analysis.picture import joint_table, model_picture  # noqa: E402
 from springskin.errors import InvalidName, SpringskinError  # noqa: E402
-from springskin.robot.picture import joint_table, model_picture  # noqa: E402
 from springskin.robot.skin import preset  # noqa: E402
 
 _G = mujoco.mjtGeom

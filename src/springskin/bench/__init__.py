@@ -7,37 +7,12 @@ of calls after a warm-up; the machine and library versions are recorded with the
 from __future__ import annotations
 
 import json
-import os
-import platform
 from pathlib import Path
 from typing import Any
 
+from springskin.bench.timing import environment
+
 __all__ = ["run_bench", "environment"]
-
-
-def environment() -> dict[str, Any]:
-    """The machine and the library versions."""
-    import matplotlib
-    import mujoco
-    import numpy as np
-
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    try:
-        import numba
-    except ImportError:
-        numba = None
-    return {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "mujoco": mujoco.__version__,
-        "numba": None if numba is None else numba.__version__,
-        "matplotlib": matplotlib.__version__,
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "load_average": list(load),
-        "platform": platform.platform(),
-    }
 
 
 def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=None) -> dict:
@@ -74,7 +49,7 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
     if peers:
         say("peers")
         try:
-            from springskin.peers.bench import bench_peers
+            from springskin.bench.peers import bench_peers
         except ImportError as err:
             res["peers"] = {"error": f"springskin.peers unavailable: {err}"}
         else:

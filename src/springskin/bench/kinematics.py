@@ -20,8 +20,7 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
-from springskin.bench import environment
-from springskin.bench.timing import alternate, kernel_row, summary
+from springskin.bench.timing import alternate, environment, kernel_row, summary
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import robot_info
 from springskin.robot.skin import auto_layout, preset

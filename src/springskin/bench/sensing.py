@@ -21,8 +21,7 @@ import json
 import mujoco
 import numpy as np
 
-from springskin.bench import environment
-from springskin.bench.timing import alternate, kernel_row
+from springskin.bench.timing import alternate, environment, kernel_row
 from springskin.sensing import PrimitiveDistance, ProximitySensors, SensorModel
 
 SCENE = """

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import platform
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
-__all__ = ["alternate", "kernel_row", "summary"]
+__all__ = ["alternate", "environment", "kernel_row", "summary"]
 
 
 def alternate(
@@ -70,3 +72,28 @@ def kernel_row(samples: list[np.ndarray], target: float | None) -> dict[str, Any
     """
     kernel, ref = summary(samples[0], target), summary(samples[1], None)
     return {"kernel": kernel, "numpy": ref, "speedup": ref["median_us"] / kernel["median_us"]}
+
+
+def environment() -> dict[str, Any]:
+    """The machine and the library versions."""
+    import matplotlib
+    import mujoco
+    import numpy as np
+
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    try:
+        import numba
+    except ImportError:
+        numba = None
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "numba": None if numba is None else numba.__version__,
+        "matplotlib": matplotlib.__version__,
+        "machine": platform.machine(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "load_average": list(load),
+        "platform": platform.platform(),
+    }

@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
 from springskin.control.safety import SafetyEnvelope

@@ -31,7 +31,7 @@ from typing import Protocol
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 
 __all__ = [
     "ArctanCombination",

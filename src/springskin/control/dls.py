@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 
 __all__ = ["DampedLeastSquares", "damping2", "solve2", "solve3"]
 

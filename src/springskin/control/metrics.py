@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.types import InvalidParameter
 
 __all__ = ["chattering", "total_variation"]

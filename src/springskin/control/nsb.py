@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from springskin._jit import jit_enabled
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.combination import (
     ArctanCombination,
     CrispCombination,

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.errors import InvalidParameter
 
 __all__ = ["COMBINATION_KINDS", "Combination", "ControllerParams", "Gains", "Springs"]

@@ -21,7 +21,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.apf import APFController
 from springskin.control.combination import (
     ArctanCombination,

@@ -34,7 +34,7 @@ from collections.abc import MutableSequence, Sequence
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.types import InvalidParameter, Limits
 
 __all__ = ["REASONS", "SCALAR_MAX_N", "SafetyEnvelope", "limit"]

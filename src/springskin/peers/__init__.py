@@ -4,8 +4,9 @@
   ``CollisionAvoidanceLimit`` and the NEO controller as one QP per tick, on the same
   :class:`~springskin.control.TickInput` as every controller. It needs ``qpsolvers`` and
   ``daqp``, imported when a controller is built.
-- :mod:`~springskin.peers.mink_peer`: mink itself on the same youBot and scene, timed per
-  tick (needs ``mink``).
+- mink itself, timed on the same youBot and scene, is a benchmark:
+  :mod:`springskin.bench.mink` (needs ``mink``; :func:`mink_available` says whether it is
+  installed).
 
 :func:`register_peers` adds ``qp-damper`` to the controller registry (importing this package
 does not; a second call does nothing), so that ``make_controller("qp-damper", ...)`` and
@@ -21,12 +22,12 @@ are imported where they are used.
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Any
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.registry import controller_names, register
 from springskin.control.types import Controller, InvalidParameter, Limits
-from springskin.peers.mink_peer import bench_mink, mink_available
 from springskin.peers.qp_damper import (
     DAMPER_DEFAULTS,
     MIN_DAMPER_SPAN,
@@ -44,7 +45,6 @@ __all__ = [
     "DamperProblem",
     "PeerUnavailable",
     "QPDamperController",
-    "bench_mink",
     "mink_available",
     "qp_damper_available",
     "qp_damper_factory",
@@ -100,6 +100,14 @@ def qp_damper_factory(
             params["via_qpsolvers"] = bool(value)
         _validate.flag("via_qpsolvers", params["via_qpsolvers"])
     return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, **params)
+
+
+def mink_available() -> bool:
+    """True when the ``mink`` package can be imported (for :mod:`springskin.bench.mink`)."""
+    try:
+        return importlib.util.find_spec("mink") is not None
+    except (ImportError, ValueError):  # a broken or blocked installation
+        return False
 
 
 def register_peers() -> None:

@@ -86,7 +86,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from springskin.control import _validate
+from springskin.control import validate as _validate
 from springskin.control.readings import ReadingClassifier
 from springskin.control.tasks import make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput

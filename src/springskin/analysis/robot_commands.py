@@ -14,8 +14,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from springskin.analysis.picture import joint_table, model_picture
 from springskin.errors import InvalidParameter, SpringskinError
-from springskin.robot.picture import joint_table, model_picture
 from springskin.robot.resolve import resolve_robot
 from springskin.robot.skin import auto_layout
 from springskin.robot.skin_source import moving_links, resolve_skin, skin_toml

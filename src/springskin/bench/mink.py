@@ -29,24 +29,16 @@ compares their cost per tick, not their behaviour.
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from springskin.peers import mink_available
 from springskin.peers.qp_damper import DAMPER_DEFAULTS, PeerUnavailable
 
 __all__ = ["bench_mink", "mink_available"]
-
-
-def mink_available() -> bool:
-    """True when the ``mink`` package can be imported."""
-    try:
-        return importlib.util.find_spec("mink") is not None
-    except (ImportError, ValueError):  # a broken or blocked installation
-        return False
 
 
 def _import_mink() -> Any:
@@ -93,7 +85,7 @@ def bench_mink(
     mink = _import_mink()
     import mujoco
 
-    from springskin.control import _validate
+    from springskin.control import validate as _validate
     from springskin.errors import SpringskinError
     from springskin.robot.model import DEFAULT_QDOT_MAX
     from springskin.sim.runner import Simulation

@@ -13,7 +13,7 @@ Three comparisons, every one a median and a p99 [µs] after a warm-up:
 3. **Full tick against mink** (``peers=True``): springskin's kinematics + simulated sensing +
    controller on case 1's world with the robot 0.55 m from the sphere
    (:func:`springskin.bench.full.bench_full_tick`), and mink's ``solve_ik`` +
-   ``integrate_inplace`` on the same world (:func:`springskin.peers.bench_mink`), once from the
+   ``integrate_inplace`` on the same world (:func:`springskin.bench.mink.bench_mink`), once from the
    path's start (the collision limit idle) and once from the same pose near the sphere (the
    limit live). mink computes forward kinematics, Jacobians and exact geometry distances
    itself, so its step compares with springskin's full tick, not with the controller step.
@@ -29,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from springskin.bench.controller import N_JOINTS, _limits, _tick
+from springskin.bench.mink import bench_mink
 from springskin.control import make_controller
 from springskin.errors import SpringskinError
-from springskin.peers import bench_mink, register_peers
+from springskin.peers import register_peers
 
 #: The controllers of the step comparison: label -> (registry name, extra parameters).
 STEP_CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {

@@ -1,0 +1,171 @@
+"""The import graph of src/springskin: one direction, no cycles, no private names across packages.
+
+Built from the source with ``ast`` (every ``import``, also those inside functions, since a lazy
+import is still a dependency). The layers are those of shared/DESIGN.md's drawing, lowest
+first; a package may import only from lower layers (and from itself).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).parent.parent / "src"
+
+#: The packages by layer, lowest first. A package not listed is checked for cycles only.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("springskin", "springskin.errors", "springskin._jit"),
+    ("springskin.control",),
+    ("springskin.robot", "springskin.sensing", "springskin.peers"),
+    ("springskin.controller",),
+    ("springskin.sim",),
+    ("springskin.analysis",),
+    ("springskin.report",),
+    ("springskin.pipeline",),
+    ("springskin.sweep", "springskin.bench"),
+    ("springskin.cli",),
+)
+LAYER = {pkg: i for i, group in enumerate(LAYERS) for pkg in group}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for p in (SRC / "springskin").rglob("*.py"):
+        parts = list(p.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path) -> list[tuple[str, str | None, int]]:
+    """(module, imported name or None, line) of every import of a module."""
+    pkg = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out: list[tuple[str, str | None, int]] = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out += [(a.name, None, node.lineno) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            out += [(mod, a.name, node.lineno) for a in node.names]
+    return out
+
+
+def _package(module: str) -> str:
+    return ".".join(module.split(".")[:2])
+
+
+def _edges() -> dict[str, set[tuple[str, str | None, int]]]:
+    edges: dict[str, set[tuple[str, str | None, int]]] = {}
+    for name, path in MODULES.items():
+        for mod, item, line in _imports(name, path):
+            if not mod.startswith("springskin"):
+                continue
+            target = f"{mod}.{item}" if item and f"{mod}.{item}" in MODULES else mod
+            if target in MODULES:
+                edges.setdefault(name, set()).add((target, item, line))
+    return edges
+
+
+EDGES = _edges()
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components with more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    found: list[list[str]] = []
+    counter = [0]
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(set(graph) | {w for ws in graph.values() for w in ws}):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_private_names_are_recognised() -> None:
+    assert _private(["_validate"]) and _private(["controller", "_tick"])
+    assert not _private(["validate", "__init__"])
+
+
+def test_the_graph_is_read() -> None:
+    # the parse sees what is there: a known edge and a known lazy (function-level) import
+    assert ("springskin.control.types", "Command", 0) not in EDGES["springskin.control.nsb"]
+    assert any(t == "springskin.control.types" for t, _, _ in EDGES["springskin.control.nsb"])
+    assert any(t == "springskin.peers" for t, _, _ in EDGES["springskin.controller"])
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_import_cycle_between_modules() -> None:
+    graph = {a: {t for t, _, _ in ts if t != a} for a, ts in EDGES.items()}
+    assert _cycles(graph) == []
+
+
+def test_no_import_cycle_between_packages() -> None:
+    graph: dict[str, set[str]] = {}
+    for a, ts in EDGES.items():
+        for t, _, _ in ts:
+            if _package(a) != _package(t):
+                graph.setdefault(_package(a), set()).add(_package(t))
+    assert _cycles(graph) == []
+
+
+@pytest.mark.parametrize("module", sorted(EDGES))
+def test_imports_go_down_the_layers(module: str) -> None:
+    pkg = _package(module)
+    if pkg not in LAYER:
+        pytest.skip(f"{pkg} is not in LAYERS")
+    for target, _, line in sorted(EDGES[module]):
+        other = _package(target)
+        if other == pkg or other not in LAYER:
+            continue
+        assert LAYER[other] < LAYER[pkg] or LAYER[other] == 0, (
+            f"{module}:{line} imports {target}, a layer above or beside it"
+        )
+
+
+def _private(parts: list[str]) -> bool:
+    return any(p.startswith("_") and not p.startswith("__") for p in parts)
+
+
+@pytest.mark.parametrize("module", sorted(EDGES))
+def test_no_private_name_crosses_a_package(module: str) -> None:
+    # springskin._jit and the like are the library's own shared internals (root level)
+    for target, item, line in sorted(EDGES[module], key=str):
+        if _package(target) == _package(module):
+            continue
+        names = target.split(".")[2:] + ([item] if item else [])
+        assert not _private(names), f"{module}:{line} imports a private {target} {item or ''}"
