@@ -169,3 +169,15 @@ def test_no_private_name_crosses_a_package(module: str) -> None:
             continue
         names = target.split(".")[2:] + ([item] if item else [])
         assert not _private(names), f"{module}:{line} imports a private {target} {item or ''}"
+
+
+def test_every_exception_lives_in_errors_py() -> None:
+    for name, path in MODULES.items():
+        if name == "springskin.errors":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef):
+                bases = {getattr(b, "id", getattr(b, "attr", "")) for b in node.bases}
+                assert not any(b.endswith(("Error", "Exception")) for b in bases), (
+                    f"{name}: class {node.name} is an exception outside springskin/errors.py"
+                )

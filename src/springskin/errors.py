@@ -62,3 +62,18 @@ class InvalidParameter(SpringskinError, ValueError):
 
 class UnsupportedRobot(SpringskinError, ValueError):
     """A robot model springskin cannot drive (a ball or free joint, no joint, no geometry)."""
+
+
+class PeerUnavailable(SpringskinError):
+    """A peer controller or benchmark needs a package that is not installed.
+
+    Args:
+        what: what needed it, e.g. ``controller 'qp-damper'``.
+        package: the missing package(s).
+        hint: how to install them.
+    """
+
+    def __init__(self, what: str, package: str, hint: str) -> None:
+        self.what = what
+        self.package = package
+        super().__init__(f"{what} needs {package}, which is not installed here ({hint})")

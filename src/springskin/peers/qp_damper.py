@@ -90,7 +90,7 @@ from springskin.control import validate as _validate
 from springskin.control.readings import ReadingClassifier
 from springskin.control.tasks import make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
-from springskin.errors import SpringskinError
+from springskin.errors import PeerUnavailable
 
 __all__ = [
     "DAMPER_DEFAULTS",
@@ -131,21 +131,6 @@ def qp_damper_available() -> bool:
         return importlib.util.find_spec("daqp") is not None
     except (ImportError, ValueError):  # a broken or blocked installation
         return False
-
-
-class PeerUnavailable(SpringskinError):
-    """A peer controller or benchmark needs a package that is not installed.
-
-    Args:
-        what: what needed it, e.g. ``controller 'qp-damper'``.
-        package: the missing package(s).
-        hint: how to install them.
-    """
-
-    def __init__(self, what: str, package: str, hint: str) -> None:
-        self.what = what
-        self.package = package
-        super().__init__(f"{what} needs {package}, which is not installed here ({hint})")
 
 
 class DamperProblem(NamedTuple):

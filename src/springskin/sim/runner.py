@@ -3,11 +3,18 @@
 Every control period t_s, for every robot:
 
 1. read its joint positions (what a real robot's encoders give);
-2. compute its sensor points, their Jacobians and the controlled point's pose with its *own*
-   kinematics (:class:`springskin.robot.MujocoKinematics` on the robot model alone);
-3. simulate its proximity sensors, sitting at those points, against the world's geometry
-   (:class:`springskin.sensing.ProximitySensors`): the controller never sees the obstacles;
-4. step its controller and hold the command for the period.
+2. ``SkinController.prepare(q)``: its sensor points, their Jacobians and the controlled point's
+   pose from its *own* kinematics (:class:`springskin.robot.MujocoKinematics` on the robot
+   model alone);
+3. the sensing step (:meth:`Simulation._sense`): its proximity sensors, sitting at those points,
+   read against the world's geometry (:class:`springskin.sensing.ProximitySensors`): the
+   controller never sees the obstacles;
+4. ``SkinController.step(...)``, and hold the command for the period.
+
+This module is the loop; its neighbours do the other jobs: :mod:`springskin.sim.assembly` makes
+each robot ready (validating skins, controllers and limits when the world is built),
+:mod:`springskin.sim.accounting` counts collisions and measures clearances,
+:mod:`springskin.sim.recorder` turns the per-tick log into a :class:`Recording`.
 
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
 the forward dynamics with the robots' joint servos: a position servo on a reference that
@@ -33,170 +40,35 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from springskin._jit import jit_enabled
-from springskin.control import Controller, Limits
-from springskin.controller import SkinController, Target
-from springskin.errors import InvalidFile, InvalidName, SpringskinError
-from springskin.robot.kinematics import MujocoKinematics, SensorPoints
-from springskin.robot.resolve import RobotModel
+from springskin.errors import SpringskinError
+from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
-from springskin.robot.skin_source import resolve_skin
-from springskin.sensing import ProximitySensors, SensorModel
-from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
-from springskin.sim.scenario import RobotSpec, Scenario
-from springskin.sim.trajectory import PolylineTrajectory
-from springskin.sim.world import RobotInWorld, World, build_world
+from springskin.sensing import ProximitySensors
+from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
+from springskin.sim.assembly import SELF_SENSING_SKIP, RobotRun, make_run, make_sensors
+from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, replay_frames
+from springskin.sim.scenario import Scenario
+from springskin.sim.world import RobotInWorld, build_world
 
-__all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
+__all__ = [
+    "CLEARANCE_EVERY",
+    "CollisionEvent",
+    "REF_LEAD_MAX",
+    "REPLAY_FPS",
+    "Recording",
+    "RobotRun",
+    "SELF_SENSING_SKIP",
+    "Simulation",
+    "simulate",
+]
 
 #: Largest lead of a servo's reference over the measured joint position [m or rad].
 REF_LEAD_MAX = 0.05
-#: Replay frames per second recorded for the 3D replay.
-REPLAY_FPS = 30.0
-#: Ticks between exact clearance computations while nothing is within the contact margin.
-CLEARANCE_EVERY = 50
-#: Chain distance (in jointed links) up to which a sensor does not see its own robot's links.
-SELF_SENSING_SKIP = 2
-
-
-@dataclass
-class CollisionEvent:
-    """The start of a contact between two geoms.
-
-    Attributes:
-        t: time [s].
-        robot: the robot involved (the first one for robot-robot contacts).
-        kind: "obstacle", "robot" (another robot) or "self".
-        geom1: the robot's geom; geom2: the other one.
-    """
-
-    t: float
-    robot: str
-    kind: str
-    geom1: str
-    geom2: str
-
-
-@dataclass
-class RobotRun:
-    """One robot's run-time pieces and its recorded signals.
-
-    ``ctl`` is the robot's :class:`springskin.SkinController` (its kinematics, skin and
-    controller; the loop calls its ``prepare`` and ``step``). ``range_cut`` holds the
-    per-sensor ranges when they differ (the simulated sensors see up to the largest; farther
-    readings are cut to "nothing seen"), None when all are equal. ``log`` collects one tuple
-    per tick during a run (references to that tick's fresh arrays); the run turns it into the
-    arrays of ``rec`` at its end. ``slices`` locates the robot's joints in the world's MjData
-    during a run.
-    """
-
-    world: RobotInWorld
-    ctl: SkinController
-    path: PolylineTrajectory
-    sensors: ProximitySensors
-    switches: list[tuple[int, float, np.ndarray]]
-    R_d: np.ndarray
-    z_planar: float
-    rec: dict[str, np.ndarray] = field(default_factory=dict)
-    events: list[CollisionEvent] = field(default_factory=list)
-    q_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    range_cut: np.ndarray | None = None
-    log: list[tuple] = field(default_factory=list)
-    slices: _Slices | None = None
-    target: Target = field(default_factory=lambda: Target(np.zeros(3)))
-
-    @property
-    def name(self) -> str:
-        """The robot's name."""
-        return self.world.spec.name
-
-    @property
-    def skin(self) -> Skin:
-        """The robot's sensor skin."""
-        return self.ctl.skin
-
-    @property
-    def kin(self) -> MujocoKinematics:
-        """The controller's own kinematics (on the robot model alone)."""
-        return self.ctl.kin
-
-    @property
-    def controller(self) -> Controller:
-        """The control law (the registry's controller inside :attr:`ctl`)."""
-        return self.ctl.controller
-
-    @property
-    def frame(self) -> str:
-        """The controlled frame."""
-        return self.ctl.frame
-
-
-@dataclass
-class Recording:
-    """Everything a run recorded.
-
-    Attributes:
-        scenario: the scenario.
-        controller_names: the controller of each robot.
-        t: (T,) tick times [s].
-        robots: per-robot runs with their signals in ``rec``.
-        obstacle_pos: (T, M, 3) positions of the moving obstacles.
-        replay: geometry frames for the 3D replay (see :meth:`Simulation.replay_arrays`).
-        wall_time_s: wall-clock time of the loop [s].
-        world: the simulated world.
-        mode: "dynamic" or "kinematic", as run.
-    """
-
-    scenario: Scenario
-    controller_names: list[str]
-    t: np.ndarray
-    robots: list[RobotRun]
-    obstacle_pos: np.ndarray
-    replay: dict[str, np.ndarray]
-    wall_time_s: float
-    world: World
-    mode: str = "dynamic"
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """All signals as named arrays (``<robot>/<signal>``), for ``trajectory.npz``."""
-        out: dict[str, np.ndarray] = {"t": self.t, "obstacle_pos": self.obstacle_pos}
-        for r in self.robots:
-            for k, v in r.rec.items():
-                out[f"{r.name}/{k}"] = v
-            out[f"{r.name}/sensor_names"] = np.array(r.skin.names)
-            out[f"{r.name}/rest_length"] = np.asarray(r.skin.rest_length)
-            out[f"{r.name}/threshold"] = np.asarray(r.skin.threshold)
-        for k, v in self.replay.items():
-            out[f"replay/{k}"] = v
-        return out
-
-    def save(self, path: Path) -> None:
-        """Write ``trajectory.npz``."""
-        np.savez_compressed(path, **self.arrays())
-
-
-def _solve_arm_ik(
-    kin: MujocoKinematics, q0: np.ndarray, target: np.ndarray, frame: str, arm: np.ndarray
-) -> np.ndarray:
-    """Move only the joints in ``arm`` so that ``frame`` reaches ``target`` (damped LS)."""
-    q = q0.copy()
-    lo, hi = kin.info.q_min, kin.info.q_max
-    for _ in range(500):
-        fp = kin.frame_pose(q, frame)
-        e = target - fp.pos
-        if np.linalg.norm(e) < 1e-6:
-            break
-        J = fp.jac[:3][:, arm]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
-        q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
-    return q
 
 
 class Simulation:
@@ -224,263 +96,12 @@ class Simulation:
             raise SpringskinError(f"duration must be positive, got {self.duration}")
         self.world = build_world(scn)
         self.controller_override = controller
-        self.runs = [self._make_run(rw) for rw in self.world.robots]
-        self._setup_geometry_pairs()
-
-    # -- set-up ------------------------------------------------------------------------------
-    def _skin(self, r: RobotSpec, i: int, rm: RobotModel) -> Skin:
-        try:
-            skin = resolve_skin(
-                r.skin,
-                rm.model,
-                rm.info.link_names,
-                base_dir=self.scn.base_dir,
-                seed=self.scn.seed * 1009 + i,
-            )
-        except (InvalidFile, InvalidName):
-            raise
-        except SpringskinError as err:
-            raise InvalidFile(self.scn.source, f"robot[{i}].skin", str(err)) from None
-        if r.skin_params or r.skin_per_link:
-            try:
-                skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
-            except SpringskinError as err:
-                raise InvalidFile(self.scn.source, f"robot[{i}].skin_params", str(err)) from None
-        return skin
-
-    def _make_run(self, rw: RobotInWorld) -> RobotRun:
-        r, i, scn = rw.spec, rw.index, self.scn
-        rm = rw.robot
-        info = rm.info
-        skin = self._skin(r, i, rm)
-        qdot_max = (
-            np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
-        )
-        if qdot_max.shape != (info.n,):
-            raise InvalidFile(
-                scn.source, f"robot[{i}].limits.qdot_max", f"expected {info.n} values"
-            )
-        name = self.controller_override or r.controller
-        try:
-            ctl = SkinController(
-                rm,
-                skin,
-                name,
-                params=r.params,
-                task=r.task,
-                limits=Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max),
-                dt=scn.t_s,
-            )
-        except InvalidName as err:
-            if err.kind == "controller":
-                raise
-            raise InvalidFile(scn.source, f"robot[{i}]", str(err)) from None
-        except SpringskinError as err:
-            raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
-        kin, frame = ctl.kin, ctl.frame
-        q0 = self.world.data.qpos[rw.qpos_adr].copy()
-        pts = np.asarray(r.path.points, float)
-        if r.initial_ik and r.task != "planar":
-            arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
-            q0 = _solve_arm_ik(kin, q0, pts[0], frame, arm)
-            self.world.data.qpos[rw.qpos_adr] = q0
-            self.world.data.ctrl[rw.act_pos] = q0
-            mujoco.mj_forward(self.world.model, self.world.data)
-        fp = kin.frame_pose(q0, frame)
-        if pts.shape[1] == 2:  # a planar path runs at the controlled point's initial height
-            pts = np.column_stack([pts, np.full(len(pts), fp.pos[2])])
-        path = PolylineTrajectory(
-            pts,
-            speed=r.path.speed,
-            durations=None if r.path.durations is None else np.asarray(r.path.durations),
-            start_time=r.path.start_time,
-        )
-        if r.path.euler_deg is not None:
-            quat = np.zeros(4)
-            mujoco.mju_euler2Quat(quat, np.deg2rad(np.asarray(r.path.euler_deg)), "xyz")
-            R_d = np.zeros(9)
-            mujoco.mju_quat2Mat(R_d, quat)
-            R_d = R_d.reshape(3, 3)
-        else:
-            R_d = fp.R.copy()
-        ctl.hold_orientation(R_d)
-        sensors = self._make_sensors(rw, skin)
-        switches = []
-        for j, sw in enumerate(r.sensor_switch):
-            if sw.sensor not in skin.names:
-                raise InvalidFile(
-                    scn.source,
-                    f"robot[{i}].sensor_switch[{j}].sensor",
-                    f"unknown sensor {sw.sensor!r}; valid: {', '.join(skin.names)}",
-                )
-            switches.append((skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of)))
-        rng = np.asarray(skin.range, float)
-        return RobotRun(
-            range_cut=None if np.all(rng == rng.max()) else rng,
-            world=rw,
-            ctl=ctl,
-            path=path,
-            sensors=sensors,
-            switches=switches,
-            R_d=R_d,
-            z_planar=float(fp.pos[2]),
-        )
+        self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
+        self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
     def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> ProximitySensors:
-        m = self.world.model
-        own = set(int(g) for g in rw.geoms)
-        others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
-        seen = list(self.world.obstacle_geoms) + others
-        if self.scn.sensor_model.self_sensing:
-            seen += sorted(own)
-        seen_arr = np.array(seen, int)
-        bodies = np.array([rw.bodies[link] for link in skin.links], int)
-
-        def rigid(b: int) -> int:
-            while m.body_jntnum[b] == 0 and m.body_parentid[b] != 0:
-                b = int(m.body_parentid[b])
-            return b
-
-        def chain(b: int) -> list[int]:
-            # the jointed bodies up to the world, and a robot's root welded to the world
-            out = []
-            while b > 0:
-                if m.body_jntnum[b] > 0 or m.body_parentid[b] == 0:
-                    out.append(b)
-                b = int(m.body_parentid[b])
-            return out
-
-        exclude = np.zeros((len(skin), len(seen_arr)), bool)
-        for k, b in enumerate(bodies):
-            rb = rigid(int(b))
-            up = chain(rb)
-            for j, g in enumerate(seen_arr):
-                if int(g) not in own:
-                    continue
-                rg = rw.rigid_of_geom[int(g)]
-                up_g = chain(rg)
-                if rg in up:
-                    dist = up.index(rg)
-                elif rb in up_g:
-                    dist = up_g.index(rb)
-                else:
-                    dist = SELF_SENSING_SKIP + 1
-                exclude[k, j] = dist <= SELF_SENSING_SKIP
-        sm = self.scn.sensor_model
-        model = SensorModel(
-            range=float(np.max(skin.range)),
-            fov_deg=sm.fov_deg,
-            noise_std=sm.noise_std,
-            dropout=sm.dropout,
-            seed=self.scn.seed * 1009 + rw.index,
-        )
-        return ProximitySensors(m, seen_arr, exclude=exclude, sensor_model=model)
-
-    def _setup_geometry_pairs(self) -> None:
-        """Index pairs for collision accounting and clearance."""
-        m = self.world.model
-        owner = np.full(m.ngeom, -1, int)
-        for rw in self.world.robots:
-            owner[rw.geoms] = rw.index
-        self._owner = owner
-        rb = m.geom_rbound
-        plane = int(mujoco.mjtGeom.mjGEOM_PLANE)
-
-        def pairs(rw: RobotInWorld, with_obstacles: bool) -> tuple[np.ndarray, ...]:
-            others = [int(g) for o in self.world.robots if o is not rw for g in o.geoms]
-            targets = np.array(
-                (list(self.world.obstacle_geoms) if with_obstacles else []) + others, int
-            )
-            a = np.repeat(rw.geoms, len(targets))
-            b = np.tile(targets, len(rw.geoms))
-            return a, b, rb[a] + rb[b], m.geom_type[b] == plane
-
-        # robot-robot pairs (checked every tick when close), and all pairs (sparse fallback)
-        self._robot_pairs = [pairs(rw, False) for rw in self.world.robots]
-        self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
-        self._touching: set[tuple[int, int]] = set()
-        self._fromto = np.zeros(6)
-        self._near = np.full(len(self.world.robots), np.inf)
-        if jit_enabled():
-            from springskin.sim._kernels import scan_contacts
-
-            self._scan = scan_contacts
-        else:
-            self._scan = None
-
-    # -- per tick ----------------------------------------------------------------------------
-    def _clearance_exact(self, pairs: tuple[np.ndarray, ...], within: float = np.inf) -> float:
-        """Exact minimum distance over geom pairs [m] (inf if none is closer than ``within``).
-
-        Pairs are visited in the order of a bounding-sphere lower bound and the search stops
-        once no pair can be closer.
-        """
-        m, d = self.world.model, self.world.data
-        a, b, rsum, plane = pairs
-        if len(a) == 0:
-            return np.inf
-        centre = np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1)
-        lower = np.where(plane, -np.inf, centre - rsum)
-        best = within
-        for j in np.argsort(lower):
-            if lower[j] >= best:
-                break
-            dist = mujoco.mj_geomDistance(m, d, int(a[j]), int(b[j]), 10.0, self._fromto)
-            best = min(best, dist)
-        return float(best) if best < within else np.inf
-
-    def _check_contacts(self, t: float) -> None:
-        """Collision events and near distances from MuJoCo's contact list.
-
-        Obstacle geoms carry the margin and gap of :func:`springskin.sim.contacts.
-        near_contact_settings`: MuJoCo then reports every robot-obstacle pair closer than
-        :data:`CONTACT_MARGIN` with its exact distance, and only pairs that touch
-        (distance <= 0) produce contact forces.
-        """
-        d = self.world.data
-        ncon = d.ncon
-        if ncon == 0:
-            if self._touching:
-                self._touching = set()
-            return
-        contact = d.contact
-        geom = contact.geom[:ncon]
-        dist = contact.dist[:ncon]
-        owner = self._owner
-        if self._scan is not None:
-            hits = self._scan(geom, dist, owner, self._near)
-        else:
-            own = owner[geom]
-            for r in range(len(self.runs)):
-                mine = own == r
-                near = mine[:, 0] ^ mine[:, 1]
-                if near.any():
-                    self._near[r] = min(self._near[r], float(dist[near].min()))
-            hits = np.flatnonzero((dist <= 0) & ((own[:, 0] >= 0) | (own[:, 1] >= 0)))
-        if len(hits) == 0:
-            if self._touching:
-                self._touching = set()
-            return
-        now: set[tuple[int, int]] = set()
-        for c in hits:
-            g1, g2 = int(geom[c, 0]), int(geom[c, 1])
-            o1, o2 = int(owner[g1]), int(owner[g2])
-            if o1 < 0:
-                g1, g2, o1, o2 = g2, g1, o2, o1
-            pair = (g1, g2)
-            now.add(pair)
-            if pair in self._touching:
-                continue
-            kind = "obstacle" if o2 < 0 else ("self" if o1 == o2 else "robot")
-            ev = CollisionEvent(
-                t, self.runs[o1].name, kind, self.world.geom_name(g1), self.world.geom_name(g2)
-            )
-            self.runs[o1].events.append(ev)
-            if kind == "robot":
-                self.runs[o2].events.append(
-                    CollisionEvent(t, self.runs[o2].name, kind, ev.geom2, ev.geom1)
-                )
-        self._touching = now
+        """The simulated sensors of one robot (:func:`springskin.sim.assembly.make_sensors`)."""
+        return make_sensors(self.scn, self.world, rw, skin)
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> Recording:
         """Run the scenario to its end.
@@ -493,8 +114,8 @@ class Simulation:
         t_s, sub = scn.t_s, scn.substeps
         dt = t_s / sub
         T = int(round(self.duration / t_s))
-        every = max(1, int(round(1.0 / (REPLAY_FPS * t_s))))
-        frames = np.arange(0, T, every)
+        every, frames = replay_frames(T, t_s)
+        acc = self.accounting
         replay_pos = np.zeros((len(frames), m.ngeom, 3), np.float32)
         replay_mat = np.zeros((len(frames), m.ngeom, 9), np.float32)
         t_arr = np.arange(T) * t_s
@@ -517,8 +138,7 @@ class Simulation:
             run.qdot_cmd = np.zeros(run.kin.n)
             run.ctl.reset()
             run.sensors.reset()
-        if self._scan is not None:
-            self._scan(d.contact.geom[:0], d.contact.dist[:0], self._owner, self._near)
+        acc.warm()
         movers = len(world.movers) > 0
         mocap_ids = np.array([mv.mocap_id for mv in world.movers], int)
         frame_i = 0
@@ -555,26 +175,13 @@ class Simulation:
                     mujoco.mj_collision(m, d)
                 else:
                     mujoco.mj_step(m, d)
-                if d.ncon:
-                    self._check_contacts(ts + dt)
-                elif self._touching:
-                    self._touching = set()
-            for i in range(len(self.runs)):
-                near = self._near[i]
-                if len(self._robot_pairs[i][0]):
-                    near = min(near, self._clearance_exact(self._robot_pairs[i], MARGIN))
-                if near < np.inf:
-                    clearance[i][k] = near
-                elif k % CLEARANCE_EVERY == 0 or k == T - 1:
-                    clearance[i][k] = self._clearance_exact(self._all_pairs[i])
-                else:
-                    clearance[i][k] = np.nan
-                self._near[i] = np.inf
+                acc.after_step(ts + dt)
+            acc.tick_clearance(k, T - 1, clearance)
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
         for run, c in zip(self.runs, clearance, strict=True):
-            run.rec.update(_assemble(run.log, len(run.skin), run.kin.n))
+            run.rec.update(assemble(run.log, len(run.skin), run.kin.n))
             run.rec["clearance"] = c
             run.log = []
         replay = {
@@ -584,7 +191,7 @@ class Simulation:
             "geom_type": m.geom_type.copy(),
             "geom_size": m.geom_size.copy(),
             "geom_rgba": m.geom_rgba.copy(),
-            "geom_owner": self._owner.copy(),
+            "geom_owner": acc.owner.copy(),
         }
         return Recording(
             scenario=scn,
@@ -692,44 +299,6 @@ class _Slices:
     def of(cls, rw: RobotInWorld) -> _Slices:
         one = cls._one
         return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
-
-
-def _assemble(log: list[tuple], N: int, n: int) -> dict[str, np.ndarray]:
-    """Turn the per-tick log of a run into the recorded signals (one array each)."""
-    T = len(log)
-    if T == 0:
-        empty = {"q": (0, n), "qdot_cmd": (0, n), "qdot": (0, n), "x": (0, 3), "x_d": (0, 3)}
-        out = {key: np.zeros(shape) for key, shape in empty.items()}
-        for key in ("distance", "eps"):
-            out[key] = np.zeros((0, N))
-        for key in ("active", "failed", "enabled"):
-            out[key] = np.zeros((0, N), bool)
-        for key in ("sigma", "lam", "d_min", "ctrl_us"):
-            out[key] = np.zeros(0)
-        out["limited"] = np.zeros(0, bool)
-        return out
-    q, qdot_cmd, qdot, x, x_d, dist, diags, enabled, elapsed = zip(*log, strict=True)
-    distance = np.array(dist, float).reshape(T, N)
-    distance[~np.isfinite(distance)] = np.nan
-    d_min = np.array([g.d_min for g in diags], float)
-    d_min[~np.isfinite(d_min)] = np.nan
-    return {
-        "q": np.array(q, float),
-        "qdot_cmd": np.array(qdot_cmd, float),
-        "qdot": np.array(qdot, float),
-        "x": np.array(x, float),
-        "x_d": np.array(x_d, float),
-        "distance": distance,
-        "eps": np.array([g.eps for g in diags], float).reshape(T, N),
-        "sigma": np.array([g.sigma for g in diags], float),
-        "lam": np.array([g.lam for g in diags], float),
-        "d_min": d_min,
-        "active": np.array([g.active for g in diags], bool).reshape(T, N),
-        "failed": np.array([g.failed for g in diags], bool).reshape(T, N),
-        "enabled": np.array(enabled, bool).reshape(T, N),
-        "limited": np.array([g.limited is not None for g in diags], bool),
-        "ctrl_us": np.array(elapsed, float) / 1e3,
-    }
 
 
 def simulate(

@@ -1,0 +1,273 @@
+"""World assembly: a scenario's robots made ready to run, validated when the world is built.
+
+For each robot of the world: its skin (preset, file or ``auto:N``, with the scenario's spring
+parameters), its :class:`springskin.SkinController` (controller, typed parameters, limits from
+the model or the scenario), the desired path, the sensor switches and the simulated sensors.
+Every error names the scenario file and the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from springskin.control import Controller, Limits
+from springskin.controller import SkinController, Target
+from springskin.errors import InvalidFile, InvalidName, SpringskinError
+from springskin.robot.kinematics import MujocoKinematics
+from springskin.robot.resolve import RobotModel
+from springskin.robot.skin import Skin
+from springskin.robot.skin_source import resolve_skin
+from springskin.sensing import ProximitySensors, SensorModel
+from springskin.sim.accounting import CollisionEvent
+from springskin.sim.scenario import RobotSpec, Scenario
+from springskin.sim.trajectory import PolylineTrajectory
+from springskin.sim.world import RobotInWorld, World
+
+__all__ = ["SELF_SENSING_SKIP", "RobotRun", "make_run", "make_sensors", "robot_skin"]
+
+#: Chain distance (in jointed links) up to which a sensor does not see its own robot's links.
+SELF_SENSING_SKIP = 2
+
+
+@dataclass
+class RobotRun:
+    """One robot's run-time pieces and its recorded signals.
+
+    ``ctl`` is the robot's :class:`springskin.SkinController` (its kinematics, skin and
+    controller; the loop calls its ``prepare`` and ``step``). ``range_cut`` holds the
+    per-sensor ranges when they differ (the simulated sensors see up to the largest; farther
+    readings are cut to "nothing seen"), None when all are equal. ``log`` collects one tuple
+    per tick during a run (references to that tick's fresh arrays); the run turns it into the
+    arrays of ``rec`` at its end. ``slices`` locates the robot's joints in the world's MjData
+    during a run.
+    """
+
+    world: RobotInWorld
+    ctl: SkinController
+    path: PolylineTrajectory
+    sensors: ProximitySensors
+    switches: list[tuple[int, float, np.ndarray]]
+    R_d: np.ndarray
+    z_planar: float
+    rec: dict[str, np.ndarray] = field(default_factory=dict)
+    events: list[CollisionEvent] = field(default_factory=list)
+    q_ref: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    range_cut: np.ndarray | None = None
+    log: list[tuple] = field(default_factory=list)
+    slices: object | None = None
+    target: Target = field(default_factory=lambda: Target(np.zeros(3)))
+
+    @property
+    def name(self) -> str:
+        """The robot's name."""
+        return self.world.spec.name
+
+    @property
+    def skin(self) -> Skin:
+        """The robot's sensor skin."""
+        return self.ctl.skin
+
+    @property
+    def kin(self) -> MujocoKinematics:
+        """The controller's own kinematics (on the robot model alone)."""
+        return self.ctl.kin
+
+    @property
+    def controller(self) -> Controller:
+        """The control law (the registry's controller inside :attr:`ctl`)."""
+        return self.ctl.controller
+
+    @property
+    def frame(self) -> str:
+        """The controlled frame."""
+        return self.ctl.frame
+
+
+def solve_arm_ik(
+    kin: MujocoKinematics, q0: np.ndarray, target: np.ndarray, frame: str, arm: np.ndarray
+) -> np.ndarray:
+    """Move only the joints in ``arm`` so that ``frame`` reaches ``target`` (damped LS)."""
+    q = q0.copy()
+    lo, hi = kin.info.q_min, kin.info.q_max
+    for _ in range(500):
+        fp = kin.frame_pose(q, frame)
+        e = target - fp.pos
+        if np.linalg.norm(e) < 1e-6:
+            break
+        J = fp.jac[:3][:, arm]
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
+        q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
+    return q
+
+
+def robot_skin(scn: Scenario, r: RobotSpec, i: int, rm: RobotModel) -> Skin:
+    """The skin of robot i of a scenario (preset, file or auto:N, with its skin_params)."""
+    try:
+        skin = resolve_skin(
+            r.skin,
+            rm.model,
+            rm.info.link_names,
+            base_dir=scn.base_dir,
+            seed=scn.seed * 1009 + i,
+        )
+    except (InvalidFile, InvalidName):
+        raise
+    except SpringskinError as err:
+        raise InvalidFile(scn.source, f"robot[{i}].skin", str(err)) from None
+    if r.skin_params or r.skin_per_link:
+        try:
+            skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+        except SpringskinError as err:
+            raise InvalidFile(scn.source, f"robot[{i}].skin_params", str(err)) from None
+    return skin
+
+
+def make_run(
+    scn: Scenario, world: World, rw: RobotInWorld, controller: str | None = None
+) -> RobotRun:
+    """One robot made ready: its SkinController, path, sensors and switches, validated.
+
+    Args:
+        scn: the scenario.
+        world: the compiled world (its initial configuration may be moved by ``initial_ik``).
+        rw: the robot in the world.
+        controller: override the robot's controller by this name.
+
+    Raises:
+        InvalidName: an unknown controller.
+        InvalidFile: a bad skin, parameter, limit or sensor switch (names the field).
+    """
+    r, i = rw.spec, rw.index
+    rm = rw.robot
+    info = rm.info
+    skin = robot_skin(scn, r, i, rm)
+    qdot_max = (
+        np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
+    )
+    if qdot_max.shape != (info.n,):
+        raise InvalidFile(scn.source, f"robot[{i}].limits.qdot_max", f"expected {info.n} values")
+    name = controller or r.controller
+    try:
+        ctl = SkinController(
+            rm,
+            skin,
+            name,
+            params=r.params,
+            task=r.task,
+            limits=Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max),
+            dt=scn.t_s,
+        )
+    except InvalidName as err:
+        if err.kind == "controller":
+            raise
+        raise InvalidFile(scn.source, f"robot[{i}]", str(err)) from None
+    except SpringskinError as err:
+        raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
+    kin, frame = ctl.kin, ctl.frame
+    q0 = world.data.qpos[rw.qpos_adr].copy()
+    pts = np.asarray(r.path.points, float)
+    if r.initial_ik and r.task != "planar":
+        arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
+        q0 = solve_arm_ik(kin, q0, pts[0], frame, arm)
+        world.data.qpos[rw.qpos_adr] = q0
+        world.data.ctrl[rw.act_pos] = q0
+        mujoco.mj_forward(world.model, world.data)
+    fp = kin.frame_pose(q0, frame)
+    if pts.shape[1] == 2:  # a planar path runs at the controlled point's initial height
+        pts = np.column_stack([pts, np.full(len(pts), fp.pos[2])])
+    path = PolylineTrajectory(
+        pts,
+        speed=r.path.speed,
+        durations=None if r.path.durations is None else np.asarray(r.path.durations),
+        start_time=r.path.start_time,
+    )
+    if r.path.euler_deg is not None:
+        quat = np.zeros(4)
+        mujoco.mju_euler2Quat(quat, np.deg2rad(np.asarray(r.path.euler_deg)), "xyz")
+        R_d = np.zeros(9)
+        mujoco.mju_quat2Mat(R_d, quat)
+        R_d = R_d.reshape(3, 3)
+    else:
+        R_d = fp.R.copy()
+    ctl.hold_orientation(R_d)
+    sensors = make_sensors(scn, world, rw, skin)
+    switches = []
+    for j, sw in enumerate(r.sensor_switch):
+        if sw.sensor not in skin.names:
+            raise InvalidFile(
+                scn.source,
+                f"robot[{i}].sensor_switch[{j}].sensor",
+                f"unknown sensor {sw.sensor!r}; valid: {', '.join(skin.names)}",
+            )
+        switches.append((skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of)))
+    rng = np.asarray(skin.range, float)
+    return RobotRun(
+        range_cut=None if np.all(rng == rng.max()) else rng,
+        world=rw,
+        ctl=ctl,
+        path=path,
+        sensors=sensors,
+        switches=switches,
+        R_d=R_d,
+        z_planar=float(fp.pos[2]),
+    )
+
+
+def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> ProximitySensors:
+    """The simulated proximity sensors of one robot: what they see, and what they do not.
+
+    A sensor sees the obstacles, the other robots and, with ``self_sensing``, its own robot's
+    links farther than :data:`SELF_SENSING_SKIP` jointed links along the chain.
+    """
+    m = world.model
+    own = set(int(g) for g in rw.geoms)
+    others = [int(g) for o in world.robots if o is not rw for g in o.geoms]
+    seen = list(world.obstacle_geoms) + others
+    if scn.sensor_model.self_sensing:
+        seen += sorted(own)
+    seen_arr = np.array(seen, int)
+    bodies = np.array([rw.bodies[link] for link in skin.links], int)
+
+    def rigid(b: int) -> int:
+        while m.body_jntnum[b] == 0 and m.body_parentid[b] != 0:
+            b = int(m.body_parentid[b])
+        return b
+
+    def chain(b: int) -> list[int]:
+        # the jointed bodies up to the world, and a robot's root welded to the world
+        out = []
+        while b > 0:
+            if m.body_jntnum[b] > 0 or m.body_parentid[b] == 0:
+                out.append(b)
+            b = int(m.body_parentid[b])
+        return out
+
+    exclude = np.zeros((len(skin), len(seen_arr)), bool)
+    for k, b in enumerate(bodies):
+        rb = rigid(int(b))
+        up = chain(rb)
+        for j, g in enumerate(seen_arr):
+            if int(g) not in own:
+                continue
+            rg = rw.rigid_of_geom[int(g)]
+            up_g = chain(rg)
+            if rg in up:
+                dist = up.index(rg)
+            elif rb in up_g:
+                dist = up_g.index(rb)
+            else:
+                dist = SELF_SENSING_SKIP + 1
+            exclude[k, j] = dist <= SELF_SENSING_SKIP
+    sm = scn.sensor_model
+    model = SensorModel(
+        range=float(np.max(skin.range)),
+        fov_deg=sm.fov_deg,
+        noise_std=sm.noise_std,
+        dropout=sm.dropout,
+        seed=scn.seed * 1009 + rw.index,
+    )
+    return ProximitySensors(m, seen_arr, exclude=exclude, sensor_model=model)
