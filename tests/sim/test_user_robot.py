@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -93,3 +94,59 @@ def test_bad_robot_fields_name_the_field(
         Simulation(load_scenario(scene))
     res = runner.invoke(app, ["run", str(scene), "--out", str(tmp_path / "o")])
     assert res.exit_code != 0 and "Traceback" not in res.output
+
+
+def _cube_stl(path: Path, half: float) -> None:
+    v = (np.array([[i & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)], float) * 2 - 1) * half
+    faces = [(0, 2, 1), (1, 2, 3), (4, 5, 6), (5, 7, 6), (0, 1, 4), (1, 5, 4)]
+    faces += [(2, 6, 3), (3, 6, 7), (0, 4, 2), (2, 4, 6), (1, 3, 5), (3, 7, 5)]
+    with path.open("wb") as fh:
+        fh.write(b"\0" * 80 + struct.pack("<I", len(faces)))
+        for a, b, c in faces:
+            n = np.cross(v[b] - v[a], v[c] - v[a])
+            fh.write(struct.pack("<12fH", *(n / np.linalg.norm(n)), *v[a], *v[b], *v[c], 0))
+
+
+def test_a_urdf_with_a_mesh_relative_to_the_file(tmp_path: Path) -> None:
+    (tmp_path / "robot" / "meshes").mkdir(parents=True)
+    _cube_stl(tmp_path / "robot" / "meshes" / "box.stl", 0.05)
+    inertia = 'ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"'
+    inertial = f'<inertial><mass value="1"/><inertia {inertia}/></inertial>'
+    (tmp_path / "robot" / "arm.urdf").write_text(
+        f"""<robot name="mesh_arm">
+  <link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision>
+    {inertial}</link>
+  <link name="arm"><collision><origin xyz="0.2 0 0"/>
+    <geometry><mesh filename="meshes/box.stl"/></geometry></collision>{inertial}</link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="1" effort="1"/></joint>
+</robot>"""
+    )
+    scene = tmp_path / "scene.toml"
+    scene.write_text(
+        """name = "mesh"
+story = "a robot with a mesh link"
+t_s = 0.002
+duration = 1.0
+mode = "kinematic"
+[sensor_model]
+fov_deg = 360.0
+[[robot]]
+model = "robot/arm.urdf"
+skin = "auto:6"
+task = "position"
+[robot.path]
+points = [[0.0, 0.2, 0.2]]
+[[obstacle]]
+name = "ball"
+type = "sphere"
+size = [0.05]
+pos = [0.2, 0.2, 0.2]
+"""
+    )
+    rec = Simulation(load_scenario(scene)).run()
+    run = rec.robots[0]
+    assert set(run.skin.links) == {"arm"}  # sensors on the mesh's bounding box
+    seen = np.isfinite(run.rec["distance"]).any()
+    assert seen and np.nanmin(run.rec["clearance"]) > 0

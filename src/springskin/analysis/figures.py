@@ -240,23 +240,33 @@ def fig_error(recs: Recs, path: Path) -> Path:
 
 
 def fig_joints(recs: Recs, path: Path) -> Path:
-    """q1..q4 and q5..q8 over time (the main controller, first robot)."""
+    """The joint positions over time, in two panels (the main controller, first robot).
+
+    The youBot's eight split as q1..q4 (base and first arm joint) and q5..q8; any other robot
+    in two halves.
+    """
     main = _main(recs)
     r = main.robots[0]
     names = r.kin.info.joint_names
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     q = r.rec["q"]
-    for j in range(q.shape[1]):
-        ax = axes[0] if j < 4 else axes[1]
+    n = q.shape[1]
+    split = 4 if n == 8 else max(1, (n + 1) // 2)
+    for j in range(n):
+        ax = axes[0] if j < split else axes[1]
         unit = "m" if r.kin.info.joint_types[j] == "slide" else "rad"
         ax.plot(main.t, q[:, j], lw=1.2, label=f"q{j + 1} {names[j]} [{unit}]")
-    axes[0].set_title(f"{r.name}: configuration variables q1..q4 and q5..q8")
-    axes[0].set_ylabel("q1..q4 [m, rad]")
-    axes[1].set_ylabel("q5..q8 [rad]")
+    first, second = f"q1..q{split}", f"q{split + 1}..q{n}" if n > split else ""
+    axes[0].set_title(
+        f"{r.name}: configuration variables {first}" + (f" and {second}" if second else "")
+    )
+    axes[0].set_ylabel(f"{first} [m, rad]")
+    axes[1].set_ylabel(f"{second} [m, rad]" if second else "")
     axes[1].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
     return _save(fig, path)
 
 

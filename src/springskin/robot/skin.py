@@ -294,9 +294,9 @@ def auto_layout(
     """Spread N sensors evenly over the collision geometry of chosen links.
 
     Candidates are drawn uniformly over the surfaces of the links' geoms (area-weighted;
-    boxes, spheres, capsules, cylinders), then N of them are kept by farthest-point sampling,
-    which spreads them evenly. Each normal is the surface's outward normal. Deterministic for a
-    given seed.
+    boxes, spheres, capsules, cylinders; a mesh as its bounding box), then N of them are kept
+    by farthest-point sampling, which spreads them evenly. Each normal is the surface's outward
+    normal. Deterministic for a given seed.
 
     Args:
         model: the robot's ``mujoco.MjModel``.
@@ -330,7 +330,15 @@ def auto_layout(
         if bid < 0:
             raise InvalidName("link", link, valid_links)
         geoms += [(link, int(g)) for g in np.flatnonzero(model.geom_bodyid == bid)]
-    areas = np.array([geom_area(int(model.geom_type[g]), model.geom_size[g]) for _, g in geoms])
+
+    def shape(g: int) -> tuple[int, np.ndarray, np.ndarray]:
+        # A mesh is sampled as its bounding box (MuJoCo's geom_aabb: centre, half sizes).
+        if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
+            box = int(mujoco.mjtGeom.mjGEOM_BOX)
+            return box, np.asarray(model.geom_aabb[g, 3:]), np.asarray(model.geom_aabb[g, :3])
+        return int(model.geom_type[g]), model.geom_size[g], np.zeros(3)
+
+    areas = np.array([geom_area(*shape(g)[:2]) for _, g in geoms])
     if len(geoms) == 0 or areas.sum() <= 0:
         raise InvalidName("link with supported geometry", ",".join(links), valid_links)
     # Spread the points in the world at the model's reference pose, store them per link.
@@ -341,7 +349,9 @@ def auto_layout(
     for (link, g), c in zip(geoms, counts, strict=True):
         if c == 0:
             continue
-        p, nn = sample_geom_surface(int(model.geom_type[g]), model.geom_size[g], c, rng)
+        gtype, size, centre = shape(g)
+        p, nn = sample_geom_surface(gtype, size, c, rng)
+        p = p + centre
         Rg = np.empty(9)
         mujoco.mju_quat2Mat(Rg, model.geom_quat[g])
         Rg = Rg.reshape(3, 3)
@@ -356,10 +366,10 @@ def auto_layout(
     src = np.array(source)
     keep = np.ones(len(W), dtype=bool)
     for g in builtins.range(model.ngeom):
-        gtype, size = int(model.geom_type[g]), model.geom_size[g]
+        gtype, size, centre = shape(g)
         if geom_area(gtype, size) <= 0:
             continue
-        local_w = (W - data.geom_xpos[g]) @ data.geom_xmat[g].reshape(3, 3)
+        local_w = (W - data.geom_xpos[g]) @ data.geom_xmat[g].reshape(3, 3) - centre
         keep &= (geom_signed_distance(gtype, size, local_w) >= -1e-6) | (src == g)
     idx = np.flatnonzero(keep)
     P, Nn, W = P[idx], Nn[idx], W[idx]

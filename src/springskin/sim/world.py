@@ -22,6 +22,7 @@ import numpy as np
 
 from springskin.errors import InvalidFile
 from springskin.robot.resolve import RobotModel
+from springskin.sensing.proximity import PROBE_NAME, add_probe
 from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
 from springskin.sim.robots import resolve_scenario_robots, servo_spec
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
@@ -195,6 +196,9 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         frame = spec.worldbody.add_frame()
         spec.attach(servo_spec(rm), prefix=f"{r.name}/", frame=frame)
     spec.option.timestep = scn.physics_dt or scn.t_s
+    has_mesh = any(g.type == mujoco.mjtGeom.mjGEOM_MESH for g in spec.geoms)
+    if has_mesh:  # the simulated sensors measure meshes with a probe geom
+        add_probe(spec)
     for o in scn.obstacle:
         _add_obstacle(spec, o)
     for t in scn.table:
@@ -262,9 +266,14 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         placed.append(rw)
 
     floor = model.geom("floor").id
+    probe = model.geom(PROBE_NAME).id if has_mesh else -1
     targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
     obstacle_geoms = np.array(
-        [g for g in range(model.ngeom) if g not in robot_geoms and g != floor and g not in targets],
+        [
+            g
+            for g in range(model.ngeom)
+            if g not in robot_geoms and g not in (floor, probe) and g not in targets
+        ],
         int,
     )
     kinds = {o.name: o.kind for o in scn.obstacle} | {t.name: "furniture" for t in scn.table}
