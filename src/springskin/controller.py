@@ -185,6 +185,7 @@ class SkinController:
         self._fp: FramePose | None = None
         self._R_hold: np.ndarray | None = None
         self._R_explicit: np.ndarray | None = None
+        self._inp: TickInput | None = None  # refilled every step
         self._qshape = (info.n,)
         self._Nshape = (len(self.skin),)
         self._tick = self.kin.tick
@@ -297,8 +298,9 @@ class SkinController:
         if valid.__class__ is not _ndarray or valid.dtype != _bool:
             valid = np.asarray(valid, dtype=bool)
         sp = self._sp
-        return self._step(
-            TickInput(
+        inp = self._inp
+        if inp is None:
+            inp = self._inp = TickInput(
                 self._q,
                 sp.pos,
                 sp.jac,
@@ -316,14 +318,29 @@ class SkinController:
                 twist,
                 t,
             )
-        )
+        else:  # one TickInput, refilled: cheaper than building 16 fields every tick
+            inp.q = self._q
+            inp.sensor_pos = sp.pos
+            inp.sensor_jac = sp.jac
+            inp.distance = distance
+            inp.direction = direction
+            inp.valid = valid
+            inp.enabled = self._enabled if enabled is None else enabled
+            inp.x = fp.pos
+            inp.R = fp.R
+            inp.jac_g = fp.jac
+            inp.x_d = x_d
+            inp.R_d = R_d
+            inp.xdot_d = twist
+            inp.t = t
+        return self._step(inp)
 
     def reset(self) -> None:
         """Forget the state kept between ticks (the controller's, the held orientation)."""
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()
-        self._q = self._sp = self._fp = None
+        self._q = self._sp = self._fp = self._inp = None
         self._R_hold = self._R_explicit
 
     def hold_orientation(self, R: np.ndarray) -> None:
