@@ -167,11 +167,11 @@ class SkinController:
             raise InvalidParameter("limits", f"a Limits, got {type(limits).__name__}")
         self.limits = limits
         self.dt = float(dt)
-        kwargs = self.params.registry_kwargs()
+        typed = self.params
         if jit is not None and controller.startswith("nsb-"):
-            kwargs["jit"] = jit
+            typed = ControllerParams(typed.gains, typed.combination, {**typed.extra, "jit": jit})
         self.controller = make_controller(
-            controller, n=info.n, limits=limits, dt=dt, task=task, **kwargs
+            controller, n=info.n, limits=limits, dt=dt, task=task, params=typed
         )
         self.name = controller
         self.kin = MujocoKinematics(self.robot, jit=jit)

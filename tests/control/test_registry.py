@@ -14,6 +14,7 @@ from springskin.control import (
     register,
 )
 from springskin.control import registry as registry_module
+from springskin.control.params import ControllerParams
 from springskin.errors import InvalidName, SpringskinError
 
 LIM = Limits.unbounded(1.0, 3)
@@ -113,7 +114,11 @@ def test_register_extends_the_registry(monkeypatch):
     register("test-peer", factory)
     assert controller_names()[-1] == "test-peer"
     make_controller("test-peer", n=3, limits=LIM, dt=0.01, horizon=5)
-    assert seen["horizon"] == 5 and seen["gamma_o"] == 1.0 and seen["task"] == "position"
+    # a factory gets typed, grouped parameters: its own extras apart from gains and lambda
+    p = seen["params"]
+    assert isinstance(p, ControllerParams) and dict(p.extra) == {"horizon": 5}
+    assert p.gains.gamma_o == 1.0 and seen["task"] == "position"
+    assert set(seen) == {"n", "limits", "dt", "task", "params"}
     with pytest.raises(SpringskinError, match="already registered"):
         register("test-peer", factory)
     register("test-peer", factory, replace=True)
@@ -128,3 +133,19 @@ def test_register_extends_the_registry(monkeypatch):
 def test_public_names_exist():
     for name in control.__all__:
         assert hasattr(control, name), name
+
+
+def test_typed_parameters_and_the_flat_table_agree():
+    from springskin.control.params import Combination, Gains
+
+    typed = ControllerParams(Gains(3.0, 4.0), Combination("arctan", K=20.0), {"dls_damping": 0.2})
+    a = make_controller("nsb-arctan", n=3, limits=LIM, dt=0.01, params=typed)
+    b = make_controller(
+        "nsb-arctan", n=3, limits=LIM, dt=0.01, gamma_o=3.0, gamma_g=4.0, K=20.0, dls_damping=0.2
+    )
+    assert (a.gamma_o, a.gamma_g, a.combination.K, a.dls.damping) == (3.0, 4.0, 20.0, 0.2)
+    assert (b.gamma_o, b.gamma_g, b.combination.K, b.dls.damping) == (3.0, 4.0, 20.0, 0.2)
+    with pytest.raises(SpringskinError, match="got both"):
+        make_controller("nsb-arctan", n=3, limits=LIM, dt=0.01, params=typed, K=3.0)
+    with pytest.raises(SpringskinError, match="combination.kind"):
+        make_controller("nsb-crisp", n=3, limits=LIM, dt=0.01, params=typed)

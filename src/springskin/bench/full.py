@@ -132,7 +132,7 @@ def bench_controller_object(
         limits=ctl.limits,
         dt=ctl.dt,
         task=ctl.task,
-        **ctl.params.registry_kwargs(),
+        params=ctl.params,
     )
     frame, R_d = ctl.frame, run.R_d
 

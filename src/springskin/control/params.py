@@ -187,17 +187,6 @@ class ControllerParams:
             )
         return ControllerParams(self.gains, Combination(kind), self.extra)
 
-    def registry_kwargs(self) -> dict[str, Any]:
-        """The keyword arguments of :func:`springskin.control.registry.make_controller`."""
-        c = self.combination
-        return {
-            "gamma_o": self.gains.gamma_o,
-            "gamma_g": self.gains.gamma_g,
-            "K": c.K,
-            "eps": c.eps,
-            **self.extra,
-        }
-
     def __repr__(self) -> str:
         extra = ", ".join(f"{k}={v!r}" for k, v in self.extra.items())
         return f"ControllerParams({self.gains!r}, {self.combination!r}" + (

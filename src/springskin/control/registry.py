@@ -1,7 +1,9 @@
 """Controllers by name.
 
-:func:`make_controller` builds any registered controller from one set of parameters;
-:func:`register` adds new ones (a factory taking the same keyword arguments).
+:func:`make_controller` builds any registered controller; :func:`register` adds new ones. A
+factory receives the controller's typed parameters, grouped as the thesis groups them
+(:class:`~springskin.control.params.ControllerParams`: gains, combination, and the
+controller-specific ``extra``), never a flat union of everybody's keywords.
 
 Built in (:data:`CONTROLLER_NAMES`):
 
@@ -30,6 +32,7 @@ from springskin.control.combination import (
 )
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.nsb import NSBController
+from springskin.control.params import ControllerParams
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Controller, InvalidParameter, Limits
 from springskin.errors import InvalidName, SpringskinError
@@ -42,8 +45,9 @@ __all__ = [
     "register",
 ]
 
-#: A controller factory: called with keyword arguments ``n``, ``limits``, ``dt``, ``task``,
-#: ``gamma_o``, ``gamma_g``, ``K``, ``eps`` (already validated) and the ``extra`` ones.
+#: A controller factory: called with keyword arguments ``n``, ``limits``, ``dt``, ``task`` and
+#: ``params`` (a :class:`~springskin.control.params.ControllerParams`, already validated); it
+#: validates ``params.extra`` itself.
 ControllerFactory = Callable[..., Controller]
 
 #: The built-in controllers (see :func:`controller_names` for all registered ones).
@@ -68,28 +72,26 @@ def _dls(extra: dict[str, Any]) -> DampedLeastSquares:
     )
 
 
-def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> ControllerFactory:
+def _nsb_factory(name: str, kind: str) -> ControllerFactory:
     def factory(
-        *,
-        n: int,
-        limits: Limits,
-        dt: float,
-        task: str,
-        gamma_o: float,
-        gamma_g: float,
-        K: float,
-        eps: float,
-        **extra: Any,
+        *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
     ) -> Controller:
+        extra = dict(params.extra)
         _check_extra(name, extra, _DLS_KEYS + ("jit",))
+        c = params.combination
+        combination = {
+            "arctan": lambda: ArctanCombination(c.K),
+            "linear": lambda: LinearCombination(c.eps),
+            "crisp": CrispCombination,
+        }[kind]()
         return NSBController(
             n,
             limits,
             dt,
-            combination(K, eps),
+            combination,
             task=task,
-            gamma_o=gamma_o,
-            gamma_g=gamma_g,
+            gamma_o=params.gains.gamma_o,
+            gamma_g=params.gains.gamma_g,
             dls=_dls(extra),
             name=name,
             jit=extra.get("jit"),
@@ -99,27 +101,19 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
 
 
 def _apf_factory(
-    *,
-    n: int,
-    limits: Limits,
-    dt: float,
-    task: str,
-    gamma_o: float,
-    gamma_g: float,
-    K: float,
-    eps: float,
-    **extra: Any,
+    *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
 ) -> Controller:
+    extra = dict(params.extra)
     _check_extra("apf", extra, _APF_KEYS + _DLS_KEYS)
-    params = {key: extra[key] for key in _APF_KEYS if key in extra}
-    params.setdefault("k_p", gamma_g)
-    return APFController(n, limits, dt, task=task, dls=_dls(extra), name="apf", **params)
+    kw = {key: extra[key] for key in _APF_KEYS if key in extra}
+    kw.setdefault("k_p", params.gains.gamma_g)
+    return APFController(n, limits, dt, task=task, dls=_dls(extra), name="apf", **kw)
 
 
 _REGISTRY: dict[str, ControllerFactory] = {
-    "nsb-arctan": _nsb_factory("nsb-arctan", lambda K, eps: ArctanCombination(K)),
-    "nsb-linear": _nsb_factory("nsb-linear", lambda K, eps: LinearCombination(eps)),
-    "nsb-crisp": _nsb_factory("nsb-crisp", lambda K, eps: CrispCombination()),
+    "nsb-arctan": _nsb_factory("nsb-arctan", "arctan"),
+    "nsb-linear": _nsb_factory("nsb-linear", "linear"),
+    "nsb-crisp": _nsb_factory("nsb-crisp", "crisp"),
     "apf": _apf_factory,
 }
 
@@ -134,10 +128,10 @@ def register(name: str, factory: ControllerFactory, *, replace: bool = False) ->
 
     Args:
         name: the controller name, e.g. ``qp-damper``.
-        factory: called as ``factory(n=..., limits=..., dt=..., task=..., gamma_o=...,
-            gamma_g=..., K=..., eps=..., **extra)`` with the common parameters already
-            validated; it must validate ``extra`` itself (raise a ``SpringskinError`` naming
-            an unknown key) and return a :class:`~springskin.control.types.Controller`.
+        factory: called as ``factory(n=..., limits=..., dt=..., task=..., params=...)`` with
+            ``params`` a validated :class:`~springskin.control.params.ControllerParams`; it
+            must validate ``params.extra`` itself (raise a ``SpringskinError`` naming an
+            unknown key) and return a :class:`~springskin.control.types.Controller`.
         replace: allow replacing an existing registration.
 
     Raises:
@@ -160,11 +154,8 @@ def make_controller(
     limits: Limits,
     dt: float,
     task: str = "position",
-    gamma_o: float = 1.0,
-    gamma_g: float = 2.0,
-    K: float = 50.0,
-    eps: float = 0.08,
-    **extra: Any,
+    params: ControllerParams | None = None,
+    **flat: Any,
 ) -> Controller:
     r"""Build a controller by name.
 
@@ -174,11 +165,11 @@ def make_controller(
         limits: joint limits for ``n`` joints.
         dt: tick length :math:`t_s` [s].
         task: path task, one of ``position``, ``pose``, ``planar``.
-        gamma_o: avoidance gain :math:`\gamma_o` [1/s].
-        gamma_g: path gain :math:`\gamma_g` [1/s].
-        K: arctan steepness [1/m] (``nsb-arctan``).
-        eps: linear ramp half-width :math:`\epsilon` [m] (``nsb-linear``).
-        **extra: controller-specific parameters (see the module docstring).
+        params: the typed parameters (defaults when None).
+        **flat: instead of ``params``, the flat table of a scenario's ``[robot.params]``:
+            ``gamma_o``, ``gamma_g`` [1/s], ``K`` [1/m], ``eps`` [m] and the controller's
+            extras (see the module docstring), read by
+            :meth:`~springskin.control.params.ControllerParams.from_flat`.
 
     Returns:
         The controller.
@@ -186,7 +177,7 @@ def make_controller(
     Raises:
         InvalidName: unknown controller or task name (the message lists the valid ones).
         SpringskinError: a parameter is unknown, ill-typed or out of range (the message
-            names it).
+            names it), or both ``params`` and flat parameters are given.
     """
     try:
         factory = _REGISTRY[name]
@@ -199,14 +190,13 @@ def make_controller(
         raise InvalidParameter("limits", f"a Limits, got {type(limits).__name__}")
     if limits.n != n:
         raise InvalidParameter("limits", f"limits for n={n} joints, got {limits.n}")
-    common = {
-        "n": n,
-        "limits": limits,
-        "dt": _validate.positive("dt", dt),
-        "task": task,
-        "gamma_o": _validate.positive("gamma_o", gamma_o),
-        "gamma_g": _validate.positive("gamma_g", gamma_g),
-        "K": _validate.positive("K", K),
-        "eps": _validate.positive("eps", eps),
-    }
-    return factory(**common, **extra)
+    dt = _validate.positive("dt", dt)
+    if params is None:
+        params = ControllerParams.from_flat(name, flat)
+    elif flat:
+        raise InvalidParameter(
+            "params", f"either params or flat parameters, got both (and {sorted(flat)})"
+        )
+    elif not isinstance(params, ControllerParams):
+        raise InvalidParameter("params", f"a ControllerParams, got {type(params).__name__}")
+    return factory(n=n, limits=limits, dt=dt, task=task, params=params.for_controller(name))

@@ -23,9 +23,9 @@ are imported where they are used.
 from __future__ import annotations
 
 import importlib.util
-from typing import Any
 
 from springskin.control import validate as _validate
+from springskin.control.params import ControllerParams
 from springskin.control.registry import controller_names, register
 from springskin.control.types import Controller, InvalidParameter, Limits
 from springskin.peers.qp_damper import (
@@ -69,16 +69,7 @@ _IGNORED_KEYS = ("dls_damping", "dls_threshold")
 
 
 def qp_damper_factory(
-    *,
-    n: int,
-    limits: Limits,
-    dt: float,
-    task: str,
-    gamma_o: float,
-    gamma_g: float,
-    K: float,
-    eps: float,
-    **extra: Any,
+    *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
 ) -> Controller:
     """The registry factory of ``qp-damper`` (see :func:`register_peers`).
 
@@ -86,20 +77,21 @@ def qp_damper_factory(
         InvalidParameter: an unknown or invalid parameter (the message names it).
         PeerUnavailable: qpsolvers or daqp is not installed.
     """
+    extra = dict(params.extra)
     unknown = sorted(set(extra) - set(QP_DAMPER_KEYS + _IGNORED_KEYS))
     if unknown:
         valid = ", ".join(sorted(QP_DAMPER_KEYS + _IGNORED_KEYS))
         raise InvalidParameter(
             unknown[0], f"a parameter of controller 'qp-damper'; unknown {unknown}, valid: {valid}"
         )
-    params = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
-    if "via_qpsolvers" in params and not isinstance(params["via_qpsolvers"], bool):
+    kw = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
+    if "via_qpsolvers" in kw and not isinstance(kw["via_qpsolvers"], bool):
         # scenario files give numbers only: accept 0 and 1
-        value = params["via_qpsolvers"]
+        value = kw["via_qpsolvers"]
         if value in (0, 1):
-            params["via_qpsolvers"] = bool(value)
-        _validate.flag("via_qpsolvers", params["via_qpsolvers"])
-    return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, **params)
+            kw["via_qpsolvers"] = bool(value)
+        _validate.flag("via_qpsolvers", kw["via_qpsolvers"])
+    return QPDamperController(n, limits, dt, task=task, gamma_g=params.gains.gamma_g, **kw)
 
 
 def mink_available() -> bool:
