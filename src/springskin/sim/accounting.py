@@ -7,7 +7,8 @@ with its distance; only pairs that touch (distance <= 0) are collisions, and a p
 per contact, from the step it starts touching. The clearance between each robot's geometry and
 everything else is exact: the nearest reported pair, robot-robot pairs within the band measured
 with ``mj_geomDistance`` every tick, and, while nothing is that close, every
-:data:`CLEARANCE_EVERY` ticks the exact minimum over all pairs (NaN in between).
+:data:`CLEARANCE_EVERY` ticks the exact minimum over all pairs (NaN in between). A robot's
+self-clearance (its own collidable geom pairs) is measured exactly at the replay rate.
 """
 
 from __future__ import annotations
@@ -76,6 +77,7 @@ class ContactAccounting:
 
         # robot-robot pairs (checked every tick when close), and all pairs (sparse fallback)
         self._robot_pairs = [pairs(rw, False) for rw in self.world.robots]
+        self._self_pairs = [_self_pairs(m, rw.geoms) for rw in self.world.robots]
         self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
@@ -106,6 +108,15 @@ class ContactAccounting:
             self.check_contacts(t)
         elif self._touching:
             self._touching = set()
+
+    def self_clearance(self, i: int, out: list[np.ndarray]) -> None:
+        """Write each robot's exact self-clearance now into ``out[robot][i]`` [m].
+
+        Over the robot's own geom pairs that MuJoCo would collide (:func:`_self_pairs`); inf
+        when it has none.
+        """
+        for r, sp in enumerate(self._self_pairs):
+            out[r][i] = self.clearance_exact(sp)
 
     def tick_clearance(self, k: int, last: int, out: list[np.ndarray]) -> None:
         """Write each robot's clearance of tick k into ``out[i][k]`` and start the next tick.
@@ -197,3 +208,30 @@ class ContactAccounting:
             if kind == "robot":
                 self.events[o2].append(CollisionEvent(t, self.names[o2], kind, ev.geom2, ev.geom1))
         self._touching = now
+
+
+def _self_pairs(m: mujoco.MjModel, geoms: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A robot's own geom pairs that MuJoCo would collide: what a self-collision can be.
+
+    Pairs on one rigid body, on a parent and its child (MuJoCo's parent filter) or excluded by
+    the model are left out, as are pairs whose contype and conaffinity bits never meet.
+    """
+    weld = m.body_weldid
+    excluded = {int(sig) for sig in m.exclude_signature}
+    a, b = [], []
+    for i, g1 in enumerate(geoms):
+        for g2 in geoms[i + 1 :]:
+            w1, w2 = int(weld[m.geom_bodyid[g1]]), int(weld[m.geom_bodyid[g2]])
+            if w1 == w2 or weld[m.body_parentid[w1]] == w2 or weld[m.body_parentid[w2]] == w1:
+                continue
+            if ((min(w1, w2) << 16) + max(w1, w2)) in excluded:
+                continue
+            bits = (m.geom_contype[g1] & m.geom_conaffinity[g2]) | (
+                m.geom_contype[g2] & m.geom_conaffinity[g1]
+            )
+            if bits:
+                a.append(int(g1))
+                b.append(int(g2))
+    a_arr, b_arr = np.array(a, int), np.array(b, int)
+    rsum = m.geom_rbound[a_arr] + m.geom_rbound[b_arr]
+    return a_arr, b_arr, rsum, np.zeros(len(a_arr), bool)

@@ -19,10 +19,11 @@ each robot ready (validating skins, controllers and limits when the world is bui
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
 the forward dynamics with the robots' joint servos: a position servo on a reference that
 integrates the commanded velocity (its lead over the measured position clamped to
-:data:`REF_LEAD_MAX`, an anti-windup) plus velocity feedback on the command itself, and
-gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
-is integrated exactly (no dynamics), and only the geometry and the contacts are computed
-(``mj_kinematics`` and ``mj_collision``: the contacts equal those of the full position stage,
+:data:`REF_LEAD_MAX`, an anti-windup, and the reference kept within the joint limits) plus
+velocity feedback on the command itself, and gravity compensation on the arm (gains in the
+robot's MJCF). In ``kinematic`` mode the command is integrated exactly (no dynamics), and only
+the geometry and the contacts are computed (``mj_kinematics`` and ``mj_collision``: the
+contacts equal those of the full position stage,
 tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
@@ -126,6 +127,7 @@ class Simulation:
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
         kinematic = self.mode == "kinematic"
         clearance = [np.zeros(T) for _ in self.runs]
+        self_clearance = [np.full(len(frames), np.inf) for _ in self.runs]
         for run in self.runs:
             run.slices = _Slices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
@@ -151,6 +153,7 @@ class Simulation:
             if record_frame:
                 replay_pos[frame_i] = d.geom_xpos
                 replay_mat[frame_i] = d.geom_xmat
+                acc.self_clearance(frame_i, self_clearance)
                 frame_i += 1
             if movers:
                 obstacle_pos[k] = d.mocap_pos[mocap_ids]
@@ -166,6 +169,7 @@ class Simulation:
                         ref = run.q_ref + qdot * dt
                         np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
                         np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
+                        np.clip(ref, run.world.q_min, run.world.q_max, out=ref)
                         run.q_ref = ref
                         ctrl_pos[:] = ref
                         ctrl_vel[:] = qdot
@@ -180,9 +184,10 @@ class Simulation:
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
-        for run, c in zip(self.runs, clearance, strict=True):
+        for run, c, sc in zip(self.runs, clearance, self_clearance, strict=True):
             run.rec.update(assemble(run.log, len(run.skin), run.kin.n))
             run.rec["clearance"] = c
+            run.rec["self_clearance"] = sc
             run.log = []
         replay = {
             "t": frames * t_s,

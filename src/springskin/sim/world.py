@@ -28,7 +28,15 @@ from springskin.sim.robots import resolve_scenario_robots, servo_spec
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
-__all__ = ["World", "RobotInWorld", "Mover", "build_world", "GEOM_TYPES", "CONTACT_MARGIN"]
+__all__ = [
+    "World",
+    "RobotInWorld",
+    "Mover",
+    "build_world",
+    "world_spec",
+    "GEOM_TYPES",
+    "CONTACT_MARGIN",
+]
 
 
 GEOM_TYPES = {
@@ -163,8 +171,12 @@ def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
         )
 
 
-def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
-    """Assemble and compile the MuJoCo world of a scenario.
+def world_spec(scn: Scenario, robots: list[RobotModel] | None = None) -> mujoco.MjSpec:
+    """The uncompiled world of a scenario: robots, obstacles, tables, floor and light.
+
+    Obstacle geoms carry the near-contact margin and gap of
+    :func:`springskin.sim.contacts.near_contact_settings`. :func:`build_world` compiles it;
+    tests add bodies to it (a dropped ball) before compiling.
 
     Args:
         scn: the scenario.
@@ -172,8 +184,7 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
             resolved here when None.
 
     Raises:
-        InvalidFile: a robot's model or frame is wrong, or an initial configuration has the
-            wrong length.
+        InvalidFile: a robot's model or frame is wrong.
     """
     if robots is None:
         robots = resolve_scenario_robots(scn)
@@ -213,7 +224,24 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         if g.name != "floor" and not g.name.startswith(robot_prefixes):
             g.margin = near.margin
             g.gap = near.gap
-    model = spec.compile()
+    return spec
+
+
+def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
+    """Assemble and compile the MuJoCo world of a scenario.
+
+    Args:
+        scn: the scenario.
+        robots: its robots, resolved (:func:`springskin.sim.robots.resolve_scenario_robots`);
+            resolved here when None.
+
+    Raises:
+        InvalidFile: a robot's model or frame is wrong, or an initial configuration has the
+            wrong length.
+    """
+    if robots is None:
+        robots = resolve_scenario_robots(scn)
+    model = world_spec(scn, robots).compile()
     data = mujoco.MjData(model)
 
     placed: list[RobotInWorld] = []
@@ -266,7 +294,7 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         placed.append(rw)
 
     floor = model.geom("floor").id
-    probe = model.geom(PROBE_NAME).id if has_mesh else -1
+    probe = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, PROBE_NAME)
     targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
     obstacle_geoms = np.array(
         [
