@@ -37,7 +37,7 @@ import numpy as np
 from springskin.control import Limits, TickInput, make_controller
 from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
-from springskin.control.types import Command
+from springskin.control.types import Command, Controller
 from springskin.errors import InvalidFile, InvalidName, InvalidParameter, SpringskinError
 from springskin.robot.kinematics import FramePose, MujocoKinematics, SensorPoints
 from springskin.robot.resolve import RobotModel, has_frame, resolve_robot
@@ -342,6 +342,20 @@ class SkinController:
             reset()
         self._q = self._sp = self._fp = self._inp = None
         self._R_hold = self._R_explicit
+
+    def use_controller(self, controller: Controller) -> None:
+        """Step with another control law (any object with ``step(TickInput) -> Command``).
+
+        The skin, kinematics, limits and frame stay; a ROS 2 bridge, for instance, stands in
+        for the controller this way.
+
+        Raises:
+            InvalidParameter: the object has no ``step``.
+        """
+        if not callable(getattr(controller, "step", None)):
+            raise InvalidParameter("controller", f"an object with step(), got {controller!r}")
+        self.controller = controller
+        self._step = controller.step
 
     def hold_orientation(self, R: np.ndarray) -> None:
         """Set the orientation a :class:`Target` without ``R`` asks for (``pose`` task)."""

@@ -77,3 +77,27 @@ class PeerUnavailable(SpringskinError):
         self.what = what
         self.package = package
         super().__init__(f"{what} needs {package}, which is not installed here ({hint})")
+
+
+class McapUnavailable(SpringskinError):
+    """The ``mcap`` libraries are not installed."""
+
+    def __init__(self, what: str) -> None:
+        super().__init__(
+            f"writing MCAP needs {what}: pip install 'springskin[ros2]' "
+            "(or pip install mcap mcap-ros2-support)"
+        )
+
+
+class Ros2Error(SpringskinError):
+    """Something on the ROS 2 side went wrong in a way the user can act on."""
+
+
+class Ros2Unavailable(Ros2Error):
+    """rclpy (or a message package) cannot be imported."""
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(
+            f"ROS 2 is not available here ({detail}); install the extra: "
+            "pip install 'springskin[ros2]' (ROS 2 Kilted wheels, Python 3.11)"
+        )

@@ -9,6 +9,7 @@ Every error names the scenario file and the field.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -17,7 +18,7 @@ from springskin.control import Controller, Limits
 from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.resolve import RobotModel
+from springskin.robot.resolve import resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import ProximitySensors, SensorModel
@@ -26,7 +27,14 @@ from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
 
-__all__ = ["SELF_SENSING_SKIP", "RobotRun", "make_run", "make_sensors", "robot_skin"]
+__all__ = [
+    "SELF_SENSING_SKIP",
+    "RobotRun",
+    "make_run",
+    "make_sensors",
+    "robot_skin",
+    "scenario_skin",
+]
 
 #: Chain distance (in jointed links) up to which a sensor does not see its own robot's links.
 SELF_SENSING_SKIP = 2
@@ -78,8 +86,12 @@ class RobotRun:
 
     @property
     def controller(self) -> Controller:
-        """The control law (the registry's controller inside :attr:`ctl`)."""
+        """The control law (the registry's controller inside :attr:`ctl`); assignable."""
         return self.ctl.controller
+
+    @controller.setter
+    def controller(self, value: Controller) -> None:
+        self.ctl.use_controller(value)
 
     @property
     def frame(self) -> str:
@@ -104,26 +116,61 @@ def solve_arm_ik(
     return q
 
 
-def robot_skin(scn: Scenario, r: RobotSpec, i: int, rm: RobotModel) -> Skin:
-    """The skin of robot i of a scenario (preset, file or auto:N, with its skin_params)."""
+def robot_skin(
+    r: RobotSpec,
+    links: tuple[str, ...],
+    *,
+    base_dir: Path,
+    source: str,
+    i: int = 0,
+    model: mujoco.MjModel | None = None,
+    seed: int = 0,
+) -> Skin:
+    """A robot's skin: a preset, a file (relative to ``base_dir``) or ``auto:N``, with overrides.
+
+    The overrides are the scenario's ``skin_params`` and ``skin_per_link``.
+
+    Args:
+        r: the robot's scenario entry.
+        links: the robot's links with geometry.
+        base_dir: folder relative paths are resolved against.
+        source: the scenario file, for messages.
+        i: the robot's index in the scenario, for messages.
+        model: the robot's compiled model (for ``auto:N``; resolved from ``r.model`` when
+            None).
+        seed: the automatic layout's seed.
+
+    Raises:
+        InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
+        InvalidFile: a malformed ``auto:N`` or skin file, or skin parameters that do not apply
+            (names ``source`` and the field).
+    """
+    if model is None and parse_auto_safe(r.skin):
+        model = resolve_robot(r.model, base_dir=base_dir).model
     try:
-        skin = resolve_skin(
-            r.skin,
-            rm.model,
-            rm.info.link_names,
-            base_dir=scn.base_dir,
-            seed=scn.seed * 1009 + i,
-        )
+        skin = resolve_skin(r.skin, model, links, base_dir=base_dir, seed=seed)
     except (InvalidFile, InvalidName):
         raise
     except SpringskinError as err:
-        raise InvalidFile(scn.source, f"robot[{i}].skin", str(err)) from None
+        raise InvalidFile(source, f"robot[{i}].skin", str(err)) from None
     if r.skin_params or r.skin_per_link:
         try:
             skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
         except SpringskinError as err:
-            raise InvalidFile(scn.source, f"robot[{i}].skin_params", str(err)) from None
+            raise InvalidFile(source, f"robot[{i}].skin_params", str(err)) from None
     return skin
+
+
+def parse_auto_safe(spec: str) -> bool:
+    """Whether a skin field asks for an automatic layout (``auto`` or ``auto:...``)."""
+    return spec == "auto" or spec.startswith("auto:")
+
+
+def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
+    """The skin of the scenario's robot ``i`` (see :func:`robot_skin`)."""
+    return robot_skin(
+        scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i, seed=scn.seed * 1009 + i
+    )
 
 
 def make_run(
@@ -144,7 +191,15 @@ def make_run(
     r, i = rw.spec, rw.index
     rm = rw.robot
     info = rm.info
-    skin = robot_skin(scn, r, i, rm)
+    skin = robot_skin(
+        r,
+        info.link_names,
+        base_dir=scn.base_dir,
+        source=scn.source,
+        i=i,
+        model=rm.model,
+        seed=scn.seed * 1009 + i,
+    )
     qdot_max = (
         np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
     )

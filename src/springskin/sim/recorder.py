@@ -67,6 +67,7 @@ class Recording:
             out[f"{r.name}/sensor_names"] = np.array(r.skin.names)
             out[f"{r.name}/rest_length"] = np.asarray(r.skin.rest_length)
             out[f"{r.name}/threshold"] = np.asarray(r.skin.threshold)
+            out[f"{r.name}/range"] = np.asarray(r.skin.range, float)
         for k, v in self.replay.items():
             out[f"replay/{k}"] = v
         return out

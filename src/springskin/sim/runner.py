@@ -51,7 +51,14 @@ from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sensing import ProximitySensors
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
-from springskin.sim.assembly import SELF_SENSING_SKIP, RobotRun, make_run, make_sensors
+from springskin.sim.assembly import (
+    SELF_SENSING_SKIP,
+    RobotRun,
+    make_run,
+    make_sensors,
+    robot_skin,
+    scenario_skin,
+)
 from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
@@ -65,6 +72,8 @@ __all__ = [
     "RobotRun",
     "SELF_SENSING_SKIP",
     "Simulation",
+    "robot_skin",
+    "scenario_skin",
     "simulate",
 ]
 
