@@ -197,8 +197,10 @@ def compare_cmd(
 @app.command()
 @_friendly
 def model(
-    robot: Annotated[str, typer.Argument(help="Robot model name.")] = "youbot",
-    skin: Annotated[str, typer.Option(help="Skin preset or TOML file.")] = "full17",
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")] = "youbot",
+    skin: Annotated[
+        str | None, typer.Option(help="Skin preset, TOML file or auto:N [full17 / auto:24].")
+    ] = None,
     q: Annotated[
         str | None, typer.Option(help="Comma-separated joint values for the picture.")
     ] = None,
@@ -209,45 +211,26 @@ def model(
     ] = None,
 ) -> None:
     """Print the robot's joints and write a picture of it with its sensors."""
-    import numpy as np
+    from springskin.analysis.robot_commands import model_command
 
-    from springskin.robot.model import robot_info
-    from springskin.robot.picture import joint_table, model_picture
-    from springskin.robot.skin import PRESET_NAMES, load_skin, preset
+    model_command(robot, skin, q, out, console, sensor_model=sensor_model)
 
-    info = robot_info(robot)
-    sk = preset(skin, info.link_names) if skin in PRESET_NAMES else None
-    if sk is None:
-        if not Path(skin).exists():
-            from springskin.errors import InvalidName
 
-            raise InvalidName("skin preset or file", skin, PRESET_NAMES)
-        sk = load_skin(skin, info.link_names)
-    qv = None
-    if q is not None:
-        try:
-            qv = np.array([float(v) for v in q.split(",")])
-        except ValueError:
-            raise SpringskinError(f"--q: expected {info.n} comma-separated numbers") from None
-        if qv.shape != (info.n,):
-            raise SpringskinError(f"--q: expected {info.n} values, got {qv.size}")
-    table = Table(title=f"{robot}: {info.n} joints", header_style="bold")
-    for col in ("joint", "type", "lower", "upper"):
-        table.add_column(col)
-    for name, kind, lo, hi in joint_table(robot):
-        unit = "°" if kind == "hinge" else " m"
-        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
-    console.print(table)
-    out.mkdir(parents=True, exist_ok=True)
-    spec = None
-    if sensor_model is not None and sensor_model != "ideal":
-        from springskin.sensing.tof import tof_spec
+@app.command(name="skin")
+@_friendly
+def skin_cmd(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    sensors: Annotated[int, typer.Option(help="Number of sensors N.")] = 24,
+    out: Annotated[Path | None, typer.Option(help="The skin TOML to write.")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the layout.")] = 0,
+    rest_length: Annotated[float, typer.Option(help="r_k of every spring [m].")] = 0.3,
+    threshold: Annotated[float, typer.Option(help="f of every sensor [m].")] = 0.15,
+    range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
+) -> None:
+    """Lay N sensors out over a robot's moving links; write the skin TOML and a picture."""
+    from springskin.analysis.robot_commands import skin_command
 
-        spec = tof_spec(sensor_model)
-    suffix = "" if spec is None else f"_{spec.kind}"
-    png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}{suffix}.png", tof=spec)
-    console.print(f"skin {sk.name}: {len(sk)} sensors on {', '.join(sorted(set(sk.links)))}")
-    console.print(f"wrote {png}")
+    skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
 
 
 @app.command()
@@ -321,6 +304,13 @@ def bench(
     console.print(
         f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
         f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
+    )
+    sc = res["skin_controller"]
+    console.print(
+        f"SkinController step (kinematics + control, N = {sc['N']}, {sc['controller']}): "
+        f"{sc['skin_controller']['median_us']:.1f} µs against "
+        f"{sc['glue']['median_us']:.1f} µs for the earlier hand-written tick "
+        f"(ratio {sc['ratio']:.2f}, taking turns)"
     )
     rt = res["realtime_factor"]
     console.print(

@@ -13,8 +13,8 @@ from springskin.errors import SpringskinError
 from springskin.sensing import _raycast as rc
 from springskin.sensing.system import (
     ToFSensors,
-    _basis,
     _hash_uniform,
+    sensor_frame,
     with_sensor_model,
     zone_rays,
 )
@@ -148,7 +148,7 @@ def test_a_wall_ahead_reads_its_distance_along_the_nearest_zone(kind: str) -> No
     assert r.valid[0]
     # the wall's face is at x = 0.5: the ray nearest the axis hits it at 0.5 / cos
     assert r.distance[0] == pytest.approx(0.5 / best_cos, abs=1e-6)  # rays start 1 µm out
-    world_axes = axes @ _basis(NORMAL[0])
+    world_axes = axes @ sensor_frame(NORMAL[0])
     assert np.linalg.norm(world_axes - r.direction[0], axis=1).min() < 1e-12
     assert r.direction[0] @ NORMAL[0] >= math.cos(math.radians(s.spec.fov_deg))
     np.testing.assert_allclose(np.linalg.norm(r.direction[0]), 1.0)

@@ -14,7 +14,7 @@ from springskin.sensing.system import (
     IdealSensors,
     MixedSensors,
     ToFSensors,
-    _basis,
+    sensor_frame,
     with_sensor_model,
     zone_cones,
     zone_rays,
@@ -89,7 +89,7 @@ def test_zone_segments_point_along_the_zone_axes() -> None:
     d[0, 1, 5] = np.nan
     seg, col = zone_segments(pos, normal, d, axes, np.array([0.9, 0.9]))
     assert seg.shape == (1, 32, 2, 3) and col.shape == (1, 32, 2, 3)
-    end = pos[0, 1] + (axes @ _basis(normal[0, 1]))[0] * 0.4
+    end = pos[0, 1] + (axes @ sensor_frame(normal[0, 1]))[0] * 0.4
     np.testing.assert_allclose(seg[0, 16, 1], end, atol=0.003)
     length = np.linalg.norm(seg[0, :, 1] - seg[0, :, 0], axis=1)
     assert length[3] == pytest.approx(ZONE_IDLE_LENGTH, abs=0.005)

@@ -7,37 +7,12 @@ of calls after a warm-up; the machine and library versions are recorded with the
 from __future__ import annotations
 
 import json
-import os
-import platform
 from pathlib import Path
 from typing import Any
 
+from springskin.bench.timing import environment
+
 __all__ = ["run_bench", "environment"]
-
-
-def environment() -> dict[str, Any]:
-    """The machine and the library versions."""
-    import matplotlib
-    import mujoco
-    import numpy as np
-
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    try:
-        import numba
-    except ImportError:
-        numba = None
-    return {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "mujoco": mujoco.__version__,
-        "numba": None if numba is None else numba.__version__,
-        "matplotlib": matplotlib.__version__,
-        "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "load_average": list(load),
-        "platform": platform.platform(),
-    }
 
 
 def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=None) -> dict:
@@ -50,7 +25,12 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
         progress: called with a short label before each part.
     """
     from springskin.bench.controller import bench_controller
-    from springskin.bench.full import bench_full_tick, bench_realtime, bench_tof_tick
+    from springskin.bench.full import (
+        bench_controller_object,
+        bench_full_tick,
+        bench_realtime,
+        bench_tof_tick,
+    )
     from springskin.bench.kinematics import bench_kinematics
     from springskin.bench.sensing import bench_sensing
 
@@ -67,6 +47,8 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
     res["full_tick"] = bench_full_tick(ticks=max(ticks // 2, 100), warmup=50 if quick else 300)
     say("time-of-flight tick")
     res["tof_tick"] = bench_tof_tick(ticks=max(ticks // 2, 100), warmup=50 if quick else 300)
+    say("SkinController step against the earlier tick")
+    res["skin_controller"] = bench_controller_object(ticks=ticks, warmup=50 if quick else 500)
     say("realtime factor")
     res["realtime_factor"] = bench_realtime(
         duration=1.0 if quick else 8.0, repeats=1 if quick else 3
@@ -74,7 +56,7 @@ def run_bench(out: Path, *, peers: bool = False, quick: bool = False, progress=N
     if peers:
         say("peers")
         try:
-            from springskin.peers.bench import bench_peers
+            from springskin.bench.peers import bench_peers
         except ImportError as err:
             res["peers"] = {"error": f"springskin.peers unavailable: {err}"}
         else:

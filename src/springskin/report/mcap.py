@@ -40,7 +40,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from springskin.errors import SpringskinError
+from springskin.errors import McapUnavailable, SpringskinError
 from springskin.report._msgdefs import MSGDEFS
 from springskin.sim.scenario import Scenario
 
@@ -56,16 +56,6 @@ __all__ = [
 #: Messages per second on every topic, by default [Hz].
 DEFAULT_RATE_HZ = 50.0
 WORLD = "world"
-
-
-class McapUnavailable(SpringskinError):
-    """The ``mcap`` libraries are not installed."""
-
-    def __init__(self, what: str) -> None:
-        super().__init__(
-            f"writing MCAP needs {what}: pip install 'springskin[ros2]' "
-            "(or pip install mcap mcap-ros2-support)"
-        )
 
 
 def _stamp(t: float) -> dict[str, int]:

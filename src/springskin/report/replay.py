@@ -581,7 +581,7 @@ def zone_segments(
         (F, N*Z, 2, 3) float32 segments (quantized to 5 mm, zero length for failed zones)
         and (F, N*Z, 2, 3) uint8 colours.
     """
-    from springskin.sensing.system import _basis
+    from springskin.sensing.system import sensor_frame
 
     f, n, z = zone_distance.shape
     seg = np.zeros((f, n, z, 2, 3), np.float32)
@@ -595,7 +595,7 @@ def zone_segments(
     rgb = np.where(idle[..., None], np.array(_ZONE_IDLE_RGB), compression_rgb(c))
     for j in range(f):
         for k in range(n):
-            world = axes @ _basis(sensor_normal[j, k])
+            world = axes @ sensor_frame(sensor_normal[j, k])
             p = sensor_pos[j, k]
             seg[j, k, :, 0] = p
             seg[j, k, :, 1] = p + world * length[j, k, :, None]

@@ -26,26 +26,12 @@ from __future__ import annotations
 import os
 from types import ModuleType
 
-from springskin.errors import SpringskinError
+from springskin.errors import Ros2Error, Ros2Unavailable
 
 __all__ = ["Ros2Error", "Ros2Unavailable", "prepare_environment", "import_rclpy"]
 
 #: The middleware whose wheel the ``ros2`` extra installs.
 DEFAULT_RMW = "rmw_fastrtps_cpp"
-
-
-class Ros2Error(SpringskinError):
-    """Something on the ROS 2 side went wrong in a way the user can act on."""
-
-
-class Ros2Unavailable(Ros2Error):
-    """rclpy (or a message package) cannot be imported."""
-
-    def __init__(self, detail: str) -> None:
-        super().__init__(
-            f"ROS 2 is not available here ({detail}); install the extra: "
-            "pip install 'springskin[ros2]' (ROS 2 Kilted wheels, Python 3.11)"
-        )
 
 
 def prepare_environment() -> None:

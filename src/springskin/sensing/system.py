@@ -56,6 +56,7 @@ __all__ = [
     "SensorReading",
     "ToFSensors",
     "make_sensor_system",
+    "sensor_frame",
     "with_sensor_model",
     "zone_cones",
     "zone_rays",
@@ -200,7 +201,7 @@ def zone_cones(
         loops += [np.array([(x, y, 1.0) for x in xs]) for y in ys]
     segs = []
     for p, n in zip(np.asarray(positions, float), np.asarray(normals, float), strict=True):
-        basis = _basis(n)
+        basis = sensor_frame(n)
         far = corners / np.linalg.norm(corners, axis=1, keepdims=True) * length
         for c in far @ basis:
             segs.append((p, p + c))
@@ -223,7 +224,7 @@ def _hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
     return float((z >> 11) + 1) * (1.0 / 9007199254740992.0)
 
 
-def _basis(n: np.ndarray) -> np.ndarray:
+def sensor_frame(n: np.ndarray) -> np.ndarray:
     """(3, 3) rows x, y, z of a sensor frame (as :func:`._raycast.sensor_basis`)."""
     z = n / math.sqrt(float(n @ n))
     up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
@@ -389,7 +390,7 @@ class ToFSensors:
         self, data: mujoco.MjData, p: np.ndarray, n: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Zone distances to other geoms and to the robot itself, with ``mju_rayGeom``."""
-        basis = _basis(n)
+        basis = sensor_frame(n)
         origin = p + RAY_OFFSET * basis[2]
         dirs = self.rays @ basis
         limit = self.reach - RAY_OFFSET
@@ -501,7 +502,7 @@ class ToFSensors:
         out.distance[:] = np.where(ok, self.held[:, 1], np.nan)
         out.direction[:] = 0.0
         for k in np.flatnonzero(ok & (self.held_zone >= 0)):
-            out.direction[k] = self.axes[self.held_zone[k]] @ _basis(normals[k])
+            out.direction[k] = self.axes[self.held_zone[k]] @ sensor_frame(normals[k])
 
 
 class MixedSensors:

@@ -21,8 +21,10 @@ import mujoco
 import numpy as np
 
 from springskin.errors import InvalidFile
-from springskin.robot.model import load_spec, robot_info
+from springskin.robot.resolve import RobotModel
+from springskin.sensing.proximity import PROBE_NAME, add_probe
 from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
+from springskin.sim.robots import resolve_scenario_robots, servo_spec
 from springskin.sim.scenario import ObstacleSpec, RobotSpec, Scenario, TableSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
@@ -61,6 +63,7 @@ class RobotInWorld:
         bodies: local body name -> world body id.
         rigid_of_geom: world geom id -> world id of the jointed body it moves with.
         q_min, q_max: joint limits (n,).
+        robot: the resolved robot (model, joint data, default frames, speed limits).
     """
 
     index: int
@@ -75,6 +78,7 @@ class RobotInWorld:
     rigid_of_geom: dict[int, int]
     q_min: np.ndarray
     q_max: np.ndarray
+    robot: RobotModel | None = None
 
 
 @dataclass
@@ -167,13 +171,23 @@ def _add_table(spec: mujoco.MjSpec, t: TableSpec) -> None:
         )
 
 
-def world_spec(scn: Scenario) -> mujoco.MjSpec:
+def world_spec(scn: Scenario, robots: list[RobotModel] | None = None) -> mujoco.MjSpec:
     """The uncompiled world of a scenario: robots, obstacles, tables, floor and light.
 
     Obstacle geoms carry the near-contact margin and gap of
     :func:`springskin.sim.contacts.near_contact_settings`. :func:`build_world` compiles it;
     tests add bodies to it (a dropped ball) before compiling.
+
+    Args:
+        scn: the scenario.
+        robots: its robots, resolved (:func:`springskin.sim.robots.resolve_scenario_robots`);
+            resolved here when None.
+
+    Raises:
+        InvalidFile: a robot's model or frame is wrong.
     """
+    if robots is None:
+        robots = resolve_scenario_robots(scn)
     spec = mujoco.MjSpec()
     spec.modelname = scn.name
     # the robot model's own options, so attaching raises no conflict; then the scenario's
@@ -189,10 +203,13 @@ def world_spec(scn: Scenario) -> mujoco.MjSpec:
         contype=0,
         conaffinity=0,
     )
-    for r in scn.robot:
+    for r, rm in zip(scn.robot, robots, strict=True):
         frame = spec.worldbody.add_frame()
-        spec.attach(load_spec(r.model), prefix=f"{r.name}/", frame=frame)
+        spec.attach(servo_spec(rm), prefix=f"{r.name}/", frame=frame)
     spec.option.timestep = scn.physics_dt or scn.t_s
+    has_mesh = any(g.type == mujoco.mjtGeom.mjGEOM_MESH for g in spec.geoms)
+    if has_mesh:  # the simulated sensors measure meshes with a probe geom
+        add_probe(spec)
     for o in scn.obstacle:
         _add_obstacle(spec, o)
     for t in scn.table:
@@ -210,19 +227,27 @@ def world_spec(scn: Scenario) -> mujoco.MjSpec:
     return spec
 
 
-def build_world(scn: Scenario) -> World:
+def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
     """Assemble and compile the MuJoCo world of a scenario.
 
+    Args:
+        scn: the scenario.
+        robots: its robots, resolved (:func:`springskin.sim.robots.resolve_scenario_robots`);
+            resolved here when None.
+
     Raises:
-        InvalidFile: an initial configuration has the wrong length.
+        InvalidFile: a robot's model or frame is wrong, or an initial configuration has the
+            wrong length.
     """
-    model = world_spec(scn).compile()
+    if robots is None:
+        robots = resolve_scenario_robots(scn)
+    model = world_spec(scn, robots).compile()
     data = mujoco.MjData(model)
 
-    robots: list[RobotInWorld] = []
+    placed: list[RobotInWorld] = []
     robot_geoms: set[int] = set()
-    for i, r in enumerate(scn.robot):
-        info = robot_info(r.model)
+    for i, (r, rm) in enumerate(zip(scn.robot, robots, strict=True)):
+        info = rm.info
         pre = f"{r.name}/"
         jids = [model.joint(pre + j).id for j in info.joint_names]
         acts_p = [model.actuator(pre + j + "_pos").id for j in info.joint_names]
@@ -255,6 +280,7 @@ def build_world(scn: Scenario) -> World:
             rigid_of_geom=rigid,
             q_min=info.q_min,
             q_max=info.q_max,
+            robot=rm,
         )
         q0 = np.zeros(info.n) if r.initial_q is None else np.asarray(r.initial_q, float)
         if q0.shape != (info.n,):
@@ -265,12 +291,17 @@ def build_world(scn: Scenario) -> World:
             )
         data.qpos[rw.qpos_adr] = q0
         data.ctrl[rw.act_pos] = q0
-        robots.append(rw)
+        placed.append(rw)
 
     floor = model.geom("floor").id
+    probe = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, PROBE_NAME)
     targets = {model.geom(o.name).id for o in scn.obstacle if o.kind == "target"}
     obstacle_geoms = np.array(
-        [g for g in range(model.ngeom) if g not in robot_geoms and g != floor and g not in targets],
+        [
+            g
+            for g in range(model.ngeom)
+            if g not in robot_geoms and g not in (floor, probe) and g not in targets
+        ],
         int,
     )
     kinds = {o.name: o.kind for o in scn.obstacle} | {t.name: "furniture" for t in scn.table}
@@ -293,7 +324,7 @@ def build_world(scn: Scenario) -> World:
     world = World(
         model,
         data,
-        robots,
+        placed,
         obstacle_geoms,
         names,
         kind_of,
