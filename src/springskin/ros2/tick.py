@@ -1,12 +1,9 @@
-"""The controller tick of the ROS 2 node, in one small adapter.
+"""The controller tick of the ROS 2 node: a thin wrapper around :class:`springskin.SkinController`.
 
-:class:`ControllerTick` does what the simulator's ``Simulation._control_tick``
-(:mod:`springskin.sim.runner`) does, without the simulator: the robot's own kinematics give
-the sensor points, their Jacobians and the controlled frame (``kinematics.tick``); the
-readings, the desired pose and those fill one :class:`springskin.control.TickInput`; the
-controller's ``step`` gives the :class:`springskin.control.Command`. It is the one place to
-swap for ``springskin.SkinController`` once that object exists: the node calls only
-:meth:`ControllerTick.step` and :meth:`ControllerTick.frame_pose`.
+:class:`ControllerTick` builds the robot's :class:`~springskin.SkinController` from the node's
+configuration exactly as the simulator does (:func:`springskin.sim.assembly.make_run`: the same
+skin, limits, controller and parameters), adds the sensor switches of the scenario format, and
+runs ``prepare(q)`` then ``step(...)``: the node holds no copy of the tick.
 
 The direction :math:`v_k` of each reading is the sensor's axis (its frame's x axis, the
 skin's normal moved by the kinematics): what a ``sensor_msgs/Range`` means. A simulated
@@ -21,11 +18,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from springskin.control import Command, Limits, TickInput, make_controller
+from springskin.control import Command, Controller, Limits
+from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
-from springskin.robot.kinematics import FramePose, MujocoKinematics
-from springskin.robot.model import DEFAULT_QDOT_MAX
-from springskin.sim.runner import robot_skin
+from springskin.robot.kinematics import FramePose
+from springskin.robot.resolve import resolve_robot
+from springskin.sim.assembly import robot_skin
 from springskin.sim.scenario import PathSpec, RobotSpec
 from springskin.sim.trajectory import PolylineTrajectory
 
@@ -57,41 +55,50 @@ def desired_path(spec: PathSpec, fp: FramePose) -> tuple[PolylineTrajectory, np.
 
 
 class ControllerTick:
-    """Kinematics, tick input and controller step of one robot.
+    """The SkinController of one robot, built from the node's configuration.
 
     Args:
         spec: the robot (model, skin, controller, task, params, limits, sensor switches).
         dt: the control period [s].
-        base_dir: folder that a skin file's path is relative to.
+        base_dir: folder that a skin file's (or robot file's) path is relative to.
         source: the configuration file (for messages).
     """
 
     def __init__(self, spec: RobotSpec, dt: float, *, base_dir: Path, source: str) -> None:
-        from springskin.peers import register_peers
-
-        register_peers()
         self.spec = spec
-        self.kin = MujocoKinematics(spec.model)
-        info = self.kin.info
+        rm = resolve_robot(spec.model, base_dir=base_dir)
+        info = rm.info
         self.joint_names = info.joint_names
-        self.skin = robot_skin(spec, info.link_names, base_dir=base_dir, source=source)
-        self.frame = info.base_site if spec.task == "planar" else info.ee_site
+        self.skin = robot_skin(
+            spec, info.link_names, base_dir=base_dir, source=source, model=rm.model
+        )
         qdot_max = (
             np.asarray(spec.limits.qdot_max, float)
             if spec.limits.qdot_max is not None
-            else np.asarray(DEFAULT_QDOT_MAX[spec.model], float)
+            else rm.qdot_max
         )
         if qdot_max.shape != (info.n,):
             raise InvalidFile(source, "robot.limits.qdot_max", f"expected {info.n} values")
         self.limits = Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max)
         try:
-            self.controller = make_controller(
-                spec.controller, n=info.n, limits=self.limits, dt=dt, task=spec.task, **spec.params
+            self.ctl = SkinController(
+                rm,
+                self.skin,
+                spec.controller,
+                params=spec.params,
+                task=spec.task,
+                frame=spec.frame,
+                limits=self.limits,
+                dt=dt,
             )
-        except InvalidName:
-            raise
+        except InvalidName as err:
+            if err.kind == "controller":
+                raise
+            raise InvalidFile(source, "robot", str(err)) from None
         except SpringskinError as err:
             raise InvalidFile(source, "robot.params", str(err)) from None
+        self.kin = self.ctl.kin
+        self.frame = self.ctl.frame
         self.n = info.n
         self.switches = []
         for j, sw in enumerate(spec.sensor_switch):
@@ -104,6 +111,11 @@ class ControllerTick:
             self.switches.append(
                 (self.skin.names.index(sw.sensor), sw.off_within, np.asarray(sw.of))
             )
+
+    @property
+    def controller(self) -> Controller:
+        """The control law inside the SkinController (the registry's controller)."""
+        return self.ctl.controller
 
     def frame_pose(self, q: np.ndarray) -> FramePose:
         """The controlled frame's pose at ``q``."""
@@ -119,7 +131,7 @@ class ControllerTick:
         xdot_d: np.ndarray,
         t: float,
     ) -> Command:
-        """One tick: sensor kinematics, tick input, controller step.
+        """One tick: ``SkinController.prepare(q)`` then ``step`` with the sensors' axes.
 
         Args:
             q: (n,) joint positions [m, rad].
@@ -130,32 +142,17 @@ class ControllerTick:
             xdot_d: (6,) desired twist [m/s, rad/s].
             t: time [s].
         """
-        sp, fp = self.kin.tick(q, self.skin, self.frame)
-        enabled = self.skin.enabled
+        ctl = self.ctl
+        sp = ctl.prepare(np.asarray(q, float))
+        enabled = None
         if self.switches:  # as the simulator: a sensor off near a point of the task
-            enabled = enabled.copy()
+            fp = ctl.frame_pose
+            enabled = self.skin.enabled.copy()
             for idx, radius, point in self.switches:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
-        inp = TickInput(
-            q,
-            sp.pos,
-            sp.jac,
-            distance,
-            sp.normal,
-            valid,
-            self.skin.rest_length,
-            self.skin.threshold,
-            enabled,
-            fp.pos,
-            fp.R,
-            fp.jac,
-            x_d,
-            R_d,
-            xdot_d,
-            t,
-        )
-        return self.controller.step(inp)
+        target = Target(np.asarray(x_d, float), np.asarray(xdot_d, float), np.asarray(R_d, float))
+        return ctl.step(distance, sp.normal, valid, target, t, enabled=enabled)
 
     def zero(self) -> np.ndarray:
         """The command when data are missing or stale."""
