@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from springskin._jit import njit, njit_reference
-from springskin.control import dls, safety
+from springskin.control import dls, escape, safety
 
 __all__ = [
     "COMBINATION_CODES",
@@ -39,6 +39,7 @@ SAFETY_REASONS = safety.REASONS
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 _INV_PI = 1.0 / math.pi
 _SHRINK = 1.0 - 2.0**-47
+_SIDE_HYSTERESIS = escape.SIDE_HYSTERESIS
 
 
 @njit
@@ -232,6 +233,84 @@ def _dls(J, v, mu2_max, inv_t2):
 
 
 @njit
+def escape_velocity(J_o, qdot_g, J, v, path_scale, mu2_max, inv_t2, gain, jo_tiny, state):
+    """:func:`springskin.control.escape.escape_velocity` as loops (``None`` -> ``ok`` False).
+
+    Returns:
+        ``(ok, qdot_e)``; ``state`` ``[side, latched]`` is updated in place.
+    """
+    m, n = J.shape
+    winv_J_o = np.empty(n)
+    nw = 0.0
+    push = 0.0
+    gw2 = 0.0
+    for j in range(n):
+        s2 = path_scale[j] * path_scale[j]
+        winv_J_o[j] = s2 * J_o[j]
+        nw += J_o[j] * winv_J_o[j]
+        push += J_o[j] * qdot_g[j]
+        g = qdot_g[j] / path_scale[j]
+        gw2 += g * g
+    gw = math.sqrt(gw2)
+    qdot_e = np.zeros(n)
+    if not (nw >= jo_tiny and push > 0.0 and gw > 0.0):
+        state[1] = 0.0
+        return False, qdot_e
+    c = push / (math.sqrt(nw) * gw)
+    k = 2 if m == 2 else 3
+    p = np.zeros(3)
+    for i in range(k):
+        s = 0.0
+        for j in range(n):
+            s += J[i, j] * winv_J_o[j]
+        p[i] = -s
+    t = np.zeros(3)
+    t[0] = -p[1]
+    t[1] = p[0]
+    pn = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+    if k == 3 and math.hypot(p[0], p[1]) <= 1e-9 * pn:
+        t[0] = 0.0
+        t[1] = -p[2]
+        t[2] = p[1]
+    tn2 = 0.0
+    vn2 = 0.0
+    tv = 0.0
+    for i in range(k):
+        tn2 += t[i] * t[i]
+        vn2 += v[i] * v[i]
+        tv += t[i] * v[i]
+    tn = math.sqrt(tn2)
+    vn = math.sqrt(vn2)
+    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c)):
+        state[1] = 0.0
+        return False, qdot_e
+    if state[1] == 0.0:
+        tv = tv / (tn * vn)
+        if tv >= _SIDE_HYSTERESIS:
+            state[0] = 1.0
+        elif tv <= -_SIDE_HYSTERESIS:
+            state[0] = -1.0
+        state[1] = 1.0
+    u = np.zeros(m)
+    f = state[0] * gain * c * vn / tn
+    for i in range(k):
+        u[i] = t[i] * f
+    Js = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            Js[i, j] = J[i, j] * path_scale[j]
+    y = _dls(Js, u, mu2_max, inv_t2)
+    dot = 0.0
+    for j in range(n):
+        qdot_e[j] = path_scale[j] * y[j]
+        dot += J_o[j] * qdot_e[j]
+    f = dot / nw
+    for j in range(n):
+        qdot_e[j] -= winv_J_o[j] * f
+    return True, qdot_e
+
+
+@njit
 def command(
     J_o,
     norm2,
@@ -255,6 +334,8 @@ def command(
     hi_dt,
     inv_dt,
     inv_vmax,
+    escape_gain,
+    escape_state,
 ):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
 
@@ -282,6 +363,8 @@ def command(
         hi_dt: (n,) upper position limits divided by the tick length.
         inv_dt: one over the tick length.
         inv_vmax: (n,) one over the joint speed limits.
+        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
+        escape_state: (2,) the escape's ``[side, latched]``, updated in place.
 
     Returns:
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
@@ -325,15 +408,37 @@ def command(
             dot += J_o[j] * qdot_g[j]
             norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
         coef = (-gamma_o * sigma - dot) / (norm2_w if weighted else norm2)
+        escaping = False
+        qdot_e = qdot_o  # a placeholder of the right type when the escape is off
+        if escape_gain > 0.0:
+            if lam != 0.0:
+                escaping, qdot_e = escape_velocity(
+                    J_o,
+                    qdot_g,
+                    jac_g[:m],
+                    v,
+                    path_scale,
+                    mu2_max,
+                    inv_t2,
+                    escape_gain,
+                    jo_tiny,
+                    escape_state,
+                )
+            else:
+                escape_state[1] = 0.0
         for j in range(n):
             corr = J_o[j] * coef
             if weighted:
                 corr *= path_scale[j] * path_scale[j]
+            if escaping:
+                corr = corr + qdot_e[j]
             qdot_o[j] = qdot_g[j] + corr
             if lam == 1.0:
                 qdot[j] = qdot_o[j]
             elif lam != 0.0:
                 qdot[j] = qdot_g[j] + lam * corr
+    else:
+        escape_state[1] = 0.0
     out = np.empty(n)
     code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, inv_dt, out)
     return out, qdot_o, qdot_g, e, code
@@ -396,6 +501,8 @@ def step(
     inv_vmax,
     fbuf,
     bbuf,
+    escape_gain,
+    escape_state,
 ):
     """:func:`springs`, :func:`combination` and :func:`command` in one call.
 
@@ -433,6 +540,8 @@ def step(
         hi_dt,
         inv_dt,
         inv_vmax,
+        escape_gain,
+        escape_state,
     )
     n = q.shape[0]
     N = distance.shape[0]

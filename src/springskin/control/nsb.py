@@ -37,6 +37,11 @@ when springs hold the base back, only the arm's small share of that solution rem
 null-space projection and the path error decays many times slower than :math:`\gamma_g`
 (case 5: 96 % of the path velocity on the base, the error falling 7 cm in 60 s). A larger cost
 on the base joints hands the reach to the arm. ``None`` (all ones) is the thesis's law.
+
+Two more options of springskin, both off (0) by default, which is the thesis's law:
+``escape_gain`` slides around an obstacle the path runs into head-on, in the avoidance task's
+null space (:mod:`springskin.control.escape`); ``closing_gain`` grows each spring with its
+sensor's measured closing speed (:mod:`springskin.control.closing`).
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.control import _validate
+from springskin.control.closing import ClosingSpeed
 from springskin.control.combination import (
     ArctanCombination,
     CrispCombination,
@@ -52,6 +58,7 @@ from springskin.control.combination import (
     TaskCombination,
 )
 from springskin.control.dls import DampedLeastSquares
+from springskin.control.escape import escape_velocity, new_escape_state
 from springskin.control.readings import ReadingClassifier
 from springskin.control.safety import SafetyEnvelope
 from springskin.control.tasks import make_path_task, sensed_springs
@@ -119,6 +126,11 @@ class NSBController:
         joint_weights: (n,) per-joint costs :math:`w_j > 0`, the joint-space metric of both
             behaviours' least-norm solutions (see the module docstring); None is the thesis's
             unweighted law.
+        escape_gain: :math:`k_e \ge 0`, the deadlock escape of
+            :mod:`springskin.control.escape`; 0 is the thesis's law.
+        closing_gain: :math:`k_c \ge 0` [s], springs grown by each sensor's closing speed
+            (:mod:`springskin.control.closing`); 0 is the thesis's law.
+        closing_bandwidth: :math:`\omega` [rad/s] of the closing-speed observers, > 0.
         jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
             :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
@@ -142,6 +154,9 @@ class NSBController:
         dls: DampedLeastSquares | None = None,
         name: str | None = None,
         joint_weights: object = None,
+        escape_gain: float = 0.0,
+        closing_gain: float = 0.0,
+        closing_bandwidth: float = 10.0,
         jit: bool | None = None,
     ) -> None:
         self.n = _validate.positive_int("n", n)
@@ -167,6 +182,15 @@ class NSBController:
         self.name = name if name is not None else f"nsb-{getattr(combination, 'name', 'custom')}"
         self._N = -1
         self._readings = ReadingClassifier(0)
+        self.escape_gain = _validate.nonnegative("escape_gain", escape_gain)
+        self._escape = new_escape_state()
+        self.closing_gain = _validate.nonnegative("closing_gain", closing_gain)
+        self.closing_bandwidth = _validate.positive("closing_bandwidth", closing_bandwidth)
+        self._closing = (
+            ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.safety.dt)
+            if self.closing_gain > 0.0
+            else None
+        )
         if jit is not None and not isinstance(jit, bool):
             raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
         # The kernel knows the three built-in combination functions; any other callable runs
@@ -198,8 +222,29 @@ class NSBController:
         self._readings = ReadingClassifier(self._N)
 
     def reset(self) -> None:
-        """Forget the sensor count seen last (inputs are validated again on the next step)."""
+        """Forget the sensor count seen last (inputs are validated again on the next step).
+
+        Also forgets the escape's side and the closing-speed estimates.
+        """
         self._N = -1
+        self._escape = new_escape_state()
+        if self._closing is not None:
+            self._closing.reset()
+
+    @property
+    def escape_side(self) -> int:
+        """The escape's side: +1 counterclockwise about the obstacle seen from above, -1 not."""
+        return int(self._escape[0])
+
+    @property
+    def escaping(self) -> bool:
+        """True while an escape episode holds its side (see :mod:`springskin.control.escape`)."""
+        return bool(self._escape[1])
+
+    @property
+    def closing_speed(self) -> np.ndarray | None:
+        """(N,) each sensor's closing speed [m/s] at the last tick; None when the option is off."""
+        return None if self._closing is None else self._closing.closing
 
     def step(self, inp: TickInput) -> Command:
         """Compute one tick's command (see the module docstring for the law).
@@ -216,6 +261,8 @@ class NSBController:
         Raises:
             InvalidParameter: the input's shapes do not fit (checked when N changes).
         """
+        if self._closing is not None:
+            inp = self._closing.apply(inp)
         if self.jit:
             return self._step_jit(inp)
         return self._step_numpy(inp)
@@ -245,6 +292,23 @@ class NSBController:
                     np.dot(J_o, winv_J_o)
                 )
                 corr = winv_J_o * coef
+            if self.escape_gain > 0.0:
+                if lam != 0.0:
+                    qdot_e = escape_velocity(
+                        J_o,
+                        qdot_g,
+                        J,
+                        xdot + self.gamma_g * e,
+                        self._path_scale,
+                        self.dls,
+                        self.escape_gain,
+                        JO_TINY,
+                        self._escape,
+                    )
+                    if qdot_e is not None:
+                        corr = corr + qdot_e
+                else:
+                    self._escape[1] = 0.0
             qdot_o = qdot_g + corr
             if lam == 1.0:
                 qdot = qdot_o
@@ -256,6 +320,7 @@ class NSBController:
                 qdot = corr
         else:
             qdot_o = qdot = qdot_g
+            self._escape[1] = 0.0
         out, limited = self.safety.apply(qdot, inp.q)
         if limited is not None and limited[0] == "z":
             limited = _zero_reason(limited, qdot_g, spring.J_o, sigma)
@@ -313,6 +378,8 @@ class NSBController:
             safety.inv_vmax,
             fbuf,
             bbuf,
+            self.escape_gain,
+            self._escape,
         )
         out, qdot_o, qdot_g, J_o = (
             fbuf[:n],
@@ -343,7 +410,9 @@ class NSBController:
             f"NSBController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
             f"gamma_o={self.gamma_o!r}, gamma_g={self.gamma_g!r}, "
             f"combination={self.combination!r}, dls={self.dls!r}, "
-            f"joint_weights={self.joint_weights!r}, dt={self.dt!r}, "
+            f"joint_weights={self.joint_weights!r}, escape_gain={self.escape_gain!r}, "
+            f"closing_gain={self.closing_gain!r}, closing_bandwidth={self.closing_bandwidth!r}, "
+            f"dt={self.dt!r}, "
             f"limits={self.limits!r})"
         )
 

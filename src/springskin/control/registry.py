@@ -11,7 +11,9 @@ Built in (:data:`CONTROLLER_NAMES`):
 
 ``extra`` keyword arguments: ``dls_damping`` and ``dls_threshold`` (the path task's
 :class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller;
-``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`); for
+``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`);
+``escape_gain``, ``closing_gain`` and ``closing_bandwidth`` for the NSB controllers (the
+deadlock escape and the springs that see motion, off by default); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
 ``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
 for ``apf``, ...) are accepted and ignored; unknown ones are an error.
@@ -51,6 +53,8 @@ ControllerFactory = Callable[..., Controller]
 CONTROLLER_NAMES: tuple[str, ...] = ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
 
 _DLS_KEYS = ("dls_damping", "dls_threshold")
+#: Options of springskin beyond the thesis (NSB controllers only; 0 or absent: off).
+_NSB_OPTION_KEYS = ("escape_gain", "closing_gain", "closing_bandwidth")
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
 
 
@@ -82,7 +86,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
         eps: float,
         **extra: Any,
     ) -> Controller:
-        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit"))
+        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS)
         return NSBController(
             n,
             limits,
@@ -95,6 +99,7 @@ def _nsb_factory(name: str, combination: Callable[[float, float], Any]) -> Contr
             name=name,
             joint_weights=extra.get("joint_weights"),
             jit=extra.get("jit"),
+            **{key: extra[key] for key in _NSB_OPTION_KEYS if key in extra},
         )
 
     return factory

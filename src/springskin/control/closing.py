@@ -1,0 +1,106 @@
+r"""Springs that see motion: each sensor's closing speed grows its spring (an option).
+
+The thesis's springs react to distance only, so an obstacle approaching fast is handled no
+earlier than a still one. Each sensor here estimates its own closing speed from its own
+readings, with a critically damped second-order observer of bandwidth :math:`\omega`
+[rad/s] (an :math:`\alpha\beta` tracker in continuous form, integrated with the elapsed time
+:math:`\Delta t` of each tick):
+
+.. math::
+
+    r &= d_k - \hat d_k, \qquad
+    \hat v_k \leftarrow \hat v_k + \omega^2 r\, \Delta t, \qquad
+    \hat d_k \leftarrow \hat d_k + (\hat v_k + 2 \omega r)\, \Delta t, \\
+    c_k &= \max(-\hat v_k, 0) \quad \text{[m/s]}, \qquad
+    \Delta_k = k_c\, c_k, \qquad r_k' = r_k + \Delta_k, \qquad f_k' = f_k + \Delta_k,
+
+with :math:`k_c` ``closing_gain`` [s] (the spring reaches as far ahead as the obstacle
+closes in :math:`k_c` seconds; 0 is the thesis's law). Both the rest length and the
+combination threshold grow by the same :math:`\Delta_k`, so :math:`f_k' \le r_k'` still
+holds. The observer differentiates through a low-pass filter, so measurement noise reaches
+:math:`\hat v_k` attenuated (its noise gain falls with :math:`\omega`), and a sensor read at
+a lower rate than the control loop (a held value) is smoothed rather than differentiated
+tick by tick. A reading that is failed, disabled or ``inf`` (nothing seen), or that jumps by
+more than :data:`JUMP` from the estimate (another obstacle became the nearest), restarts
+that sensor's observer at the reading with :math:`\hat v_k = 0`: nothing grows from a
+reading the observer has not tracked.
+
+The estimate includes the robot's own motion: what matters for contact is the relative
+speed (time to contact :math:`d_k / c_k`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from springskin.control.types import TickInput
+
+__all__ = ["JUMP", "ClosingSpeed"]
+
+#: A reading this far [m] from the observer's estimate restarts it (a new nearest obstacle).
+JUMP = 0.25
+
+
+class ClosingSpeed:
+    r"""Per-sensor closing-speed observers and the springs they grow.
+
+    Args:
+        gain: :math:`k_c` [s], > 0.
+        bandwidth: :math:`\omega` [rad/s], > 0.
+        dt: the tick length [s], used when the input's time does not advance.
+    """
+
+    def __init__(self, gain: float, bandwidth: float, dt: float) -> None:
+        self.gain = gain
+        self.bandwidth = bandwidth
+        self.dt = dt
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sensor's estimate."""
+        self._d = np.empty(0)
+        self._v = np.empty(0)
+        self._t = -np.inf
+
+    @property
+    def closing(self) -> np.ndarray:
+        """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
+        return np.maximum(-self._v, 0.0)
+
+    @np.errstate(invalid="ignore", over="ignore")
+    def update(self, inp: TickInput) -> np.ndarray:
+        r"""Advance the observers with this tick's readings.
+
+        Returns:
+            (N,) the growth :math:`\Delta_k = k_c c_k` [m].
+        """
+        d = inp.distance
+        N = d.shape[0]
+        ok = inp.valid & inp.enabled & np.isfinite(d)
+        if self._d.shape[0] != N:
+            self._d = np.full(N, np.nan)
+            self._v = np.zeros(N)
+        dt = float(inp.t) - self._t
+        if not dt > 0.0 or not np.isfinite(dt):
+            dt = self.dt
+        self._t = float(inp.t)
+        r = d - self._d
+        track = ok & (np.abs(r) <= JUMP)  # False where _d is NaN (no estimate yet)
+        w = self.bandwidth
+        v = np.where(track, self._v + (w * w * dt) * r, 0.0)
+        self._d = np.where(track, self._d + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
+        self._v = v
+        return self.gain * np.maximum(-v, 0.0)
+
+    def apply(self, inp: TickInput) -> TickInput:
+        """This tick's input with each spring's rest length and threshold grown.
+
+        The caller's arrays are not changed; the returned input shares all others.
+        """
+        grow = self.update(inp)
+        return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
+
+    def __repr__(self) -> str:
+        return f"ClosingSpeed(gain={self.gain!r}, bandwidth={self.bandwidth!r})"
