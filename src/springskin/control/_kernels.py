@@ -233,7 +233,9 @@ def _dls(J, v, mu2_max, inv_t2):
 
 
 @njit
-def escape_velocity(J_o, qdot_g, J, v, path_scale, mu2_max, inv_t2, gain, jo_tiny, state):
+def escape_velocity(
+    J_o, qdot_g, J, v, xdot, path_scale, mu2_max, inv_t2, gain, jo_tiny, alpha, state
+):
     """:func:`springskin.control.escape.escape_velocity` as loops (``None`` -> ``ok`` False).
 
     Returns:
@@ -281,20 +283,38 @@ def escape_velocity(J_o, qdot_g, J, v, path_scale, mu2_max, inv_t2, gain, jo_tin
         tv += t[i] * v[i]
     tn = math.sqrt(tn2)
     vn = math.sqrt(vn2)
-    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c)):
+    speed2 = 0.0
+    for i in range(k):
+        speed2 += xdot[i] * xdot[i]
+    speed = math.sqrt(speed2)
+    if not speed > 0.0:
+        speed = vn
+    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c + speed)):
         state[1] = 0.0
         return False, qdot_e
+    for i in range(k):
+        t[i] /= tn
     if state[1] == 0.0:
-        tv = tv / (tn * vn)
-        if tv >= _SIDE_HYSTERESIS:
+        cos_tv = tv / (tn * vn)
+        if cos_tv >= _SIDE_HYSTERESIS:
             state[0] = 1.0
-        elif tv <= -_SIDE_HYSTERESIS:
+        elif cos_tv <= -_SIDE_HYSTERESIS:
             state[0] = -1.0
         state[1] = 1.0
-    u = np.zeros(m)
-    f = state[0] * gain * c * vn / tn
+        for i in range(k):
+            state[2 + i] = t[i]
+    else:
+        for i in range(k):
+            state[2 + i] += alpha * (t[i] - state[2 + i])
+    side = state[0]
+    lean = 0.0
     for i in range(k):
-        u[i] = t[i] * f
+        lean += state[2 + i] * v[i]
+    lean *= side
+    u = np.zeros(m)
+    f = side * (gain * c * speed + max(-lean, 0.0))
+    for i in range(k):
+        u[i] = state[2 + i] * f
     Js = np.empty((m, n))
     for i in range(m):
         for j in range(n):
@@ -335,6 +355,7 @@ def command(
     inv_dt,
     inv_vmax,
     escape_gain,
+    escape_alpha,
     escape_state,
 ):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
@@ -364,7 +385,8 @@ def command(
         inv_dt: one over the tick length.
         inv_vmax: (n,) one over the joint speed limits.
         escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
-        escape_state: (2,) the escape's ``[side, latched]``, updated in place.
+        escape_alpha: the escape tangent filter's factor.
+        escape_state: (5,) the escape's ``[side, latched, t_f]``, updated in place.
 
     Returns:
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
@@ -417,11 +439,13 @@ def command(
                     qdot_g,
                     jac_g[:m],
                     v,
+                    xdot_d,
                     path_scale,
                     mu2_max,
                     inv_t2,
                     escape_gain,
                     jo_tiny,
+                    escape_alpha,
                     escape_state,
                 )
             else:
@@ -502,6 +526,7 @@ def step(
     fbuf,
     bbuf,
     escape_gain,
+    escape_alpha,
     escape_state,
 ):
     """:func:`springs`, :func:`combination` and :func:`command` in one call.
@@ -541,6 +566,7 @@ def step(
         inv_dt,
         inv_vmax,
         escape_gain,
+        escape_alpha,
         escape_state,
     )
     n = q.shape[0]

@@ -31,11 +31,18 @@ the path task's velocity (position rows),
 
 .. math::
 
-    u = s\, k_e\, a\, \|v\|\, \hat t, \qquad
+    u = s\, \hat t \left(k_e\, a\, \bar v + \max(-s\, \hat t \cdot v,\ 0)\right), \qquad
     \dot q_e = (I - J_{o,W}^+ J_o)\, J_{g,W}^+ u ,
 
-where :math:`k_e` is ``escape_gain`` (dimensionless; 0 is the thesis's law) and
-:math:`J_{g,W}^+` the path task's damped, weighted least-squares inverse. :math:`J_o \dot
+where :math:`\bar v = \|\dot x_d\|` is the path's planned speed (:math:`\|v\|` when the
+reference stands still: holding a goal), so the robot slides round no faster than the
+reference moves on and does not orbit an obstacle the reference is still inside;
+:math:`k_e` is ``escape_gain`` (dimensionless; 0 is the thesis's law) and
+:math:`J_{g,W}^+` the path task's damped, weighted least-squares inverse. The second term
+cancels the part of the path velocity that leans against the chosen side, so the robot keeps
+sliding along what it sees, at :math:`k_e a \bar v`, until the path stops pushing into the
+springs (:math:`a = 0`): without it the two would balance where
+:math:`k_e c = \sqrt{1 - c^2}`, short of a wall's end. :math:`J_o \dot
 q_e = 0` exactly: the escape never changes :math:`\dot\sigma`, so avoidance keeps top
 priority.
 
@@ -48,6 +55,12 @@ obstacle seen from above (+z): head-on, that is passing it on the right, as ship
 pedestrians keep right. The side is then held until the episode ends (:math:`a = 0`, no
 spring compressed, or :math:`\lambda = 0`): it never flips while the robot slides, whatever
 the readings do.
+
+**Smooth.** The tangent is low-pass filtered within an episode,
+:math:`t_f \leftarrow t_f + \alpha (\hat t - t_f)` with :math:`\alpha = \Delta t /
+(\tau_e + \Delta t)`, :math:`\tau_e =` :data:`TANGENT_TAU` (started at :math:`\hat t`), and
+:math:`t_f` replaces :math:`\hat t` in :math:`u`: where the springs' pushes disagree from
+tick to tick (a concave corner) :math:`|t_f|` shrinks instead of the command switching.
 
 **Limit.** The escape is local too: it slides along what the springs see. It gets round a
 convex obstacle and along a wall to a gap, but a U-shaped trap whose opening faces away from
@@ -62,16 +75,18 @@ import numpy as np
 
 from springskin.control.dls import DampedLeastSquares
 
-__all__ = ["SIDE_HYSTERESIS", "escape_velocity", "new_escape_state"]
+__all__ = ["SIDE_HYSTERESIS", "TANGENT_TAU", "escape_velocity", "new_escape_state"]
 
 #: Below this :math:`|\hat t \cdot \hat v|` the side is not taken from the path: the previous
 #: episode's side is kept.
 SIDE_HYSTERESIS = 0.05
+#: The time constant :math:`\tau_e` [s] of the escape tangent's filter.
+TANGENT_TAU = 0.1
 
 
 def new_escape_state() -> np.ndarray:
-    """The escape's state ``[side, latched]``, as after a reset: side +1, no episode."""
-    return np.array([1.0, 0.0])
+    """The escape's state ``[side, latched, t_f]``, as after a reset: side +1, no episode."""
+    return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
 
 
 def escape_velocity(
@@ -79,10 +94,12 @@ def escape_velocity(
     qdot_g: np.ndarray,
     J: np.ndarray,
     v: np.ndarray,
+    xdot: np.ndarray,
     scale: np.ndarray,
     dls: DampedLeastSquares,
     gain: float,
     jo_tiny: float,
+    alpha: float,
     state: np.ndarray,
 ) -> np.ndarray | None:
     r"""The escape velocity :math:`\dot q_e` of the module docstring, updating the side latch.
@@ -95,11 +112,13 @@ def escape_velocity(
         qdot_g: (n,) the path behaviour's velocity.
         J: (m, n) the path task's Jacobian rows.
         v: (m,) the path task's velocity :math:`\dot x_d + \gamma_g e`.
+        xdot: (m,) the planned velocity :math:`\dot x_d` (task rows).
         scale: (n,) :math:`S = W^{-1/2}` (all ones: unweighted).
         dls: the path task's damped least-squares solver.
         gain: ``escape_gain`` :math:`k_e` > 0.
         jo_tiny: below this :math:`J_o W^{-1} J_o^T` the avoidance task is absent.
-        state: ``[side, latched]`` (see :func:`new_escape_state`), updated in place.
+        alpha: the tangent filter's factor :math:`\Delta t / (\tau_e + \Delta t)`.
+        state: ``[side, latched, t_f]`` (see :func:`new_escape_state`), updated in place.
 
     Returns:
         (n,) :math:`\dot q_e`, or None where the escape is inactive (the episode then ends).
@@ -121,18 +140,29 @@ def escape_velocity(
     tn = math.sqrt(float(np.dot(t, t)))
     vk = v[:k]
     vn = math.sqrt(float(np.dot(vk, vk)))
-    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c)):
+    xk = xdot[:k]
+    speed = math.sqrt(float(np.dot(xk, xk)))
+    if not speed > 0.0:
+        speed = vn
+    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c + speed)):
         state[1] = 0.0
         return None
+    t /= tn
+    tf = state[2 : 2 + k]
     if state[1] == 0.0:
-        tv = float(np.dot(t, vk)) / (tn * vn)
+        tv = float(np.dot(t, vk)) / vn
         if tv >= SIDE_HYSTERESIS:
             state[0] = 1.0
         elif tv <= -SIDE_HYSTERESIS:
             state[0] = -1.0
         state[1] = 1.0
+        tf[:] = t
+    else:
+        tf += alpha * (t - tf)
+    side = state[0]
+    lean = side * float(np.dot(tf, vk))
     u = np.zeros(J.shape[0])
-    u[:k] = t * (state[0] * gain * c * vn / tn)
+    u[:k] = tf * (side * (gain * c * speed + max(-lean, 0.0)))
     qdot_e = scale * dls.solve(J * scale, u)
     qdot_e -= winv_J_o * (float(np.dot(J_o, qdot_e)) / nw)
     return qdot_e

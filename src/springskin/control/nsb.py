@@ -58,7 +58,7 @@ from springskin.control.combination import (
     TaskCombination,
 )
 from springskin.control.dls import DampedLeastSquares
-from springskin.control.escape import escape_velocity, new_escape_state
+from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.readings import ReadingClassifier
 from springskin.control.safety import SafetyEnvelope
 from springskin.control.tasks import make_path_task, sensed_springs
@@ -184,6 +184,7 @@ class NSBController:
         self._readings = ReadingClassifier(0)
         self.escape_gain = _validate.nonnegative("escape_gain", escape_gain)
         self._escape = new_escape_state()
+        self._escape_alpha = self.safety.dt / (TANGENT_TAU + self.safety.dt)
         self.closing_gain = _validate.nonnegative("closing_gain", closing_gain)
         self.closing_bandwidth = _validate.positive("closing_bandwidth", closing_bandwidth)
         self._closing = (
@@ -299,10 +300,12 @@ class NSBController:
                         qdot_g,
                         J,
                         xdot + self.gamma_g * e,
+                        xdot,
                         self._path_scale,
                         self.dls,
                         self.escape_gain,
                         JO_TINY,
+                        self._escape_alpha,
                         self._escape,
                     )
                     if qdot_e is not None:
@@ -379,6 +382,7 @@ class NSBController:
             fbuf,
             bbuf,
             self.escape_gain,
+            self._escape_alpha,
             self._escape,
         )
         out, qdot_o, qdot_g, J_o = (
