@@ -42,7 +42,7 @@ def test_noisy_readings_give_a_steady_estimate():
     grow, _ = _run(lambda t: 2.0 - 0.6 * t + noise[int(round(t / 0.001))], T=2.0, gain=1.0)
     tail = grow[1000:]
     assert abs(tail.mean() - 0.6) < 0.03
-    assert tail.std() < 0.12  # a raw finite difference of this noise has 7 m/s of it
+    assert tail.std() < 0.02  # a raw finite difference of this noise has 7 m/s of it
 
 
 def test_readings_held_by_a_slow_sensor_are_smoothed():
@@ -50,7 +50,7 @@ def test_readings_held_by_a_slow_sensor_are_smoothed():
     grow, _ = _run(lambda t: 2.0 - 0.6 * (np.floor(t * 30.0) / 30.0), T=2.0, gain=1.0)
     tail = grow[1000:]
     assert abs(tail.mean() - 0.6) < 0.03
-    assert tail.max() < 1.0
+    assert tail.max() < 0.7
 
 
 def test_failed_readings_and_jumps_restart_the_observer():

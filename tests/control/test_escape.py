@@ -1,4 +1,4 @@
-"""The deadlock escape (``escape_gain``): when, which side, latched, in the null space, both backends."""
+"""The deadlock escape (``escape_gain``): when, which side, latched, null space, both backends."""
 
 from __future__ import annotations
 
