@@ -255,8 +255,16 @@ def bench(
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/bench"),
     peers: Annotated[bool, typer.Option(help="Also time the QP peer and mink.")] = False,
     quick: Annotated[bool, typer.Option(help="A short smoke run, not for reporting.")] = False,
+    skinbench: Annotated[
+        bool, typer.Option(help="Run SkinBench instead (skinbench.json, skinbench.png).")
+    ] = False,
+    scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 4,
+    workers: Annotated[int, typer.Option(help="SkinBench: worker processes.")] = 2,
 ) -> None:
     """Time the controller, kinematics, sensing and the full tick; write bench.json."""
+    if skinbench:
+        _skinbench(out if out != Path("runs/bench") else Path("runs/skinbench"), scenes, workers)
+        return
     from springskin.bench import run_bench
 
     with console.status("benchmarking") as status:
@@ -285,6 +293,39 @@ def bench(
     if "peers" in res:
         console.print_json(json.dumps(res["peers"], default=str))
     console.print(f"wrote {out / 'bench.json'} and {out / 'bench.png'}")
+
+
+def _skinbench(out: Path, scenes: int, workers: int) -> None:
+    from springskin.bench.skinbench import VERSION, run_skinbench
+
+    if scenes < 1:
+        raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
+    if workers < 1:
+        raise SpringskinError(f"--workers: expected at least 1, got {workers}")
+    with console.status("SkinBench") as status:
+        res = run_skinbench(
+            out,
+            scenes=scenes,
+            workers=workers,
+            progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
+        )
+    table = Table(title=f"SkinBench {VERSION}, {scenes} scenes per family", header_style="bold")
+    for col in ("family", "contestant", "success", "collided", "clear. p0/p5/p50 m", "to goal s"):
+        table.add_column(col)
+    for r in res["summary"]:
+        tg = r["time_to_goal_s"]
+        table.add_row(
+            r["family"],
+            r["contestant"],
+            f"{r['success_rate']:.2f}",
+            f"{r['collision_rate']:.2f}",
+            f"{r['clearance_p0_m']:.3f} / {r['clearance_p5_m']:.3f} / {r['clearance_p50_m']:.3f}",
+            "-" if tg is None else f"{tg:.1f}",
+        )
+    console.print(table)
+    console.print(
+        f"{res['wall_s']:.0f} s; wrote {out / 'skinbench.json'} and {out / 'skinbench.png'}"
+    )
 
 
 @app.command()

@@ -14,13 +14,22 @@ from typing import Any
 
 from springskin.sim.scenario import Scenario, parse_scenario
 
-__all__ = ["PATH_SPEED", "mover_scene", "pillar_scene", "u_trap_scene", "wall_gap_scene"]
+__all__ = [
+    "PATH_SPEED",
+    "base_scene",
+    "box",
+    "mover_scene",
+    "pillar_scene",
+    "u_trap_scene",
+    "wall_gap_scene",
+]
 
 #: The planned speed of every scene's path [m/s].
 PATH_SPEED = 0.25
 
 
-def _box(name: str, x0: float, x1: float, y0: float, y1: float, h: float = 0.5) -> dict:
+def box(name: str, x0: float, x1: float, y0: float, y1: float, h: float = 0.5) -> dict:
+    """An axis-aligned box obstacle standing on the floor, from its extent [m]."""
     return {
         "name": name,
         "type": "box",
@@ -29,7 +38,7 @@ def _box(name: str, x0: float, x1: float, y0: float, y1: float, h: float = 0.5) 
     }
 
 
-def _scene(
+def base_scene(
     name: str,
     story: str,
     obstacles: list[dict],
@@ -42,6 +51,7 @@ def _scene(
     path_speed: float = PATH_SPEED,
     hold: bool = False,
 ) -> Scenario:
+    """The base on a path from the origin to ``(goal_x, 0)`` (``hold``: staying at the origin)."""
     points = [[0.0, 0.0], [goal_x, 0.0]] if not hold else [[0.0, 0.0], [1e-6, 0.0]]
     data = {
         "name": name,
@@ -73,7 +83,7 @@ def _scene(
 def pillar_scene(params: dict[str, Any] | None = None, *, mode: str = "dynamic") -> Scenario:
     """A pillar (cylinder, radius 0.15 m) on the path's axis, head-on; the goal 1.6 m behind it."""
     pillar = {"name": "pillar", "type": "cylinder", "size": [0.15, 0.5], "pos": [1.6, 0.0, 0.5]}
-    return _scene(
+    return base_scene(
         "pillar", "A pillar stands on the path, head-on.", [pillar], 3.2, 22.0, params, mode=mode
     )
 
@@ -88,10 +98,10 @@ def wall_gap_scene(
     right the wall ends at y = -3 m.
     """
     if gap == "right":
-        walls = [_box("wall_a", 1.8, 2.0, -4.0, -2.0), _box("wall_b", 1.8, 2.0, -0.6, 4.0)]
+        walls = [box("wall_a", 1.8, 2.0, -4.0, -2.0), box("wall_b", 1.8, 2.0, -0.6, 4.0)]
     else:
-        walls = [_box("wall_a", 1.8, 2.0, -3.0, 0.2), _box("wall_b", 1.8, 2.0, 1.6, 4.0)]
-    return _scene(
+        walls = [box("wall_a", 1.8, 2.0, -3.0, 0.2), box("wall_b", 1.8, 2.0, 1.6, 4.0)]
+    return base_scene(
         f"wall-gap-{gap}",
         "A wall across the path with a gap off its axis.",
         walls,
@@ -105,11 +115,11 @@ def wall_gap_scene(
 def u_trap_scene(params: dict[str, Any] | None = None, *, mode: str = "kinematic") -> Scenario:
     """A U (inner 1.2 m deep, 2.4 m wide) open toward the robot, the goal behind its bottom."""
     walls = [
-        _box("bottom", 2.0, 2.2, -1.4, 1.4),
-        _box("left", 0.8, 2.2, 1.2, 1.4),
-        _box("right", 0.8, 2.2, -1.4, -1.2),
+        box("bottom", 2.0, 2.2, -1.4, 1.4),
+        box("left", 0.8, 2.2, 1.2, 1.4),
+        box("right", 0.8, 2.2, -1.4, -1.2),
     ]
-    return _scene(
+    return base_scene(
         "u-trap", "The path runs into a U-shaped trap.", walls, 4.0, 40.0, params, mode=mode
     )
 
@@ -138,7 +148,7 @@ def mover_scene(
         "motion": {"waypoints": [[-6.0, offset, 0.15]], "speed": speed},
     }
     duration = 10.0 / speed
-    return _scene(
+    return base_scene(
         f"mover-{speed:g}",
         "A ball rolls at the base.",
         [ball],
