@@ -50,11 +50,14 @@ __all__ = ["CONTESTANTS", "FAMILIES", "VERSION", "run_skinbench", "skinbench_sce
 VERSION = "0.1"
 #: A run succeeds when it ends this close to its goal [m] with no contact.
 GOAL_TOLERANCE = 0.02
+#: Clearances are exact up to this distance [m] (mink's runs measure no farther).
+CLEARANCE_MAX = 0.6
 #: Name -> (controller, extra parameters).
 CONTESTANTS: dict[str, tuple[str, dict[str, float]]] = {
     "nsb-linear": ("nsb-linear", {}),
     "nsb-linear+escape+closing": ("nsb-linear", {"escape_gain": 1.0, "closing_gain": 1.0}),
     "qp-damper": ("qp-damper", {}),
+    "mink (exact geometry)": ("mink", {}),
 }
 
 
@@ -170,13 +173,25 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
     controller, params = CONTESTANTS[contestant]
     scn = skinbench_scene(family, index, params)
     t0 = time.perf_counter()
-    rec = simulate(scn, controller=controller, kinematic=True)
-    m = run_metrics(rec)
-    r = rec.robots[0].rec
-    goal = r["x_d"][-1, :2]
-    err = np.linalg.norm(r["x"][:, :2] - goal, axis=1)
+    if controller == "mink":
+        mk = _mink_run(scn)
+        err = np.linalg.norm(mk["xy"] - mk["goal"], axis=1)
+        t = mk["t"]
+        m = {
+            "collisions": mk["collisions"],
+            "min_clearance_m": mk["min_clearance_m"],
+            "chattering": mk["chattering"],
+            "control_step_us_median": mk["step_us"],
+        }
+        cmd = mk["cmd"]
+    else:
+        rec = simulate(scn, controller=controller, kinematic=True)
+        m = run_metrics(rec)
+        r = rec.robots[0].rec
+        err = np.linalg.norm(r["x"][:, :2] - r["x_d"][-1, :2], axis=1)
+        t = rec.t
+        cmd = r["qdot_cmd"][:, :3]
     far = np.flatnonzero(err >= GOAL_TOLERANCE)
-    t = rec.t
     if far.size == 0:
         t_goal: float | None = 0.0
     elif far[-1] + 1 < t.size:
@@ -184,16 +199,17 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
     else:
         t_goal = None
     dt = scn.t_s
-    jerk = np.diff(r["qdot_cmd"][:, :3], n=2, axis=0) / (dt * dt)
+    success = bool(m["collisions"] == 0 and float(err[-1]) < GOAL_TOLERANCE)
+    jerk = np.diff(cmd, n=2, axis=0) / (dt * dt)
     return {
         "family": family,
         "index": index,
         "contestant": contestant,
-        "success": bool(m["collisions"] == 0 and float(err[-1]) < GOAL_TOLERANCE),
+        "success": success,
         "collisions": int(m["collisions"]),
-        "clearance_m": float(max(m["min_clearance_m"], 0.0)),
+        "clearance_m": float(min(max(m["min_clearance_m"], 0.0), CLEARANCE_MAX)),
         "final_error_m": float(err[-1]),
-        "time_to_goal_s": t_goal,
+        "time_to_goal_s": t_goal if success else None,
         "chattering": float(m["chattering"]),
         "jerk": float(np.sqrt(np.mean(np.sum(jerk * jerk, axis=1)))) if jerk.size else 0.0,
         "step_us": float(m["control_step_us_median"]),
@@ -201,10 +217,107 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
     }
 
 
+def _mink_run(scn: Scenario) -> dict[str, Any]:
+    """Mink on the scene with its collision limit on the exact geometry, integrated kinematically.
+
+    The setup of :func:`springskin.peers.mink_peer.bench_mink` (frame task, configuration and
+    velocity limits, the velocity damper between every robot geom and every obstacle geom
+    with the skin's largest rest length and threshold), run for the scene's duration; the
+    clearance is MuJoCo's exact distance between the same geom pairs, every tick.
+    """
+    import mujoco
+
+    from springskin.peers.mink_peer import _import_mink
+    from springskin.peers.qp_damper import DAMPER_DEFAULTS
+    from springskin.robot.model import DEFAULT_QDOT_MAX
+    from springskin.sim.runner import Simulation
+
+    mink = _import_mink()
+    sim = Simulation(scn, kinematic=True)
+    world, run = sim.world, sim.runs[0]
+    model, rw = world.model, run.world
+    spec, t_s = rw.spec, scn.t_s
+    frame = rw.prefix + run.frame
+    cfg = mink.Configuration(model, q=world.data.qpos.copy())
+    cfg.data.mocap_pos[:] = world.data.mocap_pos
+    cfg.update()
+    task = mink.FrameTask(frame, "site", position_cost=[1.0, 1.0, 0.0], orientation_cost=0.0)
+    task.gain = min(1.0, spec.params.get("gamma_g", 2.0) * t_s)
+    qdot_max = np.asarray(DEFAULT_QDOT_MAX[spec.model], float)
+    names = run.kin.info.joint_names
+    velocities = {rw.prefix + j: float(v) for j, v in zip(names, qdot_max, strict=True)}
+    d_i = float(np.max(run.skin.rest_length))
+    d_s = float(np.max(run.skin.threshold)) * DAMPER_DEFAULTS["d_s_fraction"]
+    robot_geoms = [int(g) for g in rw.geoms]
+    obstacle_geoms = [int(g) for g in world.obstacle_geoms]
+    limits = [
+        mink.ConfigurationLimit(model),
+        mink.VelocityLimit(model, velocities),
+        mink.CollisionAvoidanceLimit(
+            model,
+            [(robot_geoms, obstacle_geoms)],
+            gain=DAMPER_DEFAULTS["xi"] * t_s * t_s / (d_i - d_s),
+            minimum_distance_from_collisions=d_s,
+            collision_detection_distance=d_i,
+        ),
+    ]
+    site = model.site(frame).id
+    dofs = np.array([model.joint(rw.prefix + j).dofadr[0] for j in names])
+    cmd = np.empty((int(round(scn.duration / t_s)), 3))
+    target = np.eye(4)
+    target[:3, :3] = run.R_d
+    T = int(round(scn.duration / t_s))
+    xy = np.empty((T, 2))
+    clearance = np.empty(T)
+    v_prev = None
+    tv = 0.0
+    us = np.empty(T)
+    fromto = np.zeros(6)
+    for k in range(T):
+        t = k * t_s
+        p, _ = run.path(t)
+        target[:3, 3] = (p[0], p[1], run.z_planar)
+        task.set_target(mink.SE3.from_matrix(target))
+        for mv in world.movers:
+            cfg.data.mocap_pos[mv.mocap_id] = mv.trajectory(t)[0]
+        start = time.perf_counter_ns()
+        v = mink.solve_ik(cfg, [task], t_s, "daqp", limits=limits)
+        cfg.integrate_inplace(v, t_s)
+        us[k] = (time.perf_counter_ns() - start) / 1000.0
+        v = v[dofs]
+        if v_prev is not None:
+            tv += float(np.abs(v - v_prev).sum())
+        v_prev = v
+        cmd[k] = v[:3]
+        xy[k] = cfg.data.site_xpos[site, :2]
+        clearance[k] = min(
+            mujoco.mj_geomDistance(model, cfg.data, g, o, CLEARANCE_MAX, fromto)
+            for g in robot_geoms
+            for o in obstacle_geoms
+        )
+    touching = clearance <= 0.0
+    events = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + touching[0])
+    return {
+        "xy": xy,
+        "goal": np.asarray(run.path(scn.duration)[0][:2], float),
+        "t": np.arange(T) * t_s,
+        "collisions": events,
+        "min_clearance_m": float(clearance.min()),
+        "chattering": tv / scn.duration,
+        "step_us": float(np.median(us)),
+        "cmd": cmd,
+    }
+
+
 def _register() -> None:
     from springskin.sweep.runner import _register_peers
 
     _register_peers()
+
+
+def _median(values: list[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return float(np.median(kept)) if kept else None
 
 
 def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -228,7 +341,7 @@ def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     "clearance_p50_m": float(np.percentile(clr, 50)),
                     "time_to_goal_s": float(np.median(tg)) if tg else None,
                     "chattering": float(np.median([r["chattering"] for r in sel])),
-                    "jerk": float(np.median([r["jerk"] for r in sel])),
+                    "jerk": _median([r["jerk"] for r in sel]),
                     "step_us": float(np.median([r["step_us"] for r in sel])),
                 }
             )
@@ -256,10 +369,13 @@ def run_skinbench(
         ``{"version", "scenes_per_family", "runs", "summary", "wall_s"}``.
     """
     from springskin.peers import qp_damper_available
+    from springskin.peers.mink_peer import mink_available
 
     names = list(CONTESTANTS) if contestants is None else contestants
     if contestants is None and not qp_damper_available():
         names.remove("qp-damper")
+    if contestants is None and not mink_available():
+        names.remove("mink (exact geometry)")
     jobs = [(f, i, c) for f in FAMILIES for i in range(scenes) for c in names]
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
