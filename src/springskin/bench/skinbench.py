@@ -17,7 +17,9 @@ both, so a scene is the same on every machine and in every version with the same
 
 Contestants (:data:`CONTESTANTS`): ``nsb-linear`` as the thesis has it, ``nsb-linear`` with
 the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain`` 1 s), and
-``qp-damper`` on the same readings (when daqp is installed). All read the sensors only.
+``qp-damper`` on the same readings (when daqp is installed): these read the sensors only.
+``mink (exact geometry)`` is the oracle: mink's differential IK with its collision limit
+given every obstacle's exact geometry (:func:`_mink_run`; when mink is installed).
 
 Metrics per run: success (final error under 2 cm and no contact), collisions, the clearance
 (smallest exact distance over the run), time to goal (from when the error to the final goal
@@ -26,8 +28,8 @@ command's second difference per tick, divided by :math:`t_s^2`, [m/s³]) and the
 tick (median). Per family and contestant: the success rate, the collision rate, the clearance
 p0/p5/p50 over the runs, the medians of the rest.
 
-**Not in this version:** mink with its collision limit on the exact geometry (the oracle), the
-whole-body families (an object lowered onto the arm), Ray.
+Feasibility is not checked (a person walking into the base may leave no way out). **Not in
+this version:** the whole-body families (an object lowered onto the arm), ``--ray``.
 """
 
 from __future__ import annotations
