@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from typer.testing import CliRunner
 
-from springskin.bench.skinbench import CONTESTANTS, FAMILIES, _summary, skinbench_scene
+from springskin.bench.skinbench import CONTESTANTS, FAMILIES, _run, _summary, skinbench_scene
 from springskin.cli import app
 
 
@@ -48,3 +48,12 @@ def test_bad_options_are_one_line_errors(args, tmp_path):
     res = CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path), *args])
     assert res.exit_code == 2
     assert "expected" in res.output
+
+
+def test_a_mover_scene_sensing_with_the_options_against_mink_with_the_geometry():
+    """mink's damper only restricts the robot's own motion: a ball rolling at it still hits."""
+    pytest.importorskip("mink")
+    ours = _run(("head-on-mover", 0, "nsb-linear+escape+closing"))
+    assert ours["success"] and ours["collisions"] == 0 and ours["clearance_m"] > 0.2
+    oracle = _run(("head-on-mover", 0, "mink (exact geometry)"))
+    assert oracle["collisions"] > 0 and not oracle["success"]
