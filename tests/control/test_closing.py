@@ -93,3 +93,25 @@ def test_closing_parameters_are_validated():
             make_controller(
                 "nsb-arctan", n=3, limits=Limits.unbounded(1.0, 3), dt=0.01, **{key: bad}
             )
+
+
+def test_the_closing_kernel_equals_the_numpy_observers():
+    rng = np.random.default_rng(5)
+    N = 12
+    a, b = ClosingSpeed(0.7, 8.0, 0.01), ClosingSpeed(0.7, 8.0, 0.01, jit=True)
+    d0 = rng.uniform(0.2, 1.5, N)
+    speed = rng.uniform(-1.0, 1.0, N)
+    tracked = 0.0
+    for i in range(200):
+        inp = base_tick(np.zeros((N, 3)) + [1.0, 0.0, 0.0], x_d=[0.0, 0.0])
+        inp.distance = d0 - speed * 0.01 * i + rng.normal(0, 0.003, N)
+        inp.distance[rng.random(N) < 0.05] = rng.choice([np.inf, np.nan])
+        inp.distance[rng.random(N) < 0.02] += 0.5  # a jump
+        inp.valid = rng.random(N) > 0.03
+        inp.t = 0.01 * i
+        ga, gb = a.apply(inp), b.apply(inp)
+        np.testing.assert_allclose(gb.rest_length, ga.rest_length, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(gb.threshold, ga.threshold, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(b.closing, a.closing, rtol=1e-12, atol=1e-14)
+        tracked = max(tracked, a.closing.max())
+    assert tracked > 0.3  # the observers did track approaches

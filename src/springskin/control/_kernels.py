@@ -23,6 +23,7 @@ from springskin.control import dls, escape, safety
 
 __all__ = [
     "COMBINATION_CODES",
+    "closing",
     "SAFETY_REASONS",
     "TASK_CODES",
     "combination",
@@ -580,3 +581,33 @@ def step(
     bbuf[:N] = active
     bbuf[N:] = failed
     return code, sigma, lam, d_min
+
+
+@njit
+def closing(distance, valid, enabled, rest_length, threshold, est_d, est_v, dt, w, jump, gain):
+    """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
+
+    Updates the observers ``est_d``, ``est_v`` in place.
+
+    Returns:
+        ``(rest_length', threshold')``: the grown springs.
+    """
+    N = distance.shape[0]
+    rest = np.empty(N)
+    thr = np.empty(N)
+    ww = w * w * dt
+    for k in range(N):
+        d = distance[k]
+        ok = valid[k] and enabled[k] and math.isfinite(d)
+        r = d - est_d[k]
+        if ok and abs(r) <= jump:  # False where est_d is NaN (no estimate yet)
+            v = est_v[k] + ww * r
+            est_d[k] = est_d[k] + (v + 2.0 * w * r) * dt
+        else:
+            v = 0.0
+            est_d[k] = d if ok else np.nan
+        est_v[k] = v
+        g = gain * max(-v, 0.0)
+        rest[k] = rest_length[k] + g
+        thr[k] = threshold[k] + g
+    return rest, thr

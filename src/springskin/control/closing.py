@@ -50,12 +50,15 @@ class ClosingSpeed:
         gain: :math:`k_c` [s], > 0.
         bandwidth: :math:`\omega` [rad/s], > 0.
         dt: the tick length [s], used when the input's time does not advance.
+        jit: run :func:`springskin.control._kernels.closing` (the same numbers, one loop)
+            instead of the numpy expressions of :meth:`update`.
     """
 
-    def __init__(self, gain: float, bandwidth: float, dt: float) -> None:
+    def __init__(self, gain: float, bandwidth: float, dt: float, *, jit: bool = False) -> None:
         self.gain = gain
         self.bandwidth = bandwidth
         self.dt = dt
+        self.jit = jit
         self.reset()
 
     def reset(self) -> None:
@@ -77,15 +80,8 @@ class ClosingSpeed:
             (N,) the growth :math:`\Delta_k = k_c c_k` [m].
         """
         d = inp.distance
-        N = d.shape[0]
         ok = inp.valid & inp.enabled & np.isfinite(d)
-        if self._d.shape[0] != N:
-            self._d = np.full(N, np.nan)
-            self._v = np.zeros(N)
-        dt = float(inp.t) - self._t
-        if not dt > 0.0 or not np.isfinite(dt):
-            dt = self.dt
-        self._t = float(inp.t)
+        dt = self._advance(inp)
         r = d - self._d
         track = ok & (np.abs(r) <= JUMP)  # False where _d is NaN (no estimate yet)
         w = self.bandwidth
@@ -94,11 +90,41 @@ class ClosingSpeed:
         self._v = v
         return self.gain * np.maximum(-v, 0.0)
 
+    def _advance(self, inp: TickInput) -> float:
+        """Size the observers for this N and return the time since the last tick [s]."""
+        N = inp.distance.shape[0]
+        if self._d.shape[0] != N:
+            self._d = np.full(N, np.nan)
+            self._v = np.zeros(N)
+        dt = float(inp.t) - self._t
+        if not dt > 0.0 or not np.isfinite(dt):
+            dt = self.dt
+        self._t = float(inp.t)
+        return dt
+
     def apply(self, inp: TickInput) -> TickInput:
         """This tick's input with each spring's rest length and threshold grown.
 
         The caller's arrays are not changed; the returned input shares all others.
         """
+        if self.jit:
+            from springskin.control import _kernels
+
+            dt = self._advance(inp)
+            rest, thr = _kernels.closing(
+                inp.distance,
+                inp.valid,
+                inp.enabled,
+                inp.rest_length,
+                inp.threshold,
+                self._d,
+                self._v,
+                dt,
+                self.bandwidth,
+                JUMP,
+                self.gain,
+            )
+            return replace(inp, rest_length=rest, threshold=thr)
         grow = self.update(inp)
         return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
 

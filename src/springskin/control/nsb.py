@@ -198,6 +198,8 @@ class NSBController:
         # the numpy step.
         builtin = type(combination) in (CrispCombination, ArctanCombination, LinearCombination)
         self.jit = (jit_enabled() if jit is None else jit) and builtin
+        if self._closing is not None:
+            self._closing.jit = self.jit
         if self.jit:
             kernels = _load_kernels()
             self._task_code = kernels.TASK_CODES[self.task.name]
