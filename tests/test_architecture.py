@@ -24,7 +24,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("springskin.analysis",),
     ("springskin.report",),
     ("springskin.pipeline",),
-    ("springskin.sweep", "springskin.bench"),
+    ("springskin.sweep",),
+    ("springskin.bench",),  # SkinBench runs its scenes on the sweep's process pool
     ("springskin.cli",),
 )
 LAYER = {pkg: i for i, group in enumerate(LAYERS) for pkg in group}

@@ -19,10 +19,11 @@ import math
 import numpy as np
 
 from springskin._jit import njit, njit_reference
-from springskin.control import dls, safety
+from springskin.control import dls, escape, safety
 
 __all__ = [
     "COMBINATION_CODES",
+    "closing",
     "SAFETY_REASONS",
     "TASK_CODES",
     "combination",
@@ -39,6 +40,7 @@ SAFETY_REASONS = safety.REASONS
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 _INV_PI = 1.0 / math.pi
 _SHRINK = 1.0 - 2.0**-47
+_SIDE_HYSTERESIS = escape.SIDE_HYSTERESIS
 
 
 @njit
@@ -232,6 +234,104 @@ def _dls(J, v, mu2_max, inv_t2):
 
 
 @njit
+def escape_velocity(
+    J_o, qdot_g, J, v, xdot, path_scale, mu2_max, inv_t2, gain, jo_tiny, alpha, state
+):
+    """:func:`springskin.control.escape.escape_velocity` as loops (``None`` -> ``ok`` False).
+
+    Returns:
+        ``(ok, qdot_e)``; ``state`` ``[side, latched]`` is updated in place.
+    """
+    m, n = J.shape
+    winv_J_o = np.empty(n)
+    nw = 0.0
+    push = 0.0
+    gw2 = 0.0
+    for j in range(n):
+        s2 = path_scale[j] * path_scale[j]
+        winv_J_o[j] = s2 * J_o[j]
+        nw += J_o[j] * winv_J_o[j]
+        push += J_o[j] * qdot_g[j]
+        g = qdot_g[j] / path_scale[j]
+        gw2 += g * g
+    gw = math.sqrt(gw2)
+    qdot_e = np.zeros(n)
+    if not (nw >= jo_tiny and push > 0.0 and gw > 0.0):
+        state[1] = 0.0
+        return False, qdot_e
+    c = push / (math.sqrt(nw) * gw)
+    k = 2 if m == 2 else 3
+    p = np.zeros(3)
+    for i in range(k):
+        s = 0.0
+        for j in range(n):
+            s += J[i, j] * winv_J_o[j]
+        p[i] = -s
+    t = np.zeros(3)
+    t[0] = -p[1]
+    t[1] = p[0]
+    pn = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+    if k == 3 and math.hypot(p[0], p[1]) <= 1e-9 * pn:
+        t[0] = 0.0
+        t[1] = -p[2]
+        t[2] = p[1]
+    tn2 = 0.0
+    vn2 = 0.0
+    tv = 0.0
+    for i in range(k):
+        tn2 += t[i] * t[i]
+        vn2 += v[i] * v[i]
+        tv += t[i] * v[i]
+    tn = math.sqrt(tn2)
+    vn = math.sqrt(vn2)
+    speed2 = 0.0
+    for i in range(k):
+        speed2 += xdot[i] * xdot[i]
+    speed = math.sqrt(speed2)
+    if not speed > 0.0:
+        speed = vn
+    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c + speed)):
+        state[1] = 0.0
+        return False, qdot_e
+    for i in range(k):
+        t[i] /= tn
+    if state[1] == 0.0:
+        cos_tv = tv / (tn * vn)
+        if cos_tv >= _SIDE_HYSTERESIS:
+            state[0] = 1.0
+        elif cos_tv <= -_SIDE_HYSTERESIS:
+            state[0] = -1.0
+        state[1] = 1.0
+        for i in range(k):
+            state[2 + i] = t[i]
+    else:
+        for i in range(k):
+            state[2 + i] += alpha * (t[i] - state[2 + i])
+    side = state[0]
+    lean = 0.0
+    for i in range(k):
+        lean += state[2 + i] * v[i]
+    lean *= side
+    u = np.zeros(m)
+    f = side * (gain * c * speed + max(-lean, 0.0))
+    for i in range(k):
+        u[i] = state[2 + i] * f
+    Js = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            Js[i, j] = J[i, j] * path_scale[j]
+    y = _dls(Js, u, mu2_max, inv_t2)
+    dot = 0.0
+    for j in range(n):
+        qdot_e[j] = path_scale[j] * y[j]
+        dot += J_o[j] * qdot_e[j]
+    f = dot / nw
+    for j in range(n):
+        qdot_e[j] -= winv_J_o[j] * f
+    return True, qdot_e
+
+
+@njit
 def command(
     J_o,
     norm2,
@@ -255,6 +355,9 @@ def command(
     hi_dt,
     inv_dt,
     inv_vmax,
+    escape_gain,
+    escape_alpha,
+    escape_state,
 ):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
 
@@ -282,6 +385,9 @@ def command(
         hi_dt: (n,) upper position limits divided by the tick length.
         inv_dt: one over the tick length.
         inv_vmax: (n,) one over the joint speed limits.
+        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
+        escape_alpha: the escape tangent filter's factor.
+        escape_state: (5,) the escape's ``[side, latched, t_f]``, updated in place.
 
     Returns:
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
@@ -325,15 +431,39 @@ def command(
             dot += J_o[j] * qdot_g[j]
             norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
         coef = (-gamma_o * sigma - dot) / (norm2_w if weighted else norm2)
+        escaping = False
+        qdot_e = qdot_o  # a placeholder of the right type when the escape is off
+        if escape_gain > 0.0:
+            if lam != 0.0:
+                escaping, qdot_e = escape_velocity(
+                    J_o,
+                    qdot_g,
+                    jac_g[:m],
+                    v,
+                    xdot_d,
+                    path_scale,
+                    mu2_max,
+                    inv_t2,
+                    escape_gain,
+                    jo_tiny,
+                    escape_alpha,
+                    escape_state,
+                )
+            else:
+                escape_state[1] = 0.0
         for j in range(n):
             corr = J_o[j] * coef
             if weighted:
                 corr *= path_scale[j] * path_scale[j]
+            if escaping:
+                corr = corr + qdot_e[j]
             qdot_o[j] = qdot_g[j] + corr
             if lam == 1.0:
                 qdot[j] = qdot_o[j]
             elif lam != 0.0:
                 qdot[j] = qdot_g[j] + lam * corr
+    else:
+        escape_state[1] = 0.0
     out = np.empty(n)
     code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, inv_dt, out)
     return out, qdot_o, qdot_g, e, code
@@ -396,6 +526,9 @@ def step(
     inv_vmax,
     fbuf,
     bbuf,
+    escape_gain,
+    escape_alpha,
+    escape_state,
 ):
     """:func:`springs`, :func:`combination` and :func:`command` in one call.
 
@@ -433,6 +566,9 @@ def step(
         hi_dt,
         inv_dt,
         inv_vmax,
+        escape_gain,
+        escape_alpha,
+        escape_state,
     )
     n = q.shape[0]
     N = distance.shape[0]
@@ -445,3 +581,33 @@ def step(
     bbuf[:N] = active
     bbuf[N:] = failed
     return code, sigma, lam, d_min
+
+
+@njit
+def closing(distance, valid, enabled, rest_length, threshold, est_d, est_v, dt, w, jump, gain):
+    """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
+
+    Updates the observers ``est_d``, ``est_v`` in place.
+
+    Returns:
+        ``(rest_length', threshold')``: the grown springs.
+    """
+    N = distance.shape[0]
+    rest = np.empty(N)
+    thr = np.empty(N)
+    ww = w * w * dt
+    for k in range(N):
+        d = distance[k]
+        ok = valid[k] and enabled[k] and math.isfinite(d)
+        r = d - est_d[k]
+        if ok and abs(r) <= jump:  # False where est_d is NaN (no estimate yet)
+            v = est_v[k] + ww * r
+            est_d[k] = est_d[k] + (v + 2.0 * w * r) * dt
+        else:
+            v = 0.0
+            est_d[k] = d if ok else np.nan
+        est_v[k] = v
+        g = gain * max(-v, 0.0)
+        rest[k] = rest_length[k] + g
+        thr[k] = threshold[k] + g
+    return rest, thr

@@ -13,7 +13,9 @@ Built in (:data:`CONTROLLER_NAMES`):
 
 ``extra`` keyword arguments: ``dls_damping`` and ``dls_threshold`` (the path task's
 :class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller;
-``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`); for
+``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`);
+``escape_gain``, ``closing_gain`` and ``closing_bandwidth`` for the NSB controllers (the
+deadlock escape and the springs that see motion, off by default); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
 ``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
 for ``apf``, ...) are accepted and ignored; unknown ones are an error.
@@ -55,6 +57,8 @@ ControllerFactory = Callable[..., Controller]
 CONTROLLER_NAMES: tuple[str, ...] = ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
 
 _DLS_KEYS = ("dls_damping", "dls_threshold")
+#: Options of springskin beyond the thesis (NSB controllers only; 0 or absent: off).
+_NSB_OPTION_KEYS = ("escape_gain", "closing_gain", "closing_bandwidth")
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
 
 
@@ -78,7 +82,7 @@ def _nsb_factory(name: str, kind: str) -> ControllerFactory:
         *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
     ) -> Controller:
         extra = dict(params.extra)
-        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit"))
+        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS)
         c = params.combination
         combination = {
             "arctan": lambda: ArctanCombination(c.K),
@@ -97,6 +101,7 @@ def _nsb_factory(name: str, kind: str) -> ControllerFactory:
             name=name,
             joint_weights=extra.get("joint_weights"),
             jit=extra.get("jit"),
+            **{key: extra[key] for key in _NSB_OPTION_KEYS if key in extra},
         )
 
     return factory
