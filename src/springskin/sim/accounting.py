@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
+from springskin.sim.contact_scan import contact_scanner
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.world import RobotInWorld, World
 
@@ -82,18 +83,14 @@ class ContactAccounting:
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
         self._near = np.full(len(self.world.robots), np.inf)
-        if jit_enabled():
-            from springskin.sim._kernels import scan_contacts
-
-            self._scan = scan_contacts
-        else:
-            self._scan = None
+        self._scan = contact_scanner()
+        self._scan_compiled = jit_enabled()
 
     # -- per tick ----------------------------------------------------------------------------
 
     def warm(self) -> None:
         """Load the compiled contact scan (before the clock of a run starts)."""
-        if self._scan is not None:
+        if self._scan_compiled:
             d = self.world.data
             self._scan(d.contact.geom[:0], d.contact.dist[:0], self._owner, self._near)
 
@@ -176,16 +173,7 @@ class ContactAccounting:
         geom = contact.geom[:ncon]
         dist = contact.dist[:ncon]
         owner = self._owner
-        if self._scan is not None:
-            hits = self._scan(geom, dist, owner, self._near)
-        else:
-            own = owner[geom]
-            for r in range(len(self.names)):
-                mine = own == r
-                near = mine[:, 0] ^ mine[:, 1]
-                if near.any():
-                    self._near[r] = min(self._near[r], float(dist[near].min()))
-            hits = np.flatnonzero((dist <= 0) & ((own[:, 0] >= 0) | (own[:, 1] >= 0)))
+        hits = self._scan(geom, dist, owner, self._near)
         if len(hits) == 0:
             if self._touching:
                 self._touching = set()
