@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from control_helpers import LinearRobot, make_tick, wide_limits
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -15,12 +16,20 @@ from springskin.control import (
     row_pinv,
 )
 
+# Every behavioural property holds for the compiled step and for the numpy reference on its own.
+pytestmark = pytest.mark.usefixtures("backend")
+
 seeds = st.integers(0, 2**32 - 1)
 NSB = ("nsb-linear", "nsb-arctan", "nsb-crisp")
 
 
 def controller(name="nsb-linear", n=4, dt=0.01, **kw):
     return make_controller(name, n=n, limits=wide_limits(n), dt=dt, **kw)
+
+
+def test_the_backend_reaches_the_controller(backend):
+    for name in NSB:
+        assert controller(name).jit == (backend == "kernel")
 
 
 @settings(max_examples=60, deadline=None)

@@ -5,11 +5,15 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pytest
 from control_helpers import LinearRobot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from springskin.control import CONTROLLER_NAMES, Limits, make_controller
+
+# Both the compiled step and the numpy reference keep non-finite inputs out of the command.
+pytestmark = pytest.mark.usefixtures("backend")
 
 seeds = st.integers(0, 2**32 - 1)
 FIELDS = ("distance", "direction", "sensor_jac", "jac_g", "x", "x_d")

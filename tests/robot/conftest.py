@@ -21,9 +21,17 @@ def info(model: mujoco.MjModel) -> RobotInfo:
     return robot_info("youbot", model)
 
 
-@pytest.fixture(scope="session")
-def mjk() -> MujocoKinematics:
-    return MujocoKinematics("youbot")
+@pytest.fixture(scope="session", params=["kernel", "numpy"])
+def mjk(request: pytest.FixtureRequest) -> MujocoKinematics:
+    """The youBot's kinematics, once with the compiled kernels and once the numpy reference.
+
+    Every behavioural test that takes it checks the numpy reference on its own merits, not
+    only against the kernel (tests/robot/test_kinematics_kernel.py compares the two).
+    """
+    kin = MujocoKinematics("youbot", jit=request.param == "kernel")
+    if kin.jit != (request.param == "kernel"):
+        pytest.fail(f"the {request.param} kinematics could not be built")
+    return kin
 
 
 @pytest.fixture(scope="session")

@@ -80,9 +80,11 @@ def test_the_fd_check_catches_a_wrong_jacobian(mjk: MujocoKinematics, full17: Sk
     np.testing.assert_allclose(_vee_log(R @ R.T), 0.0, atol=1e-15)
 
 
-@pytest.fixture(scope="module", params=["mujoco", "dh"])
-def kin(request: pytest.FixtureRequest, mjk: MujocoKinematics, dhk: DHKinematics):
-    return mjk if request.param == "mujoco" else dhk
+@pytest.fixture(scope="module", params=["mujoco-kernel", "mujoco-numpy", "dh"])
+def kin(request: pytest.FixtureRequest, dhk: DHKinematics):
+    if request.param == "dh":
+        return dhk
+    return MujocoKinematics("youbot", jit=request.param == "mujoco-kernel")
 
 
 @pytest.fixture(scope="module", params=["full17", "auto_skin"])

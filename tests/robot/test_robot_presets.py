@@ -13,7 +13,6 @@ from springskin.robot.model import RobotInfo
 from springskin.robot.skin import PRESET_NAMES, Skin, preset
 
 _DELTA = 1e-4  # [m] step along the normal for the outward test
-_MJK = MujocoKinematics()
 _FULL17: Skin = preset("full17")
 
 
@@ -108,8 +107,7 @@ def test_full17_gripper_sensor_is_between_the_fingers(model, posed, geom_sdf) ->
 
 @settings(max_examples=40, deadline=None)
 @given(q=st.lists(st.floats(-1.1, 1.1), min_size=8, max_size=8).map(np.array))
-def test_full17_gripper_sensor_is_at_the_ee_site(q: np.ndarray) -> None:
-    mjk = _MJK
+def test_full17_gripper_sensor_is_at_the_ee_site(mjk: MujocoKinematics, q: np.ndarray) -> None:
     skin = _FULL17
     k = skin.links.index("gripper")
     pts = mjk.sensor_points(q, skin)
