@@ -185,6 +185,8 @@ class ContactAccounting:
             if o1 < 0:
                 g1, g2, o1, o2 = g2, g1, o2, o1
             pair = (g1, g2)
+            if pair in now:  # another contact point of a pair already counted in this step
+                continue
             now.add(pair)
             if pair in self._touching:
                 continue
