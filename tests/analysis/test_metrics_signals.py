@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from springskin.analysis.metrics import (
+    LIMIT_TOLERANCE,
     RETURN_TOLERANCE_M,
     avoidance_end,
     return_time,
@@ -168,15 +169,24 @@ def test_min_clearance_skips_the_ticks_without_a_value(base) -> None:
     assert run_metrics(recording(base, clearance=far))["min_clearance_m"] is None
 
 
-def test_joint_limit_violations_count_ticks_beyond_a_limit_by_more_than_a_micrometre(base) -> None:
+def test_joint_limit_violations_count_ticks_beyond_a_limit_by_more_than_the_tolerance(base) -> None:
     lo, hi = base.robots[0].world.q_min, base.robots[0].world.q_max
+    tol = LIMIT_TOLERANCE
     q = np.zeros((T, 8))
-    q[2, 3] = hi[3] + 2e-6  # beyond
-    q[4, 4] = lo[4] - 5e-7  # within the tolerance
-    q[6, 3], q[6, 5] = hi[3] + 1e-3, lo[5] - 1e-3  # two joints, one tick
+    q[2, 3] = hi[3] + 2 * tol  # beyond
+    q[4, 4] = lo[4] - 0.5 * tol  # within the tolerance
+    q[6, 3], q[6, 5] = hi[3] + 3 * tol, lo[5] - 3 * tol  # two joints, one tick
     q[8, :3] = [1e6, -1e6, 40.0]  # the base joints have no limits
     assert np.isinf(lo[:3]).all()
     assert run_metrics(recording(base, q=q))["joint_limit_violations"] == 2
+
+
+def test_min_self_clearance_is_the_smallest_sampled_value(base) -> None:
+    sc = np.full(4, np.inf)  # sampled at the replay rate, not every tick
+    sc[[1, 2]] = [0.03, 0.012]
+    assert run_metrics(recording(base, self_clearance=sc))["min_self_clearance_m"] == 0.012
+    far = np.full(4, np.inf)  # no pair of links that could collide
+    assert run_metrics(recording(base, self_clearance=far))["min_self_clearance_m"] is None
 
 
 def test_final_error_is_the_last_tick_in_the_tasks_coordinates(base) -> None:
