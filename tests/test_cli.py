@@ -56,9 +56,11 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scn = root / "scene.toml"
     scn.write_text(SCENE)
     out = root / "out"
-    res = runner.invoke(app, ["run", str(scn), "--out", str(out)])
+    res = runner.invoke(app, ["run", str(scn), "--out", str(out), "--compare"])
     assert res.exit_code == 0, res.output
-    assert "min clearance" in res.output
+    assert "min clearance [m]" in res.output
+    assert "running nsb-linear, then for comparison nsb-crisp" in res.output
+    assert "verdict nsb-crisp: " in res.output and "no collisions" in res.output
     return out
 
 
@@ -89,12 +91,47 @@ def test_metrics_command_prints_an_earlier_run(run_dir: Path) -> None:
     res = runner.invoke(app, ["metrics", str(run_dir)])
     assert res.exit_code == 0
     assert "cli-scene" in res.output
+    assert "joint-limit violations" in res.output
+    for name in ("nsb-linear", "nsb-crisp"):  # every controller of the comparison
+        assert f"verdict {name}: " in res.output
+
+
+def test_run_without_compare_runs_one_controller_and_says_so(tmp_path: Path) -> None:
+    scn = tmp_path / "scene.toml"
+    scn.write_text(SCENE.replace("duration = 6.0", "duration = 0.5"))
+    res = runner.invoke(app, ["run", str(scn), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 0, res.output
+    assert "running nsb-linear only (--compare also runs nsb-crisp" in res.output
+    assert not (tmp_path / "out" / "compare.json").exists()
+
+
+def test_run_check_exits_3_when_the_run_went_badly(tmp_path: Path) -> None:
+    scn = tmp_path / "scene.toml"
+    # the ball deliberately starts on the base: the run collides
+    bad = SCENE.replace("duration = 6.0", "duration = 1.0").replace(
+        "pos = [0.8, 0.5, 0.15]", "pos = [0.2, 0.0, 0.15]\nallow_start_overlap = true"
+    )
+    scn.write_text(bad)
+    out = str(tmp_path / "out")
+    res = runner.invoke(app, ["run", str(scn), "--out", out, "--no-compare", "--check"])
+    assert res.exit_code == 3, res.output
+    assert "verdict: FAILED:" in res.output and "collision" in res.output
+    plain = runner.invoke(app, ["run", str(scn), "--out", out, "--no-compare"])
+    assert plain.exit_code == 0, plain.output  # without --check the verdict only informs
+
+
+def test_an_overlapping_obstacle_is_refused_at_load(tmp_path: Path) -> None:
+    scn = tmp_path / "scene.toml"
+    scn.write_text(SCENE.replace("pos = [0.8, 0.5, 0.15]", "pos = [0.2, 0.0, 0.15]"))
+    res = runner.invoke(app, ["run", str(scn)])
+    assert res.exit_code == 2, res.output
+    assert "obstacle[0] ('ball').pos: overlaps robot 'youbot' at t = 0" in res.output
 
 
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["run", "case99"], "unknown scenario 'case99'; valid: case1"),
+        (["run", "case99"], "unknown scenario 'case99'"),
         (["run", "nowhere.toml"], "no such file"),
         (["run", "case1", "--controller", "magic"], "unknown controller 'magic'; valid:"),
         (["compare", "case1", "--controllers", "nsb-linear,wat"], "unknown controller 'wat'"),

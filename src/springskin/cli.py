@@ -16,6 +16,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
@@ -39,7 +40,8 @@ def _friendly(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except SpringskinError as err:
-            err_console.print(f"[bold red]error:[/] {err}", highlight=False, soft_wrap=True)
+            for line in str(err).splitlines() or [""]:  # several errors of a file: one each
+                err_console.print(f"[bold red]error:[/] {line}", highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
@@ -59,6 +61,7 @@ SUMMARY_KEYS = (
     ("min_clearance_m", "min clearance [m]"),
     ("path_rms_error_m", "path RMS error [m]"),
     ("path_max_error_m", "path max error [m]"),
+    ("joint_limit_violations", "joint-limit violations"),
     ("final_error_m", "final error [m]"),
     ("return_time_s", "return time [s]"),
     ("chattering", "chattering"),
@@ -73,8 +76,22 @@ def print_summary(metrics: dict[str, Any], title: str) -> None:
     table.add_column("metric")
     table.add_column("value", justify="right")
     for key, label in SUMMARY_KEYS:
-        table.add_row(label, _fmt(metrics.get(key)))
+        table.add_row(escape(label), _fmt(metrics.get(key)))
     console.print(table)
+
+
+def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
+    """Print one verdict line per controller; return True when every run passed."""
+    from springskin.analysis.verdict import verdict
+
+    all_ok = True
+    for name, m in per.items():
+        v = verdict(m)
+        all_ok &= v.ok
+        colour = "green" if v.ok else "bold red"
+        who = f" {name}" if len(per) > 1 else ""
+        console.print(f"[{colour}]verdict{who}:[/] {v.line()}", highlight=False)
+    return all_ok
 
 
 @app.command("list")
@@ -95,36 +112,72 @@ def list_scenarios() -> None:
 @_friendly
 def run(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>].")] = None,
-    controller: Annotated[
-        str | None, typer.Option(help="Override every robot's controller.")
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>")
     ] = None,
-    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly, no dynamics.")] = (
-        False
-    ),
-    duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(help="Override every robot's controller.", show_default="the file's"),
+    ] = None,
+    kinematic: Annotated[
+        bool, typer.Option(help="Integrate commands exactly, no dynamics.")
+    ] = False,
+    duration: Annotated[
+        float | None, typer.Option(help="Override the duration [s].", show_default="the file's")
+    ] = None,
     compare: Annotated[
-        bool, typer.Option(help="Also run the scenario's comparison controllers.")
-    ] = True,
+        bool | None,
+        typer.Option(
+            "--compare/--no-compare",
+            help="Also run the file's [compare] controllers.",
+            show_default="the file's compare.on_run",
+        ),
+    ] = None,
+    check: Annotated[
+        bool,
+        typer.Option(
+            help="Exit with code 3 when the verdict fails (collisions, self-collisions, "
+            "joint-limit violations, goal missed)."
+        ),
+    ] = False,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
 ) -> None:
     """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
+    from springskin.analysis.verdict import CHECK_EXIT_CODE
     from springskin.pipeline import run_scenario
+    from springskin.sim.scenario import resolve_scenario
 
+    scn = resolve_scenario(scenario)
+    do_compare = scn.compare.on_run if compare is None else compare
+    console.print(_what_runs(scn, controller, do_compare), highlight=False)
     result = run_scenario(
-        scenario,
+        scn,
         out=out,
         controller=controller,
         kinematic=kinematic,
         duration=duration,
-        compare=compare and controller is None,
+        compare=do_compare,
         video=video,
         console=console,
     )
     print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
     if result.compare:
         print_compare(result.compare)
+    ok = print_verdicts(result.compare or {result.metrics["controller"]: result.metrics})
     console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    if check and not ok:
+        raise typer.Exit(CHECK_EXIT_CODE)
+
+
+def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
+    """One line saying which controllers a run will simulate, and how to change it."""
+    main = controller or ",".join(dict.fromkeys(r.controller for r in scn.robot))
+    others = [c for c in scn.compare.controllers if c != main]
+    if not others:
+        return f"running {main}"
+    if compare:
+        return f"running {main}, then for comparison {', '.join(others)} (--no-compare: one)"
+    return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
 
 
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
@@ -241,12 +294,18 @@ def view(
 @app.command()
 @_friendly
 def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")]) -> None:
-    """Print the metrics of an earlier run."""
-    p = run_dir / "metrics.json"
-    if not p.exists():
-        raise SpringskinError(f"{p}: no such file (expected the output folder of a run)")
-    m = json.loads(p.read_text())
+    """Print the metrics and verdict of an earlier run (every controller of a comparison)."""
+    p, cmp = run_dir / "metrics.json", run_dir / "compare.json"
+    if not p.exists() and not cmp.exists():
+        raise SpringskinError(
+            f"{p}: no such file (expected the output folder of `springskin run` or `compare`)"
+        )
+    per: dict[str, dict[str, Any]] = json.loads(cmp.read_text()) if cmp.exists() else {}
+    m = json.loads(p.read_text()) if p.exists() else next(iter(per.values()))
     print_summary(m, f"{m['scenario']} · {m['controller']}")
+    if per:
+        print_compare(per)
+    print_verdicts(per or {m["controller"]: m})
 
 
 @app.command()

@@ -7,7 +7,37 @@ its message as one line; anything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import difflib
+from collections.abc import Iterable, Sequence
+
+__all__ = [
+    "SpringskinError",
+    "InvalidName",
+    "InvalidFile",
+    "FileErrors",
+    "closest",
+    "did_you_mean",
+    "file_error",
+]
+
+
+def closest(name: str, valid: Iterable[str], n: int = 1) -> list[str]:
+    """The valid names closest to ``name`` (case-insensitive), best first; [] if none is close.
+
+    Args:
+        name: what was asked for, e.g. a misspelt ``gama_o``.
+        valid: the names that exist.
+        n: how many suggestions at most.
+    """
+    pool = {str(v).lower(): str(v) for v in valid}
+    hits = difflib.get_close_matches(str(name).lower(), list(pool), n=n, cutoff=0.6)
+    return [pool[h] for h in hits]
+
+
+def did_you_mean(name: str, valid: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest valid name, or ``""`` when none is close."""
+    best = closest(name, valid)
+    return f"; did you mean {best[0]!r}?" if best else ""
 
 
 class SpringskinError(Exception):
@@ -24,7 +54,9 @@ class InvalidName(SpringskinError, KeyError):
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid: {', '.join(self.valid) or '(none)'}")
+        hint = did_you_mean(name, self.valid)
+        listed = ", ".join(self.valid) or "(none)"
+        super().__init__(f"unknown {kind} {name!r}{hint or ';'} valid: {listed}")
 
     def __str__(self) -> str:  # KeyError would quote the message otherwise
         return str(self.args[0])
@@ -44,3 +76,32 @@ class InvalidFile(SpringskinError, ValueError):
         self.field = field
         self.expected = expected
         super().__init__(f"{self.path}: {field}: {expected}")
+
+
+class FileErrors(InvalidFile):
+    """Several errors in one file, all reported at once (one line each).
+
+    The first error is also available as :attr:`field` and :attr:`expected`, so code that
+    handles a single :class:`InvalidFile` keeps working.
+
+    Args:
+        path: the file.
+        problems: ``(field path, expected)`` pairs, in the file's order.
+    """
+
+    def __init__(self, path: object, problems: Sequence[tuple[str, str]]) -> None:
+        if not problems:
+            raise ValueError("FileErrors needs at least one problem")
+        super().__init__(path, problems[0][0], problems[0][1])
+        self.problems = [(str(f), str(e)) for f, e in problems]
+        self.args = ("\n".join(f"{self.path}: {f}: {e}" for f, e in self.problems),)
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def file_error(path: object, problems: Sequence[tuple[str, str]]) -> InvalidFile:
+    """One :class:`InvalidFile` for one problem, a :class:`FileErrors` for several."""
+    if len(problems) == 1:
+        return InvalidFile(path, *problems[0])
+    return FileErrors(path, problems)

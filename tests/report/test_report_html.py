@@ -211,3 +211,21 @@ def test_split_viser_html():
     assert data == "QUJD"
     assert client.replace(DATA_MARKER, data) == page
     assert split_viser_html("<html></html>") is None
+
+
+def test_the_verdict_comes_first_with_a_line_per_controller(compared):
+    result, path = compared
+    page = html.unescape(skeleton(page_of(path)))
+    main = page.index("<main>")
+    assert page.index('id="verdict"') - main < 20  # the first section of the page
+    assert page.index('id="verdict"') < page.index('id="parameters"')
+    for name in result.compare:
+        assert f"<b>{name}</b>: OK: no collisions, no self-collisions" in page
+
+
+def test_metrics_have_a_glossary_with_units(single):
+    _, path = single
+    page = html.unescape(skeleton(page_of(path)))
+    assert "What the metrics mean" in page
+    assert "<code>min_clearance_m</code></dt><dd>smallest exact distance" in page
+    assert "[m]" in page and "[µs]" in page and "[count]" in page

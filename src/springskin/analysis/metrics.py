@@ -22,6 +22,8 @@ Keys (SI units; the names carry the unit):
 * ``joint_limit_violations``: ticks at which some joint was beyond its limit by more than
   1e-6.
 * ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
+* ``goal_tolerance_m``: the scenario's ``goal_tolerance``, read by the verdict
+  (:mod:`springskin.analysis.verdict`).
 * ``realtime_factor``: simulated time over wall-clock time of the whole loop (the compiled
   kernels are loaded by one untimed tick before it starts).
 """
@@ -146,6 +148,7 @@ def run_metrics(recording: Any) -> dict[str, Any]:
         "controller": ",".join(dict.fromkeys(recording.controller_names)),
         "duration_s": duration,
         "steps": int(len(recording.t)),
+        "goal_tolerance_m": float(getattr(scn, "goal_tolerance", 0.02)),
     }
     for key, how in WORST.items():
         out[key] = _worst([p[key] for p in per], how)

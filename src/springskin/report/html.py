@@ -4,8 +4,10 @@ Everything the page shows is inside the file: the figures as base64 ``data:`` UR
 replays as viser recordings with one copy of viser's client, the styles inline. Opened from
 disk it makes no network request.
 
-Sections: the scenario (name, story), the parameters used, the metrics (one column per
-controller), the 3D replay (one per controller, chosen with buttons), the figures.
+Sections: the scenario (name, story), the verdict (:mod:`springskin.analysis.verdict`, one
+line per controller), the parameters used, the metrics (one column per controller) with a
+glossary of their meanings and units, the 3D replay (one per controller, chosen with
+buttons), the figures.
 """
 
 from __future__ import annotations
@@ -229,6 +231,58 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
     return "\n".join(out)
 
 
+#: What each metric of metrics.json means, with its unit (the report's glossary).
+METRIC_GLOSSARY: dict[str, str] = {
+    "scenario": "the scenario's name",
+    "controller": "the controller(s) that ran",
+    "duration_s": "simulated time [s]",
+    "steps": "control ticks simulated",
+    "goal_tolerance_m": "final path error under which the goal counts as reached [m]",
+    "collisions": "contact events between a robot and an obstacle or another robot (a pair of "
+    "geoms that starts touching) [count]",
+    "self_collisions": "contact events between one robot's own links [count]",
+    "min_clearance_m": "smallest exact distance between the robot's geometry and any obstacle "
+    "over the run; negative: penetration depth [m]",
+    "min_sensor_distance_m": "smallest reading of any proximity sensor [m]",
+    "path_rms_error_m": "RMS of the distance between the controlled point and the planned "
+    "path point (x, y only for a planar task) [m]",
+    "path_max_error_m": "largest distance between the controlled point and the planned path "
+    "point [m]",
+    "final_error_m": "that distance at the end of the run [m]",
+    "return_time_s": "time from the end of the avoidance until the path error stays under "
+    "1 cm; — if it never does [s]",
+    "chattering": "total variation of the commanded joint velocities per second, summed over "
+    "the joints [m/s² and rad/s²]",
+    "max_joint_speed": "largest commanded joint speed [m/s or rad/s]",
+    "joint_limit_violations": "ticks at which some joint was beyond its position limit [count]",
+    "control_step_us_median": "median wall time of one controller step [µs]",
+    "control_step_us_p99": "99th percentile of that time [µs]",
+    "realtime_factor": "simulated time over wall-clock time of the loop [×]",
+}
+
+
+def _verdicts(per: Mapping[str, Mapping[str, Any]]) -> str:
+    """The verdict section: one line per controller, in words and numbers."""
+    from springskin.analysis.verdict import verdict
+
+    lines = []
+    for name, m in per.items():
+        v = verdict(dict(m))
+        cls = "ok" if v.ok else "failed"
+        who = f"<b>{_e(name)}</b>: " if len(per) > 1 else ""
+        lines.append(f"<p class='verdict {cls}'>{who}{_e(v.line())}</p>")
+    return "\n".join(lines)
+
+
+def _glossary(per: Mapping[str, Mapping[str, Any]]) -> str:
+    keys = [k for k in METRIC_GLOSSARY if any(k in m for m in per.values())]
+    items = "".join(f"<dt><code>{_e(k)}</code></dt><dd>{_e(METRIC_GLOSSARY[k])}</dd>" for k in keys)
+    return (
+        "<details class='glossary' open><summary>What the metrics mean</summary>"
+        f"<dl>{items}</dl></details>"
+    )
+
+
 def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
     keys: list[str] = []
     for m in per.values():
@@ -236,7 +290,11 @@ def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
             if k not in keys and not isinstance(v, list | dict):
                 keys.append(k)
     return [
-        (f"<code>{_e(k)}</code>", *(_e(format_value(m.get(k))) for m in per.values())) for k in keys
+        (
+            f"<code title='{_e(METRIC_GLOSSARY.get(k, ''))}'>{_e(k)}</code>",
+            *(_e(format_value(m.get(k))) for m in per.values()),
+        )
+        for k in keys
     ]
 
 
@@ -251,6 +309,7 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
     for robot, by_ctrl in robots.items():
         out.append(f"<h3>robot {_e(robot)}</h3>")
         out.append(_table(["metric", *[_e(n) for n in by_ctrl]], _metric_rows(by_ctrl), "metrics"))
+    out.append(_glossary(per))
     return "\n".join(out)
 
 
@@ -388,6 +447,12 @@ figure { margin: 0; background: #fff; border: 1px solid var(--line); padding: 8p
 figure img { width: 100%; height: auto; display: block; }
 figcaption { color: var(--muted); font-size: 13px; margin-top: 4px; }
 footer { padding: 24px 20px 40px; }
+.verdict { font-size: 16px; margin: 6px 0; padding: 6px 10px; border-radius: 4px; }
+.verdict.ok { background: #e6f4ea; border-left: 5px solid #2f855a; }
+.verdict.failed { background: #fdecea; border-left: 5px solid #c53030; }
+.glossary dl { display: grid; grid-template-columns: max-content 1fr; gap: 2px 14px;
+  font-size: 13px; margin: 6px 0; }
+.glossary dd { margin: 0; color: var(--muted); }
 .files a { margin-right: 12px; }
 """
 
@@ -469,10 +534,13 @@ def render_page(
 <h1>{_e(name)} <small>{_e(kind)}</small></h1>
 <p class="story">{_e(story)}</p>
 <p class="meta">springskin {_e(__version__)} · written {_e(now)}</p>
-<nav><a href="#parameters">parameters</a><a href="#metrics">metrics</a>
-<a href="#replay">3D replay</a><a href="#figures">figures</a></nav>
+<nav><a href="#verdict">verdict</a><a href="#parameters">parameters</a>
+<a href="#metrics">metrics</a><a href="#replay">3D replay</a><a href="#figures">figures</a></nav>
 </header>
 <main>
+<section id="verdict"><h2>Verdict</h2>
+{_verdicts(metrics)}
+</section>
 <section id="parameters"><h2>Parameters</h2>
 {_parameters(scenario, recordings, duration)}
 </section>

@@ -46,6 +46,7 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.sensing import ProximitySensors, SensorModel
+from springskin.sim.checks import check_start
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
@@ -206,6 +207,7 @@ class Simulation:
         self.world = build_world(scn)
         self.controller_override = controller
         self.runs = [self._make_run(rw) for rw in self.world.robots]
+        check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
         self._setup_geometry_pairs()
 
     # -- set-up ------------------------------------------------------------------------------

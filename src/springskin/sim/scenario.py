@@ -123,6 +123,10 @@ class ObstacleSpec(_Strict):
     rgba: tuple[float, float, float, float] = (0.35, 0.55, 0.85, 1.0)
     motion: MotionSpec | None = None
     kind: Literal["obstacle", "person", "furniture", "target"] = "obstacle"
+    allow_start_overlap: bool = Field(
+        default=False,
+        description="let the obstacle overlap a robot at t = 0 (refused otherwise)",
+    )
 
     _check = field_validator("size", "pos", "euler", mode="after")(_finite)
 
@@ -149,6 +153,10 @@ class TableSpec(_Strict):
     leg_radius: float = Field(default=0.02, gt=0)
     yaw_deg: float = 0.0
     rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+    allow_start_overlap: bool = Field(
+        default=False,
+        description="let the table overlap a robot at t = 0 (refused otherwise)",
+    )
 
     _check = field_validator("pos", "top", "height", mode="after")(_finite)
 
@@ -223,6 +231,10 @@ class RobotSpec(_Strict):
     skin_params: dict[str, float | bool] = Field(default_factory=dict)
     skin_per_link: dict[str, dict[str, float | bool]] = Field(default_factory=dict)
     initial_q: list[float] | None = None
+    allow_outside_limits: bool = Field(
+        default=False,
+        description="accept an initial_q outside the joint limits (refused otherwise)",
+    )
     initial_ik: bool = Field(
         default=False,
         description="move the arm (not the base) so the controlled point starts on the path",
@@ -259,6 +271,10 @@ class CompareSpec(_Strict):
     """Controllers that ``springskin run`` also runs on the scene, for the overlay figures."""
 
     controllers: list[str] = Field(default_factory=list)
+    on_run: bool = Field(
+        default=False,
+        description="also run them on a plain `springskin run` (else only with --compare)",
+    )
 
 
 class Scenario(_Strict):
@@ -278,6 +294,11 @@ class Scenario(_Strict):
     floor_size: Vec2 = Field(default=(10.0, 10.0), description="half extents [m]")
     floor_center: Vec2 = (0.0, 0.0)
     compare: CompareSpec = CompareSpec()
+    goal_tolerance: float = Field(
+        default=0.02,
+        gt=0,
+        description="final path error under which the run's verdict counts the goal reached [m]",
+    )
     figures: list[
         Literal[
             "paths", "paths3d", "energy", "base_velocity", "lambda", "error", "joints", "snapshots"
