@@ -71,6 +71,34 @@ def test_tick_shapes_are_checked_when_the_sensor_count_changes():
     ctrl.step(inp)
 
 
+@pytest.mark.parametrize("name", ["nsb-linear", "nsb-arctan", "apf"])
+@pytest.mark.parametrize("field", ["distance", "sensor_pos", "rest_length"])
+def test_a_per_sensor_array_of_the_wrong_length_is_named_itself(name, field):
+    rng = np.random.default_rng(1)
+    robot = LinearRobot.random(rng, 4, 3)
+    bad = robot.tick(np.zeros(3), x_d=np.zeros(3))
+    arr = getattr(bad, field)
+    setattr(bad, field, arr[:3])
+    ctrl = make_controller(name, n=3, limits=Limits.unbounded(1.0, 3), dt=0.01)
+    with pytest.raises(InvalidParameter) as info:
+        ctrl.step(bad)
+    assert info.value.name == f"TickInput.{field}"
+    assert "shape (4," in str(info.value)
+
+
+@pytest.mark.parametrize("field", ["distance", "sensor_pos", "q"])
+def test_lists_are_refused_naming_the_field(field):
+    rng = np.random.default_rng(2)
+    robot = LinearRobot.random(rng, 4, 3)
+    bad = robot.tick(np.zeros(3), x_d=np.zeros(3))
+    setattr(bad, field, getattr(bad, field).tolist())
+    ctrl = make_controller("nsb-linear", n=3, limits=Limits.unbounded(1.0, 3), dt=0.01)
+    with pytest.raises(
+        InvalidParameter, match=f"TickInput.{field}: expected a numpy array, got list"
+    ):
+        ctrl.step(bad)
+
+
 def test_limits_size_must_match():
     with pytest.raises(InvalidParameter, match="limits"):
         make_controller("apf", n=2, limits=Limits.unbounded(1.0, 3), dt=0.01)

@@ -49,11 +49,11 @@ MALFORMED = [
     ("points = [[0, 0], [1, 1]]", "points = [[0, 0, 0], [1, 1, 1]]", "robot[0]"),
     ("speed = 0.2", "", "robot[0].path"),
     ("speed = 0.2", "speed = 0.2\ndurations = [3.0]", "robot[0].path"),
-    ('type = "sphere"', 'type = "torus"', "obstacle[0].type"),
-    ("size = [0.1]", "size = [0.1, 0.2]", "obstacle[0]"),
-    ("size = [0.1]", "size = [-0.1]", "obstacle[0]"),
-    ("pos = [1, 0, 0.1]", "pos = [1, 0]", "obstacle[0].pos"),
-    ('name = "ball"', 'name = "ball"\ncolour = "red"', "obstacle[0].colour"),
+    ('type = "sphere"', 'type = "torus"', "obstacle[0] ('ball').type"),
+    ("size = [0.1]", "size = [0.1, 0.2]", "obstacle[0] ('ball')"),
+    ("size = [0.1]", "size = [-0.1]", "obstacle[0] ('ball')"),
+    ("pos = [1, 0, 0.1]", "pos = [1, 0]", "obstacle[0] ('ball').pos"),
+    ('name = "ball"', 'name = "ball"\ncolour = "red"', "obstacle[0] ('ball').colour"),
     ("duration = 1.0", "duration = 1.0\nt_s = 0.01\nphysics_dt = 0.003", "(top level)"),
     ("duration = 1.0", "duration = 1.0\nt_s = 0.001\nphysics_dt = 0.002", "(top level)"),
     ('skin = "base8"', 'skin = "base8"\ninitial_q = [0, 0, "x"]', "robot[0].initial_q"),
@@ -95,17 +95,54 @@ def test_shipped_scenarios_all_load() -> None:
         assert scn.story
 
 
-def test_unknown_controller_and_skin_list_valid_ones(tmp_path: Path) -> None:
+def test_unknown_controller_and_skin_are_refused_at_load_with_a_suggestion(
+    tmp_path: Path,
+) -> None:
+    text = GOOD.replace('skin = "base8"', 'skin = "base9"\ncontroller = "nsb-linaer"')
+    with pytest.raises(InvalidFile) as err:
+        load_scenario(write(tmp_path, text + '[compare]\ncontrollers = ["apff"]\n'))
+    msg = str(err.value)
+    lines = msg.splitlines()
+    assert len(lines) == 3 and all(line.startswith(str(tmp_path)) for line in lines)
+    assert "robot[0] ('youbot').controller: unknown controller 'nsb-linaer'; did you mean " in msg
+    assert "'nsb-linear'? valid: apf, nsb-arctan" in msg
+    assert (
+        "robot[0] ('youbot').skin: unknown skin preset or file 'base9'; did you mean 'base8'" in msg
+    )
+    assert "compare.controllers[0]: unknown controller 'apff'; did you mean 'apf'?" in msg
+
+
+def test_every_error_of_a_file_is_shown_with_suggestions(tmp_path: Path) -> None:
+    text = GOOD.replace("duration = 1.0", "duraton = 1.0").replace(
+        'type = "sphere"', 'type = "sphear"\nsise = [0.1]'
+    )
+    with pytest.raises(InvalidFile) as err:
+        load_scenario(write(tmp_path, text))
+    msg = str(err.value)
+    assert "duration: a required field is missing" in msg
+    assert "duraton: unknown field; did you mean 'duration'? valid: name, story" in msg
+    assert "obstacle[0] ('ball').type: unknown value 'sphear'; did you mean 'sphere'?" in msg
+    assert "obstacle[0] ('ball').sise: unknown field; did you mean 'size'?" in msg
+    assert len(msg.splitlines()) == 4
+
+
+def test_a_bad_path_point_is_named_by_its_index(tmp_path: Path) -> None:
+    text = GOOD.replace("points = [[0, 0], [1, 1]]", "points = [[0, 0], [1, 1], [2, 2, 0]]")
+    with pytest.raises(InvalidFile, match=r"robot\[0\]\.path: points\[2\] = \[2\.0, 2\.0, 0\.0\]"):
+        load_scenario(write(tmp_path, text))
+
+
+def test_a_misspelt_controller_parameter_suggests_the_right_one(tmp_path: Path) -> None:
     from springskin.sim.runner import Simulation
 
-    scn = load_scenario(write(tmp_path, GOOD.replace('skin = "base8"', 'controller = "magic"')))
-    with pytest.raises(InvalidName) as err:
-        Simulation(scn)
-    assert "nsb-linear" in str(err.value) and "apf" in str(err.value)
-    scn = load_scenario(write(tmp_path, GOOD.replace('skin = "base8"', 'skin = "fur"')))
-    with pytest.raises(InvalidName) as err:
-        Simulation(scn)
-    assert "base8" in str(err.value) and "full17" in str(err.value)
+    text = GOOD.replace('skin = "base8"', 'skin = "base8"\nparams = { gama_o = 1.0, K = 2.0 }')
+    with pytest.raises(InvalidFile) as err:
+        Simulation(load_scenario(write(tmp_path, text)))
+    assert err.value.field == "robot[0] ('youbot').params.gama_o"
+    msg = str(err.value)
+    assert "did you mean 'gamma_o'?" in msg
+    for key in ("gamma_o", "gamma_g", "K", "eps", "dls_damping"):
+        assert key in msg.split("valid: ")[1]
 
 
 def test_wrong_initial_q_length(tmp_path: Path) -> None:

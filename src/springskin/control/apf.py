@@ -141,7 +141,7 @@ class APFController:
         Raises:
             InvalidParameter: the input's shapes do not fit (checked when N changes).
         """
-        if inp.distance.shape[0] != self._N:
+        if len(inp.distance) != self._N:
             self._N = inp.check(self.n)
             self._readings = ReadingClassifier(self._N)
         d_eff, failed, d_min, _, clean, spring = sensed_springs(self._readings, inp)

@@ -191,7 +191,7 @@ class NSBController:
     @np.errstate(invalid="ignore", over="ignore", divide="ignore")
     def _step_numpy(self, inp: TickInput) -> Command:
         """:meth:`step` as numpy expressions: the reference the kernels are tested against."""
-        if inp.distance.shape[0] != self._N:
+        if len(inp.distance) != self._N:
             self._resize(inp)
         d_eff, failed, d_min, margin, _, spring = sensed_springs(self._readings, inp)
         lam = self.combination(margin)
@@ -233,7 +233,7 @@ class NSBController:
 
     def _step_jit(self, inp: TickInput) -> Command:
         """:meth:`step` through the fused kernel :func:`springskin.control._kernels.step`."""
-        if inp.distance.shape[0] != self._N:
+        if len(inp.distance) != self._N:
             self._resize(inp)
         k = _kernels
         safety = self.safety

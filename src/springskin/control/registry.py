@@ -32,11 +32,13 @@ from springskin.control.dls import DampedLeastSquares
 from springskin.control.nsb import NSBController
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Controller, InvalidParameter, Limits
-from springskin.errors import InvalidName, SpringskinError
+from springskin.errors import InvalidName, SpringskinError, did_you_mean
 
 __all__ = [
     "CONTROLLER_NAMES",
     "ControllerFactory",
+    "COMMON_KEYS",
+    "check_parameters",
     "controller_names",
     "make_controller",
     "register",
@@ -53,13 +55,37 @@ _DLS_KEYS = ("dls_damping", "dls_threshold")
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward")
 
 
-def _check_extra(name: str, extra: dict[str, Any], allowed: tuple[str, ...]) -> None:
+#: The parameters every controller accepts (validated by :func:`make_controller`).
+COMMON_KEYS = ("gamma_o", "gamma_g", "K", "eps")
+
+
+def check_parameters(name: str, extra: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    """Refuse unknown controller parameters, listing every parameter the controller accepts.
+
+    Args:
+        name: the controller's name, for the message.
+        extra: the controller-specific keyword arguments given.
+        allowed: the controller-specific keys it accepts (the common ones, ``gamma_o``,
+            ``gamma_g``, ``K`` and ``eps``, are listed with them).
+
+    Raises:
+        InvalidParameter: a key is unknown; the message suggests the closest valid one.
+    """
     unknown = sorted(set(extra) - set(allowed))
     if unknown:
-        valid = ", ".join(sorted(allowed)) or "(none)"
-        raise InvalidParameter(
-            unknown[0], f"a parameter of controller {name!r}; unknown {unknown}, valid: {valid}"
+        every = sorted(set(allowed) | set(COMMON_KEYS), key=str.lower)
+        hint = did_you_mean(unknown[0], every)
+        err = InvalidParameter(unknown[0], "")
+        also = f" (also unknown: {', '.join(unknown[1:])})" if len(unknown) > 1 else ""
+        err.expected = f"a parameter of controller {name!r}"
+        err.args = (
+            f"{unknown[0]}: unknown parameter of controller {name!r}{hint or ';'} "
+            f"valid: {', '.join(every)}{also}",
         )
+        raise err
+
+
+_check_extra = check_parameters
 
 
 def _dls(extra: dict[str, Any]) -> DampedLeastSquares:

@@ -48,6 +48,8 @@ class TickInput:
     Controllers do not copy or validate these arrays on every tick (that would cost more than
     the control law); :meth:`check` validates shapes and is run by the controllers whenever
     the number of sensors N changes. Arrays must not be mutated during :meth:`Controller.step`.
+    Every field but ``t`` must be a numpy array: a list is refused with an error naming the
+    field (converting on every tick would cost more than the control law).
 
     Attributes:
         q: (n,) joint positions [m or rad].
@@ -97,18 +99,34 @@ class TickInput:
             The number of sensors N.
 
         Raises:
-            InvalidParameter: an array is missing, not an array, or has the wrong shape.
+            InvalidParameter: an array is missing, not an array, or has the wrong shape. N is
+                the count most per-sensor arrays agree on, so a ``distance`` of the wrong
+                length is named as such (not the arrays that agree with each other).
         """
         q = _array("TickInput.q", self.q)
         if q.ndim != 1 or (n is not None and q.shape[0] != n):
             want = f"({n},)" if n is not None else "(n,)"
             raise InvalidParameter("TickInput.q", f"shape {want}, got {q.shape}")
         n = q.shape[0]
-        dist = _array("TickInput.distance", self.distance)
-        if dist.ndim != 1:
-            raise InvalidParameter("TickInput.distance", f"shape (N,), got {dist.shape}")
-        N = dist.shape[0]
+        # N is the number most per-sensor arrays agree on, so the odd one out is named
+        per_sensor = (
+            "distance",
+            "sensor_pos",
+            "sensor_jac",
+            "direction",
+            "valid",
+            "rest_length",
+            "threshold",
+            "enabled",
+        )
+        counts: dict[int, int] = {}
+        for field in per_sensor:
+            arr = _array(f"TickInput.{field}", getattr(self, field))
+            if arr.ndim:
+                counts[arr.shape[0]] = counts.get(arr.shape[0], 0) + 1
+        N = max(counts, key=lambda k: counts[k]) if counts else 0
         shapes = {
+            "distance": (N,),
             "sensor_pos": (N, 3),
             "sensor_jac": (N, 3, n),
             "direction": (N, 3),
@@ -137,7 +155,8 @@ class TickInput:
 
 def _array(name: str, value: object) -> np.ndarray:
     if not isinstance(value, np.ndarray):
-        raise InvalidParameter(name, f"a numpy array, got {type(value).__name__}")
+        hint = " (convert it once with np.asarray)" if isinstance(value, list | tuple) else ""
+        raise InvalidParameter(name, f"a numpy array, got {type(value).__name__}{hint}")
     return value
 
 

@@ -24,8 +24,8 @@ from __future__ import annotations
 from typing import Any
 
 from springskin.control import _validate
-from springskin.control.registry import controller_names, register
-from springskin.control.types import Controller, InvalidParameter, Limits
+from springskin.control.registry import check_parameters, controller_names, register
+from springskin.control.types import Controller, Limits
 from springskin.peers.mink_peer import bench_mink, mink_available
 from springskin.peers.qp_damper import (
     DAMPER_DEFAULTS,
@@ -86,12 +86,7 @@ def qp_damper_factory(
         InvalidParameter: an unknown or invalid parameter (the message names it).
         PeerUnavailable: qpsolvers or daqp is not installed.
     """
-    unknown = sorted(set(extra) - set(QP_DAMPER_KEYS + _IGNORED_KEYS))
-    if unknown:
-        valid = ", ".join(sorted(QP_DAMPER_KEYS + _IGNORED_KEYS))
-        raise InvalidParameter(
-            unknown[0], f"a parameter of controller 'qp-damper'; unknown {unknown}, valid: {valid}"
-        )
+    check_parameters("qp-damper", extra, QP_DAMPER_KEYS + _IGNORED_KEYS)
     params = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
     if "via_qpsolvers" in params and not isinstance(params["via_qpsolvers"], bool):
         # scenario files give numbers only: accept 0 and 1

@@ -436,7 +436,7 @@ class QPDamperController:
         Returns:
             The problem, as copies.
         """
-        if inp.distance.shape[0] != self._N:
+        if len(inp.distance) != self._N:
             self._resize(inp)
         d_eff, failed, *_ = self._readings(
             inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
@@ -476,7 +476,7 @@ class QPDamperController:
         Raises:
             InvalidParameter: the input's shapes do not fit (checked when N changes).
         """
-        if inp.distance.shape[0] != self._N:
+        if len(inp.distance) != self._N:
             self._resize(inp)
         d_eff, failed, d_min, _, _, spring = sensed_springs(self._readings, inp)
         index, h = self._rows(inp, d_eff, failed)

@@ -20,7 +20,9 @@ from __future__ import annotations
 
 import builtins
 import math
+import re
 import tomllib
+import typing
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -39,7 +41,7 @@ from pydantic import (
     model_validator,
 )
 
-from springskin.errors import InvalidFile, InvalidName
+from springskin.errors import InvalidFile, InvalidName, did_you_mean, file_error
 
 __all__ = [
     "SensorSpec",
@@ -100,30 +102,92 @@ class _SkinFile(BaseModel):
 
 
 def _loc(loc: Sequence[Any], data: dict[str, Any]) -> str:
-    """Format a pydantic error location, naming the sensor where there is one."""
+    """Format a pydantic error location, naming list entries that have a ``name``.
+
+    ``("obstacle", 0, "size")`` becomes ``obstacle[0] ('ball').size``.
+    """
     out = ""
-    for i, part in enumerate(loc):
+    node: Any = data
+    for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-            if i == 1 and loc[0] == "sensor":
-                try:
-                    nm = data["sensor"][part].get("name")
-                except (KeyError, IndexError, TypeError, AttributeError):
-                    nm = None
-                if nm:
-                    out += f" ({nm!r})"
+            try:
+                node = node[part]
+                nm = node.get("name") if isinstance(node, dict) else None
+            except (KeyError, IndexError, TypeError, AttributeError):
+                node, nm = None, None
+            if isinstance(nm, str) and nm:
+                out += f" ({nm!r})"
         else:
             out += ("." if out else "") + str(part)
+            node = node.get(part) if isinstance(node, dict) else None
     return out or "(top level)"
 
 
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The pydantic model inside a field's annotation (``list[RobotSpec] | None`` -> RobotSpec)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def fields_at(model: type[BaseModel], loc: Sequence[Any]) -> list[str]:
+    """The field names valid at a location inside ``model`` ([] when it cannot be followed)."""
+    current: type[BaseModel] | None = model
+    for part in loc:
+        if isinstance(part, int) or current is None:
+            continue
+        info = current.model_fields.get(str(part))
+        current = _model_in(info.annotation) if info is not None else None
+    return list(current.model_fields) if current is not None else []
+
+
+def _message(e: Any, model: type[BaseModel] | None) -> str:
+    msg = str(e["msg"]).removeprefix("Value error, ")
+    if e["type"] == "extra_forbidden" and model is not None:
+        valid = fields_at(model, e["loc"][:-1])
+        if valid:
+            hint = did_you_mean(str(e["loc"][-1]), valid)
+            return f"unknown field{hint or ';'} valid: {', '.join(valid)}"
+    if e["type"] == "missing":
+        return "a required field is missing"
+    if e["type"] == "literal_error" and isinstance(e.get("input"), str):
+        valid = re.findall(r"'([^']*)'", str(e.get("ctx", {}).get("expected", "")))
+        if valid:
+            hint = did_you_mean(e["input"], valid)
+            return f"unknown value {e['input']!r}{hint or ';'} valid: {', '.join(valid)}"
+    return msg
+
+
 def validation_error_to_invalid_file(
-    path: object, err: ValidationError, data: dict[str, Any]
+    path: object,
+    err: ValidationError,
+    data: dict[str, Any],
+    model: type[BaseModel] | None = None,
 ) -> InvalidFile:
-    """Turn pydantic's first error into an :class:`InvalidFile` naming the field."""
-    first = err.errors()[0]
-    msg = first["msg"].removeprefix("Value error, ")
-    return InvalidFile(path, _loc(first["loc"], data), msg)
+    """Turn every error pydantic found into one :class:`InvalidFile` naming each field.
+
+    Args:
+        path: the file, for the message.
+        err: pydantic's error.
+        data: the document that was validated (to name list entries by their ``name``).
+        model: the document's model; with it, an unknown field gets the valid names and the
+            closest one as a suggestion.
+
+    Returns:
+        An :class:`InvalidFile` for one error, a :class:`~springskin.errors.FileErrors`
+        listing all of them for several.
+    """
+    problems = []
+    for e in err.errors():
+        item = (_loc(e["loc"], data), _message(e, model))
+        if item not in problems:
+            problems.append(item)
+    return file_error(path, problems)
 
 
 @dataclass(frozen=True)
@@ -223,7 +287,7 @@ def parse_skin(data: dict[str, Any], source: str, links: Iterable[str] | None = 
     try:
         doc = _SkinFile(**data)
     except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data) from None
+        raise validation_error_to_invalid_file(source, err, data, _SkinFile) from None
     names = [s.name for s in doc.sensor]
     for k, nm in enumerate(names):
         if names.index(nm) != k:

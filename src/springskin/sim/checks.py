@@ -29,7 +29,7 @@ import math
 import mujoco
 import numpy as np
 
-from springskin.errors import file_error
+from springskin.errors import InvalidFile, file_error
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import World
 
@@ -40,6 +40,7 @@ __all__ = [
     "check_start",
     "overlap_problems",
     "limit_problems",
+    "param_error",
 ]
 
 #: Penetration depth below which touching at the start is not an overlap [m].
@@ -140,6 +141,21 @@ def limit_problems(scn: Scenario, world: World) -> list[tuple[str, str]]:
                 )
             )
     return out
+
+
+def param_error(source: str, where: str, err: Exception) -> InvalidFile:
+    """A controller's parameter error as a file error on the parameter's own field path.
+
+    Args:
+        source: the scenario file.
+        where: the field path of the robot's ``params`` table, e.g. ``robot[0].params``.
+        err: what the controller factory raised (an ``InvalidParameter`` names its key).
+    """
+    name = getattr(err, "name", None)
+    text = str(err)
+    if isinstance(name, str) and text.startswith(f"{name}: "):
+        return InvalidFile(source, f"{where}.{name}", text.removeprefix(f"{name}: "))
+    return InvalidFile(source, where, text)
 
 
 def start_problems(scn: Scenario, world: World) -> list[tuple[str, str]]:

@@ -46,7 +46,7 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.sensing import ProximitySensors, SensorModel
-from springskin.sim.checks import check_start
+from springskin.sim.checks import check_start, param_error
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
@@ -281,7 +281,7 @@ class Simulation:
         except InvalidName:
             raise
         except SpringskinError as err:
-            raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
+            raise param_error(scn.source, f"robot[{i}] ({r.name!r}).params", err) from None
         sensors = self._make_sensors(rw, skin)
         switches = []
         for j, sw in enumerate(r.sensor_switch):

@@ -55,7 +55,7 @@ from pydantic import (
     model_validator,
 )
 
-from springskin.errors import InvalidFile, InvalidName
+from springskin.errors import InvalidFile, InvalidName, file_error
 from springskin.robot.skin import read_toml, validation_error_to_invalid_file
 
 __all__ = [
@@ -189,9 +189,18 @@ class PathSpec(_Strict):
 
     @model_validator(mode="after")
     def _timing(self) -> PathSpec:
-        dims = {len(p) for p in self.points}
-        if len(dims) != 1 or dims.pop() not in (2, 3):
-            raise ValueError("all points must have 2 (planar) or 3 coordinates")
+        first = len(self.points[0])
+        for i, p in enumerate(self.points):
+            if len(p) not in (2, 3):
+                raise ValueError(
+                    f"points[{i}] = {p} has {len(p)} coordinate(s); expected 2 (planar: x, y) "
+                    "or 3 (x, y, z)"
+                )
+            if len(p) != first:
+                raise ValueError(
+                    f"points[{i}] = {p} has {len(p)} coordinates but points[0] has {first}; "
+                    "every point needs the same number"
+                )
         segs = len(self.points) - 1
         if segs and (self.speed is None) == (self.durations is None):
             raise ValueError("give exactly one of speed or durations for a path of segments")
@@ -353,12 +362,52 @@ def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = No
     try:
         scn = Scenario(**data)
     except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data) from None
+        raise validation_error_to_invalid_file(source, err, data, Scenario) from None
     except TypeError as err:  # e.g. a table where a list was expected at the top level
         raise InvalidFile(source, "(top level)", str(err)) from None
     scn._source = source
     scn._base_dir = base_dir or Path(".")
+    problems = name_problems(scn)
+    if problems:
+        raise file_error(source, problems)
     return scn
+
+
+def name_problems(scn: Scenario) -> list[tuple[str, str]]:
+    """Names a scenario refers to that do not exist: controllers, skins, robot models.
+
+    Returns:
+        ``(field path, message)`` pairs; each message lists the valid names and suggests the
+        closest one.
+    """
+    from springskin.control import controller_names
+    from springskin.peers import register_peers
+    from springskin.robot.model import ROBOT_MODELS
+    from springskin.robot.skin import PRESET_NAMES
+
+    register_peers()  # qp-damper is a controller name too
+    controllers = controller_names()
+    out: list[tuple[str, str]] = []
+
+    def unknown(kind: str, name: str, valid: Any) -> str:
+        return str(InvalidName(kind, name, valid))
+
+    def is_file(name: str) -> bool:
+        p = Path(name)
+        return (p if p.is_absolute() else scn.base_dir / p).is_file()
+
+    for i, r in enumerate(scn.robot):
+        where = f"robot[{i}] ({r.name!r})"
+        if r.controller not in controllers:
+            out.append((f"{where}.controller", unknown("controller", r.controller, controllers)))
+        if r.skin not in PRESET_NAMES and not r.skin.startswith("auto:") and not is_file(r.skin):
+            out.append((f"{where}.skin", unknown("skin preset or file", r.skin, PRESET_NAMES)))
+        if r.model not in ROBOT_MODELS and not is_file(r.model):
+            out.append((f"{where}.model", unknown("robot model or file", r.model, ROBOT_MODELS)))
+    for j, name in enumerate(scn.compare.controllers):
+        if name not in controllers:
+            out.append((f"compare.controllers[{j}]", unknown("controller", name, controllers)))
+    return out
 
 
 def load_scenario(path: str | Path) -> Scenario:
