@@ -162,6 +162,9 @@ def test_list_shows_every_case_with_its_story() -> None:
     assert res.exit_code == 0
     for name in ("case1", "case2", "case3", "case4", "case5", "case5-table", "case5-free"):
         assert name in res.output
+    out = res.output.replace("\n", " ")
+    assert "full17" in out and "youbot.xml" in out and "two-robots" in out
+    assert str(Path("springskin") / "scenarios") in out  # where the files are
 
 
 def test_model_prints_joints_and_writes_a_picture(tmp_path: Path) -> None:

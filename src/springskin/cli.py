@@ -97,15 +97,74 @@ def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
 @app.command("list")
 @_friendly
 def list_scenarios() -> None:
-    """List the shipped scenarios, one line each."""
+    """List the shipped scenarios, skins, robot models and templates, and where they are."""
+    from springskin.robot.model import ROBOT_MODELS, model_path
+    from springskin.robot.skin import PRESET_NAMES, preset
     from springskin.sim.scenario import load_scenario, shipped_scenarios
+    from springskin.templates import TEMPLATES
 
-    table = Table(show_header=True, header_style="bold")
-    table.add_column("scenario")
+    shipped = shipped_scenarios()
+    table = Table(show_header=True, header_style="bold", title="scenarios", title_justify="left")
+    table.add_column("scenario", no_wrap=True)
     table.add_column("story")
-    for name, path in shipped_scenarios().items():
+    for name, path in shipped.items():
         table.add_row(name, load_scenario(path).story)
     console.print(table)
+    if shipped:
+        console.print(f"  in {next(iter(shipped.values())).parent}", highlight=False)
+    skins = Table(show_header=True, header_style="bold", title="skins", title_justify="left")
+    skins.add_column("skin", no_wrap=True)
+    skins.add_column("sensors", justify="right")
+    skins.add_column("links")
+    for name in PRESET_NAMES:
+        sk = preset(name)
+        skins.add_row(name, str(len(sk)), ", ".join(dict.fromkeys(sk.links)))
+    console.print(skins)
+    from importlib import resources
+
+    folder = Path(str(resources.files("springskin.skins")))
+    console.print(f"  in {folder}", highlight=False)
+    for name in ROBOT_MODELS:
+        console.print(f"robot model {name}: {model_path(name)}", highlight=False)
+    console.print("templates for `springskin new NAME --template T`:", highlight=False)
+    for name, what in TEMPLATES.items():
+        console.print(f"  {name}: {what}", highlight=False, markup=False)
+
+
+@app.command()
+@_friendly
+def schema(
+    which: Annotated[str, typer.Argument(help="The file type: 'scenario' or 'skin'.")] = "scenario",
+    markdown: Annotated[
+        bool, typer.Option(help="Print the reference (docs/scenarios.md) instead.")
+    ] = False,
+) -> None:
+    """Print the JSON Schema of scenario or skin files (for editors that validate TOML)."""
+    from springskin.sim.reference import json_schema, scenario_reference
+
+    if markdown:
+        sys.stdout.write(scenario_reference())
+        return
+    sys.stdout.write(json.dumps(json_schema(which), indent=2) + "\n")
+
+
+@app.command()
+@_friendly
+def new(
+    name: Annotated[str, typer.Argument(help="The scenario's name; writes NAME.toml.")],
+    template: Annotated[
+        str, typer.Option(help="'base', 'arm' or 'two-robots'.", show_default=True)
+    ] = "base",
+    out: Annotated[
+        Path | None, typer.Option(help="The file to write.", show_default="NAME.toml")
+    ] = None,
+) -> None:
+    """Write a commented, runnable scenario to start from."""
+    from springskin.templates import TEMPLATES, write_template
+
+    path = write_template(name, template, out=out)
+    console.print(f"wrote {path}: {TEMPLATES[template]}", highlight=False, markup=False)
+    console.print(f"run it with: springskin run {path}", highlight=False, markup=False)
 
 
 @app.command()

@@ -90,6 +90,8 @@ def _count(m: dict[str, Any], key: str, one: str, many: str) -> Check:
 def _length(v: float) -> str:
     if v >= 1.0:
         return f"{v:.2f} m"
+    if v < 1e-5:
+        return "< 0.01 mm"
     return f"{v * 100:.1f} cm" if v >= 0.001 else f"{v * 1000:.2f} mm"
 
 

@@ -60,14 +60,22 @@ class SensorSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    name: str = Field(min_length=1)
-    link: str = Field(min_length=1)
-    position: tuple[StrictFloat, StrictFloat, StrictFloat]
-    normal: tuple[StrictFloat, StrictFloat, StrictFloat]
-    rest_length: StrictFloat = Field(gt=0)
-    threshold: StrictFloat = Field(ge=0)
-    range: StrictFloat = Field(gt=0)
-    enabled: StrictBool = True
+    name: str = Field(min_length=1, description="unique within the skin")
+    link: str = Field(min_length=1, description="the robot body the sensor is fixed to")
+    position: tuple[StrictFloat, StrictFloat, StrictFloat] = Field(
+        description="where it sits, in the link's frame [m]"
+    )
+    normal: tuple[StrictFloat, StrictFloat, StrictFloat] = Field(
+        description="outward direction it looks along, in the link's frame (normalised)"
+    )
+    rest_length: StrictFloat = Field(
+        gt=0, description="r_k, the spring's rest length: closer obstacles compress it [m]"
+    )
+    threshold: StrictFloat = Field(
+        ge=0, description="f_k, where the task combination function gives avoidance 1/2 [m]"
+    )
+    range: StrictFloat = Field(gt=0, description="f_s, how far the sensor sees [m]")
+    enabled: StrictBool = Field(default=True, description="false: the sensor is ignored")
 
     @field_validator("position", "normal", "rest_length", "threshold", "range", mode="after")
     @classmethod
@@ -96,9 +104,14 @@ class SensorSpec(BaseModel):
 
 
 class _SkinFile(BaseModel):
+    """A skin file: an optional name and one ``[[sensor]]`` table per sensor.
+
+    Every sensor must satisfy threshold <= rest_length <= range (f_k <= r_k <= f_s).
+    """
+
     model_config = ConfigDict(extra="forbid")
-    name: str | None = None
-    sensor: list[SensorSpec] = Field(min_length=1)
+    name: str | None = Field(default=None, description="default: the file's name")
+    sensor: list[SensorSpec] = Field(min_length=1, description="one table per sensor")
 
 
 def _loc(loc: Sequence[Any], data: dict[str, Any]) -> str:

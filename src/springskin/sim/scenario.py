@@ -99,10 +99,15 @@ class MotionSpec(_Strict):
     ``pos`` and repeats; otherwise it stops at the last waypoint.
     """
 
-    waypoints: list[Vec3] = Field(min_length=1)
-    speed: float = Field(gt=0, description="[m/s]")
-    loop: bool = False
-    start_time: float = Field(default=0.0, ge=0)
+    waypoints: list[Vec3] = Field(
+        min_length=1, description="points visited after ``pos``, in order, world frame [m]"
+    )
+    speed: float = Field(gt=0, description="constant speed along the segments [m/s]")
+    loop: bool = Field(
+        default=False,
+        description="after the last waypoint, go back to ``pos`` and repeat; else stop there",
+    )
+    start_time: float = Field(default=0.0, ge=0, description="when the motion starts [s]")
 
     _check = field_validator("waypoints", "speed", mode="after")(_finite)
 
@@ -115,14 +120,35 @@ class ObstacleSpec(_Strict):
     and contacts; give ``euler`` to make a wall).
     """
 
-    name: str = Field(min_length=1)
-    type: Literal["sphere", "box", "cylinder", "capsule", "plane"]
-    size: list[float] = Field(min_length=1, max_length=3)
-    pos: Vec3
-    euler: Vec3 = (0.0, 0.0, 0.0)
-    rgba: tuple[float, float, float, float] = (0.35, 0.55, 0.85, 1.0)
-    motion: MotionSpec | None = None
-    kind: Literal["obstacle", "person", "furniture", "target"] = "obstacle"
+    name: str = Field(min_length=1, description="unique among obstacles and tables")
+    type: Literal["sphere", "box", "cylinder", "capsule", "plane"] = Field(
+        description="the primitive's shape"
+    )
+    size: list[float] = Field(
+        min_length=1,
+        max_length=3,
+        description="MuJoCo's size convention [m]: sphere [radius]; box [half x, half y, "
+        "half z] (half-extents); cylinder and capsule [radius, half-length]; plane [half x, "
+        "half y]",
+    )
+    pos: Vec3 = Field(description="centre in the world frame [m] (z up; the floor is z = 0)")
+    euler: Vec3 = Field(
+        default=(0.0, 0.0, 0.0),
+        description="orientation as x-y-z Euler angles [deg]; a cylinder's or capsule's axis "
+        "is its local z",
+    )
+    rgba: tuple[float, float, float, float] = Field(
+        default=(0.35, 0.55, 0.85, 1.0), description="colour, red green blue alpha in [0, 1]"
+    )
+    motion: MotionSpec | None = Field(
+        default=None, description="make it move along waypoints (see [obstacle.motion])"
+    )
+    kind: Literal["obstacle", "person", "furniture", "target"] = Field(
+        default="obstacle",
+        description="what it is: ``target`` is the object to reach (drawn, not sensed, and "
+        "touching it is no collision); the others are sensed and collided with alike and "
+        "only label it in figures",
+    )
     allow_start_overlap: bool = Field(
         default=False,
         description="let the obstacle overlap a robot at t = 0 (refused otherwise)",
@@ -145,14 +171,16 @@ class ObstacleSpec(_Strict):
 class TableSpec(_Strict):
     """A table: a box top on four cylinder legs, standing on the floor."""
 
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1, description="unique among obstacles and tables")
     pos: Vec2 = Field(description="centre of the top in x, y [m]")
-    top: Vec2 = Field(description="top length and width [m]")
-    height: float = Field(gt=0, description="height of the top surface [m]")
-    thickness: float = Field(default=0.02, gt=0)
-    leg_radius: float = Field(default=0.02, gt=0)
-    yaw_deg: float = 0.0
-    rgba: tuple[float, float, float, float] = (0.6, 0.45, 0.3, 1.0)
+    top: Vec2 = Field(description="top length and width (full sizes, not half) [m]")
+    height: float = Field(gt=0, description="height of the top surface above the floor [m]")
+    thickness: float = Field(default=0.02, gt=0, description="thickness of the top [m]")
+    leg_radius: float = Field(default=0.02, gt=0, description="radius of the four legs [m]")
+    yaw_deg: float = Field(default=0.0, description="rotation about the vertical [deg]")
+    rgba: tuple[float, float, float, float] = Field(
+        default=(0.6, 0.45, 0.3, 1.0), description="colour, red green blue alpha in [0, 1]"
+    )
     allow_start_overlap: bool = Field(
         default=False,
         description="let the table overlap a robot at t = 0 (refused otherwise)",
@@ -177,12 +205,24 @@ class PathSpec(_Strict):
     is a still target. Points are 2-D (x, y) for a planar task, 3-D otherwise.
     """
 
-    points: list[list[float]] = Field(min_length=1)
-    speed: float | None = Field(default=None, gt=0, description="[m/s]")
-    durations: list[float] | None = None
-    start_time: float = Field(default=0.0, ge=0)
+    points: list[list[float]] = Field(
+        min_length=1,
+        description="waypoints of the controlled point, world frame [m]: [x, y] for a planar "
+        "task (the base centre), [x, y, z] otherwise (the end effector)",
+    )
+    speed: float | None = Field(
+        default=None, gt=0, description="constant speed along the segments [m/s]"
+    )
+    durations: list[float] | None = Field(
+        default=None, description="time of each segment instead of a speed [s]"
+    )
+    start_time: float = Field(
+        default=0.0, ge=0, description="the path waits at points[0] until then [s]"
+    )
     euler_deg: Vec3 | None = Field(
-        default=None, description="desired orientation (pose task); default: the initial one"
+        default=None,
+        description="desired orientation (pose task), x-y-z Euler angles [deg]; default: the "
+        "initial one",
     )
 
     _check = field_validator("points", "speed", "durations", mode="after")(_finite)
@@ -218,15 +258,20 @@ class SensorSwitch(_Strict):
     Case 5 of the thesis turns the end-effector sensor off within 5 cm of the ball.
     """
 
-    sensor: str
-    off_within: float = Field(gt=0)
-    of: Vec3
+    sensor: str = Field(description="the sensor's name in the skin")
+    off_within: float = Field(gt=0, description="radius around ``of`` [m]")
+    of: Vec3 = Field(description="the point, world frame [m]")
 
 
 class LimitsSpec(_Strict):
     """Joint velocity limits [m/s, rad/s]: the youBot's defaults unless given."""
 
-    qdot_max: list[float] | None = None
+    qdot_max: list[float] | None = Field(
+        default=None,
+        description="one speed limit per joint, in initial_q's order [m/s for the base's x "
+        "and y, rad/s for the others]; default: the robot's (youbot: 0.8, 0.8, 1.0, then 1.5 "
+        "on the arm)",
+    )
 
     _check = field_validator("qdot_max", mode="after")(_finite)
 
@@ -234,12 +279,32 @@ class LimitsSpec(_Strict):
 class RobotSpec(_Strict):
     """One robot with its skin, controller and path."""
 
-    name: str = Field(default="youbot", min_length=1, pattern=r"^[A-Za-z0-9_\-]+$")
-    model: str = "youbot"
-    skin: str = "base8"
-    skin_params: dict[str, float | bool] = Field(default_factory=dict)
-    skin_per_link: dict[str, dict[str, float | bool]] = Field(default_factory=dict)
-    initial_q: list[float] | None = None
+    name: str = Field(
+        default="youbot",
+        min_length=1,
+        pattern=r"^[A-Za-z0-9_\-]+$",
+        description="unique among robots; letters, digits, _ and -",
+    )
+    model: str = Field(default="youbot", description="the robot model (shipped: youbot)")
+    skin: str = Field(
+        default="base8",
+        description="sensor skin: a preset (base8, base_arm16, full17) or a skin TOML file "
+        "relative to this file",
+    )
+    skin_params: dict[str, float | bool] = Field(
+        default_factory=dict,
+        description="override for every sensor: rest_length r_k [m], threshold f_k [m], "
+        "range f_s [m], enabled; f_k <= r_k <= f_s must hold",
+    )
+    skin_per_link: dict[str, dict[str, float | bool]] = Field(
+        default_factory=dict,
+        description="the same overrides per link name, applied after skin_params",
+    )
+    initial_q: list[float] | None = Field(
+        default=None,
+        description="initial joint values in the model's joint order; youbot: base_x [m], "
+        "base_y [m], base_yaw [rad], arm_joint_1..5 [rad]; default: all zero",
+    )
     allow_outside_limits: bool = Field(
         default=False,
         description="accept an initial_q outside the joint limits (refused otherwise)",
@@ -248,12 +313,27 @@ class RobotSpec(_Strict):
         default=False,
         description="move the arm (not the base) so the controlled point starts on the path",
     )
-    controller: str = "nsb-linear"
-    task: Literal["planar", "position", "pose"] = "position"
-    params: dict[str, float] = Field(default_factory=dict)
-    limits: LimitsSpec = LimitsSpec()
-    path: PathSpec
-    sensor_switch: list[SensorSwitch] = Field(default_factory=list)
+    controller: str = Field(
+        default="nsb-linear",
+        description="nsb-linear, nsb-arctan, nsb-crisp, apf or qp-damper (`springskin "
+        "schema` lists each one's parameters)",
+    )
+    task: Literal["planar", "position", "pose"] = Field(
+        default="position",
+        description="what follows the path: planar (base centre x, y), position (end "
+        "effector x, y, z), pose (end-effector position and orientation)",
+    )
+    params: dict[str, float] = Field(
+        default_factory=dict,
+        description="controller parameters: gamma_o [1/s] (avoidance gain, default 1), "
+        "gamma_g [1/s] (path gain, default 2), K [1/m] (nsb-arctan steepness, default 50), "
+        "eps [m] (nsb-linear half-width, default 0.08), and each controller's own",
+    )
+    limits: LimitsSpec = Field(default=LimitsSpec(), description="joint speed limits")
+    path: PathSpec = Field(description="the desired path of the controlled point")
+    sensor_switch: list[SensorSwitch] = Field(
+        default_factory=list, description="sensors switched off near a point"
+    )
 
     _check = field_validator("initial_q", "params", mode="after")(_finite)
 
@@ -270,16 +350,32 @@ class RobotSpec(_Strict):
 class SensorModelSpec(_Strict):
     """The simulated sensors' physics."""
 
-    fov_deg: float = Field(default=180.0, gt=0, le=360)
-    noise_std: float = Field(default=0.0, ge=0)
-    dropout: float = Field(default=0.0, ge=0, le=1)
-    self_sensing: bool = True
+    fov_deg: float = Field(
+        default=180.0,
+        gt=0,
+        le=360,
+        description="full opening angle of each sensor's cone around its normal; 360: "
+        "omnidirectional [deg]",
+    )
+    noise_std: float = Field(
+        default=0.0, ge=0, description="standard deviation of Gaussian distance noise [m]"
+    )
+    dropout: float = Field(
+        default=0.0, ge=0, le=1, description="probability that a reading fails, per reading"
+    )
+    self_sensing: bool = Field(
+        default=True,
+        description="sensors also see the robot's own links (beyond the two nearest in the chain)",
+    )
 
 
 class CompareSpec(_Strict):
     """Controllers that ``springskin run`` also runs on the scene, for the overlay figures."""
 
-    controllers: list[str] = Field(default_factory=list)
+    controllers: list[str] = Field(
+        default_factory=list,
+        description="controller names run on the same scene, overlaid in the figures",
+    )
     on_run: bool = Field(
         default=False,
         description="also run them on a plain `springskin run` (else only with --compare)",
@@ -289,20 +385,36 @@ class CompareSpec(_Strict):
 class Scenario(_Strict):
     """A whole scenario (validated)."""
 
-    name: str = Field(min_length=1)
-    story: str = ""
+    name: str = Field(min_length=1, description="the run's name (output folder runs/<name>)")
+    story: str = Field(default="", description="one sentence: what happens in the scene")
     t_s: float = Field(default=0.001, gt=0, le=0.1, description="control period [s]")
-    duration: float = Field(gt=0, le=3600)
-    physics_dt: float | None = Field(default=None, gt=0)
-    seed: int = 0
-    mode: Literal["dynamic", "kinematic"] = "dynamic"
-    sensor_model: SensorModelSpec = SensorModelSpec()
-    robot: list[RobotSpec] = Field(min_length=1)
-    obstacle: list[ObstacleSpec] = Field(default_factory=list)
-    table: list[TableSpec] = Field(default_factory=list)
-    floor_size: Vec2 = Field(default=(10.0, 10.0), description="half extents [m]")
-    floor_center: Vec2 = (0.0, 0.0)
-    compare: CompareSpec = CompareSpec()
+    duration: float = Field(gt=0, le=3600, description="simulated time [s]")
+    physics_dt: float | None = Field(
+        default=None,
+        gt=0,
+        description="physics timestep, <= t_s and dividing it; default: t_s [s]",
+    )
+    seed: int = Field(default=0, description="seed of the sensor noise and dropout")
+    mode: Literal["dynamic", "kinematic"] = Field(
+        default="dynamic",
+        description="dynamic: forward dynamics with joint servos; kinematic: commands "
+        "integrated exactly (faster, no dynamics)",
+    )
+    sensor_model: SensorModelSpec = Field(
+        default=SensorModelSpec(), description="the simulated sensors' physics"
+    )
+    robot: list[RobotSpec] = Field(min_length=1, description="one [[robot]] table per robot")
+    obstacle: list[ObstacleSpec] = Field(
+        default_factory=list, description="one [[obstacle]] table per primitive"
+    )
+    table: list[TableSpec] = Field(default_factory=list, description="one [[table]] per table")
+    floor_size: Vec2 = Field(
+        default=(10.0, 10.0), description="half extents of the (visual) floor [m]"
+    )
+    floor_center: Vec2 = Field(default=(0.0, 0.0), description="centre of the floor [m]")
+    compare: CompareSpec = Field(
+        default=CompareSpec(), description="controllers compared on the same scene"
+    )
     goal_tolerance: float = Field(
         default=0.02,
         gt=0,
@@ -312,7 +424,12 @@ class Scenario(_Strict):
         Literal[
             "paths", "paths3d", "energy", "base_velocity", "lambda", "error", "joints", "snapshots"
         ]
-    ] = Field(default_factory=lambda: ["paths", "energy", "lambda", "error", "joints", "snapshots"])
+    ] = Field(
+        default_factory=lambda: ["paths", "energy", "lambda", "error", "joints", "snapshots"],
+        description="figures of the report: paths (top view), paths3d (end effector in 3-D), "
+        "energy (eps_k per sensor), base_velocity, lambda (task combination value), error "
+        "(path error), joints (q over time), snapshots (robot poses)",
+    )
     _source: str = PrivateAttr(default="(scenario)")
     _base_dir: Path = PrivateAttr(default=Path("."))
 
