@@ -180,3 +180,47 @@ def test_view_without_display_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
     res = runner.invoke(app, ["view", "case1"])
     assert res.exit_code == 2
     assert "no display" in res.output
+
+
+def test_version_and_short_help() -> None:
+    from springskin import __version__
+
+    res = runner.invoke(app, ["--version"])
+    assert res.exit_code == 0 and res.output.strip() == f"springskin {__version__}"
+    res = runner.invoke(app, ["-h"], terminal_width=80)
+    assert res.exit_code == 0 and "Commands:" in res.output
+    commands = res.output.split("Commands:")[1].splitlines()
+    assert len(commands) > 8 and not any(line.endswith("...") for line in commands)
+
+
+@pytest.mark.parametrize("command", ["run", "compare", "sweep", "bench", "model", "new"])
+def test_help_texts_show_defaults_and_no_stray_gaps(command: str) -> None:
+    res = runner.invoke(app, [command, "-h"], terminal_width=80)
+    assert res.exit_code == 0, res.output
+    text = " ".join(res.output.split())
+    assert " ." not in text and "[]" not in text and "( )" not in text
+    if command in ("run", "compare", "sweep"):
+        assert "[default: (runs/" in text
+    if command == "run":
+        assert "[s]" in text and "[compare]" in text
+
+
+def test_compare_table_fits_80_columns(monkeypatch: pytest.MonkeyPatch) -> None:
+    import io
+
+    from rich.console import Console
+
+    from springskin import cli
+
+    buf = io.StringIO()
+    monkeypatch.setattr(cli, "console", Console(file=buf, width=80))
+    m = {"collisions": 13, "joint_limit_violations": 29907, "min_clearance_m": -0.18071,
+         "path_max_error_m": 2.4071, "path_rms_error_m": 1.3992, "return_time_s": 12.345,
+         "chattering": 54.2612, "control_step_us_median": 33.456}  # fmt: skip
+    names = ["nsb-linear", "nsb-arctan", "nsb-crisp", "apf", "qp-damper"]
+    cli.print_compare({n: m for n in names})
+    text = buf.getvalue()
+    assert all(len(line) <= 80 for line in text.splitlines())
+    assert "…" not in text
+    for needle in (*names, "29907", "-0.181", "limits", "hits"):
+        assert needle in text

@@ -25,11 +25,34 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="Reactive whole-body obstacle avoidance from distributed proximity sensing.",
+    # help texts are plain text: "[s]" is a unit, "[compare]" a TOML table, not markup
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 console = Console()
 err_console = Console(stderr=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _version(value: bool) -> None:
+    if value:
+        from springskin import __version__
+
+        console.print(f"springskin {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Reactive whole-body obstacle avoidance from distributed proximity sensing."""
 
 
 def _friendly(fn: F) -> F:
@@ -47,11 +70,11 @@ def _friendly(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, digits: int = 4) -> str:
     if v is None:
         return "-"
     if isinstance(v, float):
-        return f"{v:.4g}"
+        return f"{v:.{digits}g}"
     return str(v)
 
 
@@ -97,7 +120,10 @@ def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
 @app.command("list")
 @_friendly
 def list_scenarios() -> None:
-    """List the shipped scenarios, skins, robot models and templates, and where they are."""
+    """Shipped scenarios, skins, models and templates, and where.
+
+    Every shipped file with the folder it is in: copy one next to your own files to start.
+    """
     from springskin.robot.model import ROBOT_MODELS, model_path
     from springskin.robot.skin import PRESET_NAMES, preset
     from springskin.sim.scenario import load_scenario, shipped_scenarios
@@ -139,7 +165,11 @@ def schema(
         bool, typer.Option(help="Print the reference (docs/scenarios.md) instead.")
     ] = False,
 ) -> None:
-    """Print the JSON Schema of scenario or skin files (for editors that validate TOML)."""
+    """The JSON Schema of scenario or skin files.
+
+    For editors that validate TOML against a schema. With --markdown: the scenario reference
+    (docs/scenarios.md).
+    """
     from springskin.sim.reference import json_schema, scenario_reference
 
     if markdown:
@@ -159,7 +189,11 @@ def new(
         Path | None, typer.Option(help="The file to write.", show_default="NAME.toml")
     ] = None,
 ) -> None:
-    """Write a commented, runnable scenario to start from."""
+    """Write a commented, runnable scenario to start from.
+
+    Templates: base (a base drives past a ball), arm (the end effector goes around a ball),
+    two-robots (two robots cross paths).
+    """
     from springskin.templates import TEMPLATES, write_template
 
     path = write_template(name, template, out=out)
@@ -201,7 +235,13 @@ def run(
     ] = False,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
 ) -> None:
-    """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
+    """Simulate a scenario: summary, verdict, figures, report.html.
+
+    Writes metrics.json, trajectory.npz, the figures and report.html into the output folder
+    and prints a summary and a verdict line (collisions, self-collisions, joint-limit
+    violations, goal reached). Runs one controller unless --compare is given or the file's
+    [compare] on_run is true.
+    """
     from springskin.analysis.verdict import CHECK_EXIT_CODE
     from springskin.pipeline import run_scenario
     from springskin.sim.scenario import resolve_scenario
@@ -239,23 +279,30 @@ def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
     return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
 
 
+#: Compact tables (no vertical rules) so that they fit 80 columns.
+_COMPACT: dict[str, Any] = {"header_style": "bold", "show_edge": False, "pad_edge": False}
+
+
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
-    """Print one row per controller."""
+    """Print one row per controller (fits 80 columns; the verdict lines say the rest)."""
+    from rich import box
+
     cols = (
         ("collisions", "hits"),
-        ("min_clearance_m", "clear. m"),
-        ("path_max_error_m", "max err m"),
-        ("path_rms_error_m", "RMS m"),
-        ("return_time_s", "return s"),
+        ("joint_limit_violations", "limits"),
+        ("min_clearance_m", "clear.\n[m]"),
+        ("path_max_error_m", "max err\n[m]"),
+        ("path_rms_error_m", "RMS\n[m]"),
+        ("return_time_s", "return\n[s]"),
         ("chattering", "chatter"),
-        ("control_step_us_median", "step µs"),
+        ("control_step_us_median", "step\n[µs]"),
     )
-    table = Table(title="controllers on the same scene", header_style="bold")
-    table.add_column("controller", no_wrap=True, min_width=10)
+    table = Table(title="controllers on the same scene", box=box.SIMPLE_HEAD, **_COMPACT)
+    table.add_column("controller", no_wrap=True)
     for _, label in cols:
-        table.add_column(label, justify="right")
+        table.add_column(escape(label), justify="right", no_wrap=True)
     for name, m in per.items():
-        table.add_row(name, *(_fmt(m.get(k)) for k, _ in cols))
+        table.add_row(name, *(_fmt(m.get(k), 3) for k, _ in cols))
     console.print(table)
 
 
@@ -266,13 +313,16 @@ def compare_cmd(
     controllers: Annotated[
         str, typer.Option(help="Comma-separated controller names.")
     ] = "nsb-linear,nsb-arctan,nsb-crisp,apf",
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>-compare].")] = (
-        None
-    ),
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>-compare")
+    ] = None,
     kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
 ) -> None:
-    """Run several controllers on one scenario; write compare.json, overlays and a report."""
+    """Several controllers on one scenario, side by side.
+
+    Writes compare.json, one folder per controller, overlaid figures and report.html.
+    """
     from springskin.pipeline import compare_scenario
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
@@ -293,7 +343,7 @@ def model(
     ] = None,
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/model"),
 ) -> None:
-    """Print the robot's joints and write a picture of it with its sensors."""
+    """The robot's joints and limits, and a picture with its sensors."""
     import numpy as np
 
     from springskin.robot.model import robot_info
@@ -334,7 +384,7 @@ def model(
 def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:
-    """Open MuJoCo's interactive viewer on a scenario's world (needs a display)."""
+    """MuJoCo's interactive viewer on a scenario (needs a display)."""
     from springskin.sim.scenario import resolve_scenario
     from springskin.sim.world import build_world
 
@@ -353,7 +403,10 @@ def view(
 @app.command()
 @_friendly
 def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")]) -> None:
-    """Print the metrics and verdict of an earlier run (every controller of a comparison)."""
+    """The metrics and verdict of an earlier run.
+
+    Every controller of a comparison (a folder with compare.json) is shown.
+    """
     p, cmp = run_dir / "metrics.json", run_dir / "compare.json"
     if not p.exists() and not cmp.exists():
         raise SpringskinError(
@@ -374,26 +427,33 @@ def bench(
     peers: Annotated[bool, typer.Option(help="Also time the QP peer and mink.")] = False,
     quick: Annotated[bool, typer.Option(help="A short smoke run, not for reporting.")] = False,
 ) -> None:
-    """Time the controller, kinematics, sensing and the full tick; write bench.json."""
+    """Time the controller, kinematics, sensing and the full tick.
+
+    Writes bench.json and bench.png.
+    """
     from springskin.bench import run_bench
 
     with console.status("benchmarking") as status:
         res = run_bench(out, peers=peers, quick=quick, progress=status.update)
-    table = Table(title="median / p99 per tick [µs]", header_style="bold")
-    table.add_column("part")
-    table.add_column("controller")
+    from rich import box
+
+    table = Table(
+        title=escape("median / p99 per tick [µs], N sensors"), box=box.SIMPLE_HEAD, **_COMPACT
+    )
+    table.add_column("part · controller", no_wrap=True)
     for n in (8, 17, 100, 1000):
-        table.add_column(f"N = {n}", justify="right")
+        table.add_column(f"N = {n}", justify="right", no_wrap=True)
     for kind, block in (
         ("controller step", res["controller"]["results"]),
         ("full tick", res["full_tick"]),
     ):
+        table.add_row(f"[bold]{kind}[/]")
         for name, rows in block.items():
             cells = [
                 f"{rows[n]['median_us']:.1f} / {rows[n]['p99_us']:.0f}" if n in rows else "-"
                 for n in (8, 17, 100, 1000)
             ]
-            table.add_row(kind, name, *cells)
+            table.add_row(f"  {name}", *cells)
     console.print(table)
     rt = res["realtime_factor"]
     console.print(
@@ -411,19 +471,26 @@ def sweep(
     scenes: Annotated[int, typer.Option(help="Number of random scenes.")] = 100,
     seed: Annotated[int, typer.Option(help="The sweep's seed.")] = 0,
     controllers: Annotated[
-        str | None, typer.Option(help="Comma-separated controllers [all].")
+        str | None, typer.Option(help="Comma-separated controllers.", show_default="all")
     ] = None,
-    workers: Annotated[int | None, typer.Option(help="Local processes [all cores].")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Local processes.", show_default="all cores")
+    ] = None,
     ray: Annotated[
         str | None, typer.Option(help="Run on Ray: 'auto' or an address (extra 'cluster').")
     ] = None,
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/sweep-<seed>].")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/sweep-<seed>")
+    ] = None,
     replay: Annotated[
         int | None, typer.Option(help="Rerun one scene (a seed from sweep.json) alone.")
     ] = None,
     dynamic: Annotated[bool, typer.Option(help="Simulate the dynamics.")] = False,
 ) -> None:
-    """Run every controller on many random scenes; write sweep.json and a summary."""
+    """Every controller on many random scenes: success rates.
+
+    Writes sweep.json and prints a summary; --replay SEED reruns one scene with its report.
+    """
     from springskin.sweep import sweep_command
 
     sweep_command(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import io
 import json
 from pathlib import Path
@@ -11,7 +12,13 @@ import pytest
 from rich.console import Console
 
 from springskin.errors import InvalidName, SpringskinError
-from springskin.sweep.report import GROUPS, RULES, print_summary, without_timing
+from springskin.sweep.report import (
+    GROUPS,
+    RULES,
+    _infeasible_line,
+    print_summary,
+    without_timing,
+)
 from springskin.sweep.runner import RESULT_KEYS, available_controllers, replay_scene, run_sweep
 
 SEED = 3
@@ -82,6 +89,41 @@ def test_summary_table_prints(one_worker: dict[str, Any]) -> None:
     print_summary(one_worker, Console(file=buf, width=160))
     text = buf.getvalue()
     assert "nsb-linear" in text and "apf" in text and "--replay SEED" in text
+
+
+def test_summary_is_readable_at_80_columns(one_worker: dict[str, Any]) -> None:
+    s = copy.deepcopy(one_worker)
+    names = ["nsb-arctan", "nsb-linear", "nsb-crisp", "apf", "qp-damper"]
+    any_group = next(iter(s["summary"].values()))
+    any_time = next(iter(s["timing"]["per_controller"].values()))
+    s["summary"] = {n: copy.deepcopy(any_group) for n in names}
+    s["timing"]["per_controller"] = {n: dict(any_time) for n in names}
+    for group in s["summary"]["qp-damper"].values():  # long numbers in every cell
+        for stats in group.values():
+            if isinstance(stats, dict):
+                stats.update({k: 0.00123456 for k in stats})
+    buf = io.StringIO()
+    print_summary(s, Console(file=buf, width=80))
+    text = buf.getvalue()
+    assert all(len(line) <= 80 for line in text.splitlines())
+    table = text.split("infeasible:")[0].split("wall time")[0]
+    assert "…" not in table, table
+    for name in names:
+        assert f"{name} " in table
+    for head in ("success", "collision", "clear.", "final err", "return"):
+        assert head in table
+
+
+def test_infeasible_counts_add_up() -> None:
+    scenes = [
+        {"feasible": False, "infeasible_reasons": ["(i) goal taken"]},
+        {"feasible": False, "infeasible_reasons": ["(ii) outrun"]},
+        {"feasible": False, "infeasible_reasons": ["(i) goal taken", "(ii) outrun"]},
+        {"feasible": True, "infeasible_reasons": []},
+    ]
+    summary = {"scene_list": scenes, "counts": {"infeasible": 3}, "failed": {"infeasible": [1]}}
+    line = _infeasible_line(summary)
+    assert line.startswith("infeasible: 3 scenes (1 goal taken, 1 outrun, 1 both)")
 
 
 def test_bad_requests_fail_with_one_clear_error(tmp_path: Path) -> None:

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 __all__ = [
@@ -228,61 +229,89 @@ def _p(stats: dict[str, Any], key: str, p: str) -> str:
     return "-" if d is None else _f(d[p])
 
 
-def print_summary(summary: dict[str, Any], console: Console) -> None:
-    """Print the sweep's summary: one row per controller and group, then the failed seeds."""
+#: The sweep's summary, split in two tables that fit 80 columns: (header, key, percentile).
+_OUTCOME_COLS = (("success", "success_rate", None), ("collision", "collision_rate", None))
+_SPREAD_COLS = (
+    ("clear.\np5", "min_clearance_m", "p5"),
+    ("clear.\np50", "min_clearance_m", "p50"),
+    ("RMS err\np50", "path_rms_error_m", "p50"),
+    ("final err\np95", "final_error_m", "p95"),
+    ("return\np50", "return_time_s", "p50"),
+)
+
+
+def _summary_tables(summary: dict[str, Any]) -> tuple[Table, Table]:
+    """The two tables of the summary: outcomes and step time; clearance and errors."""
+    from rich import box
+
     c = summary["counts"]
     t = summary["timing"]
-    table = Table(
-        title=(
-            f"sweep seed {summary['seed']}: {c['scenes']} scenes ({c['base']} base, "
-            f"{c['arm']} arm; {c['clean']} clean, {c['noisy_feasible']} noisy, "
-            f"{c['infeasible']} infeasible) · {summary['mode']}"
-        ),
-        header_style="bold",
+    title = (
+        f"sweep seed {summary['seed']}: {c['scenes']} scenes ({c['base']} base, "
+        f"{c['arm']} arm; {c['clean']} clean, {c['noisy_feasible']} noisy, "
+        f"{c['infeasible']} infeasible) · {summary['mode']}"
     )
-    cols = (
-        "controller",
-        "scenes",
-        "n",
-        "success",
-        "collision",
-        "clear. p5 [m]",
-        "clear. p50 [m]",
-        "RMS err p50 [m]",
-        "final err p95 [m]",
-        "return p50 [s]",
-        "chatter p50",
-        "step [µs]",
+    look = {"header_style": "bold", "box": box.SIMPLE_HEAD, "show_edge": False, "pad_edge": False}
+    outcome = Table(title=title, **look)
+    spread = Table(
+        title=escape("percentiles per group: clearance and errors [m], return [s]"),
+        **look,
     )
-    for col in cols:
-        table.add_column(col, justify="left" if col in ("controller", "scenes") else "right")
+    for table in (outcome, spread):
+        table.add_column("controller", no_wrap=True)
+        table.add_column("scenes", no_wrap=True)
+    outcome.add_column("n", justify="right")
+    for head, _, _ in _OUTCOME_COLS:
+        outcome.add_column(head, justify="right", no_wrap=True)
+    outcome.add_column("chatter p50", justify="right", no_wrap=True)
+    outcome.add_column(escape("step [µs]"), justify="right", no_wrap=True)
+    for head, _, _ in _SPREAD_COLS:
+        spread.add_column(head, justify="right", no_wrap=True)
     for name, groups in summary["summary"].items():
         step = t["per_controller"][name]["control_step_us_median"]
         for g in ("clean", "noisy", "infeasible"):
             s = groups[g]
             if not s["scenes"]:
                 continue
-            table.add_row(
-                name if g == "clean" else "",
+            first = name if g == "clean" or not groups["clean"]["scenes"] else ""
+            outcome.add_row(
+                first,
                 g,
                 str(s["scenes"]),
                 _f(s["success_rate"], "{:.1%}"),
                 _f(s["collision_rate"], "{:.1%}"),
-                _p(s, "min_clearance_m", "p5"),
-                _p(s, "min_clearance_m", "p50"),
-                _p(s, "path_rms_error_m", "p50"),
-                _p(s, "final_error_m", "p95"),
-                _p(s, "return_time_s", "p50"),
                 _p(s, "chattering", "p50"),
-                _f(step, "{:.0f}") if g == "clean" else "",
+                _f(step, "{:.0f}") if first else "",
             )
-        table.add_section()
-    console.print(table)
+            spread.add_row(first, g, *(_p(s, key, pct) for _, key, pct in _SPREAD_COLS))
+        outcome.add_section()
+        spread.add_section()
+    return outcome, spread
+
+
+def _infeasible_line(summary: dict[str, Any]) -> str:
+    """The infeasible scenes, counted so that the parts add up (a scene can have both)."""
+    infos = [i for i in summary.get("scene_list", []) if not i["feasible"]]
+
+    def has(info: dict[str, Any], tag: str) -> bool:
+        return any(r.startswith(tag) for r in info["infeasible_reasons"])
+
+    both = sum(1 for i in infos if has(i, "(i)") and has(i, "(ii)"))
+    goal = sum(1 for i in infos if has(i, "(i)")) - both
+    outrun = sum(1 for i in infos if has(i, "(ii)")) - both
+    parts = [f"{goal} goal taken", f"{outrun} outrun"] + ([f"{both} both"] if both else [])
+    n = summary["counts"]["infeasible"]
+    return f"infeasible: {n} scenes ({', '.join(parts)}): {_seeds(summary['failed']['infeasible'])}"
+
+
+def print_summary(summary: dict[str, Any], console: Console) -> None:
+    """Print the sweep's summary: two tables that fit 80 columns, then the failed seeds."""
+    c = summary["counts"]
+    t = summary["timing"]
+    for table in _summary_tables(summary):
+        console.print(table)
     if c["infeasible"]:
-        console.print(
-            f"infeasible: {c['infeasible']} scenes ({c['infeasible_goal_taken']} goal taken, "
-            f"{c['infeasible_outrun']} outrun): {_seeds(summary['failed']['infeasible'])}"
-        )
+        console.print(_infeasible_line(summary), highlight=False)
     for name in summary["controllers"]:
         f = summary["failed"][name]
         parts = [f"{k.replace('_', ' ')} {_seeds(v)}" for k, v in f.items() if v]
