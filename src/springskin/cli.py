@@ -506,6 +506,28 @@ def sweep(
     )
 
 
+@app.command()
+@_friendly
+def warmup() -> None:
+    """Compile every kernel ahead of use (once per machine).
+
+    The first run on a machine otherwise compiles them on the way (10 to 20 s); with the
+    kernels already cached this takes a few seconds.
+    """
+    from springskin.warmup import warmup as run_warmup
+
+    with console.status("warming up") as status:
+        res = run_warmup(progress=status.update)
+    if not res.jit:
+        console.print("kernels are switched off (SPRINGSKIN_NO_JIT): nothing to compile")
+        return
+    console.print(
+        f"kernels ready in {res.seconds:.1f} s: {res.compiled} compiled now, the rest "
+        "loaded from the cache",
+        highlight=False,
+    )
+
+
 def main() -> None:  # pragma: no cover - the console script
     """Entry point."""
     app()

@@ -14,6 +14,7 @@ from typing import Any
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from springskin._jit import on_compile
 from springskin.analysis.metrics import run_metrics
 from springskin.control import controller_names
 from springskin.errors import InvalidName
@@ -64,8 +65,7 @@ def simulate_with_progress(
     if console is None:
         sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
         return sim.run()
-    # The first run on a machine also compiles the kernels here (cached afterwards).
-    with console.status(f"{label}: building the world, loading the compiled kernels"):
+    with console.status(f"{label}: building the world"):
         sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
     with Progress(
         TextColumn("[bold]{task.description}"),
@@ -77,11 +77,25 @@ def simulate_with_progress(
         transient=False,
     ) as progress:
         task = progress.add_task(label, total=1)
+        compiling = []
 
         def cb(done: int, total: int) -> None:
+            if compiling:  # the first tick is done: every kernel is ready
+                compiling.clear()
+                progress.update(task, description=label)
             progress.update(task, completed=done, total=total)
 
-        return sim.run(cb)
+        def on_kernel(name: str) -> None:
+            # The first run on a machine compiles the kernels (cached afterwards).
+            compiling.append(name)
+            progress.update(
+                task,
+                description=f"{label}: compiling kernel {len(compiling)} ({name}), "
+                "once per machine",
+            )
+
+        with on_compile(on_kernel):
+            return sim.run(cb)
 
 
 def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> None:

@@ -1,0 +1,65 @@
+"""Compiling is visible (a hook and a log message) and `springskin warmup` compiles ahead."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+from typer.testing import CliRunner
+
+from springskin import _jit
+from springskin.cli import app
+
+pytestmark = pytest.mark.skipif(not _jit.jit_enabled(), reason="kernels switched off")
+
+#: Kernels that are only ever compiled inside another kernel, or called by tests alone.
+INNER_OR_TEST_ONLY = {
+    "robot._kernels._point_columns",
+    "control._kernels.springs",
+    "control._kernels.command",
+    "control._kernels.combination",
+    "control._kernels._min_eig_jacobi",
+    "control._kernels._solve_lu",
+    "control._kernels._dls",
+    "control.dls._min_eig_sym3",
+    "control.dls.damping2",
+    "control.dls.solve3",
+    "control.dls.solve2",
+    "control.safety.limit",
+    "sensing._kernels._pick",
+    "sensing._kernels._ellipsoid_first_octant",
+    "sensing._kernels._phi_and_step",
+    "sensing._kernels._ellipsoid",
+    "sensing._kernels._inside_core",
+    "sensing._kernels._nearest",
+}
+
+
+def test_a_compile_is_reported_to_hooks_and_the_log(caplog: pytest.LogCaptureFixture) -> None:
+    import numba
+
+    def plus_one(x):
+        return x + 1.0
+
+    plus_one.__module__ = "springskin.fake_kernels"  # a springskin kernel, compiled fresh
+    plus_one.__qualname__ = "plus_one"
+    kernel = numba.njit(plus_one)
+    seen: list[str] = []
+    with caplog.at_level(logging.INFO, logger="springskin"), _jit.on_compile(seen.append):
+        assert kernel(1.0) == 2.0
+    assert seen == ["fake_kernels.plus_one"]
+    assert "compiling kernel fake_kernels.plus_one" in caplog.text
+    kernel(2.0)  # compiled: nothing more
+    assert seen == ["fake_kernels.plus_one"]
+
+
+def test_warmup_compiles_every_kernel_a_run_or_a_library_call_uses() -> None:
+    res = CliRunner().invoke(app, ["warmup"])
+    assert res.exit_code == 0, res.output
+    assert "kernels ready in" in res.output
+    missing = {
+        f"{k.py_func.__module__.removeprefix('springskin.')}.{k.py_func.__qualname__}"
+        for k in _jit.kernels()
+        if not k.signatures
+    }
+    assert missing <= INNER_OR_TEST_ONLY, sorted(missing - INNER_OR_TEST_ONLY)
