@@ -171,6 +171,8 @@ def test_model_prints_joints_and_writes_a_picture(tmp_path: Path) -> None:
     res = runner.invoke(app, ["model", "youbot", "--skin", "base8", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
     assert "arm_joint_5" in res.output and "-165.0°" in res.output
+    assert "-2.880 rad (-165.0°)" in res.output  # radians first, degrees beside
+    assert "1.5 rad/s" in res.output and "0.8 m/s" in res.output  # speed limits
     assert (tmp_path / "youbot_base8.png").stat().st_size > 20_000
 
 

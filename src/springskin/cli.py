@@ -347,7 +347,7 @@ def model(
     import numpy as np
 
     from springskin.robot.model import robot_info
-    from springskin.robot.picture import joint_table, model_picture
+    from springskin.robot.picture import joint_limits, model_picture
     from springskin.robot.skin import PRESET_NAMES, load_skin, preset
 
     info = robot_info(robot)
@@ -366,12 +366,24 @@ def model(
             raise SpringskinError(f"--q: expected {info.n} comma-separated numbers") from None
         if qv.shape != (info.n,):
             raise SpringskinError(f"--q: expected {info.n} values, got {qv.size}")
-    table = Table(title=f"{robot}: {info.n} joints", header_style="bold")
-    for col in ("joint", "type", "lower", "upper"):
-        table.add_column(col)
-    for name, kind, lo, hi in joint_table(robot):
-        unit = "°" if kind == "hinge" else " m"
-        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}")
+    from rich import box
+
+    table = Table(
+        title=f"{robot}: {info.n} joints (initial_q order)", box=box.SIMPLE_HEAD, **_COMPACT
+    )
+    for col in ("joint", "type", "lower limit", "upper limit", "speed limit"):
+        table.add_column(col, justify="left" if col in ("joint", "type") else "right")
+
+    def limit(v: float, kind: str) -> str:
+        if not np.isfinite(v):
+            return "none"
+        if kind == "hinge":
+            return f"{v:.3f} rad ({np.degrees(v):.1f}°)"
+        return f"{v:.3f} m"
+
+    for name, kind, lo, hi, vmax in joint_limits(robot):
+        speed = f"{vmax:g} {'rad/s' if kind == 'hinge' else 'm/s'}"
+        table.add_row(name, kind, limit(lo, kind), limit(hi, kind), speed)
     console.print(table)
     out.mkdir(parents=True, exist_ok=True)
     png = model_picture(robot, sk, qv, out=out / f"{robot}_{sk.name}.png")

@@ -153,16 +153,29 @@ class Replay:
         finally:
             self.leave()
 
-    def wait_ready(self, timeout: float = 40.0) -> None:
-        """Wait for the player's slider and canvas; close notices; pause; show the frame."""
+    def wait_ready(self, timeout: float = 40.0, require_paused: bool = False) -> None:
+        """Wait for the player's slider and canvas; pause; show the frame.
+
+        With ``require_paused``, the player must have paused itself (the report's patch of
+        viser's client) and viser's notices must be hidden.
+        """
         ready = (
             "return !!document.querySelector('[role=slider]') && !!document.querySelector('canvas')"
         )
         wait_for(lambda: self._js(ready), timeout)
-        self._js(
-            "document.querySelectorAll('.mantine-Notification-closeButton')"
-            ".forEach(function (b) { b.click(); });"
-        )
+        if require_paused:
+            wait_for(
+                lambda: (
+                    self._js("return document.documentElement.dataset.springskinPaused") == "yes"
+                ),
+                timeout,
+            )
+            assert self.paused(), "the replay did not start paused"
+            shown = self._js(
+                "return Array.from(document.querySelectorAll('.mantine-Notification-root'))"
+                ".filter(function (n) { return n.offsetParent !== null; }).length"
+            )
+            assert shown == 0, f"{shown} viser notice(s) over the view"
         self.pause()
         self.driver.execute_script("arguments[0].scrollIntoView({block: 'center'})", self._frame())
 

@@ -48,8 +48,14 @@ def check_report(driver, path, name: str, n_replays: int = 1) -> None:
 
     SHOTS.mkdir(parents=True, exist_ok=True)
     open_page(driver, path)
+    # the page opens light: a still picture, no 3D canvas until the replay is opened
+    assert driver.find_element(By.ID, "replay-frame").get_attribute("hidden") is not None
+    assert driver.find_elements(By.CSS_SELECTOR, "#replay-still img")
+    seconds = full_page_screenshot(driver, SHOTS / f"{name}-full-page.png")
+    assert seconds < 60, f"the full-page screenshot took {seconds:.1f} s"
+    driver.execute_script("document.getElementById('replay-open').click()")
     replay = Replay(driver)
-    replay.wait_ready()
+    replay.wait_ready(require_paused=True)
 
     images = driver.find_elements(By.CSS_SELECTOR, "#figures img")
     assert images, "the report shows no figure"
@@ -92,6 +98,20 @@ def check_report(driver, path, name: str, n_replays: int = 1) -> None:
     assert not errors, f"console errors: {errors}"
     remote = remote_urls(requested_urls(driver))
     assert not remote, f"network requests: {remote}"
+
+
+def full_page_screenshot(driver, path) -> float:
+    """A screenshot of the whole page, as headless tools take them; returns its time [s]."""
+    import base64
+
+    t0 = time.monotonic()
+    size = driver.execute_cdp_cmd("Page.getLayoutMetrics", {})["cssContentSize"]
+    clip = {"x": 0, "y": 0, "width": size["width"], "height": size["height"], "scale": 1}
+    shot = driver.execute_cdp_cmd(
+        "Page.captureScreenshot", {"format": "png", "captureBeyondViewport": True, "clip": clip}
+    )
+    path.write_bytes(base64.b64decode(shot["data"]))
+    return time.monotonic() - t0
 
 
 def test_single_run_report_in_browser(browser, tmp_path):

@@ -36,7 +36,7 @@ def test_case1_report_holds_every_controller_and_figure(case1):
     assert len(case1.recordings) == len(case1.compare) > 1
     for name in case1.recordings:
         assert f">{name}</button>" in page
-    imgs = re.findall(r"<img src='data:image/png;base64,", page)
+    imgs = re.findall(r"<img src='data:image/png;base64,", page.split('id="figures"')[1])
     assert len(imgs) == len(case1.figures) > 0
     saved = json.loads((case1.out / "metrics.json").read_text())
     assert saved["scenario"] == "case1"
@@ -61,7 +61,8 @@ def test_shipped_scenario_report(request, tmp_path, name):
     assert html.escape(scn.story) in page
     for r in scn.robot:
         assert f"<td>{r.name}</td>" in page
-    assert len(re.findall(r"<img src='data:image/png;base64,", page)) == len(result.figures)
+    figures = page.split('id="figures"')[1]
+    assert len(re.findall(r"<img src='data:image/png;base64,", figures)) == len(result.figures)
     data = re.search(r"<script type='application/json' id='replay-0' data-kind='data'>", page)
     assert data, "the replay is missing"
     if name in IN_BROWSER:

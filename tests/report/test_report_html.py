@@ -70,7 +70,7 @@ def test_report_shows_scenario_parameters_and_metrics(single):
 
 def test_every_figure_is_embedded_as_a_png_data_uri(single):
     result, path = single
-    imgs = re.findall(r"<img src='([^']+)'", page_of(path))
+    imgs = re.findall(r"<img src='([^']+)'", page_of(path).split('id="figures"')[1])
     assert len(imgs) == len(result.figures)
     for src, fig in zip(imgs, result.figures, strict=True):
         assert src.startswith("data:image/png;base64,")
@@ -229,3 +229,30 @@ def test_metrics_have_a_glossary_with_units(single):
     assert "What the metrics mean" in page
     assert "<code>min_clearance_m</code></dt><dd>smallest exact distance" in page
     assert "[m]" in page and "[µs]" in page and "[count]" in page
+
+
+def test_figures_have_captions_naming_the_controllers(compared):
+    result, path = compared
+    page = html.unescape(skeleton(page_of(path)))
+    from springskin.analysis.figures import CAPTIONS
+
+    caps = re.findall(r"<figcaption>(.*?)</figcaption>", page)
+    assert len(caps) == len(result.figures)
+    known = [c for f, c in zip(result.figures, caps, strict=True) if Path(f).stem in CAPTIONS]
+    assert known and all(len(c) > 30 for c in known), caps  # sentences, not file names
+    names = list(result.recordings)
+    assert any(f"controller {names[0]}" in c for c in caps) or any(
+        "controllers " + ", ".join(names) in c for c in caps
+    )
+
+
+def test_the_replay_opens_on_demand_paused_and_without_viser_notices(single):
+    _, path = single
+    page = page_of(path)
+    assert "<iframe id='replay-frame' title='3D replay' hidden" in page
+    assert "id='replay-open'" in page and "id='replay-still'" in page
+    client = blobs(page)["replay-client"]
+    assert ".mantine-Notifications-root { display: none !important; }" in client
+    assert "springskinPaused" in client
+    text = html.unescape(skeleton(page))
+    assert "radius 0.25 m" in text and "half-extents 0.2 × 0.2 × 0.2 m" in text

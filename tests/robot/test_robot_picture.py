@@ -24,7 +24,7 @@ from springskin.analysis.draw3d import (  # noqa: E402
     set_equal_aspect,
 )
 from springskin.errors import InvalidName, SpringskinError  # noqa: E402
-from springskin.robot.picture import joint_table, model_picture  # noqa: E402
+from springskin.robot.picture import joint_limits, joint_table, model_picture  # noqa: E402
 from springskin.robot.skin import preset  # noqa: E402
 
 _G = mujoco.mjtGeom
@@ -197,3 +197,13 @@ def test_model_picture_rejects_a_bad_q(tmp_path: Path) -> None:
     with pytest.raises(SpringskinError, match="8 finite"):
         model_picture("youbot", None, np.full(8, np.nan), out=tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()
+
+
+def test_joint_limits_are_in_si_units_with_speed_limits() -> None:
+    from springskin.robot.model import DEFAULT_QDOT_MAX, robot_info
+
+    rows = joint_limits("youbot")
+    info = robot_info("youbot")
+    assert [r[0] for r in rows] == list(info.joint_names)
+    assert np.allclose([r[3] for r in rows][3:], info.q_max[3:])  # radians, not degrees
+    assert tuple(r[4] for r in rows) == DEFAULT_QDOT_MAX["youbot"]

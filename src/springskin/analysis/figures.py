@@ -8,7 +8,9 @@ obstacles to scale, moving obstacles' tracks), ``paths3d`` (the controlled point
 ``energy`` (pseudo-energy eps_k of every sensor over time), ``base_velocity`` (base x and y
 velocity commands, one controller against another), ``lambda`` (the task combination value and
 the smallest margin d_k - f_k), ``error`` (path error over time), ``joints`` (q1..q4 and
-q5..q8 over time), ``snapshots`` (a strip of robot poses over time).
+q5..q8 over time), ``snapshots`` (robot poses over time, one fixed camera on the robots and
+the obstacles near them). Obstacles are drawn in their scenario colours. :data:`CAPTIONS`
+says in a sentence what each figure shows, for the report.
 """
 
 from __future__ import annotations
@@ -26,7 +28,15 @@ from matplotlib.patches import Circle, Polygon  # noqa: E402
 
 from springskin.analysis.metrics import path_error  # noqa: E402
 
-__all__ = ["make_figures", "FIGURES"]
+__all__ = [
+    "make_figures",
+    "FIGURES",
+    "CAPTIONS",
+    "caption",
+    "still_frame",
+    "scene_view",
+    "draw_frame",
+]
 
 Recs = dict[str, Any]
 _COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
@@ -63,10 +73,7 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
             continue  # the floor
         t, s, p = int(types[g]), sizes[g], pos0[g]
         R = mat0[g].reshape(3, 3)
-        kind = rec.world.obstacle_kinds.get(int(g), "obstacle")
-        face = {"person": "#f4a261", "furniture": "#8d6e63", "target": "#2a9d8f"}.get(
-            kind, "#e76f51"
-        )
+        face = tuple(float(c) for c in rp["geom_rgba"][g][:3])  # the scenario's rgba
         alpha = 0.35 if int(model.geom_bodyid[g]) in moving else 0.8
         if t == 2 or (t in (3, 5) and abs(R[2, 2]) > 0.9):  # sphere, upright capsule/cylinder
             ax.add_patch(Circle((p[0], p[1]), s[0], color=face, alpha=alpha, zorder=3))
@@ -80,9 +87,11 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
             perp = perp / max(np.linalg.norm(perp), 1e-9) * s[0]
             xy = np.array([axis + perp, axis - perp, -axis - perp, -axis + perp]) + p[:2]
             ax.add_patch(Polygon(xy, closed=True, color=face, alpha=alpha, zorder=3))
-    for j in range(len(rec.world.movers)):
+    for j, mv in enumerate(rec.world.movers):
         track = rec.obstacle_pos[:, j, :2]
-        ax.plot(track[:, 0], track[:, 1], ":", color="#e76f51", lw=1, zorder=2)
+        geoms = np.flatnonzero(model.geom_bodyid == mv.body_id)
+        colour = tuple(float(c) for c in rp["geom_rgba"][geoms[0]][:3]) if len(geoms) else "0.4"
+        ax.plot(track[:, 0], track[:, 1], ":", color=colour, lw=1.2, zorder=2)
 
 
 def fig_paths(recs: Recs, path: Path) -> Path:
@@ -162,7 +171,7 @@ def fig_paths3d(recs: Recs, path: Path) -> Path:
 
 def fig_energy(recs: Recs, path: Path) -> Path:
     """Pseudo-energy of every sensor over time (the main controller)."""
-    main = _main(recs)
+    ctrl, main = next(iter(recs.items()))
     n_rob = len(main.robots)
     fig, axes = plt.subplots(n_rob, 1, figsize=(8, 3.2 * n_rob), squeeze=False)
     for ax, r in zip(axes[:, 0], main.robots, strict=True):
@@ -172,7 +181,7 @@ def fig_energy(recs: Recs, path: Path) -> Path:
                 ax.plot(main.t, eps[:, k], lw=1.2, label=nm)
         ax.plot(main.t, r.rec["sigma"], "k", lw=0.8, alpha=0.5, label="sigma")
         ax.set_ylabel("pseudo-energy eps_k [m²]")
-        ax.set_title(f"{r.name}: pseudo-energy of the {len(r.skin)} sensors")
+        ax.set_title(f"{r.name}: pseudo-energy of the {len(r.skin)} sensors ({ctrl})")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=3)
     axes[-1, 0].set_xlabel("t [s]")
@@ -231,6 +240,7 @@ def fig_error(recs: Recs, path: Path) -> Path:
             ax.plot(rec.t, err, color=_color(c, i, len(rec.robots)), lw=1.2, label=lbl)
     ax.axhline(0.01, color="gray", ls=":", lw=1, label="1 cm")
     ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set_ylim(bottom=0.0)  # a distance: no negative ticks
     ax.set_xlabel("t [s]")
     ax.set_ylabel("position error [m]")
     ax.set_title("Controlled-point position error against the planned path")
@@ -241,7 +251,7 @@ def fig_error(recs: Recs, path: Path) -> Path:
 
 def fig_joints(recs: Recs, path: Path) -> Path:
     """q1..q4 and q5..q8 over time (the main controller, first robot)."""
-    main = _main(recs)
+    ctrl, main = next(iter(recs.items()))
     r = main.robots[0]
     names = r.kin.info.joint_names
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
@@ -250,7 +260,7 @@ def fig_joints(recs: Recs, path: Path) -> Path:
         ax = axes[0] if j < 4 else axes[1]
         unit = "m" if r.kin.info.joint_types[j] == "slide" else "rad"
         ax.plot(main.t, q[:, j], lw=1.2, label=f"q{j + 1} {names[j]} [{unit}]")
-    axes[0].set_title(f"{r.name}: configuration variables q1..q4 and q5..q8")
+    axes[0].set_title(f"{r.name}: configuration variables q1..q4 and q5..q8 ({ctrl})")
     axes[0].set_ylabel("q1..q4 [m, rad]")
     axes[1].set_ylabel("q5..q8 [rad]")
     axes[1].set_xlabel("t [s]")
@@ -260,46 +270,133 @@ def fig_joints(recs: Recs, path: Path) -> Path:
     return _save(fig, path)
 
 
-def fig_snapshots(recs: Recs, path: Path, count: int = 5) -> Path:
-    """A strip of robot poses over time (the main controller)."""
+def scene_view(rec: Any) -> dict[str, Any]:
+    """One fixed camera for a whole run, framing the robots and the obstacles near them.
+
+    The bounds hold the robots over every replay frame.
+
+    Returns:
+        ``show`` (geom ids drawn: robots and the obstacles near their reach), ``lo``, ``hi``
+        (the box shown [m]), ``elev`` and ``azim`` (matplotlib's view angles [deg]).
+    """
+    from springskin.report.replay import initial_view
+
+    rp = rec.replay
+    owner = rp["geom_owner"]
+    pos = rp["geom_pos"]
+    names = getattr(rec.world, "obstacle_names", None)
+    if names is None:  # a bare recording: every non-robot geom but planes (the floor)
+        visible = {int(g) for g in np.flatnonzero((owner < 0) & (rp["geom_type"] != 0))}
+    else:
+        visible = set(names) | set(getattr(rec.world, "target_names", {}))
+    robot_g = [g for g in range(len(owner)) if owner[g] >= 0]
+    reach = pos[:, robot_g].reshape(-1, 3)
+    lo, hi = reach.min(0) - 0.25, reach.max(0) + 0.25
+    near = [
+        int(g)
+        for g in visible
+        if np.all(pos[:, g].min(0) < hi + 0.5) and np.all(pos[:, g].max(0) > lo - 0.5)
+    ]
+    pts = np.vstack([reach, pos[:, near].reshape(-1, 3)]) if near else reach
+    lo = np.minimum(lo, pts.min(0) - 0.1)
+    hi = np.maximum(hi, pts.max(0) + 0.1)
+    lo[2], hi[2] = 0.0, max(hi[2], 0.8)
+    position, look_at = initial_view(pts, margin=0.3)
+    d = position - look_at
+    return {
+        "show": robot_g + sorted(near),
+        "lo": lo,
+        "hi": hi,
+        "elev": float(np.degrees(np.arctan2(d[2], np.hypot(d[0], d[1])))),
+        "azim": float(np.degrees(np.arctan2(d[1], d[0]))),
+    }
+
+
+def draw_frame(ax: Any, rec: Any, frame: int, view: dict[str, Any]) -> None:
+    """Draw replay frame ``frame`` of a recording on a 3-D axis with a fixed camera."""
     from springskin.analysis.draw3d import draw_geoms
 
-    main = _main(recs)
+    rp = rec.replay
+    show = view["show"]
+    draw_geoms(
+        ax,
+        rp["geom_type"][show],
+        rp["geom_size"][show],
+        rp["geom_pos"][frame, show],
+        rp["geom_mat"][frame, show],
+        rp["geom_rgba"][show],
+    )
+    lo, hi = view["lo"], view["hi"]
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(float(v) for v in np.maximum(hi - lo, 1e-3)), zoom=1.0)
+    ax.view_init(elev=view["elev"], azim=view["azim"])
+    ax.set_zticks([round(float(lo[2]), 1), round(float(hi[2]), 1)])  # legible: two ticks
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+
+
+def fig_snapshots(recs: Recs, path: Path, count: int = 6) -> Path:
+    """Robot poses over time (the main controller), one fixed camera on robot and obstacles."""
+    name, main = next(iter(recs.items()))
     rp = main.replay
     F = len(rp["t"])
     idx = np.linspace(0, F - 1, count).round().astype(int)
-    owner = rp["geom_owner"]
-    visible = set(main.world.obstacle_names) | set(main.world.target_names)
-    show = [int(g) for g in range(len(owner)) if owner[g] >= 0 or int(g) in visible]
-    robot_g = [g for g in show if owner[g] >= 0]
-    fig = plt.figure(figsize=(3.2 * count, 3.6))
+    view = scene_view(main)
+    cols = 3
+    rows = int(np.ceil(count / cols))
+    fig = plt.figure(figsize=(13, 4.4 * rows))
     for i, f in enumerate(idx):
-        ax = fig.add_subplot(1, count, i + 1, projection="3d")
-        rpos = rp["geom_pos"][f, robot_g]
-        centre = (rpos.min(0) + rpos.max(0)) / 2
-        spread = float((rpos.max(0) - rpos.min(0))[:2].max()) / 2
-        half = 0.75 if main.robots[0].world.spec.task != "planar" else 1.3
-        half = max(half, spread + 0.6)
-        near = [g for g in show if np.all(np.abs(rp["geom_pos"][f, g][:2] - centre[:2]) < half)]
-        draw_geoms(
-            ax,
-            rp["geom_type"][near],
-            rp["geom_size"][near],
-            rp["geom_pos"][f, near],
-            rp["geom_mat"][f, near],
-            rp["geom_rgba"][near],
-        )
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        top = max(0.8, float(rpos[:, 2].max()) + 0.3)
-        ax.set_zlim(0, top)
-        ax.set_box_aspect((2 * half, 2 * half, top))
-        ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=9)
-        ax.set_xlabel("x [m]", fontsize=7)
-        ax.set_ylabel("y [m]", fontsize=7)
-        ax.tick_params(labelsize=6)
-    fig.suptitle(f"{main.scenario.name}: snapshots")
+        ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
+        draw_frame(ax, main, int(f), view)
+        ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=11)
+    fig.suptitle(f"{main.scenario.name}: robot poses over time, controller {name}", fontsize=13)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.9, wspace=0.02, hspace=0.15)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def still_frame(rec: Any, path: Path, frame: int = 0) -> Path:
+    """One replay frame as a PNG (the report's still picture before the 3-D replay opens)."""
+    fig = plt.figure(figsize=(10, 5.6))
+    ax = fig.add_subplot(projection="3d")
+    draw_frame(ax, rec, frame, scene_view(rec))
+    ax.set_title(f"t = {rec.replay['t'][frame]:.1f} s", fontsize=10)
     return _save(fig, path)
+
+
+#: What each figure shows, for the report; ``{all}`` and ``{main}`` name the controllers.
+CAPTIONS: dict[str, str] = {
+    "paths": "Top view: the planned path (dashed) and the executed path of the controlled "
+    "point, {all}; obstacles to scale in their own colours (moving ones faded, their tracks "
+    "dotted).",
+    "paths3d": "The end effector's planned (dashed) and executed paths in 3-D, {all}, with "
+    "the obstacles near them.",
+    "energy": "Pseudo-energy ε_k = ½ (d_k − r_k)² of each compressed sensor spring, and their "
+    "sum σ, over time [m²]; controller {main}.",
+    "base_velocity": "Commanded base velocity in x and y over time [m/s], {all}: a crisp "
+    "supervisor chatters where the continuous task combination functions do not.",
+    "lambda": "The task combination value λ (1: avoidance alone, 0: the path alone) and the "
+    "smallest sensor distance min d_k [m] over time, {all}.",
+    "error": "Distance between the controlled point and its planned path point over time [m] "
+    "(linear below 1 mm, logarithmic above; dotted: 1 cm), {all}.",
+    "joints": "Joint positions over time: base x, y [m] and yaw [rad], arm joints [rad]; "
+    "controller {main}.",
+    "snapshots": "Robot poses at six times from one fixed camera on the robots and the "
+    "obstacles near them; controller {main}.",
+}
+
+
+def caption(figure: str, controllers: list[str]) -> str:
+    """The caption of a figure (by its name) for a run of these controllers (main first)."""
+    text = CAPTIONS.get(figure, figure.replace("_", " "))
+    every = controllers[0] if len(controllers) == 1 else "controllers " + ", ".join(controllers)
+    if len(controllers) == 1:
+        every = f"controller {every}"
+    return text.format(all=every, main=controllers[0] if controllers else "?")
 
 
 FIGURES: dict[str, Callable[[Recs, Path], Path]] = {

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from springskin.analysis.figures import caption, still_frame
 from springskin.errors import SpringskinError
 from springskin.report.html import ReplayEmbed, render_page, split_viser_html
 from springskin.report.replay import ReplayOptions, replay_frames, replay_html
@@ -96,16 +97,27 @@ def write_report(result: Any, options: ReplayOptions | None = None) -> Path:
     except SpringskinError as err:
         replays, client, error = [], None, str(err)
     files = [f for f in _LINKED_FILES if (out / f).is_file()]
+    figures = [Path(f) for f in (result.figures or [])]
+    names = list(recordings)
+    captions = {f.stem: caption(f.stem, names) for f in figures}
+    still = None
+    if replays:
+        try:
+            still = still_frame(main, out / "replay_still.png")
+        except (KeyError, IndexError, AttributeError, ValueError):
+            still = None  # a recording without the geometry: the button alone
     page = render_page(
         scenario=main.scenario,
         recordings=recordings,
         metrics=per,
-        figures=[Path(f) for f in (result.figures or [])],
+        figures=figures,
         replays=replays,
         client=client,
         replay_error=error,
         files=files,
         duration=_duration(main, per.get(main_name, {})),
+        captions=captions,
+        still=still,
     )
     path = out / "report.html"
     path.write_text(page, encoding="utf-8")

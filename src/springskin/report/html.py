@@ -132,6 +132,22 @@ def _path_text(path: Any) -> str:
     return ", ".join(parts)
 
 
+def size_text(kind: str, size: Sequence[float] | None) -> str:
+    """An obstacle's size in words, by MuJoCo's convention: ``radius 0.15 m``, ..."""
+    if not size:
+        return "—"
+    v = [format_value(float(x)) for x in size]
+    if kind == "sphere" and len(v) == 1:
+        return f"radius {v[0]} m"
+    if kind == "box" and len(v) == 3:
+        return f"half-extents {v[0]} × {v[1]} × {v[2]} m"
+    if kind in ("cylinder", "capsule") and len(v) == 2:
+        return f"radius {v[0]} m, half-length {v[1]} m"
+    if kind == "plane" and len(v) >= 2:
+        return f"half-extents {v[0]} × {v[1]} m (drawn; a half-space for sensing)"
+    return format_value(list(size)) + " m"
+
+
 def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | None) -> str:
     """The parameters section: the scene, each robot, the obstacles."""
     main = next(iter(recordings.values()))
@@ -208,7 +224,7 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
             (
                 _e(_attr(o, "name", "—")),
                 _e(_attr(o, "type", "—")),
-                _e(format_value(_attr(o, "size"))),
+                _e(size_text(str(_attr(o, "type", "")), _attr(o, "size"))),
                 _e(format_value(_attr(o, "pos"))),
                 _e(moving),
             )
@@ -219,15 +235,15 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
                 _e(_attr(t, "name", "—")),
                 "table",
                 _e(
-                    f"top {format_value(_attr(t, 'top'))}, "
-                    f"height {format_value(_attr(t, 'height'))}"
+                    f"top {' × '.join(format_value(x) for x in _attr(t, 'top', ()))} m "
+                    f"(full sizes), height {format_value(_attr(t, 'height'))} m"
                 ),
                 _e(format_value(_attr(t, "pos"))),
                 "—",
             )
         )
     if obs_rows:
-        out.append(_table(["obstacle", "type", "size [m]", "position [m]", "motion"], obs_rows))
+        out.append(_table(["obstacle", "type", "size", "centre [m]", "motion"], obs_rows))
     return "\n".join(out)
 
 
@@ -313,13 +329,13 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(out)
 
 
-def _figures(figures: Sequence[Path]) -> str:
+def _figures(figures: Sequence[Path], captions: Mapping[str, str] | None = None) -> str:
     if not figures:
         return "<p class='note'>No figure was made for this run.</p>"
     items = []
     for f in figures:
         p = Path(f)
-        caption = p.stem.replace("_", " ")
+        caption = (captions or {}).get(p.stem) or p.stem.replace("_", " ")
         if not p.is_file():
             items.append(f"<figure><p class='note'>missing: {_e(p.name)}</p></figure>")
             continue
@@ -336,7 +352,35 @@ def _script_json(text: str) -> str:
     return json.dumps(text).replace("<", "\\u003c")
 
 
-def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | None) -> str:
+#: Put into viser's client: viser's own notices (e.g. "software WebGL rendering") hidden so
+#: that they never cover the view, and the player paused as soon as it shows, on t = 0.
+CLIENT_PATCH = """<style>.mantine-Notifications-root { display: none !important; }</style>
+<script>(function () {
+  var tries = 0;
+  var timer = setInterval(function () {
+    var icon = document.querySelector('button.mantine-ActionIcon-root:not([aria-label]) svg');
+    if (!icon && ++tries < 600) return;
+    clearInterval(timer);
+    if (icon && (icon.getAttribute('class') || '').indexOf('player-pause') >= 0) {
+      icon.closest('button').click();
+    }
+    document.documentElement.dataset.springskinPaused = icon ? 'yes' : 'no';
+  }, 50);
+})();</script>"""
+
+
+def patch_client(page: str) -> str:
+    """Viser's client page with :data:`CLIENT_PATCH` at the end of its head."""
+    at = page.find("</head>")
+    return page + CLIENT_PATCH if at < 0 else page[:at] + CLIENT_PATCH + page[at:]
+
+
+def _replays(
+    replays: Sequence[ReplayEmbed],
+    client: str | None,
+    error: str | None,
+    still: Path | None = None,
+) -> str:
     if not replays:
         msg = error or "no replay was recorded"
         return f"<p class='note'>3D replay unavailable: {_e(msg)}</p>"
@@ -352,11 +396,11 @@ def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | No
     if client is not None:
         blobs.append(
             "<script type='application/json' id='replay-client'>"
-            + _script_json(client)
+            + _script_json(patch_client(client))
             + "</script>"
         )
     for i, r in enumerate(replays):
-        payload = r.data if r.data is not None else r.document or ""
+        payload = r.data if r.data is not None else patch_client(r.document or "")
         kind = "data" if r.data is not None else "document"
         blobs.append(
             f"<script type='application/json' id='replay-{i}' data-kind='{kind}'>"
@@ -372,12 +416,22 @@ def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | No
         "<span>drag to orbit, scroll to zoom; play/pause, time slider and speed at the "
         "bottom</span></div>"
     )
+    picture = ""
+    if still is not None and Path(still).is_file():
+        data = base64.b64encode(Path(still).read_bytes()).decode("ascii")
+        picture = f"<img src='data:image/png;base64,{data}' alt='the scene at t = 0 s'>"
+    opener = (
+        "<div id='replay-still'>"
+        + picture
+        + "<button type='button' id='replay-open'>▶ open the 3D replay "
+        "(starts paused at t = 0; needs WebGL)</button></div>"
+    )
     frame = (
-        "<iframe id='replay-frame' title='3D replay' "
+        "<iframe id='replay-frame' title='3D replay' hidden "
         "allow='fullscreen' referrerpolicy='no-referrer'></iframe>"
         "<noscript><p class='note'>The 3D replay needs JavaScript.</p></noscript>"
     )
-    return picker + frame + legend + "\n".join(blobs)
+    return picker + opener + frame + legend + "\n".join(blobs)
 
 
 _SCRIPT = """
@@ -387,19 +441,37 @@ _SCRIPT = """
   var clientEl = document.getElementById('replay-client');
   var client = clientEl ? JSON.parse(clientEl.textContent) : null;
   var buttons = document.querySelectorAll('.replay-pick');
-  function show(i) {
+  var still = document.getElementById('replay-still');
+  var opened = false;
+  var current = 0;
+  // The page opens with a still picture: no 3D canvas runs until the replay is opened, so
+  // the page is light and a full-page screenshot of it completes.
+  function load(i) {
     var el = document.getElementById('replay-' + i);
     if (!el) return;
     var payload = JSON.parse(el.textContent);
     frame.srcdoc = el.dataset.kind === 'data' ? client.split('@MARKER').join(payload) : payload;
+  }
+  function show(i) {
+    current = i;
+    if (opened) load(i);
     buttons.forEach(function (b) {
       b.setAttribute('aria-pressed', String(b.dataset.index === String(i)));
     });
     document.body.dataset.replay = String(i);
   }
+  function open() {
+    opened = true;
+    if (still) still.hidden = true;
+    frame.hidden = false;
+    load(current);
+    document.body.dataset.replayOpen = 'yes';
+  }
   buttons.forEach(function (b) {
     b.addEventListener('click', function () { show(Number(b.dataset.index)); });
   });
+  var opener = document.getElementById('replay-open');
+  if (opener) opener.addEventListener('click', open);
   show(0);
 })();
 """.replace("@MARKER", DATA_MARKER)
@@ -430,6 +502,12 @@ code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace;
   font-size: 12.5px; }
 #replay-frame { width: 100%; height: 600px; border: 1px solid var(--line);
   background: #fff; display: block; }
+#replay-frame[hidden] { display: none; }
+#replay-still { position: relative; border: 1px solid var(--line); background: #fff; }
+#replay-still img { width: 100%; height: auto; display: block; }
+#replay-open { position: absolute; left: 50%; top: 50%; transform: translate(-50%, -50%);
+  font: inherit; font-size: 16px; padding: 10px 18px; border: 0; border-radius: 6px;
+  background: var(--accent); color: #fff; cursor: pointer; opacity: 0.92; }
 .picker { margin: 6px 0 8px; display: flex; flex-wrap: wrap; gap: 6px; }
 .picker button { font: inherit; padding: 4px 12px; border: 1px solid var(--accent);
   background: #fff; color: var(--accent); border-radius: 4px; cursor: pointer; }
@@ -493,6 +571,8 @@ def render_page(
     replay_error: str | None = None,
     files: Sequence[str] = (),
     duration: float | None = None,
+    captions: Mapping[str, str] | None = None,
+    still: Path | None = None,
 ) -> str:
     """The whole report page as a string.
 
@@ -507,6 +587,8 @@ def render_page(
         replay_error: why there is no replay, if there is none.
         files: names of the run's files next to the report, linked at the bottom.
         duration: the simulated duration [s].
+        captions: figure file stem -> what the figure shows.
+        still: a PNG of the scene at t = 0, shown in place of the replay until it is opened.
     """
     from springskin import __version__
 
@@ -550,10 +632,10 @@ def render_page(
 <section id="replay"><h2>3D replay</h2>
 <p class="note">{frames} frames{" per controller" if compare else ""}; the robots' links,
 the obstacles, each sensor's spring and the paths.</p>
-{_replays(replays, client, replay_error)}
+{_replays(replays, client, replay_error, still)}
 </section>
 <section id="figures"><h2>Figures</h2>
-{_figures(figures)}
+{_figures(figures, captions)}
 </section>
 </main>
 <footer>{files_html}</footer>

@@ -1,9 +1,10 @@
-"""A picture of a robot with its sensor skin, and its joint table (for ``springskin model``).
+"""A picture of a robot with its sensor skin, and its joints (for ``springskin model``).
 
 The picture shows the robot at a configuration q from two views side by side, a perspective
 view and an orthographic side view (the x-z plane), with every sensor point and its outward
-normal. Sensors facing away from a view are drawn faded so that the visible side reads clearly.
-Rendering uses matplotlib's Agg canvas directly, never pyplot's global state.
+normal; the perspective view names each sensor. Sensors facing away from a view are drawn
+faded so that the visible side reads clearly. Rendering uses matplotlib's Agg canvas
+directly, never pyplot's global state.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import load_model, robot_info
 from springskin.robot.skin import Skin
 
-__all__ = ["model_picture", "joint_table", "VIEWS"]
+__all__ = ["model_picture", "joint_table", "joint_limits", "VIEWS"]
 
 #: The two views: (title, elevation [deg], azimuth [deg], projection).
 VIEWS: tuple[tuple[str, float, float, str], ...] = (
@@ -61,6 +62,29 @@ def joint_table(robot: str = "youbot") -> list[tuple[str, str, float, float]]:
             lo, hi = np.rad2deg(lo), np.rad2deg(hi)
         rows.append((name, kind, float(lo), float(hi)))
     return rows
+
+
+def joint_limits(robot: str = "youbot") -> list[tuple[str, str, float, float, float]]:
+    """The robot's joints with their limits in SI units and their default speed limits.
+
+    Args:
+        robot: a shipped model name.
+
+    Returns:
+        One row ``(name, type, lower, upper, speed limit)`` per joint in q order: position
+        limits in rad for hinges and m for slides (``-inf``/``inf`` where unlimited), speed
+        limits in rad/s or m/s (``DEFAULT_QDOT_MAX``).
+    """
+    from springskin.robot.model import DEFAULT_QDOT_MAX
+
+    info = robot_info(robot)
+    speeds = DEFAULT_QDOT_MAX.get(robot, (float("nan"),) * info.n)
+    return [
+        (name, kind, float(lo), float(hi), float(v))
+        for name, kind, lo, hi, v in zip(
+            info.joint_names, info.joint_types, info.q_min, info.q_max, speeds, strict=True
+        )
+    ]
 
 
 def _view_direction(elev: float, azim: float) -> np.ndarray:
@@ -132,6 +156,24 @@ def model_picture(
             facing = sensor_n @ _view_direction(elev, azim) >= 0
             colours = np.where(facing[:, None], _FRONT, _BACK)
             draw_sensors(ax, sensor_pos, sensor_n, length=0.06, colors=colours)
+            if i == 0 and skin is not None:  # the sensors' names, at the tips of their normals
+                for k, nm in enumerate(skin.names):
+                    tip = sensor_pos[k] + 0.075 * sensor_n[k]
+                    ax.text(
+                        *tip,
+                        nm,
+                        fontsize=6.5,
+                        color="0.05" if facing[k] else "0.45",
+                        ha="center",
+                        va="center",
+                        zorder=10,
+                        bbox={
+                            "boxstyle": "round,pad=0.12",
+                            "fc": "white",
+                            "ec": "none",
+                            "alpha": 0.75,
+                        },
+                    )
         set_equal_aspect(ax, np.vstack([extent, floor_corners]), margin=0.03, zoom=0.88)
         ax.view_init(elev=elev, azim=azim)
         ax.set_proj_type(proj)
