@@ -330,6 +330,7 @@ def compare_cmd(
         scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
     )
     print_compare(result.compare)
+    print_verdicts(result.compare)
     console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
 
 

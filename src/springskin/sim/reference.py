@@ -141,7 +141,9 @@ def _table(model: type[BaseModel]) -> str:
 
 
 def _doc(model: type[BaseModel]) -> str:
-    return " ".join(line.strip() for line in (model.__doc__ or "").strip().splitlines())
+    """The model's docstring, its paragraphs kept and each one on a line."""
+    paragraphs = (model.__doc__ or "").strip().split("\n\n")
+    return "\n\n".join(" ".join(ln.strip() for ln in p.splitlines()) for p in paragraphs)
 
 
 def _joints() -> str:
