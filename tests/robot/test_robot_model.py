@@ -162,3 +162,19 @@ def test_spec_compiles_to_the_same_model(model: mujoco.MjModel) -> None:
     other = load_spec("youbot").compile()
     assert other.nq == model.nq == 8
     np.testing.assert_array_equal(other.body_mass, model.body_mass)
+
+
+def test_a_q_of_the_wrong_length_is_named() -> None:
+    from springskin.errors import SpringskinError
+    from springskin.robot.kinematics import MujocoKinematics
+    from springskin.robot.skin import preset
+
+    kin = MujocoKinematics("youbot")
+    skin = preset("base8", kin.info.link_names)
+    for call in (
+        lambda: kin.sensor_points([0.0] * 7, skin),
+        lambda: kin.tick([0.0] * 7, skin, kin.info.ee_site),
+    ):
+        with pytest.raises(SpringskinError, match=r"q: expected 8 joint values.*got \(7,\)"):
+            call()
+    assert kin.sensor_points([0.0] * 8, skin).pos.shape == (8, 3)  # a list is accepted

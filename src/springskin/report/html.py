@@ -505,7 +505,7 @@ code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace;
 #replay-frame[hidden] { display: none; }
 #replay-still { position: relative; border: 1px solid var(--line); background: #fff; }
 #replay-still img { width: 100%; height: auto; display: block; }
-#replay-open { position: absolute; left: 50%; top: 50%; transform: translate(-50%, -50%);
+#replay-open { position: absolute; left: 50%; bottom: 14px; transform: translateX(-50%);
   font: inherit; font-size: 16px; padding: 10px 18px; border: 0; border-radius: 6px;
   background: var(--accent); color: #fff; cursor: pointer; opacity: 0.92; }
 .picker { margin: 6px 0 8px; display: flex; flex-wrap: wrap; gap: 6px; }

@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
-from springskin.errors import InvalidName
+from springskin.errors import InvalidName, SpringskinError
 from springskin.robot.dh import DHChain, youbot_dh_chain
 from springskin.robot.model import RobotInfo, load_model, robot_info
 
@@ -252,7 +252,14 @@ class MujocoKinematics:
         return sid
 
     def _fk(self, q: np.ndarray) -> None:
-        self._qpos[:] = q
+        try:
+            self._qpos[:] = q
+        except (ValueError, TypeError):  # the check costs nothing on the good path
+            got = np.shape(q) if not isinstance(q, str) else type(q).__name__
+            raise SpringskinError(
+                f"q: expected {self.n} joint values (one per joint, in {self.info.joint_names} "
+                f"order), got {got}"
+            ) from None
         mujoco.mj_kinematics(self.model, self.data)
 
     def _sensors_numpy(self, b: _BoundSkin) -> SensorPoints:
@@ -360,7 +367,10 @@ class MujocoKinematics:
             if plan is None or plan.skin is not skin:
                 plan = self._plan(skin, frame)
             self._last_plan = plan
-        self._qpos[:] = q
+        try:
+            self._qpos[:] = q
+        except (ValueError, TypeError):
+            self._fk(q)  # raises the error that names q
         _mj_kinematics(self.model, self.data)
         kernel = self._tick_kernel
         if kernel is None:
