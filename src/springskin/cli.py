@@ -14,6 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import rich.markup
 import typer
 from rich.console import Console
 from rich.markup import escape
@@ -63,8 +64,10 @@ def _friendly(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except SpringskinError as err:
-            for line in str(err).splitlines() or [""]:  # several errors of a file: one each
-                err_console.print(f"[bold red]error:[/] {line}", highlight=False, soft_wrap=True)
+            # several errors of a file: one line each; brackets such as "springskin[ros2]" kept
+            for line in str(err).splitlines() or [""]:
+                msg = rich.markup.escape(line)
+                err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
@@ -234,6 +237,9 @@ def run(
         ),
     ] = False,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
+    mcap: Annotated[
+        bool, typer.Option(help="Also write run.mcap, ROS 2 messages (extra 'ros2').")
+    ] = False,
 ) -> None:
     """Simulate a scenario: summary, verdict, figures, report.html.
 
@@ -257,6 +263,7 @@ def run(
         duration=duration,
         compare=do_compare,
         video=video,
+        mcap=mcap,
         console=console,
     )
     print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
@@ -539,6 +546,12 @@ def warmup() -> None:
         "loaded from the cache",
         highlight=False,
     )
+
+
+# ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
+from springskin.ros2.cli import register as _register_ros2  # noqa: E402
+
+_register_ros2(app, _friendly, console)
 
 
 def main() -> None:  # pragma: no cover - the console script

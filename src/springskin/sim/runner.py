@@ -12,10 +12,11 @@ Every control period t_s, for every robot:
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
 the forward dynamics with the robots' joint servos: a position servo on a reference that
 integrates the commanded velocity (its lead over the measured position clamped to
-:data:`REF_LEAD_MAX`, an anti-windup) plus velocity feedback on the command itself, and
-gravity compensation on the arm (gains in the robot's MJCF). In ``kinematic`` mode the command
-is integrated exactly (no dynamics), and only the geometry and the contacts are computed
-(``mj_kinematics`` and ``mj_collision``: the contacts equal those of the full position stage,
+:data:`REF_LEAD_MAX`, an anti-windup, and the reference kept within the joint limits) plus
+velocity feedback on the command itself, and gravity compensation on the arm (gains in the
+robot's MJCF). In ``kinematic`` mode the command is integrated exactly (no dynamics), and only
+the geometry and the contacts are computed (``mj_kinematics`` and ``mj_collision``: the
+contacts equal those of the full position stage,
 tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
 counted as collision events after every physics step. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
@@ -52,7 +53,16 @@ from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World, build_world
 
-__all__ = ["Simulation", "RobotRun", "Recording", "CollisionEvent", "REF_LEAD_MAX", "simulate"]
+__all__ = [
+    "Simulation",
+    "RobotRun",
+    "Recording",
+    "CollisionEvent",
+    "REF_LEAD_MAX",
+    "robot_skin",
+    "scenario_skin",
+    "simulate",
+]
 
 #: Largest lead of a servo's reference over the measured joint position [m or rad].
 REF_LEAD_MAX = 0.05
@@ -152,6 +162,7 @@ class Recording:
             out[f"{r.name}/sensor_names"] = np.array(r.skin.names)
             out[f"{r.name}/rest_length"] = np.asarray(r.skin.rest_length)
             out[f"{r.name}/threshold"] = np.asarray(r.skin.threshold)
+            out[f"{r.name}/range"] = np.asarray(r.skin.range, float)
         for k, v in self.replay.items():
             out[f"replay/{k}"] = v
         return out
@@ -176,6 +187,37 @@ def _solve_arm_ik(
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
         q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
     return q
+
+
+def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
+    """The skin of the scenario's robot ``i`` (see :func:`robot_skin`)."""
+    return robot_skin(scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i)
+
+
+def robot_skin(
+    r: RobotSpec, links: tuple[str, ...], *, base_dir: Path, source: str, i: int = 0
+) -> Skin:
+    """A robot's skin: a preset or a file (relative to ``base_dir``), with its overrides.
+
+    Raises:
+        InvalidName: neither a preset nor an existing file.
+        InvalidFile: the skin parameters do not apply (names ``source`` and the field).
+    """
+    if r.skin in PRESET_NAMES:
+        skin = preset(r.skin, links)
+    else:
+        p = Path(r.skin)
+        if not p.is_absolute():
+            p = base_dir / p
+        if not p.exists():
+            raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
+        skin = load_skin(p, links)
+    if r.skin_params or r.skin_per_link:
+        try:
+            skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+        except SpringskinError as err:
+            raise InvalidFile(source, f"robot[{i}].skin_params", str(err)) from None
+    return skin
 
 
 class Simulation:
@@ -212,21 +254,7 @@ class Simulation:
 
     # -- set-up ------------------------------------------------------------------------------
     def _skin(self, r: RobotSpec, i: int, links: tuple[str, ...]) -> Skin:
-        if r.skin in PRESET_NAMES:
-            skin = preset(r.skin, links)
-        else:
-            p = Path(r.skin)
-            if not p.is_absolute():
-                p = self.scn.base_dir / p
-            if not p.exists():
-                raise InvalidName("skin preset or file", r.skin, PRESET_NAMES)
-            skin = load_skin(p, links)
-        if r.skin_params or r.skin_per_link:
-            try:
-                skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
-            except SpringskinError as err:
-                raise InvalidFile(self.scn.source, f"robot[{i}].skin_params", str(err)) from None
-        return skin
+        return scenario_skin(self.scn, i, links)
 
     def _make_run(self, rw: RobotInWorld) -> RobotRun:
         r, i, scn = rw.spec, rw.index, self.scn
@@ -377,6 +405,7 @@ class Simulation:
 
         # robot-robot pairs (checked every tick when close), and all pairs (sparse fallback)
         self._robot_pairs = [pairs(rw, False) for rw in self.world.robots]
+        self._self_pairs = [_self_pairs(m, rw.geoms) for rw in self.world.robots]
         self._all_pairs = [pairs(rw, True) for rw in self.world.robots]
         self._touching: set[tuple[int, int]] = set()
         self._fromto = np.zeros(6)
@@ -485,6 +514,7 @@ class Simulation:
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
         kinematic = self.mode == "kinematic"
         clearance = [np.zeros(T) for _ in self.runs]
+        self_clearance = [np.full(len(frames), np.inf) for _ in self.runs]
         for run in self.runs:
             run.slices = _Slices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
@@ -512,6 +542,8 @@ class Simulation:
             if record_frame:
                 replay_pos[frame_i] = d.geom_xpos
                 replay_mat[frame_i] = d.geom_xmat
+                for i, sp in enumerate(self._self_pairs):
+                    self_clearance[i][frame_i] = self._clearance_exact(sp)
                 frame_i += 1
             if movers:
                 obstacle_pos[k] = d.mocap_pos[mocap_ids]
@@ -527,6 +559,7 @@ class Simulation:
                         ref = run.q_ref + qdot * dt
                         np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
                         np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
+                        np.clip(ref, run.world.q_min, run.world.q_max, out=ref)
                         run.q_ref = ref
                         ctrl_pos[:] = ref
                         ctrl_vel[:] = qdot
@@ -554,9 +587,10 @@ class Simulation:
             if progress is not None and (k % 500 == 0 or k == T - 1):
                 progress(k + 1, T)
         wall = time.perf_counter() - wall0
-        for run, c in zip(self.runs, clearance, strict=True):
+        for run, c, sc in zip(self.runs, clearance, self_clearance, strict=True):
             run.rec.update(_assemble(run.log, len(run.skin), run.kin.n))
             run.rec["clearance"] = c
+            run.rec["self_clearance"] = sc
             run.log = []
         replay = {
             "t": frames * t_s,
@@ -629,6 +663,33 @@ class Simulation:
         )
         if record_frame:
             run.rec["sensor_pos"][fi] = sp.pos
+
+
+def _self_pairs(m: mujoco.MjModel, geoms: np.ndarray) -> tuple[np.ndarray, ...]:
+    """A robot's own geom pairs that MuJoCo would collide: what a self-collision can be.
+
+    Pairs on one rigid body, on a parent and its child (MuJoCo's parent filter) or excluded by
+    the model are left out, as are pairs whose contype and conaffinity bits never meet.
+    """
+    weld = m.body_weldid
+    excluded = {int(sig) for sig in m.exclude_signature}
+    a, b = [], []
+    for i, g1 in enumerate(geoms):
+        for g2 in geoms[i + 1 :]:
+            w1, w2 = int(weld[m.geom_bodyid[g1]]), int(weld[m.geom_bodyid[g2]])
+            if w1 == w2 or weld[m.body_parentid[w1]] == w2 or weld[m.body_parentid[w2]] == w1:
+                continue
+            if ((min(w1, w2) << 16) + max(w1, w2)) in excluded:
+                continue
+            bits = (m.geom_contype[g1] & m.geom_conaffinity[g2]) | (
+                m.geom_contype[g2] & m.geom_conaffinity[g1]
+            )
+            if bits:
+                a.append(int(g1))
+                b.append(int(g2))
+    a_arr, b_arr = np.array(a, int), np.array(b, int)
+    rsum = m.geom_rbound[a_arr] + m.geom_rbound[b_arr]
+    return a_arr, b_arr, rsum, np.zeros(len(a_arr), bool)
 
 
 @dataclass(frozen=True)

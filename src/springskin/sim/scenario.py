@@ -323,11 +323,12 @@ class RobotSpec(_Strict):
         description="what follows the path: planar (base centre x, y), position (end "
         "effector x, y, z), pose (end-effector position and orientation)",
     )
-    params: dict[str, float] = Field(
+    params: dict[str, float | list[float]] = Field(
         default_factory=dict,
         description="controller parameters: gamma_o [1/s] (avoidance gain, default 1), "
         "gamma_g [1/s] (path gain, default 2), K [1/m] (nsb-arctan steepness, default 50), "
-        "eps [m] (nsb-linear half-width, default 0.08), and each controller's own",
+        "eps [m] (nsb-linear half-width, default 0.08), and each controller's own (some take "
+        "a list, one value per joint)",
     )
     limits: LimitsSpec = Field(default=LimitsSpec(), description="joint speed limits")
     path: PathSpec = Field(description="the desired path of the controlled point")
