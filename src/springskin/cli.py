@@ -17,6 +17,7 @@ from typing import Annotated, Any, TypeVar
 import rich.markup
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
@@ -25,11 +26,34 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="Reactive whole-body obstacle avoidance from distributed proximity sensing.",
+    # help texts are plain text: "[s]" is a unit, "[compare]" a TOML table, not markup
+    rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 console = Console()
 err_console = Console(stderr=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _version(value: bool) -> None:
+    if value:
+        from springskin import __version__
+
+        console.print(f"springskin {__version__}", highlight=False)
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Reactive whole-body obstacle avoidance from distributed proximity sensing."""
 
 
 def _friendly(fn: F) -> F:
@@ -40,18 +64,20 @@ def _friendly(fn: F) -> F:
         try:
             return fn(*args, **kwargs)
         except SpringskinError as err:
-            msg = rich.markup.escape(str(err))  # keep brackets such as "springskin[ros2]"
-            err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
+            # several errors of a file: one line each; brackets such as "springskin[ros2]" kept
+            for line in str(err).splitlines() or [""]:
+                msg = rich.markup.escape(line)
+                err_console.print(f"[bold red]error:[/] {msg}", highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, digits: int = 4) -> str:
     if v is None:
         return "-"
     if isinstance(v, float):
-        return f"{v:.4g}"
+        return f"{v:.{digits}g}"
     return str(v)
 
 
@@ -61,6 +87,7 @@ SUMMARY_KEYS = (
     ("min_clearance_m", "min clearance [m]"),
     ("path_rms_error_m", "path RMS error [m]"),
     ("path_max_error_m", "path max error [m]"),
+    ("joint_limit_violations", "joint-limit violations"),
     ("final_error_m", "final error [m]"),
     ("return_time_s", "return time [s]"),
     ("chattering", "chattering"),
@@ -75,39 +102,140 @@ def print_summary(metrics: dict[str, Any], title: str) -> None:
     table.add_column("metric")
     table.add_column("value", justify="right")
     for key, label in SUMMARY_KEYS:
-        table.add_row(label, _fmt(metrics.get(key)))
+        table.add_row(escape(label), _fmt(metrics.get(key)))
     console.print(table)
+
+
+def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
+    """Print one verdict line per controller; return True when every run passed."""
+    from springskin.analysis.verdict import verdict
+
+    all_ok = True
+    for name, m in per.items():
+        v = verdict(m)
+        all_ok &= v.ok
+        colour = "green" if v.ok else "bold red"
+        who = f" {name}" if len(per) > 1 else ""
+        console.print(f"[{colour}]verdict{who}:[/] {v.line()}", highlight=False)
+    return all_ok
 
 
 @app.command("list")
 @_friendly
 def list_scenarios() -> None:
-    """List the shipped scenarios, one line each."""
-    from springskin.sim.scenario import load_scenario, shipped_scenarios
+    """Shipped scenarios, skins, models and templates, and where.
 
-    table = Table(show_header=True, header_style="bold")
-    table.add_column("scenario")
+    Every shipped file with the folder it is in: copy one next to your own files to start.
+    """
+    from springskin.robot.model import ROBOT_MODELS, model_path
+    from springskin.robot.skin import PRESET_NAMES, preset
+    from springskin.sim.scenario import load_scenario, shipped_scenarios
+    from springskin.templates import TEMPLATES
+
+    shipped = shipped_scenarios()
+    table = Table(show_header=True, header_style="bold", title="scenarios", title_justify="left")
+    table.add_column("scenario", no_wrap=True)
     table.add_column("story")
-    for name, path in shipped_scenarios().items():
+    for name, path in shipped.items():
         table.add_row(name, load_scenario(path).story)
     console.print(table)
+    if shipped:
+        console.print(f"  in {next(iter(shipped.values())).parent}", highlight=False)
+    skins = Table(show_header=True, header_style="bold", title="skins", title_justify="left")
+    skins.add_column("skin", no_wrap=True)
+    skins.add_column("sensors", justify="right")
+    skins.add_column("links")
+    for name in PRESET_NAMES:
+        sk = preset(name)
+        skins.add_row(name, str(len(sk)), ", ".join(dict.fromkeys(sk.links)))
+    console.print(skins)
+    from importlib import resources
+
+    folder = Path(str(resources.files("springskin.skins")))
+    console.print(f"  in {folder}", highlight=False)
+    for name in ROBOT_MODELS:
+        console.print(f"robot model {name}: {model_path(name)}", highlight=False)
+    console.print("templates for `springskin new NAME --template T`:", highlight=False)
+    for name, what in TEMPLATES.items():
+        console.print(f"  {name}: {what}", highlight=False, markup=False)
+
+
+@app.command()
+@_friendly
+def schema(
+    which: Annotated[str, typer.Argument(help="The file type: 'scenario' or 'skin'.")] = "scenario",
+    markdown: Annotated[
+        bool, typer.Option(help="Print the reference (docs/scenarios.md) instead.")
+    ] = False,
+) -> None:
+    """The JSON Schema of scenario or skin files.
+
+    For editors that validate TOML against a schema. With --markdown: the scenario reference
+    (docs/scenarios.md).
+    """
+    from springskin.sim.reference import json_schema, scenario_reference
+
+    if markdown:
+        sys.stdout.write(scenario_reference())
+        return
+    sys.stdout.write(json.dumps(json_schema(which), indent=2) + "\n")
+
+
+@app.command()
+@_friendly
+def new(
+    name: Annotated[str, typer.Argument(help="The scenario's name; writes NAME.toml.")],
+    template: Annotated[
+        str, typer.Option(help="'base', 'arm' or 'two-robots'.", show_default=True)
+    ] = "base",
+    out: Annotated[
+        Path | None, typer.Option(help="The file to write.", show_default="NAME.toml")
+    ] = None,
+) -> None:
+    """Write a commented, runnable scenario to start from.
+
+    Templates: base (a base drives past a ball), arm (the end effector goes around a ball),
+    two-robots (two robots cross paths).
+    """
+    from springskin.templates import TEMPLATES, write_template
+
+    path = write_template(name, template, out=out)
+    console.print(f"wrote {path}: {TEMPLATES[template]}", highlight=False, markup=False)
+    console.print(f"run it with: springskin run {path}", highlight=False, markup=False)
 
 
 @app.command()
 @_friendly
 def run(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>].")] = None,
-    controller: Annotated[
-        str | None, typer.Option(help="Override every robot's controller.")
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>")
     ] = None,
-    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly, no dynamics.")] = (
-        False
-    ),
-    duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(help="Override every robot's controller.", show_default="the file's"),
+    ] = None,
+    kinematic: Annotated[
+        bool, typer.Option(help="Integrate commands exactly, no dynamics.")
+    ] = False,
+    duration: Annotated[
+        float | None, typer.Option(help="Override the duration [s].", show_default="the file's")
+    ] = None,
     compare: Annotated[
-        bool, typer.Option(help="Also run the scenario's comparison controllers.")
-    ] = True,
+        bool | None,
+        typer.Option(
+            "--compare/--no-compare",
+            help="Also run the file's [compare] controllers.",
+            show_default="the file's compare.on_run",
+        ),
+    ] = None,
+    check: Annotated[
+        bool,
+        typer.Option(
+            help="Exit with code 3 when the verdict fails (collisions, self-collisions, "
+            "joint-limit violations, goal missed)."
+        ),
+    ] = False,
     video: Annotated[bool, typer.Option(help="Also render an MP4 (extra 'video').")] = False,
     mcap: Annotated[
         bool, typer.Option(help="Also write run.mcap, ROS 2 messages (extra 'ros2').")
@@ -123,23 +251,30 @@ def run(
         bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
     ] = None,
 ) -> None:
-    """Simulate a scenario; write metrics.json, trajectory.npz, figures and report.html."""
+    """Simulate a scenario: summary, verdict, figures, report.html.
+
+    Writes metrics.json, trajectory.npz, the figures and report.html into the output folder
+    and prints a summary and a verdict line (collisions, self-collisions, joint-limit
+    violations, goal reached). Runs one controller unless --compare is given or the file's
+    [compare] on_run is true.
+    """
+    from springskin.analysis.verdict import CHECK_EXIT_CODE
     from springskin.pipeline import run_scenario
     from springskin.sensing.system import with_sensor_model
     from springskin.sim.scenario import resolve_scenario
 
-    scn: Any = scenario
+    scn = resolve_scenario(scenario)
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
-        scn = with_sensor_model(
-            resolve_scenario(scenario), sensor_model, latency_margin, self_mask=self_mask
-        )
+        scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
+    do_compare = scn.compare.on_run if compare is None else compare
+    console.print(_what_runs(scn, controller, do_compare), highlight=False)
     result = run_scenario(
         scn,
         out=out,
         controller=controller,
         kinematic=kinematic,
         duration=duration,
-        compare=compare and controller is None,
+        compare=do_compare,
         video=video,
         mcap=mcap,
         console=console,
@@ -147,26 +282,47 @@ def run(
     print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
     if result.compare:
         print_compare(result.compare)
+    ok = print_verdicts(result.compare or {result.metrics["controller"]: result.metrics})
     console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    if check and not ok:
+        raise typer.Exit(CHECK_EXIT_CODE)
+
+
+def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
+    """One line saying which controllers a run will simulate, and how to change it."""
+    main = controller or ",".join(dict.fromkeys(r.controller for r in scn.robot))
+    others = [c for c in scn.compare.controllers if c != main]
+    if not others:
+        return f"running {main}"
+    if compare:
+        return f"running {main}, then for comparison {', '.join(others)} (--no-compare: one)"
+    return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
+
+
+#: Compact tables (no vertical rules) so that they fit 80 columns.
+_COMPACT: dict[str, Any] = {"header_style": "bold", "show_edge": False, "pad_edge": False}
 
 
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
-    """Print one row per controller."""
+    """Print one row per controller (fits 80 columns; the verdict lines say the rest)."""
+    from rich import box
+
     cols = (
         ("collisions", "hits"),
-        ("min_clearance_m", "clear. m"),
-        ("path_max_error_m", "max err m"),
-        ("path_rms_error_m", "RMS m"),
-        ("return_time_s", "return s"),
+        ("joint_limit_violations", "limits"),
+        ("min_clearance_m", "clear.\n[m]"),
+        ("path_max_error_m", "max err\n[m]"),
+        ("path_rms_error_m", "RMS\n[m]"),
+        ("return_time_s", "return\n[s]"),
         ("chattering", "chatter"),
-        ("control_step_us_median", "step µs"),
+        ("control_step_us_median", "step\n[µs]"),
     )
-    table = Table(title="controllers on the same scene", header_style="bold")
-    table.add_column("controller", no_wrap=True, min_width=10)
+    table = Table(title="controllers on the same scene", box=box.SIMPLE_HEAD, **_COMPACT)
+    table.add_column("controller", no_wrap=True)
     for _, label in cols:
-        table.add_column(label, justify="right")
+        table.add_column(escape(label), justify="right", no_wrap=True)
     for name, m in per.items():
-        table.add_row(name, *(_fmt(m.get(k)) for k, _ in cols))
+        table.add_row(name, *(_fmt(m.get(k), 3) for k, _ in cols))
     console.print(table)
 
 
@@ -177,13 +333,16 @@ def compare_cmd(
     controllers: Annotated[
         str, typer.Option(help="Comma-separated controller names.")
     ] = "nsb-linear,nsb-arctan,nsb-crisp,apf",
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/<scenario>-compare].")] = (
-        None
-    ),
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>-compare")
+    ] = None,
     kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
 ) -> None:
-    """Run several controllers on one scenario; write compare.json, overlays and a report."""
+    """Several controllers on one scenario, side by side.
+
+    Writes compare.json, one folder per controller, overlaid figures and report.html.
+    """
     from springskin.pipeline import compare_scenario
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
@@ -191,6 +350,7 @@ def compare_cmd(
         scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
     )
     print_compare(result.compare)
+    print_verdicts(result.compare)
     console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
 
 
@@ -210,7 +370,7 @@ def model(
         typer.Option(help="Draw the zone cones of a time-of-flight model (e.g. vl53l5cx-4x4)."),
     ] = None,
 ) -> None:
-    """Print the robot's joints and write a picture of it with its sensors."""
+    """The robot's joints and limits, and a picture with its sensors."""
     from springskin.analysis.robot_commands import model_command
 
     model_command(robot, skin, q, out, console, sensor_model=sensor_model)
@@ -238,7 +398,7 @@ def skin_cmd(
 def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:
-    """Open MuJoCo's interactive viewer on a scenario's world (needs a display)."""
+    """MuJoCo's interactive viewer on a scenario (needs a display)."""
     from springskin.sim.scenario import resolve_scenario
     from springskin.sim.world import build_world
 
@@ -257,12 +417,21 @@ def view(
 @app.command()
 @_friendly
 def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")]) -> None:
-    """Print the metrics of an earlier run."""
-    p = run_dir / "metrics.json"
-    if not p.exists():
-        raise SpringskinError(f"{p}: no such file (expected the output folder of a run)")
-    m = json.loads(p.read_text())
+    """The metrics and verdict of an earlier run.
+
+    Every controller of a comparison (a folder with compare.json) is shown.
+    """
+    p, cmp = run_dir / "metrics.json", run_dir / "compare.json"
+    if not p.exists() and not cmp.exists():
+        raise SpringskinError(
+            f"{p}: no such file (expected the output folder of `springskin run` or `compare`)"
+        )
+    per: dict[str, dict[str, Any]] = json.loads(cmp.read_text()) if cmp.exists() else {}
+    m = json.loads(p.read_text()) if p.exists() else next(iter(per.values()))
     print_summary(m, f"{m['scenario']} · {m['controller']}")
+    if per:
+        print_compare(per)
+    print_verdicts(per or {m["controller"]: m})
 
 
 @app.command()
@@ -277,7 +446,10 @@ def bench(
     scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 4,
     workers: Annotated[int, typer.Option(help="SkinBench: worker processes.")] = 2,
 ) -> None:
-    """Time the controller, kinematics, sensing and the full tick; write bench.json."""
+    """Time the controller, kinematics, sensing and the full tick.
+
+    Writes bench.json and bench.png; with --skinbench runs SkinBench instead.
+    """
     if skinbench:
         _skinbench(out if out != Path("runs/bench") else Path("runs/skinbench"), scenes, workers)
         return
@@ -285,21 +457,25 @@ def bench(
 
     with console.status("benchmarking") as status:
         res = run_bench(out, peers=peers, quick=quick, progress=status.update)
-    table = Table(title="median / p99 per tick [µs]", header_style="bold")
-    table.add_column("part")
-    table.add_column("controller")
+    from rich import box
+
+    table = Table(
+        title=escape("median / p99 per tick [µs], N sensors"), box=box.SIMPLE_HEAD, **_COMPACT
+    )
+    table.add_column("part · controller", no_wrap=True)
     for n in (8, 17, 100, 1000):
-        table.add_column(f"N = {n}", justify="right")
+        table.add_column(f"N = {n}", justify="right", no_wrap=True)
     for kind, block in (
         ("controller step", res["controller"]["results"]),
         ("full tick", res["full_tick"]),
     ):
+        table.add_row(f"[bold]{kind}[/]")
         for name, rows in block.items():
             cells = [
                 f"{rows[n]['median_us']:.1f} / {rows[n]['p99_us']:.0f}" if n in rows else "-"
                 for n in (8, 17, 100, 1000)
             ]
-            table.add_row(kind, name, *cells)
+            table.add_row(f"  {name}", *cells)
     console.print(table)
     tof = res["tof_tick"]
     ttable = Table(title="full tick, case 1's world, N = 17, by sensor model [µs]")
@@ -369,13 +545,17 @@ def sweep(
     scenes: Annotated[int, typer.Option(help="Number of random scenes.")] = 100,
     seed: Annotated[int, typer.Option(help="The sweep's seed.")] = 0,
     controllers: Annotated[
-        str | None, typer.Option(help="Comma-separated controllers [all].")
+        str | None, typer.Option(help="Comma-separated controllers.", show_default="all")
     ] = None,
-    workers: Annotated[int | None, typer.Option(help="Local processes [all cores].")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Local processes.", show_default="all cores")
+    ] = None,
     ray: Annotated[
         str | None, typer.Option(help="Run on Ray: 'auto' or an address (extra 'cluster').")
     ] = None,
-    out: Annotated[Path | None, typer.Option(help="Output folder [runs/sweep-<seed>].")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Output folder.", show_default="runs/sweep-<seed>")
+    ] = None,
     replay: Annotated[
         int | None, typer.Option(help="Rerun one scene (a seed from sweep.json) alone.")
     ] = None,
@@ -388,7 +568,10 @@ def sweep(
         bool, typer.Option(help="Turn on the controllers' latency-aware margin.")
     ] = False,
 ) -> None:
-    """Run every controller on many random scenes; write sweep.json and a summary."""
+    """Every controller on many random scenes: success rates.
+
+    Writes sweep.json and prints a summary; --replay SEED reruns one scene with its report.
+    """
     from springskin.sweep import sweep_command
 
     sweep_command(
@@ -403,6 +586,28 @@ def sweep(
         replay=replay,
         dynamic=dynamic,
         console=console,
+    )
+
+
+@app.command()
+@_friendly
+def warmup() -> None:
+    """Compile every kernel ahead of use (once per machine).
+
+    The first run on a machine otherwise compiles them on the way (10 to 20 s); with the
+    kernels already cached this takes a few seconds.
+    """
+    from springskin.warmup import warmup as run_warmup
+
+    with console.status("warming up") as status:
+        res = run_warmup(progress=status.update)
+    if not res.jit:
+        console.print("kernels are switched off (SPRINGSKIN_NO_JIT): nothing to compile")
+        return
+    console.print(
+        f"kernels ready in {res.seconds:.1f} s: {res.compiled} compiled now, the rest "
+        "loaded from the cache",
+        highlight=False,
     )
 
 

@@ -27,6 +27,8 @@ Keys (SI units; the names carry the unit):
   fraction of that past it (MuJoCo's joint limits are soft constraints: about 1e-4 rad on the
   youBot's arm joint 2 under its own weight), which is no violation.
 * ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
+* ``goal_tolerance_m``: the scenario's ``goal_tolerance``, read by the verdict
+  (:mod:`springskin.analysis.verdict`).
 * ``realtime_factor``: simulated time over wall-clock time of the whole loop (the compiled
   kernels are loaded by one untimed tick before it starts).
 """
@@ -158,6 +160,7 @@ def run_metrics(recording: Any) -> dict[str, Any]:
         "controller": ",".join(dict.fromkeys(recording.controller_names)),
         "duration_s": duration,
         "steps": int(len(recording.t)),
+        "goal_tolerance_m": float(getattr(scn, "goal_tolerance", 0.02)),
     }
     for key, how in WORST.items():
         out[key] = _worst([p[key] for p in per], how)

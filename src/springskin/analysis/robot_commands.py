@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
@@ -52,13 +53,26 @@ def model_command(
         skin = "full17" if rm.name == "youbot" else "auto:24"
     sk = resolve_skin(skin, rm.model, info.link_names)
     qv = None if q is None else _parse_q(q, info.n)
-    table = Table(title=f"{rm.name}: {info.n} joints", header_style="bold")
-    for col in ("joint", "type", "lower", "upper", "speed"):
-        table.add_column(col)
+    table = Table(
+        title=f"{rm.name}: {info.n} joints (initial_q order)",
+        box=box.SIMPLE_HEAD,
+        header_style="bold",
+        show_edge=False,
+        pad_edge=False,
+    )
+    for col in ("joint", "type", "lower limit", "upper limit", "speed limit"):
+        table.add_column(col, justify="left" if col in ("joint", "type") else "right")
+
+    def limit(v: float, kind: str) -> str:
+        if not np.isfinite(v):
+            return "none"
+        if kind == "hinge":
+            return f"{np.radians(v):.3f} rad ({v:.1f}°)"
+        return f"{v:.3f} m"
+
     for (name, kind, lo, hi), vmax in zip(joint_table(rm), rm.qdot_max, strict=True):
-        unit = "°" if kind == "hinge" else " m"
         speed = f"{vmax:.3g} rad/s" if kind == "hinge" else f"{vmax:.3g} m/s"
-        table.add_row(name, kind, f"{lo:.1f}{unit}", f"{hi:.1f}{unit}", speed)
+        table.add_row(name, kind, limit(lo, kind), limit(hi, kind), speed)
     console.print(table)
     console.print(f"controlled frame {info.ee_site!r}, base frame {info.base_site!r}")
     out.mkdir(parents=True, exist_ok=True)

@@ -26,8 +26,8 @@ import importlib.util
 
 from springskin.control import validate as _validate
 from springskin.control.params import ControllerParams
-from springskin.control.registry import controller_names, register
-from springskin.control.types import Controller, InvalidParameter, Limits
+from springskin.control.registry import check_parameters, controller_names, register
+from springskin.control.types import Controller, Limits
 from springskin.peers.qp_damper import (
     DAMPER_DEFAULTS,
     MIN_DAMPER_SPAN,
@@ -78,12 +78,7 @@ def qp_damper_factory(
         PeerUnavailable: qpsolvers or daqp is not installed.
     """
     extra = dict(params.extra)
-    unknown = sorted(set(extra) - set(QP_DAMPER_KEYS + _IGNORED_KEYS))
-    if unknown:
-        valid = ", ".join(sorted(QP_DAMPER_KEYS + _IGNORED_KEYS))
-        raise InvalidParameter(
-            unknown[0], f"a parameter of controller 'qp-damper'; unknown {unknown}, valid: {valid}"
-        )
+    check_parameters("qp-damper", extra, QP_DAMPER_KEYS + _IGNORED_KEYS)
     kw = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
     if "via_qpsolvers" in kw and not isinstance(kw["via_qpsolvers"], bool):
         # scenario files give numbers only: accept 0 and 1

@@ -4,8 +4,10 @@ Everything the page shows is inside the file: the figures as base64 ``data:`` UR
 replays as viser recordings with one copy of viser's client, the styles inline. Opened from
 disk it makes no network request.
 
-Sections: the scenario (name, story), the parameters used, the metrics (one column per
-controller), the 3D replay (one per controller, chosen with buttons), the figures.
+Sections: the scenario (name, story), the verdict (:mod:`springskin.analysis.verdict`, one
+line per controller), the parameters used, the metrics (one column per controller) with a
+glossary of their meanings and units, the 3D replay (one per controller, chosen with
+buttons), the figures.
 """
 
 from __future__ import annotations
@@ -130,6 +132,22 @@ def _path_text(path: Any) -> str:
     return ", ".join(parts)
 
 
+def size_text(kind: str, size: Sequence[float] | None) -> str:
+    """An obstacle's size in words, by MuJoCo's convention: ``radius 0.15 m``, ..."""
+    if not size:
+        return "—"
+    v = [format_value(float(x)) for x in size]
+    if kind == "sphere" and len(v) == 1:
+        return f"radius {v[0]} m"
+    if kind == "box" and len(v) == 3:
+        return f"half-extents {v[0]} × {v[1]} × {v[2]} m"
+    if kind in ("cylinder", "capsule") and len(v) == 2:
+        return f"radius {v[0]} m, half-length {v[1]} m"
+    if kind == "plane" and len(v) >= 2:
+        return f"half-extents {v[0]} × {v[1]} m (drawn; a half-space for sensing)"
+    return format_value(list(size)) + " m"
+
+
 def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | None) -> str:
     """The parameters section: the scene, each robot, the obstacles."""
     main = next(iter(recordings.values()))
@@ -206,7 +224,7 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
             (
                 _e(_attr(o, "name", "—")),
                 _e(_attr(o, "type", "—")),
-                _e(format_value(_attr(o, "size"))),
+                _e(size_text(str(_attr(o, "type", "")), _attr(o, "size"))),
                 _e(format_value(_attr(o, "pos"))),
                 _e(moving),
             )
@@ -217,16 +235,68 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
                 _e(_attr(t, "name", "—")),
                 "table",
                 _e(
-                    f"top {format_value(_attr(t, 'top'))}, "
-                    f"height {format_value(_attr(t, 'height'))}"
+                    f"top {' × '.join(format_value(x) for x in _attr(t, 'top', ()))} m "
+                    f"(full sizes), height {format_value(_attr(t, 'height'))} m"
                 ),
                 _e(format_value(_attr(t, "pos"))),
                 "—",
             )
         )
     if obs_rows:
-        out.append(_table(["obstacle", "type", "size [m]", "position [m]", "motion"], obs_rows))
+        out.append(_table(["obstacle", "type", "size", "centre [m]", "motion"], obs_rows))
     return "\n".join(out)
+
+
+#: What each metric of metrics.json means, with its unit (the report's glossary).
+METRIC_GLOSSARY: dict[str, str] = {
+    "scenario": "the scenario's name",
+    "controller": "the controller(s) that ran",
+    "duration_s": "simulated time [s]",
+    "steps": "control ticks simulated",
+    "goal_tolerance_m": "final path error under which the goal counts as reached [m]",
+    "collisions": "contact events between a robot and an obstacle or another robot (a pair of "
+    "geoms that starts touching) [count]",
+    "self_collisions": "contact events between one robot's own links [count]",
+    "min_clearance_m": "smallest exact distance between the robot's geometry and any obstacle "
+    "over the run; negative: penetration depth [m]",
+    "min_sensor_distance_m": "smallest reading of any proximity sensor [m]",
+    "path_rms_error_m": "RMS of the distance between the controlled point and the planned "
+    "path point (x, y only for a planar task) [m]",
+    "path_max_error_m": "largest distance between the controlled point and the planned path "
+    "point [m]",
+    "final_error_m": "that distance at the end of the run [m]",
+    "return_time_s": "time from the end of the avoidance until the path error stays under "
+    "1 cm; — if it never does [s]",
+    "chattering": "total variation of the commanded joint velocities per second, summed over "
+    "the joints [m/s² and rad/s²]",
+    "max_joint_speed": "largest commanded joint speed [m/s or rad/s]",
+    "joint_limit_violations": "ticks at which some joint was beyond its position limit [count]",
+    "control_step_us_median": "median wall time of one controller step [µs]",
+    "control_step_us_p99": "99th percentile of that time [µs]",
+    "realtime_factor": "simulated time over wall-clock time of the loop [×]",
+}
+
+
+def _verdicts(per: Mapping[str, Mapping[str, Any]]) -> str:
+    """The verdict section: one line per controller, in words and numbers."""
+    from springskin.analysis.verdict import verdict
+
+    lines = []
+    for name, m in per.items():
+        v = verdict(dict(m))
+        cls = "ok" if v.ok else "failed"
+        who = f"<b>{_e(name)}</b>: " if len(per) > 1 else ""
+        lines.append(f"<p class='verdict {cls}'>{who}{_e(v.line())}</p>")
+    return "\n".join(lines)
+
+
+def _glossary(per: Mapping[str, Mapping[str, Any]]) -> str:
+    keys = [k for k in METRIC_GLOSSARY if any(k in m for m in per.values())]
+    items = "".join(f"<dt><code>{_e(k)}</code></dt><dd>{_e(METRIC_GLOSSARY[k])}</dd>" for k in keys)
+    return (
+        "<details class='glossary' open><summary>What the metrics mean</summary>"
+        f"<dl>{items}</dl></details>"
+    )
 
 
 def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
@@ -236,7 +306,11 @@ def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
             if k not in keys and not isinstance(v, list | dict):
                 keys.append(k)
     return [
-        (f"<code>{_e(k)}</code>", *(_e(format_value(m.get(k))) for m in per.values())) for k in keys
+        (
+            f"<code title='{_e(METRIC_GLOSSARY.get(k, ''))}'>{_e(k)}</code>",
+            *(_e(format_value(m.get(k))) for m in per.values()),
+        )
+        for k in keys
     ]
 
 
@@ -251,16 +325,17 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
     for robot, by_ctrl in robots.items():
         out.append(f"<h3>robot {_e(robot)}</h3>")
         out.append(_table(["metric", *[_e(n) for n in by_ctrl]], _metric_rows(by_ctrl), "metrics"))
+    out.append(_glossary(per))
     return "\n".join(out)
 
 
-def _figures(figures: Sequence[Path]) -> str:
+def _figures(figures: Sequence[Path], captions: Mapping[str, str] | None = None) -> str:
     if not figures:
         return "<p class='note'>No figure was made for this run.</p>"
     items = []
     for f in figures:
         p = Path(f)
-        caption = p.stem.replace("_", " ")
+        caption = (captions or {}).get(p.stem) or p.stem.replace("_", " ")
         if not p.is_file():
             items.append(f"<figure><p class='note'>missing: {_e(p.name)}</p></figure>")
             continue
@@ -277,7 +352,35 @@ def _script_json(text: str) -> str:
     return json.dumps(text).replace("<", "\\u003c")
 
 
-def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | None) -> str:
+#: Put into viser's client: viser's own notices (e.g. "software WebGL rendering") hidden so
+#: that they never cover the view, and the player paused as soon as it shows, on t = 0.
+CLIENT_PATCH = """<style>.mantine-Notifications-root { display: none !important; }</style>
+<script>(function () {
+  var tries = 0;
+  var timer = setInterval(function () {
+    var icon = document.querySelector('button.mantine-ActionIcon-root:not([aria-label]) svg');
+    if (!icon && ++tries < 600) return;
+    clearInterval(timer);
+    if (icon && (icon.getAttribute('class') || '').indexOf('player-pause') >= 0) {
+      icon.closest('button').click();
+    }
+    document.documentElement.dataset.springskinPaused = icon ? 'yes' : 'no';
+  }, 50);
+})();</script>"""
+
+
+def patch_client(page: str) -> str:
+    """Viser's client page with :data:`CLIENT_PATCH` at the end of its head."""
+    at = page.find("</head>")
+    return page + CLIENT_PATCH if at < 0 else page[:at] + CLIENT_PATCH + page[at:]
+
+
+def _replays(
+    replays: Sequence[ReplayEmbed],
+    client: str | None,
+    error: str | None,
+    still: Path | None = None,
+) -> str:
     if not replays:
         msg = error or "no replay was recorded"
         return f"<p class='note'>3D replay unavailable: {_e(msg)}</p>"
@@ -293,11 +396,11 @@ def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | No
     if client is not None:
         blobs.append(
             "<script type='application/json' id='replay-client'>"
-            + _script_json(client)
+            + _script_json(patch_client(client))
             + "</script>"
         )
     for i, r in enumerate(replays):
-        payload = r.data if r.data is not None else r.document or ""
+        payload = r.data if r.data is not None else patch_client(r.document or "")
         kind = "data" if r.data is not None else "document"
         blobs.append(
             f"<script type='application/json' id='replay-{i}' data-kind='{kind}'>"
@@ -313,12 +416,22 @@ def _replays(replays: Sequence[ReplayEmbed], client: str | None, error: str | No
         "<span>drag to orbit, scroll to zoom; play/pause, time slider and speed at the "
         "bottom</span></div>"
     )
+    picture = ""
+    if still is not None and Path(still).is_file():
+        data = base64.b64encode(Path(still).read_bytes()).decode("ascii")
+        picture = f"<img src='data:image/png;base64,{data}' alt='the scene at t = 0 s'>"
+    opener = (
+        "<div id='replay-still'>"
+        + picture
+        + "<button type='button' id='replay-open'>▶ open the 3D replay "
+        "(starts paused at t = 0; needs WebGL)</button></div>"
+    )
     frame = (
-        "<iframe id='replay-frame' title='3D replay' "
+        "<iframe id='replay-frame' title='3D replay' hidden "
         "allow='fullscreen' referrerpolicy='no-referrer'></iframe>"
         "<noscript><p class='note'>The 3D replay needs JavaScript.</p></noscript>"
     )
-    return picker + frame + legend + "\n".join(blobs)
+    return picker + opener + frame + legend + "\n".join(blobs)
 
 
 _SCRIPT = """
@@ -328,19 +441,37 @@ _SCRIPT = """
   var clientEl = document.getElementById('replay-client');
   var client = clientEl ? JSON.parse(clientEl.textContent) : null;
   var buttons = document.querySelectorAll('.replay-pick');
-  function show(i) {
+  var still = document.getElementById('replay-still');
+  var opened = false;
+  var current = 0;
+  // The page opens with a still picture: no 3D canvas runs until the replay is opened, so
+  // the page is light and a full-page screenshot of it completes.
+  function load(i) {
     var el = document.getElementById('replay-' + i);
     if (!el) return;
     var payload = JSON.parse(el.textContent);
     frame.srcdoc = el.dataset.kind === 'data' ? client.split('@MARKER').join(payload) : payload;
+  }
+  function show(i) {
+    current = i;
+    if (opened) load(i);
     buttons.forEach(function (b) {
       b.setAttribute('aria-pressed', String(b.dataset.index === String(i)));
     });
     document.body.dataset.replay = String(i);
   }
+  function open() {
+    opened = true;
+    if (still) still.hidden = true;
+    frame.hidden = false;
+    load(current);
+    document.body.dataset.replayOpen = 'yes';
+  }
   buttons.forEach(function (b) {
     b.addEventListener('click', function () { show(Number(b.dataset.index)); });
   });
+  var opener = document.getElementById('replay-open');
+  if (opener) opener.addEventListener('click', open);
   show(0);
 })();
 """.replace("@MARKER", DATA_MARKER)
@@ -371,6 +502,12 @@ code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace;
   font-size: 12.5px; }
 #replay-frame { width: 100%; height: 600px; border: 1px solid var(--line);
   background: #fff; display: block; }
+#replay-frame[hidden] { display: none; }
+#replay-still { position: relative; border: 1px solid var(--line); background: #fff; }
+#replay-still img { width: 100%; height: auto; display: block; }
+#replay-open { position: absolute; left: 50%; bottom: 14px; transform: translateX(-50%);
+  font: inherit; font-size: 16px; padding: 10px 18px; border: 0; border-radius: 6px;
+  background: var(--accent); color: #fff; cursor: pointer; opacity: 0.92; }
 .picker { margin: 6px 0 8px; display: flex; flex-wrap: wrap; gap: 6px; }
 .picker button { font: inherit; padding: 4px 12px; border: 1px solid var(--accent);
   background: #fff; color: var(--accent); border-radius: 4px; cursor: pointer; }
@@ -388,6 +525,12 @@ figure { margin: 0; background: #fff; border: 1px solid var(--line); padding: 8p
 figure img { width: 100%; height: auto; display: block; }
 figcaption { color: var(--muted); font-size: 13px; margin-top: 4px; }
 footer { padding: 24px 20px 40px; }
+.verdict { font-size: 16px; margin: 6px 0; padding: 6px 10px; border-radius: 4px; }
+.verdict.ok { background: #e6f4ea; border-left: 5px solid #2f855a; }
+.verdict.failed { background: #fdecea; border-left: 5px solid #c53030; }
+.glossary dl { display: grid; grid-template-columns: max-content 1fr; gap: 2px 14px;
+  font-size: 13px; margin: 6px 0; }
+.glossary dd { margin: 0; color: var(--muted); }
 .files a { margin-right: 12px; }
 """
 
@@ -428,6 +571,8 @@ def render_page(
     replay_error: str | None = None,
     files: Sequence[str] = (),
     duration: float | None = None,
+    captions: Mapping[str, str] | None = None,
+    still: Path | None = None,
 ) -> str:
     """The whole report page as a string.
 
@@ -442,6 +587,8 @@ def render_page(
         replay_error: why there is no replay, if there is none.
         files: names of the run's files next to the report, linked at the bottom.
         duration: the simulated duration [s].
+        captions: figure file stem -> what the figure shows.
+        still: a PNG of the scene at t = 0, shown in place of the replay until it is opened.
     """
     from springskin import __version__
 
@@ -469,10 +616,13 @@ def render_page(
 <h1>{_e(name)} <small>{_e(kind)}</small></h1>
 <p class="story">{_e(story)}</p>
 <p class="meta">springskin {_e(__version__)} · written {_e(now)}</p>
-<nav><a href="#parameters">parameters</a><a href="#metrics">metrics</a>
-<a href="#replay">3D replay</a><a href="#figures">figures</a></nav>
+<nav><a href="#verdict">verdict</a><a href="#parameters">parameters</a>
+<a href="#metrics">metrics</a><a href="#replay">3D replay</a><a href="#figures">figures</a></nav>
 </header>
 <main>
+<section id="verdict"><h2>Verdict</h2>
+{_verdicts(metrics)}
+</section>
 <section id="parameters"><h2>Parameters</h2>
 {_parameters(scenario, recordings, duration)}
 </section>
@@ -482,10 +632,10 @@ def render_page(
 <section id="replay"><h2>3D replay</h2>
 <p class="note">{frames} frames{" per controller" if compare else ""}; the robots' links,
 the obstacles, each sensor's spring and the paths.</p>
-{_replays(replays, client, replay_error)}
+{_replays(replays, client, replay_error, still)}
 </section>
 <section id="figures"><h2>Figures</h2>
-{_figures(figures)}
+{_figures(figures, captions)}
 </section>
 </main>
 <footer>{files_html}</footer>

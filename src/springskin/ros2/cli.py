@@ -28,7 +28,10 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             bool, typer.Option(help="Follow /clock (the simulator's time).")
         ] = False,
     ) -> None:
-        """Run the controller as a ROS 2 node: JointState + Range in, velocity commands out."""
+        """The controller as a ROS 2 node.
+
+        JointState + Range in, velocity commands out.
+        """
         from springskin.ros2.config import load_config
 
         cfg = load_config(config)
@@ -54,7 +57,10 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         ] = 10.0,
         mcap: Annotated[bool, typer.Option(help="Also write run.mcap.")] = False,
     ) -> None:
-        """Run a scenario's world as a ROS 2 robot, in lockstep with the node on /clock."""
+        """A scenario's world as a ROS 2 robot.
+
+        In lockstep with the node on /clock.
+        """
         from springskin.sim.scenario import resolve_scenario
 
         scn = resolve_scenario(scenario)
@@ -130,7 +136,10 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             bool, typer.Option(help="Also run the scenario in one process, side by side.")
         ] = True,
     ) -> None:
-        """Run the simulator and the node as two processes over ROS 2; write metrics.json."""
+        """The simulator and the node as two processes over ROS 2.
+
+        Writes metrics.json, side by side with the run in one process.
+        """
         from springskin.ros2 import import_rclpy
         from springskin.ros2.demo import run_demo
         from springskin.sim.scenario import resolve_scenario

@@ -23,6 +23,7 @@ from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import SensorModel
 from springskin.sim.accounting import CollisionEvent
+from springskin.sim.checks import param_error
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
@@ -222,7 +223,7 @@ def make_run(
             raise
         raise InvalidFile(scn.source, f"robot[{i}]", str(err)) from None
     except SpringskinError as err:
-        raise InvalidFile(scn.source, f"robot[{i}].params", str(err)) from None
+        raise param_error(scn.source, f"robot[{i}] ({r.name!r}).params", err) from None
     kin, frame = ctl.kin, ctl.frame
     q0 = world.data.qpos[rw.qpos_adr].copy()
     pts = np.asarray(r.path.points, float)

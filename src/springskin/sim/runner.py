@@ -58,6 +58,7 @@ from springskin.sim.assembly import (
     robot_skin,
     scenario_skin,
 )
+from springskin.sim.checks import check_start
 from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
@@ -106,6 +107,7 @@ class Simulation:
         self.world = build_world(scn)
         self.controller_override = controller
         self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
+        check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
     def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:
