@@ -32,6 +32,14 @@ INNER_OR_TEST_ONLY = {
     "sensing._kernels._ellipsoid",
     "sensing._kernels._inside_core",
     "sensing._kernels._nearest",
+    "control._kernels.escape_velocity",  # inside the NSB step kernel
+    "sensing._raycast._quad",  # the ray casts, inside the time-of-flight tick kernel
+    "sensing._raycast._sphere_test",
+    "sensing._raycast.ray_geom",
+    "sensing._raycast.cast_zones",
+    "sensing._raycast.zone_reading",
+    "sensing._raycast.hash_uniform",
+    "sensing._raycast.sensor_basis",
 }
 
 

@@ -242,7 +242,10 @@ def run(
     ] = False,
     sensor_model: Annotated[
         str | None,
-        typer.Option(help="Override the sensor model: ideal, vl53l1x, vl53l5cx-4x4, ..."),
+        typer.Option(
+            help="Override the sensor model: ideal, vl53l1x, vl53l5cx-4x4, vl53l5cx-8x8 or "
+            "vl53l7cx-8x8."
+        ),
     ] = None,
     latency_margin: Annotated[
         bool | None, typer.Option(help="Turn the latency-aware margin on or off.")
@@ -387,7 +390,7 @@ def skin_cmd(
     threshold: Annotated[float, typer.Option(help="f of every sensor [m].")] = 0.15,
     range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
 ) -> None:
-    """Lay N sensors out over a robot's moving links; write the skin TOML and a picture."""
+    """Lay N sensors over a robot; write the skin TOML and a picture."""
     from springskin.analysis.robot_commands import skin_command
 
     skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
@@ -562,7 +565,10 @@ def sweep(
     dynamic: Annotated[bool, typer.Option(help="Simulate the dynamics.")] = False,
     sensor_model: Annotated[
         str | None,
-        typer.Option(help="Sensor model of every scene: ideal, vl53l1x, vl53l5cx-4x4, ..."),
+        typer.Option(
+            help="Sensor model of every scene: ideal, vl53l1x, vl53l5cx-4x4, vl53l5cx-8x8 or "
+            "vl53l7cx-8x8."
+        ),
     ] = None,
     latency_margin: Annotated[
         bool, typer.Option(help="Turn on the controllers' latency-aware margin.")

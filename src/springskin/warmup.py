@@ -95,7 +95,7 @@ def warmup(progress: Callable[[str], None] | None = None) -> WarmupResult:
     Returns:
         The counts and the time taken.
     """
-    from springskin import _jit
+    import springskin._jit as _jit
 
     t0 = time.perf_counter()
     if not _jit.jit_enabled():
@@ -118,8 +118,18 @@ def warmup(progress: Callable[[str], None] | None = None) -> WarmupResult:
             for kinematic in (True, False):
                 say(f"warming up: {name}, {'kinematic' if kinematic else 'dynamic'}")
                 Simulation(scn, controller=name, kinematic=kinematic).run()
-        say("warming up: noisy sensors, library calls")
+        say("warming up: noisy sensors, the NSB options, time-of-flight sensors")
         Simulation(noisy, kinematic=True).run()
+        robot = dict(WARMUP_SCENE["robot"][0])
+        robot["params"] = {"escape_gain": 1.0, "closing_gain": 0.5, "joint_weights": [1.0] * 8}
+        options = parse_scenario(WARMUP_SCENE | {"robot": [robot]}, "(warmup scene)")
+        Simulation(options, kinematic=True).run()
+        tof = parse_scenario(
+            WARMUP_SCENE | {"sensor_model": {"kind": "vl53l5cx-4x4", "latency_margin": True}},
+            "(warmup scene)",
+        )
+        Simulation(tof, kinematic=True).run()
+        say("warming up: library calls")
         _library_calls()
     done = _jit.kernels()
     return WarmupResult(len(done), _jit.compiled_count() - before, time.perf_counter() - t0, True)

@@ -29,6 +29,8 @@ __all__ = [
     "geom_colours",
     "set_equal_aspect",
     "draw_sensors",
+    "initial_view",
+    "CAMERA_FOV_DEG",
 ]
 
 _PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 0, 2, 3, 4, 5, 6
@@ -413,3 +415,57 @@ def draw_sensors(
         normalize=False,
     )
     return points, arrows
+
+
+#: The 3D views' vertical field of view [deg] (the report's replay camera).
+CAMERA_FOV_DEG = 50.0
+
+
+def initial_view(
+    points: np.ndarray,
+    margin: float,
+    *,
+    fov_deg: float = CAMERA_FOV_DEG,
+    aspect: float = 2.0,
+    elevation_deg: float = 32.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """A camera (position, look-at point) that frames the given points from the side.
+
+    The camera looks across the points' main horizontal direction (their first principal
+    axis), so that a path runs left to right through the wide view, from ``elevation_deg``
+    above the horizon, and stands back just far enough for the points plus ``margin`` to fit.
+
+    Args:
+        points: (P, 3) world points to frame [m].
+        margin: extra room around them [m].
+        fov_deg: the camera's vertical field of view [deg].
+        aspect: the view's width over its height.
+        elevation_deg: the camera's angle above the horizon [deg].
+    """
+    p = np.asarray(points, float).reshape(-1, 3)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) == 0:
+        p = np.zeros((1, 3))
+    xy = p[:, :2] - p[:, :2].mean(axis=0)
+    u = np.array([1.0, 0.0])
+    if len(p) > 1 and np.ptp(xy, axis=0).max() > 1e-6:
+        _, _, vt = np.linalg.svd(xy, full_matrices=False)
+        u = vt[0]
+    v = np.array([-u[1], u[0]])
+    if v[1] > 0 or (v[1] == 0 and v[0] > 0):
+        v = -v  # look from the -y side, as MuJoCo's default view does
+    pu, pv = p[:, :2] @ u, p[:, :2] @ v
+    half_u = (pu.max() - pu.min()) / 2 + margin
+    half_v = (pv.max() - pv.min()) / 2 + margin
+    half_z = (p[:, 2].max() - p[:, 2].min()) / 2 + margin / 2
+    mid_uv = np.array([(pu.max() + pu.min()) / 2, (pv.max() + pv.min()) / 2])
+    centre = np.array([*(mid_uv[0] * u + mid_uv[1] * v), (p[:, 2].max() + p[:, 2].min()) / 2])
+    tan_v = np.tan(np.radians(fov_deg) / 2)
+    el = np.radians(elevation_deg)
+    dist = max(
+        half_u / (tan_v * aspect) + 0.5 * half_v,
+        (half_v * np.sin(el) + half_z * np.cos(el)) / tan_v + 0.5 * half_v,
+        1.5,
+    )
+    direction = np.array([*(v * np.cos(el)), np.sin(el)])
+    return centre + dist * direction, centre

@@ -291,7 +291,7 @@ def scene_view(rec: Any) -> dict[str, Any]:
         ``show`` (geom ids drawn: robots and the obstacles near their reach), ``lo``, ``hi``
         (the box shown [m]), ``elev`` and ``azim`` (matplotlib's view angles [deg]).
     """
-    from springskin.report.replay import initial_view
+    from springskin.analysis.draw3d import initial_view
 
     rp = rec.replay
     owner = rp["geom_owner"]

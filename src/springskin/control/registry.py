@@ -62,6 +62,10 @@ _DLS_KEYS = ("dls_damping", "dls_threshold")
 #: Options of springskin beyond the thesis (NSB controllers only; 0 or absent: off).
 _NSB_OPTION_KEYS = ("escape_gain", "closing_gain", "closing_bandwidth")
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
+#: The controller-specific parameters the NSB controllers accept (besides COMMON_KEYS).
+NSB_PARAMETERS: tuple[str, ...] = _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS
+#: The controller-specific parameters ``apf`` accepts (besides COMMON_KEYS).
+APF_PARAMETERS: tuple[str, ...] = _APF_KEYS + _DLS_KEYS
 
 
 #: The parameters every controller accepts (validated by :func:`make_controller`).
@@ -108,7 +112,7 @@ def _nsb_factory(name: str, kind: str) -> ControllerFactory:
         *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
     ) -> Controller:
         extra = dict(params.extra)
-        _check_extra(name, extra, _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS)
+        _check_extra(name, extra, NSB_PARAMETERS)
         c = params.combination
         combination = {
             "arctan": lambda: ArctanCombination(c.K),
@@ -137,7 +141,7 @@ def _apf_factory(
     *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
 ) -> Controller:
     extra = dict(params.extra)
-    _check_extra("apf", extra, _APF_KEYS + _DLS_KEYS)
+    _check_extra("apf", extra, APF_PARAMETERS)
     kw = {key: extra[key] for key in _APF_KEYS if key in extra}
     kw.setdefault("k_p", params.gains.gamma_g)
     return APFController(n, limits, dt, task=task, dls=_dls(extra), name="apf", **kw)

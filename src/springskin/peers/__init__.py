@@ -66,6 +66,8 @@ QP_DAMPER_KEYS: tuple[str, ...] = (
     "primal_tol",
 )
 _IGNORED_KEYS = ("dls_damping", "dls_threshold")
+#: Every controller-specific parameter ``qp-damper`` accepts (besides the common ones).
+QP_DAMPER_PARAMETERS: tuple[str, ...] = QP_DAMPER_KEYS + _IGNORED_KEYS
 
 
 def qp_damper_factory(
@@ -78,7 +80,7 @@ def qp_damper_factory(
         PeerUnavailable: qpsolvers or daqp is not installed.
     """
     extra = dict(params.extra)
-    check_parameters("qp-damper", extra, QP_DAMPER_KEYS + _IGNORED_KEYS)
+    check_parameters("qp-damper", extra, QP_DAMPER_PARAMETERS)
     kw = {key: extra[key] for key in QP_DAMPER_KEYS if key in extra}
     if "via_qpsolvers" in kw and not isinstance(kw["via_qpsolvers"], bool):
         # scenario files give numbers only: accept 0 and 1

@@ -45,6 +45,7 @@ from springskin.errors import InvalidFile, InvalidName, did_you_mean, file_error
 
 __all__ = [
     "SensorSpec",
+    "SkinFile",
     "Skin",
     "load_skin",
     "parse_skin",
@@ -103,7 +104,7 @@ class SensorSpec(BaseModel):
         return self
 
 
-class _SkinFile(BaseModel):
+class SkinFile(BaseModel):
     """A skin file: an optional name and one ``[[sensor]]`` table per sensor.
 
     Every sensor must satisfy threshold <= rest_length <= range (f_k <= r_k <= f_s).
@@ -298,9 +299,9 @@ def parse_skin(data: dict[str, Any], source: str, links: Iterable[str] | None = 
         links: the robot's valid link names; None skips that check.
     """
     try:
-        doc = _SkinFile(**data)
+        doc = SkinFile(**data)
     except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data, _SkinFile) from None
+        raise validation_error_to_invalid_file(source, err, data, SkinFile) from None
     names = [s.name for s in doc.sensor]
     for k, nm in enumerate(names):
         if names.index(nm) != k:

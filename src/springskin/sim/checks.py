@@ -113,13 +113,11 @@ def limit_problems(scn: Scenario, world: World) -> list[tuple[str, str]]:
     Returns:
         ``(field path, message)`` pairs, one per offending joint.
     """
-    from springskin.robot.model import robot_info
-
     out = []
-    for i, r in enumerate(scn.robot):
+    for i, (r, rw) in enumerate(zip(scn.robot, world.robots, strict=True)):
         if r.initial_q is None or r.allow_outside_limits:
             continue
-        info = robot_info(r.model)
+        info = rw.robot.info  # the resolved robot: a shipped one or the user's file
         if len(r.initial_q) != info.n:
             continue  # the world builder reports the length
         for j, (v, lo, hi) in enumerate(zip(r.initial_q, info.q_min, info.q_max, strict=True)):

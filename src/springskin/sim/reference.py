@@ -27,10 +27,10 @@ SCHEMAS = {"scenario": "a scenario TOML file", "skin": "a sensor-skin TOML file"
 
 
 def _models() -> dict[str, type[BaseModel]]:
-    from springskin.robot.skin import _SkinFile
+    from springskin.robot.skin import SkinFile
     from springskin.sim.scenario import Scenario
 
-    return {"scenario": Scenario, "skin": _SkinFile}
+    return {"scenario": Scenario, "skin": SkinFile}
 
 
 def json_schema(which: str = "scenario") -> dict[str, Any]:
@@ -170,16 +170,16 @@ def _joints() -> str:
 
 
 def _controllers() -> str:
-    from springskin.control.registry import _APF_KEYS, _DLS_KEYS, COMMON_KEYS
-    from springskin.peers import _IGNORED_KEYS, QP_DAMPER_KEYS
+    from springskin.control.registry import APF_PARAMETERS, COMMON_KEYS, NSB_PARAMETERS
+    from springskin.peers import QP_DAMPER_PARAMETERS
 
     common = ", ".join(f"`{k}`" for k in COMMON_KEYS)
     rows = [
-        ("`nsb-linear`", "linear task combination over ±`eps` around f_k", _DLS_KEYS + ("jit",)),
-        ("`nsb-arctan`", "arctan task combination of steepness `K`", _DLS_KEYS + ("jit",)),
-        ("`nsb-crisp`", "the thesis's crisp supervisor (λ jumps at f_k)", _DLS_KEYS + ("jit",)),
-        ("`apf`", "Khatib's artificial potential field", _APF_KEYS + _DLS_KEYS),
-        ("`qp-damper`", "velocity-damper QP (mink, NEO)", QP_DAMPER_KEYS + _IGNORED_KEYS),
+        ("`nsb-linear`", "linear task combination over ±`eps` around f_k", NSB_PARAMETERS),
+        ("`nsb-arctan`", "arctan task combination of steepness `K`", NSB_PARAMETERS),
+        ("`nsb-crisp`", "the thesis's crisp supervisor (λ jumps at f_k)", NSB_PARAMETERS),
+        ("`apf`", "Khatib's artificial potential field", APF_PARAMETERS),
+        ("`qp-damper`", "velocity-damper QP (mink, NEO)", QP_DAMPER_PARAMETERS),
     ]
     lines = [
         f"Every controller accepts {common}; the others are its own. A key a controller does "
@@ -238,7 +238,7 @@ this one."""
 
 def scenario_reference() -> str:
     """The whole reference as Markdown (the content of ``docs/scenarios.md``)."""
-    from springskin.robot.skin import SensorSpec, _SkinFile
+    from springskin.robot.skin import SensorSpec, SkinFile
     from springskin.sim.scenario import (
         CompareSpec,
         LimitsSpec,
@@ -306,9 +306,9 @@ def scenario_reference() -> str:
         "",
         '## Skin files (`skin = "my_skin.toml"`)',
         "",
-        _doc(_SkinFile) or "A skin file lists the sensors, one `[[sensor]]` table each.",
+        _doc(SkinFile) or "A skin file lists the sensors, one `[[sensor]]` table each.",
         "",
-        _table(_SkinFile),
+        _table(SkinFile),
         "",
         "### `[[sensor]]`",
         "",

@@ -626,7 +626,12 @@ def name_problems(scn: Scenario) -> list[tuple[str, str]]:
         if r.skin not in PRESET_NAMES and not r.skin.startswith("auto:") and not is_file(r.skin):
             out.append((f"{where}.skin", unknown("skin preset or file", r.skin, PRESET_NAMES)))
         if r.model not in ROBOT_MODELS and not is_file(r.model):
-            out.append((f"{where}.model", unknown("robot model or file", r.model, ROBOT_MODELS)))
+            if Path(r.model).suffix.lower() in (".xml", ".urdf", ".mjcf") or "/" in r.model:
+                full = Path(r.model) if Path(r.model).is_absolute() else scn.base_dir / r.model
+                out.append((f"{where}.model", f"no such robot file: {full}"))
+            else:
+                msg = unknown("robot model or file", r.model, ROBOT_MODELS)
+                out.append((f"{where}.model", msg))
     for j, name in enumerate(scn.compare.controllers):
         if name not in controllers:
             out.append((f"compare.controllers[{j}]", unknown("controller", name, controllers)))
