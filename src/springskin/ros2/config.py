@@ -35,11 +35,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import Field, PrivateAttr, ValidationError
 
 from springskin.errors import InvalidFile
 from springskin.robot.skin import read_toml, validation_error_to_invalid_file
-from springskin.sim.scenario import RobotSpec
+from springskin.sim.scenario import FromFile, RobotSpec, StrictModel
 
 __all__ = ["NodeConfig", "Topics", "load_config", "parse_config", "BASE_JOINTS"]
 
@@ -47,11 +47,7 @@ __all__ = ["NodeConfig", "Topics", "load_config", "parse_config", "BASE_JOINTS"]
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class Topics(_Strict):
+class Topics(StrictModel):
     """Topic names (absolute, or relative to the node's namespace)."""
 
     joint_states: str = "/joint_states"
@@ -72,7 +68,7 @@ class Topics(_Strict):
         return self.ranges.get(sensor, f"{self.range_prefix}{sensor}")
 
 
-class NodeConfig(_Strict):
+class NodeConfig(FromFile):
     """The node's whole configuration (validated)."""
 
     name: str = Field(default="springskin", pattern=r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -83,17 +79,6 @@ class NodeConfig(_Strict):
     robot: RobotSpec
     topics: Topics = Topics()
     _source: str = PrivateAttr(default="(config)")
-    _base_dir: Path = PrivateAttr(default=Path("."))
-
-    @property
-    def source(self) -> str:
-        """Where the configuration was read from (for messages)."""
-        return self._source
-
-    @property
-    def base_dir(self) -> Path:
-        """Folder that relative paths (skins) are resolved against."""
-        return self._base_dir
 
     @property
     def dt(self) -> float:

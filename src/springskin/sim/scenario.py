@@ -61,6 +61,8 @@ from springskin.robot.skin import read_toml, validation_error_to_invalid_file
 
 __all__ = [
     "Scenario",
+    "StrictModel",
+    "FromFile",
     "RobotSpec",
     "PathSpec",
     "ObstacleSpec",
@@ -80,8 +82,33 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 
 
-class _Strict(BaseModel):
+class StrictModel(BaseModel):
+    """A frozen model that refuses unknown fields: the base of every file springskin reads."""
+
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+_Strict = StrictModel
+
+
+class FromFile(StrictModel):
+    """A model read from a file: the file (for messages) and the folder of its relative paths.
+
+    The loader sets both after validation; ``source`` defaults to a placeholder name.
+    """
+
+    _source: str = PrivateAttr(default="(inline)")
+    _base_dir: Path = PrivateAttr(default=Path("."))
+
+    @property
+    def source(self) -> str:
+        """Where the model was read from (for messages)."""
+        return self._source
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder that relative paths in the file (skins, robot files) are resolved against."""
+        return self._base_dir
 
 
 def _finite(value: Any) -> Any:
@@ -488,7 +515,7 @@ class CompareSpec(_Strict):
     )
 
 
-class Scenario(_Strict):
+class Scenario(FromFile):
     """A whole scenario (validated)."""
 
     name: str = Field(min_length=1, description="the run's name (output folder runs/<name>)")
@@ -537,17 +564,6 @@ class Scenario(_Strict):
         "(path error), joints (q over time), snapshots (robot poses)",
     )
     _source: str = PrivateAttr(default="(scenario)")
-    _base_dir: Path = PrivateAttr(default=Path("."))
-
-    @property
-    def source(self) -> str:
-        """Where the scenario was read from (for messages)."""
-        return self._source
-
-    @property
-    def base_dir(self) -> Path:
-        """Folder that relative paths in the scenario (skins) are resolved against."""
-        return self._base_dir
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
