@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from ros2_helpers import BASE_SCENE
 from typer.testing import CliRunner
 
 from springskin.cli import app
@@ -74,23 +75,7 @@ def test_ros2_command_with_a_bad_file_gives_one_line(tmp_path: Path) -> None:
     assert res.exit_code == 2 and "no such file" in res.output
 
 
-SCENE = {
-    "name": "ros2-ref",
-    "t_s": 0.002,
-    "duration": 4.0,
-    "mode": "kinematic",
-    "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
-    "robot": [
-        {
-            "skin": "base8",
-            "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": 1.0},
-            "initial_q": [0, 0, 0, 0, 1.4, 1.0, 0.5, 0],
-            "controller": "nsb-linear",
-            "task": "planar",
-            "path": {"points": [[0, 0], [1.5, 0]], "speed": 0.5},
-        }
-    ],
-}
+SCENE = BASE_SCENE | {"name": "ros2-ref", "duration": 4.0}
 
 
 def test_the_reference_loop_holds_each_command_for_a_period_and_follows_the_path() -> None:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from ros2_helpers import BASE_SCENE
 from typer.testing import CliRunner
 
 from springskin.cli import app
@@ -21,22 +22,9 @@ mcap_ros2_reader = pytest.importorskip(
 from springskin.report.mcap import topics, write_mcap  # noqa: E402
 
 # Case 1's scene, a moving box added, short and kinematic so that it runs in a second.
-SCENE = {
+SCENE = BASE_SCENE | {
     "name": "mcap-scene",
-    "t_s": 0.002,
     "duration": 3.0,
-    "mode": "kinematic",
-    "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
-    "robot": [
-        {
-            "skin": "base8",
-            "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": 1.0},
-            "initial_q": [0, 0, 0, 0, 1.4, 1.0, 0.5, 0],
-            "controller": "nsb-linear",
-            "task": "planar",
-            "path": {"points": [[0, 0], [1.5, 0]], "speed": 0.5},
-        }
-    ],
     "obstacle": [
         {"name": "ball", "type": "sphere", "size": [0.15], "pos": [1.6, 0.8, 0.15]},
         {
