@@ -1,12 +1,28 @@
-"""SkinBench's scenes are seeded and versioned; its command checks its options."""
+"""SkinBench's scenes are seeded and versioned, its feasibility rule decides hand-made cases,
+every family runs in both modes, and its json keeps its schema on the pool and on Ray."""
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from springskin.bench.skinbench import CONTESTANTS, FAMILIES, _run, _summary, skinbench_scene
+from springskin.bench.families import WHOLE_BODY, Draw, feasibility
+from springskin.bench.skinbench import (
+    CONTESTANTS,
+    FAMILIES,
+    VERSION,
+    _run,
+    _summary,
+    run_skinbench,
+    scene_draw,
+    skinbench_scene,
+)
 from springskin.cli import app
+from springskin.errors import SpringskinError
+from springskin.sim.runner import simulate
 
 
 @pytest.mark.parametrize("family", sorted(FAMILIES))
@@ -17,10 +33,104 @@ def test_a_scene_is_the_same_for_the_same_family_and_index(family):
     assert a.name == f"{family}-0"
 
 
+def test_the_version_is_part_of_the_seed(monkeypatch):
+    import springskin.bench.skinbench as sb
+
+    a = sb.scene_draw("clutter", 0)
+    monkeypatch.setattr(sb, "VERSION", "9.9")
+    sb.scene_draw.cache_clear()
+    try:
+        b = sb.scene_draw("clutter", 0)
+    finally:
+        sb.scene_draw.cache_clear()
+    assert VERSION == "0.2" and a.obstacles != b.obstacles
+
+
+def test_whole_body_families_move_the_end_effector_with_base_and_arm_free():
+    for family in WHOLE_BODY:
+        spec = skinbench_scene(family, 0).robot[0]
+        assert spec.skin == "full17" and spec.task == "position" and len(spec.initial_q) == 8
+
+
+def test_a_bad_family_or_index_is_a_clear_error():
+    with pytest.raises(SpringskinError, match="expected one of"):
+        scene_draw("no-such-family", 0)
+    with pytest.raises(SpringskinError, match="index"):
+        scene_draw("clutter", -1)
+    with pytest.raises(SpringskinError, match="mode"):
+        skinbench_scene("clutter", 0, mode="fast")
+
+
+def _ball_at_the_base(speed: float) -> Draw:
+    ball = {
+        "name": "ball",
+        "type": "sphere",
+        "size": [0.15],
+        "pos": [4.0, 0.0, 0.15],
+        "motion": {"waypoints": [[-6.0, 0.0, 0.15]], "speed": speed},
+    }
+    return Draw([ball], 10.0 / speed, hold=True)
+
+
+def test_a_slow_ball_at_the_base_is_feasible():
+    assert feasibility(_ball_at_the_base(0.5)) == (True, "escape")
+
+
+def test_a_ball_too_fast_to_step_aside_from_is_infeasible():
+    # seen 1 m off a sensor, it arrives in 1 m / 4 m/s; the base needs ~0.5 m sideways at 0.8
+    assert feasibility(_ball_at_the_base(4.0)) == (False, "escape")
+
+
+def test_a_wall_sweeping_the_floor_is_infeasible_and_one_that_stops_short_is_not():
+    def wall(stop_x: float) -> Draw:
+        w = {
+            "name": "wall",
+            "type": "box",
+            "size": [0.1, 6.0, 0.5],
+            "pos": [3.0, 0.0, 0.5],
+            "motion": {"waypoints": [[stop_x, 0.0, 0.5]], "speed": 0.9},
+        }
+        return Draw([w], 12.0, hold=True)
+
+    assert not feasibility(wall(-8.0))[0]  # faster than the base can back off, and 12 m wide
+    assert feasibility(wall(1.5))[0]
+
+
+def test_standing_scenes_are_feasible_by_construction_or_by_the_planner():
+    assert feasibility(scene_draw("symmetric-pillar", 0)) == (True, "construction")
+    bar = scene_draw("bar-across-reach", 0)
+    assert feasibility(bar)[1] == "planner"
+    # the bar moved onto the goal leaves no route
+    blocked = Draw(
+        [{**bar.obstacles[0], "pos": bar.ee_path[-1]}],
+        bar.duration,
+        whole_body=True,
+        q0=bar.q0,
+        ee_path=bar.ee_path,
+        static_feasible="planner",
+    )
+    assert feasibility(blocked) == (False, "planner")
+
+
+def test_most_person_crossings_are_feasible():
+    assert sum(feasibility(scene_draw("person-crossing", i))[0] for i in range(6)) >= 4
+
+
 def test_contestants_get_their_own_parameters():
     scn = skinbench_scene("clutter", 0, CONTESTANTS["nsb-linear+escape+closing"][1])
     assert scn.robot[0].params["escape_gain"] == 1.0
     assert "escape_gain" not in skinbench_scene("clutter", 0).robot[0].params
+    wb = skinbench_scene("lowered-object", 0, CONTESTANTS["nsb-linear+escape+closing"][1])
+    assert wb.robot[0].params["closing_gain"] == 1.0
+
+
+@pytest.mark.parametrize("mode", ["kinematic", "dynamic"])
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_every_family_runs_a_few_ticks(family, mode):
+    scn = skinbench_scene(family, 0, mode=mode, duration=0.05)
+    rec = simulate(scn, controller="nsb-linear", kinematic=mode == "kinematic")
+    r = rec.robots[0].rec
+    assert r["q"].shape == (10, 8) and np.isfinite(r["qdot_cmd"]).all()
 
 
 def test_the_summary_rates_and_percentiles():
@@ -28,6 +138,7 @@ def test_the_summary_rates_and_percentiles():
         {
             "family": "pinch",
             "contestant": "nsb-linear",
+            "feasible": f,
             "success": s,
             "collisions": k,
             "clearance_m": c,
@@ -36,10 +147,17 @@ def test_the_summary_rates_and_percentiles():
             "jerk": 1.0,
             "step_us": 5.0,
         }
-        for s, k, c in ((True, 0, 0.3), (False, 2, 0.0), (True, 0, 0.2), (True, 0, 0.4))
+        for f, s, k, c in (
+            (True, True, 0, 0.3),
+            (False, False, 2, 0.0),
+            (True, True, 0, 0.2),
+            (True, False, 1, 0.4),
+        )
     ]
     (s,) = _summary(rows)
-    assert s["success_rate"] == 0.75 and s["collision_rate"] == 0.25
+    assert s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
+    assert s["feasible_runs"] == 3 and s["collision_rate_feasible"] == pytest.approx(1 / 3)
+    assert s["success_rate_feasible"] == pytest.approx(2 / 3)
     assert s["clearance_p0_m"] == 0.0 and s["clearance_p50_m"] == pytest.approx(0.25)
 
 
@@ -50,10 +168,110 @@ def test_bad_options_are_one_line_errors(args, tmp_path):
     assert "expected" in res.output
 
 
+RUN_KEYS = {
+    "family",
+    "index",
+    "contestant",
+    "feasible",
+    "feasible_by",
+    "success",
+    "collisions",
+    "clearance_m",
+    "final_error_m",
+    "time_to_goal_s",
+    "chattering",
+    "jerk",
+    "step_us",
+    "wall_s",
+}
+SUMMARY_KEYS = {
+    "family",
+    "contestant",
+    "runs",
+    "feasible_runs",
+    "success_rate",
+    "success_rate_feasible",
+    "collision_rate",
+    "collision_rate_feasible",
+    "clearance_p0_m",
+    "clearance_p5_m",
+    "clearance_p50_m",
+    "time_to_goal_s",
+    "chattering",
+    "jerk",
+    "step_us",
+}
+
+
+def _check_schema(res: dict, out) -> None:
+    on_disk = json.loads((out / "skinbench.json").read_text())
+    assert set(on_disk) == {
+        "version",
+        "scenes_per_family",
+        "mode",
+        "backend",
+        "runs",
+        "summary",
+        "wall_s",
+    }
+    assert on_disk["version"] == VERSION and (out / "skinbench.png").stat().st_size > 0
+    for row in on_disk["runs"]:
+        assert set(row) == RUN_KEYS
+    for row in on_disk["summary"]:
+        assert set(row) == SUMMARY_KEYS
+    assert on_disk["runs"] == json.loads(json.dumps(res["runs"]))
+
+
+def test_the_json_schema_on_the_process_pool(tmp_path):
+    res = run_skinbench(
+        tmp_path,
+        scenes=1,
+        workers=1,
+        contestants=["nsb-linear"],
+        families=["pinch", "lowered-object"],
+        duration=0.2,
+    )
+    _check_schema(res, tmp_path)
+    assert [r["family"] for r in res["runs"]] == ["pinch", "lowered-object"]
+    assert res["backend"] == {"backend": "local", "workers": 1}
+
+
+def test_two_tiny_scenes_on_a_local_ray(tmp_path):
+    ray = pytest.importorskip("ray", reason="ray is the 'cluster' extra")
+    try:
+        res = run_skinbench(
+            tmp_path,
+            scenes=1,
+            workers=2,
+            contestants=["nsb-linear"],
+            families=["pinch", "clutter"],
+            duration=0.2,
+            ray_address="local",
+        )
+    except SpringskinError as err:  # pragma: no cover - a machine where Ray cannot start
+        pytest.skip(f"Ray cannot start a local instance here: {err}")
+    assert not ray.is_initialized()  # the instance it started is shut down
+    _check_schema(res, tmp_path)
+    assert res["backend"]["backend"] == "ray" and res["backend"]["cluster_cpus"] == 2
+    pool = run_skinbench(
+        tmp_path / "pool",
+        scenes=1,
+        workers=1,
+        contestants=["nsb-linear"],
+        families=["pinch", "clutter"],
+        duration=0.2,
+    )
+    keep = ("family", "index", "collisions", "final_error_m")
+    assert [{k: r[k] for k in keep} for r in res["runs"]] == [
+        {k: r[k] for k in keep} for r in pool["runs"]
+    ]
+
+
 def test_a_mover_scene_sensing_with_the_options_against_mink_with_the_geometry():
     """mink's damper only restricts the robot's own motion: a ball rolling at it still hits."""
     pytest.importorskip("mink")
-    ours = _run(("head-on-mover", 0, "nsb-linear+escape+closing"))
+    ours = _run(("head-on-mover", 0, "nsb-linear+escape+closing", "kinematic", None))
     assert ours["success"] and ours["collisions"] == 0 and ours["clearance_m"] > 0.2
-    oracle = _run(("head-on-mover", 0, "mink (exact geometry)"))
+    oracle = _run(("head-on-mover", 0, "mink (exact geometry)", "kinematic", None))
     assert oracle["collisions"] > 0 and not oracle["success"]
+    assert ours["feasible"] and oracle["feasible"]

@@ -448,13 +448,22 @@ def bench(
     ] = False,
     scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 4,
     workers: Annotated[int, typer.Option(help="SkinBench: worker processes.")] = 2,
+    ray: Annotated[
+        str | None,
+        typer.Option(
+            help="SkinBench on Ray: 'local', 'auto' or an address (extra 'cluster').",
+            show_default="the process pool",
+        ),
+    ] = None,
 ) -> None:
     """Time the controller, kinematics, sensing and the full tick.
 
     Writes bench.json and bench.png; with --skinbench runs SkinBench instead.
     """
     if skinbench:
-        _skinbench(out if out != Path("runs/bench") else Path("runs/skinbench"), scenes, workers)
+        _skinbench(
+            out if out != Path("runs/bench") else Path("runs/skinbench"), scenes, workers, ray
+        )
         return
     from springskin.bench import run_bench
 
@@ -509,7 +518,7 @@ def bench(
     console.print(f"wrote {out / 'bench.json'} and {out / 'bench.png'}")
 
 
-def _skinbench(out: Path, scenes: int, workers: int) -> None:
+def _skinbench(out: Path, scenes: int, workers: int, ray: str | None = None) -> None:
     from springskin.bench.skinbench import VERSION, run_skinbench
 
     if scenes < 1:
@@ -521,20 +530,31 @@ def _skinbench(out: Path, scenes: int, workers: int) -> None:
             out,
             scenes=scenes,
             workers=workers,
+            ray_address=ray,
             progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
         )
     table = Table(title=f"SkinBench {VERSION}, {scenes} scenes per family", header_style="bold")
-    for col in ("family", "contestant", "success", "collided", "clear. p0/p5/p50 m", "to goal s"):
+    for col in (
+        "family",
+        "contestant",
+        "success",
+        "collided (feasible)",
+        "clear. p0/p5/p50 m",
+        "to goal s",
+        "jerk",
+    ):
         table.add_column(col)
     for r in res["summary"]:
-        tg = r["time_to_goal_s"]
+        tg, cf = r["time_to_goal_s"], r["collision_rate_feasible"]
         table.add_row(
             r["family"],
             r["contestant"],
             f"{r['success_rate']:.2f}",
-            f"{r['collision_rate']:.2f}",
+            f"{r['collision_rate']:.2f} ({'-' if cf is None else f'{cf:.2f}'}, "
+            f"{r['feasible_runs']}/{r['runs']})",
             f"{r['clearance_p0_m']:.3f} / {r['clearance_p5_m']:.3f} / {r['clearance_p50_m']:.3f}",
             "-" if tg is None else f"{tg:.1f}",
+            "-" if r["jerk"] is None else f"{r['jerk']:.3g}",
         )
     console.print(table)
     console.print(

@@ -1,39 +1,40 @@
 r"""SkinBench: seeded, versioned scene families where a skin-sensing controller must lead.
 
-A first version (:data:`VERSION`). Every scene is the youBot's base (the ``base8`` skin of case
-1, sensing range 1 m, omnidirectional sensors; planar task at 0.25 m/s, or holding its place),
-drawn from a family by ``(family, index)`` with :func:`numpy.random.default_rng` seeded from
-both, so a scene is the same on every machine and in every version with the same
-:data:`VERSION`. Families (:data:`FAMILIES`):
-
-- ``symmetric-pillar``: a pillar (radius 0.1-0.25 m) on the path's axis, head-on.
-- ``clutter``: 3-4 pillars scattered on and beside the path (centres 1.1 m apart or more).
-- ``narrow-passage``: a wall across the path with a 1.4-1.8 m gap near the axis.
-- ``head-on-mover``: a ball rolling at the holding base at 0.4-0.9 m/s, up to 0.3 m off its
-  centre line.
-- ``person-crossing``: a person (cylinder, radius 0.25 m) walking across the path at
-  0.5-1.0 m/s, timed to reach it with the robot.
-- ``pinch``: two balls rolling at the holding base from both sides at 0.3-0.6 m/s.
+Version 0.2 (:data:`VERSION`). Each scene is drawn from a family by ``(family, index)`` with
+:func:`numpy.random.default_rng` seeded from both and the version, so a scene is the same on
+every machine and in every version with the same :data:`VERSION`. Six base-only families (the
+youBot's base with the ``base8`` skin, planar task) and two whole-body ones (the ``full17``
+skin, the end effector's 3-D position task with base and arm free): see
+:mod:`springskin.bench.families` for the families (:data:`FAMILIES`) and the **feasibility
+rule** (a sufficient test that a collision-free motion exists on the known geometry: for
+moving obstacles, that the robot, moving as planned until a sensor can see the obstacle, can
+then keep going, stop, or translate its base at its velocity limit so as to keep a margin
+for the whole scene; for standing ones, by construction or by a simple planner). Every run
+records ``feasible``.
 
 Contestants (:data:`CONTESTANTS`): ``nsb-linear`` as the thesis has it, ``nsb-linear`` with
 the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain`` 1 s), and
 ``qp-damper`` on the same readings (when daqp is installed): these read the sensors only.
 ``mink (exact geometry)`` is the oracle: mink's differential IK with its collision limit
-given every obstacle's exact geometry (:func:`_mink_run`; when mink is installed).
+given every obstacle's exact geometry (:func:`_mink_run`; when mink is installed); mink
+models no obstacle motion, so it sees each moving obstacle where it is at each tick.
 
-Metrics per run: success (final error under 2 cm and no contact), collisions, the clearance
-(smallest exact distance over the run), time to goal (from when the error to the final goal
-stays under 2 cm), chattering (total variation of the command per second), jerk (RMS of the
-command's second difference per tick, divided by :math:`t_s^2`, [m/s³]) and the compute per
-tick (median). Per family and contestant: the success rate, the collision rate, the clearance
-p0/p5/p50 over the runs, the medians of the rest.
+Metrics per run: success (final error of the controlled point under 2 cm and no contact),
+collisions, the clearance (smallest exact distance over the run, capped at 0.6 m), time to
+goal (from when the error to the final goal stays under 2 cm), chattering (total variation of
+the joint command per second), jerk (RMS of the command's second difference per tick divided
+by :math:`t_s^2`: the base's three velocities for a planar task [m/s³, rad/s³], all eight
+joints for a whole-body one) and the compute per tick (median). Per family and contestant
+(:func:`_summary`): the success rate and the collision rate over all scenes and over the
+feasible ones, the clearance p0/p5/p50 over the runs, the medians of the rest.
 
-Feasibility is not checked (a person walking into the base may leave no way out). **Not in
-this version:** the whole-body families (an object lowered onto the arm), ``--ray``.
+The runs go to a local process pool (``workers``) or, with ``ray_address``, to Ray through
+the sweep's connection code (:func:`springskin.sweep.runner._connect_ray`).
 """
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -43,13 +44,21 @@ from typing import Any
 
 import numpy as np
 
-from springskin.bench.scenes import base_scene, box
-from springskin.sim.scenario import Scenario
+from springskin.bench.families import FAMILIES, VERSION, WHOLE_BODY, Draw, feasibility, robot_dict
+from springskin.bench.scenes import base_scene
+from springskin.errors import SpringskinError
+from springskin.sim.scenario import Scenario, parse_scenario
 
-__all__ = ["CONTESTANTS", "FAMILIES", "VERSION", "run_skinbench", "skinbench_scene"]
+__all__ = [
+    "CONTESTANTS",
+    "FAMILIES",
+    "VERSION",
+    "run_skinbench",
+    "scene_draw",
+    "scene_feasibility",
+    "skinbench_scene",
+]
 
-#: The scene families' version: scenes with the same (family, index, VERSION) are the same.
-VERSION = "0.1"
 #: A run succeeds when it ends this close to its goal [m] with no contact.
 GOAL_TOLERANCE = 0.02
 #: Clearances are exact up to this distance [m] (mink's runs measure no farther).
@@ -63,121 +72,99 @@ CONTESTANTS: dict[str, tuple[str, dict[str, float]]] = {
 }
 
 
-def _pillar(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    r = rng.uniform(0.1, 0.25)
-    x = rng.uniform(1.4, 2.0)
-    pillar = {"name": "pillar", "type": "cylinder", "size": [r, 0.5], "pos": [x, 0.0, 0.5]}
-    return [pillar], x + 1.6, 30.0, False
+def _seed(family: str, index: int) -> list[int]:
+    return [int.from_bytes(family.encode(), "little") % 2**32, index, int(VERSION.replace(".", ""))]
 
 
-def _clutter(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    centres: list[tuple[float, float]] = []
-    k = int(rng.integers(3, 5))
-    while len(centres) < k:
-        c = (rng.uniform(1.2, 4.0), rng.uniform(-0.6, 0.6))
-        if all(np.hypot(c[0] - a, c[1] - b) >= 1.1 for a, b in centres):
-            centres.append(c)
-    obs = [
-        {
-            "name": f"p{i}",
-            "type": "cylinder",
-            "size": [float(rng.uniform(0.1, 0.2)), 0.5],
-            "pos": [x, y, 0.5],
-        }
-        for i, (x, y) in enumerate(centres)
-    ]
-    return obs, 5.2, 45.0, False
+@functools.lru_cache(maxsize=64)
+def scene_draw(family: str, index: int) -> Draw:
+    """The drawn scene ``index`` of ``family`` (obstacles, robot start, durations).
+
+    Raises:
+        SpringskinError: an unknown family or a negative index.
+    """
+    if family not in FAMILIES:
+        raise SpringskinError(f"family: expected one of {', '.join(FAMILIES)}, got {family!r}")
+    if not (isinstance(index, int) and index >= 0):
+        raise SpringskinError(f"index: expected an integer >= 0, got {index!r}")
+    return FAMILIES[family](np.random.default_rng(_seed(family, index)))
 
 
-def _passage(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    width = rng.uniform(1.4, 1.8)
-    yc = rng.uniform(-0.3, 0.3)
-    lo, hi = yc - width / 2, yc + width / 2
-    walls = [box("wall_a", 1.8, 2.0, -4.0, lo), box("wall_b", 1.8, 2.0, hi, 4.0)]
-    return walls, 3.6, 30.0, False
+@functools.lru_cache(maxsize=64)
+def scene_feasibility(family: str, index: int) -> tuple[bool, str]:
+    """The feasibility rule (:func:`springskin.bench.families.feasibility`) on one scene."""
+    return feasibility(scene_draw(family, index))
 
 
-def _ball(name: str, start: list[float], to: list[float], speed: float) -> dict:
-    return {
+def skinbench_scene(
+    family: str,
+    index: int,
+    params: dict[str, Any] | None = None,
+    *,
+    mode: str = "kinematic",
+    duration: float | None = None,
+) -> Scenario:
+    """Scene ``index`` of ``family`` with controller ``params``.
+
+    Args:
+        family: a name of :data:`FAMILIES`.
+        index: the scene's index (>= 0).
+        params: controller parameters added to the family's.
+        mode: ``kinematic`` (the benchmark's) or ``dynamic``.
+        duration: cut the scene to this length [s] (smoke runs; None: the family's).
+
+    Raises:
+        SpringskinError: an unknown family, a bad index or mode.
+    """
+    if mode not in ("kinematic", "dynamic"):
+        raise SpringskinError(f"mode: expected 'kinematic' or 'dynamic', got {mode!r}")
+    draw = scene_draw(family, index)
+    name, story = f"{family}-{index}", f"SkinBench {VERSION}: {family} #{index}"
+    length = draw.duration if duration is None else min(float(duration), draw.duration)
+    if family not in WHOLE_BODY:
+        return base_scene(
+            name,
+            story,
+            draw.obstacles,
+            draw.goal_x,
+            length,
+            params,
+            mode=mode,
+            t_s=0.005,
+            hold=draw.hold,
+        )
+    data = {
         "name": name,
-        "type": "sphere",
-        "size": [0.15],
-        "pos": [*start, 0.15],
-        "motion": {"waypoints": [[*to, 0.15]], "speed": speed},
+        "story": story,
+        "t_s": 0.005,
+        "duration": length,
+        "physics_dt": 0.001,
+        "seed": 1,
+        "mode": mode,
+        "figures": [],
+        "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
+        "robot": [robot_dict(draw, params)],
+        "obstacle": draw.obstacles,
     }
+    return parse_scenario(data, name)
 
 
-def _mover(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    speed = rng.uniform(0.4, 0.9)
-    off = rng.uniform(-0.3, 0.3)
-    return [_ball("ball", [4.0, off], [-6.0, off], speed)], 0.0, 10.0 / speed, True
+Job = tuple[str, int, str, str, "float | None"]
 
 
-def _person(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    speed = rng.uniform(0.5, 1.0)
-    x = rng.uniform(1.5, 2.5)
-    side = 1.0 if rng.random() < 0.5 else -1.0
-    y0 = -side * speed * x / 0.25  # reaches the path when the planned point does
-    person = {
-        "name": "person",
-        "type": "cylinder",
-        "size": [0.25, 0.85],
-        "pos": [x, y0, 0.85],
-        "kind": "person",
-        "motion": {"waypoints": [[x, -y0, 0.85]], "speed": speed},
-    }
-    return [person], 4.0, 30.0, False
-
-
-def _pinch(rng: np.random.Generator) -> tuple[list[dict], float, float, bool]:
-    s = rng.uniform(0.3, 0.6)
-    x = rng.uniform(-0.2, 0.2)
-    return (
-        [_ball("left", [x, 3.0], [x, -5.0], s), _ball("right", [x + 0.05, -3.0], [x, 5.0], s)],
-        0.0,
-        8.0 / s,
-        True,
-    )
-
-
-FAMILIES: dict[str, Callable[[np.random.Generator], tuple[list[dict], float, float, bool]]] = {
-    "symmetric-pillar": _pillar,
-    "clutter": _clutter,
-    "narrow-passage": _passage,
-    "head-on-mover": _mover,
-    "person-crossing": _person,
-    "pinch": _pinch,
-}
-
-
-def skinbench_scene(family: str, index: int, params: dict[str, Any] | None = None) -> Scenario:
-    """Scene ``index`` of ``family`` (kinematic mode), with controller ``params``."""
-    seed = [int.from_bytes(family.encode(), "little") % 2**32, index, int(VERSION.replace(".", ""))]
-    obstacles, goal_x, duration, hold = FAMILIES[family](np.random.default_rng(seed))
-    return base_scene(
-        f"{family}-{index}",
-        f"SkinBench {VERSION}: {family} #{index}",
-        obstacles,
-        goal_x,
-        duration,
-        params,
-        mode="kinematic",
-        t_s=0.005,
-        hold=hold,
-    )
-
-
-def _run(job: tuple[str, int, str]) -> dict[str, Any]:
+def _run(job: Job) -> dict[str, Any]:
+    """One contestant on one scene: ``(family, index, contestant, mode, duration)``."""
     from springskin.analysis.metrics import run_metrics
     from springskin.sim.runner import simulate
 
-    family, index, contestant = job
+    family, index, contestant, mode, duration = job
     controller, params = CONTESTANTS[contestant]
-    scn = skinbench_scene(family, index, params)
+    scn = skinbench_scene(family, index, params, mode=mode, duration=duration)
+    dims = 2 if scn.robot[0].task == "planar" else 3
     t0 = time.perf_counter()
     if controller == "mink":
         mk = _mink_run(scn)
-        err = np.linalg.norm(mk["xy"] - mk["goal"], axis=1)
+        err = np.linalg.norm(mk["x"] - mk["goal"], axis=1)
         t = mk["t"]
         m = {
             "collisions": mk["collisions"],
@@ -187,12 +174,12 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
         }
         cmd = mk["cmd"]
     else:
-        rec = simulate(scn, controller=controller, kinematic=True)
+        rec = simulate(scn, controller=controller, kinematic=mode == "kinematic")
         m = run_metrics(rec)
         r = rec.robots[0].rec
-        err = np.linalg.norm(r["x"][:, :2] - r["x_d"][-1, :2], axis=1)
+        err = np.linalg.norm(r["x"][:, :dims] - r["x_d"][-1, :dims], axis=1)
         t = rec.t
-        cmd = r["qdot_cmd"][:, :3]
+        cmd = r["qdot_cmd"][:, :3] if dims == 2 else r["qdot_cmd"]
     far = np.flatnonzero(err >= GOAL_TOLERANCE)
     if far.size == 0:
         t_goal: float | None = 0.0
@@ -203,10 +190,13 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
     dt = scn.t_s
     success = bool(m["collisions"] == 0 and float(err[-1]) < GOAL_TOLERANCE)
     jerk = np.diff(cmd, n=2, axis=0) / (dt * dt)
+    feasible, how = scene_feasibility(family, index)
     return {
         "family": family,
         "index": index,
         "contestant": contestant,
+        "feasible": feasible,
+        "feasible_by": how,
         "success": success,
         "collisions": int(m["collisions"]),
         "clearance_m": float(min(max(m["min_clearance_m"], 0.0), CLEARANCE_MAX)),
@@ -219,13 +209,21 @@ def _run(job: tuple[str, int, str]) -> dict[str, Any]:
     }
 
 
+def _run_registered(job: Job) -> dict[str, Any]:
+    _register()
+    return _run(job)
+
+
 def _mink_run(scn: Scenario) -> dict[str, Any]:
     """Mink on the scene with its collision limit on the exact geometry, integrated kinematically.
 
-    The setup of :func:`springskin.bench.mink.bench_mink` (frame task, configuration and
-    velocity limits, the velocity damper between every robot geom and every obstacle geom
-    with the skin's largest rest length and threshold), run for the scene's duration; the
-    clearance is MuJoCo's exact distance between the same geom pairs, every tick.
+    The setup of :func:`springskin.bench.mink.bench_mink` (frame task on the base centre for a
+    planar task, on the end effector's position for a whole-body one; configuration and
+    velocity limits; the velocity damper between every robot geom and every obstacle geom
+    with the skin's largest rest length and threshold), run for the scene's duration. mink
+    models no obstacle motion: it sees each moving obstacle where it is at the tick (its
+    damper bounds the robot's own approach only). The clearance is MuJoCo's exact distance
+    between the same geom pairs, every tick.
     """
     import mujoco
 
@@ -239,11 +237,15 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     world, run = sim.world, sim.runs[0]
     model, rw = world.model, run.world
     spec, t_s = rw.spec, scn.t_s
+    planar = spec.task == "planar"
     frame = rw.prefix + run.frame
     cfg = mink.Configuration(model, q=world.data.qpos.copy())
     cfg.data.mocap_pos[:] = world.data.mocap_pos
     cfg.update()
-    task = mink.FrameTask(frame, "site", position_cost=[1.0, 1.0, 0.0], orientation_cost=0.0)
+    if planar:
+        task = mink.FrameTask(frame, "site", position_cost=[1.0, 1.0, 0.0], orientation_cost=0.0)
+    else:
+        task = mink.FrameTask(frame, "site", position_cost=1.0, orientation_cost=0.0)
     task.gain = min(1.0, spec.params.get("gamma_g", 2.0) * t_s)
     qdot_max = np.asarray(DEFAULT_QDOT_MAX[spec.model], float)
     names = run.kin.info.joint_names
@@ -265,11 +267,12 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     ]
     site = model.site(frame).id
     dofs = np.array([model.joint(rw.prefix + j).dofadr[0] for j in names])
-    cmd = np.empty((int(round(scn.duration / t_s)), 3))
+    T = int(round(scn.duration / t_s))
+    dims = 2 if planar else 3
+    cmd = np.empty((T, 3 if planar else len(dofs)))
     target = np.eye(4)
     target[:3, :3] = run.R_d
-    T = int(round(scn.duration / t_s))
-    xy = np.empty((T, 2))
+    x = np.empty((T, dims))
     clearance = np.empty(T)
     v_prev = None
     tv = 0.0
@@ -278,7 +281,7 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     for k in range(T):
         t = k * t_s
         p, _ = run.path(t)
-        target[:3, 3] = (p[0], p[1], run.z_planar)
+        target[:3, 3] = (p[0], p[1], run.z_planar) if p.shape[0] == 2 else p
         task.set_target(mink.SE3.from_matrix(target))
         for mv in world.movers:
             cfg.data.mocap_pos[mv.mocap_id] = mv.trajectory(t)[0]
@@ -290,8 +293,8 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
         if v_prev is not None:
             tv += float(np.abs(v - v_prev).sum())
         v_prev = v
-        cmd[k] = v[:3]
-        xy[k] = cfg.data.site_xpos[site, :2]
+        cmd[k] = v[: cmd.shape[1]]
+        x[k] = cfg.data.site_xpos[site, :dims]
         clearance[k] = min(
             mujoco.mj_geomDistance(model, cfg.data, g, o, CLEARANCE_MAX, fromto)
             for g in robot_geoms
@@ -299,9 +302,10 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
         )
     touching = clearance <= 0.0
     events = int(np.count_nonzero(touching[1:] & ~touching[:-1]) + touching[0])
+    goal = np.asarray(run.path(scn.duration)[0], float)
     return {
-        "xy": xy,
-        "goal": np.asarray(run.path(scn.duration)[0][:2], float),
+        "x": x,
+        "goal": goal[:dims],
         "t": np.arange(T) * t_s,
         "collisions": events,
         "min_clearance_m": float(clearance.min()),
@@ -322,13 +326,19 @@ def _median(values: list[float | None]) -> float | None:
     return float(np.median(kept)) if kept else None
 
 
+def _rate(flags: list[bool]) -> float | None:
+    return float(np.mean(flags)) if flags else None
+
+
 def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per family and contestant: rates (all scenes and feasible ones), percentiles, medians."""
     out = []
     for family in FAMILIES:
         for c in CONTESTANTS:
             sel = [r for r in rows if r["family"] == family and r["contestant"] == c]
             if not sel:
                 continue
+            feas = [r for r in sel if r["feasible"]]
             clr = np.array([r["clearance_m"] for r in sel])
             tg = [r["time_to_goal_s"] for r in sel if r["success"]]
             out.append(
@@ -336,8 +346,11 @@ def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     "family": family,
                     "contestant": c,
                     "runs": len(sel),
+                    "feasible_runs": len(feas),
                     "success_rate": float(np.mean([r["success"] for r in sel])),
+                    "success_rate_feasible": _rate([r["success"] for r in feas]),
                     "collision_rate": float(np.mean([r["collisions"] > 0 for r in sel])),
+                    "collision_rate_feasible": _rate([r["collisions"] > 0 for r in feas]),
                     "clearance_p0_m": float(np.percentile(clr, 0)),
                     "clearance_p5_m": float(np.percentile(clr, 5)),
                     "clearance_p50_m": float(np.percentile(clr, 50)),
@@ -350,12 +363,37 @@ def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _run_ray(
+    address: str, jobs: list[Job], workers: int, done: Callable[[dict[str, Any]], None]
+) -> dict[str, Any]:
+    """The jobs as Ray tasks, through the sweep's connection (:mod:`springskin.sweep.runner`)."""
+    from springskin.sweep.runner import _connect_ray
+
+    ray, owned = _connect_ray(address, workers)
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", 0))
+        remote = ray.remote(num_cpus=1)(_run_registered)
+        pending = [remote.remote(j) for j in jobs]
+        while pending:
+            finished, pending = ray.wait(pending, num_returns=1)
+            for ref in finished:
+                done(ray.get(ref))
+    finally:
+        if owned:
+            ray.shutdown()
+    return {"backend": "ray", "address": address, "cluster_cpus": cpus}
+
+
 def run_skinbench(
     out: Path,
     *,
     scenes: int = 4,
     workers: int = 2,
     contestants: list[str] | None = None,
+    families: list[str] | None = None,
+    mode: str = "kinematic",
+    duration: float | None = None,
+    ray_address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run every contestant on ``scenes`` scenes of every family; write skinbench.json/png.
@@ -363,40 +401,65 @@ def run_skinbench(
     Args:
         out: the output folder.
         scenes: scenes per family.
-        workers: processes (1: in this process).
+        workers: processes (1: in this process); with ``ray_address="local"``, the CPUs of
+            the Ray instance it starts.
         contestants: names of :data:`CONTESTANTS` (default: all whose solver is installed).
+        families: names of :data:`FAMILIES` (default: all).
+        mode: ``kinematic`` (the benchmark's) or ``dynamic``.
+        duration: cut every scene to this length [s] (smoke runs; None: the families').
+        ray_address: None for the local process pool; ``"auto"``, ``"local"`` or
+            ``host:port`` to run on Ray (extra ``cluster``), as ``springskin sweep --ray``.
         progress: called with (done, total) after each run.
 
     Returns:
-        ``{"version", "scenes_per_family", "runs", "summary", "wall_s"}``.
+        ``{"version", "scenes_per_family", "mode", "backend", "runs", "summary", "wall_s"}``.
+
+    Raises:
+        SpringskinError: an unknown family or contestant, or Ray missing or unreachable.
     """
     from springskin.peers import mink_available, qp_damper_available
 
-    names = list(CONTESTANTS) if contestants is None else contestants
+    names = list(CONTESTANTS) if contestants is None else list(contestants)
     if contestants is None and not qp_damper_available():
         names.remove("qp-damper")
     if contestants is None and not mink_available():
         names.remove("mink (exact geometry)")
-    jobs = [(f, i, c) for f in FAMILIES for i in range(scenes) for c in names]
+    fams = list(FAMILIES) if families is None else list(families)
+    for kind, given, known in (("contestant", names, CONTESTANTS), ("family", fams, FAMILIES)):
+        bad = [n for n in given if n not in known]
+        if bad:
+            raise SpringskinError(f"{kind}: expected one of {', '.join(known)}, got {bad[0]!r}")
+    jobs: list[Job] = [
+        (f, i, c, mode, duration) for f in fams for i in range(scenes) for c in names
+    ]
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    if workers <= 1:
+
+    def done(row: dict[str, Any]) -> None:
+        rows.append(row)
+        if progress:
+            progress(len(rows), len(jobs))
+
+    backend: dict[str, Any] = {"backend": "local", "workers": workers}
+    if ray_address is not None:
+        backend = _run_ray(ray_address, jobs, workers, done)
+    elif workers <= 1:
         _register()
         for job in jobs:
-            rows.append(_run(job))
-            if progress:
-                progress(len(rows), len(jobs))
+            done(_run(job))
     else:
         with ProcessPoolExecutor(
             workers, mp_context=get_context("spawn"), initializer=_register
         ) as pool:
             for row in pool.map(_run, jobs):
-                rows.append(row)
-                if progress:
-                    progress(len(rows), len(jobs))
+                done(row)
+    order = {(f, i, c): k for k, (f, i, c, _m, _d) in enumerate(jobs)}
+    rows.sort(key=lambda r: order[(r["family"], r["index"], r["contestant"])])
     res = {
         "version": VERSION,
         "scenes_per_family": scenes,
+        "mode": mode,
+        "backend": backend,
         "runs": rows,
         "summary": _summary(rows),
         "wall_s": time.perf_counter() - t0,
@@ -415,19 +478,23 @@ def _plot(summary: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fams = list(FAMILIES)
+    fams = list(dict.fromkeys(s["family"] for s in summary))
     cons = list(dict.fromkeys(s["contestant"] for s in summary))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    keys = ("success_rate", "collision_rate_feasible", "clearance_p0_m")
+    titles = ("success rate", "collision rate, feasible scenes", "clearance p0 [m]")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     w = 0.8 / max(len(cons), 1)
     for j, c in enumerate(cons):
-        for ax, key in zip(axes, ("success_rate", "clearance_p0_m"), strict=True):
+        for ax, key in zip(axes, keys, strict=True):
             vals = [
-                next((s[key] for s in summary if s["family"] == f and s["contestant"] == c), 0)
+                next(
+                    (s[key] or 0.0 for s in summary if s["family"] == f and s["contestant"] == c), 0
+                )
                 for f in fams
             ]
             ax.bar(np.arange(len(fams)) + j * w, vals, w, label=c)
-    for ax, title in zip(axes, ("success rate", "clearance p0 [m]"), strict=True):
-        ax.set_xticks(np.arange(len(fams)) + 0.4 - w / 2, fams, rotation=25, ha="right")
+    for ax, title in zip(axes, titles, strict=True):
+        ax.set_xticks(np.arange(len(fams)) + 0.4 - w / 2, fams, rotation=30, ha="right")
         ax.set_title(title)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"SkinBench {VERSION}")

@@ -1,0 +1,482 @@
+r"""SkinBench's scene families and the feasibility rule.
+
+A family draws a scene (:class:`Draw`) from a :class:`numpy.random.Generator`;
+:func:`springskin.bench.skinbench.skinbench_scene` seeds the generator from the family's name,
+the scene's index and :data:`VERSION`, so a scene is the same on every machine.
+
+Base-only families (the youBot's ``base8`` skin of case 1: rest length 0.9 m, threshold
+0.4 m, range 1 m; the arm stowed; a planar task at 0.25 m/s along +x, or holding the origin):
+
+- ``symmetric-pillar``: a pillar (radius 0.1-0.25 m) on the path's axis, head-on.
+- ``clutter``: 3-4 pillars (radius 0.1-0.2 m) on and beside the path, centres 1.1 m apart
+  or more.
+- ``narrow-passage``: a wall across the path with a 1.4-1.8 m gap near the axis.
+- ``head-on-mover``: a ball (radius 0.15 m) rolling at the holding base at 0.4-0.9 m/s, up
+  to 0.3 m off its centre line.
+- ``person-crossing``: a person (cylinder, radius 0.25 m) walking across the path at
+  0.3-0.7 m/s, reaching it 2-6 s after the robot's planned point passes its line or 1-3 s
+  before (drawn so that most scenes are feasible; 0.1 the first version drew 0.5-1.0 m/s
+  timed to meet the robot, and every scene was a collision).
+- ``pinch``: two balls rolling at the holding base from both sides at 0.3-0.6 m/s.
+
+Whole-body families (the ``full17`` skin with the sweep's arm springs: rest length 0.25 m and
+threshold 0.15 m on arm links 2 and 3 and on the gripper, the base's as above; a 3-D position
+task of the end effector, base and arm free, 8 DOF; :math:`\gamma_o` = 2, :math:`\gamma_g` = 2,
+:math:`\epsilon` = 0.05 m, K = 100 1/m; the arm raised as in case 4, the end effector
+0.38-0.48 m in front of the base centre, 0.3-0.4 m high):
+
+- ``lowered-object``: a box or a sphere (0.05-0.09 m) lowered from 0.6 m above a point of the
+  arm (forearm, wrist or gripper) at 0.12-0.25 m/s to 0.1 m below that point, then lifted
+  back, while the end effector holds its point (half the scenes) or follows a 0.1-0.2 m
+  segment across.
+- ``bar-across-reach``: the end effector reaches 0.3-0.4 m sideways at 0.05 m/s, and a bar
+  (capsule, radius 0.02-0.03 m) lies across the middle of that path at its height, pointing
+  away from the base; the goal is 0.15 m or more from the bar.
+
+Feasibility rule
+----------------
+A scene is **feasible** when a sufficient test finds a collision-free motion of the robot on
+the known geometry (:func:`feasibility`; checked on the covering spheres of the robot's
+collision geometry, :func:`springskin.sweep.scenes.robot_hull`, at every
+:data:`CHECK_DT` with a margin :data:`MARGIN`):
+
+- *scenes with moving obstacles*: the robot moves as planned (a base task: its base centre
+  on the planned path, the arm stowed; a whole-body task: still in its initial
+  configuration) until a moving obstacle comes within a sensor's range of a sensor; from
+  then on it either keeps that motion, stops, or translates its base (joints locked) at
+  :data:`ESCAPE_SPEED` (the base's velocity limit) in one of 16 horizontal directions until
+  the end. The scene is feasible when one of these 18 motions keeps the margin from every
+  obstacle (moving and standing) for the whole scene. This asks only that a collision-free
+  motion exists from what the skin can know (the robot need not reach its goal meanwhile;
+  every moving obstacle leaves the goal before the end by construction).
+- *scenes with standing obstacles only*: the goal is reachable with clearance.
+  Base families, by construction: the pillar and the clutter leave gaps of 0.7 m or more
+  (the base is 0.38 m wide), the passage's gap is 1.4 m or more, and the goal is free.
+  ``bar-across-reach``, by a simple planner: the end effector's straight path, or a detour
+  over the bar (lifted 0.12 m or 0.2 m above the path's height), solved point by point
+  (every 1 cm) with damped least squares on the arm's joints, the base still, keeps the
+  margin from the bar everywhere.
+
+The rule is sufficient, not necessary: an infeasible scene may still be solvable.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from springskin.bench.scenes import box
+
+__all__ = [
+    "CHECK_DT",
+    "ESCAPE_SPEED",
+    "FAMILIES",
+    "MARGIN",
+    "VERSION",
+    "WHOLE_BODY",
+    "Draw",
+    "feasibility",
+]
+
+#: The scene families' version: scenes with the same (family, index, VERSION) are the same.
+VERSION = "0.2"
+#: The feasibility test's time step [s].
+CHECK_DT = 0.02
+#: The feasibility test's margin between the robot's covering spheres and an obstacle [m].
+MARGIN = 0.02
+#: The base's escape speed in the feasibility test: the youBot's base limit [m/s].
+ESCAPE_SPEED = 0.8
+#: The planned speed of the base families' paths [m/s].
+BASE_PATH_SPEED = 0.25
+
+_ARM_STOWED = (0.0, 1.4, 1.0, 0.5, 0.0)
+_ARM_RAISED = (0.0, 1.3, -1.2, 0.6, 0.0)
+_ARM_PARAMS = {"gamma_o": 2.0, "gamma_g": 2.0, "K": 100.0, "eps": 0.05}
+_BASE_SKIN = {"rest_length": 0.9, "threshold": 0.4, "range": 1.0}
+_ARM_SPRING = {"rest_length": 0.25, "threshold": 0.15}
+_ARM_SPRUNG = ("arm_link_2", "arm_link_3", "gripper")
+_EE_SPEED = 0.05
+
+
+@dataclass
+class Draw:
+    """One drawn scene.
+
+    Attributes:
+        obstacles: obstacle dicts of the scenario format.
+        duration: the scene's length [s].
+        whole_body: the whole-body robot (else the base-only one).
+        goal_x: base families: the path's end on the x axis [m].
+        hold: base families: the base holds the origin.
+        q0: whole-body families: the initial configuration (8).
+        ee_path: whole-body families: the end effector's path points (1 or 2, [m]).
+        static_feasible: how a scene with standing obstacles only is feasible
+            (``"construction"`` or ``"planner"``).
+    """
+
+    obstacles: list[dict[str, Any]]
+    duration: float
+    whole_body: bool = False
+    goal_x: float = 0.0
+    hold: bool = False
+    q0: list[float] = field(default_factory=list)
+    ee_path: list[list[float]] = field(default_factory=list)
+    static_feasible: str = "construction"
+
+
+def _r(x: float) -> float:
+    return round(float(x), 4)
+
+
+# -- base families -----------------------------------------------------------------------------
+def _pillar(rng: np.random.Generator) -> Draw:
+    r = rng.uniform(0.1, 0.25)
+    x = rng.uniform(1.4, 2.0)
+    pillar = {"name": "pillar", "type": "cylinder", "size": [r, 0.5], "pos": [x, 0.0, 0.5]}
+    return Draw([pillar], 30.0, goal_x=x + 1.6)
+
+
+def _clutter(rng: np.random.Generator) -> Draw:
+    centres: list[tuple[float, float]] = []
+    k = int(rng.integers(3, 5))
+    tries = 0
+    while len(centres) < k:
+        c = (rng.uniform(1.2, 4.0), rng.uniform(-0.6, 0.6))
+        if all(np.hypot(c[0] - a, c[1] - b) >= 1.1 for a, b in centres):
+            centres.append(c)
+        tries += 1
+        if tries % 200 == 0:  # jammed: start over
+            centres.clear()
+    obs = [
+        {
+            "name": f"p{i}",
+            "type": "cylinder",
+            "size": [float(rng.uniform(0.1, 0.2)), 0.5],
+            "pos": [x, y, 0.5],
+        }
+        for i, (x, y) in enumerate(centres)
+    ]
+    return Draw(obs, 45.0, goal_x=5.2)
+
+
+def _passage(rng: np.random.Generator) -> Draw:
+    width = rng.uniform(1.4, 1.8)
+    yc = rng.uniform(-0.3, 0.3)
+    lo, hi = yc - width / 2, yc + width / 2
+    walls = [box("wall_a", 1.8, 2.0, -4.0, lo), box("wall_b", 1.8, 2.0, hi, 4.0)]
+    return Draw(walls, 30.0, goal_x=3.6)
+
+
+def _ball(name: str, start: list[float], to: list[float], speed: float) -> dict:
+    return {
+        "name": name,
+        "type": "sphere",
+        "size": [0.15],
+        "pos": [*start, 0.15],
+        "motion": {"waypoints": [[*to, 0.15]], "speed": speed},
+    }
+
+
+def _mover(rng: np.random.Generator) -> Draw:
+    speed = rng.uniform(0.4, 0.9)
+    off = rng.uniform(-0.3, 0.3)
+    return Draw([_ball("ball", [4.0, off], [-6.0, off], speed)], 10.0 / speed, hold=True)
+
+
+def _person(rng: np.random.Generator) -> Draw:
+    speed = rng.uniform(0.3, 0.7)
+    x = rng.uniform(1.5, 2.5)
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    # the robot's planned point crosses the person's line at x / 0.25 s; the person reaches
+    # the path 2-6 s later (behind it) or 1-3 s earlier (ahead of it)
+    lag = rng.uniform(2.0, 6.0) if rng.random() < 0.6 else -rng.uniform(1.0, 3.0)
+    t_meet = x / BASE_PATH_SPEED + lag
+    start_y = 2.5
+    person = {
+        "name": "person",
+        "type": "cylinder",
+        "size": [0.25, 0.85],
+        "pos": [x, -side * start_y, 0.85],
+        "kind": "person",
+        "motion": {
+            "waypoints": [[x, side * start_y, 0.85]],
+            "speed": speed,
+            "start_time": _r(max(0.0, t_meet - start_y / speed)),
+        },
+    }
+    return Draw([person], 30.0, goal_x=4.0)
+
+
+def _pinch(rng: np.random.Generator) -> Draw:
+    s = rng.uniform(0.3, 0.6)
+    x = rng.uniform(-0.2, 0.2)
+    balls = [_ball("left", [x, 3.0], [x, -5.0], s), _ball("right", [x + 0.05, -3.0], [x, 5.0], s)]
+    return Draw(balls, 8.0 / s, hold=True)
+
+
+# -- whole-body families -----------------------------------------------------------------------
+def _arm_start(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The raised arm with its end effector at a drawn point in front of the base."""
+    from springskin.sweep.scenes import _arm_ik
+
+    seed_q = np.array([0.0, 0.0, 0.0, *_ARM_RAISED])
+    for _ in range(40):
+        ee = np.array([_r(v) for v in rng.uniform((0.38, -0.08, 0.3), (0.48, 0.08, 0.4))])
+        q0, ok = _arm_ik(seed_q, ee)
+        if ok:
+            return np.array([_r(v) for v in q0]), ee
+    raise RuntimeError("no reachable end-effector start")  # pragma: no cover
+
+
+def _lowered(rng: np.random.Generator) -> Draw:
+    from springskin.sweep.scenes import _kinematics, robot_hull
+
+    q0, ee0 = _arm_start(rng)
+    pts = _kinematics().sensor_points(q0, robot_hull()).pos
+    links = np.array(robot_hull().links)
+    part = str(rng.choice(["arm_link_3", "arm_link_4", "gripper"]))
+    cand = pts[links == part]
+    target = cand[int(rng.integers(len(cand)))]
+    size = float(rng.uniform(0.05, 0.09))
+    if rng.random() < 0.5:
+        shape = {"type": "sphere", "size": [_r(size)]}
+    else:
+        shape = {"type": "box", "size": [_r(size), _r(size), _r(size)]}
+    speed = float(rng.uniform(0.12, 0.25))
+    top = target + [0.0, 0.0, 0.6]
+    low = target - [0.0, 0.0, 0.1]
+    start = float(rng.uniform(0.5, 1.5))
+    obj = {
+        "name": "object",
+        **shape,
+        "pos": [_r(v) for v in top],
+        "motion": {
+            "waypoints": [[_r(v) for v in low], [_r(v) for v in top]],
+            "speed": _r(speed),
+            "start_time": _r(start),
+        },
+    }
+    if rng.random() < 0.5:
+        path = [ee0.tolist()]
+    else:
+        goal = ee0 + [0.0, float(rng.choice([-1.0, 1.0]) * rng.uniform(0.1, 0.2)), 0.0]
+        path = [ee0.tolist(), [_r(v) for v in goal]]
+    duration = _r(start + 1.4 / speed + 4.0)
+    return Draw([obj], duration, whole_body=True, q0=q0.tolist(), ee_path=path)
+
+
+def _bar(rng: np.random.Generator) -> Draw:
+    q0, ee0 = _arm_start(rng)
+    length = float(rng.uniform(0.3, 0.4))
+    side = float(rng.choice([-1.0, 1.0]))
+    start = ee0 - [0.0, side * length / 2, 0.0]
+    goal = ee0 + [0.0, side * length / 2, 0.0]
+    q_start, _ = _arm_ik_from(q0, start)
+    r = float(rng.uniform(0.02, 0.03))
+    half = float(rng.uniform(0.2, 0.3))
+    near = float(rng.uniform(0.08, 0.15))  # the bar's near end, behind the path toward the base
+    cx = ee0[0] - near + half
+    bar = {
+        "name": "bar",
+        "type": "capsule",
+        "size": [_r(r), _r(half)],
+        "pos": [
+            _r(cx),
+            _r(ee0[1] + rng.uniform(-0.03, 0.03)),
+            _r(ee0[2] + rng.uniform(-0.03, 0.03)),
+        ],
+        "euler": [0.0, 90.0, 0.0],
+    }
+    duration = _r(1.0 + length / _EE_SPEED + 6.0)
+    return Draw(
+        [bar],
+        duration,
+        whole_body=True,
+        q0=[_r(v) for v in q_start],
+        ee_path=[[_r(v) for v in start], [_r(v) for v in goal]],
+        static_feasible="planner",
+    )
+
+
+def _arm_ik_from(q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
+    from springskin.sweep.scenes import _arm_ik
+
+    return _arm_ik(np.asarray(q, float), np.asarray(target, float))
+
+
+FAMILIES: dict[str, Callable[[np.random.Generator], Draw]] = {
+    "symmetric-pillar": _pillar,
+    "clutter": _clutter,
+    "narrow-passage": _passage,
+    "head-on-mover": _mover,
+    "person-crossing": _person,
+    "pinch": _pinch,
+    "lowered-object": _lowered,
+    "bar-across-reach": _bar,
+}
+#: The families whose robot is the whole-body one.
+WHOLE_BODY = ("lowered-object", "bar-across-reach")
+
+
+def robot_dict(draw: Draw, params: dict[str, Any] | None) -> dict[str, Any]:
+    """The whole-body robot of a drawn scene, as a scenario dict."""
+    path: dict[str, Any] = {"points": draw.ee_path}
+    if len(draw.ee_path) > 1:
+        path["speed"] = _EE_SPEED
+        path["start_time"] = 1.0
+    return {
+        "name": "youbot",
+        "skin": "full17",
+        "skin_params": dict(_BASE_SKIN),
+        "skin_per_link": {link: dict(_ARM_SPRING) for link in _ARM_SPRUNG},
+        "initial_q": list(draw.q0),
+        "controller": "nsb-linear",
+        "task": "position",
+        "params": {**_ARM_PARAMS, **(params or {})},
+        "path": path,
+    }
+
+
+# -- feasibility -------------------------------------------------------------------------------
+@functools.cache
+def _skins() -> dict[str, Any]:
+    from springskin.robot.model import robot_info
+    from springskin.robot.skin import preset
+
+    links = robot_info("youbot").link_names
+    per_link = {link: dict(_ARM_SPRING) for link in _ARM_SPRUNG}
+    return {
+        "base": preset("base8", links).with_params(**_BASE_SKIN),
+        "arm": preset("full17", links).with_params(per_link=per_link, **_BASE_SKIN),
+    }
+
+
+def _positions(ob: dict[str, Any], times: np.ndarray) -> np.ndarray:
+    """(T, 3) positions of an obstacle dict over ``times``."""
+    from springskin.sim.trajectory import PolylineTrajectory
+
+    p = np.asarray(ob["pos"], float)
+    m = ob.get("motion")
+    if m is None:
+        return np.tile(p, (len(times), 1))
+    traj = PolylineTrajectory(
+        np.vstack([p, np.asarray(m["waypoints"], float)]),
+        speed=m["speed"],
+        start_time=m.get("start_time", 0.0),
+    )
+    return np.array([traj(float(t))[0] for t in times])
+
+
+def _clearance(points: np.ndarray, radii: np.ndarray, ob: dict, shift: np.ndarray) -> np.ndarray:
+    """(T,) clearance of the robot's spheres, moved by ``shift`` (T, 3), to an obstacle [m].
+
+    The obstacle stands at its ``pos``; ``shift`` is the robot's motion relative to it.
+    """
+    from springskin.sweep.scenes import _distances
+
+    T, P = len(shift), len(points)
+    pts = (points[None, :, :] + shift[:, None, :]).reshape(-1, 3)
+    d = _distances(pts, ob).reshape(T, P) - radii[None, :]
+    return d.min(axis=1)
+
+
+def _escape_feasible(draw: Draw) -> bool:
+    from springskin.sweep.scenes import _kinematics, robot_hull
+
+    kin, hull = _kinematics(), robot_hull()
+    if draw.whole_body:
+        q0 = np.asarray(draw.q0, float)
+        skin = _skins()["arm"]
+    else:
+        q0 = np.array([0.0, 0.0, 0.0, *_ARM_STOWED])
+        skin = _skins()["base"]
+    pts = kin.sensor_points(q0, hull).pos.copy()
+    sensors = kin.sensor_points(q0, skin).pos.copy()
+    reach = float(np.max(skin.range))
+    times = np.arange(0.0, draw.duration + 1e-9, CHECK_DT)
+    plan = np.zeros((len(times), 3))  # the robot's planned displacement
+    if not draw.whole_body and not draw.hold:
+        plan[:, 0] = np.minimum(BASE_PATH_SPEED * times, draw.goal_x)
+    tracks = [_positions(ob, times) for ob in draw.obstacles]
+    moving = [i for i, ob in enumerate(draw.obstacles) if "motion" in ob]
+    # when a sensor first sees a moving obstacle (its surface within the range)
+    from springskin.sweep.scenes import _distances
+
+    seen = len(times) - 1
+    for i in moving:
+        ob = draw.obstacles[i]
+        rel = plan - (tracks[i] - tracks[i][0])
+        d = _distances((sensors[None] + rel[:, None]).reshape(-1, 3), ob).reshape(len(times), -1)
+        hits = np.flatnonzero(d.min(axis=1) <= reach)
+        if hits.size:
+            seen = min(seen, int(hits[0]))
+    after = np.clip(times - times[seen], 0.0, None)
+    candidates = [
+        plan,
+        np.vstack([plan[: seen + 1], np.tile(plan[seen], (len(times) - seen - 1, 1))]),
+    ]
+    for a in np.arange(16) * (2 * math.pi / 16):
+        u = np.array([math.cos(a), math.sin(a), 0.0])
+        moved = plan.copy()
+        moved[seen:] = plan[seen] + ESCAPE_SPEED * after[seen:, None] * u
+        candidates.append(moved)
+    for motion in candidates:
+        ok = True
+        for ob, track in zip(draw.obstacles, tracks, strict=True):
+            rel = motion - (track - track[0])
+            if _clearance(pts, hull.radii, ob, rel).min() < MARGIN:
+                ok = False
+                break
+        if ok:
+            return True
+    return False
+
+
+def _planner_feasible(draw: Draw) -> bool:
+    """The straight path or a detour over the obstacles keeps the margin (arm IK, base still)."""
+    from springskin.sweep.scenes import _arm_ik, _kinematics, robot_hull
+
+    kin, hull = _kinematics(), robot_hull()
+    a, b = (np.asarray(p, float) for p in (draw.ee_path[0], draw.ee_path[-1]))
+    routes = [[a, b]]
+    for lift in (0.12, 0.2):
+        up = np.array([0.0, 0.0, lift])
+        routes.append([a, a + (b - a) * 0.2 + up, a + (b - a) * 0.8 + up, b])
+    for route in routes:
+        q = np.asarray(draw.q0, float)
+        ok = True
+        for p0, p1 in zip(route[:-1], route[1:], strict=True):
+            n = max(1, math.ceil(float(np.linalg.norm(p1 - p0)) / 0.01))
+            for s in np.linspace(0.0, 1.0, n + 1)[1:]:
+                q, reached = _arm_ik(q, p0 + s * (p1 - p0))
+                pts = kin.sensor_points(q, hull).pos
+                clear = min(
+                    _clearance(pts, hull.radii, ob, np.zeros((1, 3))).min() for ob in draw.obstacles
+                )
+                if not reached or clear < MARGIN:
+                    ok = False
+                    break
+            if not ok:
+                break
+        if ok:
+            return True
+    return False
+
+
+def feasibility(draw: Draw) -> tuple[bool, str]:
+    """Whether the rule of the module docstring finds the scene feasible, and by which test.
+
+    Returns:
+        ``(feasible, how)``: ``how`` is ``"escape"`` (moving obstacles), ``"planner"`` or
+        ``"construction"`` (standing obstacles only).
+    """
+    if any("motion" in ob for ob in draw.obstacles):
+        return _escape_feasible(draw), "escape"
+    if draw.static_feasible == "planner":
+        return _planner_feasible(draw), "planner"
+    return True, "construction"
