@@ -275,3 +275,12 @@ def test_a_mover_scene_sensing_with_the_options_against_mink_with_the_geometry()
     oracle = _run(("head-on-mover", 0, "mink (exact geometry)", "kinematic", None))
     assert oracle["collisions"] > 0 and not oracle["success"]
     assert ours["feasible"] and oracle["feasible"]
+
+
+def test_ray_at_an_address_where_nothing_answers_is_a_one_line_error(tmp_path):
+    pytest.importorskip("ray", reason="ray is the 'cluster' extra")
+    res = CliRunner().invoke(
+        app, ["bench", "--skinbench", "--out", str(tmp_path), "--ray", "127.0.0.1:9"]
+    )
+    assert res.exit_code == 2
+    assert "--ray 127.0.0.1:9" in res.output and "Traceback" not in res.output

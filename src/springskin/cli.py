@@ -446,7 +446,7 @@ def bench(
     skinbench: Annotated[
         bool, typer.Option(help="Run SkinBench instead (skinbench.json, skinbench.png).")
     ] = False,
-    scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 4,
+    scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 10,
     workers: Annotated[int, typer.Option(help="SkinBench: worker processes.")] = 2,
     ray: Annotated[
         str | None,
@@ -533,28 +533,37 @@ def _skinbench(out: Path, scenes: int, workers: int, ray: str | None = None) -> 
             ray_address=ray,
             progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
         )
-    table = Table(title=f"SkinBench {VERSION}, {scenes} scenes per family", header_style="bold")
-    for col in (
-        "family",
-        "contestant",
-        "success",
-        "collided (feasible)",
-        "clear. p0/p5/p50 m",
-        "to goal s",
-        "jerk",
-    ):
-        table.add_column(col)
+    from rich import box
+
+    short = {"nsb-linear+escape+closing": "nsb + options", "mink (exact geometry)": "mink exact"}
+    table = Table(
+        title=f"SkinBench {VERSION}, {scenes} scene(s) per family",
+        caption="coll.: collision rate, all / feasible scenes (n feasible); clear.: clearance "
+        "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
+        box=box.SIMPLE_HEAD,
+        **_COMPACT,
+    )
+    for col in ("contestant", "succ.", "coll.", "clear.", "goal", "jerk", "µs"):
+        table.add_column(col, no_wrap=True, justify="left" if col[0] == "c" else "right")
+    family = None
     for r in res["summary"]:
+        if r["family"] != family:
+            family = r["family"]
+            table.add_row(f"[bold]{family}[/]")
         tg, cf = r["time_to_goal_s"], r["collision_rate_feasible"]
         table.add_row(
-            r["family"],
-            r["contestant"],
+            f"  {short.get(r['contestant'], r['contestant'])}",
             f"{r['success_rate']:.2f}",
-            f"{r['collision_rate']:.2f} ({'-' if cf is None else f'{cf:.2f}'}, "
-            f"{r['feasible_runs']}/{r['runs']})",
-            f"{r['clearance_p0_m']:.3f} / {r['clearance_p5_m']:.3f} / {r['clearance_p50_m']:.3f}",
+            f"{r['collision_rate']:.2f}/{'-' if cf is None else f'{cf:.2f}'} "
+            f"({r['feasible_runs']})",
+            f"{r['clearance_p0_m']:.2f}/{r['clearance_p5_m']:.2f}/{r['clearance_p50_m']:.2f}",
             "-" if tg is None else f"{tg:.1f}",
-            "-" if r["jerk"] is None else f"{r['jerk']:.3g}",
+            "-"
+            if r["jerk"] is None
+            else f"{r['jerk']:.3g}"
+            if r["jerk"] < 1
+            else f"{r['jerk']:.0f}",
+            f"{r['step_us']:.0f}",
         )
     console.print(table)
     console.print(

@@ -387,7 +387,7 @@ def _run_ray(
 def run_skinbench(
     out: Path,
     *,
-    scenes: int = 4,
+    scenes: int = 10,
     workers: int = 2,
     contestants: list[str] | None = None,
     families: list[str] | None = None,
