@@ -133,6 +133,44 @@ def _r(x: float) -> float:
     return round(float(x), 4)
 
 
+@functools.cache
+def _kinematics() -> Any:
+    from springskin.robot.kinematics import MujocoKinematics
+
+    return MujocoKinematics("youbot")
+
+
+def _arm_ik(q_seed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Move the arm joints only so that the end effector reaches ``target``; and if it did."""
+    from springskin.sim.assembly import solve_arm_ik
+
+    kin = _kinematics()
+    q = solve_arm_ik(kin, np.asarray(q_seed, float), target, kin.info.ee_site, np.arange(3, 8))
+    return q, float(np.linalg.norm(target - kin.frame_pose(q, kin.info.ee_site).pos)) < 1e-4
+
+
+def _distances(points: np.ndarray, ob: dict[str, Any]) -> np.ndarray:
+    """Signed distances from points to an obstacle dict at its ``pos`` [m]."""
+    import mujoco
+
+    from springskin.sensing.geometry import point_distances
+    from springskin.sim.world import GEOM_TYPES
+
+    quat, mat = np.zeros(4), np.zeros(9)
+    euler = np.deg2rad(np.asarray(ob.get("euler", (0.0, 0.0, 0.0)), float))
+    mujoco.mju_euler2Quat(quat, euler, "xyz")
+    mujoco.mju_quat2Mat(mat, quat)
+    size = list(ob["size"]) + [0.0] * (3 - len(ob["size"]))
+    res = point_distances(
+        points,
+        np.array([int(GEOM_TYPES[ob["type"]])]),
+        np.array([size], float),
+        np.asarray(ob["pos"], float)[None, :],
+        mat.reshape(1, 3, 3),
+    )
+    return res.distance[:, 0]
+
+
 # -- base families -----------------------------------------------------------------------------
 def _pillar(rng: np.random.Generator) -> Draw:
     r = rng.uniform(0.1, 0.25)
@@ -222,8 +260,6 @@ def _pinch(rng: np.random.Generator) -> Draw:
 # -- whole-body families -----------------------------------------------------------------------
 def _arm_start(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """The raised arm with its end effector at a drawn point in front of the base."""
-    from springskin.sweep.scenes import _arm_ik
-
     seed_q = np.array([0.0, 0.0, 0.0, *_ARM_RAISED])
     for _ in range(40):
         ee = np.array([_r(v) for v in rng.uniform((0.38, -0.08, 0.3), (0.48, 0.08, 0.4))])
@@ -234,7 +270,7 @@ def _arm_start(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _lowered(rng: np.random.Generator) -> Draw:
-    from springskin.sweep.scenes import _kinematics, robot_hull
+    from springskin.sweep.scenes import robot_hull
 
     q0, ee0 = _arm_start(rng)
     pts = _kinematics().sensor_points(q0, robot_hull()).pos
@@ -276,7 +312,7 @@ def _bar(rng: np.random.Generator) -> Draw:
     side = float(rng.choice([-1.0, 1.0]))
     start = ee0 - [0.0, side * length / 2, 0.0]
     goal = ee0 + [0.0, side * length / 2, 0.0]
-    q_start, _ = _arm_ik_from(q0, start)
+    q_start, _ = _arm_ik(q0, start)
     r = float(rng.uniform(0.02, 0.03))
     half = float(rng.uniform(0.2, 0.3))
     near = float(rng.uniform(0.08, 0.15))  # the bar's near end, behind the path toward the base
@@ -301,12 +337,6 @@ def _bar(rng: np.random.Generator) -> Draw:
         ee_path=[[_r(v) for v in start], [_r(v) for v in goal]],
         static_feasible="planner",
     )
-
-
-def _arm_ik_from(q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
-    from springskin.sweep.scenes import _arm_ik
-
-    return _arm_ik(np.asarray(q, float), np.asarray(target, float))
 
 
 FAMILIES: dict[str, Callable[[np.random.Generator], Draw]] = {
@@ -377,8 +407,6 @@ def _clearance(points: np.ndarray, radii: np.ndarray, ob: dict, shift: np.ndarra
 
     The obstacle stands at its ``pos``; ``shift`` is the robot's motion relative to it.
     """
-    from springskin.sweep.scenes import _distances
-
     T, P = len(shift), len(points)
     pts = (points[None, :, :] + shift[:, None, :]).reshape(-1, 3)
     d = _distances(pts, ob).reshape(T, P) - radii[None, :]
@@ -386,7 +414,7 @@ def _clearance(points: np.ndarray, radii: np.ndarray, ob: dict, shift: np.ndarra
 
 
 def _escape_feasible(draw: Draw) -> bool:
-    from springskin.sweep.scenes import _kinematics, robot_hull
+    from springskin.sweep.scenes import robot_hull
 
     kin, hull = _kinematics(), robot_hull()
     if draw.whole_body:
@@ -405,8 +433,6 @@ def _escape_feasible(draw: Draw) -> bool:
     tracks = [_positions(ob, times) for ob in draw.obstacles]
     moving = [i for i, ob in enumerate(draw.obstacles) if "motion" in ob]
     # when a sensor first sees a moving obstacle (its surface within the range)
-    from springskin.sweep.scenes import _distances
-
     seen = len(times) - 1
     for i in moving:
         ob = draw.obstacles[i]
@@ -439,7 +465,7 @@ def _escape_feasible(draw: Draw) -> bool:
 
 def _planner_feasible(draw: Draw) -> bool:
     """The straight path or a detour over the obstacles keeps the margin (arm IK, base still)."""
-    from springskin.sweep.scenes import _arm_ik, _kinematics, robot_hull
+    from springskin.sweep.scenes import robot_hull
 
     kin, hull = _kinematics(), robot_hull()
     a, b = (np.asarray(p, float) for p in (draw.ee_path[0], draw.ee_path[-1]))

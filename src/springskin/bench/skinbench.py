@@ -29,7 +29,7 @@ joints for a whole-body one) and the compute per tick (median). Per family and c
 feasible ones, the clearance p0/p5/p50 over the runs, the medians of the rest.
 
 The runs go to a local process pool (``workers``) or, with ``ray_address``, to Ray through
-the sweep's connection code (:func:`springskin.sweep.runner._connect_ray`).
+the sweep's connection code (:func:`springskin.sweep.runner.connect_ray`).
 """
 
 from __future__ import annotations
@@ -367,9 +367,9 @@ def _run_ray(
     address: str, jobs: list[Job], workers: int, done: Callable[[dict[str, Any]], None]
 ) -> dict[str, Any]:
     """The jobs as Ray tasks, through the sweep's connection (:mod:`springskin.sweep.runner`)."""
-    from springskin.sweep.runner import _connect_ray
+    from springskin.sweep.runner import connect_ray
 
-    ray, owned = _connect_ray(address, workers)
+    ray, owned = connect_ray(address, workers)
     try:
         cpus = int(ray.cluster_resources().get("CPU", 0))
         remote = ray.remote(num_cpus=1)(_run_registered)

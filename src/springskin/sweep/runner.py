@@ -45,6 +45,7 @@ __all__ = [
     "RESULT_KEYS",
     "TIMING_KEYS",
     "available_controllers",
+    "connect_ray",
     "replay_scene",
     "run_scene",
     "run_sweep",
@@ -259,7 +260,7 @@ def _reachable(address: str, timeout: float = 5.0) -> None:
         raise SpringskinError(f"--ray {address}: nothing answers there ({err})") from None
 
 
-def _connect_ray(address: str, workers: int | None) -> tuple[Any, bool]:
+def connect_ray(address: str, workers: int | None) -> tuple[Any, bool]:
     """Join (or, for ``local``, start) a Ray cluster; returns ray and whether we started it."""
     ray = _import_ray()
     if ray.is_initialized():
@@ -349,7 +350,7 @@ def run_sweep(
             )
     extra = (sensor_model, bool(latency_margin))
     seeds = [scene_seed(seed, i) for i in range(scenes)]
-    ray, owned = _connect_ray(ray_address, workers) if ray_address is not None else (None, False)
+    ray, owned = connect_ray(ray_address, workers) if ray_address is not None else (None, False)
     n_workers = workers or os.cpu_count() or 1
     infos: list[dict[str, Any]] = []
     results: list[dict[str, Any]] = []
