@@ -14,9 +14,10 @@ Base-only families (the youBot's ``base8`` skin of case 1: rest length 0.9 m, th
 - ``head-on-mover``: a ball (radius 0.15 m) rolling at the holding base at 0.4-0.9 m/s, up
   to 0.3 m off its centre line.
 - ``person-crossing``: a person (cylinder, radius 0.25 m) walking across the path at
-  0.3-0.7 m/s, reaching it 2-6 s after the robot's planned point passes its line or 1-3 s
-  before (drawn so that most scenes are feasible; 0.1 the first version drew 0.5-1.0 m/s
-  timed to meet the robot, and every scene was a collision).
+  0.4-1.0 m/s from 2.5 m beside it, reaching it from 2 s before to 4 s after the robot's
+  planned point passes its line (version 0.1 timed every person to meet the planned point
+  exactly; under the rule below those scenes are feasible too: stopping or backing off
+  when the person comes into range avoids it).
 - ``pinch``: two balls rolling at the holding base from both sides at 0.3-0.6 m/s.
 
 Whole-body families (the ``full17`` skin with the sweep's arm springs: rest length 0.25 m and
@@ -227,12 +228,12 @@ def _mover(rng: np.random.Generator) -> Draw:
 
 
 def _person(rng: np.random.Generator) -> Draw:
-    speed = rng.uniform(0.3, 0.7)
+    speed = rng.uniform(0.4, 1.0)
     x = rng.uniform(1.5, 2.5)
     side = 1.0 if rng.random() < 0.5 else -1.0
     # the robot's planned point crosses the person's line at x / 0.25 s; the person reaches
-    # the path 2-6 s later (behind it) or 1-3 s earlier (ahead of it)
-    lag = rng.uniform(2.0, 6.0) if rng.random() < 0.6 else -rng.uniform(1.0, 3.0)
+    # the path up to 2 s earlier or up to 4 s later
+    lag = rng.uniform(-2.0, 4.0)
     t_meet = x / BASE_PATH_SPEED + lag
     start_y = 2.5
     person = {
