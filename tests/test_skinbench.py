@@ -284,3 +284,17 @@ def test_ray_at_an_address_where_nothing_answers_is_a_one_line_error(tmp_path):
     )
     assert res.exit_code == 2
     assert "--ray 127.0.0.1:9" in res.output and "Traceback" not in res.output
+
+
+def test_jerk_leaves_out_the_paths_own_steps_and_sees_chattering():
+    from springskin.bench.skinbench import _jerk
+
+    dt = 0.005
+    t = np.arange(400) * dt
+    ref = np.stack([np.minimum(0.25 * t, 0.5), np.zeros_like(t)], axis=1)  # starts and stops
+    follow = np.zeros((400, 3))
+    follow[:, 0] = np.where(t < 2.0, 0.25, 0.0)  # the planned velocity, steps and all
+    assert _jerk(follow, ref, dt) == pytest.approx(0.0, abs=1e-9)
+    chatter = follow.copy()
+    chatter[100:300, 1] = 0.01 * (-1.0) ** np.arange(200)
+    assert _jerk(chatter, ref, dt) > 100.0

@@ -24,9 +24,10 @@ collisions, the clearance (smallest exact distance over the run, capped at 0.6 m
 goal (from when the error to the final goal stays under 2 cm), chattering (total variation of
 the joint command per second), jerk (RMS of the command's second difference per tick divided
 by :math:`t_s^2`: the base's three velocities for a planar task [m/s³, rad/s³], all eight
-joints for a whole-body one) and the compute per tick (median). Per family and contestant
-(:func:`_summary`): the success rate and the collision rate over all scenes and over the
-feasible ones, the clearance p0/p5/p50 over the runs, the medians of the rest.
+joints for a whole-body one; the ticks where the planned path's own velocity steps, at its
+start and end, are left out, :func:`_jerk`) and the compute per tick (median). Per family
+and contestant (:func:`_summary`): the success rate and the collision rate over all scenes
+and over the feasible ones, the clearance p0/p5/p50 over the runs, the medians of the rest.
 
 The runs go to a local process pool (``workers``) or, with ``ray_address``, to Ray through
 the sweep's connection code (:func:`springskin.sweep.runner.connect_ray`).
@@ -172,7 +173,7 @@ def _run(job: Job) -> dict[str, Any]:
             "chattering": mk["chattering"],
             "control_step_us_median": mk["step_us"],
         }
-        cmd = mk["cmd"]
+        cmd, ref = mk["cmd"], mk["x_d"]
     else:
         rec = simulate(scn, controller=controller, kinematic=mode == "kinematic")
         m = run_metrics(rec)
@@ -180,6 +181,7 @@ def _run(job: Job) -> dict[str, Any]:
         err = np.linalg.norm(r["x"][:, :dims] - r["x_d"][-1, :dims], axis=1)
         t = rec.t
         cmd = r["qdot_cmd"][:, :3] if dims == 2 else r["qdot_cmd"]
+        ref = r["x_d"][:, :dims]
     far = np.flatnonzero(err >= GOAL_TOLERANCE)
     if far.size == 0:
         t_goal: float | None = 0.0
@@ -189,7 +191,6 @@ def _run(job: Job) -> dict[str, Any]:
         t_goal = None
     dt = scn.t_s
     success = bool(m["collisions"] == 0 and float(err[-1]) < GOAL_TOLERANCE)
-    jerk = np.diff(cmd, n=2, axis=0) / (dt * dt)
     feasible, how = scene_feasibility(family, index)
     return {
         "family": family,
@@ -203,10 +204,29 @@ def _run(job: Job) -> dict[str, Any]:
         "final_error_m": float(err[-1]),
         "time_to_goal_s": t_goal if success else None,
         "chattering": float(m["chattering"]),
-        "jerk": float(np.sqrt(np.mean(np.sum(jerk * jerk, axis=1)))) if jerk.size else 0.0,
+        "jerk": _jerk(cmd, ref, dt),
         "step_us": float(m["control_step_us_median"]),
         "wall_s": time.perf_counter() - t0,
     }
+
+
+def _jerk(cmd: np.ndarray, ref: np.ndarray, dt: float) -> float:
+    """RMS of the command's second difference over :math:`t_s^2`, away from the path's steps.
+
+    The planned path's own velocity steps (its start and its end, where the planned speed
+    jumps) are left out with the 3 ticks either side: every controller follows them, and they
+    would otherwise dominate the RMS.
+    """
+    if len(cmd) < 3:
+        return 0.0
+    jerk = np.linalg.norm(np.diff(cmd, n=2, axis=0), axis=1) / (dt * dt)
+    keep = np.ones(jerk.size, bool)
+    if len(ref) >= 2:
+        v_ref = np.vstack([np.zeros((1, ref.shape[1])), np.diff(ref, axis=0)]) / dt  # at rest first
+        steps = np.flatnonzero(np.linalg.norm(np.diff(v_ref, axis=0), axis=1) > 1e-6)
+        for k in steps:
+            keep[max(0, k - 3) : k + 4] = False
+    return float(np.sqrt(np.mean(jerk[keep] ** 2))) if keep.any() else 0.0
 
 
 def _run_registered(job: Job) -> dict[str, Any]:
@@ -273,6 +293,7 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     target = np.eye(4)
     target[:3, :3] = run.R_d
     x = np.empty((T, dims))
+    x_d = np.empty((T, dims))
     clearance = np.empty(T)
     v_prev = None
     tv = 0.0
@@ -282,6 +303,7 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
         t = k * t_s
         p, _ = run.path(t)
         target[:3, 3] = (p[0], p[1], run.z_planar) if p.shape[0] == 2 else p
+        x_d[k] = p[:dims]
         task.set_target(mink.SE3.from_matrix(target))
         for mv in world.movers:
             cfg.data.mocap_pos[mv.mocap_id] = mv.trajectory(t)[0]
@@ -305,6 +327,7 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     goal = np.asarray(run.path(scn.duration)[0], float)
     return {
         "x": x,
+        "x_d": x_d,
         "goal": goal[:dims],
         "t": np.arange(T) * t_s,
         "collisions": events,
@@ -496,8 +519,9 @@ def _plot(summary: list[dict[str, Any]], path: Path) -> None:
     for ax, title in zip(axes, titles, strict=True):
         ax.set_xticks(np.arange(len(fams)) + 0.4 - w / 2, fams, rotation=30, ha="right")
         ax.set_title(title)
-    axes[0].legend(fontsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(cons), fontsize=9, frameon=False)
     fig.suptitle(f"SkinBench {VERSION}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
     fig.savefig(path, dpi=110)
     plt.close(fig)
