@@ -541,6 +541,7 @@ def _skinbench(out: Path, scenes: int, workers: int, ray: str | None = None) -> 
         caption="coll.: collision rate, all / feasible scenes (n feasible); clear.: clearance "
         "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
         box=box.SIMPLE_HEAD,
+        collapse_padding=True,
         **_COMPACT,
     )
     for col in ("contestant", "succ.", "coll.", "clear.", "goal", "jerk", "µs"):
