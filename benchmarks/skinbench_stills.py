@@ -15,13 +15,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from springskin.bench.families import WHOLE_BODY, _kinematics, _positions
+from springskin.bench.families import WHOLE_BODY, obstacle_positions
 from springskin.bench.skinbench import VERSION, scene_draw, scene_feasibility
+from springskin.robot.kinematics import MujocoKinematics
 from springskin.sweep.scenes import robot_hull
 
 
 def main(out: Path, scenes: int = 3) -> None:
-    kin, hull = _kinematics(), robot_hull()
+    kin, hull = MujocoKinematics("youbot"), robot_hull()
     fig = plt.figure(figsize=(4.0 * scenes, 3.6 * 2 * len(WHOLE_BODY)))
     row = 0
     for family in WHOLE_BODY:
@@ -34,7 +35,7 @@ def main(out: Path, scenes: int = 3) -> None:
                 pts = kin.sensor_points(np.asarray(d.q0, float), hull).pos
                 ax.scatter(*pts.T, s=hull.radii * 1800, alpha=0.25, color="tab:blue")
                 ob = d.obstacles[0]
-                track = _positions(ob, np.linspace(0.0, d.duration, 15))
+                track = obstacle_positions(ob, np.linspace(0.0, d.duration, 15))
                 if ob["type"] == "capsule":
                     c, h = np.asarray(ob["pos"]), ob["size"][1]
                     ax.plot([c[0] - h, c[0] + h], [c[1]] * 2, [c[2]] * 2, "k-", lw=3, label="bar")

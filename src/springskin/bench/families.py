@@ -82,6 +82,8 @@ __all__ = [
     "WHOLE_BODY",
     "Draw",
     "feasibility",
+    "obstacle_positions",
+    "robot_dict",
 ]
 
 #: The scene families' version: scenes with the same (family, index, VERSION) are the same.
@@ -387,7 +389,7 @@ def _skins() -> dict[str, Any]:
     }
 
 
-def _positions(ob: dict[str, Any], times: np.ndarray) -> np.ndarray:
+def obstacle_positions(ob: dict[str, Any], times: np.ndarray) -> np.ndarray:
     """(T, 3) positions of an obstacle dict over ``times``."""
     from springskin.sim.trajectory import PolylineTrajectory
 
@@ -431,7 +433,7 @@ def _escape_feasible(draw: Draw) -> bool:
     plan = np.zeros((len(times), 3))  # the robot's planned displacement
     if not draw.whole_body and not draw.hold:
         plan[:, 0] = np.minimum(BASE_PATH_SPEED * times, draw.goal_x)
-    tracks = [_positions(ob, times) for ob in draw.obstacles]
+    tracks = [obstacle_positions(ob, times) for ob in draw.obstacles]
     moving = [i for i, ob in enumerate(draw.obstacles) if "motion" in ob]
     # when a sensor first sees a moving obstacle (its surface within the range)
     seen = len(times) - 1
