@@ -16,7 +16,7 @@ SRC = Path(__file__).parent.parent / "src"
 
 #: The packages by layer, lowest first. A package not listed is checked for cycles only.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("springskin", "springskin.errors", "springskin._jit"),
+    ("springskin", "springskin.errors", "springskin._jit", "springskin.templates"),
     ("springskin.control",),
     ("springskin.robot", "springskin.sensing", "springskin.peers"),
     ("springskin.controller",),
@@ -26,17 +26,16 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("springskin.pipeline",),
     ("springskin.sweep",),
     ("springskin.bench",),  # SkinBench runs its scenes on the sweep's process pool
+    ("springskin.summary",),  # the metric tables of both command lines
+    ("springskin.ros2", "springskin.warmup"),
     ("springskin.cli",),
 )
 LAYER = {pkg: i for i, group in enumerate(LAYERS) for pkg in group}
 
 #: Knots that are known and not yet untied, each with the reason; the tests fail on any other.
-#: springskin.ros2.cli registers its commands on the app of springskin.cli and takes the
-#: summary printer (and its private number format) back from it: the printer belongs in a
-#: module both can import.
-KNOWN_CYCLES = [["springskin.cli", "springskin.ros2.cli"]]
-KNOWN_PACKAGE_CYCLES = [["springskin.cli", "springskin.ros2"]]
-KNOWN_PRIVATE = {("springskin.ros2.cli", "springskin.cli", "_fmt")}
+KNOWN_CYCLES: list[list[str]] = []
+KNOWN_PACKAGE_CYCLES: list[list[str]] = []
+KNOWN_PRIVATE: set[tuple[str, str, str]] = set()
 
 
 def _modules() -> dict[str, Path]:

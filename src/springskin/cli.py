@@ -21,6 +21,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
+from springskin.summary import COMPACT, compare_table, summary_table
 
 app = typer.Typer(
     add_completion=False,
@@ -73,37 +74,9 @@ def _friendly(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    return str(v)
-
-
-SUMMARY_KEYS = (
-    ("collisions", "collisions"),
-    ("self_collisions", "self-collisions"),
-    ("min_clearance_m", "min clearance [m]"),
-    ("path_rms_error_m", "path RMS error [m]"),
-    ("path_max_error_m", "path max error [m]"),
-    ("joint_limit_violations", "joint-limit violations"),
-    ("final_error_m", "final error [m]"),
-    ("return_time_s", "return time [s]"),
-    ("chattering", "chattering"),
-    ("control_step_us_median", "step median [µs]"),
-    ("realtime_factor", "realtime factor"),
-)
-
-
 def print_summary(metrics: dict[str, Any], title: str) -> None:
     """Print a run's metrics as a table."""
-    table = Table(title=title, show_header=True, header_style="bold")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for key, label in SUMMARY_KEYS:
-        table.add_row(escape(label), _fmt(metrics.get(key)))
-    console.print(table)
+    console.print(summary_table(metrics, title))
 
 
 def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
@@ -302,31 +275,9 @@ def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
     return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
 
 
-#: Compact tables (no vertical rules) so that they fit 80 columns.
-_COMPACT: dict[str, Any] = {"header_style": "bold", "show_edge": False, "pad_edge": False}
-
-
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
     """Print one row per controller (fits 80 columns; the verdict lines say the rest)."""
-    from rich import box
-
-    cols = (
-        ("collisions", "hits"),
-        ("joint_limit_violations", "limits"),
-        ("min_clearance_m", "clear.\n[m]"),
-        ("path_max_error_m", "max err\n[m]"),
-        ("path_rms_error_m", "RMS\n[m]"),
-        ("return_time_s", "return\n[s]"),
-        ("chattering", "chatter"),
-        ("control_step_us_median", "step\n[µs]"),
-    )
-    table = Table(title="controllers on the same scene", box=box.SIMPLE_HEAD, **_COMPACT)
-    table.add_column("controller", no_wrap=True)
-    for _, label in cols:
-        table.add_column(escape(label), justify="right", no_wrap=True)
-    for name, m in per.items():
-        table.add_row(name, *(_fmt(m.get(k), 3) for k, _ in cols))
-    console.print(table)
+    console.print(compare_table(per))
 
 
 @app.command("compare")
@@ -463,7 +414,7 @@ def bench(
     from rich import box
 
     table = Table(
-        title=escape("median / p99 per tick [µs], N sensors"), box=box.SIMPLE_HEAD, **_COMPACT
+        title=escape("median / p99 per tick [µs], N sensors"), box=box.SIMPLE_HEAD, **COMPACT
     )
     table.add_column("part · controller", no_wrap=True)
     for n in (8, 17, 100, 1000):

@@ -112,9 +112,9 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             from springskin.report.mcap import write_mcap
 
             write_mcap(dest / "run.mcap", rec.arrays(), scn)
-        from springskin.cli import print_summary
+        from springskin.summary import summary_table
 
-        print_summary(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}")
+        console.print(summary_table(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}"))
         console.print(
             f"{bridge.exchanges} exchanges with the node, {wait_ms:.2f} ms each on average; "
             f"wrote {dest}/"
@@ -151,15 +151,12 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             res = run_demo(
                 scenario, scn, dest, rate_hz=rate, duration=duration, domain_id=domain_id
             )
-        from springskin.cli import print_summary
+        from springskin.summary import side_by_side_table, summary_table
 
         if not compare:
-            print_summary(res, f"{scn.name} over ROS 2 · {res['controller']}")
+            console.print(summary_table(res, f"{scn.name} over ROS 2 · {res['controller']}"))
         else:
-            from rich.table import Table
-
             from springskin.analysis.metrics import run_metrics
-            from springskin.cli import SUMMARY_KEYS, _fmt
             from springskin.sim.runner import simulate
 
             with console.status(f"{scn.name}: the same scene in one process"):
@@ -167,12 +164,8 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             (dest / "in_process_metrics.json").write_text(
                 json.dumps(ref, indent=2, allow_nan=False)
             )
-            table = Table(title=f"{scn.name} · {res['controller']}", header_style="bold")
-            for col in ("metric", "over ROS 2", "in one process"):
-                table.add_column(col, justify="left" if col == "metric" else "right")
-            for key, label in SUMMARY_KEYS:
-                table.add_row(label, _fmt(res.get(key)), _fmt(ref.get(key)))
-            console.print(table)
+            runs = {"over ROS 2": res, "in one process": ref}
+            console.print(side_by_side_table(f"{scn.name} · {res['controller']}", runs))
         r = res["ros2"]
         console.print(
             f"{r['exchanges']} exchanges at {r['rate_hz']:g} Hz ({r['round_trip_ms_mean']:.1f} ms "
