@@ -493,7 +493,7 @@ def _skinbench(out: Path, scenes: int, workers: int, ray: str | None = None) -> 
         "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
         box=box.SIMPLE_HEAD,
         collapse_padding=True,
-        **_COMPACT,
+        **COMPACT,
     )
     for col in ("contestant", "succ.", "coll.", "clear.", "goal", "jerk", "µs"):
         table.add_column(col, no_wrap=True, justify="left" if col[0] == "c" else "right")
