@@ -439,6 +439,27 @@ def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.
 
 @app.command()
 @_friendly
+def report(
+    run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")],
+    video: Annotated[bool, typer.Option(help="Also render replay.mp4 (extra 'video').")] = False,
+) -> None:
+    """Rebuild metrics.json, the figures and report.html from a run's folder alone.
+
+    Reads the saved recordings (trajectory.npz, recording.json, scenario.json) of the run and
+    of its comparison controllers (compare/<controller>/, or the folders of `springskin
+    compare`); nothing is simulated again.
+    """
+    from springskin.pipeline import report_run_dir
+
+    result = report_run_dir(run_dir, video=video, console=console)
+    written = ["metrics.json", *(f.name for f in result.figures), "report.html"]
+    if result.compare:
+        written.insert(1, "compare.json")
+    console.print(f"wrote {', '.join(written)} in {result.out}/", highlight=False, markup=False)
+
+
+@app.command()
+@_friendly
 def bench(
     out: Annotated[Path, typer.Option(help="Output folder.")] = Path("runs/bench"),
     peers: Annotated[bool, typer.Option(help="Also time the QP peer and mink.")] = False,

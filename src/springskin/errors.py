@@ -15,6 +15,7 @@ __all__ = [
     "InvalidName",
     "InvalidFile",
     "FileErrors",
+    "NotARun",
     "closest",
     "did_you_mean",
     "file_error",
@@ -90,6 +91,20 @@ class InvalidParameter(SpringskinError, ValueError):
         self.name = name
         self.expected = expected
         super().__init__(f"{name}: expected {expected}")
+
+
+class NotARun(SpringskinError):
+    """A folder is not the output of a run that springskin can read.
+
+    Args:
+        path: the folder or the file in it.
+        what: what is missing or wrong, e.g. ``no recording.json``.
+    """
+
+    def __init__(self, path: object, what: str) -> None:
+        self.path = str(path)
+        self.what = what
+        super().__init__(f"{self.path}: not a springskin run folder ({what})")
 
 
 class UnsupportedRobot(SpringskinError, ValueError):

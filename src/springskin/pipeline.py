@@ -1,7 +1,15 @@
 """A run from scenario to report: simulate, measure, save, plot, write the page.
 
 ``springskin run`` and ``springskin compare`` are thin wrappers around :func:`run_scenario` and
-:func:`compare_scenario`.
+:func:`compare_scenario`; ``springskin report DIR`` around :func:`report_run_dir`, which
+rebuilds a run's metrics, figures and report from its folder alone (the saved
+:class:`~springskin.sim.recorder.Recording` of every controller that ran).
+
+A run's folder (``runs/<name>/``): ``metrics.json``, the recording (``trajectory.npz``,
+``recording.json``, ``scenario.json``), the figures (PNG), ``report.html`` with
+``replay_still.png``, and, when comparison controllers ran, ``compare.json`` and
+``compare/<controller>/`` (each with its metrics and recording). ``springskin compare`` writes
+``compare.json``, the figures and the report at the top and one folder per controller.
 """
 
 from __future__ import annotations
@@ -17,11 +25,18 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, Ti
 from springskin._jit import on_compile
 from springskin.analysis.metrics import run_metrics
 from springskin.control import controller_names
-from springskin.errors import InvalidName
-from springskin.sim.runner import Recording, Simulation
+from springskin.errors import InvalidName, NotARun
+from springskin.sim.recorder import RECORDING_NAME, TRAJECTORY_NAME, Recording
+from springskin.sim.runner import Simulation
 from springskin.sim.scenario import Scenario, resolve_scenario
 
-__all__ = ["RunResult", "run_scenario", "compare_scenario", "simulate_with_progress"]
+__all__ = [
+    "RunResult",
+    "compare_scenario",
+    "report_run_dir",
+    "run_scenario",
+    "simulate_with_progress",
+]
 
 
 @dataclass
@@ -100,8 +115,16 @@ def simulate_with_progress(
 
 def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> None:
     out.mkdir(parents=True, exist_ok=True)
+    _write_metrics(out, metrics)
+    rec.save(out)
+
+
+def _write_metrics(out: Path, metrics: dict[str, Any]) -> None:
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))
-    rec.save(out / "trajectory.npz")
+
+
+def _write_compare(out: Path, per: dict[str, dict[str, Any]]) -> None:
+    (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
 
 
 def _run_one(
@@ -175,7 +198,7 @@ def run_scenario(
             recs[name], per[name] = _run_one(
                 scn, name, out / "compare" / name, kinematic, duration, console
             )
-        (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
+        _write_compare(out, per)
     result = RunResult(out=out, metrics=metrics, recordings=recs, compare=per)
     _finish(result, main_name, video=video, console=console)
     return result
@@ -202,7 +225,7 @@ def compare_scenario(
     for name in controllers:
         recs[name], per[name] = _run_one(scn, name, out / name, kinematic, duration, console)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
+    _write_compare(out, per)
     result = RunResult(out=out, metrics=per[controllers[0]], recordings=recs, compare=per)
     _finish(result, controllers[0], video=False, console=console)
     return result
@@ -218,3 +241,77 @@ def _finish(result: RunResult, main: str, *, video: bool, console: Console | Non
 
         write_video(result.recordings[main], result.out / "replay.mp4", console=console)
     write_report(result)
+
+
+def _compared(folder: Path) -> list[str]:
+    """The controllers of ``folder/compare.json``, in its order (the main one first)."""
+    path = folder / "compare.json"
+    try:
+        per = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        raise NotARun(path, f"not readable JSON: {err}") from None
+    if not isinstance(per, dict) or not per:
+        raise NotARun(path, "no controller in it")
+    return [str(k) for k in per]
+
+
+def report_run_dir(
+    folder: Path, *, video: bool = False, console: Console | None = None
+) -> RunResult:
+    """Rebuild ``metrics.json``, the figures and ``report.html`` of a run from its folder.
+
+    Reads only the saved recordings: the folder's own (``springskin run``) and those of
+    ``compare/<controller>/`` for the scenario's comparison controllers (in the scenario's
+    order), or, for a folder of ``springskin compare``, the ``<controller>/`` folders in
+    ``compare.json``'s order (alphabetical when it is gone). The outputs equal those the run
+    wrote (the report's "written" time aside).
+
+    Args:
+        folder: the run's output folder.
+        video: also render ``replay.mp4`` (extra ``video``).
+        console: where the video's progress goes.
+
+    Raises:
+        NotARun: the folder is missing, is not a run's folder, or lacks a file (named).
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise NotARun(folder, "no such folder")
+    has_compare = (folder / "compare.json").is_file()
+    if (folder / RECORDING_NAME).is_file() or (folder / TRAJECTORY_NAME).is_file():
+        # springskin run: the main run here, the scenario's comparison controllers in compare/
+        main_dir = folder
+        main = Recording.load(folder)
+        main_name = ",".join(dict.fromkeys(main.controller_names))
+        names = [n for n in main.scenario.compare.controllers if n != main_name]
+        subs = {n: folder / "compare" / n for n in names if (folder / "compare" / n).is_dir()}
+        has_compare = has_compare or bool(subs)
+    else:
+        # springskin compare: one folder per controller, in compare.json's order
+        if has_compare:
+            names = _compared(folder)
+        else:
+            names = sorted(p.name for p in folder.iterdir() if (p / RECORDING_NAME).is_file())
+        if not names:
+            raise NotARun(folder, f"no {RECORDING_NAME}, no compare.json, no run inside")
+        has_compare = True
+        main_name, main_dir = names[0], folder / names[0]
+        main = Recording.load(main_dir)
+        subs = {n: folder / n for n in names[1:]}
+    recs: dict[str, Recording] = {main_name: main}
+    for name, sub in subs.items():
+        recs[name] = Recording.load(sub)
+    per = {name: run_metrics(rec) for name, rec in recs.items()}
+    _write_metrics(main_dir, per[main_name])
+    for name, sub in subs.items():
+        _write_metrics(sub, per[name])
+    if has_compare:
+        _write_compare(folder, per)
+    result = RunResult(
+        out=folder,
+        metrics=per[main_name],
+        recordings=recs,
+        compare=per if has_compare else {},
+    )
+    _finish(result, main_name, video=video, console=console)
+    return result

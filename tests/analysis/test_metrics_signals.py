@@ -133,7 +133,7 @@ def base(tmp_path_factory: pytest.TempPathFactory) -> Recording:
 def recording(base: Recording, task: str = "planar", events=(), **signals) -> Recording:
     """``base`` with T hand-made ticks: quiet defaults, replaced by ``signals``."""
     run = base.robots[0]
-    n, N = run.kin.n, len(run.skin)
+    n, N = len(run.joint_names), len(run.skin)
     rec = {
         "x": np.zeros((T, 3)),
         "x_d": np.zeros((T, 3)),
@@ -145,8 +145,7 @@ def recording(base: Recording, task: str = "planar", events=(), **signals) -> Re
         "ctrl_us": np.ones(T),
     }
     rec.update(signals)
-    world = dataclasses.replace(run.world, spec=run.world.spec.model_copy(update={"task": task}))
-    run = dataclasses.replace(run, rec=rec, events=list(events), world=world)
+    run = dataclasses.replace(run, rec=rec, events=tuple(events), task=task)
     return dataclasses.replace(base, t=TIMES.copy(), robots=[run])
 
 
@@ -170,7 +169,7 @@ def test_min_clearance_skips_the_ticks_without_a_value(base) -> None:
 
 
 def test_joint_limit_violations_count_ticks_beyond_a_limit_by_more_than_the_tolerance(base) -> None:
-    lo, hi = base.robots[0].world.q_min, base.robots[0].world.q_max
+    lo, hi = base.robots[0].q_min, base.robots[0].q_max
     tol = LIMIT_TOLERANCE
     q = np.zeros((T, 8))
     q[2, 3] = hi[3] + 2 * tol  # beyond

@@ -1,7 +1,10 @@
 """The figures of a run (PNG): the thesis's plots, with several controllers overlaid.
 
-Each figure function takes ``recs`` (controller name -> recording, the main one first) and
-writes one PNG; :func:`make_figures` writes those a scenario asks for in its ``figures`` list.
+Each figure function takes ``recs`` (controller name ->
+:class:`~springskin.sim.recorder.Recording`, the main one first) and writes one PNG; the
+figures read the recordings' plain data only (signals, skins, the replay frames and the world's
+description), so ``springskin report DIR`` draws them again from a run's folder.
+:func:`make_figures` writes those a scenario asks for in its ``figures`` list.
 
 Figure names: ``paths`` (top view: planned and executed paths of every robot and controller,
 obstacles to scale, moving obstacles' tracks), ``paths3d`` (the controlled point in 3-D),
@@ -27,6 +30,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
 
 from springskin.analysis.metrics import path_error  # noqa: E402
+from springskin.sim.recorder import Recording  # noqa: E402
 
 __all__ = [
     "make_figures",
@@ -38,7 +42,7 @@ __all__ = [
     "draw_frame",
 ]
 
-Recs = dict[str, Any]
+Recs = dict[str, Recording]
 _COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 
 
@@ -54,11 +58,11 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
-def _main(recs: Recs) -> Any:
+def _main(recs: Recs) -> Recording:
     return next(iter(recs.values()))
 
 
-def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
+def _draw_obstacles_top(ax: plt.Axes, rec: Recording) -> None:
     """Draw every obstacle geom's footprint (top view) at its initial pose, to scale."""
     rp = rec.replay
     owner = rp["geom_owner"]
@@ -66,7 +70,7 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
     pos0, mat0 = rp["geom_pos"][0], rp["geom_mat"][0]
     names = dict(rec.world.obstacle_names)
     names.update(rec.world.target_names)
-    moving = {int(mv.body_id) for mv in rec.world.movers}
+    moving = {int(b) for b in rec.world.mover_bodies}
     model = rec.world.model
     for g in np.flatnonzero(owner < 0):
         if int(g) not in names:
@@ -87,9 +91,9 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Any) -> None:
             perp = perp / max(np.linalg.norm(perp), 1e-9) * s[0]
             xy = np.array([axis + perp, axis - perp, -axis - perp, -axis + perp]) + p[:2]
             ax.add_patch(Polygon(xy, closed=True, color=face, alpha=alpha, zorder=3))
-    for j, mv in enumerate(rec.world.movers):
+    for j, body in enumerate(rec.world.mover_bodies):
         track = rec.obstacle_pos[:, j, :2]
-        geoms = np.flatnonzero(model.geom_bodyid == mv.body_id)
+        geoms = np.flatnonzero(model.geom_bodyid == body)
         colour = tuple(float(c) for c in rp["geom_rgba"][geoms[0]][:3]) if len(geoms) else "0.4"
         ax.plot(track[:, 0], track[:, 1], ":", color=colour, lw=1.2, zorder=2)
 
@@ -109,7 +113,7 @@ def fig_paths(recs: Recs, path: Path) -> Path:
             col = _color(c, i, len(rec.robots))
             ax.plot(x[:, 0], x[:, 1], color=col, lw=1.6, label=label)
             ax.plot(x[0, 0], x[0, 1], "o", color=col, ms=4)
-    kind = "base centre" if main.robots[0].world.spec.task == "planar" else "end effector"
+    kind = "base centre" if main.robots[0].task == "planar" else "end effector"
     ax.set_title(f"{main.scenario.name}: planned and executed paths ({kind})")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -235,7 +239,7 @@ def fig_error(recs: Recs, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for c, (name, rec) in enumerate(recs.items()):
         for i, r in enumerate(rec.robots):
-            err = path_error(r.rec, r.world.spec.task == "planar")
+            err = path_error(r.rec, r.task == "planar")
             lbl = name if len(rec.robots) == 1 else f"{r.name} · {name}"
             ax.plot(rec.t, err, color=_color(c, i, len(rec.robots)), lw=1.2, label=lbl)
     ax.axhline(0.01, color="gray", ls=":", lw=1, label="1 cm")
@@ -257,14 +261,14 @@ def fig_joints(recs: Recs, path: Path) -> Path:
     """
     ctrl, main = next(iter(recs.items()))
     r = main.robots[0]
-    names = r.kin.info.joint_names
+    names = r.joint_names
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     q = r.rec["q"]
     n = q.shape[1]
     split = 4 if n == 8 else max(1, (n + 1) // 2)
     for j in range(n):
         ax = axes[0] if j < split else axes[1]
-        unit = "m" if r.kin.info.joint_types[j] == "slide" else "rad"
+        unit = "m" if r.joint_types[j] == "slide" else "rad"
         ax.plot(main.t, q[:, j], lw=1.2, label=f"q{j + 1} {names[j]} [{unit}]")
     first, second = f"q1..q{split}", f"q{split + 1}..q{n}" if n > split else ""
     axes[0].set_title(
@@ -282,7 +286,7 @@ def fig_joints(recs: Recs, path: Path) -> Path:
     return _save(fig, path)
 
 
-def scene_view(rec: Any) -> dict[str, Any]:
+def scene_view(rec: Recording) -> dict[str, Any]:
     """One fixed camera for a whole run, framing the robots and the obstacles near them.
 
     The bounds hold the robots over every replay frame.
@@ -324,7 +328,7 @@ def scene_view(rec: Any) -> dict[str, Any]:
     }
 
 
-def draw_frame(ax: Any, rec: Any, frame: int, view: dict[str, Any]) -> None:
+def draw_frame(ax: Any, rec: Recording, frame: int, view: dict[str, Any]) -> None:
     """Draw replay frame ``frame`` of a recording on a 3-D axis with a fixed camera."""
     from springskin.analysis.draw3d import draw_geoms
 
@@ -371,7 +375,7 @@ def fig_snapshots(recs: Recs, path: Path, count: int = 6) -> Path:
     return path
 
 
-def still_frame(rec: Any, path: Path, frame: int = 0) -> Path:
+def still_frame(rec: Recording, path: Path, frame: int = 0) -> Path:
     """One replay frame as a PNG (the report's still picture before the 3-D replay opens)."""
     fig = plt.figure(figsize=(10, 5.6))
     ax = fig.add_subplot(projection="3d")

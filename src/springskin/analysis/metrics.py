@@ -1,4 +1,7 @@
-r"""Run metrics (``metrics.json``), computed from a recording.
+r"""Run metrics (``metrics.json``), computed from a :class:`~springskin.sim.recorder.Recording`.
+
+They read the recording's plain data only (its signals, skins, joint limits and collision
+events), so ``springskin report DIR`` recomputes them from a run's folder.
 
 Keys (SI units; the names carry the unit):
 
@@ -40,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from springskin.control import chattering
+from springskin.sim.recorder import Recording, RobotRecording
 
 __all__ = ["RETURN_TOLERANCE_M", "LIMIT_TOLERANCE", "robot_metrics", "run_metrics", "WORST"]
 
@@ -100,22 +104,22 @@ def threshold_margin(rec: dict[str, np.ndarray], threshold: np.ndarray) -> np.nd
     return np.min(d - threshold[None, :], axis=1)
 
 
-def robot_metrics(recording: Any, run: Any) -> dict[str, Any]:
+def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
     """The metrics of one robot of a recording."""
     rec = run.rec
     t = recording.t
-    planar = run.world.spec.task == "planar"
+    planar = run.task == "planar"
     err = path_error(rec, planar)
     dist = rec["distance"]
     finite = dist[np.isfinite(dist)]
     q = rec["q"]
-    lo, hi = run.world.q_min, run.world.q_max
+    lo, hi = run.q_min, run.q_max
     tol = LIMIT_TOLERANCE
     viol = int(np.count_nonzero(np.any((q < lo - tol) | (q > hi + tol), axis=1)))
     dt = recording.scenario.t_s
     return {
         "name": run.name,
-        "controller": recording.controller_names[run.world.index],
+        "controller": run.controller,
         "collisions": sum(1 for e in run.events if e.kind != "self"),
         "self_collisions": sum(1 for e in run.events if e.kind == "self"),
         "collision_events": [
@@ -150,7 +154,7 @@ def _worst(values: list[Any], how: str) -> Any:
     return {"sum": sum, "min": min, "max": max}[how](vals)
 
 
-def run_metrics(recording: Any) -> dict[str, Any]:
+def run_metrics(recording: Recording) -> dict[str, Any]:
     """``metrics.json`` of a recording: the worst case on top, and per robot when several."""
     per = [robot_metrics(recording, r) for r in recording.robots]
     scn = recording.scenario

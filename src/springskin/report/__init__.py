@@ -5,6 +5,11 @@ the scenario's name and story, the parameters used, the metrics (side by side fo
 comparison), every figure of the run (embedded), and a 3D replay of the motion per controller
 (:mod:`springskin.report.replay`). The page opens from disk with no server and makes no network
 request. :func:`springskin.report.video.write_video` renders an MP4 (optional ``video`` extra).
+
+The report, the replay and the video read the runs' :class:`~springskin.sim.recorder.Recording`
+only (plain arrays and small dataclasses, the world as its compiled MJB model), never the
+simulator's live objects, so ``springskin report DIR`` writes the same page again from a run's
+folder (:func:`springskin.pipeline.report_run_dir`).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from springskin.analysis.figures import caption, still_frame
 from springskin.errors import SpringskinError
 from springskin.report.html import ReplayEmbed, render_page, split_viser_html
 from springskin.report.replay import ReplayOptions, replay_frames, replay_html
+from springskin.sim.recorder import Recording
 
 __all__ = ["write_report", "REPORT_NAME", "REPLAY_BUDGET_BYTES"]
 
@@ -25,10 +31,17 @@ __all__ = ["write_report", "REPORT_NAME", "REPLAY_BUDGET_BYTES"]
 REPORT_NAME = "report.html"
 #: The replays of one report together stay under this size; longer runs get fewer frames.
 REPLAY_BUDGET_BYTES = 6_000_000
-_LINKED_FILES = ("metrics.json", "compare.json", "trajectory.npz", "replay.mp4")
+_LINKED_FILES = (
+    "metrics.json",
+    "compare.json",
+    "trajectory.npz",
+    "recording.json",
+    "scenario.json",
+    "replay.mp4",
+)
 
 
-def _duration(recording: Any, metrics: dict[str, Any]) -> float | None:
+def _duration(recording: Recording, metrics: dict[str, Any]) -> float | None:
     d = metrics.get("duration_s")
     if isinstance(d, int | float):
         return float(d)
@@ -39,7 +52,7 @@ def _duration(recording: Any, metrics: dict[str, Any]) -> float | None:
 
 
 def _build_replays(
-    recordings: dict[str, Any], options: ReplayOptions
+    recordings: dict[str, Recording], options: ReplayOptions
 ) -> tuple[list[ReplayEmbed], str | None]:
     """Every recording's replay, sharing one copy of viser's client when possible."""
     replays: list[ReplayEmbed] = []
@@ -75,7 +88,7 @@ def write_report(result: Any, options: ReplayOptions | None = None) -> Path:
     """
     out = Path(result.out)
     out.mkdir(parents=True, exist_ok=True)
-    recordings: dict[str, Any] = dict(result.recordings)
+    recordings: dict[str, Recording] = dict(result.recordings)
     if not recordings:
         raise SpringskinError("the run has no recording to report")
     main_name, main = next(iter(recordings.items()))

@@ -24,6 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from springskin.sim.recorder import Recording
+from springskin.sim.scenario import Scenario
+
 __all__ = [
     "ReplayEmbed",
     "split_viser_html",
@@ -148,7 +151,9 @@ def size_text(kind: str, size: Sequence[float] | None) -> str:
     return format_value(list(size)) + " m"
 
 
-def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | None) -> str:
+def _parameters(
+    scenario: Scenario, recordings: Mapping[str, Recording], duration: float | None
+) -> str:
     """The parameters section: the scene, each robot, the obstacles."""
     main = next(iter(recordings.values()))
     mode = _attr(main, "mode", None) or _attr(scenario, "mode", "—")
@@ -210,6 +215,10 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
             )
         )
 
+    typed = _controller_params(recordings)
+    if typed:
+        out.append(typed)
+
     obs_rows = []
     for o in _attr(scenario, "obstacle", []) or []:
         motion = _attr(o, "motion")
@@ -245,6 +254,63 @@ def _parameters(scenario: Any, recordings: Mapping[str, Any], duration: float | 
     if obs_rows:
         out.append(_table(["obstacle", "type", "size", "centre [m]", "motion"], obs_rows))
     return "\n".join(out)
+
+
+def _span_text(value: Any, unit: str) -> str:
+    """A spring parameter: one value, or ``lo … hi`` over the sensors, with its unit."""
+    if value is None:
+        return "—"
+    if isinstance(value, list | tuple) and len(value) == 2:
+        return f"{format_value(value[0])} … {format_value(value[1])} {unit}"
+    return f"{format_value(value)} {unit}"
+
+
+def _combination_text(comb: Mapping[str, Any]) -> str:
+    kind = str(comb.get("kind", "—"))
+    if "K" in comb:
+        return f"{kind}, K = {format_value(comb['K'])} 1/m"
+    if "eps" in comb:
+        return f"{kind}, ε = {format_value(comb['eps'])} m"
+    return kind
+
+
+def _controller_params(recordings: Mapping[str, Recording]) -> str:
+    """Each controller's typed parameters, per robot: springs, combination, gains, options.
+
+    Read from every recording's robots (:attr:`RobotRecording.params
+    <springskin.sim.recorder.RobotRecording.params>`); the control law's ``repr`` (every value
+    it runs with) sits in the row's ``title``.
+    """
+    rows = []
+    for rec in recordings.values():
+        for r in _attr(rec, "robots", ()) or ():
+            p = _attr(r, "params")
+            if not isinstance(p, Mapping) or not p:
+                continue
+            springs = p.get("springs") or {}
+            gains = p.get("gains") or {}
+            spring_text = (
+                f"r_k {_span_text(springs.get('r_k'), 'm')}, f {_span_text(springs.get('f'), 'm')}"
+            )
+            gain_text = (
+                f"γ_o = {format_value(gains.get('gamma_o'))} 1/s, "
+                f"γ_g = {format_value(gains.get('gamma_g'))} 1/s"
+            )
+            law = str(p.get("controller", ""))
+            rows.append(
+                (
+                    _e(_attr(r, "name", "—")),
+                    f"<span title='{_e(law)}'>{_e(_attr(r, 'controller', '—'))}</span>",
+                    _e(spring_text),
+                    _e(_combination_text(p.get("combination") or {})),
+                    _e(gain_text),
+                    _e(format_value(p.get("options") or {})),
+                )
+            )
+    if not rows:
+        return ""
+    head = ["robot", "controller", "springs", "combination λ", "gains", "options"]
+    return "<h3>Controller parameters</h3>\n" + _table(head, rows)
 
 
 #: What each metric of metrics.json means, with its unit (the report's glossary).
@@ -562,8 +628,8 @@ def _style() -> str:
 
 def render_page(
     *,
-    scenario: Any,
-    recordings: Mapping[str, Any],
+    scenario: Scenario,
+    recordings: Mapping[str, Recording],
     metrics: Mapping[str, Mapping[str, Any]],
     figures: Sequence[Path],
     replays: Sequence[ReplayEmbed],

@@ -39,6 +39,7 @@ import numpy as np
 
 from springskin.analysis.draw3d import CAMERA_FOV_DEG, initial_view
 from springskin.errors import SpringskinError
+from springskin.sim.recorder import Recording
 
 __all__ = [
     "ReplayOptions",
@@ -343,7 +344,7 @@ class _Follow:
             self.last = self.positions[j]
 
 
-def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
+def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> Any:
     """Add the recording's scene to the server and record its motion; return the serializer."""
     rep = recording.replay
     t_s = float(recording.scenario.t_s)
@@ -418,7 +419,7 @@ def _build_scene(server: Any, recording: Any, options: ReplayOptions) -> Any:
     for run in robots:
         rname = _safe(run.name)
         rec = run.rec
-        axes = getattr(getattr(run, "sensors", None), "axes", None)
+        axes = getattr(run, "zone_axes", None)
         if options.show_zones and "zone_distance" in rec and axes is not None:
             seg, col = zone_segments(
                 np.asarray(rec["sensor_pos"], float)[keep],
@@ -554,14 +555,14 @@ def zone_segments(
     return seg.reshape(f, n * z, 2, 3).astype(np.float32), col.reshape(f, n * z, 2, 3)
 
 
-def replay_scene_bytes(recording: Any, options: ReplayOptions | None = None) -> bytes:
+def replay_scene_bytes(recording: Recording, options: ReplayOptions | None = None) -> bytes:
     """The replay as a viser recording (``.viser`` bytes, zstd-compressed)."""
     with _quiet_server() as server:
         serializer = _build_scene(server, recording, options or ReplayOptions())
         return serializer.serialize()
 
 
-def replay_html(recording: Any, options: ReplayOptions | None = None) -> str:
+def replay_html(recording: Recording, options: ReplayOptions | None = None) -> str:
     """The replay as one self-contained HTML document (viser's client with the scene inside)."""
     with _quiet_server() as server:
         serializer = _build_scene(server, recording, options or ReplayOptions())

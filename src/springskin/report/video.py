@@ -31,6 +31,7 @@ from springskin.report.replay import (
     compression_rgb,
     spring_alpha,
 )
+from springskin.sim.recorder import Recording
 
 __all__ = ["write_video", "gl_context", "VIDEO_SIZE"]
 
@@ -140,7 +141,7 @@ def _rgba(rgb: tuple[int, int, int] | np.ndarray, alpha: float) -> np.ndarray:
 
 
 def write_video(
-    recording: Any,
+    recording: Recording,
     path: str | Path,
     console: Any = None,
     *,
@@ -149,7 +150,7 @@ def write_video(
     """Render a recording's replay frames to an MP4 file.
 
     Args:
-        recording: a :class:`springskin.sim.runner.Recording` (its ``world.model``, ``replay``
+        recording: a :class:`springskin.sim.recorder.Recording` (its ``world.model``, ``replay``
             frames and robots' ``rec`` signals are used).
         path: the ``.mp4`` file to write.
         console: a :class:`rich.console.Console` for a progress bar, or None.
@@ -187,7 +188,7 @@ def write_video(
 
 
 def _render(
-    recording: Any,
+    recording: Recording,
     model: Any,
     data: Any,
     path: Path,

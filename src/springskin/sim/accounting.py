@@ -13,38 +13,19 @@ self-clearance (its own collidable geom pairs) is measured exactly at the replay
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.sim.contact_scan import contact_scanner
 from springskin.sim.contacts import CONTACT_MARGIN as MARGIN
+from springskin.sim.recorder import CollisionEvent
 from springskin.sim.world import RobotInWorld, World
 
 __all__ = ["CLEARANCE_EVERY", "CollisionEvent", "ContactAccounting"]
 
 #: Ticks between exact clearance computations while nothing is within the contact margin.
 CLEARANCE_EVERY = 50
-
-
-@dataclass
-class CollisionEvent:
-    """The start of a contact between two geoms.
-
-    Attributes:
-        t: time [s].
-        robot: the robot involved (the first one for robot-robot contacts).
-        kind: "obstacle", "robot" (another robot) or "self".
-        geom1: the robot's geom; geom2: the other one.
-    """
-
-    t: float
-    robot: str
-    kind: str
-    geom1: str
-    geom2: str
 
 
 class ContactAccounting:

@@ -8,8 +8,10 @@ Every error names the scenario file and the field.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,8 +24,8 @@ from springskin.robot.resolve import resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import SensorModel
-from springskin.sim.accounting import CollisionEvent
 from springskin.sim.checks import param_error
+from springskin.sim.recorder import CollisionEvent, RobotRecording, SkinRecord, plain
 from springskin.sim.scenario import RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
@@ -31,6 +33,7 @@ from springskin.sim.world import RobotInWorld, World
 __all__ = [
     "SELF_SENSING_SKIP",
     "RobotRun",
+    "controller_params",
     "make_run",
     "make_sensors",
     "robot_skin",
@@ -99,6 +102,85 @@ class RobotRun:
     def frame(self) -> str:
         """The controlled frame."""
         return self.ctl.frame
+
+    def recording(self, controller: str) -> RobotRecording:
+        """This robot's part of the run's :class:`~springskin.sim.recorder.Recording`.
+
+        Plain data read from the live pieces once, at the end of the run; the signal arrays
+        are the run's own (not copied).
+
+        Args:
+            controller: the name of the controller that drove the robot.
+        """
+        rw = self.world
+        skin = self.skin
+        info = self.kin.info
+        axes = getattr(self.sensors, "axes", None)  # [sensor-model hook] time-of-flight zones
+        return RobotRecording(
+            name=self.name,
+            index=int(rw.index),
+            controller=controller,
+            task=str(rw.spec.task),
+            frame=str(self.frame),
+            model=str(rw.spec.model),
+            joint_names=tuple(str(j) for j in info.joint_names),
+            joint_types=tuple(str(j) for j in info.joint_types),
+            q_min=np.array(rw.q_min, float),
+            q_max=np.array(rw.q_max, float),
+            skin=SkinRecord(
+                name=str(skin.name),
+                names=tuple(str(s) for s in skin.names),
+                links=tuple(str(lk) for lk in skin.links),
+                rest_length=np.array(skin.rest_length, float),
+                threshold=np.array(skin.threshold, float),
+                range=np.array(skin.range, float),
+                enabled=np.array(skin.enabled, bool),
+            ),
+            params=json.loads(json.dumps(controller_params(self.ctl))),
+            rec=dict(self.rec),
+            events=tuple(self.events),
+            zone_axes=None if axes is None else np.array(axes, float),
+        )
+
+
+def _span(a: np.ndarray) -> float | list[float] | None:
+    """One value when every sensor has it, else ``[lowest, highest]``; None for no sensor."""
+    a = np.asarray(a, float)
+    if a.size == 0:
+        return None
+    lo, hi = float(a.min()), float(a.max())
+    return plain(lo) if lo == hi else [plain(lo), plain(hi)]
+
+
+def controller_params(ctl: SkinController) -> dict[str, Any]:
+    r"""A controller's parameters as plain data, grouped as the thesis groups them.
+
+    Read from :attr:`SkinController.params <springskin.SkinController.params>`, its skin and
+    the control law's ``repr``: ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one
+    value, or the lowest and highest over the sensors), ``combination`` (its kind and K [1/m]
+    or :math:`\epsilon` [m]), ``gains`` (:math:`\gamma_o`, :math:`\gamma_g` [1/s]),
+    ``options`` (the controller-specific extras) and ``controller`` (the control law's
+    ``repr``: every value it runs with).
+    """
+    skin = ctl.skin
+    params = ctl.params
+    comb = params.combination
+    combination: dict[str, Any] = {"kind": comb.kind}
+    if comb.kind == "arctan":
+        combination["K"] = plain(comb.K)
+    elif comb.kind == "linear":
+        combination["eps"] = plain(comb.eps)
+    return {
+        "springs": {
+            "r_k": _span(skin.rest_length),
+            "f": _span(skin.threshold),
+            "f_s": _span(skin.range),
+        },
+        "combination": combination,
+        "gains": {"gamma_o": plain(params.gains.gamma_o), "gamma_g": plain(params.gains.gamma_g)},
+        "options": plain(dict(params.extra)),
+        "controller": repr(ctl.controller),
+    }
 
 
 def solve_arm_ik(

@@ -14,7 +14,8 @@ Every control period t_s, for every robot:
 This module is the loop; its neighbours do the other jobs: :mod:`springskin.sim.assembly` makes
 each robot ready (validating skins, controllers and limits when the world is built),
 :mod:`springskin.sim.accounting` counts collisions and measures clearances,
-:mod:`springskin.sim.recorder` turns the per-tick log into a :class:`Recording`.
+:mod:`springskin.sim.recorder` turns the per-tick log into a :class:`Recording` of plain data
+(built once, at the end of the run: no live object survives in it).
 
 Then the world advances ``t_s / physics_dt`` physics steps. In ``dynamic`` mode MuJoCo integrates
 the forward dynamics with the robots' joint servos: a position servo on a reference that
@@ -59,7 +60,7 @@ from springskin.sim.assembly import (
     scenario_skin,
 )
 from springskin.sim.checks import check_start
-from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, replay_frames
+from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
 
@@ -215,17 +216,21 @@ class Simulation:
             "geom_rgba": m.geom_rgba.copy(),
             "geom_owner": acc.owner.copy(),
         }
-        return Recording(
+        return record(
             scenario=scn,
-            controller_names=[
-                self.controller_override or r.world.spec.controller for r in self.runs
+            robots=[
+                run.recording(self.controller_override or run.world.spec.controller)
+                for run in self.runs
             ],
+            model=m,
+            obstacle_names=world.obstacle_names,
+            obstacle_kinds=world.obstacle_kinds,
+            target_names=world.target_names,
+            mover_bodies=[mv.body_id for mv in world.movers],
             t=t_arr,
-            robots=self.runs,
             obstacle_pos=obstacle_pos,
             replay=replay,
             wall_time_s=wall,
-            world=world,
             mode=self.mode,
         )
 
