@@ -262,9 +262,9 @@ def report_run_dir(
 
     Reads only the saved recordings: the folder's own (``springskin run``) and those of
     ``compare/<controller>/`` for the scenario's comparison controllers (in the scenario's
-    order), or, for a folder of ``springskin compare``, the ``<controller>/`` folders in
-    ``compare.json``'s order (alphabetical when it is gone). The outputs equal those the run
-    wrote (the report's "written" time aside).
+    order), or, for a folder of ``springskin compare``, the ``<controller>/`` folders that
+    ``compare.json`` lists (its keys; its metrics are computed again). The outputs equal those
+    the run wrote (the report's "written" time aside).
 
     Args:
         folder: the run's output folder.
@@ -288,13 +288,11 @@ def report_run_dir(
         has_compare = has_compare or bool(subs)
     else:
         # springskin compare: one folder per controller, in compare.json's order
-        if has_compare:
-            names = _compared(folder)
-        else:
-            names = sorted(p.name for p in folder.iterdir() if (p / RECORDING_NAME).is_file())
-        if not names:
-            raise NotARun(folder, f"no {RECORDING_NAME}, no compare.json, no run inside")
-        has_compare = True
+        if not has_compare:
+            raise NotARun(
+                folder, f"no {RECORDING_NAME}, and no compare.json listing a comparison's runs"
+            )
+        names = _compared(folder)
         main_name, main_dir = names[0], folder / names[0]
         main = Recording.load(main_dir)
         subs = {n: folder / n for n in names[1:]}

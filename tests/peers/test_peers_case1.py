@@ -12,7 +12,7 @@ from springskin.sim.scenario import resolve_scenario
 def test_case1_with_qp_damper_has_no_collision():
     register_peers()
     rec = simulate(resolve_scenario("case1"), controller="qp-damper", kinematic=True, duration=20)
-    assert rec.controller_names == ["qp-damper"]
+    assert rec.controller_names == ("qp-damper",)
     run = rec.robots[0]
     assert [e for e in run.events if e.kind == "obstacle"] == []
     assert np.nanmin(run.rec["clearance"]) > 0.0

@@ -33,10 +33,11 @@ def tof_recording():
 
 def test_the_runner_builds_and_records_the_time_of_flight_sensors(tof_recording) -> None:
     sim, rec = tof_recording
-    run = rec.robots[0]
+    run = sim.runs[0]
     assert isinstance(run.sensors, ToFSensors) and run.sensors.kind == "vl53l5cx-4x4"
     assert run.margin is not None
     n = len(run.skin)
+    assert np.array_equal(rec.robots[0].zone_axes, run.sensors.axes)  # what the replay draws
     frames = rec.replay["t"].shape[0]
     assert run.rec["zone_distance"].shape == (frames, n, 16)
     age = run.rec["sensor_age"]

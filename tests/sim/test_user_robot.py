@@ -69,10 +69,11 @@ def test_a_user_mjcf_runs_end_to_end(tmp_path: Path, arm3_xml: Path) -> None:
 
 def test_a_user_urdf_runs(tmp_path: Path, arm2_urdf: Path) -> None:
     scene = _scene(tmp_path, arm2_urdf, "[0, 0.3]", "[[0.3, 0.0, 0.5], [0.0, 0.3, 0.5]]")
-    rec = Simulation(load_scenario(scene), kinematic=True, duration=1.0).run()
+    sim = Simulation(load_scenario(scene), kinematic=True, duration=1.0)
+    rec = sim.run()
     run = rec.robots[0]
-    assert run.kin.info.joint_names == ("j1", "j2") and run.frame == "tool"
-    assert np.allclose(run.ctl.limits.qdot_max, [1.2, 1.7])  # from the URDF
+    assert run.joint_names == ("j1", "j2") and run.frame == "tool"
+    assert np.allclose(sim.runs[0].ctl.limits.qdot_max, [1.2, 1.7])  # from the URDF
     # the generated servos track the command
     assert np.abs(run.rec["qdot_cmd"]).max() > 0.1
 
