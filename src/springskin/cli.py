@@ -443,7 +443,7 @@ def report(
     run_dir: Annotated[Path, typer.Argument(help="A run's output folder.")],
     video: Annotated[bool, typer.Option(help="Also render replay.mp4 (extra 'video').")] = False,
 ) -> None:
-    """Rebuild metrics.json, the figures and report.html from a run's folder alone.
+    """Rebuild metrics, figures and report.html from a run folder.
 
     Reads the saved recordings (trajectory.npz, recording.json, scenario.json) of the run and
     of its comparison controllers (compare/<controller>/, or the folders of `springskin

@@ -107,7 +107,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         dest = out if out is not None else Path("runs") / f"{scn.name}-ros2"
         dest.mkdir(parents=True, exist_ok=True)
         (dest / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))
-        rec.save(dest / "trajectory.npz")
+        rec.save(dest)  # trajectory.npz, recording.json, scenario.json
         if mcap:
             from springskin.report.mcap import write_mcap
 
