@@ -187,7 +187,7 @@ def run_scenario(
     if mcap:
         from springskin.report.mcap import write_mcap
 
-        write_mcap(out / "run.mcap", recs[main_name].arrays(), scn)
+        write_mcap(out / "run.mcap", recs[main_name])
     per: dict[str, dict[str, Any]] = {}
     if compare and scn.compare.controllers:
         per[main_name] = metrics

@@ -45,7 +45,7 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> tuple:
     rec = simulate(scn)
     arrays = rec.arrays()
     path = tmp_path_factory.mktemp("mcap") / "run.mcap"
-    counts = write_mcap(path, arrays, scn, rate_hz=RATE)
+    counts = write_mcap(path, rec, rate_hz=RATE)
     msgs: dict[str, list] = {}
     for m in mcap_ros2_reader.read_ros2_messages(str(path)):
         msgs.setdefault(m.channel.topic, []).append(m)
@@ -231,3 +231,17 @@ def test_the_embedded_definitions_are_the_installed_message_packages() -> None:
     for name in mod.TYPES:
         assert MSGDEFS[name] == mod.definition(share, name), name
     assert "MSG: geometry_msgs/TransformStamped" in MSGDEFS["tf2_msgs/TFMessage"]
+
+
+def test_run_mcap_from_a_run_folder_is_the_same_file(written: tuple, tmp_path: Path) -> None:
+    from springskin.report.mcap import write_mcap_from_dir
+
+    scn, _, _, _, path = written
+    rec = simulate(scn)
+    rec.save(tmp_path)  # the folder alone: recording.json, scenario.json, trajectory.npz
+    write_mcap_from_dir(tmp_path, rate_hz=RATE)
+    again = tmp_path / "again.mcap"
+    from springskin.report.mcap import write_mcap as write
+
+    write(again, rec, rate_hz=RATE)
+    assert (tmp_path / "run.mcap").read_bytes() == again.read_bytes()

@@ -211,3 +211,29 @@ def test_a_missing_field_file_or_array_is_named(saved, tmp_path) -> None:
     (run / SCENARIO_NAME).unlink()
     with pytest.raises(NotARun, match=f"no {SCENARIO_NAME}"):
         Recording.load(run)
+
+
+def test_analysis_and_report_import_of_sim_only_the_recording_and_the_scenario() -> None:
+    """They read a run's Recording; the studies (which run scenarios) are the one exception."""
+    import ast
+
+    src = Path(recorder.__file__).parent.parent
+    allowed = {"springskin.sim.recorder", "springskin.sim.scenario"}
+    found = {}
+    for pkg in ("analysis", "report"):
+        for path in sorted((src / pkg).glob("*.py")):
+            if path.name == "studies.py":
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                mods = []
+                if isinstance(node, ast.ImportFrom) and node.module:
+                    mods = [node.module]
+                elif isinstance(node, ast.Import):
+                    mods = [a.name for a in node.names]
+                for mod in mods:
+                    if mod.startswith("springskin.sim") and mod not in allowed:
+                        found[f"{pkg}/{path.name}:{node.lineno}"] = mod
+                    if mod.startswith(("springskin.robot", "springskin.controller")):
+                        if path.name not in ("picture.py", "robot_commands.py"):
+                            found[f"{pkg}/{path.name}:{node.lineno}"] = mod
+    assert found == {}

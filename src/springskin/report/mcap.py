@@ -1,12 +1,13 @@
 r"""``run.mcap``: a run as ROS 2 messages in an MCAP file, for Foxglove, RViz and rosbag2.
 
-The file is written from the plain recorded data of a run (the arrays of
-:meth:`springskin.sim.runner.Recording.arrays`, the same as ``trajectory.npz``) and its
-scenario, never from live simulator objects, so a run can be converted again from its folder
-(:func:`write_mcap_from_dir`). Messages use the ``cdr`` encoding with ``ros2msg`` schemas (the
-definitions of ROS 2 Kilted, embedded in :mod:`springskin.report._msgdefs`; schema names as
-rosbag2 writes them, ``sensor_msgs/msg/JointState``), so writing needs
-the ``mcap`` and ``mcap-ros2-support`` packages only, no ROS 2 installation.
+The file is written from a run's :class:`~springskin.sim.recorder.Recording` alone (its
+signals, skins, scenario and the world's compiled model, through which the recorded joint
+positions give every link's and sensor's pose), never from live simulator objects, so a run can
+be converted again from its folder (:func:`write_mcap_from_dir`). Messages use the ``cdr``
+encoding with ``ros2msg`` schemas (the definitions of ROS 2 Kilted, embedded in
+:mod:`springskin.report._msgdefs`; schema names as rosbag2 writes them,
+``sensor_msgs/msg/JointState``), so writing needs the ``mcap`` and ``mcap-ros2-support``
+packages only, no ROS 2 installation.
 
 Topics, per robot ``R`` (times are the simulated time, from 0 s), every ``1/rate_hz``:
 
@@ -42,6 +43,7 @@ import numpy as np
 
 from springskin.errors import McapUnavailable, SpringskinError
 from springskin.report._msgdefs import MSGDEFS
+from springskin.sim.recorder import Recording
 from springskin.sim.scenario import Scenario
 
 __all__ = [
@@ -99,42 +101,42 @@ def _euler_quat(euler_deg: tuple[float, float, float]) -> np.ndarray:
 
 @dataclass
 class _RobotFrames:
-    """What a robot contributes to the file, computed from its recorded signals."""
+    """What a robot contributes to the file, read from the recording."""
 
     name: str
     joint_names: tuple[str, ...]
     link_names: tuple[str, ...]
+    link_bodies: np.ndarray  # (L,) world body ids of the links
     sensor_names: tuple[str, ...]
+    sensor_bodies: np.ndarray  # (N,) world body id of each sensor's link
+    sensor_offset: np.ndarray  # (N, 3) in the link's frame
+    sensor_normal: np.ndarray  # (N, 3) in the link's frame
+    qpos_adr: np.ndarray  # (n,) in the world's qpos
     rest_length: np.ndarray
     threshold: np.ndarray
     max_range: np.ndarray
     fov: float
-    kin: Any  # MujocoKinematics of the robot alone
-    skin: Any
 
 
-def _robots(arrays: dict[str, np.ndarray], scn: Scenario) -> list[_RobotFrames]:
-    from springskin.robot.kinematics import MujocoKinematics
-    from springskin.sim.runner import scenario_skin
-
+def _robots(recording: Recording) -> list[_RobotFrames]:
+    scn = recording.scenario
     out = []
-    for i, r in enumerate(scn.robot):
-        kin = MujocoKinematics(r.model)
-        skin = scenario_skin(scn, i, kin.info.link_names)
-        names = tuple(str(s) for s in arrays.get(f"{r.name}/sensor_names", skin.names))
-        rng = arrays.get(f"{r.name}/range", np.asarray(skin.range, float))
+    for r in recording.robots:
         out.append(
             _RobotFrames(
                 name=r.name,
-                joint_names=kin.info.joint_names,
-                link_names=kin.info.link_names,
-                sensor_names=names,
-                rest_length=np.asarray(arrays[f"{r.name}/rest_length"], float),
-                threshold=np.asarray(arrays[f"{r.name}/threshold"], float),
-                max_range=np.asarray(rng, float),
+                joint_names=r.joint_names,
+                link_names=r.link_names,
+                link_bodies=np.array([r.bodies[lk] for lk in r.link_names], int),
+                sensor_names=r.skin.names,
+                sensor_bodies=np.array([r.bodies[lk] for lk in r.skin.links], int),
+                sensor_offset=np.asarray(r.skin.positions, float).reshape(-1, 3),
+                sensor_normal=np.asarray(r.skin.normals, float).reshape(-1, 3),
+                qpos_adr=np.asarray(r.qpos_adr, int),
+                rest_length=np.asarray(r.skin.rest_length, float),
+                threshold=np.asarray(r.skin.threshold, float),
+                max_range=np.asarray(r.skin.range, float),
                 fov=float(np.deg2rad(min(scn.sensor_model.fov_deg, 360.0))),
-                kin=kin,
-                skin=skin,
             )
         )
     return out
@@ -248,11 +250,16 @@ def _frames(T: int, t_s: float, duration: float, rate_hz: float) -> np.ndarray:
 
 
 def _messages(
-    arrays: dict[str, np.ndarray], scn: Scenario, rate_hz: float
+    recording: Recording, rate_hz: float
 ) -> Iterator[tuple[str, str, float, dict[str, Any]]]:
     """(topic, type, time, message) in time order."""
+    scn = recording.scenario
+    arrays = recording.arrays()
     t_all = np.asarray(arrays["t"], float)
-    robots = _robots(arrays, scn)
+    robots = _robots(recording)
+    # the links' poses: the recorded joint positions through the world's own model
+    wm = mujoco.MjModel.from_binary_path("world.mjb", {"world.mjb": recording.world.mjb})
+    wd = mujoco.MjData(wm)
     obstacle_pos = np.asarray(arrays.get("obstacle_pos", np.zeros((len(t_all), 0, 3))))
     ident = (1.0, 0.0, 0.0, 0.0)
     for fi, k in enumerate(_frames(len(t_all), scn.t_s, scn.duration, rate_hz)):
@@ -331,16 +338,16 @@ def _messages(
                 },
             )
             # links and sensor frames, from the recorded joint positions
-            m, d = rb.kin.model, rb.kin.data
-            d.qpos[:] = q
-            mujoco.mj_kinematics(m, d)
-            for link in rb.link_names:
-                b = m.body(link).id
-                transforms.append(_transform(t, f"{R}/{link}", d.xpos[b], d.xquat[b]))
-            sp = rb.kin.sensor_points(q, rb.skin)
+            wd.qpos[rb.qpos_adr] = q
+            mujoco.mj_kinematics(wm, wd)
+            for link, b in zip(rb.link_names, rb.link_bodies, strict=True):
+                transforms.append(_transform(t, f"{R}/{link}", wd.xpos[b], wd.xquat[b]))
+            rot = wd.xmat[rb.sensor_bodies].reshape(-1, 3, 3)
+            sp_pos = np.einsum("kij,kj->ki", rot, rb.sensor_offset) + wd.xpos[rb.sensor_bodies]
+            sp_normal = np.einsum("kij,kj->ki", rot, rb.sensor_normal)
             for j, s in enumerate(rb.sensor_names):
                 transforms.append(
-                    _transform(t, f"{R}/skin/{s}", sp.pos[j], _quat_x_to(sp.normal[j]))
+                    _transform(t, f"{R}/skin/{s}", sp_pos[j], _quat_x_to(sp_normal[j]))
                 )
                 r_k = float(rb.rest_length[j])
                 dj = dist[j]
@@ -351,7 +358,7 @@ def _messages(
                         "springs",
                         len(markers),
                         SPHERE,
-                        _pose(sp.pos[j], ident),
+                        _pose(sp_pos[j], ident),
                         (2 * r_k,) * 3,
                         _color(squeeze, 1.0 - squeeze, 0.1, 0.15 + 0.25 * squeeze),
                     )
@@ -386,14 +393,13 @@ def _transform(t: float, child: str, pos: np.ndarray, quat: Any) -> dict[str, An
 
 
 def write_mcap(
-    path: Path, arrays: dict[str, np.ndarray], scn: Scenario, *, rate_hz: float = DEFAULT_RATE_HZ
+    path: Path, recording: Recording, *, rate_hz: float = DEFAULT_RATE_HZ
 ) -> dict[str, int]:
     """Write a run's recording as ``path`` (an MCAP file of ROS 2 messages).
 
     Args:
         path: the file to write.
-        arrays: the recorded signals (:meth:`Recording.arrays` or ``trajectory.npz``).
-        scn: the run's scenario.
+        recording: the run's recording (:meth:`Recording.load` reads it from a run's folder).
         rate_hz: messages per second on every topic (the run's ticks are sampled) [Hz].
 
     Returns:
@@ -412,7 +418,7 @@ def write_mcap(
     with open(path, "wb") as f:
         writer = Writer(f)
         schemas: dict[str, Any] = {}
-        for topic, typ, t, msg in _messages(arrays, scn, rate_hz):
+        for topic, typ, t, msg in _messages(recording, rate_hz):
             schema = schemas.get(typ)
             if schema is None:
                 schema = schemas[typ] = writer.register_msgdef(schema_name(typ), MSGDEFS[typ])
@@ -425,11 +431,10 @@ def write_mcap(
     return counts
 
 
-def write_mcap_from_dir(run_dir: Path, scn: Scenario, **kwargs: Any) -> dict[str, int]:
-    """Write ``run.mcap`` into a run's folder from its ``trajectory.npz``."""
-    npz = Path(run_dir) / "trajectory.npz"
-    if not npz.exists():
-        raise SpringskinError(f"{npz}: no such file (expected the output folder of a run)")
-    with np.load(npz) as data:
-        arrays = {k: data[k] for k in data.files}
-    return write_mcap(Path(run_dir) / "run.mcap", arrays, scn, **kwargs)
+def write_mcap_from_dir(run_dir: Path, **kwargs: Any) -> dict[str, int]:
+    """Write ``run.mcap`` into a run's folder from its recording alone.
+
+    Raises:
+        NotARun: the folder is not a run's (see :meth:`Recording.load`).
+    """
+    return write_mcap(Path(run_dir) / "run.mcap", Recording.load(run_dir), **kwargs)

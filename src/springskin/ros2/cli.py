@@ -111,7 +111,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         if mcap:
             from springskin.report.mcap import write_mcap
 
-            write_mcap(dest / "run.mcap", rec.arrays(), scn)
+            write_mcap(dest / "run.mcap", rec)
         from springskin.cli import print_summary
 
         print_summary(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}")

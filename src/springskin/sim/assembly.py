@@ -127,6 +127,9 @@ class RobotRun:
             joint_types=tuple(str(j) for j in info.joint_types),
             q_min=np.array(rw.q_min, float),
             q_max=np.array(rw.q_max, float),
+            link_names=tuple(str(lk) for lk in info.link_names),
+            bodies={str(k): int(v) for k, v in rw.bodies.items()},
+            qpos_adr=np.array(rw.qpos_adr, int),
             skin=SkinRecord(
                 name=str(skin.name),
                 names=tuple(str(s) for s in skin.names),
@@ -135,6 +138,8 @@ class RobotRun:
                 threshold=np.array(skin.threshold, float),
                 range=np.array(skin.range, float),
                 enabled=np.array(skin.enabled, bool),
+                positions=np.array(skin.positions, float).reshape(-1, 3),
+                normals=np.array(skin.normals, float).reshape(-1, 3),
             ),
             params=json.loads(json.dumps(controller_params(self.ctl))),
             rec=dict(self.rec),

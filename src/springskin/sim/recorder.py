@@ -109,6 +109,8 @@ class SkinRecord:
         range: (N,) sensor ranges f_s [m].
         enabled: (N,) the sensors enabled at the start (switches may turn some off during
             the run: the ``enabled`` signal).
+        positions: (N, 3) each sensor's position in its link's frame [m].
+        normals: (N, 3) each sensor's axis in its link's frame.
     """
 
     name: str
@@ -118,6 +120,8 @@ class SkinRecord:
     threshold: np.ndarray
     range: np.ndarray
     enabled: np.ndarray
+    positions: np.ndarray
+    normals: np.ndarray
 
     def __len__(self) -> int:
         return len(self.names)
@@ -137,6 +141,9 @@ class RobotRecording:
         joint_names: the n joint names.
         joint_types: the n joint types (``slide``, ``hinge``).
         q_min: (n,) lower joint limits [m or rad]; q_max: (n,) upper ones.
+        link_names: the links with geometry (what ``/tf`` of ``run.mcap`` publishes).
+        bodies: each of its bodies' name (without the world's prefix) -> world body id.
+        qpos_adr: (n,) where its joints sit in the world's ``qpos``.
         skin: the sensor skin.
         params: the controller's typed parameters as plain data (:func:`controller_params`).
         rec: the recorded signals by name (``q``, ``x``, ``distance``, ``lam``, ...).
@@ -155,6 +162,9 @@ class RobotRecording:
     joint_types: tuple[str, ...]
     q_min: np.ndarray
     q_max: np.ndarray
+    link_names: tuple[str, ...]
+    bodies: dict[str, int]
+    qpos_adr: np.ndarray
     skin: SkinRecord
     params: Mapping[str, Any]
     rec: dict[str, np.ndarray]
@@ -232,6 +242,9 @@ class Recording:
             out[f"{r.name}/skin_enabled"] = r.skin.enabled
             out[f"{r.name}/q_min"] = r.q_min
             out[f"{r.name}/q_max"] = r.q_max
+            out[f"{r.name}/qpos_adr"] = r.qpos_adr
+            out[f"{r.name}/sensor_positions"] = r.skin.positions
+            out[f"{r.name}/sensor_normals"] = r.skin.normals
             if r.zone_axes is not None:
                 out[f"{r.name}/zone_axes"] = r.zone_axes
         for k, v in self.replay.items():
@@ -268,6 +281,8 @@ class Recording:
                     "model": r.model,
                     "joint_names": list(r.joint_names),
                     "joint_types": list(r.joint_types),
+                    "link_names": list(r.link_names),
+                    "bodies": dict(r.bodies),
                     "skin": r.skin.name,
                     "sensor_links": list(r.skin.links),
                     "params": r.params,
@@ -384,6 +399,8 @@ def _from_parts(folder: Path, meta: dict[str, Any]) -> Recording:
             threshold=arr(f"{name}/threshold"),
             range=arr(f"{name}/range"),
             enabled=arr(f"{name}/skin_enabled"),
+            positions=arr(f"{name}/sensor_positions"),
+            normals=arr(f"{name}/sensor_normals"),
         )
         robots.append(
             RobotRecording(
@@ -397,6 +414,9 @@ def _from_parts(folder: Path, meta: dict[str, Any]) -> Recording:
                 joint_types=tuple(field_("joint_types")),
                 q_min=arr(f"{name}/q_min"),
                 q_max=arr(f"{name}/q_max"),
+                link_names=tuple(field_("link_names")),
+                bodies={str(k): int(v) for k, v in field_("bodies").items()},
+                qpos_adr=arr(f"{name}/qpos_adr"),
                 skin=skin,
                 params=field_("params"),
                 rec={k: arr(f"{name}/{k}") for k in field_("signals")},
