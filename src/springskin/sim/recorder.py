@@ -500,7 +500,9 @@ def record(
     )
     return Recording(
         scenario=scenario,
-        scenario_text=scenario.model_dump_json(indent=2),
+        # a scenario changed with model_copy(update=...) may hold tuples for lists: the JSON
+        # is the same, so no warning
+        scenario_text=scenario.model_dump_json(indent=2, warnings=False),
         controller_names=tuple(r.controller for r in robots),
         t=t,
         robots=tuple(robots),
