@@ -36,6 +36,13 @@ def runs() -> dict[str, tuple[Simulation, Recording]]:
     tof = with_sensor_model(resolve_scenario("case1"), "vl53l5cx-4x4")
     sim = Simulation(tof, kinematic=True, duration=0.3)
     out["tof"] = (sim, sim.run())
+    # case1 with its ball on the base from the start: collision events to record
+    scn = resolve_scenario("case1")
+    x0, y0 = scn.robot[0].path.points[0][:2]
+    on_base = {"pos": (x0 + 0.2, y0, 0.15), "allow_start_overlap": True}
+    ball = scn.obstacle[0].model_copy(update=on_base)
+    sim = Simulation(scn.model_copy(update={"obstacle": [ball]}), kinematic=True, duration=0.2)
+    out["hit"] = (sim, sim.run())
     return out
 
 
@@ -95,7 +102,7 @@ def assert_same(a, b, path="recording") -> None:
         assert a == b, f"{path}: {a!r} != {b!r}"
 
 
-@pytest.mark.parametrize("name", ["case4", "tof"])
+@pytest.mark.parametrize("name", ["case4", "tof", "hit"])
 def test_a_recording_holds_plain_data_only(runs, name) -> None:
     _, rec = runs[name]
     for path, leaf in _leaves(rec):
@@ -104,7 +111,7 @@ def test_a_recording_holds_plain_data_only(runs, name) -> None:
         assert isinstance(leaf, PLAIN), f"{path}: a live {type(leaf).__name__}"
 
 
-@pytest.mark.parametrize("name", ["case4", "tof"])
+@pytest.mark.parametrize("name", ["case4", "tof", "hit"])
 def test_save_and_load_round_trip_every_field(runs, saved, name) -> None:
     _, rec = runs[name]
     back = Recording.load(saved[name])
@@ -113,8 +120,10 @@ def test_save_and_load_round_trip_every_field(runs, saved, name) -> None:
     if name == "case4":
         assert len(rec.world.mover_bodies) == 1 and rec.mode == "dynamic"
         assert rec.robots[0].rec["q"].shape == (400, 8)
-    else:
+    elif name == "tof":
         assert rec.robots[0].zone_axes.shape == (16, 3) and rec.mode == "kinematic"
+    else:
+        assert len(rec.robots[0].events) > 0 and rec.robots[0].zone_axes is None
     again = Path(str(saved[name]) + "-again")
     back.save(again)  # a loaded recording saves to the same files
     for f in (RECORDING_NAME, SCENARIO_NAME):
