@@ -455,6 +455,8 @@ def report(
     written = ["metrics.json", *(f.name for f in result.figures), "report.html"]
     if result.compare:
         written.insert(1, "compare.json")
+    if video:
+        written.append("replay.mp4")
     console.print(f"wrote {', '.join(written)} in {result.out}/", highlight=False, markup=False)
 
 
