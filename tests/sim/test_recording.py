@@ -246,3 +246,16 @@ def test_analysis_and_report_import_of_sim_only_the_recording_and_the_scenario()
                         if path.name not in ("picture.py", "robot_commands.py"):
                             found[f"{pkg}/{path.name}:{node.lineno}"] = mod
     assert found == {}
+
+
+def test_metrics_measured_outside_the_loop_travel_with_the_recording(runs, tmp_path) -> None:
+    from springskin.analysis.metrics import run_metrics
+
+    _, rec = runs["case4"]
+    extra = {"control_step_us_median": 123.5, "ros2": {"rate_hz": 50.0, "exchanges": 20}}
+    rec = dataclasses.replace(rec, metrics_extra=extra)  # as ros2-sim records the node's
+    rec.save(tmp_path)
+    m = run_metrics(Recording.load(tmp_path))
+    assert m == run_metrics(rec)
+    assert m["control_step_us_median"] == 123.5 and m["ros2"] == extra["ros2"]
+    assert run_metrics(runs["case4"][1])["control_step_us_median"] != 123.5

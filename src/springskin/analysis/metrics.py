@@ -34,6 +34,9 @@ Keys (SI units; the names carry the unit):
   (:mod:`springskin.analysis.verdict`).
 * ``realtime_factor``: simulated time over wall-clock time of the whole loop (the compiled
   kernels are loaded by one untimed tick before it starts).
+
+A recording's ``metrics_extra`` (what was measured outside its loop: ``springskin ros2-sim``
+puts the node's step times and a ``ros2`` entry there) goes over these keys.
 """
 
 from __future__ import annotations
@@ -169,6 +172,7 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
     for key, how in WORST.items():
         out[key] = _worst([p[key] for p in per], how)
     out["realtime_factor"] = duration / max(recording.wall_time_s, 1e-9)
+    out.update(recording.metrics_extra)  # measured outside the loop (ros2-sim's node)
     if len(per) > 1:
         out["robots"] = per
     else:

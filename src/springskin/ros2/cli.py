@@ -91,19 +91,25 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             bridge.destroy_node()
         finally:
             rclpy.try_shutdown()
+        import dataclasses
+
         import numpy as np
 
-        metrics = run_metrics(rec)
-        # the controller ran in the node: its tick's time, not this side's relay
+        # the controller ran in the node: its tick's time, not this side's relay; kept in the
+        # recording, so that `springskin report` gives the same metrics.json again
         us = np.asarray(bridge.step_us or [np.nan])
-        metrics["control_step_us_median"] = float(np.median(us)) if bridge.step_us else None
-        metrics["control_step_us_p99"] = float(np.percentile(us, 99)) if bridge.step_us else None
-        metrics["ros2"] = {
-            "rate_hz": rate,
-            "exchanges": bridge.exchanges,
-            "late_ticks": bridge.late,
-            "round_trip_ms_mean": wait_ms,
+        extra = {
+            "control_step_us_median": float(np.median(us)) if bridge.step_us else None,
+            "control_step_us_p99": float(np.percentile(us, 99)) if bridge.step_us else None,
+            "ros2": {
+                "rate_hz": rate,
+                "exchanges": bridge.exchanges,
+                "late_ticks": bridge.late,
+                "round_trip_ms_mean": wait_ms,
+            },
         }
+        rec = dataclasses.replace(rec, metrics_extra=extra)
+        metrics = run_metrics(rec)
         dest = out if out is not None else Path("runs") / f"{scn.name}-ros2"
         dest.mkdir(parents=True, exist_ok=True)
         (dest / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))

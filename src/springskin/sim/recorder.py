@@ -216,6 +216,9 @@ class Recording:
         wall_time_s: wall-clock time of the loop [s].
         world: the world's description and compiled model.
         mode: "dynamic" or "kinematic", as run.
+        metrics_extra: metrics measured outside the recorded loop (``ros2-sim``: the node's
+            step times and the exchanges), which
+            :func:`springskin.analysis.metrics.run_metrics` puts over its own (JSON data).
     """
 
     scenario: Scenario
@@ -228,6 +231,7 @@ class Recording:
     wall_time_s: float
     world: WorldRecord
     mode: str = "dynamic"
+    metrics_extra: dict[str, Any] = field(default_factory=dict)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """All arrays by name (``<robot>/<signal>``, ...), as ``trajectory.npz`` holds them."""
@@ -263,6 +267,7 @@ class Recording:
             "mode": self.mode,
             "wall_time_s": self.wall_time_s,
             "controller_names": list(self.controller_names),
+            "metrics_extra": self.metrics_extra,
             "scenario_source": self.scenario.source,
             "scenario_base_dir": str(self.scenario.base_dir),
             "world": {
@@ -437,6 +442,7 @@ def _from_parts(folder: Path, meta: dict[str, Any]) -> Recording:
         wall_time_s=float(_need(meta, "wall_time_s", meta_path)),
         world=world,
         mode=str(_need(meta, "mode", meta_path)),
+        metrics_extra=dict(_need(meta, "metrics_extra", meta_path)),
     )
 
 
