@@ -259,3 +259,13 @@ def test_metrics_measured_outside_the_loop_travel_with_the_recording(runs, tmp_p
     assert m == run_metrics(rec)
     assert m["control_step_us_median"] == 123.5 and m["ros2"] == extra["ros2"]
     assert run_metrics(runs["case4"][1])["control_step_us_median"] != 123.5
+
+
+def test_the_recorded_arrays_are_read_only(runs, saved) -> None:
+    for rec in (runs["case4"][1], Recording.load(saved["case4"])):
+        with pytest.raises(ValueError, match="read-only"):
+            rec.robots[0].rec["q"][0, 0] = 1.0
+        with pytest.raises(ValueError, match="read-only"):
+            rec.replay["geom_pos"][0] = 0.0
+        with pytest.raises(ValueError, match="read-only"):
+            rec.robots[0].skin.threshold[0] = 0.0

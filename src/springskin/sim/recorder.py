@@ -202,7 +202,7 @@ class WorldRecord:
 
 @dataclass(frozen=True, eq=False)
 class Recording:
-    """Everything a run recorded, as plain data.
+    """Everything a run recorded, as plain data (its arrays read-only).
 
     Attributes:
         scenario: the scenario that ran.
@@ -232,6 +232,17 @@ class Recording:
     world: WorldRecord
     mode: str = "dynamic"
     metrics_extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # what was recorded stays as recorded: every array read-only (no copy)
+        arrays = [self.t, self.obstacle_pos, *self.replay.values()]
+        for r in self.robots:
+            arrays += [*r.rec.values(), r.q_min, r.q_max, r.qpos_adr, r.zone_axes]
+            sk = r.skin
+            arrays += [sk.rest_length, sk.threshold, sk.range, sk.enabled, sk.positions, sk.normals]
+        for a in arrays:
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
 
     def arrays(self) -> dict[str, np.ndarray]:
         """All arrays by name (``<robot>/<signal>``, ...), as ``trajectory.npz`` holds them."""
