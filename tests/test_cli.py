@@ -195,7 +195,7 @@ def test_version_and_short_help() -> None:
     assert len(commands) > 8 and not any(line.endswith("...") for line in commands)
 
 
-@pytest.mark.parametrize("command", ["run", "compare", "sweep", "bench", "model", "new"])
+@pytest.mark.parametrize("command", ["run", "compare", "sweep", "bench", "model", "new", "report"])
 def test_help_texts_show_defaults_and_no_stray_gaps(command: str) -> None:
     res = runner.invoke(app, [command, "-h"], terminal_width=80)
     assert res.exit_code == 0, res.output
