@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import math
 
-from springskin.bench import run_bench
+from typer.testing import CliRunner
+
+from springskin.cli import app
 
 
 def _numbers(tree):
@@ -17,16 +19,19 @@ def _numbers(tree):
 
 
 def test_quick_bench_writes_every_part(tmp_path):
-    res = run_bench(tmp_path, quick=True)
-    saved = json.loads((tmp_path / "bench.json").read_text())
+    """Through the command line, so that its tables are printed from what the bench returns."""
+    result = CliRunner().invoke(app, ["bench", "--quick", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert "full tick" in result.output and "vl53l5cx-4x4 / ideal" in result.output
+    saved = res = json.loads((tmp_path / "bench.json").read_text())
     assert (tmp_path / "bench.png").stat().st_size > 10_000
     assert set(saved) >= {"environment", "controller", "kinematics", "sensing", "full_tick"}
     assert saved["environment"]["numba"]
     for name, rows in res["full_tick"].items():
-        assert set(rows) == {8, 17, 100, 1000}, name
+        assert set(rows) == {"8", "17", "100", "1000"}, name
         assert all(row["median_us"] > 0 for row in rows.values())
-    assert res["kinematics"]["tick"][17]["numpy"]["median_us"] > 0
-    assert res["controller"]["kernel_vs_numpy"][17]["speedup"] > 0
+    assert res["kinematics"]["tick"]["17"]["numpy"]["median_us"] > 0
+    assert res["controller"]["kernel_vs_numpy"]["17"]["speedup"] > 0
     assert res["sensing"]["read_n17"]["kernel"]["median_us"] > 0
     sc = saved["skin_controller"]
     assert sc["N"] == 17 and sc["skin_controller"]["median_us"] > 0 and sc["glue"]["median_us"] > 0

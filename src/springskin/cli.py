@@ -468,7 +468,7 @@ def bench(
     ttable.add_column("sensor model")
     ttable.add_column("median / p99", justify="right")
     for label, row in tof.items():
-        if isinstance(row, dict) and "median_us" in row:
+        if isinstance(row, dict) and "p99_us" in row:  # not the target row
             ttable.add_row(label, f"{row['median_us']:.1f} / {row['p99_us']:.0f}")
     console.print(ttable)
     console.print(
