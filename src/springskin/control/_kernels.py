@@ -3,13 +3,23 @@ r"""The NSB control law as one compiled kernel (see :mod:`springskin._jit`).
 :func:`step` runs, in one call, what the numpy modules do in many: :func:`springs` (classify
 the readings, evaluate :math:`\epsilon_k`, :math:`\sigma`, :math:`J_o`, drop compressed
 sensors whose Jacobian is non-finite, the smallest distance and the combination margin, as
-:func:`~springskin.control.tasks.sensed_springs`), :func:`combination` (the three built-in task
-combination functions) and :func:`command` (the path task's error, the damped least-squares
-CLIK of :class:`~springskin.control.dls.DampedLeastSquares`, the NSB combination and the
-:class:`~springskin.control.safety.SafetyEnvelope`). The scalar closed forms of the
-least-squares solve and the safety rules are not copied: the kernels compile the reference
-modules' own plain-float functions (:func:`springskin._jit.njit_reference`). The tests compare
-the kernel with the numpy step number for number.
+:func:`~springskin.control.tasks.sensed_springs`), the task combination function and
+:func:`command` (the path task's error, the damped least-squares CLIK of
+:class:`~springskin.control.dls.DampedLeastSquares`, the NSB combination and the
+:class:`~springskin.control.safety.SafetyEnvelope`).
+
+Formulas are not copied: the kernels compile the reference modules' own plain-float functions
+(:func:`springskin._jit.njit_reference`): the three task combination functions
+(:mod:`~springskin.control.combination`), the compression and pseudo-energy of a spring and
+the orientation error (:mod:`~springskin.control.tasks`), the NSB law's avoidance coefficient
+and blend (:mod:`~springskin.control.law`), the least-squares solves
+(:mod:`~springskin.control.dls`) and the safety rules (:mod:`~springskin.control.safety`).
+What stays here is the looping: sums over sensors and joints that numpy does with array
+operations. The tests compare the kernel with the numpy step number for number.
+
+Signatures are short: a controller packs its constants once, at construction, into one float
+array (:func:`nsb_constants`, laid out by the ``C_*`` offsets below), and hands each tick's
+inputs over as two tuples, the readings (:data:`READINGS`) and the pose (:data:`POSE`).
 """
 
 from __future__ import annotations
@@ -19,15 +29,19 @@ import math
 import numpy as np
 
 from springskin._jit import njit, njit_reference
-from springskin.control import dls, escape, safety
+from springskin.control import combination as _comb
+from springskin.control import dls, escape, law, safety, tasks
 
 __all__ = [
-    "COMBINATION_CODES",
-    "closing",
+    "POSE",
+    "READINGS",
     "SAFETY_REASONS",
     "TASK_CODES",
+    "closing",
+    "closing_constants",
     "combination",
     "command",
+    "nsb_constants",
     "springs",
     "step",
 ]
@@ -36,22 +50,116 @@ __all__ = [
 TASK_CODES = {"planar": 2, "position": 3, "pose": 6}
 #: The kernel's safety code -> the ``limited`` reason of :class:`~springskin.control.Diagnostics`.
 SAFETY_REASONS = safety.REASONS
+#: The readings tuple of :func:`step`, in this order (the :class:`~springskin.control.TickInput`
+#: fields).
+READINGS = ("distance", "direction", "valid", "enabled", "threshold", "rest_length", "sensor_jac")
+#: The pose tuple of :func:`step`, in this order.
+POSE = ("q", "x", "x_d", "R", "R_d", "jac_g", "xdot_d")
 
-_TWO_PI_3 = 2.0 * math.pi / 3.0
-_INV_PI = 1.0 / math.pi
-_SHRINK = 1.0 - 2.0**-47
+# Offsets in the constants array of nsb_constants (scalars first, then four (n,) rows).
+C_GAMMA_O = 0
+C_GAMMA_G = 1
+C_JO_TINY = 2
+C_MU2 = 3
+C_INV_T2 = 4
+C_INV_DT = 5
+C_ESCAPE_GAIN = 6
+C_ESCAPE_ALPHA = 7
+C_COMB_CODE = 8
+C_COMB_PARAM = 9
+C_TASK = 10
+C_WEIGHTED = 11
+C_N = 12
+C_HEAD = 13  # then path_scale, lo_dt, hi_dt, inv_vmax, n entries each
+
 _SIDE_HYSTERESIS = escape.SIDE_HYSTERESIS
 
 
+def nsb_constants(
+    *,
+    gamma_o: float,
+    gamma_g: float,
+    jo_tiny: float,
+    mu2_max: float,
+    inv_t2: float,
+    comb_code: int,
+    comb_param: float,
+    task_code: int,
+    path_scale: np.ndarray,
+    lo_dt: np.ndarray,
+    hi_dt: np.ndarray,
+    inv_dt: float,
+    inv_vmax: np.ndarray,
+    escape_gain: float,
+    escape_alpha: float,
+) -> np.ndarray:
+    """Pack an NSB controller's kernel constants into one read-only float array.
+
+    Args:
+        gamma_o: the avoidance gain [1/s].
+        gamma_g: the path gain [1/s].
+        jo_tiny: below this squared norm of J_o the avoidance task is absent.
+        mu2_max: the largest squared damping of the least-squares solver.
+        inv_t2: one over the squared singular-value threshold where damping starts.
+        comb_code: the task combination function's code (:mod:`~springskin.control.combination`).
+        comb_param: its parameter (K or eps).
+        task_code: the path task code of :data:`TASK_CODES` (2 planar, 3 position, 6 pose).
+        path_scale: (n,) :math:`S = W^{-1/2}` of the joint weights (all ones: unweighted).
+        lo_dt: (n,) lower position limits divided by the tick length.
+        hi_dt: (n,) upper position limits divided by the tick length.
+        inv_dt: one over the tick length [1/s].
+        inv_vmax: (n,) one over the joint speed limits.
+        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
+        escape_alpha: the escape tangent filter's factor.
+
+    Returns:
+        ``(C_HEAD + 4 n,)`` float64, laid out by the ``C_*`` offsets.
+    """
+    n = path_scale.shape[0]
+    head = np.zeros(C_HEAD)
+    head[C_GAMMA_O] = gamma_o
+    head[C_GAMMA_G] = gamma_g
+    head[C_JO_TINY] = jo_tiny
+    head[C_MU2] = mu2_max
+    head[C_INV_T2] = inv_t2
+    head[C_INV_DT] = inv_dt
+    head[C_ESCAPE_GAIN] = escape_gain
+    head[C_ESCAPE_ALPHA] = escape_alpha
+    head[C_COMB_CODE] = comb_code
+    head[C_COMB_PARAM] = comb_param
+    head[C_TASK] = task_code
+    head[C_WEIGHTED] = float(bool(np.any(path_scale != 1.0)))
+    head[C_N] = n
+    out = np.concatenate([head, path_scale, lo_dt, hi_dt, inv_vmax]).astype(np.float64)
+    out.setflags(write=False)
+    return out
+
+
+_compression = njit_reference(tasks.compression)
+_spring_energy = njit_reference(tasks.spring_energy)
+_rotation_error_vee = njit_reference(tasks.rotation_error_vee)
+_avoidance_coefficient = njit_reference(law.avoidance_coefficient)
+_blend = njit_reference(law.blend)
+_crisp = njit_reference(_comb.crisp)
+_arctan = njit_reference(_comb.arctan)
+_linear = njit_reference(_comb.linear)
+#: The built-in task combination functions by code: ``combination(code, param, margin)``.
+combination = njit_reference(_comb.combination_value, crisp=_crisp, arctan=_arctan, linear=_linear)
+
+
 @njit
-def springs(distance, direction, valid, enabled, threshold, rest_length, sensor_jac):
+def springs(readings):
     """Readings, springs, smallest distance and margin in one pass.
+
+    Args:
+        readings: the tuple :data:`READINGS`.
 
     Returns:
         ``(eps, active, failed, J_o, sigma, norm2, d_min, margin)`` as
         :func:`~springskin.control.tasks.sensed_springs` and its
         :class:`~springskin.control.tasks.SpringState` define them.
     """
+    distance, direction, valid, enabled, threshold, rest_length, sensor_jac = readings
     N = distance.shape[0]
     n = sensor_jac.shape[2]
     eps = np.zeros(N)
@@ -75,7 +183,7 @@ def springs(distance, direction, valid, enabled, threshold, rest_length, sensor_
         if not usable:
             failed[k] = True
             continue
-        u = rest_length[k] - d
+        u = _compression(rest_length[k], d)
         if u >= 0.0:
             c0 = v0 * u
             c1 = v1 * u
@@ -91,7 +199,7 @@ def springs(distance, direction, valid, enabled, threshold, rest_length, sensor_
             for j in range(n):
                 J_o[j] += row[j]
             active[k] = True
-            eps[k] = 0.5 * u * u
+            eps[k] = _spring_energy(u * u)
             uu += u * u
         if d < d_min:
             d_min = d
@@ -101,7 +209,7 @@ def springs(distance, direction, valid, enabled, threshold, rest_length, sensor_
     norm2 = 0.0
     for j in range(n):
         norm2 += J_o[j] * J_o[j]
-    return eps, active, failed, J_o, 0.5 * uu, norm2, d_min, margin
+    return eps, active, failed, J_o, _spring_energy(uu), norm2, d_min, margin
 
 
 _min_eig_sym3 = njit_reference(dls._min_eig_sym3)
@@ -234,15 +342,27 @@ def _dls(J, v, mu2_max, inv_t2):
 
 
 @njit
-def escape_velocity(
-    J_o, qdot_g, J, v, xdot, path_scale, mu2_max, inv_t2, gain, jo_tiny, alpha, state
-):
+def escape_velocity(consts, J_o, qdot_g, J, v, xdot, state):
     """:func:`springskin.control.escape.escape_velocity` as loops (``None`` -> ``ok`` False).
 
+    Args:
+        consts: the controller's constants (:func:`nsb_constants`).
+        J_o: (n,) the avoidance Jacobian.
+        qdot_g: (n,) the path behaviour's velocity.
+        J: (m, n) the path task's Jacobian rows.
+        v: (m,) the path task's velocity.
+        xdot: the planned velocity (task rows first).
+        state: (5,) the escape's ``[side, latched, t_f]``, updated in place.
+
     Returns:
-        ``(ok, qdot_e)``; ``state`` ``[side, latched]`` is updated in place.
+        ``(ok, qdot_e)``.
     """
     m, n = J.shape
+    path_scale = consts[C_HEAD : C_HEAD + n]
+    mu2_max = consts[C_MU2]
+    inv_t2 = consts[C_INV_T2]
+    gain = consts[C_ESCAPE_GAIN]
+    alpha = consts[C_ESCAPE_ALPHA]
     winv_J_o = np.empty(n)
     nw = 0.0
     push = 0.0
@@ -256,7 +376,7 @@ def escape_velocity(
         gw2 += g * g
     gw = math.sqrt(gw2)
     qdot_e = np.zeros(n)
-    if not (nw >= jo_tiny and push > 0.0 and gw > 0.0):
+    if not (nw >= consts[C_JO_TINY] and push > 0.0 and gw > 0.0):
         state[1] = 0.0
         return False, qdot_e
     c = push / (math.sqrt(nw) * gw)
@@ -332,86 +452,45 @@ def escape_velocity(
 
 
 @njit
-def command(
-    J_o,
-    norm2,
-    sigma,
-    lam,
-    gamma_o,
-    jo_tiny,
-    m,
-    x,
-    x_d,
-    R,
-    R_d,
-    jac_g,
-    xdot_d,
-    gamma_g,
-    path_scale,
-    mu2_max,
-    inv_t2,
-    q,
-    lo_dt,
-    hi_dt,
-    inv_dt,
-    inv_vmax,
-    escape_gain,
-    escape_alpha,
-    escape_state,
-):
+def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
 
     Args:
+        consts: the controller's constants (:func:`nsb_constants`).
+        pose: the tuple :data:`POSE` (joint positions, the controlled point and its target).
         J_o: (n,) the avoidance Jacobian, from :func:`springs`.
         norm2: its squared norm.
         sigma: the pseudo-energy.
         lam: the task combination value.
-        gamma_o: the avoidance gain.
-        jo_tiny: below this ``norm2`` the avoidance task is absent.
-        m: the path task code of :data:`TASK_CODES` (2 planar, 3 position, 6 pose).
-        x: (3,) controlled point.
-        x_d: (3,) its desired position.
-        R: (3, 3) its orientation.
-        R_d: (3, 3) the desired orientation.
-        jac_g: (6, n) its geometric Jacobian.
-        xdot_d: (6,) desired twist.
-        gamma_g: the path gain.
-        path_scale: (n,) :math:`S = W^{-1/2}` of the joint weights (all ones: unweighted); the
-            metric of both pseudo-inverses.
-        mu2_max: the largest squared damping of the least-squares solver.
-        inv_t2: one over the squared singular-value threshold where damping starts.
-        q: (n,) joint positions.
-        lo_dt: (n,) lower position limits divided by the tick length.
-        hi_dt: (n,) upper position limits divided by the tick length.
-        inv_dt: one over the tick length.
-        inv_vmax: (n,) one over the joint speed limits.
-        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
-        escape_alpha: the escape tangent filter's factor.
         escape_state: (5,) the escape's ``[side, latched, t_f]``, updated in place.
 
     Returns:
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
         the task error and the index of the reason in :data:`SAFETY_REASONS`.
     """
+    q, x, x_d, R, R_d, jac_g, xdot_d = pose
     n = q.shape[0]
+    m = int(consts[C_TASK])
+    path_scale = consts[C_HEAD : C_HEAD + n]
+    lo_dt = consts[C_HEAD + n : C_HEAD + 2 * n]
+    hi_dt = consts[C_HEAD + 2 * n : C_HEAD + 3 * n]
+    inv_vmax = consts[C_HEAD + 3 * n : C_HEAD + 4 * n]
+    mu2_max = consts[C_MU2]
+    inv_t2 = consts[C_INV_T2]
+    gamma_g = consts[C_GAMMA_G]
+    weighted = consts[C_WEIGHTED] != 0.0
     e = np.empty(m)
     for i in range(min(m, 3)):
         e[i] = x_d[i] - x[i]
-    if m == 6:  # E = R_d R^T; e_o = vee(skew(E))
-        E = np.empty((3, 3))
+    if m == 6:  # E = R_d R^T
+        E = np.empty(9)
         for i in range(3):
             for j in range(3):
-                E[i, j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
-        e[3] = 0.5 * (E[2, 1] - E[1, 2])
-        e[4] = 0.5 * (E[0, 2] - E[2, 0])
-        e[5] = 0.5 * (E[1, 0] - E[0, 1])
+                E[3 * i + j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
+        e[3], e[4], e[5] = _rotation_error_vee(E)
     v = np.empty(m)
     for i in range(m):
         v[i] = xdot_d[i] + gamma_g * e[i]
-    weighted = False
-    for j in range(n):
-        if path_scale[j] != 1.0:
-            weighted = True
     if weighted:  # S (J S)^+ v, S = W^-1/2: the weighted least-norm solution
         Js = np.empty((m, n))
         for i in range(m):
@@ -424,30 +503,19 @@ def command(
         qdot_g = _dls(jac_g[:m], v, mu2_max, inv_t2)
     qdot_o = qdot_g.copy()
     qdot = qdot_g.copy()
-    if norm2 >= jo_tiny:
+    if norm2 >= consts[C_JO_TINY]:
         dot = 0.0
         norm2_w = 0.0  # J_o W^-1 J_o^T (norm2 when unweighted)
         for j in range(n):
             dot += J_o[j] * qdot_g[j]
             norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
-        coef = (-gamma_o * sigma - dot) / (norm2_w if weighted else norm2)
+        coef = _avoidance_coefficient(consts[C_GAMMA_O], sigma, dot, norm2_w if weighted else norm2)
         escaping = False
         qdot_e = qdot_o  # a placeholder of the right type when the escape is off
-        if escape_gain > 0.0:
+        if consts[C_ESCAPE_GAIN] > 0.0:
             if lam != 0.0:
                 escaping, qdot_e = escape_velocity(
-                    J_o,
-                    qdot_g,
-                    jac_g[:m],
-                    v,
-                    xdot_d,
-                    path_scale,
-                    mu2_max,
-                    inv_t2,
-                    escape_gain,
-                    jo_tiny,
-                    escape_alpha,
-                    escape_state,
+                    consts, J_o, qdot_g, jac_g[:m], v, xdot_d, escape_state
                 )
             else:
                 escape_state[1] = 0.0
@@ -458,120 +526,39 @@ def command(
             if escaping:
                 corr = corr + qdot_e[j]
             qdot_o[j] = qdot_g[j] + corr
-            if lam == 1.0:
-                qdot[j] = qdot_o[j]
-            elif lam != 0.0:
-                qdot[j] = qdot_g[j] + lam * corr
+            qdot[j] = _blend(lam, qdot_g[j], corr)
     else:
         escape_state[1] = 0.0
     out = np.empty(n)
-    code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, inv_dt, out)
+    code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, consts[C_INV_DT], out)
     return out, qdot_o, qdot_g, e, code
 
 
-#: Built-in task combination class name -> the kernel's combination code.
-COMBINATION_CODES = {"CrispCombination": 0, "ArctanCombination": 1, "LinearCombination": 2}
-
-
 @njit
-def combination(code, param, margin):
-    """The built-in task combination functions (:mod:`springskin.control.combination`).
-
-    Args:
-        code: 0 crisp, 1 arctan (``param`` = K), 2 linear (``param`` = eps).
-        param: the function's parameter.
-        margin: the margin m [m].
-    """
-    if margin != margin:  # NaN: err on the side of avoidance
-        return 1.0
-    if code == 0:
-        return 0.0 if margin >= 0.0 else 1.0
-    if code == 1:
-        return _INV_PI * math.atan(-param * margin) + 0.5
-    if margin < -param:
-        return 1.0
-    if margin > param:
-        return 0.0
-    return (param - margin) / (2.0 * param)
-
-
-@njit
-def step(
-    distance,
-    direction,
-    valid,
-    enabled,
-    threshold,
-    rest_length,
-    sensor_jac,
-    comb_code,
-    comb_param,
-    gamma_o,
-    jo_tiny,
-    m,
-    x,
-    x_d,
-    R,
-    R_d,
-    jac_g,
-    xdot_d,
-    gamma_g,
-    path_scale,
-    mu2_max,
-    inv_t2,
-    q,
-    lo_dt,
-    hi_dt,
-    inv_dt,
-    inv_vmax,
-    fbuf,
-    bbuf,
-    escape_gain,
-    escape_alpha,
-    escape_state,
-):
-    """:func:`springs`, :func:`combination` and :func:`command` in one call.
+def step(consts, readings, pose, fbuf, bbuf, escape_state):
+    """:func:`springs`, the task combination function and :func:`command` in one call.
 
     The arrays go into two buffers the caller allocates (handing arrays back from a compiled
     function costs more than the law itself): ``fbuf`` (4n + m + N,) receives
     ``[qdot | qdot_o | qdot_g | J_o | e | eps]``, ``bbuf`` (2N,) ``[active | failed]``.
 
+    Args:
+        consts: the controller's constants (:func:`nsb_constants`).
+        readings: the tuple :data:`READINGS`.
+        pose: the tuple :data:`POSE`.
+        fbuf: the float output buffer.
+        bbuf: the bool output buffer.
+        escape_state: (5,) the escape's state, updated in place.
+
     Returns:
         ``(code, sigma, lam, d_min)``.
     """
-    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(
-        distance, direction, valid, enabled, threshold, rest_length, sensor_jac
-    )
-    lam = combination(comb_code, comb_param, margin)
-    qdot, qdot_o, qdot_g, e, code = command(
-        J_o,
-        norm2,
-        sigma,
-        lam,
-        gamma_o,
-        jo_tiny,
-        m,
-        x,
-        x_d,
-        R,
-        R_d,
-        jac_g,
-        xdot_d,
-        gamma_g,
-        path_scale,
-        mu2_max,
-        inv_t2,
-        q,
-        lo_dt,
-        hi_dt,
-        inv_dt,
-        inv_vmax,
-        escape_gain,
-        escape_alpha,
-        escape_state,
-    )
-    n = q.shape[0]
-    N = distance.shape[0]
+    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
+    lam = combination(int(consts[C_COMB_CODE]), consts[C_COMB_PARAM], margin)
+    qdot, qdot_o, qdot_g, e, code = command(consts, pose, J_o, norm2, sigma, lam, escape_state)
+    n = qdot.shape[0]
+    N = eps.shape[0]
+    m = e.shape[0]
     fbuf[0:n] = qdot
     fbuf[n : 2 * n] = qdot_o
     fbuf[2 * n : 3 * n] = qdot_g
@@ -583,15 +570,33 @@ def step(
     return code, sigma, lam, d_min
 
 
+def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
+    """Pack the closing-speed observers' constants ``[omega, jump, k_c]`` (read-only)."""
+    out = np.array([bandwidth, jump, gain], dtype=np.float64)
+    out.setflags(write=False)
+    return out
+
+
 @njit
-def closing(distance, valid, enabled, rest_length, threshold, est_d, est_v, dt, w, jump, gain):
+def closing(consts, distance, valid, enabled, rest_length, threshold, state, dt):
     """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
 
-    Updates the observers ``est_d``, ``est_v`` in place.
+    Args:
+        consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).
+        distance: (N,) readings [m].
+        valid: (N,) the driver's flags.
+        enabled: (N,) the enabled sensors.
+        rest_length: (N,) :math:`r_k` [m].
+        threshold: (N,) :math:`f_k` [m].
+        state: (2, N) the observers ``[d_hat; v_hat]``, updated in place.
+        dt: the time since the last tick [s].
 
     Returns:
         ``(rest_length', threshold')``: the grown springs.
     """
+    w = consts[0]
+    jump = consts[1]
+    gain = consts[2]
     N = distance.shape[0]
     rest = np.empty(N)
     thr = np.empty(N)
@@ -599,14 +604,14 @@ def closing(distance, valid, enabled, rest_length, threshold, est_d, est_v, dt, 
     for k in range(N):
         d = distance[k]
         ok = valid[k] and enabled[k] and math.isfinite(d)
-        r = d - est_d[k]
-        if ok and abs(r) <= jump:  # False where est_d is NaN (no estimate yet)
-            v = est_v[k] + ww * r
-            est_d[k] = est_d[k] + (v + 2.0 * w * r) * dt
+        r = d - state[0, k]
+        if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
+            v = state[1, k] + ww * r
+            state[0, k] = state[0, k] + (v + 2.0 * w * r) * dt
         else:
             v = 0.0
-            est_d[k] = d if ok else np.nan
-        est_v[k] = v
+            state[0, k] = d if ok else np.nan
+        state[1, k] = v
         g = gain * max(-v, 0.0)
         rest[k] = rest_length[k] + g
         thr[k] = threshold[k] + g

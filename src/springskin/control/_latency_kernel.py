@@ -13,6 +13,7 @@ __all__ = ["inflate"]
 
 @njit
 def inflate(
+    consts: np.ndarray,
     threshold: np.ndarray,
     rest_length: np.ndarray,
     direction: np.ndarray,
@@ -20,12 +21,24 @@ def inflate(
     qdot: np.ndarray,
     age: np.ndarray,
     valid: np.ndarray,
-    margin_max: float,
-    obstacle_speed: float,
-    threshold_out: np.ndarray,
-    rest_out: np.ndarray,
+    out: np.ndarray,
 ) -> None:
-    """:func:`~springskin.control.latency.latency_margin` added to f and r, into the outputs."""
+    """:func:`~springskin.control.latency.latency_margin` added to f and r, into ``out``.
+
+    Args:
+        consts: ``[margin_max, obstacle_speed]`` of the :class:`LatencyMargin
+            <springskin.control.latency.LatencyMargin>`.
+        threshold: (N,) :math:`f_k` [m].
+        rest_length: (N,) :math:`r_k` [m].
+        direction: (N, 3) reading directions.
+        sensor_jac: (N, 3, n) sensor Jacobians.
+        qdot: (n,) the last joint velocity command.
+        age: (N,) reading ages [s].
+        valid: (N,) False for failed readings.
+        out: (2, N) receives ``[f'; r']``.
+    """
+    margin_max = consts[0]
+    obstacle_speed = consts[1]
     n_joints = qdot.shape[0]
     for k in range(threshold.shape[0]):
         v0, v1, v2 = direction[k, 0], direction[k, 1], direction[k, 2]
@@ -38,5 +51,5 @@ def inflate(
                     v0 * sensor_jac[k, 0, j] + v1 * sensor_jac[k, 1, j] + v2 * sensor_jac[k, 2, j]
                 ) * qdot[j]
             m = min((max(c, 0.0) + obstacle_speed) * a, margin_max)
-        threshold_out[k] = threshold[k] + m
-        rest_out[k] = rest_length[k] + m
+        out[0, k] = threshold[k] + m
+        out[1, k] = rest_length[k] + m

@@ -34,26 +34,29 @@ NSB controller does; ``feedforward=False`` drops it. :math:`\rho_k` is floored a
 Diagnostics: ``lam`` is 1 when any repulsion acts, else 0; ``qdot_o`` is the repulsive
 velocity :math:`\frac1b \sum_k J_{s_k}^T F_k`, ``qdot_g`` the attractive one (with the
 feed-forward); ``sigma``, ``eps``, ``J_o`` are the spring quantities computed exactly as for
-the NSB controllers, for comparison.
+the NSB controllers, for comparison. The input checks, the springs, the safety envelope and
+the command's assembly are the shared :class:`~springskin.control.skeleton.ControllerSkeleton`'s;
+this module holds the law.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from springskin.control import validate as _validate
 from springskin.control.dls import DampedLeastSquares
-from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
-from springskin.control.safety import SafetyEnvelope
-from springskin.control.tasks import DENSE_MAX_N, make_path_task, sensed_springs
-from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
+from springskin.control.readings import joint_sum, nonfinite_rows
+from springskin.control.skeleton import ControllerSkeleton, LawOutput
+from springskin.control.tasks import DENSE_MAX_N, Sensed
+from springskin.control.types import InvalidParameter, Limits, TickInput
 
 __all__ = ["APFController"]
 
 
-class APFController:
+class APFController(ControllerSkeleton):
     r"""The artificial potential field baseline.
 
     Args:
@@ -97,7 +100,7 @@ class APFController:
         joint_weights: object = None,
         name: str = "apf",
     ) -> None:
-        self.n = _validate.positive_int("n", n)
+        super().__init__(n, limits, dt, task=task, name=name)
         self.joint_weights = (
             None
             if joint_weights is None
@@ -106,10 +109,6 @@ class APFController:
         w = np.ones(self.n) if self.joint_weights is None else np.array(self.joint_weights)
         self._inv_w = 1.0 / w
         self._scale = np.sqrt(self._inv_w)
-        self.safety = SafetyEnvelope(limits, dt)
-        if limits.n != self.n:
-            raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
-        self.task = make_path_task(task)
         self.k_p = _validate.positive("k_p", k_p)
         self.eta = _validate.positive("eta", eta)
         self.rho_min = _validate.positive("rho_min", rho_min)
@@ -121,47 +120,44 @@ class APFController:
         self.dls = DampedLeastSquares() if dls is None else dls
         if not isinstance(self.dls, DampedLeastSquares):
             raise InvalidParameter("dls", f"a DampedLeastSquares, got {type(dls).__name__}")
-        self.name = name
-        self._N = -1
-        self._readings = ReadingClassifier(0)
 
-    @property
-    def limits(self) -> Limits:
-        """The joint limits."""
-        return self.safety.limits
+    def _parameters(self) -> tuple[None, None, dict[str, Any]]:
+        extra: dict[str, Any] = {
+            "k_p": self.k_p,
+            "eta": self.eta,
+            "rho_0": self.rho_0,
+            "damping": self.damping,
+            "rho_min": self.rho_min,
+            "feedforward": self.feedforward,
+            "dls_damping": self.dls.damping,
+            "dls_threshold": self.dls.threshold,
+        }
+        if self.rho_0 is None:
+            del extra["rho_0"]
+        if self.joint_weights is not None:
+            extra["joint_weights"] = self.joint_weights
+        return None, None, extra
 
-    @property
-    def dt(self) -> float:
-        """The tick length [s]."""
-        return self.safety.dt
+    def _repr_fields(self) -> dict[str, Any]:
+        return {
+            "k_p": self.k_p,
+            "eta": self.eta,
+            "rho_0": self.rho_0,
+            "damping": self.damping,
+            "rho_min": self.rho_min,
+            "feedforward": self.feedforward,
+            "dls": self.dls,
+            "joint_weights": self.joint_weights,
+        }
 
-    def reset(self) -> None:
-        """Forget the sensor count seen last (inputs are validated again on the next step)."""
-        self._N = -1
-
-    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
-    def step(self, inp: TickInput) -> Command:
-        """Compute one tick's command (see the module docstring for the law).
-
-        Non-finite readings are legal input: the floating-point warnings they would raise
-        are silenced inside ``step`` and their values never reach the command.
-
-        Args:
-            inp: this tick's readings, kinematics and path.
-
-        Returns:
-            The limited command and its diagnostics.
-
-        Raises:
-            InvalidParameter: the input's shapes do not fit (checked when N changes).
-        """
-        if len(inp.distance) != self._N:
-            self._N = inp.check(self.n)
-            self._readings = ReadingClassifier(self._N)
-        d_eff, failed, d_min, _, clean, spring = sensed_springs(self._readings, inp)
+    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+        """Repulsion of the sensor points and attraction of the controlled point."""
+        failed = sensed.failed
         # Repulsion of the sensor points within their influence distance.
         rho_0 = inp.rest_length if self.rho_0 is None else self.rho_0
-        qdot_o, bad = self._repulsion(d_eff, rho_0, inp.direction, inp.sensor_jac, clean)
+        qdot_o, bad = self._repulsion(
+            sensed.d_eff, rho_0, inp.direction, inp.sensor_jac, sensed.clean
+        )
         if bad is not None:
             failed[bad] = True
         lam = 0.0 if qdot_o is None else 1.0
@@ -180,23 +176,8 @@ class APFController:
             qdot_g *= self._inv_w
             if self.feedforward:
                 qdot_g += self._scale * self.dls.solve(J * self._scale, xdot)
-        out, limited = self.safety.apply(qdot_g + qdot_o, inp.q)
-        if limited == "zeroed: non-finite command" and not np.isfinite(qdot_g).all():
-            limited = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
-        diag = Diagnostics(
-            spring.sigma,
-            spring.eps,
-            spring.J_o,
-            lam,
-            d_min,
-            spring.active,
-            failed,
-            qdot_o,
-            qdot_g,
-            limited,
-            e,
-        )
-        return Command(out, diag)
+        out, limited = self._safe(qdot_g + qdot_o, inp.q, qdot_g)
+        return LawOutput(out, limited, lam, qdot_o, qdot_g, e)
 
     def _repulsion(
         self,
@@ -243,13 +224,3 @@ class APFController:
         if not keep.any():
             return None, index[broken]
         return joint_sum(c[keep], jac_c[keep]), index[broken]
-
-    def __repr__(self) -> str:
-        return (
-            f"APFController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
-            f"k_p={self.k_p!r}, eta={self.eta!r}, rho_0={self.rho_0!r}, "
-            f"damping={self.damping!r}, rho_min={self.rho_min!r}, "
-            f"feedforward={self.feedforward!r}, dls={self.dls!r}, "
-            f"joint_weights={self.joint_weights!r}, dt={self.dt!r}, "
-            f"limits={self.limits!r})"
-        )

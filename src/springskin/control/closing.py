@@ -51,21 +51,36 @@ class ClosingSpeed:
         bandwidth: :math:`\omega` [rad/s], > 0.
         dt: the tick length [s], used when the input's time does not advance.
         jit: run :func:`springskin.control._kernels.closing` (the same numbers, one loop)
-            instead of the numpy expressions of :meth:`update`.
+            instead of the numpy expressions of :meth:`update`; chosen once, here.
     """
 
     def __init__(self, gain: float, bandwidth: float, dt: float, *, jit: bool = False) -> None:
         self.gain = gain
         self.bandwidth = bandwidth
         self.dt = dt
-        self.jit = jit
+        self.jit = bool(jit)
         self.reset()
+        if self.jit:
+            from springskin.control import _kernels
+
+            self._consts = _kernels.closing_constants(bandwidth, JUMP, gain)
+            self._kernel = _kernels.closing
+            self._apply = self._apply_kernel
+        else:
+            self._apply = self._apply_numpy
 
     def reset(self) -> None:
         """Forget every sensor's estimate."""
-        self._d = np.empty(0)
-        self._v = np.empty(0)
+        self._state = np.empty((2, 0))  # [d_hat; v_hat]
         self._t = -np.inf
+
+    @property
+    def _d(self) -> np.ndarray:
+        return self._state[0]
+
+    @property
+    def _v(self) -> np.ndarray:
+        return self._state[1]
 
     @property
     def closing(self) -> np.ndarray:
@@ -82,20 +97,21 @@ class ClosingSpeed:
         d = inp.distance
         ok = inp.valid & inp.enabled & np.isfinite(d)
         dt = self._advance(inp)
-        r = d - self._d
-        track = ok & (np.abs(r) <= JUMP)  # False where _d is NaN (no estimate yet)
+        d_hat, v_hat = self._state
+        r = d - d_hat
+        track = ok & (np.abs(r) <= JUMP)  # False where d_hat is NaN (no estimate yet)
         w = self.bandwidth
-        v = np.where(track, self._v + (w * w * dt) * r, 0.0)
-        self._d = np.where(track, self._d + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
-        self._v = v
+        v = np.where(track, v_hat + (w * w * dt) * r, 0.0)
+        self._state = np.stack(
+            [np.where(track, d_hat + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan)), v]
+        )
         return self.gain * np.maximum(-v, 0.0)
 
     def _advance(self, inp: TickInput) -> float:
         """Size the observers for this N and return the time since the last tick [s]."""
         N = inp.distance.shape[0]
-        if self._d.shape[0] != N:
-            self._d = np.full(N, np.nan)
-            self._v = np.zeros(N)
+        if self._state.shape[1] != N:
+            self._state = np.stack([np.full(N, np.nan), np.zeros(N)])
         dt = float(inp.t) - self._t
         if not dt > 0.0 or not np.isfinite(dt):
             dt = self.dt
@@ -107,26 +123,25 @@ class ClosingSpeed:
 
         The caller's arrays are not changed; the returned input shares all others.
         """
-        if self.jit:
-            from springskin.control import _kernels
+        return self._apply(inp)
 
-            dt = self._advance(inp)
-            rest, thr = _kernels.closing(
-                inp.distance,
-                inp.valid,
-                inp.enabled,
-                inp.rest_length,
-                inp.threshold,
-                self._d,
-                self._v,
-                dt,
-                self.bandwidth,
-                JUMP,
-                self.gain,
-            )
-            return replace(inp, rest_length=rest, threshold=thr)
+    def _apply_numpy(self, inp: TickInput) -> TickInput:
         grow = self.update(inp)
         return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
+
+    def _apply_kernel(self, inp: TickInput) -> TickInput:
+        dt = self._advance(inp)
+        rest, thr = self._kernel(
+            self._consts,
+            inp.distance,
+            inp.valid,
+            inp.enabled,
+            inp.rest_length,
+            inp.threshold,
+            self._state,
+            dt,
+        )
+        return replace(inp, rest_length=rest, threshold=thr)
 
     def __repr__(self) -> str:
         return f"ClosingSpeed(gain={self.gain!r}, bandwidth={self.bandwidth!r})"

@@ -22,6 +22,14 @@ three functions below are the thesis's :math:`\lambda(d)`:
 
 All three give :math:`\lambda = 0` at :math:`m = +\infty`; arctan and linear give 1/2 at
 :math:`m = 0`.
+
+Each formula is written once, as a plain function of floats (:func:`crisp`, :func:`arctan`,
+:func:`linear`, and :func:`combination_value`, which picks one by its code): the classes call
+them, and the compiled NSB step compiles these very functions
+(:func:`springskin._jit.njit_reference`). A built-in class names its formula explicitly with
+:attr:`~CrispCombination.code` (:data:`CRISP`, :data:`ARCTAN`, :data:`LINEAR`) and
+:attr:`~CrispCombination.param` (K or :math:`\epsilon`); a user's own combination function has
+neither, and the NSB controller then runs the numpy step.
 """
 
 from __future__ import annotations
@@ -34,14 +42,72 @@ import numpy as np
 from springskin.control import validate as _validate
 
 __all__ = [
+    "ARCTAN",
     "ArctanCombination",
+    "CRISP",
     "CrispCombination",
+    "LINEAR",
     "LinearCombination",
     "TaskCombination",
+    "arctan",
     "combination_margin",
+    "combination_value",
+    "crisp",
+    "linear",
 ]
 
 _INV_PI = 1.0 / math.pi
+
+#: The formula codes of :func:`combination_value` (and of the compiled NSB step).
+CRISP = 0
+ARCTAN = 1
+LINEAR = 2
+
+
+def crisp(margin: float) -> float:
+    r""":math:`\lambda_{crisp}`: 1 if :math:`m < 0` else 0; NaN gives 1 (avoidance)."""
+    return 0.0 if margin >= 0.0 else 1.0
+
+
+def arctan(K: float, margin: float) -> float:
+    r""":math:`\lambda_{arctan} = \frac{1}{\pi} \arctan(-K m) + \frac12`; NaN gives 1.
+
+    Args:
+        K: steepness [1/m].
+        margin: m [m].
+    """
+    if margin != margin:  # NaN: err on the side of avoidance
+        return 1.0
+    return _INV_PI * math.atan(-K * margin) + 0.5
+
+
+def linear(eps: float, margin: float) -> float:
+    r""":math:`\lambda_{linear}`: 1 below :math:`-\epsilon`, 0 above :math:`\epsilon`, a ramp.
+
+    Args:
+        eps: the ramp's half-width :math:`\epsilon` [m].
+        margin: m [m]; NaN gives 1.
+    """
+    if margin < -eps or margin != margin:
+        return 1.0
+    if margin > eps:
+        return 0.0
+    return (eps - margin) / (2.0 * eps)
+
+
+def combination_value(code: int, param: float, margin: float) -> float:
+    """The built-in function of formula ``code`` at ``margin``.
+
+    Args:
+        code: :data:`CRISP`, :data:`ARCTAN` (``param`` = K) or :data:`LINEAR` (``param`` = eps).
+        param: the function's parameter (ignored by crisp).
+        margin: m [m].
+    """
+    if code == CRISP:
+        return crisp(margin)
+    if code == ARCTAN:
+        return arctan(param, margin)
+    return linear(param, margin)
 
 
 def combination_margin(d_eff: np.ndarray, threshold: np.ndarray) -> float:
@@ -73,14 +139,21 @@ class TaskCombination(Protocol):
 
 
 class CrispCombination:
-    r"""The crisp supervisor: :math:`\lambda = 1` if :math:`m < 0` else 0 (it chatters)."""
+    r"""The crisp supervisor: :math:`\lambda = 1` if :math:`m < 0` else 0 (it chatters).
+
+    Attributes:
+        code: :data:`CRISP`, the formula's code.
+        param: 0.0 (crisp has no parameter).
+    """
 
     __slots__ = ()
     name = "crisp"
+    code = CRISP
+    param = 0.0
 
     def __call__(self, margin: float) -> float:
         """See :class:`TaskCombination`."""
-        return 0.0 if margin >= 0.0 else 1.0  # NaN gives 1: err on the side of avoidance
+        return crisp(margin)
 
     def __repr__(self) -> str:
         return "CrispCombination()"
@@ -91,19 +164,26 @@ class ArctanCombination:
 
     Args:
         K: steepness [1/m], > 0; the slope at :math:`m = 0` is :math:`-K/\pi`.
+
+    Attributes:
+        code: :data:`ARCTAN`, the formula's code.
     """
 
     __slots__ = ("K",)
     name = "arctan"
+    code = ARCTAN
 
     def __init__(self, K: float = 50.0) -> None:
         self.K = _validate.positive("K", K)
 
+    @property
+    def param(self) -> float:
+        """The formula's parameter, K [1/m]."""
+        return self.K
+
     def __call__(self, margin: float) -> float:
         """See :class:`TaskCombination`."""
-        if margin != margin:  # NaN: err on the side of avoidance
-            return 1.0
-        return _INV_PI * math.atan(-self.K * margin) + 0.5
+        return arctan(self.K, margin)
 
     def __repr__(self) -> str:
         return f"ArctanCombination(K={self.K!r})"
@@ -114,22 +194,26 @@ class LinearCombination:
 
     Args:
         eps: half-width of the ramp :math:`\epsilon` [m], > 0.
+
+    Attributes:
+        code: :data:`LINEAR`, the formula's code.
     """
 
     __slots__ = ("eps",)
     name = "linear"
+    code = LINEAR
 
     def __init__(self, eps: float = 0.08) -> None:
         self.eps = _validate.positive("eps", eps)
 
+    @property
+    def param(self) -> float:
+        """The formula's parameter, the half-width eps [m]."""
+        return self.eps
+
     def __call__(self, margin: float) -> float:
         """See :class:`TaskCombination`."""
-        eps = self.eps
-        if margin < -eps or margin != margin:
-            return 1.0
-        if margin > eps:
-            return 0.0
-        return (eps - margin) / (2.0 * eps)
+        return linear(self.eps, margin)
 
     def __repr__(self) -> str:
         return f"LinearCombination(eps={self.eps!r})"

@@ -84,10 +84,15 @@ class LatencyMargin:
         self.margin_max = _validate.nonnegative("margin_max", margin_max)
         self.obstacle_speed = _validate.nonnegative("obstacle_speed", obstacle_speed)
         self.jit = jit_enabled() if jit is None else bool(jit)
-        if self.jit:
+        if self.jit:  # the backend, chosen once
             from springskin.control import _latency_kernel
 
+            self._consts = np.array([self.margin_max, self.obstacle_speed])
+            self._consts.setflags(write=False)
             self._kernel = _latency_kernel.inflate
+            self._apply = self._apply_kernel
+        else:
+            self._apply = self._apply_numpy
 
     def __repr__(self) -> str:
         return (
@@ -116,23 +121,42 @@ class LatencyMargin:
             age: (N,) reading ages [s].
             valid: (N,) False for failed readings.
         """
-        if self.jit:
-            f = np.empty(threshold.shape[0])
-            r = np.empty(threshold.shape[0])
-            self._kernel(
-                np.ascontiguousarray(threshold, dtype=float),
-                np.ascontiguousarray(rest_length, dtype=float),
-                np.ascontiguousarray(direction, dtype=float),
-                np.ascontiguousarray(sensor_jac, dtype=float),
-                np.ascontiguousarray(qdot, dtype=float),
-                np.ascontiguousarray(age, dtype=float),
-                np.ascontiguousarray(valid, dtype=np.bool_),
-                self.margin_max,
-                self.obstacle_speed,
-                f,
-                r,
-            )
-            return f, r
+        return self._apply(threshold, rest_length, direction, sensor_jac, qdot, age, valid)
+
+    def _apply_kernel(
+        self,
+        threshold: np.ndarray,
+        rest_length: np.ndarray,
+        direction: np.ndarray,
+        sensor_jac: np.ndarray,
+        qdot: np.ndarray,
+        age: np.ndarray,
+        valid: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        out = np.empty((2, threshold.shape[0]))
+        self._kernel(
+            self._consts,
+            np.ascontiguousarray(threshold, dtype=float),
+            np.ascontiguousarray(rest_length, dtype=float),
+            np.ascontiguousarray(direction, dtype=float),
+            np.ascontiguousarray(sensor_jac, dtype=float),
+            np.ascontiguousarray(qdot, dtype=float),
+            np.ascontiguousarray(age, dtype=float),
+            np.ascontiguousarray(valid, dtype=np.bool_),
+            out,
+        )
+        return out[0], out[1]
+
+    def _apply_numpy(
+        self,
+        threshold: np.ndarray,
+        rest_length: np.ndarray,
+        direction: np.ndarray,
+        sensor_jac: np.ndarray,
+        qdot: np.ndarray,
+        age: np.ndarray,
+        valid: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
         m = latency_margin(
             direction, sensor_jac, qdot, age, valid, self.margin_max, self.obstacle_speed
         )

@@ -42,9 +42,18 @@ Two more options of springskin, both off (0) by default, which is the thesis's l
 ``escape_gain`` slides around an obstacle the path runs into head-on, in the avoidance task's
 null space (:mod:`springskin.control.escape`); ``closing_gain`` grows each spring with its
 sensor's measured closing speed (:mod:`springskin.control.closing`).
+
+Two backends, chosen once at construction (``jit``): the numpy reference below
+(:class:`~springskin.control.skeleton.ControllerSkeleton` classifies the readings and evaluates
+the springs, :meth:`NSBController._law` runs the law) and the fused compiled step of
+:mod:`springskin.control._kernels`, which compiles the law's :func:`avoidance_coefficient`
+and :func:`blend` (and the task combination functions, the springs' formulas, the orientation
+error, the least-squares solves and the safety rules of their modules) instead of copying them.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
@@ -59,16 +68,23 @@ from springskin.control.combination import (
 )
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
-from springskin.control.readings import ReadingClassifier
-from springskin.control.safety import SafetyEnvelope
-from springskin.control.tasks import make_path_task, sensed_springs
+from springskin.control.law import JO_TINY, avoidance_coefficient, blend
+from springskin.control.params import Combination, Gains
+from springskin.control.skeleton import ControllerSkeleton, LawOutput, zero_reason
+from springskin.control.tasks import Sensed
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
-__all__ = ["JO_TINY", "NSBController", "null_projector", "row_pinv"]
+__all__ = [
+    "JO_TINY",
+    "NSBController",
+    "avoidance_coefficient",
+    "blend",
+    "null_projector",
+    "row_pinv",
+]
 
-#: Below this squared norm of :math:`J_o` [m⁴] the avoidance task is treated as absent.
-JO_TINY = 1e-12
-
+#: The task combination functions the compiled step knows (any other runs the numpy step).
+_BUILTIN = (CrispCombination, ArctanCombination, LinearCombination)
 
 _kernels = None  # springskin.control._kernels, imported when a controller first needs it
 
@@ -110,7 +126,7 @@ def null_projector(J_o: np.ndarray) -> np.ndarray:
     return np.eye(J_o.shape[0]) - np.outer(row_pinv(J_o), J_o)
 
 
-class NSBController:
+class NSBController(ControllerSkeleton):
     r"""NSB obstacle avoidance with a task combination function.
 
     Args:
@@ -134,7 +150,7 @@ class NSBController:
         jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
             :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
-            combination function other than the three built-in ones.
+            combination function other than the three built-in ones. Chosen once, here.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -159,7 +175,11 @@ class NSBController:
         closing_bandwidth: float = 10.0,
         jit: bool | None = None,
     ) -> None:
-        self.n = _validate.positive_int("n", n)
+        if not callable(combination):
+            raise InvalidParameter("combination", "a task combination function")
+        if name is None:
+            name = f"nsb-{getattr(combination, 'name', 'custom')}"
+        super().__init__(n, limits, dt, task=task, name=name)
         if joint_weights is None:
             self.joint_weights: tuple[float, ...] | None = None
             self._path_scale = np.ones(self.n)
@@ -167,69 +187,94 @@ class NSBController:
             self.joint_weights = _validate.positive_vector("joint_weights", joint_weights, self.n)
             self._path_scale = 1.0 / np.sqrt(np.array(self.joint_weights))
         self._path_scale.setflags(write=False)
-        self.safety = SafetyEnvelope(limits, dt)
-        if limits.n != self.n:
-            raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
-        if not callable(combination):
-            raise InvalidParameter("combination", "a task combination function")
         self.combination = combination
-        self.task = make_path_task(task)
         self.gamma_o = _validate.positive("gamma_o", gamma_o)
         self.gamma_g = _validate.positive("gamma_g", gamma_g)
         self.dls = DampedLeastSquares() if dls is None else dls
         if not isinstance(self.dls, DampedLeastSquares):
             raise InvalidParameter("dls", f"a DampedLeastSquares, got {type(dls).__name__}")
-        self.name = name if name is not None else f"nsb-{getattr(combination, 'name', 'custom')}"
-        self._N = -1
-        self._readings = ReadingClassifier(0)
         self.escape_gain = _validate.nonnegative("escape_gain", escape_gain)
         self._escape = new_escape_state()
-        self._escape_alpha = self.safety.dt / (TANGENT_TAU + self.safety.dt)
+        self._escape_alpha = self.dt / (TANGENT_TAU + self.dt)
         self.closing_gain = _validate.nonnegative("closing_gain", closing_gain)
         self.closing_bandwidth = _validate.positive("closing_bandwidth", closing_bandwidth)
+        if jit is not None and not isinstance(jit, bool):
+            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
+        # The kernel knows the three built-in combination functions (by their formula code);
+        # any other callable runs the numpy step.
+        self.jit = (jit_enabled() if jit is None else jit) and type(combination) in _BUILTIN
         self._closing = (
-            ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.safety.dt)
+            ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.dt, jit=self.jit)
             if self.closing_gain > 0.0
             else None
         )
-        if jit is not None and not isinstance(jit, bool):
-            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
-        # The kernel knows the three built-in combination functions; any other callable runs
-        # the numpy step.
-        builtin = type(combination) in (CrispCombination, ArctanCombination, LinearCombination)
-        self.jit = (jit_enabled() if jit is None else jit) and builtin
-        if self._closing is not None:
-            self._closing.jit = self.jit
         if self.jit:
-            kernels = _load_kernels()
-            self._task_code = kernels.TASK_CODES[self.task.name]
-            self._lo_dt, self._hi_dt = self.safety.bounds_per_tick
-            self._mu2 = self.dls.damping * self.dls.damping
-            self._inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
-            comb = type(combination)
-            self._comb_code = kernels.COMBINATION_CODES[comb.__name__]
-            self._comb_param = float(getattr(combination, "K", getattr(combination, "eps", 0)))
+            self._bind_kernel()
+        self._law_step = self._step  # the step of the chosen backend
+        if self._closing is not None:
+            self._step = self._closing_step
 
-    @property
-    def limits(self) -> Limits:
-        """The joint limits."""
-        return self.safety.limits
+    def _bind_kernel(self) -> None:
+        """Pack the kernel's constants once and bind the compiled step."""
+        kernels = _load_kernels()
+        self._m = kernels.TASK_CODES[self.task.name]
+        lo_dt, hi_dt = self.safety.bounds_per_tick
+        self._consts = kernels.nsb_constants(
+            gamma_o=self.gamma_o,
+            gamma_g=self.gamma_g,
+            jo_tiny=JO_TINY,
+            mu2_max=self.dls.damping * self.dls.damping,
+            inv_t2=1.0 / (self.dls.threshold * self.dls.threshold),
+            comb_code=self.combination.code,
+            comb_param=self.combination.param,
+            task_code=self._m,
+            path_scale=self._path_scale,
+            lo_dt=lo_dt,
+            hi_dt=hi_dt,
+            inv_dt=self.safety.inv_dt,
+            inv_vmax=self.safety.inv_vmax,
+            escape_gain=self.escape_gain,
+            escape_alpha=self._escape_alpha,
+        )
+        self._kernel = kernels.step
+        self._reasons = kernels.SAFETY_REASONS
+        self._step = self._kernel_step
 
-    @property
-    def dt(self) -> float:
-        """The tick length [s]."""
-        return self.safety.dt
+    # -- what it is --------------------------------------------------------------------------
+    def _parameters(self) -> tuple[Gains, Combination | None, dict[str, Any]]:
+        comb = self.combination
+        typed = None
+        if type(comb) in _BUILTIN:
+            typed = Combination(
+                comb.name,
+                **({"K": comb.param} if comb.code == ArctanCombination.code else {}),
+                **({"eps": comb.param} if comb.code == LinearCombination.code else {}),
+            )
+        extra: dict[str, Any] = {
+            "dls_damping": self.dls.damping,
+            "dls_threshold": self.dls.threshold,
+            "escape_gain": self.escape_gain,
+            "closing_gain": self.closing_gain,
+            "closing_bandwidth": self.closing_bandwidth,
+        }
+        if self.joint_weights is not None:
+            extra["joint_weights"] = self.joint_weights
+        return Gains(self.gamma_o, self.gamma_g), typed, extra
 
-    def _resize(self, inp: TickInput) -> None:
-        self._N = inp.check(self.n)
-        self._readings = ReadingClassifier(self._N)
+    def _repr_fields(self) -> dict[str, Any]:
+        return {
+            "gamma_o": self.gamma_o,
+            "gamma_g": self.gamma_g,
+            "combination": self.combination,
+            "dls": self.dls,
+            "joint_weights": self.joint_weights,
+            "escape_gain": self.escape_gain,
+            "closing_gain": self.closing_gain,
+            "closing_bandwidth": self.closing_bandwidth,
+        }
 
-    def reset(self) -> None:
-        """Forget the sensor count seen last (inputs are validated again on the next step).
-
-        Also forgets the escape's side and the closing-speed estimates.
-        """
-        self._N = -1
+    def _reset_state(self) -> None:
+        """Forget the escape's side and the closing-speed estimates."""
         self._escape = new_escape_state()
         if self._closing is not None:
             self._closing.reset()
@@ -249,34 +294,15 @@ class NSBController:
         """(N,) each sensor's closing speed [m/s] at the last tick; None when the option is off."""
         return None if self._closing is None else self._closing.closing
 
-    def step(self, inp: TickInput) -> Command:
-        """Compute one tick's command (see the module docstring for the law).
+    # -- the tick ----------------------------------------------------------------------------
+    def _closing_step(self, inp: TickInput) -> Command:
+        """The backend's step on this tick's input with the springs grown by closing speed."""
+        return self._law_step(self._closing.apply(inp))
 
-        Non-finite readings are legal input: the floating-point warnings they would raise
-        are silenced inside ``step`` and their values never reach the command.
-
-        Args:
-            inp: this tick's readings, kinematics and path.
-
-        Returns:
-            The limited command and its diagnostics.
-
-        Raises:
-            InvalidParameter: the input's shapes do not fit (checked when N changes).
-        """
-        if self._closing is not None:
-            inp = self._closing.apply(inp)
-        if self.jit:
-            return self._step_jit(inp)
-        return self._step_numpy(inp)
-
-    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
-    def _step_numpy(self, inp: TickInput) -> Command:
-        """:meth:`step` as numpy expressions: the reference the kernels are tested against."""
-        if len(inp.distance) != self._N:
-            self._resize(inp)
-        d_eff, failed, d_min, margin, _, spring = sensed_springs(self._readings, inp)
-        lam = self.combination(margin)
+    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+        """The NSB law on numpy arrays: the reference the compiled step is tested against."""
+        spring = sensed.spring
+        lam = self.combination(sensed.margin)
         e, J, xdot = self.task.evaluate(inp)
         if self.joint_weights is None:
             qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)
@@ -286,15 +312,13 @@ class NSBController:
         J_o = spring.J_o
         sigma = spring.sigma
         if spring.norm2 >= JO_TINY:
+            push = float(np.dot(J_o, qdot_g))
             if self.joint_weights is None:
-                coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / spring.norm2
-                corr = J_o * coef  # J_o^+ (gamma_o (0 - sigma) - J_o qdot_g)
+                corr = J_o * avoidance_coefficient(self.gamma_o, sigma, push, spring.norm2)
             else:  # the same with J_o^+_W = W^-1 J_o^T / (J_o W^-1 J_o^T)
                 winv_J_o = self._path_scale * self._path_scale * J_o
-                coef = (-self.gamma_o * sigma - float(np.dot(J_o, qdot_g))) / float(
-                    np.dot(J_o, winv_J_o)
-                )
-                corr = winv_J_o * coef
+                norm2_w = float(np.dot(J_o, winv_J_o))
+                corr = winv_J_o * avoidance_coefficient(self.gamma_o, sigma, push, norm2_w)
             if self.escape_gain > 0.0:
                 if lam != 0.0:
                     qdot_e = escape_velocity(
@@ -315,76 +339,34 @@ class NSBController:
                 else:
                     self._escape[1] = 0.0
             qdot_o = qdot_g + corr
-            if lam == 1.0:
-                qdot = qdot_o
-            elif lam == 0.0:
-                qdot = qdot_g
-            else:  # lam qdot_o + (1 - lam) qdot_g = qdot_g + lam corr
-                corr *= lam
-                corr += qdot_g
-                qdot = corr
+            qdot = blend(lam, qdot_g, corr)
         else:
             qdot_o = qdot = qdot_g
             self._escape[1] = 0.0
-        out, limited = self.safety.apply(qdot, inp.q)
-        if limited is not None and limited[0] == "z":
-            limited = _zero_reason(limited, qdot_g, spring.J_o, sigma)
-        diag = Diagnostics(
-            sigma,
-            spring.eps,
-            J_o,
-            lam,
-            d_min,
-            spring.active,
-            failed,
-            qdot_o,
-            qdot_g,
-            limited,
-            e,
-        )
-        return Command(out, diag)
+        out, limited = self._safe(qdot, inp.q, qdot_g, spring)
+        return LawOutput(out, limited, lam, qdot_o, qdot_g, e)
 
-    def _step_jit(self, inp: TickInput) -> Command:
-        """:meth:`step` through the fused kernel :func:`springskin.control._kernels.step`."""
+    def _kernel_step(self, inp: TickInput) -> Command:
+        """The step through the fused kernel :func:`springskin.control._kernels.step`."""
         if len(inp.distance) != self._N:
             self._resize(inp)
-        k = _kernels
-        safety = self.safety
-        n, N, m = self.n, self._N, self._task_code
+        n, N, m = self.n, self._N, self._m
         fbuf = np.empty(4 * n + m + N)
         bbuf = np.empty(2 * N, np.bool_)
-        code, sigma, lam, d_min = k.step(
-            inp.distance,
-            inp.direction,
-            inp.valid,
-            inp.enabled,
-            inp.threshold,
-            inp.rest_length,
-            inp.sensor_jac,
-            self._comb_code,
-            self._comb_param,
-            self.gamma_o,
-            JO_TINY,
-            m,
-            inp.x,
-            inp.x_d,
-            inp.R,
-            inp.R_d,
-            inp.jac_g,
-            inp.xdot_d,
-            self.gamma_g,
-            self._path_scale,
-            self._mu2,
-            self._inv_t2,
-            inp.q,
-            self._lo_dt,
-            self._hi_dt,
-            safety.inv_dt,
-            safety.inv_vmax,
+        code, sigma, lam, d_min = self._kernel(
+            self._consts,
+            (
+                inp.distance,
+                inp.direction,
+                inp.valid,
+                inp.enabled,
+                inp.threshold,
+                inp.rest_length,
+                inp.sensor_jac,
+            ),
+            (inp.q, inp.x, inp.x_d, inp.R, inp.R_d, inp.jac_g, inp.xdot_d),
             fbuf,
             bbuf,
-            self.escape_gain,
-            self._escape_alpha,
             self._escape,
         )
         out, qdot_o, qdot_g, J_o = (
@@ -393,9 +375,9 @@ class NSBController:
             fbuf[2 * n : 3 * n],
             fbuf[3 * n : 4 * n],
         )
-        limited = k.SAFETY_REASONS[code]
+        limited = self._reasons[code]
         if code == 4:
-            limited = _zero_reason(limited, qdot_g, J_o, sigma)
+            limited = zero_reason(qdot_g, J_o, sigma)
         diag = Diagnostics(
             sigma,
             fbuf[4 * n + m :],
@@ -410,25 +392,3 @@ class NSBController:
             fbuf[4 * n : 4 * n + m],
         )
         return Command(out, diag)
-
-    def __repr__(self) -> str:
-        return (
-            f"NSBController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
-            f"gamma_o={self.gamma_o!r}, gamma_g={self.gamma_g!r}, "
-            f"combination={self.combination!r}, dls={self.dls!r}, "
-            f"joint_weights={self.joint_weights!r}, escape_gain={self.escape_gain!r}, "
-            f"closing_gain={self.closing_gain!r}, closing_bandwidth={self.closing_bandwidth!r}, "
-            f"dt={self.dt!r}, "
-            f"limits={self.limits!r})"
-        )
-
-
-def _zero_reason(limited: str, qdot_g: np.ndarray, J_o: np.ndarray, sigma: float) -> str:
-    """Name the stage that produced a non-finite command (slow path, zeroed ticks only)."""
-    if limited != "zeroed: non-finite command":
-        return limited
-    if not np.isfinite(qdot_g).all():
-        return "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
-    if not (np.isfinite(J_o).all() and np.isfinite(sigma)):
-        return "zeroed: non-finite avoidance task"
-    return limited

@@ -101,18 +101,24 @@ class Gains:
     r"""The behaviours' gains.
 
     Attributes:
-        gamma_o: avoidance gain :math:`\gamma_o` [1/s], > 0.
+        gamma_o: avoidance gain :math:`\gamma_o` [1/s], > 0; None for a controller without an
+            avoidance behaviour of that form (``qp-damper`` shows its gains this way).
         gamma_g: path (CLIK) gain :math:`\gamma_g` [1/s], > 0.
     """
 
-    gamma_o: float = 1.0
+    gamma_o: float | None = 1.0
     gamma_g: float = 2.0
 
     def __post_init__(self) -> None:
         for key in ("gamma_o", "gamma_g"):
-            object.__setattr__(self, key, _validate.positive(f"gains.{key}", getattr(self, key)))
+            value = getattr(self, key)
+            if value is None and key == "gamma_o":
+                continue
+            object.__setattr__(self, key, _validate.positive(f"gains.{key}", value))
 
     def __repr__(self) -> str:
+        if self.gamma_o is None:
+            return f"Gains(gamma_g={self.gamma_g:g})"
         return f"Gains(gamma_o={self.gamma_o:g}, gamma_g={self.gamma_g:g})"
 
 
@@ -127,21 +133,22 @@ class ControllerParams:
     """Everything that parameterizes a controller, grouped.
 
     Attributes:
-        gains: the gains γ_o and γ_g.
-        combination: the kind of λ and its parameter (K or ε).
+        gains: the gains γ_o and γ_g; None for a controller without them (``apf``).
+        combination: the kind of λ and its parameter (K or ε); None for a controller without
+            a task combination function (``apf``, ``qp-damper``) or with a user's own one.
         extra: controller-specific parameters by name (``dls_damping``, ``dls_threshold``;
             ``eta``, ``rho_0``, ``k_p``, ... for ``apf``; see :mod:`springskin.control.registry`
             and :mod:`springskin.peers`), validated by the controller's factory.
     """
 
-    gains: Gains = field(default_factory=Gains)
-    combination: Combination = field(default_factory=Combination)
+    gains: Gains | None = field(default_factory=Gains)
+    combination: Combination | None = field(default_factory=Combination)
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.gains, Gains):
+        if self.gains is not None and not isinstance(self.gains, Gains):
             raise InvalidParameter("gains", f"a Gains, got {type(self.gains).__name__}")
-        if not isinstance(self.combination, Combination):
+        if self.combination is not None and not isinstance(self.combination, Combination):
             raise InvalidParameter(
                 "combination", f"a Combination, got {type(self.combination).__name__}"
             )
@@ -178,9 +185,9 @@ class ControllerParams:
             InvalidParameter: the combination's kind contradicts the name.
         """
         kind = _combination_of(name)
-        if kind is None or kind == self.combination.kind:
+        if kind is None or (self.combination is not None and kind == self.combination.kind):
             return self
-        if self.combination != Combination():
+        if self.combination is not None and self.combination != Combination():
             raise InvalidParameter(
                 "combination.kind",
                 f"{kind!r} for controller {name!r}, got {self.combination.kind!r}",

@@ -35,7 +35,7 @@ from springskin.control.combination import (
 )
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.nsb import NSBController
-from springskin.control.params import ControllerParams
+from springskin.control.params import ControllerParams, Gains
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Controller, InvalidParameter, Limits
 from springskin.errors import InvalidName, SpringskinError, did_you_mean
@@ -114,6 +114,7 @@ def _nsb_factory(name: str, kind: str) -> ControllerFactory:
         extra = dict(params.extra)
         _check_extra(name, extra, NSB_PARAMETERS)
         c = params.combination
+        gains = params.gains or Gains()
         combination = {
             "arctan": lambda: ArctanCombination(c.K),
             "linear": lambda: LinearCombination(c.eps),
@@ -125,8 +126,8 @@ def _nsb_factory(name: str, kind: str) -> ControllerFactory:
             dt,
             combination,
             task=task,
-            gamma_o=params.gains.gamma_o,
-            gamma_g=params.gains.gamma_g,
+            gamma_o=gains.gamma_o,
+            gamma_g=gains.gamma_g,
             dls=_dls(extra),
             name=name,
             joint_weights=extra.get("joint_weights"),
@@ -143,7 +144,7 @@ def _apf_factory(
     extra = dict(params.extra)
     _check_extra("apf", extra, APF_PARAMETERS)
     kw = {key: extra[key] for key in _APF_KEYS if key in extra}
-    kw.setdefault("k_p", params.gains.gamma_g)
+    kw.setdefault("k_p", (params.gains or Gains()).gamma_g)
     return APFController(n, limits, dt, task=task, dls=_dls(extra), name="apf", **kw)
 
 

@@ -32,6 +32,7 @@ by closed-loop inverse kinematics, :math:`J^+ (\dot x_d + \gamma_g e)`). Three v
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -48,15 +49,39 @@ __all__ = [
     "PlanarTask",
     "PoseTask",
     "PositionTask",
+    "Sensed",
     "SpringState",
+    "compression",
     "make_path_task",
     "orientation_error",
+    "rotation_error_vee",
+    "spring_energy",
     "spring_task",
 ]
 
 
+_Num = float | np.ndarray
+
 #: Up to this many sensors the dense evaluation of :func:`spring_task` is always used.
 DENSE_MAX_N = 256
+
+
+def compression(rest_length: _Num, distance: _Num) -> _Num:
+    r"""The compression :math:`u_k = r_k - d_k` [m]; the spring acts where :math:`u_k \ge 0`.
+
+    Plain arithmetic on floats or arrays: the numpy reference calls it on arrays, the compiled
+    NSB step compiles it for one sensor.
+    """
+    return rest_length - distance
+
+
+def spring_energy(uu: _Num) -> _Num:
+    r"""The pseudo-energy :math:`\tfrac12 u^2` of a squared compression :math:`u^2` [m²].
+
+    Linear in its argument, so it gives both :math:`\epsilon_k` (of :math:`u_k^2`) and
+    :math:`\sigma = \sum_k \epsilon_k` (of :math:`\sum_k u_k^2`).
+    """
+    return 0.5 * uu
 
 
 class SpringState(NamedTuple):
@@ -115,7 +140,7 @@ def spring_task(
     Returns:
         The :class:`SpringState`.
     """
-    rd = rest_length - d_eff  # -(d_k - r_k); -inf where nothing counts
+    rd = compression(rest_length, d_eff)  # -(d_k - r_k); -inf where nothing counts
     active = rd >= 0.0
     k = np.count_nonzero(active)
     N = d_eff.shape[0]
@@ -128,9 +153,8 @@ def spring_task(
         norm2 = float(np.dot(J_o, J_o))
         uu = float(np.dot(u, u))
         if math.isfinite(norm2 + uu):
-            eps = u * u
-            eps *= 0.5
-            return SpringState(0.5 * uu, eps, J_o, active, k, norm2, None)
+            u *= u
+            return SpringState(spring_energy(uu), spring_energy(u), J_o, active, k, norm2, None)
     return _spring_indexed(rd, active, direction, sensor_jac)
 
 
@@ -154,8 +178,9 @@ def _spring_indexed(
         J_o = joint_sum(c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
         norm2 = float(np.dot(J_o, J_o))
     eps = np.zeros(rd.shape[0])
-    eps[index] = 0.5 * w * w
-    return SpringState(0.5 * float(np.dot(w, w)), eps, J_o, active, index.size, norm2, dropped)
+    eps[index] = spring_energy(w * w)
+    sigma = spring_energy(float(np.dot(w, w)))
+    return SpringState(sigma, eps, J_o, active, index.size, norm2, dropped)
 
 
 def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
@@ -172,8 +197,19 @@ def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     Returns:
         (3,) the error [rad-like, dimensionless].
     """
-    E = (R_d @ R.T).ravel().tolist()
-    return np.array([0.5 * (E[7] - E[5]), 0.5 * (E[2] - E[6]), 0.5 * (E[3] - E[1])])
+    return np.array(rotation_error_vee((R_d @ R.T).ravel().tolist()))
+
+
+def rotation_error_vee(E: Sequence[float]) -> tuple[float, float, float]:
+    r"""The vee of the skew part of :math:`E = R_d R^T`: :math:`\tfrac12 (E - E^T)^\vee`.
+
+    Plain arithmetic on the 9 entries of E in row-major order (a list here, an array in the
+    compiled NSB step, which compiles this very function).
+
+    Returns:
+        ``(e_x, e_y, e_z)``, the orientation error of :func:`orientation_error`.
+    """
+    return 0.5 * (E[7] - E[5]), 0.5 * (E[2] - E[6]), 0.5 * (E[3] - E[1])
 
 
 class PathTask(Protocol):
@@ -259,9 +295,28 @@ def make_path_task(name: str) -> PathTask:
         raise InvalidName("path task", str(name), PATH_TASK_NAMES) from None
 
 
-def sensed_springs(
-    readings: ReadingClassifier, inp: TickInput
-) -> tuple[np.ndarray, np.ndarray, float, float, bool, SpringState]:
+class Sensed(NamedTuple):
+    r"""One tick's readings, classified, and the springs: what every controller starts from.
+
+    Attributes:
+        d_eff: (N,) effective distances [m] (inf where ignored).
+        failed: (N,) bool, the failed readings of enabled sensors.
+        d_min: the smallest effective distance [m].
+        margin: the combination margin :math:`\min_k (d_k - f_k)` [m].
+        clean: whether every reading was clean (see
+            :class:`~springskin.control.readings.ReadingClassifier`).
+        spring: the :class:`~springskin.control.tasks.SpringState`.
+    """
+
+    d_eff: np.ndarray
+    failed: np.ndarray
+    d_min: float
+    margin: float
+    clean: bool
+    spring: SpringState
+
+
+def sensed_springs(readings: ReadingClassifier, inp: TickInput) -> Sensed:
     """Classify a tick's readings and evaluate the springs, as every controller does first.
 
     A compressed sensor whose Jacobian turns out non-finite is marked failed and left out
@@ -272,9 +327,9 @@ def sensed_springs(
         inp: the tick's input.
 
     Returns:
-        ``(d_eff, failed, d_min, margin, clean, spring)``: effective distances (inf where
-        ignored), failed flags, the smallest distance, the smallest :math:`d_k - f_k` [m],
-        whether every reading was clean, and the :class:`SpringState`.
+        The :class:`Sensed` ``(d_eff, failed, d_min, margin, clean, spring)``: effective
+        distances (inf where ignored), failed flags, the smallest distance, the smallest
+        :math:`d_k - f_k` [m], whether every reading was clean, and the :class:`SpringState`.
     """
     d_eff, failed, d_min, margin, clean = readings(
         inp.distance, inp.direction, inp.valid, inp.enabled, inp.threshold
@@ -286,4 +341,4 @@ def sensed_springs(
         d_eff[spring.dropped] = np.inf
         d_min = float(np.minimum.reduce(d_eff, initial=np.inf))
         margin = combination_margin(d_eff, inp.threshold)
-    return d_eff, failed, d_min, margin, clean, spring
+    return Sensed(d_eff, failed, d_min, margin, clean, spring)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import importlib.util
 
 from springskin.control import validate as _validate
-from springskin.control.params import ControllerParams
+from springskin.control.params import ControllerParams, Gains
 from springskin.control.registry import check_parameters, controller_names, register
 from springskin.control.types import Controller, Limits
 from springskin.peers.qp_damper import (
@@ -88,7 +88,8 @@ def qp_damper_factory(
         if value in (0, 1):
             kw["via_qpsolvers"] = bool(value)
         _validate.flag("via_qpsolvers", kw["via_qpsolvers"])
-    return QPDamperController(n, limits, dt, task=task, gamma_g=params.gains.gamma_g, **kw)
+    gamma_g = (params.gains or Gains()).gamma_g
+    return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, **kw)
 
 
 def mink_available() -> bool:

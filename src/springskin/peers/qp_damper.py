@@ -87,9 +87,10 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from springskin.control import validate as _validate
-from springskin.control.readings import ReadingClassifier
-from springskin.control.tasks import make_path_task, sensed_springs
-from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
+from springskin.control.params import Gains
+from springskin.control.skeleton import ControllerSkeleton, LawOutput
+from springskin.control.tasks import Sensed
+from springskin.control.types import InvalidParameter, Limits, TickInput
 from springskin.errors import PeerUnavailable
 
 __all__ = [
@@ -246,7 +247,7 @@ class _QpsolversBackend:
         return np.array(sol.x, dtype=float), lam, ""
 
 
-class QPDamperController:
+class QPDamperController(ControllerSkeleton):
     r"""Velocity-damper avoidance as one QP per tick (see the module docstring).
 
     Args:
@@ -292,14 +293,7 @@ class QPDamperController:
         primal_tol: float = 1e-9,
         name: str = "qp-damper",
     ) -> None:
-        self.n = _validate.positive_int("n", n)
-        if not isinstance(limits, Limits):
-            raise InvalidParameter("limits", f"a Limits, got {type(limits).__name__}")
-        if limits.n != self.n:
-            raise InvalidParameter("limits", f"limits for n={self.n} joints, got {limits.n}")
-        self.limits = limits
-        self.dt = _validate.positive("dt", dt)
-        self.task = make_path_task(task)
+        super().__init__(n, limits, dt, task=task, name=name)
         self.gamma_g = _validate.positive("gamma_g", gamma_g)
         self.d_s = None if d_s is None else _validate.nonnegative("d_s", d_s)
         self.d_s_fraction = _validate.nonnegative("d_s_fraction", d_s_fraction)
@@ -322,7 +316,6 @@ class QPDamperController:
             if via_qpsolvers
             else _DaqpBackend(self.primal_tol)
         )
-        self.name = name
         inv_dt = 1.0 / self.dt
         self._vmax = limits.qdot_max
         self._vmax_near = (limits.qdot_max * (1.0 - 1e-9)).tolist()  # "at the speed limit"
@@ -335,22 +328,45 @@ class QPDamperController:
         self._eye = np.eye(self.n)
         self._zeros_n = np.zeros(self.n)
         self._work = np.empty(self.n)
-        self._resize_buffers(0)
-        self._N = -1  # validate the first input whatever its N
+        self._resized(0)
 
     # -- set-up --------------------------------------------------------------------------------
-    def _resize_buffers(self, N: int) -> None:
+    def _parameters(self) -> tuple[Gains, None, dict[str, Any]]:
+        extra: dict[str, Any] = {
+            "d_i": self.d_i,
+            "d_s": self.d_s,
+            "d_s_fraction": self.d_s_fraction,
+            "xi": self.xi,
+            "mu": self.mu,
+            "solver": self.solver,
+            "via_qpsolvers": self.via_qpsolvers,
+            "primal_tol": self.primal_tol,
+        }
+        for key in ("d_i", "d_s"):
+            if extra[key] is None:
+                del extra[key]
+        return Gains(None, self.gamma_g), None, extra
+
+    def _repr_fields(self) -> dict[str, Any]:
+        return {
+            "gamma_g": self.gamma_g,
+            "d_i": self.d_i,
+            "d_s": self.d_s,
+            "d_s_fraction": self.d_s_fraction,
+            "xi": self.xi,
+            "mu": self.mu,
+            "solver": self.solver,
+            "via_qpsolvers": self.via_qpsolvers,
+            "primal_tol": self.primal_tol,
+        }
+
+    def _resized(self, N: int) -> None:
         n = self.n
-        self._readings = ReadingClassifier(N)
         self._A = np.empty((N, n))
         self._A3 = self._A.reshape(N, 1, n)
         self._bu = np.empty(n + N)
         self._bl = np.full(n + N, -_NO_BOUND)
         self._sense = np.zeros(n + N, dtype=c_int)
-
-    def reset(self) -> None:
-        """Forget the sensor count seen last (inputs are validated again on the next step)."""
-        self._N = -1
 
     # -- the problem ---------------------------------------------------------------------------
     def _bounds(self, q: np.ndarray) -> None:
@@ -442,29 +458,10 @@ class QPDamperController:
             dropped,
         )
 
-    def _resize(self, inp: TickInput) -> None:
-        N = inp.check(self.n)
-        self._resize_buffers(N)
-        self._N = N
-
     # -- the step ------------------------------------------------------------------------------
-    @np.errstate(invalid="ignore", over="ignore", divide="ignore")
-    def step(self, inp: TickInput) -> Command:
-        """Compute one tick's command (see the module docstring for the law).
-
-        Args:
-            inp: this tick's readings, kinematics and path.
-
-        Returns:
-            The command, within the limits, and its diagnostics.
-
-        Raises:
-            InvalidParameter: the input's shapes do not fit (checked when N changes).
-        """
-        if len(inp.distance) != self._N:
-            self._resize(inp)
-        d_eff, failed, d_min, _, _, spring = sensed_springs(self._readings, inp)
-        index, h = self._rows(inp, d_eff, failed)
+    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+        """Build and solve this tick's QP (see the module docstring)."""
+        index, h = self._rows(inp, sensed.d_eff, sensed.failed)
         f, e, dropped = self._cost(inp)
         if math.isfinite(_sum(inp.q)):
             self._bounds(inp.q)
@@ -473,20 +470,7 @@ class QPDamperController:
                 limited = _TASK_DROPPED
         else:
             qdot, limited, lam = np.zeros(self.n), "zeroed: non-finite joint position", 0.0
-        diag = Diagnostics(
-            spring.sigma,
-            spring.eps,
-            spring.J_o,
-            lam,
-            d_min,
-            spring.active,
-            failed,
-            qdot,
-            qdot,
-            limited,
-            e,
-        )
-        return Command(qdot, diag)
+        return LawOutput(qdot, limited, lam, qdot, qdot, e)
 
     def _solve(self, f: np.ndarray, k: int, h: np.ndarray) -> tuple[np.ndarray, str | None, float]:
         """Solve, with the relaxed fallback; return ``(qdot, limited, lam)``."""
@@ -520,12 +504,3 @@ class QPDamperController:
         if speed:
             return "velocity+position" if position else "velocity"
         return "position" if position else None
-
-    def __repr__(self) -> str:
-        return (
-            f"QPDamperController(name={self.name!r}, n={self.n}, task={self.task.name!r}, "
-            f"gamma_g={self.gamma_g!r}, d_i={self.d_i!r}, d_s={self.d_s!r}, "
-            f"d_s_fraction={self.d_s_fraction!r}, xi={self.xi!r}, "
-            f"mu={self.mu!r}, solver={self.solver!r}, via_qpsolvers={self.via_qpsolvers!r}, "
-            f"primal_tol={self.primal_tol!r}, dt={self.dt!r}, limits={self.limits!r})"
-        )
