@@ -207,12 +207,19 @@ class MujocoKinematics:
         self._site_inputs = (d.site_xpos, d.site_xmat, d.xanchor, d.xaxis, *joints)
         self._plans: dict[tuple[int, str], _TickPlan] = {}
         self._last_plan: _TickPlan | None = None
-        self._kernels = self._tick_kernel = None
+        # The backend, chosen once: the compiled kernels or the numpy reference.
         if self.jit:
             from springskin.robot import _kernels
 
             self._kernels = _kernels
             self._tick_kernel = _kernels.tick_kernel
+            self._sensors = self._sensors_kernel
+            self._frame = self._frame_kernel
+            self._evaluate = self._evaluate_kernel
+        else:
+            self._sensors = self._sensors_numpy
+            self._frame = self._frame_numpy
+            self._evaluate = self._evaluate_numpy
 
     def __repr__(self) -> str:
         return f"MujocoKinematics(robot={self.info.name!r}, n={self.n}, jit={self.jit})"
@@ -347,8 +354,9 @@ class MujocoKinematics:
         """
         b = self.bind(skin)
         self._fk(q)
-        if self._kernels is None:
-            return self._sensors_numpy(b)
+        return self._sensors(b)
+
+    def _sensors_kernel(self, b: _BoundSkin) -> SensorPoints:
         N = len(b.body)
         pts = SensorPoints(np.empty((N, 3)), np.empty((N, 3)), np.empty((N, 3, self.n)))
         self._kernels.sensor_kernel(
@@ -364,8 +372,9 @@ class MujocoKinematics:
         """
         ref = self.frame_ref(frame)
         self._fk(q)
-        if self._kernels is None:
-            return self._frame_numpy(ref)
+        return self._frame(ref)
+
+    def _frame_kernel(self, ref: tuple[int, int, bool]) -> FramePose:
         fp = FramePose(np.empty(3), np.empty((3, 3)), np.empty((6, self.n)))
         self._kernels.site_kernel(
             *self._frame_arrays(ref[2]),
@@ -422,14 +431,19 @@ class MujocoKinematics:
         except (ValueError, TypeError):
             self._fk(q)  # raises the error that names q
         _mj_kinematics(self.model, self.data)
-        kernel = self._tick_kernel
-        if kernel is None:
-            return self._sensors_numpy(plan.bound), self._frame_numpy(plan.site)
+        return self._evaluate(plan)
+
+    def _evaluate_kernel(self, plan: _TickPlan) -> tuple[SensorPoints, FramePose]:
+        """The sensor points and the frame after ``mj_kinematics``, in one kernel call."""
         vec, jac = plan.vec_shape, plan.jac_shape
         pts = SensorPoints(_empty(vec), _empty(vec), _empty(jac))
         fp = FramePose(_empty(3), _empty((3, 3)), _empty(plan.frame_jac_shape))
-        kernel(*plan.args, pts.pos, pts.normal, pts.jac, fp.pos, fp.R, fp.jac)
+        self._tick_kernel(*plan.args, pts.pos, pts.normal, pts.jac, fp.pos, fp.R, fp.jac)
         return pts, fp
+
+    def _evaluate_numpy(self, plan: _TickPlan) -> tuple[SensorPoints, FramePose]:
+        """The sensor points and the frame after ``mj_kinematics``, as numpy expressions."""
+        return self._sensors_numpy(plan.bound), self._frame_numpy(plan.site)
 
 
 #: Where the youBot's bodies sit relative to the DH frames: body -> (DH frame, rotation of the

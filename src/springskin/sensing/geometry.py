@@ -227,6 +227,8 @@ class PrimitiveDistance:
             self._ell_axes = np.take_along_axis(e, order, axis=1)  # descending semi-axes
         self._buf: _Buffers | None = None
         self.jit = jit_enabled() if jit is None else bool(jit)
+        # The backend, chosen once: the compiled kernel or the numpy reference.
+        self._query = self._query_kernel if self.jit else self._query_numpy
         if self.jit:
             from springskin.sensing import _kernels
 
@@ -270,17 +272,23 @@ class PrimitiveDistance:
             SpringskinError: on a shape mismatch.
         """
         self._check(points, pos, rot)
-        if self.jit:
-            f64 = np.float64
-            return Nearest(
-                *self._kernels.nearest_points(
-                    np.ascontiguousarray(points, dtype=f64),
-                    np.ascontiguousarray(pos, dtype=f64),
-                    np.ascontiguousarray(rot, dtype=f64).reshape(-1, 9),
-                    self._par,
-                    self._ints,
-                )
+        return self._query(points, pos, rot)
+
+    def _query_kernel(self, points: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> Nearest:
+        """:meth:`__call__` with the compiled kernel (checked arguments)."""
+        f64 = np.float64
+        return Nearest(
+            *self._kernels.nearest_points(
+                np.ascontiguousarray(points, dtype=f64),
+                np.ascontiguousarray(pos, dtype=f64),
+                np.ascontiguousarray(rot, dtype=f64).reshape(-1, 9),
+                self._par,
+                self._ints,
             )
+        )
+
+    def _query_numpy(self, points: np.ndarray, pos: np.ndarray, rot: np.ndarray) -> Nearest:
+        """:meth:`__call__` with the numpy reference (checked arguments)."""
         b = self._compute(points, pos, rot)
         point = np.multiply(b.signed3, b.direction, out=b.point)
         np.add(point, points, out=point)

@@ -296,6 +296,9 @@ class ProximitySensors:
         self._pos = np.empty((self._prim_ids.size, 3))
         self._rot = np.empty((self._prim_ids.size, 9))
         self._work_n = -1
+        # The backend, chosen once: the compiled kernels or the numpy reference.
+        self._read = self._read_kernel if self.jit else self._read_numpy
+        self._size = self._size_kernel if self.jit else self._work
         if self.jit:
             from springskin.sensing import _kernels
 
@@ -328,7 +331,12 @@ class ProximitySensors:
         """
         self._rng = np.random.default_rng(self.sensor_model.seed if seed is None else seed)
 
+    def _size_kernel(self, n: int) -> None:
+        """Size for n sensors (the kernels allocate what they need)."""
+        self._work_n = n
+
     def _work(self, n: int) -> None:
+        """Size the numpy reference's work buffers for n sensors."""
         g = self._prim_ids.size
         self._cosines = np.empty((g, n))
         self._tmp = np.empty((g, n, 3))
@@ -374,13 +382,8 @@ class ProximitySensors:
                 raise SpringskinError(
                     f"positions: expected {self.n_sensors} sensors (the exclude mask), got {n}"
                 )
-            if self.jit:
-                self._work_n = n
-            else:
-                self._work(n)
-        if self.jit:
-            return self._read_kernel(data, positions, normals)
-        return self._read_numpy(data, positions, normals)
+            self._size(n)
+        return self._read(data, positions, normals)
 
     def _read_kernel(
         self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray

@@ -309,6 +309,8 @@ class ToFSensors:
         )
         self._ipar = np.array([self.seed, int(spec.self_mask), self.ring], np.int64)
         self.reset()
+        # The backend, chosen once: the compiled tick or the numpy reference.
+        self._tick = self._tick_kernel if self.jit else self._tick_numpy
         if self.jit:
             from springskin.sensing import _raycast
 
@@ -371,19 +373,27 @@ class ToFSensors:
             )
         n = self.n
         out = SensorReading(np.empty(n), np.empty((n, 3)), np.empty(n, np.bool_), np.empty(n))
-        if self.jit:
-            self.casts += self._kern.tof_tick(
-                float(t), positions, normals, data.geom_xpos, data.geom_xmat, self.ids,
-                self.kinds, self.sizes, self.rbound, self.is_self, self.rays, self.ray_zone,
-                self.axes, self._fpar, self._ipar, self.phase, self.last_cast,
-                self.slot_frame, self.slot_t, self.slot_dist, self.slot_zone,
-                self.slot_valid, self.slot_zones, self.held, self.held_frame,
-                self.held_zone, self.held_zones, self._work, out.distance, out.direction,
-                out.valid, out.age,
-            )  # fmt: skip
-        else:
-            self._tick_numpy(float(t), data, positions, normals, out)
+        self._tick(float(t), data, positions, normals, out)
         return out
+
+    def _tick_kernel(
+        self,
+        t: float,
+        data: mujoco.MjData,
+        positions: np.ndarray,
+        normals: np.ndarray,
+        out: SensorReading,
+    ) -> None:
+        """:meth:`read` with the compiled tick (checked arguments)."""
+        self.casts += self._kern.tof_tick(
+            t, positions, normals, data.geom_xpos, data.geom_xmat, self.ids,
+            self.kinds, self.sizes, self.rbound, self.is_self, self.rays, self.ray_zone,
+            self.axes, self._fpar, self._ipar, self.phase, self.last_cast,
+            self.slot_frame, self.slot_t, self.slot_dist, self.slot_zone,
+            self.slot_valid, self.slot_zones, self.held, self.held_frame,
+            self.held_zone, self.held_zones, self._work, out.distance, out.direction,
+            out.valid, out.age,
+        )  # fmt: skip
 
     # -- the reference ------------------------------------------------------------------------
     def _cast_numpy(
