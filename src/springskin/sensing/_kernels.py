@@ -59,6 +59,14 @@ BAD_NORMALS = 1
 BAD_POSITIONS = 2
 BAD_DATA = 3
 
+# Offsets in the settings array of sensing_tables.
+S_CONE = 0
+S_COS_HALF = 1
+S_REACH = 2
+S_NOISE_STD = 3
+S_DROPOUT = 4
+S_SIZE = 5
+
 
 def shape_tables(
     types: np.ndarray,
@@ -393,12 +401,7 @@ def nearest_points(
     return distance, point, direction
 
 
-@njit
-def sense(
-    positions: np.ndarray,
-    normals: np.ndarray,
-    xpos: np.ndarray,
-    xmat: np.ndarray,
+def sensing_tables(
     ids: np.ndarray,
     par: np.ndarray,
     ints: np.ndarray,
@@ -406,6 +409,44 @@ def sense(
     cone: int,
     cos_half: float,
     reach: float,
+    noise_std: float,
+    dropout: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pack a sensor set's kernel constants, once, into the record :func:`sense` reads.
+
+    Args:
+        ids: (G,) geom id of each shape.
+        par: (G, N_PAR) shape parameters (:func:`shape_tables`).
+        ints: (G, 4) shape kinds and axis orders.
+        exclude: (N, G) True where a shape is invisible to a sensor, or (0, 0) for none.
+        cone: 0 no field of view test, 1 a hemisphere, 2 a cone of half angle
+            ``acos(cos_half)``.
+        cos_half: cosine of the cone's half angle (used with ``cone == 2``).
+        reach: the sensing range [m].
+        noise_std: noise standard deviation [m].
+        dropout: probability of a failed reading.
+
+    Returns:
+        ``(ids, par, ints, exclude, settings)``, settings the float array laid out by the
+        ``S_*`` offsets.
+    """
+    settings = np.zeros(S_SIZE)
+    settings[S_CONE] = cone
+    settings[S_COS_HALF] = cos_half
+    settings[S_REACH] = reach
+    settings[S_NOISE_STD] = noise_std
+    settings[S_DROPOUT] = dropout
+    settings.setflags(write=False)
+    return ids, par, ints, exclude, settings
+
+
+@njit
+def sense(
+    positions: np.ndarray,
+    normals: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """The nearest seen primitive of every sensor, before noise and dropout.
 
@@ -420,14 +461,7 @@ def sense(
         normals: (N, 3) sensor normals.
         xpos: MuJoCo ``geom_xpos`` (all geoms).
         xmat: MuJoCo ``geom_xmat`` (all geoms).
-        ids: (G,) geom id of each shape.
-        par: (G, N_PAR) shape parameters.
-        ints: (G, 4) shape kinds and axis orders.
-        exclude: (N, G) True where a shape is invisible to a sensor, or (0, 0) for none.
-        cone: 0 no field of view test, 1 a hemisphere, 2 a cone of half angle
-            ``acos(cos_half)``.
-        cos_half: cosine of the cone's half angle (used with ``cone == 2``).
-        reach: the sensing range [m].
+        tables: the sensor set's constants (:func:`sensing_tables`).
 
     Returns:
         The status (:data:`OK`, or :data:`BAD_DATA` if a pose row is missing,
@@ -435,6 +469,10 @@ def sense(
         computed), the (N,) signed distance of the seen shape (``reach`` where none), the
         (N, 3) direction into it (zeros where none) and the (N,) geom id seen (-1 where none).
     """
+    ids, par, ints, exclude, settings = tables
+    cone = int(settings[S_CONE])
+    cos_half = settings[S_COS_HALF]
+    reach = settings[S_REACH]
     n, n_shapes = positions.shape[0], ids.shape[0]
     dist = np.empty(n)
     direction = np.zeros((n, 3))
@@ -501,31 +539,30 @@ def sense(
 @njit
 def finish(
     positions: np.ndarray,
-    dist: np.ndarray,
-    direction: np.ndarray,
-    geom: np.ndarray,
+    found: tuple[np.ndarray, np.ndarray, np.ndarray],
     noise: np.ndarray,
-    noise_std: float,
     uniform: np.ndarray,
-    dropout: float,
-    reach: float,
+    settings: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Obstacle points, noise and dropout, as the end of ``ProximitySensors._read_numpy``.
 
     Args:
         positions: (N, 3) sensor positions [m].
-        dist: (N,) signed distance of the seen geom (``reach`` where none) [m].
-        direction: (N, 3) direction into it; zeroed in place where a reading failed.
-        geom: (N,) geom seen, -1 where none; set to -1 in place where a reading failed.
+        found: what :func:`sense` found: the (N,) signed distance of the seen geom
+            (``reach`` where none) [m], the (N, 3) direction into it (zeroed in place where a
+            reading failed) and the (N,) geom seen (-1 where none; set to -1 in place where a
+            reading failed).
         noise: (N,) standard normal draws, or empty for no noise.
-        noise_std: noise standard deviation [m].
         uniform: (N,) uniform draws in [0, 1), or empty for no dropout.
-        dropout: probability of a failed reading.
-        reach: the sensing range [m].
+        settings: the settings of :func:`sensing_tables` (noise, dropout, range).
 
     Returns:
         The (N,) distance read, the (N, 3) obstacle points and the (N,) validity.
     """
+    dist, direction, geom = found
+    noise_std = settings[S_NOISE_STD]
+    dropout = settings[S_DROPOUT]
+    reach = settings[S_REACH]
     n = positions.shape[0]
     distance = np.empty(n)
     point = np.empty((n, 3))
@@ -558,32 +595,22 @@ def read(
     normals: np.ndarray,
     xpos: np.ndarray,
     xmat: np.ndarray,
-    ids: np.ndarray,
-    par: np.ndarray,
-    ints: np.ndarray,
-    exclude: np.ndarray,
-    cone: int,
-    cos_half: float,
-    reach: float,
-    distance_out: np.ndarray,
-    vectors_out: np.ndarray,
-    valid_out: np.ndarray,
-    geom_out: np.ndarray,
+    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    out: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ) -> int:
     """:func:`sense` then :func:`finish` without noise or dropout, in one call.
 
     The results go into arrays the caller allocates (handing arrays back from a compiled
-    function costs more than filling them): the (N,) distance read, the (2, N, 3) direction
-    and obstacle point, the (N,) validity and the (N,) geom id seen.
+    function costs more than filling them), ``out``: the (N,) distance read, the (2, N, 3)
+    direction and obstacle point, the (N,) validity and the (N,) geom id seen.
 
     Returns:
         The status of :func:`sense`.
     """
-    status, dist, direction, geom = sense(
-        positions, normals, xpos, xmat, ids, par, ints, exclude, cone, cos_half, reach
-    )
+    distance_out, vectors_out, valid_out, geom_out = out
+    status, dist, direction, geom = sense(positions, normals, xpos, xmat, tables)
     none = np.empty(0)
-    distance, point, valid = finish(positions, dist, direction, geom, none, 0.0, none, 0.0, reach)
+    distance, point, valid = finish(positions, (dist, direction, geom), none, none, tables[4])
     distance_out[:] = distance
     vectors_out[0] = direction
     vectors_out[1] = point

@@ -250,6 +250,11 @@ class PrimitiveDistance:
         shown = ", ".join(f"{k}={v}" for k, v in counts.items() if v)
         return f"PrimitiveDistance(n_geoms={self.n_geoms}, {shown or 'empty'}, jit={self.jit})"
 
+    @property
+    def kernel_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(par, ints)``: the shapes as the compiled kernels read them (jit only)."""
+        return self._par, self._ints
+
     def _buffers(self, n_points: int) -> _Buffers:
         buf = self._buf
         if buf is None or buf.n_points != n_points:

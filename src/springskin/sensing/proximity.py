@@ -313,6 +313,17 @@ class ProximitySensors:
             if self.exclude is not None:
                 self._excl_kernel = np.ascontiguousarray(self.exclude[:, self._prim_cols])
                 self._excl_kernel.flags.writeable = False
+            # The kernels' constants, packed once.
+            self._tables = _kernels.sensing_tables(
+                self._prim_ids,
+                *self._prim.kernel_tables,
+                self._excl_kernel,
+                self._cone_code,
+                self._cos_half,
+                sensor_model.range,
+                sensor_model.noise_std,
+                sensor_model.dropout,
+            )
 
     def __repr__(self) -> str:
         s = self.sensor_model
@@ -394,32 +405,19 @@ class ProximitySensors:
             positions = np.ascontiguousarray(positions)
         if not normals.flags.c_contiguous:
             normals = np.ascontiguousarray(normals)
-        sm = self.sensor_model
-        args = (
-            positions,
-            normals,
-            data.geom_xpos,
-            data.geom_xmat,
-            self._prim_ids,
-            self._prim._par,
-            self._prim._ints,
-            self._excl_kernel,
-            self._cone_code,
-            self._cos_half,
-            sm.range,
-        )
         if self._one_call:
             n = positions.shape[0]
-            distance = np.empty(n)
-            vectors = np.empty((2, n, 3))
-            valid = np.empty(n, np.bool_)
-            geom = np.empty(n, np.int64)
-            status = kern.read(*args, distance, vectors, valid, geom)
+            out = (np.empty(n), np.empty((2, n, 3)), np.empty(n, np.bool_), np.empty(n, np.int64))
+            d = data
+            status = kern.read(positions, normals, d.geom_xpos, d.geom_xmat, self._tables, out)
             if status:
                 self._raise(status, data, positions)
+            distance, vectors, valid, geom = out
             return Readings(distance, vectors[0], vectors[1], valid, geom)
         # Nothing is drawn before the checks, as in the numpy reference.
-        status, dist, dirs, geom = kern.sense(*args)
+        status, dist, dirs, geom = kern.sense(
+            positions, normals, data.geom_xpos, data.geom_xmat, self._tables
+        )
         if status:
             self._raise(status, data, positions)
         if self._fb_ids.size:
@@ -431,11 +429,12 @@ class ProximitySensors:
             unseen = np.where(geom < 0, np.inf, 0.0)
             self._fallback(data, positions, normals, thresh, dist, dirs, geom, unseen)
         # The same draws, in the same order, as the numpy reference.
+        sm = self.sensor_model
         rng = self._rng
         noise = rng.standard_normal(positions.shape[0]) if sm.noise_std > 0.0 else _NO_DRAWS
         uniform = rng.random(positions.shape[0]) if sm.dropout > 0.0 else _NO_DRAWS
         distance, point, valid = kern.finish(
-            positions, dist, dirs, geom, noise, sm.noise_std, uniform, sm.dropout, sm.range
+            positions, (dist, dirs, geom), noise, uniform, self._tables[4]
         )
         return Readings(distance, dirs, point, valid, geom)
 
