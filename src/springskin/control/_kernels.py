@@ -42,6 +42,7 @@ __all__ = [
     "combination",
     "command",
     "nsb_constants",
+    "sensed_springs",
     "springs",
     "step",
 ]
@@ -210,6 +211,48 @@ def springs(readings):
     for j in range(n):
         norm2 += J_o[j] * J_o[j]
     return eps, active, failed, J_o, _spring_energy(uu), norm2, d_min, margin
+
+
+@njit
+def sensed_springs(readings, fbuf, bbuf):
+    """:func:`springskin.control.tasks.sensed_springs` for any controller, in one call.
+
+    :func:`springs`, plus the effective distances and the "clean tick" flag of
+    :class:`~springskin.control.readings.ReadingClassifier`. The arrays go into buffers the
+    caller allocates: ``fbuf`` (2N + n,) receives ``[d_eff | eps | J_o]``, ``bbuf`` (2N,)
+    ``[active | failed]``.
+
+    Args:
+        readings: the tuple :data:`READINGS`.
+        fbuf: the float output buffer.
+        bbuf: the bool output buffer.
+
+    Returns:
+        ``(sigma, norm2, d_min, margin, clean, count)``.
+    """
+    distance, direction, valid, enabled, threshold, rest_length, sensor_jac = readings
+    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
+    N = distance.shape[0]
+    n = J_o.shape[0]
+    clean = True
+    dir_sum = 0.0
+    count = 0
+    for k in range(N):
+        d = distance[k]
+        m = d - threshold[k]
+        if not (enabled[k] and valid[k] and d > -np.inf and m == m):  # m == m: not NaN
+            clean = False
+        dir_sum += direction[k, 0] + direction[k, 1] + direction[k, 2]
+        fbuf[k] = d if enabled[k] and not failed[k] else np.inf
+        if active[k]:
+            count += 1
+    if not math.isfinite(dir_sum):
+        clean = False
+    fbuf[N : 2 * N] = eps
+    fbuf[2 * N : 2 * N + n] = J_o
+    bbuf[:N] = active
+    bbuf[N:] = failed
+    return sigma, norm2, d_min, margin, clean, count
 
 
 _min_eig_sym3 = njit_reference(dls._min_eig_sym3)

@@ -77,6 +77,8 @@ class APFController(ControllerSkeleton):
             :math:`b\,w_j` per joint (both forces move joint j by :math:`1 / (b w_j)`) and the
             weighted least-norm feed-forward; None for all ones (Khatib's law).
         name: the registry name.
+        jit: classify the readings and evaluate the springs with the compiled kernel (the
+            law stays numpy); None follows :func:`springskin._jit.jit_enabled`.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -99,8 +101,9 @@ class APFController(ControllerSkeleton):
         dls: DampedLeastSquares | None = None,
         joint_weights: object = None,
         name: str = "apf",
+        jit: bool | None = None,
     ) -> None:
-        super().__init__(n, limits, dt, task=task, name=name)
+        super().__init__(n, limits, dt, task=task, name=name, jit=jit)
         self.joint_weights = (
             None
             if joint_weights is None

@@ -179,7 +179,12 @@ class NSBController(ControllerSkeleton):
             raise InvalidParameter("combination", "a task combination function")
         if name is None:
             name = f"nsb-{getattr(combination, 'name', 'custom')}"
-        super().__init__(n, limits, dt, task=task, name=name)
+        if jit is not None and not isinstance(jit, bool):
+            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
+        # The kernel knows the three built-in combination functions (by their formula code);
+        # any other callable runs the numpy step.
+        jit = (jit_enabled() if jit is None else jit) and type(combination) in _BUILTIN
+        super().__init__(n, limits, dt, task=task, name=name, jit=jit)
         if joint_weights is None:
             self.joint_weights: tuple[float, ...] | None = None
             self._path_scale = np.ones(self.n)
@@ -198,11 +203,6 @@ class NSBController(ControllerSkeleton):
         self._escape_alpha = self.dt / (TANGENT_TAU + self.dt)
         self.closing_gain = _validate.nonnegative("closing_gain", closing_gain)
         self.closing_bandwidth = _validate.positive("closing_bandwidth", closing_bandwidth)
-        if jit is not None and not isinstance(jit, bool):
-            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
-        # The kernel knows the three built-in combination functions (by their formula code);
-        # any other callable runs the numpy step.
-        self.jit = (jit_enabled() if jit is None else jit) and type(combination) in _BUILTIN
         self._closing = (
             ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.dt, jit=self.jit)
             if self.closing_gain > 0.0

@@ -13,7 +13,10 @@ same work, and :class:`ControllerSkeleton` does it once:
    own buffers are sized then (:meth:`~ControllerSkeleton._resized`).
 3. **Reading classification and springs**: :func:`~springskin.control.tasks.sensed_springs`
    (failed, disabled and non-finite readings; :math:`\epsilon_k`, :math:`\sigma`, :math:`J_o`,
-   the smallest distance and the combination margin), which every controller reports.
+   the smallest distance and the combination margin), which every controller reports; with
+   ``jit`` the compiled :func:`springskin.control._kernels.sensed_springs` (the same numbers
+   to rounding; its :class:`~springskin.control.tasks.SpringState` has ``dropped`` None, the
+   dropped sensors being among the failed ones).
 4. **The safety envelope**, applied last (:meth:`~ControllerSkeleton._safe`), with the stage
    that produced a non-finite command named in the reason.
 5. **Command and diagnostics assembly** (:meth:`~ControllerSkeleton._command`).
@@ -36,6 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from springskin._jit import jit_enabled
 from springskin.control import validate as _validate
 from springskin.control.params import ControllerParams
 from springskin.control.readings import ReadingClassifier
@@ -79,6 +83,8 @@ class ControllerSkeleton:
         dt: tick length :math:`t_s` [s], > 0.
         task: path task name, ``position``, ``pose`` or ``planar``.
         name: the registry name.
+        jit: classify the readings and evaluate the springs with the compiled kernel; None
+            follows :func:`springskin._jit.jit_enabled`. Chosen once, here.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -88,7 +94,11 @@ class ControllerSkeleton:
     #: The step bound at construction (a subclass may bind another, e.g. a compiled one).
     _step: Callable[[TickInput], Command]
 
-    def __init__(self, n: int, limits: Limits, dt: float, *, task: str, name: str) -> None:
+    def __init__(
+        self, n: int, limits: Limits, dt: float, *, task: str, name: str, jit: bool | None = None
+    ) -> None:
+        if jit is not None and not isinstance(jit, bool):
+            raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
         self.n = _validate.positive_int("n", n)
         self.safety = SafetyEnvelope(limits, dt)
         if limits.n != self.n:
@@ -97,6 +107,14 @@ class ControllerSkeleton:
         self.name = name
         self._N = -1
         self._readings = ReadingClassifier(0)
+        self.jit = jit_enabled() if jit is None else jit
+        if self.jit:  # the backend of the readings and springs, chosen once
+            from springskin.control import _kernels
+
+            self._sense_kernel = _kernels.sensed_springs
+            self._sense_springs = self._sense_compiled
+        else:
+            self._sense_springs = self._sense_numpy
         self._step = self._reference_step
 
     # -- what it is --------------------------------------------------------------------------
@@ -180,9 +198,34 @@ class ControllerSkeleton:
         """Validate, classify, evaluate the springs, run the law, assemble the command."""
         if len(inp.distance) != self._N:
             self._resize(inp)
-        sensed = sensed_springs(self._readings, inp)
+        sensed = self._sense_springs(inp)
         law = self._law(inp, sensed)
         return self._command(sensed, law)
+
+    def _sense_numpy(self, inp: TickInput) -> Sensed:
+        """The readings classified and the springs, as numpy expressions."""
+        return sensed_springs(self._readings, inp)
+
+    def _sense_compiled(self, inp: TickInput) -> Sensed:
+        """The readings classified and the springs, by the compiled kernel."""
+        N, n = self._N, self.n
+        fbuf = np.empty(2 * N + n)
+        bbuf = np.empty(2 * N, np.bool_)
+        sigma, norm2, d_min, margin, clean, count = self._sense_kernel(
+            (
+                inp.distance,
+                inp.direction,
+                inp.valid,
+                inp.enabled,
+                inp.threshold,
+                inp.rest_length,
+                inp.sensor_jac,
+            ),
+            fbuf,
+            bbuf,
+        )
+        spring = SpringState(sigma, fbuf[N : 2 * N], fbuf[2 * N :], bbuf[:N], count, norm2, None)
+        return Sensed(fbuf[:N], bbuf[N:], d_min, margin, clean, spring)
 
     def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
         """The controller's law for one tick (floating-point warnings already silenced)."""

@@ -268,6 +268,8 @@ class QPDamperController(ControllerSkeleton):
         via_qpsolvers: call the solver through ``qpsolvers`` instead of DAQP's own API.
         primal_tol: the solver's primal feasibility tolerance (DAQP) [m/s or rad/s].
         name: the registry name.
+        jit: classify the readings and evaluate the springs with the compiled kernel (the QP
+            is the solver's); None follows :func:`springskin._jit.jit_enabled`.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -292,8 +294,9 @@ class QPDamperController(ControllerSkeleton):
         via_qpsolvers: bool = False,
         primal_tol: float = 1e-9,
         name: str = "qp-damper",
+        jit: bool | None = None,
     ) -> None:
-        super().__init__(n, limits, dt, task=task, name=name)
+        super().__init__(n, limits, dt, task=task, name=name, jit=jit)
         self.gamma_g = _validate.positive("gamma_g", gamma_g)
         self.d_s = None if d_s is None else _validate.nonnegative("d_s", d_s)
         self.d_s_fraction = _validate.nonnegative("d_s_fraction", d_s_fraction)
