@@ -6,7 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from springskin.control import Limits, TickInput
+from springskin._jit import jit_enabled
+from springskin.control import Limits, TickInput, spring_task
+from springskin.control.tasks import SpringState
 
 
 def make_tick(
@@ -45,6 +47,78 @@ def make_tick(
         x_d=np.asarray(x_d, dtype=float),
         R_d=np.eye(3) if R_d is None else R_d,
         xdot_d=np.zeros(6) if xdot_d is None else xdot_d,
+    )
+
+
+def base_tick(obstacles, x_d, *, q=(0.0, 0.0, 0.0), xdot_d=(0.0, 0.0)):
+    """A planar base (x, y, yaw) at q with one omnidirectional sensor per obstacle point."""
+    q = np.asarray(q, dtype=float)
+    pts = np.atleast_2d(np.asarray(obstacles, dtype=float))
+    N = pts.shape[0]
+    delta = pts - np.array([q[0], q[1], 0.0])
+    d = np.linalg.norm(delta, axis=1)
+    jac = np.zeros((N, 3, 3))
+    jac[:, 0, 0] = jac[:, 1, 1] = 1.0
+    jac_g = np.zeros((6, 3))
+    jac_g[0, 0] = jac_g[1, 1] = 1.0
+    twist = np.zeros(6)
+    twist[:2] = xdot_d
+    return make_tick(
+        q=q,
+        sensor_jac=jac,
+        distance=d,
+        direction=delta / d[:, None],
+        x=np.array([q[0], q[1], 0.0]),
+        jac_g=jac_g,
+        x_d=np.array([*x_d, 0.0]),
+        rest_length=0.9,
+        threshold=0.4,
+        xdot_d=twist,
+    )
+
+
+def on_backend(combination):
+    """A task combination function as the backend of the ``backend`` fixture evaluates it.
+
+    With the kernels on: the compiled formula of :mod:`springskin.control._kernels`, picked by
+    the function's ``code`` and ``param`` (as the NSB step runs it); else the class itself.
+    """
+    if not jit_enabled():
+        return combination
+    from springskin.control import _kernels
+
+    code, param = combination.code, combination.param
+    return lambda margin: _kernels.combination(code, param, margin)
+
+
+def springs_on_backend(d, r, v, J, *, dense=True):
+    """The springs of readings d (N,), rest lengths r, directions v and Jacobians J.
+
+    With the kernels on: :func:`springskin.control._kernels.sensed_springs` on valid, enabled
+    readings (``dropped`` lists the sensors it marked failed); else
+    :func:`springskin.control.spring_task` (``dense`` picks its evaluation).
+    """
+    d = np.asarray(d, float)
+    r = np.asarray(r, float)
+    if not jit_enabled():
+        return spring_task(d, r, v, J, dense=dense)
+    from springskin.control import _kernels
+
+    N, n = d.shape[0], J.shape[2]
+    fbuf, bbuf = np.empty(2 * N + n), np.empty(2 * N, bool)
+    ones = np.ones(N, bool)
+    sigma, norm2, _, _, _, count = _kernels.sensed_springs(
+        (d, np.ascontiguousarray(v, float), ones, ones, np.zeros(N), r, J), fbuf, bbuf
+    )
+    failed = np.flatnonzero(bbuf[N:])
+    return SpringState(
+        sigma,
+        fbuf[N : 2 * N],
+        fbuf[2 * N :],
+        bbuf[:N],
+        count,
+        norm2,
+        failed if failed.size else None,
     )
 
 

@@ -10,6 +10,13 @@ from springskin.control import APFController, make_controller
 from springskin.control.types import InvalidParameter
 
 seeds = st.integers(0, 2**32 - 1)
+#: The law is numpy on both; the readings and springs run on the backend's kernel or numpy.
+pytestmark = pytest.mark.usefixtures("backend")
+
+
+def test_the_backend_reaches_the_controller(backend):
+    ctrl = make_controller("apf", n=3, limits=wide_limits(3), dt=0.01)
+    assert ctrl.jit == (backend == "kernel")
 
 
 @settings(max_examples=80, deadline=None)

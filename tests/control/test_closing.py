@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_escape import base_tick
+from control_helpers import base_tick
 
+from springskin._jit import jit_enabled
 from springskin.control import Limits, make_controller
 from springskin.control.closing import JUMP, ClosingSpeed
 from springskin.control.types import InvalidParameter
 
 
 def _run(d_of_t, T=1.0, dt=0.001, gain=0.5, bandwidth=10.0, valid=None):
-    obs = ClosingSpeed(gain, bandwidth, dt)
+    """The growth of one spring over a run, on the backend the ``backend`` fixture chose."""
+    obs = ClosingSpeed(gain, bandwidth, dt, jit=jit_enabled())
     out = []
     for i in range(int(round(T / dt))):
         t = i * dt
@@ -21,22 +23,24 @@ def _run(d_of_t, T=1.0, dt=0.001, gain=0.5, bandwidth=10.0, valid=None):
         inp.t = t
         if valid is not None:
             inp.valid = np.array([valid(t)])
-        out.append(obs.update(inp)[0])
+        grown = obs.apply(inp)
+        out.append(grown.rest_length[0] - inp.rest_length[0])
+        assert grown.threshold[0] - inp.threshold[0] == pytest.approx(out[-1], abs=1e-15)
     return np.array(out), obs
 
 
-def test_a_steady_approach_is_measured_and_grows_the_spring():
+def test_a_steady_approach_is_measured_and_grows_the_spring(backend):
     grow, obs = _run(lambda t: 1.5 - 0.8 * t)
     assert obs.closing[0] == pytest.approx(0.8, rel=0.02)  # 10 time constants in
     assert grow[-1] == pytest.approx(0.5 * 0.8, rel=0.02)
 
 
-def test_a_receding_obstacle_grows_nothing():
+def test_a_receding_obstacle_grows_nothing(backend):
     grow, _ = _run(lambda t: 0.5 + 0.8 * t)
     assert np.all(grow == 0.0)
 
 
-def test_noisy_readings_give_a_steady_estimate():
+def test_noisy_readings_give_a_steady_estimate(backend):
     rng = np.random.default_rng(0)
     noise = rng.normal(0.0, 0.005, 2000)  # 5 mm, every tick at 1 kHz
     grow, _ = _run(lambda t: 2.0 - 0.6 * t + noise[int(round(t / 0.001))], T=2.0, gain=1.0)
@@ -45,7 +49,7 @@ def test_noisy_readings_give_a_steady_estimate():
     assert tail.std() < 0.02  # a raw finite difference of this noise has 7 m/s of it
 
 
-def test_readings_held_by_a_slow_sensor_are_smoothed():
+def test_readings_held_by_a_slow_sensor_are_smoothed(backend):
     # a 30 Hz sensor read by a 1 kHz loop: the value changes every 33 ticks
     grow, _ = _run(lambda t: 2.0 - 0.6 * (np.floor(t * 30.0) / 30.0), T=2.0, gain=1.0)
     tail = grow[1000:]
@@ -53,7 +57,7 @@ def test_readings_held_by_a_slow_sensor_are_smoothed():
     assert tail.max() < 0.7
 
 
-def test_failed_readings_and_jumps_restart_the_observer():
+def test_failed_readings_and_jumps_restart_the_observer(backend):
     grow, obs = _run(lambda t: 1.5 - 0.8 * t, valid=lambda t: not 0.5 <= t < 0.501)
     assert grow[500] == 0.0 and grow[501] == 0.0  # failed, then restarted at v = 0
     assert grow[-1] > 0.3  # and tracking again
@@ -61,8 +65,7 @@ def test_failed_readings_and_jumps_restart_the_observer():
     assert jump[500] == 0.0  # another obstacle became the nearest: no spike
 
 
-@pytest.mark.parametrize("jit", [False, True])
-def test_a_closing_obstacle_compresses_the_grown_springs_first(jit):
+def test_a_closing_obstacle_compresses_the_grown_springs_first(backend):
     def c(gain):
         return make_controller(
             "nsb-linear",
@@ -71,10 +74,10 @@ def test_a_closing_obstacle_compresses_the_grown_springs_first(jit):
             dt=0.01,
             task="planar",
             closing_gain=gain,
-            jit=jit,
         )
 
     plain, seeing = c(0.0), c(1.0)
+    assert seeing._closing.jit == (backend == "kernel")
     for i in range(60):  # an obstacle closing at 1 m/s, still beyond the 0.9 m rest length
         inp = base_tick([[1.6 - 0.01 * i, 0.0, 0.0]], x_d=[0.0, 0.0])
         inp.t = 0.01 * i

@@ -10,7 +10,7 @@ from control_helpers import LinearRobot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from springskin.control import Limits, make_controller
+from springskin.control import APFController, Limits, make_controller
 from springskin.control import _kernels as kernels
 from springskin.control.dls import DampedLeastSquares
 
@@ -20,6 +20,9 @@ FIELDS = ("distance", "direction", "sensor_jac", "jac_g", "x", "x_d", "valid", "
 
 
 def _pair(name, n, lim, task, **kw):
+    if not name.startswith("nsb-"):  # the registry passes jit to the NSB controllers only
+        cls = {"apf": APFController}[name]
+        return tuple(cls(n, lim, 0.01, task=task, jit=j, **kw) for j in (False, True))
     return (
         make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=False, **kw),
         make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=True, **kw),
@@ -138,6 +141,32 @@ def test_dls_kernel_matches_the_solver(seed, m, n, rank):
     ref = dls.solve(J, v)
     got = kernels._dls(J, v, 0.05**2, 1.0 / 0.1**2)
     np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=seeds,
+    N=st.integers(1, 30),
+    n=st.integers(2, 9),
+    task=st.sampled_from(["position", "planar", "pose"]),
+    fields=st.lists(st.sampled_from(FIELDS), max_size=3, unique=True),
+    bad=st.sampled_from([np.nan, np.inf, -np.inf]),
+    rho_0=st.sampled_from([None, 0.6]),
+)
+def test_apf_on_the_compiled_springs_equals_the_reference(seed, N, n, task, fields, bad, rho_0):
+    """The skeleton's compiled readings and springs change no APF command, clean or broken."""
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
+    for field in fields:
+        arr = getattr(inp, field)
+        arr[rng.random(arr.shape) < 0.2] = False if arr.dtype == bool else bad
+    kw = {} if rho_0 is None else {"rho_0": rho_0}
+    a, b = _pair("apf", n, lim, task, **kw)
+    assert b.jit and not a.jit
+    _assert_same(a.step(inp), b.step(inp))
 
 
 def test_controllers_switch_between_kernel_and_reference(monkeypatch):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from control_helpers import LinearRobot, make_tick
+from control_helpers import LinearRobot, base_tick
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -14,44 +14,17 @@ from springskin.control.types import InvalidParameter
 NSB = ("nsb-linear", "nsb-arctan", "nsb-crisp")
 
 
-def base_tick(obstacles, x_d, *, q=(0.0, 0.0, 0.0), xdot_d=(0.0, 0.0)):
-    """A planar base (x, y, yaw) at q with one omnidirectional sensor per obstacle point."""
-    q = np.asarray(q, dtype=float)
-    pts = np.atleast_2d(np.asarray(obstacles, dtype=float))
-    N = pts.shape[0]
-    delta = pts - np.array([q[0], q[1], 0.0])
-    d = np.linalg.norm(delta, axis=1)
-    jac = np.zeros((N, 3, 3))
-    jac[:, 0, 0] = jac[:, 1, 1] = 1.0
-    jac_g = np.zeros((6, 3))
-    jac_g[0, 0] = jac_g[1, 1] = 1.0
-    twist = np.zeros(6)
-    twist[:2] = xdot_d
-    return make_tick(
-        q=q,
-        sensor_jac=jac,
-        distance=d,
-        direction=delta / d[:, None],
-        x=np.array([q[0], q[1], 0.0]),
-        jac_g=jac_g,
-        x_d=np.array([*x_d, 0.0]),
-        rest_length=0.9,
-        threshold=0.4,
-        xdot_d=twist,
-    )
-
-
 def ctrl(name="nsb-linear", gain=1.0, **kw):
     return make_controller(
         name, n=3, limits=Limits.unbounded(10.0, 3), dt=0.01, task="planar", escape_gain=gain, **kw
     )
 
 
-@pytest.mark.parametrize("jit", [False, True])
-def test_head_on_the_thesis_law_stalls_and_the_escape_slides_right(jit):
+def test_head_on_the_thesis_law_stalls_and_the_escape_slides_right(backend):
     inp = base_tick([[0.35, 0.0, 0.0]], x_d=[2.0, 0.0])
-    plain = ctrl(gain=0.0, jit=jit).step(inp)
-    c = ctrl(jit=jit)
+    plain = ctrl(gain=0.0).step(inp)
+    c = ctrl()
+    assert c.jit == (backend == "kernel")
     esc = c.step(inp)
     assert plain.qdot[1] == 0.0  # symmetric: nothing but the line, the deadlock
     assert esc.qdot[1] < -0.1  # side +1: counterclockwise about the obstacle, its right
@@ -61,17 +34,13 @@ def test_head_on_the_thesis_law_stalls_and_the_escape_slides_right(jit):
     assert J_o @ esc.diagnostics.qdot_o == pytest.approx(J_o @ plain.diagnostics.qdot_o, abs=1e-9)
 
 
-@pytest.mark.parametrize("jit", [False, True])
-def test_no_escape_when_the_path_does_not_push_into_the_springs(jit):
+def test_no_escape_when_the_path_does_not_push_into_the_springs(backend):
     behind = base_tick([[-0.35, 0.05, 0.0]], x_d=[2.0, 0.0])
-    np.testing.assert_array_equal(
-        ctrl(jit=jit).step(behind).qdot, ctrl(gain=0.0, jit=jit).step(behind).qdot
-    )
+    np.testing.assert_array_equal(ctrl().step(behind).qdot, ctrl(gain=0.0).step(behind).qdot)
 
 
-@pytest.mark.parametrize("jit", [False, True])
-def test_the_side_follows_the_path_lean_then_stays_latched(jit):
-    c = ctrl(jit=jit)
+def test_the_side_follows_the_path_lean_then_stays_latched(backend):
+    c = ctrl()
     lean_left = base_tick([[0.35, 0.0, 0.0]], x_d=[2.0, 0.4])
     assert c.step(lean_left).qdot[1] > 0.0 and c.escape_side == -1
     # the path now leans right, the episode goes on: the side does not flip
@@ -90,7 +59,7 @@ def test_the_side_follows_the_path_lean_then_stays_latched(jit):
     assert c.escape_side == 1 and not c.escaping
 
 
-def test_escape_gain_is_validated_and_shown():
+def test_escape_gain_is_validated_and_shown(backend):
     with pytest.raises(InvalidParameter, match="escape_gain"):
         ctrl(gain=-1.0)
     with pytest.raises(InvalidParameter, match="escape_gain"):

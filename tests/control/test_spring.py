@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from control_helpers import LinearRobot, fd_jacobian, planar_chain
+from control_helpers import LinearRobot, fd_jacobian, planar_chain, springs_on_backend
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -13,9 +13,11 @@ seeds = st.integers(0, 2**32 - 1)
 
 
 def spring_of(d, r, v, J, dense=True):
-    return spring_task(np.asarray(d, float), np.asarray(r, float), v, J, dense=dense)
+    """The springs on the backend the ``backend`` fixture chose (numpy: ``dense`` or not)."""
+    return springs_on_backend(d, r, v, J, dense=dense)
 
 
+@pytest.mark.usefixtures("backend")
 @settings(max_examples=60, deadline=None)
 @given(seed=seeds, N=st.integers(1, 12), n=st.integers(1, 9), r=st.floats(0.1, 1.2))
 def test_J_o_matches_finite_differences_linear_kinematics(seed, N, n, r):
@@ -30,6 +32,7 @@ def test_J_o_matches_finite_differences_linear_kinematics(seed, N, n, r):
     assert state.sigma == robot.sigma(q, rest) or np.isclose(state.sigma, robot.sigma(q, rest))
 
 
+@pytest.mark.usefixtures("backend")
 @settings(max_examples=40, deadline=None)
 @given(seed=seeds, n=st.integers(2, 6), s=st.floats(0.2, 1.0))
 def test_J_o_matches_finite_differences_planar_chain(seed, n, s):
@@ -62,7 +65,7 @@ def test_J_o_matches_finite_differences_planar_chain(seed, n, s):
     np.testing.assert_allclose(state.J_o, fd_jacobian(sigma, q), rtol=1e-5, atol=1e-8)
 
 
-def test_energy_values_and_inactive_state():
+def test_energy_values_and_inactive_state(backend):
     d = np.array([0.2, 0.5, 0.9, np.inf])
     r = np.full(4, 0.5)
     v = np.tile([1.0, 0.0, 0.0], (4, 1))
@@ -90,7 +93,7 @@ def test_dense_and_indexed_evaluations_agree(seed, N, n):
     r = rng.uniform(0.2, 0.6, N)
     v = rng.normal(size=(N, 3))
     J = rng.normal(size=(N, 3, n))
-    dense = spring_of(d, r, v, J, dense=True)
+    dense = spring_task(d, r, v, J, dense=True)
     rd = r - d
     indexed = _spring_indexed(rd, rd >= 0, v, J)
     np.testing.assert_allclose(dense.J_o, indexed.J_o, rtol=1e-10, atol=1e-12)
@@ -101,7 +104,7 @@ def test_dense_and_indexed_evaluations_agree(seed, N, n):
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
-def test_nonfinite_jacobian_of_a_compressed_sensor_is_dropped():
+def test_nonfinite_jacobian_of_a_compressed_sensor_is_dropped(backend):
     d = np.array([0.2, 0.3, 2.0])
     r = np.full(3, 0.5)
     v = np.tile([0.0, 1.0, 0.0], (3, 1))

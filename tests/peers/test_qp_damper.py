@@ -192,6 +192,7 @@ def test_limited_names_the_active_bound():
 
 
 # -- failed readings and broken inputs -----------------------------------------------------------
+@pytest.mark.usefixtures("backend")
 @settings(max_examples=60, deadline=None)
 @given(seed=seeds, N=st.integers(1, 10), n=st.integers(2, 8))
 def test_failed_readings_never_leak_and_count_as_absent(seed, N, n):
@@ -303,7 +304,7 @@ def test_a_failing_solver_gives_zero_with_the_reason():
 
 
 # -- diagnostics, solvers, parameters ------------------------------------------------------------
-def test_spring_diagnostics_are_those_of_the_nsb_controllers():
+def test_spring_diagnostics_are_those_of_the_nsb_controllers(backend):
     rng = np.random.default_rng(7)
     inp = random_tick(rng, 12, 8, near=0.6)
     diag = qp(8).step(inp).diagnostics
@@ -314,6 +315,27 @@ def test_spring_diagnostics_are_those_of_the_nsb_controllers():
         assert np.allclose(got.eps, spring.eps) and np.allclose(got.J_o, spring.J_o)
         assert np.array_equal(got.active, spring.active)
     assert diag.d_min == nsb.d_min and np.array_equal(diag.task_error, nsb.task_error)
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, N=st.integers(1, 12), n=st.integers(2, 8), task=tasks, broken=st.booleans())
+def test_compiled_springs_change_no_command(seed, N, n, task, broken):
+    """The skeleton's compiled readings and springs give the reference's command and springs."""
+    rng = np.random.default_rng(seed)
+    inp = random_tick(rng, N, n, near=0.8)
+    if broken:
+        inp.distance[rng.random(N) < 0.3] = np.nan
+        inp.valid[rng.random(N) < 0.2] = False
+        inp.sensor_jac[rng.random(N) < 0.2, 0, 0] = np.inf
+    ref, fast = qp(n, task=task, jit=False), qp(n, task=task, jit=True)
+    assert fast.jit and not ref.jit
+    a, b = ref.step(inp), fast.step(inp)
+    np.testing.assert_array_equal(b.qdot, a.qdot)
+    assert b.diagnostics.limited == a.diagnostics.limited and b.diagnostics.lam == a.diagnostics.lam
+    for f in ("active", "failed"):
+        np.testing.assert_array_equal(getattr(b.diagnostics, f), getattr(a.diagnostics, f))
+    for f in ("sigma", "eps", "J_o", "d_min"):
+        np.testing.assert_allclose(getattr(b.diagnostics, f), getattr(a.diagnostics, f), rtol=1e-12)
 
 
 def test_qpsolvers_route_gives_the_same_solution():
