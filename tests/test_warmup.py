@@ -40,7 +40,7 @@ INNER_OR_TEST_ONLY = {
     "sensing._kernels._ellipsoid",
     "sensing._kernels._inside_core",
     "sensing._kernels._nearest",
-    "control._kernels.escape_velocity",  # inside the NSB step kernel
+    "control.escape.escape_velocity",  # inside the NSB step kernel
     "sensing._raycast._quad",  # the ray casts, inside the time-of-flight tick kernel
     "sensing._raycast._sphere_test",
     "sensing._raycast.ray_geom",

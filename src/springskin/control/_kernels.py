@@ -12,7 +12,8 @@ Formulas are not copied: the kernels compile the reference modules' own plain-fl
 (:func:`springskin._jit.njit_reference`): the three task combination functions
 (:mod:`~springskin.control.combination`), the compression and pseudo-energy of a spring and
 the orientation error (:mod:`~springskin.control.tasks`), the NSB law's avoidance coefficient
-and blend (:mod:`~springskin.control.law`), the least-squares solves
+and blend (:mod:`~springskin.control.law`), the deadlock escape
+(:mod:`~springskin.control.escape`), the least-squares solves
 (:mod:`~springskin.control.dls`) and the safety rules (:mod:`~springskin.control.safety`).
 What stays here is the looping: sums over sensors and joints that numpy does with array
 operations. The tests compare the kernel with the numpy step number for number.
@@ -72,8 +73,6 @@ C_TASK = 10
 C_WEIGHTED = 11
 C_N = 12
 C_HEAD = 13  # then path_scale, lo_dt, hi_dt, inv_vmax, n entries each
-
-_SIDE_HYSTERESIS = escape.SIDE_HYSTERESIS
 
 
 def nsb_constants(
@@ -384,114 +383,8 @@ def _dls(J, v, mu2_max, inv_t2):
     return out
 
 
-@njit
-def escape_velocity(consts, J_o, qdot_g, J, v, xdot, state):
-    """:func:`springskin.control.escape.escape_velocity` as loops (``None`` -> ``ok`` False).
-
-    Args:
-        consts: the controller's constants (:func:`nsb_constants`).
-        J_o: (n,) the avoidance Jacobian.
-        qdot_g: (n,) the path behaviour's velocity.
-        J: (m, n) the path task's Jacobian rows.
-        v: (m,) the path task's velocity.
-        xdot: the planned velocity (task rows first).
-        state: (5,) the escape's ``[side, latched, t_f]``, updated in place.
-
-    Returns:
-        ``(ok, qdot_e)``.
-    """
-    m, n = J.shape
-    path_scale = consts[C_HEAD : C_HEAD + n]
-    mu2_max = consts[C_MU2]
-    inv_t2 = consts[C_INV_T2]
-    gain = consts[C_ESCAPE_GAIN]
-    alpha = consts[C_ESCAPE_ALPHA]
-    winv_J_o = np.empty(n)
-    nw = 0.0
-    push = 0.0
-    gw2 = 0.0
-    for j in range(n):
-        s2 = path_scale[j] * path_scale[j]
-        winv_J_o[j] = s2 * J_o[j]
-        nw += J_o[j] * winv_J_o[j]
-        push += J_o[j] * qdot_g[j]
-        g = qdot_g[j] / path_scale[j]
-        gw2 += g * g
-    gw = math.sqrt(gw2)
-    qdot_e = np.zeros(n)
-    if not (nw >= consts[C_JO_TINY] and push > 0.0 and gw > 0.0):
-        state[1] = 0.0
-        return False, qdot_e
-    c = push / (math.sqrt(nw) * gw)
-    k = 2 if m == 2 else 3
-    p = np.zeros(3)
-    for i in range(k):
-        s = 0.0
-        for j in range(n):
-            s += J[i, j] * winv_J_o[j]
-        p[i] = -s
-    t = np.zeros(3)
-    t[0] = -p[1]
-    t[1] = p[0]
-    pn = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
-    if k == 3 and math.hypot(p[0], p[1]) <= 1e-9 * pn:
-        t[0] = 0.0
-        t[1] = -p[2]
-        t[2] = p[1]
-    tn2 = 0.0
-    vn2 = 0.0
-    tv = 0.0
-    for i in range(k):
-        tn2 += t[i] * t[i]
-        vn2 += v[i] * v[i]
-        tv += t[i] * v[i]
-    tn = math.sqrt(tn2)
-    vn = math.sqrt(vn2)
-    speed2 = 0.0
-    for i in range(k):
-        speed2 += xdot[i] * xdot[i]
-    speed = math.sqrt(speed2)
-    if not speed > 0.0:
-        speed = vn
-    if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c + speed)):
-        state[1] = 0.0
-        return False, qdot_e
-    for i in range(k):
-        t[i] /= tn
-    if state[1] == 0.0:
-        cos_tv = tv / (tn * vn)
-        if cos_tv >= _SIDE_HYSTERESIS:
-            state[0] = 1.0
-        elif cos_tv <= -_SIDE_HYSTERESIS:
-            state[0] = -1.0
-        state[1] = 1.0
-        for i in range(k):
-            state[2 + i] = t[i]
-    else:
-        for i in range(k):
-            state[2 + i] += alpha * (t[i] - state[2 + i])
-    side = state[0]
-    lean = 0.0
-    for i in range(k):
-        lean += state[2 + i] * v[i]
-    lean *= side
-    u = np.zeros(m)
-    f = side * (gain * c * speed + max(-lean, 0.0))
-    for i in range(k):
-        u[i] = state[2 + i] * f
-    Js = np.empty((m, n))
-    for i in range(m):
-        for j in range(n):
-            Js[i, j] = J[i, j] * path_scale[j]
-    y = _dls(Js, u, mu2_max, inv_t2)
-    dot = 0.0
-    for j in range(n):
-        qdot_e[j] = path_scale[j] * y[j]
-        dot += J_o[j] * qdot_e[j]
-    f = dot / nw
-    for j in range(n):
-        qdot_e[j] -= winv_J_o[j] * f
-    return True, qdot_e
+#: :func:`springskin.control.escape.escape_velocity` itself, its least-squares solve compiled.
+escape_velocity = njit_reference(escape.escape_velocity, solve_damped=_dls)
 
 
 @njit
@@ -558,7 +451,18 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
         if consts[C_ESCAPE_GAIN] > 0.0:
             if lam != 0.0:
                 escaping, qdot_e = escape_velocity(
-                    consts, J_o, qdot_g, jac_g[:m], v, xdot_d, escape_state
+                    J_o,
+                    qdot_g,
+                    jac_g[:m],
+                    v,
+                    xdot_d,
+                    path_scale,
+                    mu2_max,
+                    inv_t2,
+                    consts[C_ESCAPE_GAIN],
+                    consts[C_JO_TINY],
+                    consts[C_ESCAPE_ALPHA],
+                    escape_state,
                 )
             else:
                 escape_state[1] = 0.0

@@ -28,7 +28,7 @@ import numpy as np
 
 from springskin.control import validate as _validate
 
-__all__ = ["DampedLeastSquares", "damping2", "solve2", "solve3"]
+__all__ = ["DampedLeastSquares", "damping2", "solve2", "solve3", "solve_damped"]
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 
@@ -145,6 +145,46 @@ def solve2(
     return True, (a11 * v0 - a01 * v1) * inv, (a00 * v1 - a01 * v0) * inv
 
 
+def solve_damped(
+    J: np.ndarray, v: np.ndarray | list[float], mu2_max: float, inv_t2: float
+) -> np.ndarray:
+    r""":math:`J^T (J J^T + \mu^2 I)^{-1} v` with the damping rule above (numpy).
+
+    Args:
+        J: (m, n) task Jacobian.
+        v: (m,) task velocity (an array or a list of floats).
+        mu2_max: :math:`\mu_{max}^2`.
+        inv_t2: :math:`1 / \epsilon_s^2` (0 for fixed damping).
+
+    Returns:
+        (n,) joint velocity; NaN for non-finite input or a singular system.
+    """
+    m = J.shape[0]
+    A = np.dot(J, J.T)
+    if m == 3:
+        a00, a01, a02, _, a11, a12, _, _, a22 = A.ravel().tolist()
+        v0, v1, v2 = v.tolist() if isinstance(v, np.ndarray) else v
+        ok, *y = solve3(a00, a01, a02, a11, a12, a22, v0, v1, v2, mu2_max, inv_t2)
+        if not ok:
+            return np.full(J.shape[1], np.nan)
+    elif m == 2:
+        a00, a01, _, a11 = A.ravel().tolist()
+        v0, v1 = v.tolist() if isinstance(v, np.ndarray) else v
+        ok, *y = solve2(a00, a01, a11, v0, v1, mu2_max, inv_t2)
+        if not ok:
+            return np.full(J.shape[1], np.nan)
+    else:
+        if not np.isfinite(A).all():
+            return np.full(J.shape[1], np.nan)
+        mu2 = damping2(float(np.linalg.eigvalsh(A)[0]), mu2_max, inv_t2)
+        A.flat[:: m + 1] += mu2
+        try:
+            y = np.linalg.solve(A, np.asarray(v, dtype=float))
+        except np.linalg.LinAlgError:
+            return np.full(J.shape[1], np.nan)
+    return np.dot(y, J)
+
+
 class DampedLeastSquares:
     r"""Damped least-squares solver with singular-value-dependent damping.
 
@@ -199,30 +239,7 @@ class DampedLeastSquares:
             (n,) joint velocity. Non-finite inputs give a non-finite result (the safety
             envelope then stops the robot).
         """
-        m = J.shape[0]
-        A = np.dot(J, J.T)
-        if m == 3:
-            a00, a01, a02, _, a11, a12, _, _, a22 = A.ravel().tolist()
-            v0, v1, v2 = v.tolist() if isinstance(v, np.ndarray) else v
-            ok, *y = solve3(a00, a01, a02, a11, a12, a22, v0, v1, v2, self._mu2, self._inv_t2)
-            if not ok:
-                return np.full(J.shape[1], np.nan)
-        elif m == 2:
-            a00, a01, _, a11 = A.ravel().tolist()
-            v0, v1 = v.tolist() if isinstance(v, np.ndarray) else v
-            ok, *y = solve2(a00, a01, a11, v0, v1, self._mu2, self._inv_t2)
-            if not ok:
-                return np.full(J.shape[1], np.nan)
-        else:
-            if not np.isfinite(A).all():
-                return np.full(J.shape[1], np.nan)
-            mu2 = self.damping2(float(np.linalg.eigvalsh(A)[0]))
-            A.flat[:: m + 1] += mu2
-            try:
-                y = np.linalg.solve(A, np.asarray(v, dtype=float))
-            except np.linalg.LinAlgError:
-                return np.full(J.shape[1], np.nan)
-        return np.dot(y, J)
+        return solve_damped(J, v, self._mu2, self._inv_t2)
 
     def __repr__(self) -> str:
         return f"DampedLeastSquares(damping={self.damping!r}, threshold={self.threshold!r})"

@@ -73,7 +73,7 @@ import math
 
 import numpy as np
 
-from springskin.control.dls import DampedLeastSquares
+from springskin.control.dls import solve_damped
 
 __all__ = ["SIDE_HYSTERESIS", "TANGENT_TAU", "escape_velocity", "new_escape_state"]
 
@@ -96,73 +96,122 @@ def escape_velocity(
     v: np.ndarray,
     xdot: np.ndarray,
     scale: np.ndarray,
-    dls: DampedLeastSquares,
+    mu2_max: float,
+    inv_t2: float,
     gain: float,
     jo_tiny: float,
     alpha: float,
     state: np.ndarray,
-) -> np.ndarray | None:
+) -> tuple[bool, np.ndarray]:
     r"""The escape velocity :math:`\dot q_e` of the module docstring, updating the side latch.
 
     Call only on ticks with :math:`\lambda > 0` and a compressed spring; otherwise set
-    ``state[1] = 0`` (the episode ends).
+    ``state[1] = 0`` (the episode ends). Written as loops over joints and task rows, once: the
+    numpy step calls it as it is, the compiled step compiles it
+    (:func:`springskin._jit.njit_reference`) with the compiled least-squares solve.
 
     Args:
         J_o: (n,) the avoidance Jacobian.
         qdot_g: (n,) the path behaviour's velocity.
         J: (m, n) the path task's Jacobian rows.
         v: (m,) the path task's velocity :math:`\dot x_d + \gamma_g e`.
-        xdot: (m,) the planned velocity :math:`\dot x_d` (task rows).
+        xdot: the planned velocity :math:`\dot x_d` (task rows first).
         scale: (n,) :math:`S = W^{-1/2}` (all ones: unweighted).
-        dls: the path task's damped least-squares solver.
+        mu2_max: the path task's largest squared damping (:mod:`~springskin.control.dls`).
+        inv_t2: one over its squared singular-value threshold.
         gain: ``escape_gain`` :math:`k_e` > 0.
         jo_tiny: below this :math:`J_o W^{-1} J_o^T` the avoidance task is absent.
         alpha: the tangent filter's factor :math:`\Delta t / (\tau_e + \Delta t)`.
         state: ``[side, latched, t_f]`` (see :func:`new_escape_state`), updated in place.
 
     Returns:
-        (n,) :math:`\dot q_e`, or None where the escape is inactive (the episode then ends).
+        ``(ok, qdot_e)``: ``ok`` False (and :math:`\dot q_e = 0`) where the escape is inactive
+        (the episode then ends).
     """
-    winv_J_o = scale * scale * J_o
-    nw = float(np.dot(J_o, winv_J_o))
-    push = float(np.dot(J_o, qdot_g))
-    gw = math.sqrt(float(np.dot(qdot_g / scale, qdot_g / scale)))
+    m, n = J.shape
+    winv_J_o = np.empty(n)
+    nw = 0.0
+    push = 0.0
+    gw2 = 0.0
+    for j in range(n):
+        s2 = scale[j] * scale[j]
+        winv_J_o[j] = s2 * J_o[j]
+        nw += J_o[j] * winv_J_o[j]
+        push += J_o[j] * qdot_g[j]
+        g = qdot_g[j] / scale[j]
+        gw2 += g * g
+    gw = math.sqrt(gw2)
+    qdot_e = np.zeros(n)
     if not (nw >= jo_tiny and push > 0.0 and gw > 0.0):
         state[1] = 0.0
-        return None
+        return False, qdot_e
     c = push / (math.sqrt(nw) * gw)
-    k = 2 if J.shape[0] == 2 else 3
-    p = -(J[:k] @ winv_J_o)
-    t = np.zeros(k)
-    t[0], t[1] = -p[1], p[0]
-    if k == 3 and math.hypot(p[0], p[1]) <= 1e-9 * math.sqrt(float(np.dot(p, p))):
-        t[0], t[1], t[2] = 0.0, -p[2], p[1]  # x cross p: p is vertical
-    tn = math.sqrt(float(np.dot(t, t)))
-    vk = v[:k]
-    vn = math.sqrt(float(np.dot(vk, vk)))
-    xk = xdot[:k]
-    speed = math.sqrt(float(np.dot(xk, xk)))
+    k = 2 if m == 2 else 3
+    p = np.zeros(3)
+    for i in range(k):
+        s = 0.0
+        for j in range(n):
+            s += J[i, j] * winv_J_o[j]
+        p[i] = -s
+    t = np.zeros(3)
+    t[0] = -p[1]
+    t[1] = p[0]
+    pn = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+    if k == 3 and math.hypot(p[0], p[1]) <= 1e-9 * pn:
+        t[0] = 0.0
+        t[1] = -p[2]
+        t[2] = p[1]
+    tn2 = 0.0
+    vn2 = 0.0
+    tv = 0.0
+    for i in range(k):
+        tn2 += t[i] * t[i]
+        vn2 += v[i] * v[i]
+        tv += t[i] * v[i]
+    tn = math.sqrt(tn2)
+    vn = math.sqrt(vn2)
+    speed2 = 0.0
+    for i in range(k):
+        speed2 += xdot[i] * xdot[i]
+    speed = math.sqrt(speed2)
     if not speed > 0.0:
         speed = vn
     if not (tn > 0.0 and vn > 0.0 and math.isfinite(tn + vn + c + speed)):
         state[1] = 0.0
-        return None
-    t /= tn
-    tf = state[2 : 2 + k]
+        return False, qdot_e
+    for i in range(k):
+        t[i] /= tn
     if state[1] == 0.0:
-        tv = float(np.dot(t, vk)) / vn
-        if tv >= SIDE_HYSTERESIS:
+        cos_tv = tv / (tn * vn)
+        if cos_tv >= SIDE_HYSTERESIS:
             state[0] = 1.0
-        elif tv <= -SIDE_HYSTERESIS:
+        elif cos_tv <= -SIDE_HYSTERESIS:
             state[0] = -1.0
         state[1] = 1.0
-        tf[:] = t
+        for i in range(k):
+            state[2 + i] = t[i]
     else:
-        tf += alpha * (t - tf)
+        for i in range(k):
+            state[2 + i] += alpha * (t[i] - state[2 + i])
     side = state[0]
-    lean = side * float(np.dot(tf, vk))
-    u = np.zeros(J.shape[0])
-    u[:k] = tf * (side * (gain * c * speed + max(-lean, 0.0)))
-    qdot_e = scale * dls.solve(J * scale, u)
-    qdot_e -= winv_J_o * (float(np.dot(J_o, qdot_e)) / nw)
-    return qdot_e
+    lean = 0.0
+    for i in range(k):
+        lean += state[2 + i] * v[i]
+    lean *= side
+    u = np.zeros(m)
+    f = side * (gain * c * speed + max(-lean, 0.0))
+    for i in range(k):
+        u[i] = state[2 + i] * f
+    Js = np.empty((m, n))
+    for i in range(m):
+        for j in range(n):
+            Js[i, j] = J[i, j] * scale[j]
+    y = solve_damped(Js, u, mu2_max, inv_t2)
+    dot = 0.0
+    for j in range(n):
+        qdot_e[j] = scale[j] * y[j]
+        dot += J_o[j] * qdot_e[j]
+    f = dot / nw
+    for j in range(n):
+        qdot_e[j] -= winv_J_o[j] * f
+    return True, qdot_e

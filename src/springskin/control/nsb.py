@@ -321,20 +321,21 @@ class NSBController(ControllerSkeleton):
                 corr = winv_J_o * avoidance_coefficient(self.gamma_o, sigma, push, norm2_w)
             if self.escape_gain > 0.0:
                 if lam != 0.0:
-                    qdot_e = escape_velocity(
+                    escaping, qdot_e = escape_velocity(
                         J_o,
                         qdot_g,
                         J,
                         xdot + self.gamma_g * e,
                         xdot,
                         self._path_scale,
-                        self.dls,
+                        self.dls.damping * self.dls.damping,
+                        1.0 / (self.dls.threshold * self.dls.threshold),
                         self.escape_gain,
                         JO_TINY,
                         self._escape_alpha,
                         self._escape,
                     )
-                    if qdot_e is not None:
+                    if escaping:
                         corr = corr + qdot_e
                 else:
                     self._escape[1] = 0.0
