@@ -9,7 +9,8 @@ sensors whose Jacobian is non-finite, the smallest distance and the combination 
 :class:`~springskin.control.safety.SafetyEnvelope`).
 
 Formulas are not copied: the kernels compile the reference modules' own plain-float functions
-(:func:`springskin._jit.njit_reference`): the three task combination functions
+(:func:`springskin._jit.njit_reference`): which readings count
+(:mod:`~springskin.control.readings`), the three task combination functions
 (:mod:`~springskin.control.combination`), the compression and pseudo-energy of a spring and
 the orientation error (:mod:`~springskin.control.tasks`), the NSB law's avoidance coefficient
 and blend (:mod:`~springskin.control.law`), the deadlock escape
@@ -32,6 +33,7 @@ import numpy as np
 from springskin._jit import njit, njit_reference
 from springskin.control import combination as _comb
 from springskin.control import dls, escape, law, safety, tasks
+from springskin.control import readings as _readings
 
 __all__ = [
     "POSE",
@@ -135,6 +137,7 @@ def nsb_constants(
     return out
 
 
+_usable_reading = njit_reference(_readings.usable_reading)
 _compression = njit_reference(tasks.compression)
 _spring_energy = njit_reference(tasks.spring_energy)
 _rotation_error_vee = njit_reference(tasks.rotation_error_vee)
@@ -177,10 +180,7 @@ def springs(readings):
         v0 = direction[k, 0]
         v1 = direction[k, 1]
         v2 = direction[k, 2]
-        usable = valid[k] and d > -np.inf
-        if usable and d < np.inf and not math.isfinite(v0 + v1 + v2):
-            usable = False
-        if not usable:
+        if not _usable_reading(valid[k], d, v0 + v1 + v2):
             failed[k] = True
             continue
         u = _compression(rest_length[k], d)

@@ -14,11 +14,36 @@ import math
 
 import numpy as np
 
-__all__ = ["ReadingClassifier", "classify_readings", "joint_sum", "nonfinite_rows"]
+__all__ = [
+    "ReadingClassifier",
+    "classify_readings",
+    "joint_sum",
+    "nonfinite_rows",
+    "usable_reading",
+]
+
+_Num = float | np.ndarray
+_Flag = bool | np.ndarray
 
 _ONES3 = np.ones(3)
 _ONES3.setflags(write=False)
 _INF = np.inf
+
+
+def usable_reading(valid: _Flag, distance: _Num, direction_sum: _Num) -> _Flag:
+    r"""The rule of the module docstring: does an enabled sensor's reading count?
+
+    It fails when the driver flags it, when the distance is NaN or :math:`-\infty`, or when
+    the distance is finite and the direction is not (its component sum is not finite). Written
+    once with operators that work on bools and floats as on arrays: the numpy reference calls
+    it on all N sensors at once, the compiled step compiles it for one.
+
+    Args:
+        valid: the driver's flag(s).
+        distance: the distance(s) [m].
+        direction_sum: :math:`v_{k,x} + v_{k,y} + v_{k,z}`, finite iff the direction is.
+    """
+    return valid & (distance > -_INF) & ((distance == _INF) | np.isfinite(direction_sum))
 
 
 def classify_readings(
@@ -36,12 +61,9 @@ def classify_readings(
         ``(d_eff, failed)``: a fresh (N,) array equal to ``distance`` for usable readings and
         ``inf`` elsewhere, and the (N,) bool mask of failed readings of enabled sensors.
     """
-    usable = np.greater(distance, -_INF)  # False for NaN and -inf
-    usable &= enabled
-    usable &= valid
     # A finite distance needs a finite direction; the row sum is non-finite iff a component is.
-    bad_dir = np.less(distance, _INF) > np.isfinite(np.dot(direction, _ONES3))
-    usable = usable > bad_dir
+    usable = usable_reading(valid, distance, np.dot(direction, _ONES3))
+    usable &= enabled
     failed = enabled > usable
     return np.where(usable, distance, _INF), failed
 
