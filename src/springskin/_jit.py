@@ -9,7 +9,11 @@ tests compare the kernels with.
 The kernels are used when numba is installed (it is a dependency) and the environment variable
 ``SPRINGSKIN_NO_JIT`` is unset, empty or ``0``; set ``SPRINGSKIN_NO_JIT=1`` to run the numpy
 reference everywhere (slower, same numbers to rounding). Kernels are compiled on first use and
-cached next to their module, so only the first run on a machine pays the compile time.
+cached next to their module, so only the first run on a machine pays the compile time. numba
+keys that cache on the kernel's own source file: a kernel that compiles a reference module's
+function (:func:`njit_reference`) does not see an edit of that module until its own file
+changes or its cache (``__pycache__/*.nbi``, ``*.nbc``) is removed; an installed release is
+unaffected (every file is new), a working copy under development is not.
 
 Compiling is never silent: the first compile in a process logs one warning on the
 ``springskin`` logger (each kernel then an info message), and :func:`on_compile` lets a caller
