@@ -182,3 +182,10 @@ def test_the_package_root_exports_the_controller() -> None:
     with pytest.raises(AttributeError):
         springskin.NoSuchThing  # noqa: B018
     assert issubclass(UnsupportedRobot, SpringskinError)
+
+
+@pytest.mark.parametrize("name", ["nsb-linear", "apf"])
+def test_jit_reaches_the_controller_and_the_kinematics(name: str) -> None:
+    for jit in (False, True):
+        ctl = SkinController("youbot", "base8", name, task="planar", jit=jit)
+        assert ctl.controller.jit is jit and ctl.kin.jit is jit

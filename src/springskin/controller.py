@@ -34,7 +34,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from springskin.control import Limits, TickInput, make_controller
+from springskin.control import CONTROLLER_NAMES, Limits, TickInput, make_controller
 from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
@@ -48,6 +48,8 @@ __all__ = ["SkinController", "Target"]
 
 _ZERO_TWIST = np.zeros(6)
 _ZERO_TWIST.setflags(write=False)
+#: The controllers whose parameters take ``jit`` (the built-in ones and the peer qp-damper).
+_JIT_CONTROLLERS = (*CONTROLLER_NAMES, "qp-damper")
 _ndarray = np.ndarray
 _bool = np.dtype(bool)
 _SHAPE3 = (3,)
@@ -168,7 +170,7 @@ class SkinController:
         self.limits = limits
         self.dt = float(dt)
         typed = self.params
-        if jit is not None and controller.startswith("nsb-"):
+        if jit is not None and controller in _JIT_CONTROLLERS:
             typed = ControllerParams(typed.gains, typed.combination, {**typed.extra, "jit": jit})
         self.controller = make_controller(
             controller, n=info.n, limits=limits, dt=dt, task=task, params=typed

@@ -10,7 +10,7 @@ from control_helpers import LinearRobot
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from springskin.control import APFController, Limits, make_controller
+from springskin.control import Limits, make_controller
 from springskin.control import _kernels as kernels
 from springskin.control.dls import DampedLeastSquares
 
@@ -20,9 +20,6 @@ FIELDS = ("distance", "direction", "sensor_jac", "jac_g", "x", "x_d", "valid", "
 
 
 def _pair(name, n, lim, task, **kw):
-    if not name.startswith("nsb-"):  # the registry passes jit to the NSB controllers only
-        cls = {"apf": APFController}[name]
-        return tuple(cls(n, lim, 0.01, task=task, jit=j, **kw) for j in (False, True))
     return (
         make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=False, **kw),
         make_controller(name, n=n, limits=lim, dt=0.01, task=task, jit=True, **kw),
@@ -171,6 +168,9 @@ def test_apf_on_the_compiled_springs_equals_the_reference(seed, N, n, task, fiel
 
 def test_controllers_switch_between_kernel_and_reference(monkeypatch):
     lim = Limits.unbounded(1.0, 3)
+    for name in ("apf", "nsb-arctan"):
+        assert make_controller(name, n=3, limits=lim, dt=0.01, jit=True).jit
+        assert not make_controller(name, n=3, limits=lim, dt=0.01, jit=False).jit
     assert make_controller("nsb-linear", n=3, limits=lim, dt=0.01, jit=True).jit
     assert not make_controller("nsb-linear", n=3, limits=lim, dt=0.01, jit=False).jit
     monkeypatch.setenv("SPRINGSKIN_NO_JIT", "1")

@@ -17,8 +17,10 @@ Built in (:data:`CONTROLLER_NAMES`):
 ``escape_gain``, ``closing_gain`` and ``closing_bandwidth`` for the NSB controllers (the
 deadlock escape and the springs that see motion, off by default); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
-``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
-for ``apf``, ...) are accepted and ignored; unknown ones are an error.
+``feedforward``; ``jit`` for all of them (the compiled step or springs, or the numpy
+reference; unset: :func:`springskin._jit.jit_enabled`). Parameters a controller does not use
+(``K`` for ``nsb-linear``, ``gamma_o`` for ``apf``, ...) are accepted and ignored; unknown ones
+are an error.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_
 #: The controller-specific parameters the NSB controllers accept (besides COMMON_KEYS).
 NSB_PARAMETERS: tuple[str, ...] = _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS
 #: The controller-specific parameters ``apf`` accepts (besides COMMON_KEYS).
-APF_PARAMETERS: tuple[str, ...] = _APF_KEYS + _DLS_KEYS
+APF_PARAMETERS: tuple[str, ...] = _APF_KEYS + _DLS_KEYS + ("jit",)
 
 
 #: The parameters every controller accepts (validated by :func:`make_controller`).
@@ -145,7 +147,9 @@ def _apf_factory(
     _check_extra("apf", extra, APF_PARAMETERS)
     kw = {key: extra[key] for key in _APF_KEYS if key in extra}
     kw.setdefault("k_p", (params.gains or Gains()).gamma_g)
-    return APFController(n, limits, dt, task=task, dls=_dls(extra), name="apf", **kw)
+    return APFController(
+        n, limits, dt, task=task, dls=_dls(extra), name="apf", jit=extra.get("jit"), **kw
+    )
 
 
 _REGISTRY: dict[str, ControllerFactory] = {

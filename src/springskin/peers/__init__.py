@@ -12,7 +12,8 @@
 does not; a second call does nothing), so that ``make_controller("qp-damper", ...)`` and
 ``springskin run --controller qp-damper`` work like the built-in names. Its ``extra``
 parameters: ``d_i``, ``d_s``, ``d_s_fraction``, ``xi``, ``mu``, ``solver``, ``via_qpsolvers``,
-``primal_tol`` (see :class:`QPDamperController`); ``gamma_o``, ``K``, ``eps``,
+``primal_tol`` (see :class:`QPDamperController`) and ``jit`` (the compiled readings and
+springs); ``gamma_o``, ``K``, ``eps``,
 ``dls_damping`` and ``dls_threshold`` are accepted and ignored, as for the built-in
 controllers that do not use them.
 
@@ -67,7 +68,7 @@ QP_DAMPER_KEYS: tuple[str, ...] = (
 )
 _IGNORED_KEYS = ("dls_damping", "dls_threshold")
 #: Every controller-specific parameter ``qp-damper`` accepts (besides the common ones).
-QP_DAMPER_PARAMETERS: tuple[str, ...] = QP_DAMPER_KEYS + _IGNORED_KEYS
+QP_DAMPER_PARAMETERS: tuple[str, ...] = QP_DAMPER_KEYS + _IGNORED_KEYS + ("jit",)
 
 
 def qp_damper_factory(
@@ -89,7 +90,8 @@ def qp_damper_factory(
             kw["via_qpsolvers"] = bool(value)
         _validate.flag("via_qpsolvers", kw["via_qpsolvers"])
     gamma_g = (params.gains or Gains()).gamma_g
-    return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, **kw)
+    jit = extra.get("jit")
+    return QPDamperController(n, limits, dt, task=task, gamma_g=gamma_g, jit=jit, **kw)
 
 
 def mink_available() -> bool:
