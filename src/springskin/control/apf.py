@@ -49,9 +49,9 @@ import numpy as np
 from springskin.control import validate as _validate
 from springskin.control.dls import DampedLeastSquares
 from springskin.control.readings import joint_sum, nonfinite_rows
-from springskin.control.skeleton import ControllerSkeleton, LawOutput
+from springskin.control.skeleton import ControllerSkeleton
 from springskin.control.tasks import DENSE_MAX_N, Sensed
-from springskin.control.types import InvalidParameter, Limits, TickInput
+from springskin.control.types import Command, InvalidParameter, Limits, TickInput
 
 __all__ = ["APFController"]
 
@@ -153,7 +153,7 @@ class APFController(ControllerSkeleton):
             "joint_weights": self.joint_weights,
         }
 
-    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+    def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """Repulsion of the sensor points and attraction of the controlled point."""
         failed = sensed.failed
         # Repulsion of the sensor points within their influence distance.
@@ -180,7 +180,7 @@ class APFController(ControllerSkeleton):
             if self.feedforward:
                 qdot_g += self._scale * self.dls.solve(J * self._scale, xdot)
         out, limited = self._safe(qdot_g + qdot_o, inp.q, qdot_g)
-        return LawOutput(out, limited, lam, qdot_o, qdot_g, e)
+        return self._command(sensed, out, limited, lam, qdot_o, qdot_g, e)
 
     def _repulsion(
         self,

@@ -70,7 +70,7 @@ from springskin.control.dls import DampedLeastSquares
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.law import JO_TINY, avoidance_coefficient, blend
 from springskin.control.params import Combination, Gains
-from springskin.control.skeleton import ControllerSkeleton, LawOutput, zero_reason
+from springskin.control.skeleton import ControllerSkeleton, zero_reason
 from springskin.control.tasks import Sensed
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
@@ -299,7 +299,7 @@ class NSBController(ControllerSkeleton):
         """The backend's step on this tick's input with the springs grown by closing speed."""
         return self._law_step(self._closing.apply(inp))
 
-    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+    def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """The NSB law on numpy arrays: the reference the compiled step is tested against."""
         spring = sensed.spring
         lam = self.combination(sensed.margin)
@@ -345,7 +345,7 @@ class NSBController(ControllerSkeleton):
             qdot_o = qdot = qdot_g
             self._escape[1] = 0.0
         out, limited = self._safe(qdot, inp.q, qdot_g, spring)
-        return LawOutput(out, limited, lam, qdot_o, qdot_g, e)
+        return self._command(sensed, out, limited, lam, qdot_o, qdot_g, e)
 
     def _kernel_step(self, inp: TickInput) -> Command:
         """The step through the fused kernel :func:`springskin.control._kernels.step`."""

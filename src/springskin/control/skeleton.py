@@ -25,7 +25,8 @@ same work, and :class:`ControllerSkeleton` does it once:
    controller's own extras), from which :func:`~springskin.control.registry.make_controller`
    builds the same controller again; ``repr`` shows them.
 
-A controller implements its law in :meth:`~ControllerSkeleton._law` (or, like the compiled NSB
+A controller implements its law in :meth:`~ControllerSkeleton._law`, which ends in
+:meth:`~ControllerSkeleton._command` (or, like the compiled NSB
 step, binds a whole step of its own) and lists its parameters in
 :meth:`~ControllerSkeleton._parameters`. :meth:`~ControllerSkeleton.step` calls the step
 bound at construction (``self._step``): the choice between a compiled kernel and the numpy
@@ -35,7 +36,7 @@ reference is made once, never per tick.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -47,31 +48,11 @@ from springskin.control.safety import SafetyEnvelope
 from springskin.control.tasks import Sensed, SpringState, make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
-__all__ = ["ControllerSkeleton", "LawOutput", "Sensed", "zero_reason"]
+__all__ = ["ControllerSkeleton", "Sensed", "zero_reason"]
 
 _NONFINITE = "zeroed: non-finite command"
 _PATH_NONFINITE = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
 _AVOIDANCE_NONFINITE = "zeroed: non-finite avoidance task"
-
-
-class LawOutput(NamedTuple):
-    r"""What a controller's law computes in one tick (before the diagnostics are assembled).
-
-    Attributes:
-        qdot: (n,) the command, already limited.
-        limited: None or why it was changed (see :class:`~springskin.control.Diagnostics`).
-        lam: the task combination value :math:`\lambda` (or the controller's equivalent).
-        qdot_o: (n,) the avoidance behaviour's velocity.
-        qdot_g: (n,) the path behaviour's velocity.
-        task_error: the path task's error.
-    """
-
-    qdot: np.ndarray
-    limited: str | None
-    lam: float
-    qdot_o: np.ndarray
-    qdot_g: np.ndarray
-    task_error: np.ndarray
 
 
 class ControllerSkeleton:
@@ -198,9 +179,7 @@ class ControllerSkeleton:
         """Validate, classify, evaluate the springs, run the law, assemble the command."""
         if len(inp.distance) != self._N:
             self._resize(inp)
-        sensed = self._sense_springs(inp)
-        law = self._law(inp, sensed)
-        return self._command(sensed, law)
+        return self._law(inp, self._sense_springs(inp))
 
     def _sense_numpy(self, inp: TickInput) -> Sensed:
         """The readings classified and the springs, as numpy expressions."""
@@ -227,8 +206,11 @@ class ControllerSkeleton:
         spring = SpringState(sigma, fbuf[N : 2 * N], fbuf[2 * N :], bbuf[:N], count, norm2, None)
         return Sensed(fbuf[:N], bbuf[N:], d_min, margin, clean, spring)
 
-    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
-        """The controller's law for one tick (floating-point warnings already silenced)."""
+    def _law(self, inp: TickInput, sensed: Sensed) -> Command:
+        """The controller's law for one tick, ending in :meth:`_command`.
+
+        Floating-point warnings are already silenced.
+        """
         raise NotImplementedError
 
     def _safe(
@@ -261,23 +243,41 @@ class ControllerSkeleton:
         return out, limited
 
     @staticmethod
-    def _command(sensed: Sensed, law: LawOutput) -> Command:
-        """Assemble the :class:`~springskin.control.Command` and its diagnostics."""
+    def _command(
+        sensed: Sensed,
+        qdot: np.ndarray,
+        limited: str | None,
+        lam: float,
+        qdot_o: np.ndarray,
+        qdot_g: np.ndarray,
+        task_error: np.ndarray,
+    ) -> Command:
+        r"""Assemble the :class:`~springskin.control.Command` and its diagnostics.
+
+        Args:
+            sensed: the tick's readings and springs.
+            qdot: (n,) the command, already limited.
+            limited: None or why it was changed (see :class:`~springskin.control.Diagnostics`).
+            lam: the task combination value :math:`\lambda` (or the law's equivalent).
+            qdot_o: (n,) the avoidance behaviour's velocity.
+            qdot_g: (n,) the path behaviour's velocity.
+            task_error: the path task's error.
+        """
         spring = sensed.spring
         diag = Diagnostics(
             spring.sigma,
             spring.eps,
             spring.J_o,
-            law.lam,
+            lam,
             sensed.d_min,
             spring.active,
             sensed.failed,
-            law.qdot_o,
-            law.qdot_g,
-            law.limited,
-            law.task_error,
+            qdot_o,
+            qdot_g,
+            limited,
+            task_error,
         )
-        return Command(law.qdot, diag)
+        return Command(qdot, diag)
 
 
 def zero_reason(qdot_g: np.ndarray, J_o: np.ndarray | None = None, sigma: float = 0.0) -> str:

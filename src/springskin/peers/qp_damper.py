@@ -88,9 +88,9 @@ import numpy as np
 
 from springskin.control import validate as _validate
 from springskin.control.params import Gains
-from springskin.control.skeleton import ControllerSkeleton, LawOutput
+from springskin.control.skeleton import ControllerSkeleton
 from springskin.control.tasks import Sensed
-from springskin.control.types import InvalidParameter, Limits, TickInput
+from springskin.control.types import Command, InvalidParameter, Limits, TickInput
 from springskin.errors import PeerUnavailable
 
 __all__ = [
@@ -462,7 +462,7 @@ class QPDamperController(ControllerSkeleton):
         )
 
     # -- the step ------------------------------------------------------------------------------
-    def _law(self, inp: TickInput, sensed: Sensed) -> LawOutput:
+    def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """Build and solve this tick's QP (see the module docstring)."""
         index, h = self._rows(inp, sensed.d_eff, sensed.failed)
         f, e, dropped = self._cost(inp)
@@ -473,7 +473,7 @@ class QPDamperController(ControllerSkeleton):
                 limited = _TASK_DROPPED
         else:
             qdot, limited, lam = np.zeros(self.n), "zeroed: non-finite joint position", 0.0
-        return LawOutput(qdot, limited, lam, qdot, qdot, e)
+        return self._command(sensed, qdot, limited, lam, qdot, qdot, e)
 
     def _solve(self, f: np.ndarray, k: int, h: np.ndarray) -> tuple[np.ndarray, str | None, float]:
         """Solve, with the relaxed fallback; return ``(qdot, limited, lam)``."""
