@@ -36,6 +36,7 @@ reference is made once, never per tick.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,7 @@ from springskin.control.types import Command, Diagnostics, InvalidParameter, Lim
 
 __all__ = ["ControllerSkeleton", "Sensed", "zero_reason"]
 
+_tuple_new = tuple.__new__  # a NamedTuple from a tuple at half the cost, per tick
 _NONFINITE = "zeroed: non-finite command"
 _PATH_NONFINITE = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
 _AVOIDANCE_NONFINITE = "zeroed: non-finite avoidance task"
@@ -149,6 +151,8 @@ class ControllerSkeleton:
         """Validate ``inp`` and size the classifier and the law's buffers for its N."""
         N = inp.check(self.n)
         self._readings = ReadingClassifier(N)
+        if not self.jit:  # bound to this N's classifier, one call less per tick
+            self._sense_springs = partial(sensed_springs, self._readings)
         self._resized(N)
         self._N = N
         return N
@@ -203,8 +207,10 @@ class ControllerSkeleton:
             fbuf,
             bbuf,
         )
-        spring = SpringState(sigma, fbuf[N : 2 * N], fbuf[2 * N :], bbuf[:N], count, norm2, None)
-        return Sensed(fbuf[:N], bbuf[N:], d_min, margin, clean, spring)
+        spring = _tuple_new(
+            SpringState, (sigma, fbuf[N : 2 * N], fbuf[2 * N :], bbuf[:N], count, norm2, None)
+        )
+        return _tuple_new(Sensed, (fbuf[:N], bbuf[N:], d_min, margin, clean, spring))
 
     def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """The controller's law for one tick, ending in :meth:`_command`.

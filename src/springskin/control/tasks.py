@@ -316,6 +316,9 @@ class Sensed(NamedTuple):
     spring: SpringState
 
 
+_tuple_new = tuple.__new__  # a Sensed from a tuple at half the cost of Sensed(...), per tick
+
+
 def sensed_springs(readings: ReadingClassifier, inp: TickInput) -> Sensed:
     """Classify a tick's readings and evaluate the springs, as every controller does first.
 
@@ -341,4 +344,4 @@ def sensed_springs(readings: ReadingClassifier, inp: TickInput) -> Sensed:
         d_eff[spring.dropped] = np.inf
         d_min = float(np.minimum.reduce(d_eff, initial=np.inf))
         margin = combination_margin(d_eff, inp.threshold)
-    return Sensed(d_eff, failed, d_min, margin, clean, spring)
+    return _tuple_new(Sensed, (d_eff, failed, d_min, margin, clean, spring))
