@@ -21,6 +21,7 @@ INNER_OR_TEST_ONLY = {
     "control.combination.crisp",
     "control.combination.arctan",
     "control.combination.linear",
+    "control.readings.usable_reading",
     "control.tasks.compression",
     "control.tasks.spring_energy",
     "control.tasks.rotation_error_vee",
