@@ -17,7 +17,16 @@ INNER_OR_TEST_ONLY = {
     "robot._kernels._point_columns",
     "control._kernels.springs",
     "control._kernels.command",
-    "control._kernels.combination",
+    "control.combination.combination_value",
+    "control.combination.crisp",
+    "control.combination.arctan",
+    "control.combination.linear",
+    "control.readings.usable_reading",
+    "control.tasks.compression",
+    "control.tasks.spring_energy",
+    "control.tasks.rotation_error_vee",
+    "control.law.avoidance_coefficient",
+    "control.law.blend",
     "control._kernels._min_eig_jacobi",
     "control._kernels._solve_lu",
     "control._kernels._dls",
@@ -32,7 +41,7 @@ INNER_OR_TEST_ONLY = {
     "sensing._kernels._ellipsoid",
     "sensing._kernels._inside_core",
     "sensing._kernels._nearest",
-    "control._kernels.escape_velocity",  # inside the NSB step kernel
+    "control.escape.escape_velocity",  # inside the NSB step kernel
     "sensing._raycast._quad",  # the ray casts, inside the time-of-flight tick kernel
     "sensing._raycast._sphere_test",
     "sensing._raycast.ray_geom",
