@@ -30,7 +30,7 @@ def _assert_same(a, b):
     ca, cb = a.diagnostics, b.diagnostics
     np.testing.assert_allclose(b.qdot, a.qdot, rtol=1e-9, atol=1e-12)
     assert cb.limited == ca.limited
-    for f in ("eps", "J_o", "qdot_o", "qdot_g", "task_error"):
+    for f in ("energy", "J_o", "qdot_o", "qdot_g", "task_error"):
         np.testing.assert_allclose(getattr(cb, f), getattr(ca, f), rtol=1e-9, atol=1e-12)
     for f in ("active", "failed"):
         np.testing.assert_array_equal(getattr(cb, f), getattr(ca, f))

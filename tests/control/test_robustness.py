@@ -53,7 +53,7 @@ def test_nonfinite_inputs_never_leak(seed, N, n, name, task, fields, bad, share,
     q_next = q + cmd.qdot * 0.01
     assert np.all(q_next >= lim.q_min - 1e-12) and np.all(q_next <= lim.q_max + 1e-12)
     assert 0.0 <= diag.lam <= 1.0
-    assert np.isfinite(diag.sigma) and np.all(np.isfinite(diag.eps))
+    assert np.isfinite(diag.sigma) and np.all(np.isfinite(diag.energy))
     assert not np.any(diag.active & diag.failed)
     if "distance" in fields:
         nan_d = np.isnan(inp.distance) | (inp.distance == -np.inf)
@@ -91,7 +91,7 @@ def test_flags_are_respected(seed, N, n, name):
     np.testing.assert_array_equal(diag.active, inp.enabled & inp.valid & (inp.distance <= 0.8))
     usable = inp.enabled & inp.valid
     assert diag.d_min == (inp.distance[usable].min() if usable.any() else np.inf)
-    np.testing.assert_array_equal(diag.eps[~diag.active], 0.0)
+    np.testing.assert_array_equal(diag.energy[~diag.active], 0.0)
     # the same readings with the ignored sensors removed give the same command
     keep = usable
     sub = robot.tick(q, x_d=inp.x_d, rest_length=0.8, threshold=0.5)
@@ -117,4 +117,4 @@ def test_changing_sensor_count_between_ticks():
     for N in (3, 3, 10, 0, 1, 10):
         robot = LinearRobot.random(rng, N, n)
         cmd = ctrl.step(robot.tick(np.zeros(n), x_d=np.ones(3)))
-        assert cmd.diagnostics.eps.shape == (N,) and cmd.qdot.shape == (n,)
+        assert cmd.diagnostics.energy.shape == (N,) and cmd.qdot.shape == (n,)

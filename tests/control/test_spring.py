@@ -71,7 +71,7 @@ def test_energy_values_and_inactive_state(backend):
     v = np.tile([1.0, 0.0, 0.0], (4, 1))
     J = np.tile(np.eye(3)[:, :2], (4, 1, 1))
     state = spring_of(d, r, v, J)
-    np.testing.assert_allclose(state.eps, [0.5 * 0.3**2, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(state.energy, [0.5 * 0.3**2, 0.0, 0.0, 0.0])
     assert np.isclose(state.sigma, 0.045)
     np.testing.assert_array_equal(state.active, [True, True, False, False])
     assert state.count == 2 and not state.inactive
@@ -81,7 +81,7 @@ def test_energy_values_and_inactive_state(backend):
     none = spring_of(np.full(4, 2.0), r, v, J)
     assert none.inactive and none.sigma == 0.0 and not none.active.any()
     np.testing.assert_array_equal(none.J_o, np.zeros(2))
-    np.testing.assert_array_equal(none.eps, np.zeros(4))
+    np.testing.assert_array_equal(none.energy, np.zeros(4))
 
 
 @settings(max_examples=50, deadline=None)
@@ -97,7 +97,7 @@ def test_dense_and_indexed_evaluations_agree(seed, N, n):
     rd = r - d
     indexed = _spring_indexed(rd, rd >= 0, v, J)
     np.testing.assert_allclose(dense.J_o, indexed.J_o, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(dense.eps, indexed.eps, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(dense.energy, indexed.energy, rtol=1e-12, atol=0)
     np.testing.assert_array_equal(dense.active, indexed.active)
     assert np.isclose(dense.sigma, indexed.sigma, rtol=1e-12)
     assert dense.count == indexed.count

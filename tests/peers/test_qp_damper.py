@@ -209,7 +209,8 @@ def test_failed_readings_never_leak_and_count_as_absent(seed, N, n):
     cmd = qp(n, lim).step(inp)
     assert np.isfinite(cmd.qdot).all()
     diag = cmd.diagnostics
-    assert np.isfinite(diag.sigma) and np.isfinite(diag.eps).all() and np.isfinite(diag.J_o).all()
+    assert np.isfinite(diag.sigma) and np.isfinite(diag.energy).all()
+    assert np.isfinite(diag.J_o).all()
     broken = (kind == 1) | (kind == 2) | (kind == 3) | bad_jac
     assert np.array_equal(diag.failed, broken)
     # the same as a tick where those sensors are disabled and harmless
@@ -312,7 +313,7 @@ def test_spring_diagnostics_are_those_of_the_nsb_controllers(backend):
     spring = spring_task(inp.distance, inp.rest_length, inp.direction, inp.sensor_jac)
     for got in (diag, nsb):
         assert got.sigma == pytest.approx(spring.sigma)
-        assert np.allclose(got.eps, spring.eps) and np.allclose(got.J_o, spring.J_o)
+        assert np.allclose(got.energy, spring.energy) and np.allclose(got.J_o, spring.J_o)
         assert np.array_equal(got.active, spring.active)
     assert diag.d_min == nsb.d_min and np.array_equal(diag.task_error, nsb.task_error)
 
@@ -334,7 +335,7 @@ def test_compiled_springs_change_no_command(seed, N, n, task, broken):
     assert b.diagnostics.limited == a.diagnostics.limited and b.diagnostics.lam == a.diagnostics.lam
     for f in ("active", "failed"):
         np.testing.assert_array_equal(getattr(b.diagnostics, f), getattr(a.diagnostics, f))
-    for f in ("sigma", "eps", "J_o", "d_min"):
+    for f in ("sigma", "energy", "J_o", "d_min"):
         np.testing.assert_allclose(getattr(b.diagnostics, f), getattr(a.diagnostics, f), rtol=1e-12)
 
 

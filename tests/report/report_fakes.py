@@ -129,7 +129,7 @@ def fake_recording(
             "x": np.zeros((T, 3)),
             "x_d": np.zeros((T, 3)),
             "distance": np.full((T, 2), np.nan),
-            "eps": np.zeros((T, 2)),
+            "energy": np.zeros((T, 2)),
             "sigma": np.zeros(T),
             "lam": np.zeros(T),
             "sensor_pos": np.zeros((len(frames), 2, 3), np.float32),
@@ -159,7 +159,7 @@ def fake_recording(
             d = np.linalg.norm(sp - BALL, axis=1) - BALL_R
             rest = run.skin.rest_length
             run.rec["distance"][k] = np.where(d < 1.0, d, np.nan)
-            run.rec["eps"][k] = np.where(d < rest, 0.5 * (rest - d) ** 2, 0.0)
+            run.rec["energy"][k] = np.where(d < rest, 0.5 * (rest - d) ** 2, 0.0)
             run.rec["lam"][k] = float(np.clip(1 - d.min() / 0.6, 0, 1))
             if fi < len(frames) and frames[fi] == k:
                 run.rec["sensor_pos"][fi] = sp

@@ -132,7 +132,7 @@ def test_the_margin_changes_nothing_for_ideal_sensors() -> None:
     for margin in (False, True):
         s = with_sensor_model(scn, None, margin)
         runs.append(Simulation(s, kinematic=True, duration=0.3).run().robots[0].rec)
-    assert runs[0]["eps"].max() > 0  # springs are compressed, so the margin had work to do
+    assert runs[0]["energy"].max() > 0  # springs are compressed, so the margin had work to do
     np.testing.assert_array_equal(runs[0]["q"], runs[1]["q"])
 
 

@@ -179,10 +179,10 @@ def fig_energy(recs: Recs, path: Path) -> Path:
     n_rob = len(main.robots)
     fig, axes = plt.subplots(n_rob, 1, figsize=(8, 3.2 * n_rob), squeeze=False)
     for ax, r in zip(axes[:, 0], main.robots, strict=True):
-        eps = r.rec["eps"]
+        energy = r.rec["energy"]
         for k, nm in enumerate(r.skin.names):
-            if np.any(eps[:, k] > 0):
-                ax.plot(main.t, eps[:, k], lw=1.2, label=nm)
+            if np.any(energy[:, k] > 0):
+                ax.plot(main.t, energy[:, k], lw=1.2, label=nm)
         ax.plot(main.t, r.rec["sigma"], "k", lw=0.8, alpha=0.5, label="sigma")
         ax.set_ylabel("pseudo-energy eps_k [m²]")
         ax.set_title(f"{r.name}: pseudo-energy of the {len(r.skin)} sensors ({ctrl})")

@@ -158,14 +158,14 @@ def springs(readings):
         readings: the tuple :data:`READINGS`.
 
     Returns:
-        ``(eps, active, failed, J_o, sigma, norm2, d_min, margin)`` as
+        ``(energy, active, failed, J_o, sigma, norm2, d_min, margin)`` as
         :func:`~springskin.control.tasks.sensed_springs` and its
         :class:`~springskin.control.tasks.SpringState` define them.
     """
     distance, direction, valid, enabled, threshold, rest_length, sensor_jac = readings
     N = distance.shape[0]
     n = sensor_jac.shape[2]
-    eps = np.zeros(N)
+    energy = np.zeros(N)
     active = np.zeros(N, np.bool_)
     failed = np.zeros(N, np.bool_)
     J_o = np.zeros(n)
@@ -199,7 +199,7 @@ def springs(readings):
             for j in range(n):
                 J_o[j] += row[j]
             active[k] = True
-            eps[k] = _spring_energy(u * u)
+            energy[k] = _spring_energy(u * u)
             uu += u * u
         if d < d_min:
             d_min = d
@@ -209,7 +209,7 @@ def springs(readings):
     norm2 = 0.0
     for j in range(n):
         norm2 += J_o[j] * J_o[j]
-    return eps, active, failed, J_o, _spring_energy(uu), norm2, d_min, margin
+    return energy, active, failed, J_o, _spring_energy(uu), norm2, d_min, margin
 
 
 @njit
@@ -218,7 +218,7 @@ def sensed_springs(readings, fbuf, bbuf):
 
     :func:`springs`, plus the effective distances and the "clean tick" flag of
     :class:`~springskin.control.readings.ReadingClassifier`. The arrays go into buffers the
-    caller allocates: ``fbuf`` (2N + n,) receives ``[d_eff | eps | J_o]``, ``bbuf`` (2N,)
+    caller allocates: ``fbuf`` (2N + n,) receives ``[d_eff | energy | J_o]``, ``bbuf`` (2N,)
     ``[active | failed]``.
 
     Args:
@@ -230,7 +230,7 @@ def sensed_springs(readings, fbuf, bbuf):
         ``(sigma, norm2, d_min, margin, clean, count)``.
     """
     distance, direction, valid, enabled, threshold, rest_length, sensor_jac = readings
-    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
+    energy, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
     N = distance.shape[0]
     n = J_o.shape[0]
     clean = True
@@ -247,7 +247,7 @@ def sensed_springs(readings, fbuf, bbuf):
             count += 1
     if not math.isfinite(dir_sum):
         clean = False
-    fbuf[N : 2 * N] = eps
+    fbuf[N : 2 * N] = energy
     fbuf[2 * N : 2 * N + n] = J_o
     bbuf[:N] = active
     bbuf[N:] = failed
@@ -487,7 +487,7 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
 
     The arrays go into two buffers the caller allocates (handing arrays back from a compiled
     function costs more than the law itself): ``fbuf`` (4n + m + N,) receives
-    ``[qdot | qdot_o | qdot_g | J_o | e | eps]``, ``bbuf`` (2N,) ``[active | failed]``.
+    ``[qdot | qdot_o | qdot_g | J_o | e | energy]``, ``bbuf`` (2N,) ``[active | failed]``.
 
     Args:
         consts: the controller's constants (:func:`nsb_constants`).
@@ -500,18 +500,18 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
     Returns:
         ``(code, sigma, lam, d_min)``.
     """
-    eps, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
+    energy, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
     lam = combination(int(consts[C_COMB_CODE]), consts[C_COMB_PARAM], margin)
     qdot, qdot_o, qdot_g, e, code = command(consts, pose, J_o, norm2, sigma, lam, escape_state)
     n = qdot.shape[0]
-    N = eps.shape[0]
+    N = energy.shape[0]
     m = e.shape[0]
     fbuf[0:n] = qdot
     fbuf[n : 2 * n] = qdot_o
     fbuf[2 * n : 3 * n] = qdot_g
     fbuf[3 * n : 4 * n] = J_o
     fbuf[4 * n : 4 * n + m] = e
-    fbuf[4 * n + m :] = eps
+    fbuf[4 * n + m :] = energy
     bbuf[:N] = active
     bbuf[N:] = failed
     return code, sigma, lam, d_min

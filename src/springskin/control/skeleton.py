@@ -272,7 +272,7 @@ class ControllerSkeleton:
         spring = sensed.spring
         diag = Diagnostics(
             spring.sigma,
-            spring.eps,
+            spring.energy,
             spring.J_o,
             lam,
             sensed.d_min,

@@ -89,7 +89,7 @@ class SpringState(NamedTuple):
 
     Attributes:
         sigma: :math:`\sigma` [m²]; 0 when no spring is compressed.
-        eps: (N,) :math:`\epsilon_k` [m²].
+        energy: (N,) the pseudo-energies :math:`\epsilon_k` [m²].
         J_o: (n,) :math:`J_o`; all zeros when no spring is compressed.
         active: (N,) bool, the compressed springs.
         count: the number of compressed springs (``active.sum()``).
@@ -99,7 +99,7 @@ class SpringState(NamedTuple):
     """
 
     sigma: float
-    eps: np.ndarray
+    energy: np.ndarray
     J_o: np.ndarray
     active: np.ndarray
     count: int
@@ -177,10 +177,10 @@ def _spring_indexed(
         index, w, c, jac_c = index[keep], w[keep], c[keep], jac_c[keep]
         J_o = joint_sum(c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
         norm2 = float(np.dot(J_o, J_o))
-    eps = np.zeros(rd.shape[0])
-    eps[index] = spring_energy(w * w)
+    energy = np.zeros(rd.shape[0])
+    energy[index] = spring_energy(w * w)
     sigma = spring_energy(float(np.dot(w, w)))
-    return SpringState(sigma, eps, J_o, active, index.size, norm2, dropped)
+    return SpringState(sigma, energy, J_o, active, index.size, norm2, dropped)
 
 
 def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:

@@ -156,7 +156,8 @@ class Diagnostics:
 
     Attributes:
         sigma: pseudo-energy :math:`\sigma = \sum_k \epsilon_k` [m²].
-        eps: (N,) per-sensor pseudo-energies :math:`\epsilon_k` [m²].
+        energy: (N,) per-sensor pseudo-energies :math:`\epsilon_k` [m²] (named so that
+            ``eps`` means only the linear combination's half-width :math:`\epsilon`).
         J_o: (n,) avoidance Jacobian :math:`J_o = \partial\sigma/\partial q`.
         lam: task combination value :math:`\lambda \in [0, 1]`.
         d_min: smallest distance over enabled, non-failed sensors [m] (inf if nothing seen).
@@ -170,7 +171,7 @@ class Diagnostics:
     """
 
     sigma: float
-    eps: np.ndarray
+    energy: np.ndarray
     J_o: np.ndarray
     lam: float
     d_min: float

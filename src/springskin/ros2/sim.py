@@ -288,11 +288,11 @@ class RemoteController:
         active = np.array([s in (v.get("active") or []) for s in names], bool)
         d = np.where(np.isfinite(dist), dist, np.inf)
         r = np.asarray(skin.rest_length)
-        eps = np.where(d < r, 0.5 * (d - r) ** 2, 0.0)
+        energy = np.where(d < r, 0.5 * (d - r) ** 2, 0.0)
         closest = v.get("closest_m")
         diag = Diagnostics(
             sigma=float(v.get("sigma_m2", 0.0)),
-            eps=eps,
+            energy=energy,
             J_o=np.zeros(self.n),
             lam=float(v.get("lambda", 0.0)),
             d_min=float(closest) if closest is not None else math.inf,

@@ -537,7 +537,7 @@ def assemble(log: list[tuple], N: int, n: int) -> dict[str, np.ndarray]:
     if T == 0:
         empty = {"q": (0, n), "qdot_cmd": (0, n), "qdot": (0, n), "x": (0, 3), "x_d": (0, 3)}
         out = {key: np.zeros(shape) for key, shape in empty.items()}
-        for key in ("distance", "eps"):
+        for key in ("distance", "energy"):
             out[key] = np.zeros((0, N))
         for key in ("active", "failed", "enabled"):
             out[key] = np.zeros((0, N), bool)
@@ -557,7 +557,7 @@ def assemble(log: list[tuple], N: int, n: int) -> dict[str, np.ndarray]:
         "x": np.array(x, float),
         "x_d": np.array(x_d, float),
         "distance": distance,
-        "eps": np.array([g.eps for g in diags], float).reshape(T, N),
+        "energy": np.array([g.energy for g in diags], float).reshape(T, N),
         "sigma": np.array([g.sigma for g in diags], float),
         "lam": np.array([g.lam for g in diags], float),
         "d_min": d_min,
