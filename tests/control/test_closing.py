@@ -115,3 +115,31 @@ def test_the_closing_kernel_equals_the_numpy_observers():
         np.testing.assert_allclose(b.closing, a.closing, rtol=1e-12, atol=1e-14)
         tracked = max(tracked, a.closing.max())
     assert tracked > 0.3  # the observers did track approaches
+
+
+def _moving_sensor(sensor_x, obstacle_x, *, jit, T=1.0, dt=0.001):
+    """The closing estimate of one sensor at ``sensor_x(t)`` seeing a point at ``obstacle_x(t)``."""
+    obs = ClosingSpeed(1.0, 10.0, dt, jit=jit)
+    for i in range(int(round(T / dt))):
+        t = i * dt
+        s, o = sensor_x(t), obstacle_x(t)
+        inp = base_tick([[o - s, 0.0, 0.0]], x_d=[0.0, 0.0])  # distance o - s, direction +x
+        inp.sensor_pos = np.array([[s, 0.0, 0.0]])
+        inp.t = t
+        obs.apply(inp)
+    return obs.closing[0]
+
+
+@pytest.mark.parametrize("jit", [False, True])
+def test_fleeing_does_not_shrink_the_spring(jit):
+    # the obstacle closes at 0.9 m/s while the sensor backs away at 0.4 m/s: the distance
+    # falls at 0.5 m/s only, but the spring keeps the obstacle's own 0.9 m/s
+    c = _moving_sensor(lambda t: -0.4 * t, lambda t: 1.5 - 0.9 * t, jit=jit)
+    assert c == pytest.approx(0.9, rel=0.02)
+    # approaching a standing point: the relative speed, as before
+    c = _moving_sensor(lambda t: 0.3 * t, lambda t: 1.5, jit=jit)
+    assert c == pytest.approx(0.3, rel=0.02)
+    # backing away from a standing point: nothing closes
+    assert _moving_sensor(lambda t: -0.3 * t, lambda t: 1.5, jit=jit) == pytest.approx(
+        0.0, abs=0.01
+    )

@@ -26,7 +26,25 @@ that sensor's observer at the reading with :math:`\hat v_k = 0`: nothing grows f
 reading the observer has not tracked.
 
 The estimate includes the robot's own motion: what matters for contact is the relative
-speed (time to contact :math:`d_k / c_k`).
+speed (time to contact :math:`d_k / c_k`). But the spring it grows makes the robot flee, and
+the flight lowers the relative speed: with :math:`\gamma_o k_c = 1` a robot fleeing straight
+from an obstacle closing at :math:`v_o` settles at about :math:`v_o / 2` (plus the spring's
+compression), and an obstacle faster than that catches it. The robot's own *retreat* is
+therefore added back: each sensor's own rate of approach
+:math:`u_k = v_k^\top \dot p_{s_k}` (its velocity, from its positions tick to tick, along the
+direction it sees; positive towards the obstacle) goes through the transfer function the
+observer applies to :math:`\dot d_k` (:math:`\omega^2 / (s + \omega)^2`, two first-order
+lags, so that :math:`\hat u_k` and :math:`\hat v_k` stay consistent while either changes),
+and
+
+.. math::
+
+    c_k = \max(-\hat v_k - \min(\hat u_k, 0),\ 0):
+
+the obstacle's own approach is kept while the robot backs away from it (fleeing does not
+shrink the spring that makes it flee), and nothing changes while the robot moves towards
+what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
+before). A restarted observer restarts :math:`\hat u_k` at 0 too.
 """
 
 from __future__ import annotations
@@ -65,12 +83,15 @@ class ClosingSpeed:
         """Forget every sensor's estimate."""
         self._d = np.empty(0)
         self._v = np.empty(0)
+        self._u1 = np.empty(0)  # the own rate of approach after the first lag [m/s]
+        self._u = np.empty(0)  # and after the second: u_hat
+        self._p = np.empty((0, 3))  # the sensor points of the last tick [m]
         self._t = -np.inf
 
     @property
     def closing(self) -> np.ndarray:
         """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
-        return np.maximum(-self._v, 0.0)
+        return np.maximum(-self._v - np.minimum(self._u, 0.0), 0.0)
 
     @np.errstate(invalid="ignore", over="ignore")
     def update(self, inp: TickInput) -> np.ndarray:
@@ -83,12 +104,31 @@ class ClosingSpeed:
         ok = inp.valid & inp.enabled & np.isfinite(d)
         dt = self._advance(inp)
         r = d - self._d
-        track = ok & (np.abs(r) <= JUMP)  # False where _d is NaN (no estimate yet)
+        track = self._tracked(inp)
         w = self.bandwidth
         v = np.where(track, self._v + (w * w * dt) * r, 0.0)
         self._d = np.where(track, self._d + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
         self._v = v
-        return self.gain * np.maximum(-v, 0.0)
+        self._own(inp, track, dt)
+        return self.gain * self.closing
+
+    @np.errstate(invalid="ignore")
+    def _tracked(self, inp: TickInput) -> np.ndarray:
+        """(N,) bool: the sensors whose observer tracks this reading (the others restart)."""
+        d = inp.distance
+        ok = inp.valid & inp.enabled & np.isfinite(d)
+        return ok & (np.abs(d - self._d) <= JUMP)  # False where _d is NaN (no estimate yet)
+
+    @np.errstate(invalid="ignore")
+    def _own(self, inp: TickInput, track: np.ndarray, dt: float) -> None:
+        r"""Advance :math:`\hat u_k`, the sensors' own rates of approach, with ``track``."""
+        p = inp.sensor_pos
+        u = np.einsum("ij,ij->i", inp.direction, p - self._p) / dt
+        u = np.where(track & np.isfinite(u), u, 0.0)
+        a = self.bandwidth * dt
+        self._u1 = np.where(track, self._u1 + a * (u - self._u1), 0.0)
+        self._u = np.where(track, self._u + a * (self._u1 - self._u), 0.0)
+        self._p = np.array(p, float)
 
     def _advance(self, inp: TickInput) -> float:
         """Size the observers for this N and return the time since the last tick [s]."""
@@ -96,6 +136,9 @@ class ClosingSpeed:
         if self._d.shape[0] != N:
             self._d = np.full(N, np.nan)
             self._v = np.zeros(N)
+            self._u1 = np.zeros(N)
+            self._u = np.zeros(N)
+            self._p = np.array(inp.sensor_pos, float)
         dt = float(inp.t) - self._t
         if not dt > 0.0 or not np.isfinite(dt):
             dt = self.dt
@@ -111,7 +154,8 @@ class ClosingSpeed:
             from springskin.control import _kernels
 
             dt = self._advance(inp)
-            rest, thr = _kernels.closing(
+            track = self._tracked(inp)
+            _kernels.closing(  # advances _d and _v; its growth has v_hat alone
                 inp.distance,
                 inp.valid,
                 inp.enabled,
@@ -124,7 +168,9 @@ class ClosingSpeed:
                 JUMP,
                 self.gain,
             )
-            return replace(inp, rest_length=rest, threshold=thr)
+            self._own(inp, track, dt)
+            grow = self.gain * self.closing
+            return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
         grow = self.update(inp)
         return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
 
