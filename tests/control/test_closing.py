@@ -102,8 +102,10 @@ def test_the_closing_kernel_equals_the_numpy_observers():
     d0 = rng.uniform(0.2, 1.5, N)
     speed = rng.uniform(-1.0, 1.0, N)
     tracked = 0.0
+    drift = rng.normal(0.0, 0.5, (N, 3))  # the sensors move too [m/s]
     for i in range(200):
         inp = base_tick(np.zeros((N, 3)) + [1.0, 0.0, 0.0], x_d=[0.0, 0.0])
+        inp.sensor_pos = drift * 0.01 * i
         inp.distance = d0 - speed * 0.01 * i + rng.normal(0, 0.003, N)
         inp.distance[rng.random(N) < 0.05] = rng.choice([np.inf, np.nan])
         inp.distance[rng.random(N) < 0.02] += 0.5  # a jump

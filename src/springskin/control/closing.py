@@ -49,7 +49,9 @@ before). A restarted observer restarts :math:`\hat u_k` at 0 too.
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -68,8 +70,8 @@ class ClosingSpeed:
         gain: :math:`k_c` [s], > 0.
         bandwidth: :math:`\omega` [rad/s], > 0.
         dt: the tick length [s], used when the input's time does not advance.
-        jit: run :func:`springskin.control._kernels.closing` (the same numbers, one loop)
-            instead of the numpy expressions of :meth:`update`.
+        jit: run :func:`_closing_loop` compiled (the same numbers, one loop) instead of
+            the numpy expressions of :meth:`update`.
     """
 
     def __init__(self, gain: float, bandwidth: float, dt: float, *, jit: bool = False) -> None:
@@ -151,28 +153,98 @@ class ClosingSpeed:
         The caller's arrays are not changed; the returned input shares all others.
         """
         if self.jit:
-            from springskin.control import _kernels
-
             dt = self._advance(inp)
-            track = self._tracked(inp)
-            _kernels.closing(  # advances _d and _v; its growth has v_hat alone
+            rest, thr = _compiled()(
                 inp.distance,
                 inp.valid,
                 inp.enabled,
                 inp.rest_length,
                 inp.threshold,
+                inp.sensor_pos,
+                inp.direction,
                 self._d,
                 self._v,
+                self._u1,
+                self._u,
+                self._p,
                 dt,
                 self.bandwidth,
                 JUMP,
                 self.gain,
             )
-            self._own(inp, track, dt)
-            grow = self.gain * self.closing
-            return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
+            return replace(inp, rest_length=rest, threshold=thr)
         grow = self.update(inp)
         return replace(inp, rest_length=inp.rest_length + grow, threshold=inp.threshold + grow)
 
     def __repr__(self) -> str:
         return f"ClosingSpeed(gain={self.gain!r}, bandwidth={self.bandwidth!r})"
+
+
+_LOOP: Any = None
+
+
+def _compiled() -> Any:
+    """:func:`_closing_loop` compiled with numba (on first use)."""
+    global _LOOP
+    if _LOOP is None:
+        from springskin._jit import njit
+
+        _LOOP = njit(_closing_loop)
+    return _LOOP
+
+
+def _closing_loop(
+    distance,
+    valid,
+    enabled,
+    rest_length,
+    threshold,
+    sensor_pos,
+    direction,
+    est_d,
+    est_v,
+    own1,
+    own,
+    prev_p,
+    dt,
+    w,
+    jump,
+    gain,
+):  # pragma: no cover - compiled; the tests compare it with the numpy expressions
+    """:meth:`ClosingSpeed.update` and the grown springs as one loop (state updated in place).
+
+    Returns:
+        ``(rest_length', threshold')``: the grown springs.
+    """
+    N = distance.shape[0]
+    rest = np.empty(N)
+    thr = np.empty(N)
+    ww = w * w * dt
+    a = w * dt
+    for k in range(N):
+        d = distance[k]
+        ok = valid[k] and enabled[k] and math.isfinite(d)
+        r = d - est_d[k]
+        if ok and abs(r) <= jump:  # False where est_d is NaN (no estimate yet)
+            v = est_v[k] + ww * r
+            est_d[k] = est_d[k] + (v + 2.0 * w * r) * dt
+            u = 0.0
+            for j in range(3):
+                u += direction[k, j] * (sensor_pos[k, j] - prev_p[k, j])
+            u = u / dt
+            if not math.isfinite(u):
+                u = 0.0
+            own1[k] = own1[k] + a * (u - own1[k])
+            own[k] = own[k] + a * (own1[k] - own[k])
+        else:
+            v = 0.0
+            est_d[k] = d if ok else np.nan
+            own1[k] = 0.0
+            own[k] = 0.0
+        est_v[k] = v
+        for j in range(3):
+            prev_p[k, j] = sensor_pos[k, j]
+        g = gain * max(-v - min(own[k], 0.0), 0.0)
+        rest[k] = rest_length[k] + g
+        thr[k] = threshold[k] + g
+    return rest, thr
