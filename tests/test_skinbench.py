@@ -133,6 +133,17 @@ def test_every_family_runs_a_few_ticks(family, mode):
     assert r["q"].shape == (10, 8) and np.isfinite(r["qdot_cmd"]).all()
 
 
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+def test_both_modes_give_the_same_verdict_with_the_options(family):
+    # scene 0 of each family, whole, nsb-linear with both options: forward dynamics must not
+    # change whether it succeeds or collides (the benchmark's numbers are from kinematic mode)
+    verdicts = {}
+    for mode in ("kinematic", "dynamic"):
+        row = _run((family, 0, "nsb-linear+escape+closing", mode, None))
+        verdicts[mode] = (row["success"], row["collisions"] > 0)
+    assert verdicts["dynamic"] == verdicts["kinematic"]
+
+
 def test_the_summary_rates_and_percentiles():
     rows = [
         {
@@ -161,7 +172,7 @@ def test_the_summary_rates_and_percentiles():
     assert s["clearance_p0_m"] == 0.0 and s["clearance_p50_m"] == pytest.approx(0.25)
 
 
-@pytest.mark.parametrize("args", [["--scenes", "0"], ["--workers", "0"]])
+@pytest.mark.parametrize("args", [["--scenes", "0"], ["--workers", "0"], ["--mode", "fast"]])
 def test_bad_options_are_one_line_errors(args, tmp_path):
     res = CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path), *args])
     assert res.exit_code == 2

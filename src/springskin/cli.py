@@ -399,6 +399,13 @@ def bench(
     ] = False,
     scenes: Annotated[int, typer.Option(help="SkinBench: scenes per family.")] = 10,
     workers: Annotated[int, typer.Option(help="SkinBench: worker processes.")] = 2,
+    mode: Annotated[
+        str,
+        typer.Option(
+            help="SkinBench: 'kinematic' (integrated commands) or 'dynamic' (MuJoCo's "
+            "forward dynamics, the simulator's default)."
+        ),
+    ] = "kinematic",
     ray: Annotated[
         str | None,
         typer.Option(
@@ -413,7 +420,11 @@ def bench(
     """
     if skinbench:
         _skinbench(
-            out if out != Path("runs/bench") else Path("runs/skinbench"), scenes, workers, ray
+            out if out != Path("runs/bench") else Path("runs/skinbench"),
+            scenes,
+            workers,
+            ray,
+            mode,
         )
         return
     from springskin.bench import run_bench
@@ -469,26 +480,31 @@ def bench(
     console.print(f"wrote {out / 'bench.json'} and {out / 'bench.png'}")
 
 
-def _skinbench(out: Path, scenes: int, workers: int, ray: str | None = None) -> None:
+def _skinbench(
+    out: Path, scenes: int, workers: int, ray: str | None = None, mode: str = "kinematic"
+) -> None:
     from springskin.bench.skinbench import VERSION, run_skinbench
 
     if scenes < 1:
         raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
+    if mode not in ("kinematic", "dynamic"):
+        raise SpringskinError(f"--mode: expected 'kinematic' or 'dynamic', got {mode!r}")
     with console.status("SkinBench") as status:
         res = run_skinbench(
             out,
             scenes=scenes,
             workers=workers,
             ray_address=ray,
+            mode=mode,
             progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
         )
     from rich import box
 
     short = {"nsb-linear+escape+closing": "nsb + options", "mink (exact geometry)": "mink exact"}
     table = Table(
-        title=f"SkinBench {VERSION}, {scenes} scene(s) per family",
+        title=f"SkinBench {VERSION}, {scenes} scene(s) per family, {mode} mode",
         caption="coll.: collision rate, all / feasible scenes (n feasible); clear.: clearance "
         "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
         box=box.SIMPLE_HEAD,
