@@ -28,11 +28,12 @@ reading the observer has not tracked.
 The estimate includes the robot's own motion: what matters for contact is the relative
 speed (time to contact :math:`d_k / c_k`). But the spring it grows makes the robot flee, and
 the flight lowers the relative speed: with :math:`\gamma_o k_c = 1` a robot fleeing straight
-from an obstacle closing at :math:`v_o` settles at about :math:`v_o / 2` (plus the spring's
-compression), and an obstacle faster than that catches it. The robot's own *retreat* is
-therefore added back: each sensor's own rate of approach
-:math:`u_k = v_k^\top \dot p_{s_k}` (its velocity, from its positions tick to tick, along the
-direction it sees; positive towards the obstacle) goes through the transfer function the
+from an obstacle closing at :math:`v_o` settles at :math:`(v_o + \gamma_o (r_k - d_k)) / 2`,
+half the obstacle's speed plus half the spring's push, and an obstacle faster than that
+catches it (SkinBench's person crossings #5 and #8 of version 0.2). The robot's own
+*retreat* is therefore added back: each sensor's own rate of approach
+:math:`u_k = v_k^\top \dot p_{s_k}` (its velocity, from its positions tick to tick, along
+the direction it sees; positive towards the obstacle) goes through the transfer function the
 observer applies to :math:`\dot d_k` (:math:`\omega^2 / (s + \omega)^2`, two first-order
 lags, so that :math:`\hat u_k` and :math:`\hat v_k` stay consistent while either changes),
 and
