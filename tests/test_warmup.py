@@ -18,6 +18,9 @@ INNER_OR_TEST_ONLY = {
     "control._kernels.springs",
     "control._kernels.command",
     "control._kernels.combination",
+    # the closing springs run their own loop (control.closing._closing_loop, which warmup
+    # compiles) since it carries the sensors' retreat; this older one is no longer called
+    "control._kernels.closing",
     "control._kernels._min_eig_jacobi",
     "control._kernels._solve_lu",
     "control._kernels._dls",
