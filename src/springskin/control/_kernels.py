@@ -525,22 +525,22 @@ def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
 
 
 @njit
-def closing(consts, distance, valid, enabled, rest_length, threshold, state, dt):
+def closing(consts, readings, state, prev_p, dt):
     """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
 
     Args:
         consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).
-        distance: (N,) readings [m].
-        valid: (N,) the driver's flags.
-        enabled: (N,) the enabled sensors.
-        rest_length: (N,) :math:`r_k` [m].
-        threshold: (N,) :math:`f_k` [m].
-        state: (2, N) the observers ``[d_hat; v_hat]``, updated in place.
+        readings: ``(distance, valid, enabled, rest_length, threshold, sensor_pos,
+            direction)`` of this tick, as in :class:`~springskin.control.TickInput`.
+        state: (4, N) ``[d_hat; v_hat; u1; u_hat]``, the observers and the sensors' own
+            rates of approach after one and two lags, updated in place.
+        prev_p: (N, 3) the sensor points of the last tick [m], updated in place.
         dt: the time since the last tick [s].
 
     Returns:
         ``(rest_length', threshold')``: the grown springs.
     """
+    distance, valid, enabled, rest_length, threshold, sensor_pos, direction = readings
     w = consts[0]
     jump = consts[1]
     gain = consts[2]
@@ -548,6 +548,7 @@ def closing(consts, distance, valid, enabled, rest_length, threshold, state, dt)
     rest = np.empty(N)
     thr = np.empty(N)
     ww = w * w * dt
+    a = w * dt
     for k in range(N):
         d = distance[k]
         ok = valid[k] and enabled[k] and math.isfinite(d)
@@ -555,11 +556,23 @@ def closing(consts, distance, valid, enabled, rest_length, threshold, state, dt)
         if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
             v = state[1, k] + ww * r
             state[0, k] = state[0, k] + (v + 2.0 * w * r) * dt
+            u = 0.0
+            for j in range(3):
+                u += direction[k, j] * (sensor_pos[k, j] - prev_p[k, j])
+            u = u / dt
+            if not math.isfinite(u):
+                u = 0.0
+            state[2, k] = state[2, k] + a * (u - state[2, k])
+            state[3, k] = state[3, k] + a * (state[2, k] - state[3, k])
         else:
             v = 0.0
             state[0, k] = d if ok else np.nan
+            state[2, k] = 0.0
+            state[3, k] = 0.0
         state[1, k] = v
-        g = gain * max(-v, 0.0)
+        for j in range(3):
+            prev_p[k, j] = sensor_pos[k, j]
+        g = gain * max(-v - min(state[3, k], 0.0), 0.0)
         rest[k] = rest_length[k] + g
         thr[k] = threshold[k] + g
     return rest, thr

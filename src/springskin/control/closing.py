@@ -26,7 +26,26 @@ that sensor's observer at the reading with :math:`\hat v_k = 0`: nothing grows f
 reading the observer has not tracked.
 
 The estimate includes the robot's own motion: what matters for contact is the relative
-speed (time to contact :math:`d_k / c_k`).
+speed (time to contact :math:`d_k / c_k`). But the spring it grows makes the robot flee, and
+the flight lowers the relative speed: with :math:`\gamma_o k_c = 1` a robot fleeing straight
+from an obstacle closing at :math:`v_o` settles at :math:`(v_o + \gamma_o (r_k - d_k)) / 2`,
+half the obstacle's speed plus half the spring's push, and an obstacle faster than that
+catches it (SkinBench's person crossings #5 and #8 of version 0.2). The robot's own
+*retreat* is therefore added back: each sensor's own rate of approach
+:math:`u_k = v_k^\top \dot p_{s_k}` (its velocity, from its positions tick to tick, along
+the direction it sees; positive towards the obstacle) goes through the transfer function the
+observer applies to :math:`\dot d_k` (:math:`\omega^2 / (s + \omega)^2`, two first-order
+lags, so that :math:`\hat u_k` and :math:`\hat v_k` stay consistent while either changes),
+and
+
+.. math::
+
+    c_k = \max(-\hat v_k - \min(\hat u_k, 0),\ 0):
+
+the obstacle's own approach is kept while the robot backs away from it (fleeing does not
+shrink the spring that makes it flee), and nothing changes while the robot moves towards
+what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
+before). A restarted observer restarts :math:`\hat u_k` at 0 too.
 """
 
 from __future__ import annotations
@@ -71,21 +90,17 @@ class ClosingSpeed:
 
     def reset(self) -> None:
         """Forget every sensor's estimate."""
-        self._state = np.empty((2, 0))  # [d_hat; v_hat]
+        # [d_hat; v_hat; u1; u_hat]: the observer, and the sensors' own rates of approach
+        # after the first lag and after the second [m, m/s, m/s, m/s]
+        self._state = np.empty((4, 0))
+        self._p = np.empty((0, 3))  # the sensor points of the last tick [m]
         self._t = -np.inf
-
-    @property
-    def _d(self) -> np.ndarray:
-        return self._state[0]
-
-    @property
-    def _v(self) -> np.ndarray:
-        return self._state[1]
 
     @property
     def closing(self) -> np.ndarray:
         """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
-        return np.maximum(-self._v, 0.0)
+        _, v_hat, _, u_hat = self._state
+        return np.maximum(-v_hat - np.minimum(u_hat, 0.0), 0.0)
 
     @np.errstate(invalid="ignore", over="ignore")
     def update(self, inp: TickInput) -> np.ndarray:
@@ -97,21 +112,30 @@ class ClosingSpeed:
         d = inp.distance
         ok = inp.valid & inp.enabled & np.isfinite(d)
         dt = self._advance(inp)
-        d_hat, v_hat = self._state
+        d_hat, v_hat, u1, u_hat = self._state
         r = d - d_hat
         track = ok & (np.abs(r) <= JUMP)  # False where d_hat is NaN (no estimate yet)
         w = self.bandwidth
         v = np.where(track, v_hat + (w * w * dt) * r, 0.0)
-        self._state = np.stack(
-            [np.where(track, d_hat + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan)), v]
-        )
-        return self.gain * np.maximum(-v, 0.0)
+        d_new = np.where(track, d_hat + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
+        # the sensors' own rates of approach along what they see, through two first-order lags
+        p = inp.sensor_pos
+        u = np.einsum("ij,ij->i", inp.direction, p - self._p) / dt
+        u = np.where(track & np.isfinite(u), u, 0.0)
+        a = w * dt
+        u1 = np.where(track, u1 + a * (u - u1), 0.0)
+        u_hat = np.where(track, u_hat + a * (u1 - u_hat), 0.0)
+        self._state = np.stack([d_new, v, u1, u_hat])
+        self._p = np.array(p, float)
+        return self.gain * self.closing
 
     def _advance(self, inp: TickInput) -> float:
         """Size the observers for this N and return the time since the last tick [s]."""
         N = inp.distance.shape[0]
         if self._state.shape[1] != N:
-            self._state = np.stack([np.full(N, np.nan), np.zeros(N)])
+            self._state = np.zeros((4, N))
+            self._state[0] = np.nan
+            self._p = np.array(inp.sensor_pos, float)
         dt = float(inp.t) - self._t
         if not dt > 0.0 or not np.isfinite(dt):
             dt = self.dt
@@ -131,16 +155,16 @@ class ClosingSpeed:
 
     def _apply_kernel(self, inp: TickInput) -> TickInput:
         dt = self._advance(inp)
-        rest, thr = self._kernel(
-            self._consts,
+        readings = (
             inp.distance,
             inp.valid,
             inp.enabled,
             inp.rest_length,
             inp.threshold,
-            self._state,
-            dt,
+            inp.sensor_pos,
+            inp.direction,
         )
+        rest, thr = self._kernel(self._consts, readings, self._state, self._p, dt)
         return replace(inp, rest_length=rest, threshold=thr)
 
     def __repr__(self) -> str:
