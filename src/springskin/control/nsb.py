@@ -296,7 +296,13 @@ class NSBController(ControllerSkeleton):
 
     # -- the tick ----------------------------------------------------------------------------
     def _closing_step(self, inp: TickInput) -> Command:
-        """The backend's step on this tick's input with the springs grown by closing speed."""
+        """The backend's step on this tick's input with the springs grown by closing speed.
+
+        The input is validated first (when N changes, as the law's step does), since the
+        observers read its sensor points and directions.
+        """
+        if len(inp.distance) != self._N:
+            self._resize(inp)
         return self._law_step(self._closing.apply(inp))
 
     def _law(self, inp: TickInput, sensed: Sensed) -> Command:
