@@ -75,7 +75,7 @@ def test_run_writes_metrics_with_the_design_keys(run_dir: Path) -> None:
 def test_run_writes_named_signals_figures_and_report(run_dir: Path) -> None:
     npz = np.load(run_dir / "trajectory.npz")
     for key in ("t", "youbot/q", "youbot/qdot_cmd", "youbot/qdot", "youbot/x", "youbot/x_d",
-                "youbot/distance", "youbot/eps", "youbot/sigma", "youbot/lam",
+                "youbot/distance", "youbot/energy", "youbot/sigma", "youbot/lam",
                 "youbot/active", "youbot/ctrl_us", "obstacle_pos"):  # fmt: skip
         assert key in npz.files, key
     assert npz["youbot/q"].shape == (600, 8)
