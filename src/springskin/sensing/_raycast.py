@@ -359,40 +359,37 @@ def tof_tick(
     normals: np.ndarray,
     xpos: np.ndarray,
     xmat: np.ndarray,
-    ids: np.ndarray,
-    kinds: np.ndarray,
-    sizes: np.ndarray,
-    rbound: np.ndarray,
-    is_self: np.ndarray,
-    rays: np.ndarray,
-    ray_zone: np.ndarray,
-    axes: np.ndarray,
-    fpar: np.ndarray,
-    ipar: np.ndarray,
-    phase: np.ndarray,
-    last_cast: np.ndarray,
-    slot_frame: np.ndarray,
-    slot_t: np.ndarray,
-    slot_dist: np.ndarray,
-    slot_zone: np.ndarray,
-    slot_valid: np.ndarray,
-    slot_zones: np.ndarray,
-    held: np.ndarray,
-    held_frame: np.ndarray,
-    held_zone: np.ndarray,
-    held_zones: np.ndarray,
-    work: np.ndarray,
-    distance: np.ndarray,
-    direction: np.ndarray,
-    valid: np.ndarray,
-    age: np.ndarray,
+    consts: tuple,
+    state: tuple,
+    out: tuple,
 ) -> int:
     """One tick of N time-of-flight sensors (see ``ToFSensors._tick_numpy`` for the meaning).
 
-    ``fpar`` = (period, latency, timeout, reach, min_range, noise, noise_rel, dropout,
-    mask_tol, offset); ``ipar`` = (seed, self_mask, ring size). ``held`` is (N, 3): the held
-    reading's sample time, distance and validity. Returns the number of sensors that cast.
+    Args:
+        t: the tick's time [s].
+        positions: (N, 3) the sensor points [m].
+        normals: (N, 3) their unit normals.
+        xpos: MjData's ``geom_xpos``.
+        xmat: MjData's ``geom_xmat``.
+        consts: the sensors' constants, built once (``ToFSensors``): ``(ids, kinds, sizes,
+            rbound, is_self, rays, ray_zone, axes, fpar, ipar)``, with ``fpar`` = (period,
+            latency, timeout, reach, min_range, noise, noise_rel, dropout, mask_tol, offset)
+            and ``ipar`` = (seed, self_mask, ring size).
+        state: the schedule and the held readings, updated in place: ``(phase, last_cast,
+            slot_frame, slot_t, slot_dist, slot_zone, slot_valid, slot_zones, held,
+            held_frame, held_zone, held_zones, work)``; ``held`` is (N, 3): the held
+            reading's sample time, distance and validity.
+        out: ``(distance, direction, valid, age)``, written.
+
+    Returns:
+        The number of sensors that cast.
     """
+    ids, kinds, sizes, rbound, is_self, rays, ray_zone, axes, fpar, ipar = consts
+    (
+        phase, last_cast, slot_frame, slot_t, slot_dist, slot_zone, slot_valid, slot_zones,
+        held, held_frame, held_zone, held_zones, work,
+    ) = state  # fmt: skip
+    distance, direction, valid, age = out
     period, latency, timeout = fpar[0], fpar[1], fpar[2]
     reach, min_range, noise, noise_rel = fpar[3], fpar[4], fpar[5], fpar[6]
     dropout, tol, offset = fpar[7], fpar[8], fpar[9]

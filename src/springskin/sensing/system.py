@@ -308,6 +308,11 @@ class ToFSensors:
             ]
         )
         self._ipar = np.array([self.seed, int(spec.self_mask), self.ring], np.int64)
+        # the compiled tick's constants, one record (its state is built by reset)
+        self._consts = (
+            self.ids, self.kinds, self.sizes, self.rbound, self.is_self, self.rays,
+            self.ray_zone, self.axes, self._fpar, self._ipar,
+        )  # fmt: skip
         self.reset()
         # The backend, chosen once: the compiled tick or the numpy reference.
         self._tick = self._tick_kernel if self.jit else self._tick_numpy
@@ -344,6 +349,11 @@ class ToFSensors:
         self.held_zone = np.full(n, -1, np.int64)
         self.held_zones = np.full((n, z), np.nan)
         self._work = np.empty((2, z))
+        self._state = (
+            self.phase, self.last_cast, self.slot_frame, self.slot_t, self.slot_dist,
+            self.slot_zone, self.slot_valid, self.slot_zones, self.held, self.held_frame,
+            self.held_zone, self.held_zones, self._work,
+        )  # fmt: skip
         self.casts = 0
 
     def zone_distances(self) -> np.ndarray:
@@ -386,14 +396,15 @@ class ToFSensors:
     ) -> None:
         """:meth:`read` with the compiled tick (checked arguments)."""
         self.casts += self._kern.tof_tick(
-            t, positions, normals, data.geom_xpos, data.geom_xmat, self.ids,
-            self.kinds, self.sizes, self.rbound, self.is_self, self.rays, self.ray_zone,
-            self.axes, self._fpar, self._ipar, self.phase, self.last_cast,
-            self.slot_frame, self.slot_t, self.slot_dist, self.slot_zone,
-            self.slot_valid, self.slot_zones, self.held, self.held_frame,
-            self.held_zone, self.held_zones, self._work, out.distance, out.direction,
-            out.valid, out.age,
-        )  # fmt: skip
+            t,
+            positions,
+            normals,
+            data.geom_xpos,
+            data.geom_xmat,
+            self._consts,
+            self._state,
+            (out.distance, out.direction, out.valid, out.age),
+        )
 
     # -- the reference ------------------------------------------------------------------------
     def _cast_numpy(
