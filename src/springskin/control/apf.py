@@ -124,24 +124,8 @@ class APFController(ControllerSkeleton):
         if not isinstance(self.dls, DampedLeastSquares):
             raise InvalidParameter("dls", f"a DampedLeastSquares, got {type(dls).__name__}")
 
-    def _parameters(self) -> tuple[None, None, dict[str, Any]]:
-        extra: dict[str, Any] = {
-            "k_p": self.k_p,
-            "eta": self.eta,
-            "rho_0": self.rho_0,
-            "damping": self.damping,
-            "rho_min": self.rho_min,
-            "feedforward": self.feedforward,
-            "dls_damping": self.dls.damping,
-            "dls_threshold": self.dls.threshold,
-        }
-        if self.rho_0 is None:
-            del extra["rho_0"]
-        if self.joint_weights is not None:
-            extra["joint_weights"] = self.joint_weights
-        return None, None, extra
-
-    def _repr_fields(self) -> dict[str, Any]:
+    def _potential(self) -> dict[str, Any]:
+        """The potential's settings, as ``params`` and ``repr`` show them."""
         return {
             "k_p": self.k_p,
             "eta": self.eta,
@@ -149,9 +133,20 @@ class APFController(ControllerSkeleton):
             "damping": self.damping,
             "rho_min": self.rho_min,
             "feedforward": self.feedforward,
-            "dls": self.dls,
-            "joint_weights": self.joint_weights,
         }
+
+    def _parameters(self) -> tuple[None, None, dict[str, Any]]:
+        extra = self._potential()
+        extra["dls_damping"] = self.dls.damping
+        extra["dls_threshold"] = self.dls.threshold
+        if self.rho_0 is None:
+            del extra["rho_0"]
+        if self.joint_weights is not None:
+            extra["joint_weights"] = self.joint_weights
+        return None, None, extra
+
+    def _repr_fields(self) -> dict[str, Any]:
+        return {**self._potential(), "dls": self.dls, "joint_weights": self.joint_weights}
 
     def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """Repulsion of the sensor points and attraction of the controlled point."""

@@ -334,8 +334,9 @@ class QPDamperController(ControllerSkeleton):
         self._resized(0)
 
     # -- set-up --------------------------------------------------------------------------------
-    def _parameters(self) -> tuple[Gains, None, dict[str, Any]]:
-        extra: dict[str, Any] = {
+    def _options(self) -> dict[str, Any]:
+        """The damper's and the solver's settings, as ``params`` and ``repr`` show them."""
+        return {
             "d_i": self.d_i,
             "d_s": self.d_s,
             "d_s_fraction": self.d_s_fraction,
@@ -345,23 +346,16 @@ class QPDamperController(ControllerSkeleton):
             "via_qpsolvers": self.via_qpsolvers,
             "primal_tol": self.primal_tol,
         }
+
+    def _parameters(self) -> tuple[Gains, None, dict[str, Any]]:
+        extra = self._options()
         for key in ("d_i", "d_s"):
             if extra[key] is None:
                 del extra[key]
         return Gains(None, self.gamma_g), None, extra
 
     def _repr_fields(self) -> dict[str, Any]:
-        return {
-            "gamma_g": self.gamma_g,
-            "d_i": self.d_i,
-            "d_s": self.d_s,
-            "d_s_fraction": self.d_s_fraction,
-            "xi": self.xi,
-            "mu": self.mu,
-            "solver": self.solver,
-            "via_qpsolvers": self.via_qpsolvers,
-            "primal_tol": self.primal_tol,
-        }
+        return {"gamma_g": self.gamma_g, **self._options()}
 
     def _resized(self, N: int) -> None:
         n = self.n
