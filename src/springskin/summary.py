@@ -57,12 +57,7 @@ def fmt(v: Any, digits: int = 4) -> str:
 
 def summary_table(metrics: Mapping[str, Any], title: str) -> Table:
     """One run's metrics (:data:`SUMMARY_KEYS`), a row each."""
-    table = Table(title=title, show_header=True, header_style="bold")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for key, label in SUMMARY_KEYS:
-        table.add_row(escape(label), fmt(metrics.get(key)))
-    return table
+    return side_by_side_table(title, {"value": metrics})
 
 
 def side_by_side_table(title: str, runs: Mapping[str, Mapping[str, Any]]) -> Table:
