@@ -9,11 +9,16 @@ tests compare the kernels with.
 The kernels are used when numba is installed (it is a dependency) and the environment variable
 ``SPRINGSKIN_NO_JIT`` is unset, empty or ``0``; set ``SPRINGSKIN_NO_JIT=1`` to run the numpy
 reference everywhere (slower, same numbers to rounding). Kernels are compiled on first use and
-cached next to their module, so only the first run on a machine pays the compile time. numba
-keys that cache on the kernel's own source file: a kernel that compiles a reference module's
-function (:func:`njit_reference`) does not see an edit of that module until its own file
-changes or its cache (``__pycache__/*.nbi``, ``*.nbc``) is removed; an installed release is
-unaffected (every file is new), a working copy under development is not.
+cached next to their module, so only the first run on a machine pays the compile time.
+
+numba keys each cached kernel on its own source file only, yet a compiled kernel carries the
+code of every kernel it calls, and those (:func:`njit_reference` compiles reference modules'
+functions) often live in other files: an edit of ``control/tasks.py`` would leave the cached
+``control/_kernels.step`` running the old formula. springskin's kernels are therefore cached
+through a locator (:class:`_DependencyLocator`) that adds to numba's stamp the content hashes
+of every file the kernel's callees come from, found by walking the names its code uses; an
+edit of any of them recompiles exactly the kernels that call into it. (A process that sets
+``NUMBA_CACHE_LOCATOR_CLASSES`` replaces numba's locators and so bypasses this one.)
 
 Compiling is never silent: the first compile in a process logs one warning on the
 ``springskin`` logger (each kernel then an info message), and :func:`on_compile` lets a caller
@@ -31,7 +36,15 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["jit_enabled", "njit", "njit_reference", "on_compile", "kernels", "compiled_count"]
+__all__ = [
+    "compiled_count",
+    "dependency_stamp",
+    "jit_enabled",
+    "kernels",
+    "njit",
+    "njit_reference",
+    "on_compile",
+]
 
 logger = logging.getLogger("springskin")
 
@@ -39,7 +52,7 @@ logger = logging.getLogger("springskin")
 _KERNELS: list[Any] = []
 #: Callbacks told the qualified name of each kernel as its compilation starts.
 _HOOKS: list[Callable[[str], None]] = []
-_STATE = {"listening": False, "compiled": 0}
+_STATE = {"listening": False, "compiled": 0, "locator": False}
 _LOCK = threading.Lock()
 
 
@@ -120,15 +133,130 @@ def jit_enabled() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
+def _source_files(fn: Any, seen: set[int] | None = None) -> set[str]:
+    """The source files of every kernel that ``fn`` calls, directly or further down.
+
+    Walks the global names (and ``module.attribute`` names) that ``fn``'s code and the code
+    objects nested in it use; every numba dispatcher among them contributes its function's
+    file and, recursively, its own callees'. ``fn``'s own file is not included unless a
+    callee lives there too.
+    """
+    import types
+
+    from numba.core.dispatcher import Dispatcher
+
+    seen = set() if seen is None else seen
+    if id(fn) in seen:
+        return set()
+    seen.add(id(fn))
+    names: set[str] = set()
+    stack = [fn.__code__]
+    while stack:
+        code = stack.pop()
+        names.update(code.co_names)
+        stack += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+    found: list[Any] = []
+    for name in names:
+        obj = fn.__globals__.get(name)
+        if isinstance(obj, Dispatcher):
+            found.append(obj)
+        elif isinstance(obj, types.ModuleType):  # module.attribute: the attribute is a name too
+            attrs = (getattr(obj, n, None) for n in names)
+            found += [a for a in attrs if isinstance(a, Dispatcher)]
+    files: set[str] = set()
+    for callee in found:
+        files.add(os.path.abspath(callee.py_func.__code__.co_filename))
+        files |= _source_files(callee.py_func, seen)
+    return files
+
+
+def _file_hash(path: str) -> bytes:
+    import hashlib
+
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).digest()
+
+
+def dependency_stamp(fn: Any) -> tuple[tuple[str, bytes], ...]:
+    """What :class:`_DependencyLocator` adds to a kernel's cache stamp: its callees' files.
+
+    Args:
+        fn: the kernel's Python function (``kernel.py_func``).
+
+    Returns:
+        ``(file name, sha256 of its content)`` of every file of :func:`_source_files` but
+        ``fn``'s own (which numba stamps), sorted.
+        The names are the files' base names, so a copy of the package elsewhere has the same
+        stamp.
+    """
+    own = os.path.abspath(fn.__code__.co_filename)  # numba's own stamp covers it
+    files = _source_files(fn) - {own}
+    return tuple(sorted((os.path.basename(p), _file_hash(p)) for p in files))
+
+
+#: Qualified kernel name -> the stamp :func:`dependency_stamp` gave when it was cached.
+STAMPS: dict[str, tuple[tuple[str, bytes], ...]] = {}
+
+
+def _install_locator() -> None:
+    """Put :class:`_DependencyLocator` first among numba's cache locators (once)."""
+    from numba.core import caching
+
+    if _STATE["locator"]:
+        return
+    _STATE["locator"] = True
+
+    class _DependencyLocator(caching._CacheLocator):
+        """numba's own locator for a springskin kernel, its stamp extended by the callees'.
+
+        Cache files stay where numba puts them (next to the module, or in ``NUMBA_CACHE_DIR``
+        or the user's cache folder); only the freshness stamp changes.
+        """
+
+        def __init__(self, inner: Any, py_func: Any) -> None:
+            self._inner = inner
+            self._stamp = dependency_stamp(py_func)
+            STAMPS[f"{py_func.__module__}.{py_func.__qualname__}"] = self._stamp
+
+        def ensure_cache_path(self) -> None:
+            self._inner.ensure_cache_path()
+
+        def get_cache_path(self) -> str:
+            return self._inner.get_cache_path()
+
+        def get_source_stamp(self) -> Any:
+            return (self._inner.get_source_stamp(), self._stamp)
+
+        def get_disambiguator(self) -> str:
+            return self._inner.get_disambiguator()
+
+        @classmethod
+        def from_function(cls, py_func: Any, py_file: str) -> Any:
+            if not (getattr(py_func, "__module__", "") or "").startswith("springskin"):
+                return None
+            for other in caching.CacheImpl._locator_classes:
+                if other is cls:
+                    continue
+                inner = other.from_function(py_func, py_file)
+                if inner is not None:
+                    return cls(inner, py_func)
+            return None
+
+    caching.CacheImpl._locator_classes.insert(0, _DependencyLocator)
+
+
 def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Compile ``fn`` with numba in nopython mode, cached on disk, IEEE semantics.
 
     ``error_model="numpy"`` makes a division by zero give inf or NaN, as numpy does, instead of
-    raising; ``fastmath`` stays off so that the kernels round as the numpy reference does.
+    raising; ``fastmath`` stays off so that the kernels round as the numpy reference does. The
+    cache is stamped with the files of the kernels ``fn`` calls (see the module docstring), so
+    every kernel it calls must be defined before it.
     """
     import numba
 
     _listen()
+    _install_locator()
     kernel = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     _KERNELS.append(kernel)
     return kernel
