@@ -1,13 +1,15 @@
 """The import graph of src/springskin: one direction, no cycles, no private names across packages.
 
 Built from the source with ``ast`` (every ``import``, also those inside functions, since a lazy
-import is still a dependency). The layers are those of shared/DESIGN.md's drawing, lowest
-first; a package may import only from lower layers (and from itself).
+import is still a dependency). The layers are those of docs/architecture.md's table (a test
+checks that the two agree), lowest first; a package may import only from lower layers (and
+from itself).
 """
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -16,7 +18,15 @@ SRC = Path(__file__).parent.parent / "src"
 
 #: The packages by layer, lowest first. A package not listed is checked for cycles only.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("springskin", "springskin.errors", "springskin._jit", "springskin.templates"),
+    (
+        "springskin",
+        "springskin.errors",
+        "springskin._jit",
+        "springskin.templates",
+        "springskin.models",
+        "springskin.skins",
+        "springskin.scenarios",
+    ),
     ("springskin.control",),
     ("springskin.robot", "springskin.sensing", "springskin.peers"),
     ("springskin.controller",),
@@ -179,6 +189,28 @@ def test_no_private_name_crosses_a_package(module: str) -> None:
         if (module, target, item) in KNOWN_PRIVATE:
             continue
         assert not _private(names), f"{module}:{line} imports a private {target} {item or ''}"
+
+
+def _documented_layers() -> tuple[tuple[str, ...], ...]:
+    """The layer table of docs/architecture.md, between its ``layers`` markers."""
+    text = (SRC.parent / "docs" / "architecture.md").read_text()
+    block = text.split("<!-- layers:", 1)[1].split("<!-- /layers -->", 1)[0]
+    rows = []
+    for line in block.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].isdigit():
+            assert int(cells[0]) == len(rows), f"docs/architecture.md: layer {cells[0]} misplaced"
+            rows.append(tuple(re.findall(r"`([\w.]+)`", cells[1])))
+    return tuple(rows)
+
+
+def test_the_documented_layers_are_the_checked_ones() -> None:
+    assert _documented_layers() == LAYERS
+
+
+def test_every_package_is_in_a_layer() -> None:
+    packages = {_package(m) for m in MODULES}
+    assert sorted(packages - set(LAYER)) == []
 
 
 def test_every_exception_lives_in_errors_py() -> None:
