@@ -145,7 +145,10 @@ def tick_kernel(
     """:func:`sensor_kernel` and :func:`site_kernel` in one call, on the same poses.
 
     The arguments are theirs, each once: the MjData arrays, the joint constants, the sensors,
-    the site, then the six outputs (N, 3), (N, 3), (N, 3, nv), (3,), (3, 3), (6, nv).
+    the site, then the six outputs (N, 3), (N, 3), (N, 3, nv), (3,), (3, 3), (6, nv). The
+    caller packs the first fourteen once per skin and frame; they stay separate arguments
+    because numba unboxes a tuple of arrays slower than the arrays themselves: the same kernel
+    taking five tuples is 13 % slower (``python benchmarks/kernel_arguments.py``).
     """
     sensor_kernel(
         xpos, xmat, xanchor, xaxis, moves, slide, dof, body, offset, normal, pos, nrm, jac
