@@ -1,12 +1,12 @@
-"""Why the kinematics tick kernel takes its arrays one by one: grouping them costs 10 %.
+"""Why the kinematics tick kernel takes its arrays one by one: grouping them costs 13-19 %.
 
 The fused NSB step takes its inputs as tuples (readings, pose) since there the grouping is
 free within noise. The kinematics kernel :func:`springskin.robot._kernels.tick_kernel` is a
 few microseconds, and numba unboxes a tuple of arrays measurably slower than the same arrays
 passed one by one; its 20 arguments are packed once per skin and frame into the plan that
 :meth:`MujocoKinematics.tick <springskin.robot.kinematics.MujocoKinematics.tick>` unpacks.
-This script times that kernel against the same two kernels called from one taking five
-tuples (poses, joint constants, sensors, site, outputs), alternating call by call on the
+This script times that kernel against a kernel that takes five tuples (poses, joint
+constants, sensors, site, outputs) and unpacks them into it, alternating call by call on the
 youBot with 17 sensors, and prints the medians and their ratio, three rounds::
 
     python benchmarks/kernel_arguments.py
@@ -19,7 +19,7 @@ import numpy as np
 
 from springskin.bench.kinematics import _skin
 from springskin.bench.timing import alternate
-from springskin.robot._kernels import sensor_kernel, site_kernel
+from springskin.robot._kernels import tick_kernel
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import robot_info
 
@@ -27,28 +27,7 @@ from springskin.robot.model import robot_info
 @numba.njit(nogil=True, error_model="numpy")
 def tick_grouped(poses, joints, sensors, site, out):
     """:func:`springskin.robot._kernels.tick_kernel` with its arguments in five tuples."""
-    xpos, xmat, xanchor, xaxis, site_xpos, site_xmat = poses
-    moves, slide, dof = joints
-    body, offset, normal = sensors
-    site_id, site_body = site
-    pos, nrm, jac, site_pos, site_rot, site_jac = out
-    sensor_kernel(
-        xpos, xmat, xanchor, xaxis, moves, slide, dof, body, offset, normal, pos, nrm, jac
-    )
-    site_kernel(
-        site_xpos,
-        site_xmat,
-        xanchor,
-        xaxis,
-        moves,
-        slide,
-        dof,
-        site_id,
-        site_body,
-        site_pos,
-        site_rot,
-        site_jac,
-    )
+    tick_kernel(*poses, *joints, *sensors, *site, *out)
 
 
 def main(calls: int = 20000, rounds: int = 3) -> None:

@@ -148,7 +148,7 @@ def tick_kernel(
     the site, then the six outputs (N, 3), (N, 3), (N, 3, nv), (3,), (3, 3), (6, nv). The
     caller packs the first fourteen once per skin and frame; they stay separate arguments
     because numba unboxes a tuple of arrays slower than the arrays themselves: the same kernel
-    taking five tuples is 13 % slower (``python benchmarks/kernel_arguments.py``).
+    taking five tuples is 13 to 19 % slower (``python benchmarks/kernel_arguments.py``).
     """
     sensor_kernel(
         xpos, xmat, xanchor, xaxis, moves, slide, dof, body, offset, normal, pos, nrm, jac
