@@ -57,8 +57,6 @@ def test_a_bad_family_or_index_is_a_clear_error():
         scene_draw("no-such-family", 0)
     with pytest.raises(SpringskinError, match="index"):
         scene_draw("clutter", -1)
-    with pytest.raises(SpringskinError, match="mode"):
-        skinbench_scene("clutter", 0, mode="fast")
 
 
 def _ball_at_the_base(speed: float) -> Draw:
@@ -177,6 +175,19 @@ def test_bad_options_are_one_line_errors(args, tmp_path):
     res = CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path), *args])
     assert res.exit_code == 2
     assert "expected" in res.output
+
+
+def test_a_bad_mode_is_refused_once_before_any_run(tmp_path):
+    # run_skinbench checks the mode (the CLI and the scenes pass it on): one line, nothing run
+    res = CliRunner().invoke(
+        app, ["bench", "--skinbench", "--out", str(tmp_path), "--mode", "fast"]
+    )
+    assert res.exit_code == 2, res.output
+    assert "mode: expected 'kinematic' or 'dynamic', got 'fast'" in res.output
+    assert "Traceback" not in res.output and len(res.output.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(SpringskinError, match="got 'Dynamic'"):
+        run_skinbench(tmp_path, scenes=1, mode="Dynamic")
 
 
 RUN_KEYS = {

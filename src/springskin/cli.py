@@ -512,8 +512,6 @@ def _skinbench(
         raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
-    if mode not in ("kinematic", "dynamic"):
-        raise SpringskinError(f"--mode: expected 'kinematic' or 'dynamic', got {mode!r}")
     with console.status("SkinBench") as status:
         res = run_skinbench(
             out,

@@ -53,6 +53,7 @@ from springskin.sim.scenario import Scenario, parse_scenario
 __all__ = [
     "CONTESTANTS",
     "FAMILIES",
+    "MODES",
     "VERSION",
     "run_skinbench",
     "scene_draw",
@@ -62,6 +63,8 @@ __all__ = [
 
 #: A run succeeds when it ends this close to its goal [m] with no contact.
 GOAL_TOLERANCE = 0.02
+#: The simulation modes a SkinBench run takes (kinematic: the benchmark's numbers).
+MODES = ("kinematic", "dynamic")
 #: Clearances are exact up to this distance [m] (mink's runs measure no farther).
 CLEARANCE_MAX = 0.6
 #: Name -> (controller, extra parameters).
@@ -115,10 +118,9 @@ def skinbench_scene(
         duration: cut the scene to this length [s] (smoke runs; None: the family's).
 
     Raises:
-        SpringskinError: an unknown family, a bad index or mode.
+        SpringskinError: an unknown family or a bad index (the mode is checked by
+            :func:`run_skinbench`).
     """
-    if mode not in ("kinematic", "dynamic"):
-        raise SpringskinError(f"mode: expected 'kinematic' or 'dynamic', got {mode!r}")
     draw = scene_draw(family, index)
     name, story = f"{family}-{index}", f"SkinBench {VERSION}: {family} #{index}"
     length = draw.duration if duration is None else min(float(duration), draw.duration)
@@ -438,9 +440,12 @@ def run_skinbench(
         ``{"version", "scenes_per_family", "mode", "backend", "runs", "summary", "wall_s"}``.
 
     Raises:
-        SpringskinError: an unknown family or contestant, or Ray missing or unreachable.
+        SpringskinError: an unknown family, contestant or mode, or Ray missing or unreachable.
     """
     from springskin.peers import mink_available, qp_damper_available
+
+    if mode not in MODES:
+        raise SpringskinError(f"mode: expected {' or '.join(repr(m) for m in MODES)}, got {mode!r}")
 
     names = list(CONTESTANTS) if contestants is None else list(contestants)
     if contestants is None and not qp_damper_available():
