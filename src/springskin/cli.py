@@ -403,12 +403,10 @@ def report(
     from springskin.pipeline import report_run_dir
 
     result = report_run_dir(run_dir, video=video, console=console)
-    written = ["metrics.json", *(f.name for f in result.figures), "report.html"]
-    if result.compare:
-        written.insert(1, "compare.json")
-    if video:
-        written.append("replay.mp4")
-    console.print(f"wrote {', '.join(written)} in {result.out}/", highlight=False, markup=False)
+    written = ", ".join(str(p.relative_to(result.out)) for p in result.written)
+    console.print(
+        f"wrote {written} in {result.out}/", highlight=False, markup=False, soft_wrap=True
+    )
 
 
 @app.command()

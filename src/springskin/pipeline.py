@@ -48,7 +48,8 @@ class RunResult:
         metrics: the main run's metrics.
         recordings: controller name -> recording (the main one first).
         compare: controller name -> metrics, when several controllers ran.
-        figures: the PNG files written.
+        figures: the PNG figures written.
+        written: every file written, in the order written.
     """
 
     out: Path
@@ -56,6 +57,7 @@ class RunResult:
     recordings: dict[str, Recording]
     compare: dict[str, dict[str, Any]] = field(default_factory=dict)
     figures: list[Path] = field(default_factory=list)
+    written: list[Path] = field(default_factory=list)
 
 
 def _check_controller(name: str) -> None:
@@ -113,18 +115,21 @@ def simulate_with_progress(
             return sim.run(cb)
 
 
-def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> None:
+def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    _write_metrics(out, metrics)
-    rec.save(out)
+    return [_write_metrics(out, metrics), *rec.save(out)]
 
 
-def _write_metrics(out: Path, metrics: dict[str, Any]) -> None:
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))
+def _write_metrics(out: Path, metrics: dict[str, Any]) -> Path:
+    path = out / "metrics.json"
+    path.write_text(json.dumps(metrics, indent=2, allow_nan=False))
+    return path
 
 
-def _write_compare(out: Path, per: dict[str, dict[str, Any]]) -> None:
-    (out / "compare.json").write_text(json.dumps(per, indent=2, allow_nan=False))
+def _write_compare(out: Path, per: dict[str, dict[str, Any]]) -> Path:
+    path = out / "compare.json"
+    path.write_text(json.dumps(per, indent=2, allow_nan=False))
+    return path
 
 
 def _run_one(
@@ -134,8 +139,12 @@ def _run_one(
     kinematic: bool,
     duration: float | None,
     console: Console | None,
+    written: list[Path],
 ) -> tuple[Recording, dict[str, Any]]:
-    """Simulate the scene under one controller, write its metrics and trajectory to ``out``."""
+    """Simulate the scene under one controller, write its metrics and trajectory to ``out``.
+
+    The files written are appended to ``written``.
+    """
     rec = simulate_with_progress(
         scn,
         controller=controller,
@@ -145,7 +154,7 @@ def _run_one(
         label=f"{scn.name} · {controller}",
     )
     metrics = run_metrics(rec)
-    _write_run(out, rec, metrics)
+    written += _write_run(out, rec, metrics)
     return rec, metrics
 
 
@@ -183,11 +192,12 @@ def run_scenario(
         label=f"{scn.name} · {main_name}",
     )
     metrics = run_metrics(recs[main_name])
-    _write_run(out, recs[main_name], metrics)
+    written = _write_run(out, recs[main_name], metrics)
     if mcap:
         from springskin.report.mcap import write_mcap
 
         write_mcap(out / "run.mcap", recs[main_name])
+        written.append(out / "run.mcap")
     per: dict[str, dict[str, Any]] = {}
     if compare and scn.compare.controllers:
         per[main_name] = metrics
@@ -196,10 +206,10 @@ def run_scenario(
                 continue
             _check_controller(name)
             recs[name], per[name] = _run_one(
-                scn, name, out / "compare" / name, kinematic, duration, console
+                scn, name, out / "compare" / name, kinematic, duration, console, written
             )
-        _write_compare(out, per)
-    result = RunResult(out=out, metrics=metrics, recordings=recs, compare=per)
+        written.append(_write_compare(out, per))
+    result = RunResult(out=out, metrics=metrics, recordings=recs, compare=per, written=written)
     _finish(result, main_name, video=video, console=console)
     return result
 
@@ -222,25 +232,40 @@ def compare_scenario(
     out = Path(out) if out is not None else Path("runs") / f"{scn.name}-compare"
     recs: dict[str, Recording] = {}
     per: dict[str, dict[str, Any]] = {}
+    written: list[Path] = []
     for name in controllers:
-        recs[name], per[name] = _run_one(scn, name, out / name, kinematic, duration, console)
+        recs[name], per[name] = _run_one(
+            scn, name, out / name, kinematic, duration, console, written
+        )
     out.mkdir(parents=True, exist_ok=True)
-    _write_compare(out, per)
-    result = RunResult(out=out, metrics=per[controllers[0]], recordings=recs, compare=per)
+    written.append(_write_compare(out, per))
+    result = RunResult(
+        out=out, metrics=per[controllers[0]], recordings=recs, compare=per, written=written
+    )
     _finish(result, controllers[0], video=False, console=console)
     return result
 
 
 def _finish(result: RunResult, main: str, *, video: bool, console: Console | None) -> None:
+    """Write the figures, the video (when asked) and the report; add them to ``written``."""
     from springskin.analysis.figures import make_figures
     from springskin.report import write_report
 
     result.figures = make_figures(result.recordings, main, result.out)
+    result.written += result.figures
     if video:
         from springskin.report.video import write_video
 
-        write_video(result.recordings[main], result.out / "replay.mp4", console=console)
-    write_report(result)
+        path = write_video(result.recordings[main], result.out / "replay.mp4", console=console)
+        result.written.append(path)
+    report = write_report(
+        result.out,
+        result.recordings,
+        result.metrics,
+        compare=result.compare,
+        figures=result.figures,
+    )
+    result.written += report.written
 
 
 def _compared(folder: Path) -> list[str]:
@@ -300,16 +325,17 @@ def report_run_dir(
     for name, sub in subs.items():
         recs[name] = Recording.load(sub)
     per = {name: run_metrics(rec) for name, rec in recs.items()}
-    _write_metrics(main_dir, per[main_name])
+    written = [_write_metrics(main_dir, per[main_name])]
     for name, sub in subs.items():
-        _write_metrics(sub, per[name])
+        written.append(_write_metrics(sub, per[name]))
     if has_compare:
-        _write_compare(folder, per)
+        written.append(_write_compare(folder, per))
     result = RunResult(
         out=folder,
         metrics=per[main_name],
         recordings=recs,
         compare=per if has_compare else {},
+        written=written,
     )
     _finish(result, main_name, video=video, console=console)
     return result

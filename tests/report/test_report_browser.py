@@ -24,9 +24,7 @@ from report_browser import (
     require_chromium,
     wait_for,
 )
-from report_fakes import fake_result
-
-from springskin.report import write_report
+from report_runs import scripted_run
 
 #: A canvas whose pixel standard deviation is below this is taken as blank [0-255].
 BLANK_STD = 8.0
@@ -115,14 +113,14 @@ def full_page_screenshot(driver, path) -> float:
 
 
 def test_single_run_report_in_browser(browser, tmp_path):
-    path = write_report(fake_result(tmp_path / "single"))
-    check_report(browser, path, "fake-single")
+    path = scripted_run(tmp_path / "single").report().page
+    check_report(browser, path, "scripted-single")
 
 
 def test_compare_report_in_browser(browser, tmp_path):
     controllers = ("nsb-arctan", "nsb-linear", "apf")
-    path = write_report(fake_result(tmp_path / "compare", controllers))
-    check_report(browser, path, "fake-compare", n_replays=len(controllers))
+    path = scripted_run(tmp_path / "compare", controllers).report().page
+    check_report(browser, path, "scripted-compare", n_replays=len(controllers))
 
 
 def test_skip_message_names_the_packages(monkeypatch):

@@ -54,8 +54,17 @@ IN_BROWSER = {"case2", "case4"}
 @pytest.mark.parametrize("name", sorted(set(shipped_scenarios()) - {"case1"}))
 def test_shipped_scenario_report(request, tmp_path, name):
     result = run_scenario(name, out=tmp_path, kinematic=True, duration=DURATION, compare=False)
-    path = write_report(result)  # again: the report alone can be rewritten from a result
+    # again: the report alone can be rewritten from a result
+    files = write_report(
+        result.out,
+        result.recordings,
+        result.metrics,
+        compare=result.compare,
+        figures=result.figures,
+    )
+    path = files.page
     assert path == tmp_path / "report.html"
+    assert files.written == tuple(result.written[-2:])  # the page and its still, as the run
     page = path.read_text(encoding="utf-8")
     scn = resolve_scenario(name)
     assert html.escape(scn.story) in page

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import json
 import re
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from report_fakes import fake_result
+from report_runs import scripted_run
 
 from springskin.errors import SpringskinError
 from springskin.report import REPORT_NAME, write_report
@@ -36,15 +37,18 @@ def blobs(page: str) -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def single(tmp_path_factory):
-    result = fake_result(tmp_path_factory.mktemp("single"))
+    result = scripted_run(tmp_path_factory.mktemp("single"))
     (result.out / "metrics.json").write_text(json.dumps(result.metrics))
-    return result, write_report(result)
+    files = result.report()
+    assert files.written == (files.page, result.out / "replay_still.png")
+    assert files.still.is_file()
+    return result, files.page
 
 
 @pytest.fixture(scope="module")
 def compared(tmp_path_factory):
-    result = fake_result(tmp_path_factory.mktemp("compare"), ("nsb-arctan", "nsb-linear", "apf"))
-    return result, write_report(result)
+    result = scripted_run(tmp_path_factory.mktemp("compare"), ("nsb-arctan", "nsb-linear", "apf"))
+    return result, result.report().page
 
 
 def test_report_is_written_in_the_run_folder(single):
@@ -66,6 +70,10 @@ def test_report_shows_scenario_parameters_and_metrics(single):
         assert key in page, key
     assert "0.12" in page  # min_clearance_m
     assert "metrics.json" in page  # the run's files are linked
+    # the typed parameters each robot's recording holds
+    table = page.split("Controller parameters")[1].split("</table>")[0]
+    assert "r_k 0.4 … 0.6 m, f 0.2 … 0.3 m" in table and "arctan, K = 50 1/m" in table
+    assert "title='Scripted('nsb-arctan')'" in table
 
 
 def test_every_figure_is_embedded_as_a_png_data_uri(single):
@@ -115,19 +123,19 @@ def test_comparison_has_one_replay_per_controller_and_all_metrics(compared):
 
 
 def test_per_robot_metrics_get_their_own_table(tmp_path):
-    result = fake_result(tmp_path, n_robots=2)
+    result = scripted_run(tmp_path, n_robots=2)
     result.metrics["robots"] = [
         dict(result.metrics, robot="bot0", min_clearance_m=0.5),
         dict(result.metrics, robot="bot1", min_clearance_m=0.7),
     ]
-    page = skeleton(page_of(write_report(result)))
+    page = skeleton(page_of(result.report().page))
     assert "<h3>robot bot0</h3>" in page and "<h3>robot bot1</h3>" in page
     assert "0.7" in page
 
 
 def test_report_stays_small(tmp_path):
-    result = fake_result(tmp_path, ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf"), duration=8.0)
-    size = write_report(result).stat().st_size
+    result = scripted_run(tmp_path, ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf"), duration=8.0)
+    size = result.report().page.stat().st_size
     assert size < 10_000_000
     # The replays are the bulk, one client shared by all: well under a megabyte each.
     assert size < 900_000 + 4 * 600_000
@@ -136,16 +144,16 @@ def test_report_stays_small(tmp_path):
 def test_replays_get_fewer_frames_when_over_budget(tmp_path, monkeypatch):
     import springskin.report as report
 
-    result = fake_result(tmp_path, ("a", "b"))
+    result = scripted_run(tmp_path, ("a", "b"))
     monkeypatch.setattr(report, "REPLAY_BUDGET_BYTES", 40_000)
-    small = page_of(write_report(result))
+    small = page_of(result.report().page)
     frames = int(re.search(r"(\d+) frames per controller", small).group(1))
     assert frames < 134 / 2
 
 
 def test_explicit_options_are_used(tmp_path):
-    result = fake_result(tmp_path)
-    page = page_of(write_report(result, ReplayOptions(max_frames=12)))
+    result = scripted_run(tmp_path)
+    page = page_of(result.report(ReplayOptions(max_frames=12)).page)
     assert "12 frames" in page or "13 frames" in page
 
 
@@ -156,29 +164,42 @@ def test_missing_replay_still_gives_a_report(tmp_path, monkeypatch):
         raise SpringskinError("the 3D replay needs the 'viser' package")
 
     monkeypatch.setattr(report, "replay_html", no_viser)
-    page = page_of(write_report(fake_result(tmp_path)))
+    files = scripted_run(tmp_path).report()
+    assert files.still is None and not (tmp_path / "replay_still.png").exists()
+    page = page_of(files.page)
     assert "3D replay unavailable" in page and "viser" in page
     assert "<img src='data:image/png" in page
 
 
 def test_missing_figure_is_named(tmp_path):
-    result = fake_result(tmp_path)
+    result = scripted_run(tmp_path)
     result.figures.append(tmp_path / "gone.png")
-    page = page_of(write_report(result))
+    page = page_of(result.report().page)
     assert "missing: gone.png" in page
 
 
 def test_no_recording_is_an_error(tmp_path):
-    result = fake_result(tmp_path)
-    result.recordings = {}
+    result = scripted_run(tmp_path)
     with pytest.raises(SpringskinError, match="no recording"):
-        write_report(result)
+        write_report(tmp_path, {}, result.metrics)
+
+
+def test_compared_metrics_must_name_the_recordings(tmp_path):
+    result = scripted_run(tmp_path, ("nsb-arctan", "apf"))
+    del result.compare["apf"]
+    result.compare["nsb-linear"] = result.metrics
+    with pytest.raises(SpringskinError, match="name nsb-arctan, nsb-linear but the recordings"):
+        result.report()
+    assert not (tmp_path / REPORT_NAME).exists()
 
 
 def test_text_is_escaped(tmp_path):
-    result = fake_result(tmp_path)
-    result.recordings["nsb-arctan"].scenario.story = "<script>alert(1)</script> & more"
-    page = skeleton(page_of(write_report(result)))
+    result = scripted_run(tmp_path)
+    rec = result.recordings["nsb-arctan"]
+    story = "<script>alert(1)</script> & more"
+    scn = rec.scenario.model_copy(update={"story": story})
+    result.recordings["nsb-arctan"] = dataclasses.replace(rec, scenario=scn)
+    page = skeleton(page_of(result.report().page))
     assert "<script>alert(1)" not in page
     assert "&lt;script&gt;alert(1)&lt;/script&gt; &amp; more" in page
 

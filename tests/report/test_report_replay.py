@@ -11,7 +11,7 @@ import pytest
 import zstandard
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from report_fakes import fake_recording
+from report_runs import scripted_recording
 
 from springskin.errors import SpringskinError
 from springskin.report.html import split_viser_html
@@ -52,7 +52,7 @@ def quat_to_mat(q: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def recording():
-    return fake_recording()
+    return scripted_recording()
 
 
 @pytest.fixture(scope="module")
@@ -255,7 +255,7 @@ def test_long_recordings_are_subsampled(recording):
 
 
 def test_two_robots_share_one_scene():
-    rec = fake_recording(n_robots=2, duration=1.0)
+    rec = scripted_recording(n_robots=2, duration=1.0)
     scene = decode_scene(replay_scene_bytes(rec))
     created = {m.get("name") for _, m in scene["messages"]}
     for i in (0, 1):
@@ -276,7 +276,7 @@ def test_replay_html_is_a_whole_page_with_the_scene_inside(recording):
 
 
 def test_recording_without_frames_is_an_error(recording):
-    empty = fake_recording(duration=0.05)
+    empty = scripted_recording(duration=0.05)
     for k in ("t", "geom_pos", "geom_mat"):
         empty.replay[k] = empty.replay[k][:0]
     with pytest.raises(SpringskinError, match="no replay frame"):

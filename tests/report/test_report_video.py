@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 import pytest
-from report_fakes import fake_recording
+from report_runs import scripted_recording
 
 from springskin.errors import SpringskinError
 from springskin.report import video
@@ -55,7 +55,7 @@ def clip(tmp_path_factory):
     ffmpeg()
     if not rendering_available():
         pytest.skip("no offscreen OpenGL here (EGL or OSMesa); the error is tested below")
-    rec = fake_recording(duration=1.0)
+    rec = scripted_recording(duration=1.0)
     path = tmp_path_factory.mktemp("video") / "replay.mp4"
     size = (320, 176)
     assert video.write_video(rec, path, size=size) == path
@@ -89,7 +89,7 @@ def test_video_with_a_console_shows_progress(tmp_path):
         pytest.skip("no offscreen OpenGL here")
     console = Console(file=open(tmp_path / "log.txt", "w"), force_terminal=False)  # noqa: SIM115
     path = video.write_video(
-        fake_recording(duration=0.2), tmp_path / "v.mp4", console, size=(160, 96)
+        scripted_recording(duration=0.2), tmp_path / "v.mp4", console, size=(160, 96)
     )
     console.file.close()
     assert path.stat().st_size > 0
@@ -105,7 +105,7 @@ def test_no_rendering_backend_gives_a_clear_error(monkeypatch, tmp_path):
     monkeypatch.setattr(video, "_context_class", broken)
     monkeypatch.setenv("MUJOCO_GL", "egl")
     with pytest.raises(SpringskinError) as err:
-        video.write_video(fake_recording(duration=0.2), tmp_path / "v.mp4", size=(160, 96))
+        video.write_video(scripted_recording(duration=0.2), tmp_path / "v.mp4", size=(160, 96))
     msg = str(err.value)
     assert "offscreen rendering is unavailable" in msg
     assert "egl: RuntimeError: egl cannot start here" in msg
@@ -129,10 +129,10 @@ def test_missing_encoder_gives_a_clear_error(monkeypatch, tmp_path):
         pytest.skip("no offscreen OpenGL here")
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)
     with pytest.raises(SpringskinError, match=r"springskin\[video\]"):
-        video.write_video(fake_recording(duration=0.2), tmp_path / "v.mp4", size=(160, 96))
+        video.write_video(scripted_recording(duration=0.2), tmp_path / "v.mp4", size=(160, 96))
 
 
 @pytest.mark.parametrize("size", [(100, 96), (160, 0), (-16, 96)])
 def test_bad_size_is_an_error(size, tmp_path):
     with pytest.raises(SpringskinError, match="multiples of 16"):
-        video.write_video(fake_recording(duration=0.2), tmp_path / "v.mp4", size=size)
+        video.write_video(scripted_recording(duration=0.2), tmp_path / "v.mp4", size=size)

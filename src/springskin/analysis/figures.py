@@ -300,11 +300,7 @@ def scene_view(rec: Recording) -> dict[str, Any]:
     rp = rec.replay
     owner = rp["geom_owner"]
     pos = rp["geom_pos"]
-    names = getattr(rec.world, "obstacle_names", None)
-    if names is None:  # a bare recording: every non-robot geom but planes (the floor)
-        visible = {int(g) for g in np.flatnonzero((owner < 0) & (rp["geom_type"] != 0))}
-    else:
-        visible = set(names) | set(getattr(rec.world, "target_names", {}))
+    visible = set(rec.world.obstacle_names) | set(rec.world.target_names)
     robot_g = [g for g in range(len(owner)) if owner[g] >= 0]
     reach = pos[:, robot_g].reshape(-1, 3)
     lo, hi = reach.min(0) - 0.25, reach.max(0) + 0.25

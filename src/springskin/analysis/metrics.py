@@ -130,9 +130,7 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
             for e in run.events[:50]
         ],
         "min_clearance_m": _f(np.nanmin(rec["clearance"])),
-        "min_self_clearance_m": _f(np.min(rec["self_clearance"], initial=np.inf))
-        if "self_clearance" in rec
-        else None,
+        "min_self_clearance_m": _f(np.min(rec["self_clearance"], initial=np.inf)),
         "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
         "path_rms_error_m": float(np.sqrt(np.mean(err**2))),
         "path_max_error_m": float(err.max()),
@@ -167,7 +165,7 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
         "controller": ",".join(dict.fromkeys(recording.controller_names)),
         "duration_s": duration,
         "steps": int(len(recording.t)),
-        "goal_tolerance_m": float(getattr(scn, "goal_tolerance", 0.02)),
+        "goal_tolerance_m": float(scn.goal_tolerance),
     }
     for key, how in WORST.items():
         out[key] = _worst([p[key] for p in per], how)

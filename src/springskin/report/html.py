@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from springskin.sim.recorder import Recording
-from springskin.sim.scenario import Scenario
+from springskin.sim.scenario import MotionSpec, PathSpec, Scenario
 
 __all__ = [
     "ReplayEmbed",
@@ -114,24 +114,14 @@ def _table(head: Sequence[str], rows: Iterable[Sequence[str]], cls: str = "") ->
     return f"<table{c}><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
 
 
-def _attr(obj: Any, name: str, default: Any = None) -> Any:
-    return getattr(obj, name, default)
-
-
-def _path_text(path: Any) -> str:
-    if path is None:
-        return "—"
-    points = _attr(path, "points", []) or []
-    parts = [f"{len(points)} point(s) {format_value(points)}"]
-    speed = _attr(path, "speed")
-    if speed is not None:
-        parts.append(f"speed {format_value(speed)} m/s")
-    durations = _attr(path, "durations")
-    if durations:
-        parts.append(f"durations {format_value(durations)} s")
-    start = _attr(path, "start_time")
-    if start:
-        parts.append(f"from t = {format_value(start)} s")
+def _path_text(path: PathSpec) -> str:
+    parts = [f"{len(path.points)} point(s) {format_value(path.points)}"]
+    if path.speed is not None:
+        parts.append(f"speed {format_value(path.speed)} m/s")
+    if path.durations:
+        parts.append(f"durations {format_value(path.durations)} s")
+    if path.start_time:
+        parts.append(f"from t = {format_value(path.start_time)} s")
     return ", ".join(parts)
 
 
@@ -151,103 +141,86 @@ def size_text(kind: str, size: Sequence[float] | None) -> str:
     return format_value(list(size)) + " m"
 
 
+def _motion_text(motion: MotionSpec | None) -> str:
+    if motion is None:
+        return "—"
+    loops = ", loops" if motion.loop else ""
+    return f"{len(motion.waypoints)} waypoint(s) at {format_value(motion.speed)} m/s{loops}"
+
+
 def _parameters(
     scenario: Scenario, recordings: Mapping[str, Recording], duration: float | None
 ) -> str:
     """The parameters section: the scene, each robot, the obstacles."""
     main = next(iter(recordings.values()))
-    mode = _attr(main, "mode", None) or _attr(scenario, "mode", "—")
-    sm = _attr(scenario, "sensor_model")
+    sm = scenario.sensor_model
+    physics_dt = scenario.t_s if scenario.physics_dt is None else scenario.physics_dt
     general = [
-        ("control period t_s", f"{format_value(_attr(scenario, 't_s'))} s"),
+        ("control period t_s", f"{format_value(scenario.t_s)} s"),
         ("duration", f"{format_value(duration)} s"),
-        ("mode", format_value(mode)),
+        ("mode", format_value(main.mode)),
+        ("physics_dt", f"{format_value(physics_dt)} s"),
+        ("seed", format_value(scenario.seed)),
         (
-            "physics_dt",
-            f"{format_value(_attr(scenario, 'physics_dt') or _attr(scenario, 't_s'))} s",
+            "sensor model",
+            f"field of view {format_value(sm.fov_deg)}°, "
+            f"noise σ {format_value(sm.noise_std)} m, "
+            f"dropout {format_value(sm.dropout)}, "
+            f"self-sensing {format_value(sm.self_sensing)}",
         ),
-        ("seed", format_value(_attr(scenario, "seed"))),
     ]
-    if sm is not None:
-        general.append(
-            (
-                "sensor model",
-                f"field of view {format_value(_attr(sm, 'fov_deg'))}°, "
-                f"noise σ {format_value(_attr(sm, 'noise_std'))} m, "
-                f"dropout {format_value(_attr(sm, 'dropout'))}, "
-                f"self-sensing {format_value(_attr(sm, 'self_sensing'))}",
-            )
-        )
     out = [_table(["scene", ""], [(_e(k), _e(v)) for k, v in general], "kv")]
 
     rows = []
-    for i, r in enumerate(_attr(scenario, "robot", []) or []):
-        used: list[str] = []
-        for rec in recordings.values():
-            names = _attr(rec, "controller_names") or []
-            name = names[i] if i < len(names) else _attr(r, "controller", "—")
-            if name not in used:
-                used.append(name)
-        skin = _attr(r, "skin", "—")
-        sp = _attr(r, "skin_params") or {}
-        skin_text = skin + (f" ({format_value(sp)})" if sp else "")
-        per_link = _attr(r, "skin_per_link") or {}
-        if per_link:
+    for i, r in enumerate(scenario.robot):
+        used = list(dict.fromkeys(rec.controller_names[i] for rec in recordings.values()))
+        skin_text = r.skin + (f" ({format_value(r.skin_params)})" if r.skin_params else "")
+        if r.skin_per_link:
             skin_text += "; per link: " + "; ".join(
-                f"{k}: {format_value(v)}" for k, v in per_link.items()
+                f"{k}: {format_value(v)}" for k, v in r.skin_per_link.items()
             )
         rows.append(
             (
-                _e(_attr(r, "name", f"robot{i}")),
-                _e(_attr(r, "model", "—")),
+                _e(r.name),
+                _e(r.model),
                 _e(skin_text),
                 _e(", ".join(used)),
-                _e(_attr(r, "task", "—")),
-                _e(format_value(_attr(r, "params") or {})),
-                _e(_path_text(_attr(r, "path"))),
+                _e(r.task),
+                _e(format_value(r.params)),
+                _e(_path_text(r.path)),
             )
         )
-    if rows:
-        out.append(
-            _table(
-                ["robot", "model", "skin", "controller", "task", "controller params", "path"],
-                rows,
-            )
+    out.append(
+        _table(
+            ["robot", "model", "skin", "controller", "task", "controller params", "path"],
+            rows,
         )
+    )
 
     typed = _controller_params(recordings)
     if typed:
         out.append(typed)
 
-    obs_rows = []
-    for o in _attr(scenario, "obstacle", []) or []:
-        motion = _attr(o, "motion")
-        moving = "—"
-        if motion is not None:
-            moving = (
-                f"{len(_attr(motion, 'waypoints', []))} waypoint(s) at "
-                f"{format_value(_attr(motion, 'speed'))} m/s"
-                + (", loops" if _attr(motion, "loop") else "")
-            )
-        obs_rows.append(
-            (
-                _e(_attr(o, "name", "—")),
-                _e(_attr(o, "type", "—")),
-                _e(size_text(str(_attr(o, "type", "")), _attr(o, "size"))),
-                _e(format_value(_attr(o, "pos"))),
-                _e(moving),
-            )
+    obs_rows = [
+        (
+            _e(o.name),
+            _e(o.type),
+            _e(size_text(o.type, o.size)),
+            _e(format_value(o.pos)),
+            _e(_motion_text(o.motion)),
         )
-    for t in _attr(scenario, "table", []) or []:
+        for o in scenario.obstacle
+    ]
+    for t in scenario.table:
         obs_rows.append(
             (
-                _e(_attr(t, "name", "—")),
+                _e(t.name),
                 "table",
                 _e(
-                    f"top {' × '.join(format_value(x) for x in _attr(t, 'top', ()))} m "
-                    f"(full sizes), height {format_value(_attr(t, 'height'))} m"
+                    f"top {' × '.join(format_value(x) for x in t.top)} m "
+                    f"(full sizes), height {format_value(t.height)} m"
                 ),
-                _e(format_value(_attr(t, "pos"))),
+                _e(format_value(t.pos)),
                 "—",
             )
         )
@@ -266,7 +239,7 @@ def _span_text(value: Any, unit: str) -> str:
 
 
 def _combination_text(comb: Mapping[str, Any]) -> str:
-    kind = str(comb.get("kind", "—"))
+    kind = str(comb["kind"])
     if "K" in comb:
         return f"{kind}, K = {format_value(comb['K'])} 1/m"
     if "eps" in comb:
@@ -278,33 +251,30 @@ def _controller_params(recordings: Mapping[str, Recording]) -> str:
     """Each controller's typed parameters, per robot: springs, combination, gains, options.
 
     Read from every recording's robots (:attr:`RobotRecording.params
-    <springskin.sim.recorder.RobotRecording.params>`); the control law's ``repr`` (every value
-    it runs with) sits in the row's ``title``.
+    <springskin.sim.recorder.RobotRecording.params>`, as
+    :func:`springskin.sim.assembly.controller_params` writes them); the control law's
+    ``repr`` (every value it runs with) sits in the row's ``title``.
     """
     rows = []
     for rec in recordings.values():
-        for r in _attr(rec, "robots", ()) or ():
-            p = _attr(r, "params")
-            if not isinstance(p, Mapping) or not p:
-                continue
-            springs = p.get("springs") or {}
-            gains = p.get("gains") or {}
+        for r in rec.robots:
+            p = r.params
+            springs, gains = p["springs"], p["gains"]
             spring_text = (
-                f"r_k {_span_text(springs.get('r_k'), 'm')}, f {_span_text(springs.get('f'), 'm')}"
+                f"r_k {_span_text(springs['r_k'], 'm')}, f {_span_text(springs['f'], 'm')}"
             )
             gain_text = (
-                f"γ_o = {format_value(gains.get('gamma_o'))} 1/s, "
-                f"γ_g = {format_value(gains.get('gamma_g'))} 1/s"
+                f"γ_o = {format_value(gains['gamma_o'])} 1/s, "
+                f"γ_g = {format_value(gains['gamma_g'])} 1/s"
             )
-            law = str(p.get("controller", ""))
             rows.append(
                 (
-                    _e(_attr(r, "name", "—")),
-                    f"<span title='{_e(law)}'>{_e(_attr(r, 'controller', '—'))}</span>",
+                    _e(r.name),
+                    f"<span title='{_e(p['controller'])}'>{_e(r.controller)}</span>",
                     _e(spring_text),
-                    _e(_combination_text(p.get("combination") or {})),
+                    _e(_combination_text(p["combination"])),
                     _e(gain_text),
-                    _e(format_value(p.get("options") or {})),
+                    _e(format_value(p["options"])),
                 )
             )
     if not rows:
@@ -658,8 +628,7 @@ def render_page(
     """
     from springskin import __version__
 
-    name = _attr(scenario, "name", "run")
-    story = _attr(scenario, "story", "") or ""
+    name, story = scenario.name, scenario.story
     compare = len(metrics) > 1
     kind = "comparison of " + ", ".join(metrics) if compare else ", ".join(metrics)
     now = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")

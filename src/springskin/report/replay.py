@@ -239,14 +239,12 @@ def _opacity(rgba: Sequence[float]) -> float | None:
     return None if a >= 0.999 else a
 
 
-def _geom_names(model: Any, n: int) -> list[str]:
+def _geom_names(model: mujoco.MjModel, n: int) -> list[str]:
     """Scene-tree-safe, unique names of the geoms (``geom<i>`` for unnamed ones)."""
     names: list[str] = []
     seen: set[str] = set()
     for g in range(n):
-        name = ""
-        if model is not None:
-            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
         name = _safe(name) or f"geom{g}"
         if name in seen:
             name = f"{name}_{g}"
@@ -284,7 +282,8 @@ def _quiet_server() -> Iterator[Any]:
 
 
 def _add_geom(scene: Any, name: str, gtype: int, size: np.ndarray, rgba: np.ndarray,
-              model: Any, g: int, wxyz: np.ndarray, pos: np.ndarray) -> Any | None:  # fmt: skip
+              model: mujoco.MjModel, g: int, wxyz: np.ndarray,
+              pos: np.ndarray) -> Any | None:  # fmt: skip
     """Add one MuJoCo geom to a viser scene; None for types that are not drawn."""
     color, opacity = _rgb(rgba), _opacity(rgba)
     kw = {"color": color, "opacity": opacity, "wxyz": wxyz, "position": pos}
@@ -307,7 +306,7 @@ def _add_geom(scene: Any, name: str, gtype: int, size: np.ndarray, rgba: np.ndar
         hx = float(size[0]) or 5.0
         hy = float(size[1]) or 5.0
         return scene.add_box(name, dimensions=(2 * hx, 2 * hy, 0.004), **kw)
-    if gtype == _MESH and model is not None:
+    if gtype == _MESH:
         mid = int(model.geom_dataid[g])
         if mid < 0:
             return None
@@ -352,7 +351,7 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
     keep = replay_frames(len(frame_t), options.max_frames)
     if len(keep) == 0:
         raise SpringskinError("the recording holds no replay frame")
-    model = getattr(getattr(recording, "world", None), "model", None)
+    model = recording.world.model
     gtype = np.asarray(rep["geom_type"]).astype(int)
     gsize = np.asarray(rep["geom_size"], float)
     grgba = np.asarray(rep["geom_rgba"], float)
@@ -379,7 +378,7 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
 
     handles: dict[int, Any] = {}
     for g in range(n_geom):
-        if grgba[g, 3] <= 0.0 or (model is not None and model.geom_group[g] >= _HIDDEN_GROUP):
+        if grgba[g, 3] <= 0.0 or model.geom_group[g] >= _HIDDEN_GROUP:
             continue
         group = "obstacles" if owner[g] < 0 else f"robots/{_safe(robots[owner[g]].name)}"
         if gtype[g] == _PLANE and owner[g] < 0 and names[g] == "floor":
@@ -419,8 +418,8 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
     for run in robots:
         rname = _safe(run.name)
         rec = run.rec
-        axes = getattr(run, "zone_axes", None)
-        if options.show_zones and "zone_distance" in rec and axes is not None:
+        axes = run.zone_axes  # None unless time-of-flight sensors recorded their zones
+        if options.show_zones and axes is not None and "zone_distance" in rec:
             seg, col = zone_segments(
                 np.asarray(rec["sensor_pos"], float)[keep],
                 np.asarray(rec["sensor_normal"], float)[keep],
@@ -432,7 +431,7 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
                 f"/robots/{rname}/zones", seg[0], colors=col[0], thickness=0.004
             )
             zones.append((h, seg, col))
-        if options.show_springs and "sensor_pos" in rec and len(run.skin.names):
+        if options.show_springs and len(run.skin.names):
             r_k = np.asarray(run.skin.rest_length, float)
             spos = np.asarray(rec["sensor_pos"], float)[keep]
             dist = np.asarray(rec["distance"], float)[ticks]
@@ -451,7 +450,7 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
                     receive_shadow=False,
                 )
                 springs.append((_Follow(h, spos[:, k]), rgb[:, k], alpha[:, k]))
-        if options.show_paths and "x" in rec and "x_d" in rec:
+        if options.show_paths:
             for label, key, colour in (
                 ("planned", "x_d", PLANNED_RGB),
                 ("executed", "x", EXECUTED_RGB),

@@ -18,7 +18,7 @@ import copy
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -32,6 +32,9 @@ from springskin.report.replay import (
     spring_alpha,
 )
 from springskin.sim.recorder import Recording
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 __all__ = ["write_video", "gl_context", "VIDEO_SIZE"]
 
@@ -143,7 +146,7 @@ def _rgba(rgb: tuple[int, int, int] | np.ndarray, alpha: float) -> np.ndarray:
 def write_video(
     recording: Recording,
     path: str | Path,
-    console: Any = None,
+    console: Console | None = None,
     *,
     size: tuple[int, int] = VIDEO_SIZE,
 ) -> Path:
@@ -189,12 +192,12 @@ def write_video(
 
 def _render(
     recording: Recording,
-    model: Any,
-    data: Any,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     path: Path,
     size: tuple[int, int],
     fps: float,
-    console: Any,
+    console: Console | None,
 ) -> None:
     width, height = size
     rep = recording.replay
@@ -228,17 +231,17 @@ def _render(
         robots.append(
             (
                 r_k,
-                np.asarray(rec.get("sensor_pos", np.zeros((len(frame_t), 0, 3))), float),
+                np.asarray(rec["sensor_pos"], float),
                 compression_rgb(c),
                 spring_alpha(c, _IDLE_ALPHA),
-                _path_points(rec["x_d"]) if "x_d" in rec else np.zeros((0, 3)),
-                _path_points(rec["x"]) if "x" in rec else np.zeros((0, 3)),
-                np.asarray(rec["x_d"], float)[ticks] if "x_d" in rec else None,
-                np.asarray(rec["x"], float)[ticks] if "x" in rec else None,
+                _path_points(rec["x_d"]),
+                _path_points(rec["x"]),
+                np.asarray(rec["x_d"], float)[ticks],
+                np.asarray(rec["x"], float)[ticks],
             )
         )
-    name = str(getattr(recording.scenario, "name", ""))
-    controllers = ", ".join(dict.fromkeys(getattr(recording, "controller_names", []) or []))
+    name = recording.scenario.name
+    controllers = ", ".join(dict.fromkeys(recording.controller_names))
 
     writer = _encoder(path, size, fps)
     progress = None
@@ -263,7 +266,7 @@ def _render(
                 model, data, opt, None, cam, int(mujoco.mjtCatBit.mjCAT_ALL), scene
             )
             for r_k, spos, colours, alpha, plan, done, xd, x in robots:
-                for k in range(min(len(r_k), spos.shape[1] if spos.ndim == 3 else 0)):
+                for k in range(len(r_k)):
                     _add_geom(
                         scene,
                         int(mujoco.mjtGeom.mjGEOM_SPHERE),
@@ -275,7 +278,7 @@ def _render(
                     for a, b in zip(pts_[:-1], pts_[1:], strict=True):
                         _add_line(scene, a, b, _rgba(colour, 1.0), 3.0)
                 for p, colour in ((xd, PLANNED_RGB), (x, EXECUTED_RGB)):
-                    if p is not None and np.all(np.isfinite(p[f])):
+                    if np.all(np.isfinite(p[f])):
                         _add_geom(
                             scene,
                             int(mujoco.mjtGeom.mjGEOM_SPHERE),

@@ -319,14 +319,19 @@ class Recording:
             ],
         }
 
-    def save(self, out: Path) -> None:
-        """Write ``trajectory.npz``, ``recording.json`` and ``scenario.json`` into ``out``."""
+    def save(self, out: Path) -> list[Path]:
+        """Write ``trajectory.npz``, ``recording.json`` and ``scenario.json`` into ``out``.
+
+        Returns:
+            The three files written.
+        """
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(out / TRAJECTORY_NAME, **self.arrays())
         text = json.dumps(self.description(), indent=2)
         (out / RECORDING_NAME).write_text(text + "\n", encoding="utf-8")
         (out / SCENARIO_NAME).write_text(self.scenario_text, encoding="utf-8")
+        return [out / TRAJECTORY_NAME, out / RECORDING_NAME, out / SCENARIO_NAME]
 
     @classmethod
     def load(cls, folder: Path) -> Recording:
