@@ -140,6 +140,7 @@ def recording(base: Recording, task: str = "planar", events=(), **signals) -> Re
         "distance": np.full((T, N), np.nan),
         "enabled": np.ones((T, N), bool),
         "clearance": np.full(T, 1.0),
+        "self_clearance": np.full(T, np.inf),  # sampled at the replay frames; inf: far apart
         "q": np.zeros((T, n)),
         "qdot_cmd": np.zeros((T, n)),
         "ctrl_us": np.ones(T),
