@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from control_helpers import base_tick
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from springskin._jit import jit_enabled
 from springskin.control import Limits, make_controller
@@ -148,3 +150,31 @@ def test_fleeing_does_not_shrink_the_spring(jit):
     assert _moving_sensor(lambda t: -0.3 * t, lambda t: 1.5, jit=jit) == pytest.approx(
         0.0, abs=0.01
     )
+
+
+@pytest.mark.usefixtures("backend")
+@settings(max_examples=12, deadline=None)
+@given(
+    sensor_speed=st.floats(-0.5, 0.5),
+    obstacle_speed=st.floats(-0.5, 0.5),
+    bandwidth=st.floats(10.0, 40.0),
+)
+def test_the_observers_converge_to_the_closed_form_of_two_ramps(
+    sensor_speed, obstacle_speed, bandwidth
+):
+    # The sensor moves at a along +x, the point it sees at b: the distance falls at a - b.
+    # Both lags settle on the ramps' slopes, so (written here, independently of the
+    # observers) c = max(-(b - a) - min(a, 0), 0): the obstacle's approach kept while fleeing.
+    a, b = sensor_speed, obstacle_speed
+    dt = 0.001
+    obs = ClosingSpeed(0.5, bandwidth, dt, jit=jit_enabled())
+    for i in range(int(15.0 / bandwidth / dt)):  # 15 time constants
+        t = i * dt
+        s, o = a * t, 1.5 + b * t
+        inp = base_tick([[o - s, 0.0, 0.0]], x_d=[0.0, 0.0])
+        inp.sensor_pos = np.array([[s, 0.0, 0.0]])
+        inp.t = t
+        grown = obs.apply(inp)
+    expected = max(-(b - a) - min(a, 0.0), 0.0)
+    assert obs.closing[0] == pytest.approx(expected, abs=1e-3)
+    assert grown.rest_length[0] - inp.rest_length[0] == pytest.approx(0.5 * expected, abs=1e-3)

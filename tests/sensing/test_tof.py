@@ -7,6 +7,8 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from springskin.control.latency import LatencyMargin, latency_margin
 from springskin.errors import SpringskinError
@@ -332,3 +334,36 @@ def test_latency_margin_kernel_matches_numpy_and_vanishes_without_age() -> None:
     ok = valid & np.isfinite(age) & (np.abs(direction).sum(1) > 0)
     np.testing.assert_allclose(m[ok], np.maximum(closing[ok], 0) * age[ok])
     assert not latency_margin(direction, jac, qdot, np.zeros(n), valid, 1.0, 1.0).any()
+
+
+@pytest.mark.usefixtures("backend")
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 30),
+    joints=st.integers(1, 9),
+    margin_max=st.floats(0.0, 0.5),
+    obstacle_speed=st.floats(0.0, 2.0),
+)
+def test_latency_margin_is_the_closed_form(seed, n, joints, margin_max, obstacle_speed) -> None:
+    # The margin written here with numpy, independently of sensor_margin, which both
+    # backends share: min(m_max, (max(0, v^T J qdot) + u_o) a) for seen readings, else 0.
+    rng = np.random.default_rng(seed)
+    direction = rng.normal(size=(n, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    direction[rng.random(n) < 0.2] = 0.0  # nothing seen
+    jac = rng.normal(size=(n, 3, joints))
+    qdot = rng.normal(size=joints)
+    age = rng.uniform(0.0, 0.3, n)
+    age[rng.random(n) < 0.2] = np.inf  # no reading yet
+    valid = rng.random(n) > 0.2
+    f, r = rng.uniform(0.1, 0.4, n), rng.uniform(0.5, 0.9, n)
+    speed = np.array([direction[k] @ (jac[k] @ qdot) for k in range(n)])
+    seen = valid & (age < np.inf) & np.any(direction != 0.0, axis=1)
+    expected = np.zeros(n)
+    expected[seen] = np.minimum(
+        margin_max, (np.maximum(speed[seen], 0.0) + obstacle_speed) * age[seen]
+    )
+    f2, r2 = LatencyMargin(margin_max, obstacle_speed).apply(f, r, direction, jac, qdot, age, valid)
+    np.testing.assert_allclose(f2 - f, expected, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(r2 - r, expected, rtol=1e-12, atol=1e-15)

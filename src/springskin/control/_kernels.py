@@ -31,6 +31,7 @@ import math
 import numpy as np
 
 from springskin._jit import njit, njit_reference
+from springskin.control import closing as _closing
 from springskin.control import combination as _comb
 from springskin.control import dls, escape, law, safety, tasks
 from springskin.control import readings as _readings
@@ -141,6 +142,10 @@ _usable_reading = njit_reference(_readings.usable_reading)
 _compression = njit_reference(tasks.compression)
 _spring_energy = njit_reference(tasks.spring_energy)
 _rotation_error_vee = njit_reference(tasks.rotation_error_vee)
+_row_dot3 = njit_reference(tasks.row_dot3)
+_rotation_error = njit_reference(
+    tasks.rotation_error, row_dot3=_row_dot3, rotation_error_vee=_rotation_error_vee
+)
 _avoidance_coefficient = njit_reference(law.avoidance_coefficient)
 _blend = njit_reference(law.blend)
 _crisp = njit_reference(_comb.crisp)
@@ -385,6 +390,7 @@ def _dls(J, v, mu2_max, inv_t2):
 
 #: :func:`springskin.control.escape.escape_velocity` itself, its least-squares solve compiled.
 escape_velocity = njit_reference(escape.escape_velocity, solve_damped=_dls)
+_path_velocity = njit_reference(dls.path_velocity, solve_damped=_dls)
 
 
 @njit
@@ -418,25 +424,9 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     e = np.empty(m)
     for i in range(min(m, 3)):
         e[i] = x_d[i] - x[i]
-    if m == 6:  # E = R_d R^T
-        E = np.empty(9)
-        for i in range(3):
-            for j in range(3):
-                E[3 * i + j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
-        e[3], e[4], e[5] = _rotation_error_vee(E)
-    v = np.empty(m)
-    for i in range(m):
-        v[i] = xdot_d[i] + gamma_g * e[i]
-    if weighted:  # S (J S)^+ v, S = W^-1/2: the weighted least-norm solution
-        Js = np.empty((m, n))
-        for i in range(m):
-            for j in range(n):
-                Js[i, j] = jac_g[i, j] * path_scale[j]
-        qdot_g = _dls(Js, v, mu2_max, inv_t2)
-        for j in range(n):
-            qdot_g[j] *= path_scale[j]
-    else:
-        qdot_g = _dls(jac_g[:m], v, mu2_max, inv_t2)
+    if m == 6:
+        e[3], e[4], e[5] = _rotation_error(R, R_d)
+    qdot_g, v = _path_velocity(jac_g[:m], xdot_d, e, gamma_g, path_scale, weighted, mu2_max, inv_t2)
     qdot_o = qdot_g.copy()
     qdot = qdot_g.copy()
     if norm2 >= consts[C_JO_TINY]:
@@ -524,9 +514,16 @@ def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
     return out
 
 
+_approach_rate = njit_reference(_closing.approach_rate)
+_observer_step = njit_reference(_closing.observer_step)
+_closing_speed = njit_reference(_closing.closing_speed)
+
+
 @njit
 def closing(consts, readings, state, prev_p, dt):
     """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
+
+    Each sensor goes through :func:`~springskin.control.closing.observer_step`, compiled.
 
     Args:
         consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).
@@ -547,32 +544,31 @@ def closing(consts, readings, state, prev_p, dt):
     N = distance.shape[0]
     rest = np.empty(N)
     thr = np.empty(N)
-    ww = w * w * dt
-    a = w * dt
     for k in range(N):
-        d = distance[k]
-        ok = valid[k] and enabled[k] and math.isfinite(d)
-        r = d - state[0, k]
-        if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
-            v = state[1, k] + ww * r
-            state[0, k] = state[0, k] + (v + 2.0 * w * r) * dt
-            u = 0.0
-            for j in range(3):
-                u += direction[k, j] * (sensor_pos[k, j] - prev_p[k, j])
-            u = u / dt
-            if not math.isfinite(u):
-                u = 0.0
-            state[2, k] = state[2, k] + a * (u - state[2, k])
-            state[3, k] = state[3, k] + a * (state[2, k] - state[3, k])
-        else:
-            v = 0.0
-            state[0, k] = d if ok else np.nan
-            state[2, k] = 0.0
-            state[3, k] = 0.0
-        state[1, k] = v
+        u = _approach_rate(
+            direction[k, 0],
+            direction[k, 1],
+            direction[k, 2],
+            sensor_pos[k, 0] - prev_p[k, 0],
+            sensor_pos[k, 1] - prev_p[k, 1],
+            sensor_pos[k, 2] - prev_p[k, 2],
+            dt,
+        )
+        state[0, k], state[1, k], state[2, k], state[3, k] = _observer_step(
+            state[0, k],
+            state[1, k],
+            state[2, k],
+            state[3, k],
+            distance[k],
+            valid[k] and enabled[k],
+            u,
+            w,
+            dt,
+            jump,
+        )
         for j in range(3):
             prev_p[k, j] = sensor_pos[k, j]
-        g = gain * max(-v - min(state[3, k], 0.0), 0.0)
+        g = gain * _closing_speed(state[1, k], state[3, k])
         rest[k] = rest_length[k] + g
         thr[k] = threshold[k] + g
     return rest, thr

@@ -1,14 +1,20 @@
-"""The latency-aware margin as one compiled loop (see :mod:`springskin.control.latency`)."""
+r"""The latency-aware margin as one compiled loop (see :mod:`springskin.control.latency`).
+
+The margin of each sensor is :func:`springskin.control.latency.sensor_margin` itself,
+compiled; the loop only adds the closing speed :math:`v_k^\top J_{s_k} \dot q` and the sums.
+"""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from springskin._jit import njit
+from springskin._jit import njit, njit_reference
+from springskin.control import latency as _latency
 
 __all__ = ["inflate"]
+
+_margin_seen = njit_reference(_latency.margin_seen)
+_sensor_margin = njit_reference(_latency.sensor_margin, margin_seen=_margin_seen)
 
 
 @njit
@@ -42,14 +48,13 @@ def inflate(
     n_joints = qdot.shape[0]
     for k in range(threshold.shape[0]):
         v0, v1, v2 = direction[k, 0], direction[k, 1], direction[k, 2]
-        m = 0.0
-        a = age[k]
-        if valid[k] and math.isfinite(a) and abs(v0) + abs(v1) + abs(v2) > 0:
-            c = 0.0
+        s = abs(v0) + abs(v1) + abs(v2)
+        c = 0.0
+        if _margin_seen(valid[k], age[k], s):  # the closing speed only where it is read
             for j in range(n_joints):
                 c += (
                     v0 * sensor_jac[k, 0, j] + v1 * sensor_jac[k, 1, j] + v2 * sensor_jac[k, 2, j]
                 ) * qdot[j]
-            m = min((max(c, 0.0) + obstacle_speed) * a, margin_max)
+        m = _sensor_margin(valid[k], age[k], s, c, margin_max, obstacle_speed)
         out[0, k] = threshold[k] + m
         out[1, k] = rest_length[k] + m

@@ -46,20 +46,99 @@ the obstacle's own approach is kept while the robot backs away from it (fleeing 
 shrink the spring that makes it flee), and nothing changes while the robot moves towards
 what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
 before). A restarted observer restarts :math:`\hat u_k` at 0 too.
+
+Each formula is written once, in plain float arithmetic for one sensor: the rate of approach
+(:func:`approach_rate`), the observer's tick (:func:`observer_step`) and the closing speed
+(:func:`closing_speed`). :meth:`ClosingSpeed.update`, the numpy reference, loops over the
+sensors in Python; the compiled loop :func:`springskin.control._kernels.closing` compiles these
+very functions (:func:`springskin._jit.njit_reference`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
 
 from springskin.control.types import TickInput
 
-__all__ = ["JUMP", "ClosingSpeed"]
+__all__ = ["JUMP", "ClosingSpeed", "approach_rate", "closing_speed", "observer_step"]
 
 #: A reading this far [m] from the observer's estimate restarts it (a new nearest obstacle).
 JUMP = 0.25
+
+
+def approach_rate(
+    v0: float, v1: float, v2: float, dp0: float, dp1: float, dp2: float, dt: float
+) -> float:
+    r"""A sensor's own rate of approach :math:`u_k = v_k^\top \Delta p_{s_k} / \Delta t` [m/s].
+
+    Positive towards what it sees; plain float arithmetic, written once for both backends.
+
+    Args:
+        v0: :math:`v_{k,x}`, the direction it sees (towards the obstacle).
+        v1: :math:`v_{k,y}`.
+        v2: :math:`v_{k,z}`.
+        dp0: :math:`\Delta p_{s_k,x}`, its displacement since the last tick [m].
+        dp1: :math:`\Delta p_{s_k,y}` [m].
+        dp2: :math:`\Delta p_{s_k,z}` [m].
+        dt: :math:`\Delta t` [s], > 0.
+    """
+    return (v0 * dp0 + v1 * dp1 + v2 * dp2) / dt
+
+
+def observer_step(
+    d_hat: float,
+    v_hat: float,
+    u1: float,
+    u_hat: float,
+    d: float,
+    ok: bool,
+    u: float,
+    w: float,
+    dt: float,
+    jump: float,
+) -> tuple[float, float, float, float]:
+    r"""One tick of one sensor's observer (the module docstring's update), in plain floats.
+
+    Written once: the numpy reference calls it per sensor, the compiled
+    :func:`springskin.control._kernels.closing` compiles it
+    (:func:`springskin._jit.njit_reference`).
+
+    Args:
+        d_hat: :math:`\hat d_k` [m] (NaN: no estimate yet).
+        v_hat: :math:`\hat v_k` [m/s].
+        u1: the sensor's own rate of approach after the first lag [m/s].
+        u_hat: :math:`\hat u_k`, after the second lag [m/s].
+        d: this tick's reading :math:`d_k` [m].
+        ok: the reading is valid and its sensor enabled (a non-finite ``d`` is not tracked
+            either).
+        u: the sensor's own rate of approach this tick (:func:`approach_rate`; a non-finite
+            one counts as 0).
+        w: the bandwidth :math:`\omega` [rad/s].
+        dt: :math:`\Delta t` [s].
+        jump: a reading farther than this from :math:`\hat d_k` restarts the observer [m].
+
+    Returns:
+        The new ``(d_hat, v_hat, u1, u_hat)``: restarted at ``(d, 0, 0, 0)`` (``d_hat`` NaN
+        for an unusable reading) where the reading is not tracked.
+    """
+    ok = ok and math.isfinite(d)
+    r = d - d_hat
+    if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
+        v = v_hat + (w * w * dt) * r
+        if not math.isfinite(u):
+            u = 0.0
+        a = w * dt
+        u1 = u1 + a * (u - u1)
+        return d_hat + (v + 2.0 * w * r) * dt, v, u1, u_hat + a * (u1 - u_hat)
+    return (d if ok else math.nan), 0.0, 0.0, 0.0
+
+
+def closing_speed(v_hat: float, u_hat: float) -> float:
+    r"""The closing speed :math:`c_k = \max(-\hat v_k - \min(\hat u_k, 0),\ 0)` [m/s]."""
+    return max(-v_hat - min(u_hat, 0.0), 0.0)
 
 
 class ClosingSpeed:
@@ -69,8 +148,8 @@ class ClosingSpeed:
         gain: :math:`k_c` [s], > 0.
         bandwidth: :math:`\omega` [rad/s], > 0.
         dt: the tick length [s], used when the input's time does not advance.
-        jit: run :func:`springskin.control._kernels.closing` (the same numbers, one loop)
-            instead of the numpy expressions of :meth:`update`; chosen once, here.
+        jit: run :func:`springskin.control._kernels.closing` (the same functions compiled)
+            instead of the Python loop of :meth:`update`; chosen once, here.
     """
 
     def __init__(self, gain: float, bandwidth: float, dt: float, *, jit: bool = False) -> None:
@@ -99,34 +178,31 @@ class ClosingSpeed:
     @property
     def closing(self) -> np.ndarray:
         """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
-        _, v_hat, _, u_hat = self._state
-        return np.maximum(-v_hat - np.minimum(u_hat, 0.0), 0.0)
+        _, v_hat, _, u_hat = self._state.tolist()
+        return np.array([closing_speed(v, u) for v, u in zip(v_hat, u_hat, strict=True)])
 
-    @np.errstate(invalid="ignore", over="ignore")
     def update(self, inp: TickInput) -> np.ndarray:
-        r"""Advance the observers with this tick's readings.
+        r"""Advance the observers with this tick's readings (the numpy reference).
+
+        A Python loop over the sensors, each through :func:`observer_step`.
 
         Returns:
             (N,) the growth :math:`\Delta_k = k_c c_k` [m].
         """
-        d = inp.distance
-        ok = inp.valid & inp.enabled & np.isfinite(d)
         dt = self._advance(inp)
-        d_hat, v_hat, u1, u_hat = self._state
-        r = d - d_hat
-        track = ok & (np.abs(r) <= JUMP)  # False where d_hat is NaN (no estimate yet)
-        w = self.bandwidth
-        v = np.where(track, v_hat + (w * w * dt) * r, 0.0)
-        d_new = np.where(track, d_hat + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
-        # the sensors' own rates of approach along what they see, through two first-order lags
-        p = inp.sensor_pos
-        u = np.einsum("ij,ij->i", inp.direction, p - self._p) / dt
-        u = np.where(track & np.isfinite(u), u, 0.0)
-        a = w * dt
-        u1 = np.where(track, u1 + a * (u - u1), 0.0)
-        u_hat = np.where(track, u_hat + a * (u1 - u_hat), 0.0)
-        self._state = np.stack([d_new, v, u1, u_hat])
-        self._p = np.array(p, float)
+        ok = (inp.valid & inp.enabled).tolist()
+        d = np.asarray(inp.distance, float).tolist()
+        p = np.array(inp.sensor_pos, float)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dp = (p - self._p).tolist()
+        v = np.asarray(inp.direction, float).tolist()
+        state = self._state.T.tolist()
+        w, jump = self.bandwidth, JUMP
+        for k, (s, dk, okk, vk, dpk) in enumerate(zip(state, d, ok, v, dp, strict=True)):
+            u = approach_rate(vk[0], vk[1], vk[2], dpk[0], dpk[1], dpk[2], dt)
+            state[k] = observer_step(s[0], s[1], s[2], s[3], dk, okk, u, w, dt, jump)
+        self._state = np.array(state, float).T.reshape(4, -1).copy()
+        self._p = p
         return self.gain * self.closing
 
     def _advance(self, inp: TickInput) -> float:

@@ -28,7 +28,14 @@ import numpy as np
 
 from springskin.control import validate as _validate
 
-__all__ = ["DampedLeastSquares", "damping2", "solve2", "solve3", "solve_damped"]
+__all__ = [
+    "DampedLeastSquares",
+    "damping2",
+    "path_velocity",
+    "solve2",
+    "solve3",
+    "solve_damped",
+]
 
 _TWO_PI_3 = 2.0 * math.pi / 3.0
 
@@ -185,6 +192,48 @@ def solve_damped(
     return np.dot(y, J)
 
 
+def path_velocity(
+    J: np.ndarray,
+    xdot: np.ndarray,
+    e: np.ndarray,
+    gain: float,
+    scale: np.ndarray | None,
+    weighted: bool,
+    mu2_max: float,
+    inv_t2: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""Closed-loop inverse kinematics, optionally weighted: :math:`\dot q_g = S (J S)^+ v`.
+
+    :math:`v = \dot x_d + \gamma\, e` and :math:`(\cdot)^+` the damped least-squares inverse
+    (:func:`solve_damped`); with joint weights :math:`W`, :math:`S = W^{-1/2}` makes it the
+    weighted least-norm solution :math:`W^{-1} J^T (J W^{-1} J^T + \mu^2 I)^{-1} v`. Written
+    once: the numpy step calls it, the compiled NSB step compiles it
+    (:func:`springskin._jit.njit_reference`, its ``solve_damped`` the compiled solve).
+
+    Args:
+        J: (m, n) the path task's Jacobian rows.
+        xdot: the desired task velocity :math:`\dot x_d` (at least m entries; the first m
+            are used).
+        e: (m,) the task error.
+        gain: :math:`\gamma` [1/s].
+        scale: (n,) :math:`S` (read only when ``weighted``).
+        weighted: apply the joint weights.
+        mu2_max: :math:`\mu_{max}^2`.
+        inv_t2: :math:`1 / \epsilon_s^2` (0 for fixed damping).
+
+    Returns:
+        ``(qdot_g, v)``: the (n,) joint velocity (NaN where the solve fails, as
+        :func:`solve_damped`) and the (m,) task velocity v.
+    """
+    m = J.shape[0]
+    v = np.empty(m)
+    for i in range(m):
+        v[i] = xdot[i] + gain * e[i]
+    if weighted:
+        return solve_damped(J * scale, v, mu2_max, inv_t2) * scale, v
+    return solve_damped(J, v, mu2_max, inv_t2), v
+
+
 class DampedLeastSquares:
     r"""Damped least-squares solver with singular-value-dependent damping.
 
@@ -220,13 +269,9 @@ class DampedLeastSquares:
             gain: the feedback gain [1/s].
 
         Returns:
-            (n,) joint velocity, as :meth:`solve`.
+            (n,) joint velocity, as :meth:`solve` (:func:`path_velocity`, unweighted).
         """
-        if J.shape[0] <= 3:
-            return self.solve(
-                J, [x + gain * y for x, y in zip(xdot.tolist(), e.tolist(), strict=True)]
-            )
-        return self.solve(J, xdot + gain * e)
+        return path_velocity(J, xdot, e, gain, None, False, self._mu2, self._inv_t2)[0]
 
     def solve(self, J: np.ndarray, v: np.ndarray | list[float]) -> np.ndarray:
         r"""Return :math:`J^T (J J^T + \mu^2 I)^{-1} v`.

@@ -21,18 +21,60 @@ end); the rest length may then exceed the sensor's range, which only means the s
 compressed as soon as anything is seen.
 
 Off by default; ``[sensor_model] latency_margin = true`` (or ``--latency-margin``) turns it
-on. numpy only; :mod:`._latency_kernel` holds the same loop compiled (numba), which
-:class:`LatencyMargin` uses when ``jit`` is on.
+on. The margin of one sensor, with the rule of which readings get one, is written once as the
+plain function :func:`sensor_margin`: :func:`latency_margin` (the numpy reference) calls it
+per sensor, and :mod:`._latency_kernel` compiles it (:func:`springskin._jit.njit_reference`)
+into the loop that :class:`LatencyMargin` uses when ``jit`` is on.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.control import validate as _validate
 
-__all__ = ["LatencyMargin", "latency_margin"]
+__all__ = ["LatencyMargin", "latency_margin", "margin_seen", "sensor_margin"]
+
+
+def margin_seen(valid: bool, age: float, direction_abs_sum: float) -> bool:
+    """Whether a reading gets a margin: valid, of finite age, with a direction (not zeros).
+
+    Args:
+        valid: False for a failed reading.
+        age: its age [s] (inf: no reading yet).
+        direction_abs_sum: :math:`|v_{k,x}| + |v_{k,y}| + |v_{k,z}|` (0: no direction).
+    """
+    return valid and math.isfinite(age) and direction_abs_sum > 0.0
+
+
+def sensor_margin(
+    valid: bool,
+    age: float,
+    direction_abs_sum: float,
+    closing: float,
+    margin_max: float,
+    obstacle_speed: float,
+) -> float:
+    r"""One sensor's margin :math:`m_k = \min(m_{\max}, (\max(0, c_k) + u_o)\, a_k)` [m].
+
+    Only a reading that is *seen* (:func:`margin_seen`) gets one; every other gets 0. Plain
+    float arithmetic, written once for both backends.
+
+    Args:
+        valid: False for a failed reading.
+        age: :math:`a_k` [s] (inf: no reading yet).
+        direction_abs_sum: :math:`|v_{k,x}| + |v_{k,y}| + |v_{k,z}|` (0: no direction).
+        closing: :math:`c_k = v_k^\top J_{s_k} \dot q` [m/s], the sensor's own speed towards
+            what it sees (read only when the reading is seen).
+        margin_max: :math:`m_{\max}` [m].
+        obstacle_speed: :math:`u_o` [m/s].
+    """
+    if margin_seen(valid, age, direction_abs_sum):
+        return min((max(closing, 0.0) + obstacle_speed) * age, margin_max)
+    return 0.0
 
 
 def latency_margin(
@@ -46,6 +88,9 @@ def latency_margin(
 ) -> np.ndarray:
     r"""The margin :math:`m_k` of every sensor [m] (the numpy reference).
 
+    The closing speeds :math:`v_k^\top J_{s_k} \dot q` as array products, then
+    :func:`sensor_margin` per sensor.
+
     Args:
         direction: (N, 3) unit directions towards the obstacles (zeros where none).
         sensor_jac: (N, 3, n) sensor Jacobians.
@@ -58,12 +103,21 @@ def latency_margin(
     Returns:
         (N,) margins in [0, margin_max].
     """
-    velocity = sensor_jac @ qdot  # (N, 3)
-    closing = np.maximum(np.einsum("ij,ij->i", direction, velocity), 0.0) + obstacle_speed
-    seen = valid & np.isfinite(age) & (np.abs(direction).sum(axis=1) > 0)
-    with np.errstate(invalid="ignore"):
-        m = np.where(seen, closing * np.where(seen, age, 0.0), 0.0)
-    return np.minimum(m, margin_max)
+    with np.errstate(invalid="ignore", over="ignore"):
+        closing = np.einsum("ij,ij->i", direction, sensor_jac @ qdot)  # (N,) v_k^T J_s qdot
+    return np.array(
+        [
+            sensor_margin(ok, a, s, c, margin_max, obstacle_speed)
+            for ok, a, s, c in zip(
+                np.asarray(valid, bool).tolist(),
+                np.asarray(age, float).tolist(),
+                np.abs(direction).sum(axis=1).tolist(),
+                closing.tolist(),
+                strict=True,
+            )
+        ],
+        dtype=float,
+    )
 
 
 class LatencyMargin:

@@ -66,7 +66,7 @@ from springskin.control.combination import (
     LinearCombination,
     TaskCombination,
 )
-from springskin.control.dls import DampedLeastSquares
+from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.law import JO_TINY, avoidance_coefficient, blend
 from springskin.control.params import Combination, Gains
@@ -192,6 +192,7 @@ class NSBController(ControllerSkeleton):
             self.joint_weights = _validate.positive_vector("joint_weights", joint_weights, self.n)
             self._path_scale = 1.0 / np.sqrt(np.array(self.joint_weights))
         self._path_scale.setflags(write=False)
+        self._weighted = bool(np.any(self._path_scale != 1.0))  # as the kernel's C_WEIGHTED
         self.combination = combination
         self.gamma_o = _validate.positive("gamma_o", gamma_o)
         self.gamma_g = _validate.positive("gamma_g", gamma_g)
@@ -310,11 +311,12 @@ class NSBController(ControllerSkeleton):
         spring = sensed.spring
         lam = self.combination(sensed.margin)
         e, J, xdot = self.task.evaluate(inp)
-        if self.joint_weights is None:
-            qdot_g = self.dls.clik(J, xdot, e, self.gamma_g)
-        else:  # W^-1 J^T (J W^-1 J^T + mu^2 I)^-1 v = S (J S)^+_DLS v, S = W^-1/2
-            scale = self._path_scale
-            qdot_g = scale * self.dls.clik(J * scale, xdot, e, self.gamma_g)
+        mu2_max = self.dls.damping * self.dls.damping
+        inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
+        # W^-1 J^T (J W^-1 J^T + mu^2 I)^-1 v = S (J S)^+_DLS v, S = W^-1/2
+        qdot_g, v = path_velocity(
+            J, xdot, e, self.gamma_g, self._path_scale, self._weighted, mu2_max, inv_t2
+        )
         J_o = spring.J_o
         sigma = spring.sigma
         if spring.norm2 >= JO_TINY:
@@ -331,11 +333,11 @@ class NSBController(ControllerSkeleton):
                         J_o,
                         qdot_g,
                         J,
-                        xdot + self.gamma_g * e,
+                        v,
                         xdot,
                         self._path_scale,
-                        self.dls.damping * self.dls.damping,
-                        1.0 / (self.dls.threshold * self.dls.threshold),
+                        mu2_max,
+                        inv_t2,
                         self.escape_gain,
                         JO_TINY,
                         self._escape_alpha,

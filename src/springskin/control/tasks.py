@@ -54,7 +54,9 @@ __all__ = [
     "compression",
     "make_path_task",
     "orientation_error",
+    "rotation_error",
     "rotation_error_vee",
+    "row_dot3",
     "spring_energy",
     "spring_task",
 ]
@@ -195,16 +197,50 @@ def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
         R_d: (3, 3) desired orientation.
 
     Returns:
-        (3,) the error [rad-like, dimensionless].
+        (3,) the error [rad-like, dimensionless] (:func:`rotation_error` as an array).
     """
-    return np.array(rotation_error_vee((R_d @ R.T).ravel().tolist()))
+    return np.array(rotation_error(np.asarray(R).tolist(), np.asarray(R_d).tolist()))
+
+
+def row_dot3(a: Sequence[float], b: Sequence[float]) -> float:
+    """The dot product of two 3-vectors (rows of a rotation), in plain float arithmetic."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def rotation_error(R: Sequence, R_d: Sequence) -> tuple[float, float, float]:
+    r"""The orientation error of :func:`orientation_error`, from :math:`E = R_d R^T`.
+
+    Plain float arithmetic on the rows of R and :math:`R_d` (nested lists in the numpy step,
+    arrays in the compiled NSB step, which compiles this very function):
+    :math:`E_{ij} = R_{d,i} \cdot R_j`, then :func:`rotation_error_vee`.
+
+    Args:
+        R: the current orientation, indexable as ``R[i][j]``.
+        R_d: the desired orientation, the same.
+
+    Returns:
+        ``(e_x, e_y, e_z)``.
+    """
+    a0, a1, a2 = R_d[0], R_d[1], R_d[2]
+    b0, b1, b2 = R[0], R[1], R[2]
+    E = (
+        row_dot3(a0, b0),
+        row_dot3(a0, b1),
+        row_dot3(a0, b2),
+        row_dot3(a1, b0),
+        row_dot3(a1, b1),
+        row_dot3(a1, b2),
+        row_dot3(a2, b0),
+        row_dot3(a2, b1),
+        row_dot3(a2, b2),
+    )
+    return rotation_error_vee(E)
 
 
 def rotation_error_vee(E: Sequence[float]) -> tuple[float, float, float]:
     r"""The vee of the skew part of :math:`E = R_d R^T`: :math:`\tfrac12 (E - E^T)^\vee`.
 
-    Plain arithmetic on the 9 entries of E in row-major order (a list here, an array in the
-    compiled NSB step, which compiles this very function).
+    Plain arithmetic on the 9 entries of E in row-major order (see :func:`rotation_error`).
 
     Returns:
         ``(e_x, e_y, e_z)``, the orientation error of :func:`orientation_error`.
@@ -252,7 +288,7 @@ class PoseTask:
         """See :class:`PathTask`."""
         e = np.empty(6)
         np.subtract(inp.x_d, inp.x, out=e[:3])
-        e[3:] = orientation_error(inp.R, inp.R_d)
+        e[3:] = rotation_error(inp.R.tolist(), inp.R_d.tolist())
         return e, inp.jac_g, inp.xdot_d
 
     def __repr__(self) -> str:

@@ -1,0 +1,109 @@
+"""Time the closing-speed observers and the latency margin, compiled and numpy, per call.
+
+``springskin bench`` has no rows for these two options of the springs; this script times
+:meth:`ClosingSpeed.apply <springskin.control.closing.ClosingSpeed.apply>` and
+:meth:`LatencyMargin.apply <springskin.control.latency.LatencyMargin.apply>` on both backends
+(taking turns, :func:`springskin.bench.timing.alternate`) for N sensors and the youBot's
+n = 8 joints, and writes ``OUT/bench.json`` in the layout that ``compare_bench.py`` reads::
+
+    PYTHONPATH=OLD/src python benchmarks/bench_observers.py --out runs/obs/old1
+    PYTHONPATH=NEW/src python benchmarks/bench_observers.py --out runs/obs/new1
+    python benchmarks/compare_bench.py runs/obs/old1 -- runs/obs/new1
+
+Inputs: a third of the sensors see nothing (inf, zero direction), the others approach at up
+to 1 m/s while the sensors move; the ages are those of a 60 Hz sensor with 20 ms latency.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from springskin.bench.timing import alternate, summary
+from springskin.control import TickInput
+from springskin.control.closing import ClosingSpeed
+from springskin.control.latency import LatencyMargin
+
+N_JOINTS = 8
+DT = 0.001
+
+
+def _ticks(rng: np.random.Generator, N: int, count: int) -> list[TickInput]:
+    n = N_JOINTS
+    d0 = rng.uniform(0.2, 2.0, N)
+    speed = rng.uniform(-1.0, 1.0, N)
+    none = rng.random(N) < 1 / 3
+    drift = rng.normal(0.0, 0.3, (N, 3))
+    direction = rng.normal(size=(N, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    direction[none] = 0.0
+    base = TickInput(
+        q=np.zeros(n),
+        sensor_pos=np.zeros((N, 3)),
+        sensor_jac=rng.normal(size=(N, 3, n)) * 0.3,
+        distance=d0,
+        direction=direction,
+        valid=np.ones(N, dtype=bool),
+        rest_length=np.full(N, 0.5),
+        threshold=np.full(N, 0.3),
+        enabled=np.ones(N, dtype=bool),
+        x=np.zeros(3),
+        R=np.eye(3),
+        jac_g=np.zeros((6, n)),
+        x_d=np.zeros(3),
+        R_d=np.eye(3),
+        xdot_d=np.zeros(6),
+    )
+    out = []
+    for i in range(count):
+        distance = d0 - speed * DT * i + rng.normal(0.0, 0.002, N)
+        distance[none] = np.inf
+        out.append(replace(base, distance=distance, sensor_pos=drift * DT * i, t=DT * i))
+    return out
+
+
+def bench(Ns: tuple[int, ...] = (17, 100, 1000), ticks: int = 5000, warmup: int = 500) -> dict:
+    """``{"closing": {N: {"kernel": stats, "numpy": stats}}, "latency": {...}}``."""
+    rng = np.random.default_rng(0)
+    out: dict = {"closing": {}, "latency": {}}
+    for N in Ns:
+        inputs = _ticks(rng, N, ticks)
+        obs = [ClosingSpeed(0.5, 10.0, DT, jit=jit) for jit in (True, False)]
+        fns = [o.apply for o in obs]
+        k, r = alternate(fns, inputs, warmup)
+        out["closing"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
+        qdot = rng.normal(size=N_JOINTS)
+        age = rng.uniform(0.02, 0.02 + 1 / 60, N)
+        margins = [LatencyMargin(0.3, 0.5, jit=jit) for jit in (True, False)]
+
+        def call(m: LatencyMargin, qdot=qdot, age=age):
+            return lambda x: m.apply(
+                x.threshold, x.rest_length, x.direction, x.sensor_jac, qdot, age, x.valid
+            )
+
+        k, r = alternate([call(m) for m in margins], inputs, warmup)
+        out["latency"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
+    return out
+
+
+def main() -> None:
+    """Time both and write OUT/bench.json."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("runs/bench-observers"))
+    parser.add_argument("--ticks", type=int, default=5000)
+    args = parser.parse_args()
+    res = bench(ticks=args.ticks)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "bench.json").write_text(json.dumps(res, indent=1))
+    for part, rows in res.items():
+        for N, row in rows.items():
+            k, r = row["kernel"]["median_us"], row["numpy"]["median_us"]
+            print(f"{part:<8} N = {N:>4}: kernel {k:8.2f} µs, numpy {r:9.2f} µs")
+
+
+if __name__ == "__main__":
+    main()
