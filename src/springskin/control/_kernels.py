@@ -141,6 +141,7 @@ def nsb_constants(
 _usable_reading = njit_reference(_readings.usable_reading)
 _compression = njit_reference(tasks.compression)
 _spring_energy = njit_reference(tasks.spring_energy)
+_spring_row = njit_reference(tasks.spring_row)
 _rotation_error_vee = njit_reference(tasks.rotation_error_vee)
 _row_dot3 = njit_reference(tasks.row_dot3)
 _rotation_error = njit_reference(
@@ -195,7 +196,9 @@ def springs(readings):
             c2 = v2 * u
             s = 0.0
             for j in range(n):
-                rj = c0 * sensor_jac[k, 0, j] + c1 * sensor_jac[k, 1, j] + c2 * sensor_jac[k, 2, j]
+                rj = _spring_row(
+                    u, v0, v1, v2, sensor_jac[k, 0, j], sensor_jac[k, 1, j], sensor_jac[k, 2, j]
+                )
                 row[j] = rj
                 s += rj
             if not math.isfinite(s + c0 + c1 + c2):

@@ -38,7 +38,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from springskin.control.combination import combination_margin
-from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
+from springskin.control.readings import ReadingClassifier, nonfinite_rows
 from springskin.control.types import TickInput
 from springskin.errors import InvalidName
 
@@ -58,6 +58,7 @@ __all__ = [
     "rotation_error_vee",
     "row_dot3",
     "spring_energy",
+    "spring_row",
     "spring_task",
 ]
 
@@ -84,6 +85,40 @@ def spring_energy(uu: _Num) -> _Num:
     :math:`\sigma = \sum_k \epsilon_k` (of :math:`\sum_k u_k^2`).
     """
     return 0.5 * uu
+
+
+def spring_row(u: _Num, v0: _Num, v1: _Num, v2: _Num, J0: _Num, J1: _Num, J2: _Num) -> _Num:
+    r"""A compressed spring's term of :math:`J_o`: :math:`u_k v_k^T J_{s_k}`.
+
+    :math:`(u_k v_{k,x}) J_{s_k,x} + (u_k v_{k,y}) J_{s_k,y} + (u_k v_{k,z}) J_{s_k,z}` with
+    :math:`J_{s_k,i}` the rows of the sensor Jacobian. Plain arithmetic on floats or arrays
+    alike: the numpy reference calls it on all sensors and joints at once (:func:`spring_task`,
+    then sums over the sensors), the compiled step compiles it for one sensor and one joint.
+
+    Args:
+        u: the compression :math:`u_k` [m] (:func:`compression`).
+        v0: :math:`v_{k,x}`, the direction towards the obstacle.
+        v1: :math:`v_{k,y}`.
+        v2: :math:`v_{k,z}`.
+        J0: :math:`J_{s_k,x}`, row x of the sensor Jacobian (one joint's entry or all).
+        J1: row y.
+        J2: row z.
+    """
+    return (u * v0) * J0 + (u * v1) * J1 + (u * v2) * J2
+
+
+def _spring_sum(u: np.ndarray, direction: np.ndarray, sensor_jac: np.ndarray) -> np.ndarray:
+    r""":math:`J_o = \sum_k u_k v_k^T J_{s_k}` over the given sensors (:func:`spring_row`)."""
+    rows = spring_row(
+        u[:, None],
+        direction[:, 0:1],
+        direction[:, 1:2],
+        direction[:, 2:3],
+        sensor_jac[:, 0],
+        sensor_jac[:, 1],
+        sensor_jac[:, 2],
+    )
+    return np.add.reduce(rows, axis=0)  # sensor by sensor, in order, as the kernel adds them
 
 
 class SpringState(NamedTuple):
@@ -150,8 +185,8 @@ def spring_task(
         return SpringState(0.0, np.zeros(N), np.zeros(sensor_jac.shape[2]), active, 0, 0.0, None)
     if dense and (N <= DENSE_MAX_N or 4 * k >= N):
         u = np.maximum(rd, 0.0)
-        c = direction * u[:, None]
-        J_o = joint_sum(c, sensor_jac)
+        with np.errstate(invalid="ignore", over="ignore"):
+            J_o = _spring_sum(u, direction, sensor_jac)
         norm2 = float(np.dot(J_o, J_o))
         uu = float(np.dot(u, u))
         if math.isfinite(norm2 + uu):
@@ -165,19 +200,20 @@ def _spring_indexed(
 ) -> SpringState:
     index = np.flatnonzero(active)
     w = rd[index]
-    c = direction[index] * w[:, None]
+    dir_c = direction[index]
     jac_c = sensor_jac[index]
-    J_o = joint_sum(c, jac_c)
+    with np.errstate(invalid="ignore", over="ignore"):
+        J_o = _spring_sum(w, dir_c, jac_c)
     dropped = None
     norm2 = float(np.dot(J_o, J_o))
     if not math.isfinite(norm2):
-        bad = nonfinite_rows(c, jac_c)
+        bad = nonfinite_rows(dir_c * w[:, None], jac_c)
         dropped = index[bad]
         keep = ~bad
         active = active.copy()
         active[dropped] = False
-        index, w, c, jac_c = index[keep], w[keep], c[keep], jac_c[keep]
-        J_o = joint_sum(c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
+        index, w, dir_c, jac_c = index[keep], w[keep], dir_c[keep], jac_c[keep]
+        J_o = _spring_sum(w, dir_c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
         norm2 = float(np.dot(J_o, J_o))
     energy = np.zeros(rd.shape[0])
     energy[index] = spring_energy(w * w)
