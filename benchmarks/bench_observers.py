@@ -1,10 +1,13 @@
-"""Time the closing-speed observers and the latency margin, compiled and numpy, per call.
+"""Time the closing-speed observers, the latency margin and the NSB step's options, per call.
 
-``springskin bench`` has no rows for these two options of the springs; this script times
-:meth:`ClosingSpeed.apply <springskin.control.closing.ClosingSpeed.apply>` and
-:meth:`LatencyMargin.apply <springskin.control.latency.LatencyMargin.apply>` on both backends
-(taking turns, :func:`springskin.bench.timing.alternate`) for N sensors and the youBot's
-n = 8 joints, and writes ``OUT/bench.json`` in the layout that ``compare_bench.py`` reads::
+``springskin bench`` has no rows for the two options of the springs nor for the pose task,
+the joint weights or the closing springs in the NSB step; this script times
+:meth:`ClosingSpeed.apply <springskin.control.closing.ClosingSpeed.apply>`,
+:meth:`LatencyMargin.apply <springskin.control.latency.LatencyMargin.apply>` and the
+``nsb-linear`` step (position task; pose task; pose task with joint weights, the escape and
+the closing springs) on both backends (taking turns, :func:`springskin.bench.timing.alternate`)
+for N sensors and the youBot's n = 8 joints, and writes ``OUT/bench.json`` in the layout that
+``compare_bench.py`` reads::
 
     PYTHONPATH=OLD/src python benchmarks/bench_observers.py --out runs/obs/old1
     PYTHONPATH=NEW/src python benchmarks/bench_observers.py --out runs/obs/new1
@@ -23,8 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
+from springskin.bench.controller import _limits, _tick
 from springskin.bench.timing import alternate, summary
-from springskin.control import TickInput
+from springskin.control import TickInput, make_controller
 from springskin.control.closing import ClosingSpeed
 from springskin.control.latency import LatencyMargin
 
@@ -66,11 +70,38 @@ def _ticks(rng: np.random.Generator, N: int, count: int) -> list[TickInput]:
     return out
 
 
+#: The NSB steps timed: label -> make_controller keywords.
+NSB_CASES = {
+    "position": {},
+    "pose": {"task": "pose"},
+    "pose+weights+escape+closing": {
+        "task": "pose",
+        "joint_weights": [4.0, 4.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        "escape_gain": 1.0,
+        "closing_gain": 0.5,
+    },
+}
+
+
 def bench(Ns: tuple[int, ...] = (17, 100, 1000), ticks: int = 5000, warmup: int = 500) -> dict:
-    """``{"closing": {N: {"kernel": stats, "numpy": stats}}, "latency": {...}}``."""
+    """``{"closing": {N: {"kernel": stats, "numpy": stats}}, "latency": {...}, "nsb/...": ...}``."""
     rng = np.random.default_rng(0)
-    out: dict = {"closing": {}, "latency": {}}
+    out: dict = {"closing": {}, "latency": {}} | {f"nsb/{c}": {} for c in NSB_CASES}
     for N in Ns:
+        pool = [_tick(rng, N, "active") for _ in range(64)]
+        for i, tick in enumerate(pool):
+            tick.t = DT * i
+            tick.R_d = _rotation(rng.normal(size=3), 0.3)
+        steps = [pool[i % len(pool)] for i in range(ticks)]
+        for label, kw in NSB_CASES.items():
+            fns = [
+                make_controller(
+                    "nsb-linear", n=N_JOINTS, limits=_limits(), dt=DT, jit=jit, **kw
+                ).step
+                for jit in (True, False)
+            ]
+            k, r = alternate(fns, steps, warmup)
+            out[f"nsb/{label}"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
         inputs = _ticks(rng, N, ticks)
         obs = [ClosingSpeed(0.5, 10.0, DT, jit=jit) for jit in (True, False)]
         fns = [o.apply for o in obs]
@@ -90,6 +121,12 @@ def bench(Ns: tuple[int, ...] = (17, 100, 1000), ticks: int = 5000, warmup: int 
     return out
 
 
+def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    a = axis / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
 def main() -> None:
     """Time both and write OUT/bench.json."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -102,7 +139,7 @@ def main() -> None:
     for part, rows in res.items():
         for N, row in rows.items():
             k, r = row["kernel"]["median_us"], row["numpy"]["median_us"]
-            print(f"{part:<8} N = {N:>4}: kernel {k:8.2f} µs, numpy {r:9.2f} µs")
+            print(f"{part:<34} N = {N:>4}: kernel {k:8.2f} µs, numpy {r:9.2f} µs")
 
 
 if __name__ == "__main__":

@@ -228,6 +228,38 @@ def test_orientation_error_is_zero_at_the_goal_and_points_toward_it(axis, angle,
     np.testing.assert_allclose(e, cross_form, atol=1e-12)
 
 
+@settings(max_examples=30, deadline=None)
+@given(
+    axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    angle=st.floats(0.01, 3.0),
+    axis2=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    angle2=st.floats(-3.0, 3.0),
+    offset=st.tuples(*[st.floats(-1, 1)] * 3),
+    gamma_g=st.floats(0.5, 5.0),
+)
+def test_pose_step_reports_the_pose_error_and_its_clik_velocity(
+    axis, angle, axis2, angle2, offset, gamma_g
+):
+    # A free body whose six joints are its twist (J_g = I, no damping needed): the step's
+    # task error is (x_d - x, sin(angle) u) for R_d = Rot(u, angle) R, and its velocity is
+    # xdot_d + gamma_g e, both written here without the controller's functions.
+    R = rotation(axis2, angle2)
+    R_d = rotation(axis, angle) @ R
+    x_d = np.array([0.2, -0.1, 0.3])
+    x = x_d - np.asarray(offset)
+    xdot_d = np.array([0.05, 0.0, -0.02, 0.01, 0.03, 0.0])
+    ctrl = controller("nsb-linear", n=6, task="pose", gamma_g=gamma_g)
+    inp = make_tick(
+        q=np.zeros(6), x=x, jac_g=np.eye(6), x_d=x_d, R=R, R_d=R_d, xdot_d=xdot_d, **no_sensors(6)
+    )
+    d = ctrl.step(inp).diagnostics
+    u = np.asarray(axis) / np.linalg.norm(axis)
+    e = np.concatenate([offset, np.sin(angle) * u])
+    np.testing.assert_allclose(d.task_error, e, atol=1e-9)
+    # J J^T = I: the damping rule adds nothing, so the CLIK velocity is exact
+    np.testing.assert_allclose(d.qdot_g, xdot_d + gamma_g * e, atol=1e-8)
+
+
 @settings(max_examples=25, deadline=None)
 @given(
     axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),

@@ -11,13 +11,19 @@ sensors whose Jacobian is non-finite, the smallest distance and the combination 
 Formulas are not copied: the kernels compile the reference modules' own plain-float functions
 (:func:`springskin._jit.njit_reference`): which readings count
 (:mod:`~springskin.control.readings`), the three task combination functions
-(:mod:`~springskin.control.combination`), the compression and pseudo-energy of a spring and
-the orientation error (:mod:`~springskin.control.tasks`), the NSB law's avoidance coefficient
-and blend (:mod:`~springskin.control.law`), the deadlock escape
-(:mod:`~springskin.control.escape`), the least-squares solves
-(:mod:`~springskin.control.dls`) and the safety rules (:mod:`~springskin.control.safety`).
-What stays here is the looping: sums over sensors and joints that numpy does with array
-operations. The tests compare the kernel with the numpy step number for number.
+(:mod:`~springskin.control.combination`), the compression, pseudo-energy and term of
+:math:`J_o` of a spring and the orientation error (:mod:`~springskin.control.tasks`), the
+path behaviour's CLIK velocity, weighted or not, and the least-squares solves
+(:mod:`~springskin.control.dls`), the NSB law's avoidance coefficient and blend
+(:mod:`~springskin.control.law`), the deadlock escape (:mod:`~springskin.control.escape`),
+the safety rules (:mod:`~springskin.control.safety`) and each sensor's closing-speed observer
+(:mod:`~springskin.control.closing`, in :func:`closing`). What stays here is the looping:
+sums and minima over sensors and joints that numpy does with array operations (the sums of
+:math:`J_o` and :math:`\sigma`, the smallest distance and the combination margin, where a NaN
+never wins, as :func:`~springskin.control.combination.combination_margin`; the NSB combination
+of the two behaviours per joint), and the solve for more than three task rows (Jacobi
+eigenvalue and LU here, LAPACK in numpy). The tests compare the kernel with the numpy step
+number for number.
 
 Signatures are short: a controller packs its constants once, at construction, into one float
 array (:func:`nsb_constants`, laid out by the ``C_*`` offsets below), and hands each tick's

@@ -18,11 +18,14 @@ so away from singularities the solution is the exact minimum-norm one. With
 task rows (planar and position tasks) :math:`s_{min}^2` (the smallest eigenvalue of
 :math:`J J^T`) and the solve are closed forms on scalars (:func:`solve2`, :func:`solve3`: plain
 float code that the compiled NSB kernel runs too); m = 6 uses ``numpy.linalg``.
+:func:`path_velocity`, the path behaviour's (optionally joint-weighted) CLIK velocity, is
+written once too: the numpy NSB step calls it and the compiled one compiles it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -194,8 +197,8 @@ def solve_damped(
 
 def path_velocity(
     J: np.ndarray,
-    xdot: np.ndarray,
-    e: np.ndarray,
+    xdot: np.ndarray | Sequence[float],
+    e: np.ndarray | Sequence[float],
     gain: float,
     scale: np.ndarray | None,
     weighted: bool,
@@ -213,8 +216,8 @@ def path_velocity(
     Args:
         J: (m, n) the path task's Jacobian rows.
         xdot: the desired task velocity :math:`\dot x_d` (at least m entries; the first m
-            are used).
-        e: (m,) the task error.
+            are used; an array, or a list of floats, which the numpy step passes).
+        e: (m,) the task error (the same).
         gain: :math:`\gamma` [1/s].
         scale: (n,) :math:`S` (read only when ``weighted``).
         weighted: apply the joint weights.
@@ -271,7 +274,9 @@ class DampedLeastSquares:
         Returns:
             (n,) joint velocity, as :meth:`solve` (:func:`path_velocity`, unweighted).
         """
-        return path_velocity(J, xdot, e, gain, None, False, self._mu2, self._inv_t2)[0]
+        return path_velocity(
+            J, xdot.tolist(), e.tolist(), gain, None, False, self._mu2, self._inv_t2
+        )[0]
 
     def solve(self, J: np.ndarray, v: np.ndarray | list[float]) -> np.ndarray:
         r"""Return :math:`J^T (J J^T + \mu^2 I)^{-1} v`.

@@ -48,7 +48,8 @@ Two backends, chosen once at construction (``jit``): the numpy reference below
 the springs, :meth:`NSBController._law` runs the law) and the fused compiled step of
 :mod:`springskin.control._kernels`, which compiles the law's :func:`avoidance_coefficient`
 and :func:`blend` (and the task combination functions, the springs' formulas, the orientation
-error, the least-squares solves and the safety rules of their modules) instead of copying them.
+error, the CLIK velocity :func:`~springskin.control.dls.path_velocity`, the least-squares
+solves and the safety rules of their modules) instead of copying them.
 """
 
 from __future__ import annotations
@@ -314,8 +315,15 @@ class NSBController(ControllerSkeleton):
         mu2_max = self.dls.damping * self.dls.damping
         inv_t2 = 1.0 / (self.dls.threshold * self.dls.threshold)
         # W^-1 J^T (J W^-1 J^T + mu^2 I)^-1 v = S (J S)^+_DLS v, S = W^-1/2
-        qdot_g, v = path_velocity(
-            J, xdot, e, self.gamma_g, self._path_scale, self._weighted, mu2_max, inv_t2
+        qdot_g, v = path_velocity(  # lists of floats: the plain loop runs faster on them
+            J,
+            xdot.tolist(),
+            e.tolist(),
+            self.gamma_g,
+            self._path_scale,
+            self._weighted,
+            mu2_max,
+            inv_t2,
         )
         J_o = spring.J_o
         sigma = spring.sigma
