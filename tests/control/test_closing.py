@@ -178,3 +178,23 @@ def test_the_observers_converge_to_the_closed_form_of_two_ramps(
     expected = max(-(b - a) - min(a, 0.0), 0.0)
     assert obs.closing[0] == pytest.approx(expected, abs=1e-3)
     assert grown.rest_length[0] - inp.rest_length[0] == pytest.approx(0.5 * expected, abs=1e-3)
+
+
+def test_a_sensor_starting_to_flee_keeps_the_obstacles_own_approach_throughout(backend):
+    # The obstacle closes at 0.9 m/s all along; once the observer has settled, the sensor
+    # starts backing away at 0.4 m/s. The distance's rate and the sensor's own rate of approach
+    # go through the same two lags, so c stays at 0.9 m/s during the transient too (a lag of
+    # u_hat slower or faster than that of v_hat would show as a dip or a bump of several cm/s).
+    dt = 0.001
+    obs = ClosingSpeed(1.0, 10.0, dt, jit=jit_enabled())
+    worst = 0.0
+    for i in range(2200):
+        t = i * dt
+        s, o = -0.4 * max(t - 1.5, 0.0), 2.5 - 0.9 * t
+        inp = base_tick([[o - s, 0.0, 0.0]], x_d=[0.0, 0.0])
+        inp.sensor_pos = np.array([[s, 0.0, 0.0]])
+        inp.t = t
+        obs.apply(inp)
+        if t >= 1.5:
+            worst = max(worst, abs(obs.closing[0] - 0.9))
+    assert worst < 0.01
