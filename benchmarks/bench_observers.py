@@ -5,9 +5,10 @@ the joint weights or the closing springs in the NSB step; this script times
 :meth:`ClosingSpeed.apply <springskin.control.closing.ClosingSpeed.apply>`,
 :meth:`LatencyMargin.apply <springskin.control.latency.LatencyMargin.apply>` and the
 ``nsb-linear`` step (position task; pose task; pose task with joint weights, the escape and
-the closing springs) on both backends (taking turns, :func:`springskin.bench.timing.alternate`)
-for N sensors and the youBot's n = 8 joints, and writes ``OUT/bench.json`` in the layout that
-``compare_bench.py`` reads::
+the closing springs) on both backends for N sensors and the youBot's n = 8 joints, each
+backend timed on its own (taking turns with the numpy reference, far slower where it loops in
+Python, would leave the kernel's caches cold and time that instead), and writes
+``OUT/bench.json`` in the layout that ``compare_bench.py`` reads::
 
     PYTHONPATH=OLD/src python benchmarks/bench_observers.py --out runs/obs/old1
     PYTHONPATH=NEW/src python benchmarks/bench_observers.py --out runs/obs/new1
@@ -100,12 +101,12 @@ def bench(Ns: tuple[int, ...] = (17, 100, 1000), ticks: int = 5000, warmup: int 
                 ).step
                 for jit in (True, False)
             ]
-            k, r = alternate(fns, steps, warmup)
+            k, r = _each(fns, steps, warmup)
             out[f"nsb/{label}"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
         inputs = _ticks(rng, N, ticks)
         obs = [ClosingSpeed(0.5, 10.0, DT, jit=jit) for jit in (True, False)]
         fns = [o.apply for o in obs]
-        k, r = alternate(fns, inputs, warmup)
+        k, r = _each(fns, inputs, warmup)
         out["closing"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
         qdot = rng.normal(size=N_JOINTS)
         age = rng.uniform(0.02, 0.02 + 1 / 60, N)
@@ -116,9 +117,14 @@ def bench(Ns: tuple[int, ...] = (17, 100, 1000), ticks: int = 5000, warmup: int 
                 x.threshold, x.rest_length, x.direction, x.sensor_jac, qdot, age, x.valid
             )
 
-        k, r = alternate([call(m) for m in margins], inputs, warmup)
+        k, r = _each([call(m) for m in margins], inputs, warmup)
         out["latency"][N] = {"kernel": summary(k, None), "numpy": summary(r, None)}
     return out
+
+
+def _each(fns: list, inputs: list, warmup: int) -> list[np.ndarray]:
+    """Per-call durations [ns] of each fn, timed one after the other (not taking turns)."""
+    return [alternate([fn], inputs, warmup)[0] for fn in fns]
 
 
 def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -36,6 +36,7 @@ INNER_OR_TEST_ONLY = {
     "control.latency.sensor_margin",
     "control.law.avoidance_coefficient",
     "control.law.blend",
+    "control.law.avoidance_correction",
     "control._kernels._min_eig_jacobi",
     "control._kernels._solve_lu",
     "control._kernels._dls",

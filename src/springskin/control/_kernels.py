@@ -14,16 +14,16 @@ Formulas are not copied: the kernels compile the reference modules' own plain-fl
 (:mod:`~springskin.control.combination`), the compression, pseudo-energy and term of
 :math:`J_o` of a spring and the orientation error (:mod:`~springskin.control.tasks`), the
 path behaviour's CLIK velocity, weighted or not, and the least-squares solves
-(:mod:`~springskin.control.dls`), the NSB law's avoidance coefficient and blend
+(:mod:`~springskin.control.dls`), the NSB law's avoidance correction and blend
 (:mod:`~springskin.control.law`), the deadlock escape (:mod:`~springskin.control.escape`),
 the safety rules (:mod:`~springskin.control.safety`) and each sensor's closing-speed observer
 (:mod:`~springskin.control.closing`, in :func:`closing`). What stays here is the looping:
 sums and minima over sensors and joints that numpy does with array operations (the sums of
 :math:`J_o` and :math:`\sigma`, the smallest distance and the combination margin, where a NaN
-never wins, as :func:`~springskin.control.combination.combination_margin`; the NSB combination
-of the two behaviours per joint), and the solve for more than three task rows (Jacobi
-eigenvalue and LU here, LAPACK in numpy). The tests compare the kernel with the numpy step
-number for number.
+never wins, as :func:`~springskin.control.combination.combination_margin`: fused into the one
+pass over the sensors, since a separate shared pass would cost the kernel a second loop and an
+array), and the solve for more than three task rows (Jacobi eigenvalue and LU here, LAPACK in
+numpy). The tests compare the kernel with the numpy step number for number.
 
 Signatures are short: a controller packs its constants once, at construction, into one float
 array (:func:`nsb_constants`, laid out by the ``C_*`` offsets below), and hands each tick's
@@ -154,6 +154,9 @@ _rotation_error = njit_reference(
     tasks.rotation_error, row_dot3=_row_dot3, rotation_error_vee=_rotation_error_vee
 )
 _avoidance_coefficient = njit_reference(law.avoidance_coefficient)
+_avoidance_correction = njit_reference(
+    law.avoidance_correction, avoidance_coefficient=_avoidance_coefficient
+)
 _blend = njit_reference(law.blend)
 _crisp = njit_reference(_comb.crisp)
 _arctan = njit_reference(_comb.arctan)
@@ -436,15 +439,13 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     if m == 6:
         e[3], e[4], e[5] = _rotation_error(R, R_d)
     qdot_g, v = _path_velocity(jac_g[:m], xdot_d, e, gamma_g, path_scale, weighted, mu2_max, inv_t2)
-    qdot_o = qdot_g.copy()
+    qdot_o = np.empty(n)
     qdot = qdot_g.copy()
     if norm2 >= consts[C_JO_TINY]:
-        dot = 0.0
-        norm2_w = 0.0  # J_o W^-1 J_o^T (norm2 when unweighted)
-        for j in range(n):
-            dot += J_o[j] * qdot_g[j]
-            norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
-        coef = _avoidance_coefficient(consts[C_GAMMA_O], sigma, dot, norm2_w if weighted else norm2)
+        corr = qdot_o  # the correction first, then qdot_o in its place
+        _avoidance_correction(
+            J_o, qdot_g, path_scale, weighted, consts[C_GAMMA_O], sigma, norm2, corr
+        )
         escaping = False
         qdot_e = qdot_o  # a placeholder of the right type when the escape is off
         if consts[C_ESCAPE_GAIN] > 0.0:
@@ -466,14 +467,13 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
             else:
                 escape_state[1] = 0.0
         for j in range(n):
-            corr = J_o[j] * coef
-            if weighted:
-                corr *= path_scale[j] * path_scale[j]
+            c = corr[j]
             if escaping:
-                corr = corr + qdot_e[j]
-            qdot_o[j] = qdot_g[j] + corr
-            qdot[j] = _blend(lam, qdot_g[j], corr)
+                c = c + qdot_e[j]
+            qdot_o[j] = qdot_g[j] + c
+            qdot[j] = _blend(lam, qdot_g[j], c)
     else:
+        qdot_o[:] = qdot_g
         escape_state[1] = 0.0
     out = np.empty(n)
     code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, consts[C_INV_DT], out)

@@ -46,10 +46,11 @@ sensor's measured closing speed (:mod:`springskin.control.closing`).
 Two backends, chosen once at construction (``jit``): the numpy reference below
 (:class:`~springskin.control.skeleton.ControllerSkeleton` classifies the readings and evaluates
 the springs, :meth:`NSBController._law` runs the law) and the fused compiled step of
-:mod:`springskin.control._kernels`, which compiles the law's :func:`avoidance_coefficient`
-and :func:`blend` (and the task combination functions, the springs' formulas, the orientation
-error, the CLIK velocity :func:`~springskin.control.dls.path_velocity`, the least-squares
-solves and the safety rules of their modules) instead of copying them.
+:mod:`springskin.control._kernels`, which compiles the law's
+:func:`~springskin.control.law.avoidance_correction` and :func:`blend` (and the task
+combination functions, the springs' formulas, the orientation error, the CLIK velocity
+:func:`~springskin.control.dls.path_velocity`, the least-squares solves and the safety rules
+of their modules) instead of copying them.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ from springskin.control.combination import (
 )
 from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
-from springskin.control.law import JO_TINY, avoidance_coefficient, blend
+from springskin.control.law import JO_TINY, avoidance_coefficient, avoidance_correction, blend
 from springskin.control.params import Combination, Gains
 from springskin.control.skeleton import ControllerSkeleton, zero_reason
 from springskin.control.tasks import Sensed
@@ -194,6 +195,7 @@ class NSBController(ControllerSkeleton):
             self._path_scale = 1.0 / np.sqrt(np.array(self.joint_weights))
         self._path_scale.setflags(write=False)
         self._weighted = bool(np.any(self._path_scale != 1.0))  # as the kernel's C_WEIGHTED
+        self._scale_list = self._path_scale.tolist()
         self.combination = combination
         self.gamma_o = _validate.positive("gamma_o", gamma_o)
         self.gamma_g = _validate.positive("gamma_g", gamma_g)
@@ -328,13 +330,17 @@ class NSBController(ControllerSkeleton):
         J_o = spring.J_o
         sigma = spring.sigma
         if spring.norm2 >= JO_TINY:
-            push = float(np.dot(J_o, qdot_g))
-            if self.joint_weights is None:
-                corr = J_o * avoidance_coefficient(self.gamma_o, sigma, push, spring.norm2)
-            else:  # the same with J_o^+_W = W^-1 J_o^T / (J_o W^-1 J_o^T)
-                winv_J_o = self._path_scale * self._path_scale * J_o
-                norm2_w = float(np.dot(J_o, winv_J_o))
-                corr = winv_J_o * avoidance_coefficient(self.gamma_o, sigma, push, norm2_w)
+            corr = np.empty(self.n)  # J_o^+_W (gamma_o (0 - sigma) - J_o qdot_g)
+            avoidance_correction(
+                J_o.tolist(),
+                qdot_g.tolist(),
+                self._scale_list,
+                self._weighted,
+                self.gamma_o,
+                sigma,
+                spring.norm2,
+                corr,
+            )
             if self.escape_gain > 0.0:
                 if lam != 0.0:
                     escaping, qdot_e = escape_velocity(
