@@ -61,6 +61,37 @@ def test_weighted_clik_is_the_weighted_least_norm_solution(jit, seed, n):
     assert expected @ (w * expected) <= other @ (w * other) + 1e-9
 
 
+@pytest.mark.parametrize("jit", [False, True])
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, N=st.integers(1, 8), n=st.integers(2, 9), gamma_o=st.floats(0.2, 5.0))
+def test_weighted_full_avoidance_is_the_weighted_least_norm_correction(jit, seed, N, n, gamma_o):
+    # lambda = 1: the correction qdot - qdot_g is W^-1 J_o^T (gamma_o (0 - sigma) - J_o qdot_g)
+    # / (J_o W^-1 J_o^T), written here with numpy; so sigma still decays at gamma_o exactly.
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=1.5, threshold=10.0)
+    w = rng.uniform(0.1, 10.0, n)
+    ctrl = make_controller(
+        "nsb-linear",
+        n=n,
+        limits=Limits.unbounded(1e6, n),
+        dt=0.01,
+        gamma_o=gamma_o,
+        joint_weights=list(w),
+        jit=jit,
+    )
+    cmd = ctrl.step(inp)
+    d = cmd.diagnostics
+    assert d.lam == 1.0 and d.limited is None
+    if d.J_o @ d.J_o < 1e-10:
+        return
+    winv_J_o = d.J_o / w
+    expected = winv_J_o * (-gamma_o * d.sigma - d.J_o @ d.qdot_g) / (d.J_o @ winv_J_o)
+    np.testing.assert_allclose(cmd.qdot - d.qdot_g, expected, rtol=1e-7, atol=1e-12)
+    np.testing.assert_allclose(d.J_o @ cmd.qdot, -gamma_o * d.sigma, rtol=1e-7, atol=1e-12)
+
+
 @pytest.mark.parametrize("task", ["position", "planar", "pose"])
 def test_weighted_kernel_equals_reference(task):
     rng = np.random.default_rng(7)
