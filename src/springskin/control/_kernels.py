@@ -17,7 +17,7 @@ path behaviour's CLIK velocity, weighted or not, and the least-squares solves
 (:mod:`~springskin.control.dls`), the NSB law's avoidance correction and blend
 (:mod:`~springskin.control.law`), the deadlock escape (:mod:`~springskin.control.escape`),
 the safety rules (:mod:`~springskin.control.safety`) and each sensor's closing-speed observer
-(:mod:`~springskin.control.closing`, in :func:`closing`). What stays here is the looping:
+(:mod:`~springskin.control.growth`, in :func:`closing`). What stays here is the looping:
 sums and minima over sensors and joints that numpy does with array operations (the sums of
 :math:`J_o` and :math:`\sigma`, the smallest distance and the combination margin, where a NaN
 never wins, as :func:`~springskin.control.combination.combination_margin`: fused into the one
@@ -37,9 +37,8 @@ import math
 import numpy as np
 
 from springskin._jit import njit, njit_reference
-from springskin.control import closing as _closing
 from springskin.control import combination as _comb
-from springskin.control import dls, escape, law, safety, tasks
+from springskin.control import dls, escape, growth, law, safety, tasks
 from springskin.control import readings as _readings
 
 __all__ = [
@@ -523,16 +522,16 @@ def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
     return out
 
 
-_approach_rate = njit_reference(_closing.approach_rate)
-_observer_step = njit_reference(_closing.observer_step)
-_closing_speed = njit_reference(_closing.closing_speed)
+_approach_rate = njit_reference(growth.approach_rate)
+_observer_step = njit_reference(growth.observer_step)
+_closing_speed = njit_reference(growth.closing_speed)
 
 
 @njit
 def closing(consts, readings, state, prev_p, dt):
     """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
 
-    Each sensor goes through :func:`~springskin.control.closing.observer_step`, compiled.
+    Each sensor goes through :func:`~springskin.control.growth.observer_step`, compiled.
 
     Args:
         consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).

@@ -1,6 +1,6 @@
 r"""The latency-aware margin as one compiled loop (see :mod:`springskin.control.latency`).
 
-The margin of each sensor is :func:`springskin.control.latency.sensor_margin` itself,
+The margin of each sensor is :func:`springskin.control.growth.sensor_margin` itself,
 compiled; the loop only adds the closing speed :math:`v_k^\top J_{s_k} \dot q` and the sums.
 """
 
@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 
 from springskin._jit import njit, njit_reference
-from springskin.control import latency as _latency
+from springskin.control import growth
 
 __all__ = ["inflate"]
 
-_margin_seen = njit_reference(_latency.margin_seen)
-_sensor_margin = njit_reference(_latency.sensor_margin, margin_seen=_margin_seen)
+_margin_seen = njit_reference(growth.margin_seen)
+_sensor_margin = njit_reference(growth.sensor_margin, margin_seen=_margin_seen)
 
 
 @njit

@@ -47,98 +47,29 @@ shrink the spring that makes it flee), and nothing changes while the robot moves
 what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
 before). A restarted observer restarts :math:`\hat u_k` at 0 too.
 
-Each formula is written once, in plain float arithmetic for one sensor: the rate of approach
-(:func:`approach_rate`), the observer's tick (:func:`observer_step`) and the closing speed
-(:func:`closing_speed`). :meth:`ClosingSpeed.update`, the numpy reference, loops over the
-sensors in Python; the compiled loop :func:`springskin.control._kernels.closing` compiles these
-very functions (:func:`springskin._jit.njit_reference`).
+Each formula is written once, in plain float arithmetic for one sensor, in
+:mod:`springskin.control.growth`: the rate of approach
+(:func:`~springskin.control.growth.approach_rate`), the observer's tick
+(:func:`~springskin.control.growth.observer_step`) and the closing speed
+(:func:`~springskin.control.growth.closing_speed`). :meth:`ClosingSpeed.update`, the numpy
+reference, loops over the sensors in Python; the compiled loop
+:func:`springskin.control._kernels.closing` compiles these very functions
+(:func:`springskin._jit.njit_reference`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
 
+from springskin.control.growth import approach_rate, closing_speed, observer_step
 from springskin.control.types import TickInput
 
-__all__ = ["JUMP", "ClosingSpeed", "approach_rate", "closing_speed", "observer_step"]
+__all__ = ["JUMP", "ClosingSpeed"]
 
 #: A reading this far [m] from the observer's estimate restarts it (a new nearest obstacle).
 JUMP = 0.25
-
-
-def approach_rate(
-    v0: float, v1: float, v2: float, dp0: float, dp1: float, dp2: float, dt: float
-) -> float:
-    r"""A sensor's own rate of approach :math:`u_k = v_k^\top \Delta p_{s_k} / \Delta t` [m/s].
-
-    Positive towards what it sees; plain float arithmetic, written once for both backends.
-
-    Args:
-        v0: :math:`v_{k,x}`, the direction it sees (towards the obstacle).
-        v1: :math:`v_{k,y}`.
-        v2: :math:`v_{k,z}`.
-        dp0: :math:`\Delta p_{s_k,x}`, its displacement since the last tick [m].
-        dp1: :math:`\Delta p_{s_k,y}` [m].
-        dp2: :math:`\Delta p_{s_k,z}` [m].
-        dt: :math:`\Delta t` [s], > 0.
-    """
-    return (v0 * dp0 + v1 * dp1 + v2 * dp2) / dt
-
-
-def observer_step(
-    d_hat: float,
-    v_hat: float,
-    u1: float,
-    u_hat: float,
-    d: float,
-    ok: bool,
-    u: float,
-    w: float,
-    dt: float,
-    jump: float,
-) -> tuple[float, float, float, float]:
-    r"""One tick of one sensor's observer (the module docstring's update), in plain floats.
-
-    Written once: the numpy reference calls it per sensor, the compiled
-    :func:`springskin.control._kernels.closing` compiles it
-    (:func:`springskin._jit.njit_reference`).
-
-    Args:
-        d_hat: :math:`\hat d_k` [m] (NaN: no estimate yet).
-        v_hat: :math:`\hat v_k` [m/s].
-        u1: the sensor's own rate of approach after the first lag [m/s].
-        u_hat: :math:`\hat u_k`, after the second lag [m/s].
-        d: this tick's reading :math:`d_k` [m].
-        ok: the reading is valid and its sensor enabled (a non-finite ``d`` is not tracked
-            either).
-        u: the sensor's own rate of approach this tick (:func:`approach_rate`; a non-finite
-            one counts as 0).
-        w: the bandwidth :math:`\omega` [rad/s].
-        dt: :math:`\Delta t` [s].
-        jump: a reading farther than this from :math:`\hat d_k` restarts the observer [m].
-
-    Returns:
-        The new ``(d_hat, v_hat, u1, u_hat)``: restarted at ``(d, 0, 0, 0)`` (``d_hat`` NaN
-        for an unusable reading) where the reading is not tracked.
-    """
-    ok = ok and math.isfinite(d)
-    r = d - d_hat
-    if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
-        v = v_hat + (w * w * dt) * r
-        if not math.isfinite(u):
-            u = 0.0
-        a = w * dt
-        u1 = u1 + a * (u - u1)
-        return d_hat + (v + 2.0 * w * r) * dt, v, u1, u_hat + a * (u1 - u_hat)
-    return (d if ok else math.nan), 0.0, 0.0, 0.0
-
-
-def closing_speed(v_hat: float, u_hat: float) -> float:
-    r"""The closing speed :math:`c_k = \max(-\hat v_k - \min(\hat u_k, 0),\ 0)` [m/s]."""
-    return max(-v_hat - min(u_hat, 0.0), 0.0)
 
 
 class ClosingSpeed:

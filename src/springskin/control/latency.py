@@ -22,59 +22,21 @@ compressed as soon as anything is seen.
 
 Off by default; ``[sensor_model] latency_margin = true`` (or ``--latency-margin``) turns it
 on. The margin of one sensor, with the rule of which readings get one, is written once as the
-plain function :func:`sensor_margin`: :func:`latency_margin` (the numpy reference) calls it
-per sensor, and :mod:`._latency_kernel` compiles it (:func:`springskin._jit.njit_reference`)
-into the loop that :class:`LatencyMargin` uses when ``jit`` is on.
+plain function :func:`~springskin.control.growth.sensor_margin`: :func:`latency_margin` (the
+numpy reference) calls it per sensor, and :mod:`._latency_kernel` compiles it
+(:func:`springskin._jit.njit_reference`) into the loop that :class:`LatencyMargin` uses when
+``jit`` is on.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.control import validate as _validate
+from springskin.control.growth import sensor_margin
 
-__all__ = ["LatencyMargin", "latency_margin", "margin_seen", "sensor_margin"]
-
-
-def margin_seen(valid: bool, age: float, direction_abs_sum: float) -> bool:
-    """Whether a reading gets a margin: valid, of finite age, with a direction (not zeros).
-
-    Args:
-        valid: False for a failed reading.
-        age: its age [s] (inf: no reading yet).
-        direction_abs_sum: :math:`|v_{k,x}| + |v_{k,y}| + |v_{k,z}|` (0: no direction).
-    """
-    return valid and math.isfinite(age) and direction_abs_sum > 0.0
-
-
-def sensor_margin(
-    valid: bool,
-    age: float,
-    direction_abs_sum: float,
-    closing: float,
-    margin_max: float,
-    obstacle_speed: float,
-) -> float:
-    r"""One sensor's margin :math:`m_k = \min(m_{\max}, (\max(0, c_k) + u_o)\, a_k)` [m].
-
-    Only a reading that is *seen* (:func:`margin_seen`) gets one; every other gets 0. Plain
-    float arithmetic, written once for both backends.
-
-    Args:
-        valid: False for a failed reading.
-        age: :math:`a_k` [s] (inf: no reading yet).
-        direction_abs_sum: :math:`|v_{k,x}| + |v_{k,y}| + |v_{k,z}|` (0: no direction).
-        closing: :math:`c_k = v_k^\top J_{s_k} \dot q` [m/s], the sensor's own speed towards
-            what it sees (read only when the reading is seen).
-        margin_max: :math:`m_{\max}` [m].
-        obstacle_speed: :math:`u_o` [m/s].
-    """
-    if margin_seen(valid, age, direction_abs_sum):
-        return min((max(closing, 0.0) + obstacle_speed) * age, margin_max)
-    return 0.0
+__all__ = ["LatencyMargin", "latency_margin"]
 
 
 def latency_margin(
@@ -89,7 +51,7 @@ def latency_margin(
     r"""The margin :math:`m_k` of every sensor [m] (the numpy reference).
 
     The closing speeds :math:`v_k^\top J_{s_k} \dot q` as array products, then
-    :func:`sensor_margin` per sensor.
+    :func:`~springskin.control.growth.sensor_margin` per sensor.
 
     Args:
         direction: (N, 3) unit directions towards the obstacles (zeros where none).
