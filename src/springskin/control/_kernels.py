@@ -11,13 +11,19 @@ sensors whose Jacobian is non-finite, the smallest distance and the combination 
 Formulas are not copied: the kernels compile the reference modules' own plain-float functions
 (:func:`springskin._jit.njit_reference`): which readings count
 (:mod:`~springskin.control.readings`), the three task combination functions
-(:mod:`~springskin.control.combination`), the compression and pseudo-energy of a spring and
-the orientation error (:mod:`~springskin.control.tasks`), the NSB law's avoidance coefficient
-and blend (:mod:`~springskin.control.law`), the deadlock escape
-(:mod:`~springskin.control.escape`), the least-squares solves
-(:mod:`~springskin.control.dls`) and the safety rules (:mod:`~springskin.control.safety`).
-What stays here is the looping: sums over sensors and joints that numpy does with array
-operations. The tests compare the kernel with the numpy step number for number.
+(:mod:`~springskin.control.combination`), the compression, pseudo-energy and term of
+:math:`J_o` of a spring and the orientation error (:mod:`~springskin.control.tasks`), the
+path behaviour's CLIK velocity, weighted or not, and the least-squares solves
+(:mod:`~springskin.control.dls`), the NSB law's avoidance correction and blend
+(:mod:`~springskin.control.law`), the deadlock escape (:mod:`~springskin.control.escape`),
+the safety rules (:mod:`~springskin.control.safety`) and each sensor's closing-speed observer
+(:mod:`~springskin.control.growth`, in :func:`closing`). What stays here is the looping:
+sums and minima over sensors and joints that numpy does with array operations (the sums of
+:math:`J_o` and :math:`\sigma`, the smallest distance and the combination margin, where a NaN
+never wins, as :func:`~springskin.control.combination.combination_margin`: fused into the one
+pass over the sensors, since a separate shared pass would cost the kernel a second loop and an
+array), and the solve for more than three task rows (Jacobi eigenvalue and LU here, LAPACK in
+numpy). The tests compare the kernel with the numpy step number for number.
 
 Signatures are short: a controller packs its constants once, at construction, into one float
 array (:func:`nsb_constants`, laid out by the ``C_*`` offsets below), and hands each tick's
@@ -32,7 +38,7 @@ import numpy as np
 
 from springskin._jit import njit, njit_reference
 from springskin.control import combination as _comb
-from springskin.control import dls, escape, law, safety, tasks
+from springskin.control import dls, escape, growth, law, safety, tasks
 from springskin.control import readings as _readings
 
 __all__ = [
@@ -140,8 +146,16 @@ def nsb_constants(
 _usable_reading = njit_reference(_readings.usable_reading)
 _compression = njit_reference(tasks.compression)
 _spring_energy = njit_reference(tasks.spring_energy)
+_spring_row = njit_reference(tasks.spring_row)
 _rotation_error_vee = njit_reference(tasks.rotation_error_vee)
+_row_dot3 = njit_reference(tasks.row_dot3)
+_rotation_error = njit_reference(
+    tasks.rotation_error, row_dot3=_row_dot3, rotation_error_vee=_rotation_error_vee
+)
 _avoidance_coefficient = njit_reference(law.avoidance_coefficient)
+_avoidance_correction = njit_reference(
+    law.avoidance_correction, avoidance_coefficient=_avoidance_coefficient
+)
 _blend = njit_reference(law.blend)
 _crisp = njit_reference(_comb.crisp)
 _arctan = njit_reference(_comb.arctan)
@@ -190,7 +204,9 @@ def springs(readings):
             c2 = v2 * u
             s = 0.0
             for j in range(n):
-                rj = c0 * sensor_jac[k, 0, j] + c1 * sensor_jac[k, 1, j] + c2 * sensor_jac[k, 2, j]
+                rj = _spring_row(
+                    u, v0, v1, v2, sensor_jac[k, 0, j], sensor_jac[k, 1, j], sensor_jac[k, 2, j]
+                )
                 row[j] = rj
                 s += rj
             if not math.isfinite(s + c0 + c1 + c2):
@@ -385,6 +401,7 @@ def _dls(J, v, mu2_max, inv_t2):
 
 #: :func:`springskin.control.escape.escape_velocity` itself, its least-squares solve compiled.
 escape_velocity = njit_reference(escape.escape_velocity, solve_damped=_dls)
+_path_velocity = njit_reference(dls.path_velocity, solve_damped=_dls)
 
 
 @njit
@@ -418,34 +435,16 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     e = np.empty(m)
     for i in range(min(m, 3)):
         e[i] = x_d[i] - x[i]
-    if m == 6:  # E = R_d R^T
-        E = np.empty(9)
-        for i in range(3):
-            for j in range(3):
-                E[3 * i + j] = R_d[i, 0] * R[j, 0] + R_d[i, 1] * R[j, 1] + R_d[i, 2] * R[j, 2]
-        e[3], e[4], e[5] = _rotation_error_vee(E)
-    v = np.empty(m)
-    for i in range(m):
-        v[i] = xdot_d[i] + gamma_g * e[i]
-    if weighted:  # S (J S)^+ v, S = W^-1/2: the weighted least-norm solution
-        Js = np.empty((m, n))
-        for i in range(m):
-            for j in range(n):
-                Js[i, j] = jac_g[i, j] * path_scale[j]
-        qdot_g = _dls(Js, v, mu2_max, inv_t2)
-        for j in range(n):
-            qdot_g[j] *= path_scale[j]
-    else:
-        qdot_g = _dls(jac_g[:m], v, mu2_max, inv_t2)
-    qdot_o = qdot_g.copy()
+    if m == 6:
+        e[3], e[4], e[5] = _rotation_error(R, R_d)
+    qdot_g, v = _path_velocity(jac_g[:m], xdot_d, e, gamma_g, path_scale, weighted, mu2_max, inv_t2)
+    qdot_o = np.empty(n)
     qdot = qdot_g.copy()
     if norm2 >= consts[C_JO_TINY]:
-        dot = 0.0
-        norm2_w = 0.0  # J_o W^-1 J_o^T (norm2 when unweighted)
-        for j in range(n):
-            dot += J_o[j] * qdot_g[j]
-            norm2_w += J_o[j] * J_o[j] * path_scale[j] * path_scale[j]
-        coef = _avoidance_coefficient(consts[C_GAMMA_O], sigma, dot, norm2_w if weighted else norm2)
+        corr = qdot_o  # the correction first, then qdot_o in its place
+        _avoidance_correction(
+            J_o, qdot_g, path_scale, weighted, consts[C_GAMMA_O], sigma, norm2, corr
+        )
         escaping = False
         qdot_e = qdot_o  # a placeholder of the right type when the escape is off
         if consts[C_ESCAPE_GAIN] > 0.0:
@@ -467,14 +466,13 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
             else:
                 escape_state[1] = 0.0
         for j in range(n):
-            corr = J_o[j] * coef
-            if weighted:
-                corr *= path_scale[j] * path_scale[j]
+            c = corr[j]
             if escaping:
-                corr = corr + qdot_e[j]
-            qdot_o[j] = qdot_g[j] + corr
-            qdot[j] = _blend(lam, qdot_g[j], corr)
+                c = c + qdot_e[j]
+            qdot_o[j] = qdot_g[j] + c
+            qdot[j] = _blend(lam, qdot_g[j], c)
     else:
+        qdot_o[:] = qdot_g
         escape_state[1] = 0.0
     out = np.empty(n)
     code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, consts[C_INV_DT], out)
@@ -524,9 +522,16 @@ def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
     return out
 
 
+_approach_rate = njit_reference(growth.approach_rate)
+_observer_step = njit_reference(growth.observer_step)
+_closing_speed = njit_reference(growth.closing_speed)
+
+
 @njit
 def closing(consts, readings, state, prev_p, dt):
     """:meth:`springskin.control.closing.ClosingSpeed.apply` as one loop.
+
+    Each sensor goes through :func:`~springskin.control.growth.observer_step`, compiled.
 
     Args:
         consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).
@@ -547,32 +552,31 @@ def closing(consts, readings, state, prev_p, dt):
     N = distance.shape[0]
     rest = np.empty(N)
     thr = np.empty(N)
-    ww = w * w * dt
-    a = w * dt
     for k in range(N):
-        d = distance[k]
-        ok = valid[k] and enabled[k] and math.isfinite(d)
-        r = d - state[0, k]
-        if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
-            v = state[1, k] + ww * r
-            state[0, k] = state[0, k] + (v + 2.0 * w * r) * dt
-            u = 0.0
-            for j in range(3):
-                u += direction[k, j] * (sensor_pos[k, j] - prev_p[k, j])
-            u = u / dt
-            if not math.isfinite(u):
-                u = 0.0
-            state[2, k] = state[2, k] + a * (u - state[2, k])
-            state[3, k] = state[3, k] + a * (state[2, k] - state[3, k])
-        else:
-            v = 0.0
-            state[0, k] = d if ok else np.nan
-            state[2, k] = 0.0
-            state[3, k] = 0.0
-        state[1, k] = v
+        u = _approach_rate(
+            direction[k, 0],
+            direction[k, 1],
+            direction[k, 2],
+            sensor_pos[k, 0] - prev_p[k, 0],
+            sensor_pos[k, 1] - prev_p[k, 1],
+            sensor_pos[k, 2] - prev_p[k, 2],
+            dt,
+        )
+        state[0, k], state[1, k], state[2, k], state[3, k] = _observer_step(
+            state[0, k],
+            state[1, k],
+            state[2, k],
+            state[3, k],
+            distance[k],
+            valid[k] and enabled[k],
+            u,
+            w,
+            dt,
+            jump,
+        )
         for j in range(3):
             prev_p[k, j] = sensor_pos[k, j]
-        g = gain * max(-v - min(state[3, k], 0.0), 0.0)
+        g = gain * _closing_speed(state[1, k], state[3, k])
         rest[k] = rest_length[k] + g
         thr[k] = threshold[k] + g
     return rest, thr

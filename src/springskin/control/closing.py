@@ -46,6 +46,15 @@ the obstacle's own approach is kept while the robot backs away from it (fleeing 
 shrink the spring that makes it flee), and nothing changes while the robot moves towards
 what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
 before). A restarted observer restarts :math:`\hat u_k` at 0 too.
+
+Each formula is written once, in plain float arithmetic for one sensor, in
+:mod:`springskin.control.growth`: the rate of approach
+(:func:`~springskin.control.growth.approach_rate`), the observer's tick
+(:func:`~springskin.control.growth.observer_step`) and the closing speed
+(:func:`~springskin.control.growth.closing_speed`). :meth:`ClosingSpeed.update`, the numpy
+reference, loops over the sensors in Python; the compiled loop
+:func:`springskin.control._kernels.closing` compiles these very functions
+(:func:`springskin._jit.njit_reference`).
 """
 
 from __future__ import annotations
@@ -54,6 +63,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from springskin.control.growth import approach_rate, closing_speed, observer_step
 from springskin.control.types import TickInput
 
 __all__ = ["JUMP", "ClosingSpeed"]
@@ -69,8 +79,8 @@ class ClosingSpeed:
         gain: :math:`k_c` [s], > 0.
         bandwidth: :math:`\omega` [rad/s], > 0.
         dt: the tick length [s], used when the input's time does not advance.
-        jit: run :func:`springskin.control._kernels.closing` (the same numbers, one loop)
-            instead of the numpy expressions of :meth:`update`; chosen once, here.
+        jit: run :func:`springskin.control._kernels.closing` (the same functions compiled)
+            instead of the Python loop of :meth:`update`; chosen once, here.
     """
 
     def __init__(self, gain: float, bandwidth: float, dt: float, *, jit: bool = False) -> None:
@@ -99,34 +109,31 @@ class ClosingSpeed:
     @property
     def closing(self) -> np.ndarray:
         """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
-        _, v_hat, _, u_hat = self._state
-        return np.maximum(-v_hat - np.minimum(u_hat, 0.0), 0.0)
+        _, v_hat, _, u_hat = self._state.tolist()
+        return np.array([closing_speed(v, u) for v, u in zip(v_hat, u_hat, strict=True)])
 
-    @np.errstate(invalid="ignore", over="ignore")
     def update(self, inp: TickInput) -> np.ndarray:
-        r"""Advance the observers with this tick's readings.
+        r"""Advance the observers with this tick's readings (the numpy reference).
+
+        A Python loop over the sensors, each through :func:`observer_step`.
 
         Returns:
             (N,) the growth :math:`\Delta_k = k_c c_k` [m].
         """
-        d = inp.distance
-        ok = inp.valid & inp.enabled & np.isfinite(d)
         dt = self._advance(inp)
-        d_hat, v_hat, u1, u_hat = self._state
-        r = d - d_hat
-        track = ok & (np.abs(r) <= JUMP)  # False where d_hat is NaN (no estimate yet)
-        w = self.bandwidth
-        v = np.where(track, v_hat + (w * w * dt) * r, 0.0)
-        d_new = np.where(track, d_hat + (v + 2.0 * w * r) * dt, np.where(ok, d, np.nan))
-        # the sensors' own rates of approach along what they see, through two first-order lags
-        p = inp.sensor_pos
-        u = np.einsum("ij,ij->i", inp.direction, p - self._p) / dt
-        u = np.where(track & np.isfinite(u), u, 0.0)
-        a = w * dt
-        u1 = np.where(track, u1 + a * (u - u1), 0.0)
-        u_hat = np.where(track, u_hat + a * (u1 - u_hat), 0.0)
-        self._state = np.stack([d_new, v, u1, u_hat])
-        self._p = np.array(p, float)
+        ok = (inp.valid & inp.enabled).tolist()
+        d = np.asarray(inp.distance, float).tolist()
+        p = np.array(inp.sensor_pos, float)
+        with np.errstate(invalid="ignore", over="ignore"):
+            dp = (p - self._p).tolist()
+        v = np.asarray(inp.direction, float).tolist()
+        state = self._state.T.tolist()
+        w, jump = self.bandwidth, JUMP
+        for k, (s, dk, okk, vk, dpk) in enumerate(zip(state, d, ok, v, dp, strict=True)):
+            u = approach_rate(vk[0], vk[1], vk[2], dpk[0], dpk[1], dpk[2], dt)
+            state[k] = observer_step(s[0], s[1], s[2], s[3], dk, okk, u, w, dt, jump)
+        self._state = np.array(state, float).T.reshape(4, -1).copy()
+        self._p = p
         return self.gain * self.closing
 
     def _advance(self, inp: TickInput) -> float:

@@ -21,8 +21,11 @@ end); the rest length may then exceed the sensor's range, which only means the s
 compressed as soon as anything is seen.
 
 Off by default; ``[sensor_model] latency_margin = true`` (or ``--latency-margin``) turns it
-on. numpy only; :mod:`._latency_kernel` holds the same loop compiled (numba), which
-:class:`LatencyMargin` uses when ``jit`` is on.
+on. The margin of one sensor, with the rule of which readings get one, is written once as the
+plain function :func:`~springskin.control.growth.sensor_margin`: :func:`latency_margin` (the
+numpy reference) calls it per sensor, and :mod:`._latency_kernel` compiles it
+(:func:`springskin._jit.njit_reference`) into the loop that :class:`LatencyMargin` uses when
+``jit`` is on.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import numpy as np
 
 from springskin._jit import jit_enabled
 from springskin.control import validate as _validate
+from springskin.control.growth import sensor_margin
 
 __all__ = ["LatencyMargin", "latency_margin"]
 
@@ -46,6 +50,9 @@ def latency_margin(
 ) -> np.ndarray:
     r"""The margin :math:`m_k` of every sensor [m] (the numpy reference).
 
+    The closing speeds :math:`v_k^\top J_{s_k} \dot q` as array products, then
+    :func:`~springskin.control.growth.sensor_margin` per sensor.
+
     Args:
         direction: (N, 3) unit directions towards the obstacles (zeros where none).
         sensor_jac: (N, 3, n) sensor Jacobians.
@@ -58,12 +65,21 @@ def latency_margin(
     Returns:
         (N,) margins in [0, margin_max].
     """
-    velocity = sensor_jac @ qdot  # (N, 3)
-    closing = np.maximum(np.einsum("ij,ij->i", direction, velocity), 0.0) + obstacle_speed
-    seen = valid & np.isfinite(age) & (np.abs(direction).sum(axis=1) > 0)
-    with np.errstate(invalid="ignore"):
-        m = np.where(seen, closing * np.where(seen, age, 0.0), 0.0)
-    return np.minimum(m, margin_max)
+    with np.errstate(invalid="ignore", over="ignore"):
+        closing = np.einsum("ij,ij->i", direction, sensor_jac @ qdot)  # (N,) v_k^T J_s qdot
+    return np.array(
+        [
+            sensor_margin(ok, a, s, c, margin_max, obstacle_speed)
+            for ok, a, s, c in zip(
+                np.asarray(valid, bool).tolist(),
+                np.asarray(age, float).tolist(),
+                np.abs(direction).sum(axis=1).tolist(),
+                closing.tolist(),
+                strict=True,
+            )
+        ],
+        dtype=float,
+    )
 
 
 class LatencyMargin:

@@ -38,7 +38,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from springskin.control.combination import combination_margin
-from springskin.control.readings import ReadingClassifier, joint_sum, nonfinite_rows
+from springskin.control.readings import ReadingClassifier, nonfinite_rows
 from springskin.control.types import TickInput
 from springskin.errors import InvalidName
 
@@ -54,8 +54,11 @@ __all__ = [
     "compression",
     "make_path_task",
     "orientation_error",
+    "rotation_error",
     "rotation_error_vee",
+    "row_dot3",
     "spring_energy",
+    "spring_row",
     "spring_task",
 ]
 
@@ -82,6 +85,40 @@ def spring_energy(uu: _Num) -> _Num:
     :math:`\sigma = \sum_k \epsilon_k` (of :math:`\sum_k u_k^2`).
     """
     return 0.5 * uu
+
+
+def spring_row(u: _Num, v0: _Num, v1: _Num, v2: _Num, J0: _Num, J1: _Num, J2: _Num) -> _Num:
+    r"""A compressed spring's term of :math:`J_o`: :math:`u_k v_k^T J_{s_k}`.
+
+    :math:`(u_k v_{k,x}) J_{s_k,x} + (u_k v_{k,y}) J_{s_k,y} + (u_k v_{k,z}) J_{s_k,z}` with
+    :math:`J_{s_k,i}` the rows of the sensor Jacobian. Plain arithmetic on floats or arrays
+    alike: the numpy reference calls it on all sensors and joints at once (:func:`spring_task`,
+    then sums over the sensors), the compiled step compiles it for one sensor and one joint.
+
+    Args:
+        u: the compression :math:`u_k` [m] (:func:`compression`).
+        v0: :math:`v_{k,x}`, the direction towards the obstacle.
+        v1: :math:`v_{k,y}`.
+        v2: :math:`v_{k,z}`.
+        J0: :math:`J_{s_k,x}`, row x of the sensor Jacobian (one joint's entry or all).
+        J1: row y.
+        J2: row z.
+    """
+    return (u * v0) * J0 + (u * v1) * J1 + (u * v2) * J2
+
+
+def _spring_sum(u: np.ndarray, direction: np.ndarray, sensor_jac: np.ndarray) -> np.ndarray:
+    r""":math:`J_o = \sum_k u_k v_k^T J_{s_k}` over the given sensors (:func:`spring_row`)."""
+    rows = spring_row(
+        u[:, None],
+        direction[:, 0:1],
+        direction[:, 1:2],
+        direction[:, 2:3],
+        sensor_jac[:, 0],
+        sensor_jac[:, 1],
+        sensor_jac[:, 2],
+    )
+    return np.add.reduce(rows, axis=0)  # sensor by sensor, in order, as the kernel adds them
 
 
 class SpringState(NamedTuple):
@@ -148,8 +185,8 @@ def spring_task(
         return SpringState(0.0, np.zeros(N), np.zeros(sensor_jac.shape[2]), active, 0, 0.0, None)
     if dense and (N <= DENSE_MAX_N or 4 * k >= N):
         u = np.maximum(rd, 0.0)
-        c = direction * u[:, None]
-        J_o = joint_sum(c, sensor_jac)
+        with np.errstate(invalid="ignore", over="ignore"):
+            J_o = _spring_sum(u, direction, sensor_jac)
         norm2 = float(np.dot(J_o, J_o))
         uu = float(np.dot(u, u))
         if math.isfinite(norm2 + uu):
@@ -163,19 +200,20 @@ def _spring_indexed(
 ) -> SpringState:
     index = np.flatnonzero(active)
     w = rd[index]
-    c = direction[index] * w[:, None]
+    dir_c = direction[index]
     jac_c = sensor_jac[index]
-    J_o = joint_sum(c, jac_c)
+    with np.errstate(invalid="ignore", over="ignore"):
+        J_o = _spring_sum(w, dir_c, jac_c)
     dropped = None
     norm2 = float(np.dot(J_o, J_o))
     if not math.isfinite(norm2):
-        bad = nonfinite_rows(c, jac_c)
+        bad = nonfinite_rows(dir_c * w[:, None], jac_c)
         dropped = index[bad]
         keep = ~bad
         active = active.copy()
         active[dropped] = False
-        index, w, c, jac_c = index[keep], w[keep], c[keep], jac_c[keep]
-        J_o = joint_sum(c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
+        index, w, dir_c, jac_c = index[keep], w[keep], dir_c[keep], jac_c[keep]
+        J_o = _spring_sum(w, dir_c, jac_c) if index.size else np.zeros(sensor_jac.shape[2])
         norm2 = float(np.dot(J_o, J_o))
     energy = np.zeros(rd.shape[0])
     energy[index] = spring_energy(w * w)
@@ -195,16 +233,50 @@ def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
         R_d: (3, 3) desired orientation.
 
     Returns:
-        (3,) the error [rad-like, dimensionless].
+        (3,) the error [rad-like, dimensionless] (:func:`rotation_error` as an array).
     """
-    return np.array(rotation_error_vee((R_d @ R.T).ravel().tolist()))
+    return np.array(rotation_error(np.asarray(R).tolist(), np.asarray(R_d).tolist()))
+
+
+def row_dot3(a: Sequence[float], b: Sequence[float]) -> float:
+    """The dot product of two 3-vectors (rows of a rotation), in plain float arithmetic."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def rotation_error(R: Sequence, R_d: Sequence) -> tuple[float, float, float]:
+    r"""The orientation error of :func:`orientation_error`, from :math:`E = R_d R^T`.
+
+    Plain float arithmetic on the rows of R and :math:`R_d` (nested lists in the numpy step,
+    arrays in the compiled NSB step, which compiles this very function):
+    :math:`E_{ij} = R_{d,i} \cdot R_j`, then :func:`rotation_error_vee`.
+
+    Args:
+        R: the current orientation, indexable as ``R[i][j]``.
+        R_d: the desired orientation, the same.
+
+    Returns:
+        ``(e_x, e_y, e_z)``.
+    """
+    a0, a1, a2 = R_d[0], R_d[1], R_d[2]
+    b0, b1, b2 = R[0], R[1], R[2]
+    E = (
+        row_dot3(a0, b0),
+        row_dot3(a0, b1),
+        row_dot3(a0, b2),
+        row_dot3(a1, b0),
+        row_dot3(a1, b1),
+        row_dot3(a1, b2),
+        row_dot3(a2, b0),
+        row_dot3(a2, b1),
+        row_dot3(a2, b2),
+    )
+    return rotation_error_vee(E)
 
 
 def rotation_error_vee(E: Sequence[float]) -> tuple[float, float, float]:
     r"""The vee of the skew part of :math:`E = R_d R^T`: :math:`\tfrac12 (E - E^T)^\vee`.
 
-    Plain arithmetic on the 9 entries of E in row-major order (a list here, an array in the
-    compiled NSB step, which compiles this very function).
+    Plain arithmetic on the 9 entries of E in row-major order (see :func:`rotation_error`).
 
     Returns:
         ``(e_x, e_y, e_z)``, the orientation error of :func:`orientation_error`.
@@ -252,7 +324,7 @@ class PoseTask:
         """See :class:`PathTask`."""
         e = np.empty(6)
         np.subtract(inp.x_d, inp.x, out=e[:3])
-        e[3:] = orientation_error(inp.R, inp.R_d)
+        e[3:] = rotation_error(inp.R.tolist(), inp.R_d.tolist())
         return e, inp.jac_g, inp.xdot_d
 
     def __repr__(self) -> str:
