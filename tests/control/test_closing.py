@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from springskin._jit import jit_enabled
 from springskin.control import Limits, make_controller
 from springskin.control.closing import JUMP, ClosingSpeed
+from springskin.control.nsb import NSBController
 from springskin.control.types import InvalidParameter
 
 
@@ -198,3 +199,19 @@ def test_a_sensor_starting_to_flee_keeps_the_obstacles_own_approach_throughout(b
         if t >= 1.5:
             worst = max(worst, abs(obs.closing[0] - 0.9))
     assert worst < 0.01
+
+
+def test_a_custom_combination_keeps_compiled_observers():
+    """The law falls back to numpy for a callable λ; the observers, which never read it, not."""
+    if not jit_enabled():
+        pytest.skip("kernels switched off")
+
+    def custom(margin):
+        return 1.0 if margin < 0.0 else 0.0
+
+    def nsb(**kw):
+        return NSBController(3, Limits.unbounded(1.0, 3), 0.01, custom, closing_gain=0.5, **kw)
+
+    assert not nsb().jit  # the law: numpy
+    assert nsb()._closing.jit  # the observers: compiled
+    assert not nsb(jit=False)._closing.jit

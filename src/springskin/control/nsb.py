@@ -152,7 +152,8 @@ class NSBController(ControllerSkeleton):
         jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
             :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
-            combination function other than the three built-in ones. Chosen once, here.
+            combination function other than the three built-in ones (whose closing-speed
+            observers still run compiled when jit is not False). Chosen once, here.
 
     Raises:
         InvalidParameter: a parameter has the wrong type or value.
@@ -184,8 +185,10 @@ class NSBController(ControllerSkeleton):
         if jit is not None and not isinstance(jit, bool):
             raise InvalidParameter("jit", f"true, false or unset, got {jit!r}")
         # The kernel knows the three built-in combination functions (by their formula code);
-        # any other callable runs the numpy step.
-        jit = (jit_enabled() if jit is None else jit) and type(combination) in _BUILTIN
+        # any other callable runs the numpy step. The closing-speed observers do not read the
+        # combination: they follow the requested backend either way.
+        requested = jit_enabled() if jit is None else jit
+        jit = requested and type(combination) in _BUILTIN
         super().__init__(n, limits, dt, task=task, name=name, jit=jit)
         if joint_weights is None:
             self.joint_weights: tuple[float, ...] | None = None
@@ -208,7 +211,7 @@ class NSBController(ControllerSkeleton):
         self.closing_gain = _validate.nonnegative("closing_gain", closing_gain)
         self.closing_bandwidth = _validate.positive("closing_bandwidth", closing_bandwidth)
         self._closing = (
-            ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.dt, jit=self.jit)
+            ClosingSpeed(self.closing_gain, self.closing_bandwidth, self.dt, jit=requested)
             if self.closing_gain > 0.0
             else None
         )
