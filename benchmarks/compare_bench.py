@@ -10,6 +10,12 @@ Run the bench alternately on each tree (the same machine, the same load), e.g. t
 
 Each row's value is the median over its runs of the row's median per call; the ratio is
 new / old (below 1: faster). Rows that exist in only one of the trees are left out.
+
+``--best`` takes the lowest of the runs' medians instead. On a shared machine a process's
+timings can land in a slow mode for its whole life (the same tree's compiled NSB step at 5 or
+at 8 µs, depending on the process), so with few runs the median over runs still follows the
+modes the runs happened to land in; the best run is the fast mode of each tree, compared like
+for like.
 """
 
 from __future__ import annotations
@@ -33,17 +39,21 @@ def rows(tree: Any, path: tuple[str, ...] = ()) -> Iterator[tuple[str, float]]:
                 yield from rows(value, (*path, str(key)))
 
 
-def medians(folders: list[str]) -> dict[str, float]:
+def medians(folders: list[str], best: bool = False) -> dict[str, float]:
+    """Each row's median (or, with ``best``, lowest) over the runs of its median per call."""
     runs = [dict(rows(json.loads((Path(f) / "bench.json").read_text()))) for f in folders]
     common = set.intersection(*(set(r) for r in runs))
-    return {k: statistics.median(r[k] for r in runs) for k in common}
+    pick = min if best else statistics.median
+    return {k: pick(r[k] for r in runs) for k in common}
 
 
 def main(argv: list[str]) -> None:
+    best = "--best" in argv
+    argv = [a for a in argv if a != "--best"]
     if "--" not in argv:
-        raise SystemExit("usage: compare_bench.py OLD_RUN... -- NEW_RUN...")
+        raise SystemExit("usage: compare_bench.py [--best] OLD_RUN... -- NEW_RUN...")
     cut = argv.index("--")
-    old, new = medians(argv[:cut]), medians(argv[cut + 1 :])
+    old, new = medians(argv[:cut], best), medians(argv[cut + 1 :], best)
     ratios = sorted((new[k] / old[k], k) for k in old.keys() & new.keys())
     if not ratios:
         raise SystemExit("no row in common")
