@@ -200,6 +200,10 @@ def test_clik_error_decays_at_the_gain_rate_on_linear_kinematics(seed, n):
         q = q + ctrl.step(inp).qdot * dt
 
 
+#: Rotation axes, not normalised, of norm > 0.1.
+AXES = st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1)
+
+
 def rotation(axis, angle):
     axis = np.asarray(axis, float) / np.linalg.norm(axis)
     K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
@@ -212,9 +216,9 @@ def angle_between(R, R_d):
 
 @settings(max_examples=50, deadline=None)
 @given(
-    axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    axis=AXES,
     angle=st.floats(0.01, 3.0),
-    axis2=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    axis2=AXES,
     angle2=st.floats(-3.0, 3.0),
 )
 def test_orientation_error_is_zero_at_the_goal_and_points_toward_it(axis, angle, axis2, angle2):
@@ -230,9 +234,9 @@ def test_orientation_error_is_zero_at_the_goal_and_points_toward_it(axis, angle,
 
 @settings(max_examples=30, deadline=None)
 @given(
-    axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    axis=AXES,
     angle=st.floats(0.01, 3.0),
-    axis2=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    axis2=AXES,
     angle2=st.floats(-3.0, 3.0),
     offset=st.tuples(*[st.floats(-1, 1)] * 3),
     gamma_g=st.floats(0.5, 5.0),
@@ -262,7 +266,7 @@ def test_pose_step_reports_the_pose_error_and_its_clik_velocity(
 
 @settings(max_examples=25, deadline=None)
 @given(
-    axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
+    axis=AXES,
     angle=st.floats(0.05, 2.5),
 )
 def test_pose_task_reduces_the_orientation_error(axis, angle):
