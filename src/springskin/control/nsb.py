@@ -72,7 +72,7 @@ from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.law import JO_TINY, avoidance_coefficient, avoidance_correction, blend
 from springskin.control.params import Combination, Gains
-from springskin.control.skeleton import ControllerSkeleton, zero_reason
+from springskin.control.skeleton import ControllerSkeleton, kernel_readings, zero_reason
 from springskin.control.tasks import Sensed
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
@@ -381,15 +381,7 @@ class NSBController(ControllerSkeleton):
         bbuf = np.empty(2 * N, np.bool_)
         code, sigma, lam, d_min = self._kernel(
             self._consts,
-            (
-                inp.distance,
-                inp.direction,
-                inp.valid,
-                inp.enabled,
-                inp.threshold,
-                inp.rest_length,
-                inp.sensor_jac,
-            ),
+            kernel_readings(inp),
             (inp.q, inp.x, inp.x_d, inp.R, inp.R_d, inp.jac_g, inp.xdot_d),
             fbuf,
             bbuf,

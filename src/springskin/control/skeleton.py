@@ -49,9 +49,28 @@ from springskin.control.safety import SafetyEnvelope
 from springskin.control.tasks import Sensed, SpringState, make_path_task, sensed_springs
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
 
-__all__ = ["ControllerSkeleton", "Sensed", "zero_reason"]
+__all__ = ["ControllerSkeleton", "Sensed", "kernel_readings", "zero_reason"]
 
 _tuple_new = tuple.__new__  # a NamedTuple from a tuple at half the cost, per tick
+
+
+def kernel_readings(inp: TickInput) -> tuple[np.ndarray, ...]:
+    """A tick's readings as the kernels take them: the fields of ``_kernels.READINGS``, in order.
+
+    Args:
+        inp: the tick's input.
+    """
+    return (
+        inp.distance,
+        inp.direction,
+        inp.valid,
+        inp.enabled,
+        inp.threshold,
+        inp.rest_length,
+        inp.sensor_jac,
+    )
+
+
 _NONFINITE = "zeroed: non-finite command"
 _PATH_NONFINITE = "zeroed: non-finite path task (x, x_d, xdot_d, R, R_d or jac_g)"
 _AVOIDANCE_NONFINITE = "zeroed: non-finite avoidance task"
@@ -195,17 +214,7 @@ class ControllerSkeleton:
         fbuf = np.empty(2 * N + n)
         bbuf = np.empty(2 * N, np.bool_)
         sigma, norm2, d_min, margin, clean, count = self._sense_kernel(
-            (
-                inp.distance,
-                inp.direction,
-                inp.valid,
-                inp.enabled,
-                inp.threshold,
-                inp.rest_length,
-                inp.sensor_jac,
-            ),
-            fbuf,
-            bbuf,
+            kernel_readings(inp), fbuf, bbuf
         )
         spring = _tuple_new(
             SpringState, (sigma, fbuf[N : 2 * N], fbuf[2 * N :], bbuf[:N], count, norm2, None)
