@@ -62,6 +62,26 @@ def test_kernel_equals_reference_on_clean_ticks(seed, N, n, name, task, vmax, re
     _assert_same(a.step(inp), b.step(inp))
 
 
+def _broken_tick(seed, N, n, fields, bad, share, *, every_field):
+    """Limits and a random tick of a LinearRobot with some entries of ``fields`` spoilt.
+
+    A share of each field's entries becomes ``bad`` (False in a flag field); with
+    ``every_field`` each field gets at least one.
+    """
+    rng = np.random.default_rng(seed)
+    robot = LinearRobot.random(rng, N, n)
+    q = rng.normal(size=n) * 0.1
+    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
+    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
+    for field in fields:
+        arr = getattr(inp, field)
+        mask = rng.random(arr.shape) < share
+        if every_field:
+            mask.flat[rng.integers(arr.size)] = True
+        arr[mask] = False if arr.dtype == bool else bad
+    return lim, inp
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     seed=seeds,
@@ -74,16 +94,7 @@ def test_kernel_equals_reference_on_clean_ticks(seed, N, n, name, task, vmax, re
     share=st.floats(0.01, 0.5),
 )
 def test_kernel_equals_reference_on_broken_ticks(seed, N, n, name, task, fields, bad, share):
-    rng = np.random.default_rng(seed)
-    robot = LinearRobot.random(rng, N, n)
-    q = rng.normal(size=n) * 0.1
-    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
-    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
-    for field in fields:
-        arr = getattr(inp, field)
-        mask = rng.random(arr.shape) < share
-        mask.flat[rng.integers(arr.size)] = True
-        arr[mask] = False if arr.dtype == bool else bad
+    lim, inp = _broken_tick(seed, N, n, fields, bad, share, every_field=True)
     a, b = _pair(name, n, lim, task)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -152,14 +163,7 @@ def test_dls_kernel_matches_the_solver(seed, m, n, rank):
 )
 def test_apf_on_the_compiled_springs_equals_the_reference(seed, N, n, task, fields, bad, rho_0):
     """The skeleton's compiled readings and springs change no APF command, clean or broken."""
-    rng = np.random.default_rng(seed)
-    robot = LinearRobot.random(rng, N, n)
-    q = rng.normal(size=n) * 0.1
-    lim = Limits(np.full(n, 1.0), q - 0.5, q + 0.5)
-    inp = robot.tick(q, x_d=rng.normal(size=3), rest_length=0.8, threshold=0.5)
-    for field in fields:
-        arr = getattr(inp, field)
-        arr[rng.random(arr.shape) < 0.2] = False if arr.dtype == bool else bad
+    lim, inp = _broken_tick(seed, N, n, fields, bad, 0.2, every_field=False)
     kw = {} if rho_0 is None else {"rho_0": rho_0}
     a, b = _pair("apf", n, lim, task, **kw)
     assert b.jit and not a.jit
@@ -229,3 +233,15 @@ def test_combination_kernel_equals_the_classes(margin, K, eps):
     assert kernels.combination(0, 0.0, margin) == CrispCombination()(margin)
     assert kernels.combination(1, K, margin) == ArctanCombination(K)(margin)
     assert kernels.combination(2, eps, margin) == LinearCombination(eps)(margin)
+
+
+def test_kernel_readings_are_the_kernels_fields_in_order():
+    """The one place that builds the kernels' readings tuple follows READINGS."""
+    from springskin.control.skeleton import kernel_readings
+
+    robot = LinearRobot.random(np.random.default_rng(0), 4, 3)
+    inp = robot.tick(np.zeros(3), x_d=np.ones(3), rest_length=0.8, threshold=0.5)
+    got = kernel_readings(inp)
+    assert len(got) == len(kernels.READINGS)
+    for field, value in zip(kernels.READINGS, got, strict=True):
+        assert value is getattr(inp, field), field
