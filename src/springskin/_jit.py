@@ -28,6 +28,7 @@ warmup`) compiles every kernel ahead of use.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import logging
 import os
@@ -171,6 +172,13 @@ def _source_files(fn: Any, seen: set[int] | None = None) -> set[str]:
 
 
 def _file_hash(path: str) -> bytes:
+    """sha256 of a file's content, read once per version of the file (its mtime and size)."""
+    st = os.stat(path)
+    return _content_hash(path, st.st_mtime_ns, st.st_size)
+
+
+@functools.cache
+def _content_hash(path: str, mtime_ns: int, size: int) -> bytes:
     import hashlib
 
     with open(path, "rb") as f:
