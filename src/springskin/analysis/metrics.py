@@ -14,8 +14,16 @@ Keys (SI units; the names carry the unit):
   frame rate (30 Hz).
 * ``min_sensor_distance_m``: the smallest reading of any sensor.
 * ``path_rms_error_m``, ``path_max_error_m``: RMS and maximum of ``||x - x_d||`` (the
-  controlled point's position against the planned path; x, y only for a planar task);
-  ``final_error_m``: at the end.
+  controlled point's position against the planned path; x, y only for a planar task).
+* ``final_error_m``: at the end, the distance from the controlled point to the *goal*, the
+  path's last point (x, y only for a planar task) — not to the planned point of that moment,
+  which for a path longer than the run is a point on the way.
+* ``path_end_s``: when the path reaches its last point (a run shorter than that cannot reach
+  the goal in time; the verdict says so).
+* ``reach_gap_m``: when the goal was missed, how far it lies outside the robot's reach from
+  the final pose, obstacles ignored (0: within reach); null when the goal was reached.
+* ``final_lambda``: the task combination value at the last tick; ``final_compressed``: the
+  sensors whose springs were compressed then (what holds the robot off its goal).
 * ``return_time_s``: time from the end of the avoidance until the path error stays below
   :data:`RETURN_TOLERANCE_M` for the rest of the run; null if it never returns. The end of the
   avoidance is the last tick at which some enabled sensor read closer than its threshold
@@ -26,9 +34,11 @@ Keys (SI units; the names carry the unit):
   (total variation per second) [m/s^2 and rad/s^2 summed].
 * ``max_joint_speed``: the largest commanded joint speed [m/s or rad/s].
 * ``joint_limit_violations``: ticks at which some joint was beyond its limit by more than
-  :data:`LIMIT_TOLERANCE` (1 mrad or 1 mm). In dynamic mode a joint held at its limit rests a
-  fraction of that past it (MuJoCo's joint limits are soft constraints: about 1e-4 rad on the
-  youBot's arm joint 2 under its own weight), which is no violation.
+  :data:`LIMIT_TOLERANCE` (1 mrad or 1 mm); ``joint_limit_depth``: the deepest excursion past
+  a limit over the run [rad or m] (0 when none), ``joint_limit_joint``: that joint's name
+  (null when none), ``joint_limit_unit``: ``rad`` or ``m``. In dynamic mode a joint held at
+  its limit rests a fraction of that past it (MuJoCo's joint limits are soft constraints:
+  about 1e-4 rad on the youBot's arm joint 2 under its own weight), which is no violation.
 * ``control_step_us_median``, ``control_step_us_p99``: the controller step's wall time [µs].
 * ``goal_tolerance_m``: the scenario's ``goal_tolerance``, read by the verdict
   (:mod:`springskin.analysis.verdict`).
@@ -64,10 +74,13 @@ WORST: dict[str, str] = {
     "path_rms_error_m": "max",
     "path_max_error_m": "max",
     "final_error_m": "max",
+    "path_end_s": "max",
+    "reach_gap_m": "max",
     "return_time_s": "max_or_null",
     "chattering": "max",
     "max_joint_speed": "max",
     "joint_limit_violations": "sum",
+    "joint_limit_depth": "max",
     "control_step_us_median": "max",
     "control_step_us_p99": "max",
 }
@@ -119,6 +132,14 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
     lo, hi = run.q_min, run.q_max
     tol = LIMIT_TOLERANCE
     viol = int(np.count_nonzero(np.any((q < lo - tol) | (q > hi + tol), axis=1)))
+    past = np.maximum(lo - q, q - hi).clip(min=0.0) if len(q) else np.zeros((0, len(lo)))
+    depth = past.max(axis=0) if len(past) else np.zeros(len(lo))
+    worst = int(np.argmax(depth)) if depth.size and depth.max() > 0 else None
+    spec = recording.scenario.robot[run.index]
+    goal = np.asarray(spec.path.points[-1], float)
+    k = 2 if planar else 3
+    final = float(np.linalg.norm(rec["x"][-1][:k] - goal[:k]))
+    compressed = rec["active"][-1] if len(rec["active"]) else np.zeros(0, bool)
     dt = recording.scenario.t_s
     return {
         "name": run.name,
@@ -134,13 +155,22 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
         "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
         "path_rms_error_m": float(np.sqrt(np.mean(err**2))),
         "path_max_error_m": float(err.max()),
-        "final_error_m": float(err[-1]),
+        "final_error_m": final,
+        "path_end_s": float(spec.path.end_time()),
+        "reach_gap_m": None if run.reach_gap_m is None else float(run.reach_gap_m),
+        "final_lambda": float(rec["lam"][-1]) if len(rec["lam"]) else None,
+        "final_compressed": [n for n, c in zip(run.skin.names, compressed, strict=True) if c],
         "return_time_s": return_time(
             t, threshold_margin(rec, np.asarray(run.skin.threshold)), err, RETURN_TOLERANCE_M
         ),
         "chattering": float(chattering(rec["qdot_cmd"], dt)),
         "max_joint_speed": float(np.abs(rec["qdot_cmd"]).max()),
         "joint_limit_violations": viol,
+        "joint_limit_depth": float(depth.max()) if worst is not None else 0.0,
+        "joint_limit_joint": None if worst is None else run.joint_names[worst],
+        "joint_limit_unit": None
+        if worst is None
+        else ("m" if run.joint_types[worst] == "slide" else "rad"),
         "control_step_us_median": float(np.median(rec["ctrl_us"])),
         "control_step_us_p99": float(np.percentile(rec["ctrl_us"], 99)),
     }
@@ -171,8 +201,15 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
         out[key] = _worst([p[key] for p in per], how)
     out["realtime_factor"] = duration / max(recording.wall_time_s, 1e-9)
     out.update(recording.metrics_extra)  # measured outside the loop (ros2-sim's node)
+    deepest = max(per, key=lambda p: p["joint_limit_depth"])
+    out["joint_limit_joint"] = deepest["joint_limit_joint"]
+    out["joint_limit_unit"] = deepest["joint_limit_unit"]
+    farthest = max(per, key=lambda p: p["final_error_m"])
+    out["final_lambda"] = farthest["final_lambda"]
+    out["final_compressed"] = farthest["final_compressed"]
     if len(per) > 1:
         out["robots"] = per
+        out["goal_robot"] = farthest["name"]
     else:
         out["collision_events"] = per[0]["collision_events"]
     return out

@@ -7,10 +7,15 @@ again) and checks four things:
 
 * ``collisions == 0``: no robot-obstacle or robot-robot contact event;
 * ``self_collisions == 0``: no contact between a robot's own links;
-* ``joint_limit_violations == 0``: no tick with a joint beyond its limit;
+* ``joint_limit_violations == 0``: no tick with a joint beyond its limit (the text gives the
+  deepest excursion and its joint);
 * ``final_error_m <= goal_tolerance_m``: the controlled point ends within the tolerance of
-  where the path ends (the goal is reached). The tolerance comes from the metrics
+  the goal, the path's last point. The tolerance comes from the metrics
   (``goal_tolerance_m``, the scenario's ``goal_tolerance``), else :data:`GOAL_TOLERANCE_M`.
+  A run that ends before its path does (``path_end_s > duration_s``) fails as "goal not
+  reached in time", whatever the error; a missed goal says why: outside the robot's reach by
+  how much (``reach_gap_m``), or held off by the springs still compressed at the end
+  (``final_compressed``), or neither (the path task had not settled).
 
 ``springskin run --check`` exits with code 3 when the verdict fails.
 """
@@ -95,6 +100,52 @@ def _length(v: float) -> str:
     return f"{v * 100:.1f} cm" if v >= 0.001 else f"{v * 1000:.2f} mm"
 
 
+def _limits(m: dict[str, Any]) -> Check:
+    c = _count(m, "joint_limit_violations", "joint-limit violation", "joint-limit violations")
+    depth, joint = m.get("joint_limit_depth"), m.get("joint_limit_joint")
+    if c.ok is not False or not depth or joint is None:
+        return c
+    how = _length(depth) if m.get("joint_limit_unit") == "m" else _angle(depth)
+    return Check(c.key, False, f"{c.text} (deepest {how} past {joint}'s limit)")
+
+
+def _angle(v: float) -> str:
+    return f"{v:.2f} rad" if v >= 0.1 else f"{v * 1000:.1f} mrad"
+
+
+def _names(names: list[str], most: int = 4) -> str:
+    shown = ", ".join(names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
+def _goal(m: dict[str, Any], tol: float) -> Check:
+    final = m.get("final_error_m")
+    if final is None:
+        return Check("final_error_m", None, "goal: final error not recorded")
+    need, ran = m.get("path_end_s"), m.get("duration_s")
+    if need is not None and ran is not None and need > ran * (1 + 1e-9):
+        return Check(
+            "final_error_m",
+            False,
+            f"goal not reached in time: the path needs {need:.3g} s, the run lasted "
+            f"{ran:.3g} s (final error {_length(final)})",
+        )
+    if final <= tol:
+        return Check("final_error_m", True, f"goal reached (final error {_length(final)})")
+    text = f"goal missed by {_length(final)} (tolerance {_length(tol)})"
+    gap, held = m.get("reach_gap_m"), m.get("final_compressed") or []
+    why = []
+    if gap is not None and gap > tol:
+        why.append(f"outside reach by {_length(gap)}")
+    if held:
+        lam = m.get("final_lambda")
+        at = f" at λ = {lam:.2f}" if lam is not None else ""
+        why.append(f"held by the springs of {_names(list(held))}{at}")
+    if not why and gap is not None:
+        why.append("within reach and no spring compressed: the path task had not settled")
+    return Check("final_error_m", False, text + (": " + "; ".join(why) if why else ""))
+
+
 def verdict(metrics: dict[str, Any], goal_tolerance_m: float | None = None) -> Verdict:
     """Judge a run from its metrics.
 
@@ -111,21 +162,7 @@ def verdict(metrics: dict[str, Any], goal_tolerance_m: float | None = None) -> V
     checks = [
         _count(metrics, "collisions", "collision", "collisions"),
         _count(metrics, "self_collisions", "self-collision", "self-collisions"),
-        _count(
-            metrics, "joint_limit_violations", "joint-limit violation", "joint-limit violations"
-        ),
+        _limits(metrics),
+        _goal(metrics, tol),
     ]
-    final = metrics.get("final_error_m")
-    if final is None:
-        checks.append(Check("final_error_m", None, "goal: final error not recorded"))
-    elif final <= tol:
-        checks.append(Check("final_error_m", True, f"goal reached (final error {_length(final)})"))
-    else:
-        checks.append(
-            Check(
-                "final_error_m",
-                False,
-                f"goal missed by {_length(final)} (tolerance {_length(tol)})",
-            )
-        )
     return Verdict(tuple(checks))

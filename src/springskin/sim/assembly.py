@@ -36,6 +36,7 @@ __all__ = [
     "controller_params",
     "make_run",
     "make_sensors",
+    "reach_gap",
     "robot_skin",
     "scenario_skin",
 ]
@@ -103,7 +104,19 @@ class RobotRun:
         """The controlled frame."""
         return self.ctl.frame
 
-    def recording(self, controller: str) -> RobotRecording:
+    def goal_gap(self, goal_tolerance: float) -> float | None:
+        """:func:`reach_gap` from the final pose when the goal was missed, else None [m]."""
+        x = self.rec.get("x")
+        if x is None or len(x) == 0:
+            return None
+        planar = self.world.spec.task == "planar"
+        goal = np.asarray(self.world.spec.path.points[-1], float)
+        k = 2 if planar else 3
+        if np.linalg.norm(x[-1][:k] - goal[:k]) <= goal_tolerance:
+            return None
+        return reach_gap(self.kin, self.rec["q"][-1], goal, self.frame, planar=planar)
+
+    def recording(self, controller: str, goal_tolerance: float = 0.0) -> RobotRecording:
         """This robot's part of the run's :class:`~springskin.sim.recorder.Recording`.
 
         Plain data read from the live pieces once, at the end of the run; the signal arrays
@@ -111,6 +124,8 @@ class RobotRun:
 
         Args:
             controller: the name of the controller that drove the robot.
+            goal_tolerance: the final error under which the goal counts as reached [m]; past
+                it, the recording says how far the goal lies outside the robot's reach.
         """
         rw = self.world
         skin = self.skin
@@ -145,6 +160,7 @@ class RobotRun:
             rec=dict(self.rec),
             events=tuple(self.events),
             zone_axes=None if axes is None else np.array(axes, float),
+            reach_gap_m=self.goal_gap(goal_tolerance),
         )
 
 
@@ -203,6 +219,50 @@ def solve_arm_ik(
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
         q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
     return q
+
+
+def reach_gap(
+    kin: MujocoKinematics,
+    q0: np.ndarray,
+    goal: np.ndarray,
+    frame: str,
+    *,
+    planar: bool = False,
+    iterations: int = 400,
+) -> float:
+    """How far ``goal`` lies outside the reach of ``frame``, obstacles ignored [m].
+
+    Damped least squares over every joint from ``q0``, each step clipped to the joint limits,
+    until the position error stops shrinking; the error left is the gap (0 for a goal the
+    robot can reach). A local method: from a pose folded far from the goal it may stop in a
+    local minimum, so the gap is an upper bound of the true one.
+
+    Args:
+        kin: the robot's kinematics.
+        q0: (n,) the start, e.g. the run's final joint positions.
+        goal: (3,) or (2,) for ``planar`` (x, y only) [m].
+        frame: the controlled frame.
+        planar: compare x and y only.
+        iterations: the most steps taken.
+    """
+    q = np.array(q0, float)
+    lo, hi = kin.info.q_min, kin.info.q_max
+    rows = slice(0, 2) if planar else slice(0, 3)
+    goal = np.asarray(goal, float)[: 2 if planar else 3]
+    best = np.inf
+    for _ in range(iterations):
+        fp = kin.frame_pose(q, frame)
+        e = goal - fp.pos[rows]
+        err = float(np.linalg.norm(e))
+        if err < 1e-6:
+            return 0.0
+        if err > best - 1e-9:
+            break
+        best = err
+        J = fp.jac[rows]
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(len(e)), e)
+        q = np.clip(q + np.clip(dq, -0.2, 0.2), lo, hi)
+    return best
 
 
 def robot_skin(

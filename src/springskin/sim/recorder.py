@@ -150,6 +150,11 @@ class RobotRecording:
         events: the collision events of this robot, in time order.
         zone_axes: (Z, 3) the zone axes of its time-of-flight sensors in the sensor frame
             (the replay draws each zone's ray), None for ideal or mixed sensors.
+        reach_gap_m: how far the goal (the path's last point) lies outside the robot's reach:
+            the smallest distance from the controlled point to the goal that joint motion
+            within the limits reaches from the final pose, obstacles ignored
+            (:func:`springskin.sim.assembly.reach_gap`) [m]; None when not computed (the
+            goal was reached).
     """
 
     name: str
@@ -170,6 +175,7 @@ class RobotRecording:
     rec: dict[str, np.ndarray]
     events: tuple[CollisionEvent, ...] = ()
     zone_axes: np.ndarray | None = None
+    reach_gap_m: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -304,6 +310,7 @@ class Recording:
                     "params": r.params,
                     "signals": list(r.rec),
                     "zone_axes": r.zone_axes is not None,
+                    "reach_gap_m": r.reach_gap_m,
                     "events": [
                         {
                             "t": e.t,
@@ -443,6 +450,7 @@ def _from_parts(folder: Path, meta: dict[str, Any]) -> Recording:
                 rec={k: arr(f"{name}/{k}") for k in field_("signals")},
                 events=tuple(CollisionEvent(**e) for e in field_("events")),
                 zone_axes=arr(f"{name}/zone_axes") if field_("zone_axes") else None,
+                reach_gap_m=r.get("reach_gap_m"),  # absent in folders written before it
             )
         )
     prefix = "replay/"

@@ -219,7 +219,9 @@ class Simulation:
         return record(
             scenario=scn,
             robots=[
-                run.recording(self.controller_override or run.world.spec.controller)
+                run.recording(
+                    self.controller_override or run.world.spec.controller, scn.goal_tolerance
+                )
                 for run in self.runs
             ],
             model=m,

@@ -74,6 +74,7 @@ __all__ = [
     "CompareSpec",
     "load_scenario",
     "parse_scenario",
+    "path_time_problems",
     "shipped_scenarios",
     "resolve_scenario",
 ]
@@ -280,6 +281,22 @@ class PathSpec(_Strict):
                 raise ValueError("durations must be positive")
         return self
 
+    def end_time(self) -> float:
+        """When the path reaches its last point: ``start_time`` plus every segment's time [s].
+
+        A single point (a still target) ends at ``start_time``.
+        """
+        if self.durations is not None:
+            return self.start_time + float(sum(self.durations))
+        if len(self.points) < 2 or self.speed is None:
+            return self.start_time
+        return self.start_time + self.length() / self.speed
+
+    def length(self) -> float:
+        """The path's length along its segments [m]."""
+        pairs = zip(self.points[:-1], self.points[1:], strict=True)
+        return float(sum(math.dist(a, b) for a, b in pairs))
+
 
 class SensorSwitch(_Strict):
     """Switch a sensor off while the controlled point is within ``off_within`` of a point.
@@ -350,6 +367,11 @@ class RobotSpec(_Strict):
     initial_ik: bool = Field(
         default=False,
         description="move the arm (not the base) so the controlled point starts on the path",
+    )
+    allow_unfinished_path: bool = Field(
+        default=False,
+        description="run a path that needs longer than the scenario's duration (refused "
+        "otherwise); the verdict then reports the goal not reached in time",
     )
     controller: str = Field(
         default="nsb-linear",
@@ -606,7 +628,7 @@ def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = No
         raise InvalidFile(source, "(top level)", str(err)) from None
     scn._source = source
     scn._base_dir = base_dir or Path(".")
-    problems = name_problems(scn)
+    problems = name_problems(scn) + path_time_problems(scn)
     if problems:
         raise file_error(source, problems)
     return scn
@@ -651,6 +673,39 @@ def name_problems(scn: Scenario) -> list[tuple[str, str]]:
     for j, name in enumerate(scn.compare.controllers):
         if name not in controllers:
             out.append((f"compare.controllers[{j}]", unknown("controller", name, controllers)))
+    return out
+
+
+def path_time_problems(scn: Scenario) -> list[tuple[str, str]]:
+    """Paths that need longer than the run lasts (unless ``allow_unfinished_path``).
+
+    A run that ends before its path does cannot reach the goal; its verdict would judge the
+    robot against a point the path had not yet reached. Such a scenario is refused, with the
+    time the path needs.
+
+    Returns:
+        ``(field path, message)`` pairs.
+    """
+    out: list[tuple[str, str]] = []
+    for i, r in enumerate(scn.robot):
+        need = r.path.end_time()
+        if r.allow_unfinished_path or need <= scn.duration * (1 + 1e-9):
+            continue
+        if r.path.durations is not None:
+            how = f"its durations add up to {sum(r.path.durations):g} s"
+        else:
+            how = f"{r.path.length():g} m at {r.path.speed:g} m/s"
+        if r.path.start_time:
+            how = f"start_time {r.path.start_time:g} s + {how}"
+        out.append(
+            (
+                f"robot[{i}] ({r.name!r}).path",
+                f"the path needs {need:g} s ({how}) but duration is {scn.duration:g} s; set "
+                f"duration to at least {math.ceil(need):g} (and leave time to settle), or set "
+                "allow_unfinished_path = true in this [[robot]] to run it anyway (its verdict "
+                "then fails: goal not reached in time)",
+            )
+        )
     return out
 
 
