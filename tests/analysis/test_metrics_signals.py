@@ -144,6 +144,8 @@ def recording(base: Recording, task: str = "planar", events=(), **signals) -> Re
         "q": np.zeros((T, n)),
         "qdot_cmd": np.zeros((T, n)),
         "ctrl_us": np.ones(T),
+        "lam": np.zeros(T),
+        "active": np.zeros((T, N), bool),
     }
     rec.update(signals)
     run = dataclasses.replace(run, rec=rec, events=tuple(events), task=task)

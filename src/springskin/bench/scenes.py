@@ -50,8 +50,12 @@ def base_scene(
     t_s: float = 0.005,
     path_speed: float = PATH_SPEED,
     hold: bool = False,
+    allow_unfinished_path: bool = False,
 ) -> Scenario:
-    """The base on a path from the origin to ``(goal_x, 0)`` (``hold``: staying at the origin)."""
+    """The base on a path from the origin to ``(goal_x, 0)`` (``hold``: staying at the origin).
+
+    ``allow_unfinished_path`` lets a run shorter than the path be built (a smoke run).
+    """
     points = [[0.0, 0.0], [goal_x, 0.0]] if not hold else [[0.0, 0.0], [1e-6, 0.0]]
     data = {
         "name": name,
@@ -73,6 +77,7 @@ def base_scene(
                 "task": "planar",
                 "params": {"gamma_o": 1.0, "gamma_g": 2.0, "eps": 0.08, **(params or {})},
                 "path": {"points": points, "speed": path_speed},
+                "allow_unfinished_path": allow_unfinished_path,
             }
         ],
         "obstacle": obstacles,

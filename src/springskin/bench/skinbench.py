@@ -124,6 +124,7 @@ def skinbench_scene(
     draw = scene_draw(family, index)
     name, story = f"{family}-{index}", f"SkinBench {VERSION}: {family} #{index}"
     length = draw.duration if duration is None else min(float(duration), draw.duration)
+    cut = length < draw.duration  # a smoke run may end before the path does
     if family not in WHOLE_BODY:
         return base_scene(
             name,
@@ -135,6 +136,7 @@ def skinbench_scene(
             mode=mode,
             t_s=0.005,
             hold=draw.hold,
+            allow_unfinished_path=cut,
         )
     data = {
         "name": name,
@@ -146,7 +148,7 @@ def skinbench_scene(
         "mode": mode,
         "figures": [],
         "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
-        "robot": [robot_dict(draw, params)],
+        "robot": [robot_dict(draw, params) | {"allow_unfinished_path": cut}],
         "obstacle": draw.obstacles,
     }
     return parse_scenario(data, name)
