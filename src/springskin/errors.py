@@ -8,7 +8,9 @@ its message as one line; anything else is a bug and keeps its traceback.
 from __future__ import annotations
 
 import difflib
+import re
 from collections.abc import Iterable, Sequence
+from typing import Any
 
 __all__ = [
     "SpringskinError",
@@ -18,7 +20,9 @@ __all__ = [
     "NotARun",
     "closest",
     "did_you_mean",
+    "field_parts",
     "file_error",
+    "in_file_order",
 ]
 
 
@@ -177,3 +181,64 @@ def file_error(path: object, problems: Sequence[tuple[str, str]]) -> InvalidFile
     if len(problems) == 1:
         return InvalidFile(path, *problems[0])
     return FileErrors(path, problems)
+
+
+_PART = re.compile(
+    r"""\.?(?P<key>[^.\[\s]+)|\[(?P<index>\d+)\]|"""
+    r""" \((?:'(?:[^'\\]|\\.)*'|"(?:[^"\\]|\\.)*")\)"""
+)
+
+
+def field_parts(field: str) -> tuple[str | int, ...]:
+    """The keys and list indices of a field path, the entries' names left out.
+
+    ``robot[0] ('youbot').initial_q[3]`` gives ``("robot", 0, "initial_q", 3)``;
+    ``(top level)`` gives ``()``. Parsing stops where the path is not one of this form.
+    """
+    if field.startswith("("):
+        return ()
+    out: list[str | int] = []
+    pos = 0
+    while pos < len(field):
+        m = _PART.match(field, pos)
+        if m is None or m.end() == pos:
+            break
+        if m.group("key") is not None:
+            out.append(m.group("key"))
+        elif m.group("index") is not None:
+            out.append(int(m.group("index")))
+        pos = m.end()
+    return tuple(out)
+
+
+def _position(parts: tuple[str | int, ...], document: Any) -> tuple[int, ...]:
+    """Where a field comes in a document: the rank of each key among its table's keys."""
+    out = []
+    node = document
+    for part in parts:
+        if isinstance(part, int):
+            out.append(part)
+            node = node[part] if isinstance(node, list) and 0 <= part < len(node) else None
+        elif isinstance(node, dict):
+            keys = list(node)
+            out.append(keys.index(part) if part in keys else len(keys))
+            node = node.get(part)
+        else:
+            out.append(0)
+    return tuple(out)
+
+
+def in_file_order(problems: Iterable[tuple[str, str]], document: Any) -> list[tuple[str, str]]:
+    """Problems sorted as their fields appear in the file, each once.
+
+    A parsed TOML document keeps its keys in the order of the text, so a field's rank among
+    its table's keys is its place in the file; a field the file lacks (a missing one) comes
+    after its table's others. Problems on the same field keep their order.
+
+    Args:
+        problems: ``(field path, message)`` pairs; the paths as :func:`field_parts` reads
+            them.
+        document: the file's content as parsed (dicts and lists).
+    """
+    unique = list(dict.fromkeys((str(f), str(e)) for f, e in problems))
+    return sorted(unique, key=lambda p: _position(field_parts(p[0]), document))

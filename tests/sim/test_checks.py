@@ -23,7 +23,7 @@ BASE: dict[str, Any] = {
             "skin": "base8",
             "task": "planar",
             "initial_q": [0, 0, 0, 0, 1.4, 1.0, 0.5, 0],
-            "path": {"points": [[0, 0], [1, 0]], "speed": 0.2},
+            "path": {"points": [[0, 0], [0.02, 0]], "speed": 0.2},
         }
     ],
     "obstacle": [{"name": "far", "type": "sphere", "size": [0.1], "pos": [3, 0, 0.1]}],

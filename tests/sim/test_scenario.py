@@ -17,7 +17,7 @@ duration = 1.0
 skin = "base8"
 task = "planar"
 [robot.path]
-points = [[0, 0], [1, 1]]
+points = [[0, 0], [0.1, 0.1]]
 speed = 0.2
 [[obstacle]]
 name = "ball"
@@ -46,7 +46,7 @@ MALFORMED = [
     ("duration = 1.0", "duration = -1.0", "duration"),
     ("duration = 1.0", "duration = nan", "duration"),
     ('task = "planar"', 'task = "teleport"', "robot[0].task"),
-    ("points = [[0, 0], [1, 1]]", "points = [[0, 0, 0], [1, 1, 1]]", "robot[0]"),
+    ("points = [[0, 0], [0.1, 0.1]]", "points = [[0, 0, 0], [1, 1, 1]]", "robot[0]"),
     ("speed = 0.2", "", "robot[0].path"),
     ("speed = 0.2", "speed = 0.2\ndurations = [3.0]", "robot[0].path"),
     ('type = "sphere"', 'type = "torus"', "obstacle[0] ('ball').type"),
@@ -118,16 +118,19 @@ def test_every_error_of_a_file_is_shown_with_suggestions(tmp_path: Path) -> None
     )
     with pytest.raises(InvalidFile) as err:
         load_scenario(write(tmp_path, text))
-    msg = str(err.value)
-    assert "duration: a required field is missing" in msg
-    assert "duraton: unknown field; did you mean 'duration'? valid: name, story" in msg
-    assert "obstacle[0] ('ball').type: unknown value 'sphear'; did you mean 'sphere'?" in msg
-    assert "obstacle[0] ('ball').sise: unknown field; did you mean 'size'?" in msg
-    assert len(msg.splitlines()) == 4
+    lines = str(err.value).splitlines()
+    assert [line.split(": ")[1] for line in lines] == [
+        "duraton",
+        "obstacle[0] ('ball').type",
+        "obstacle[0] ('ball').sise",
+    ]  # in the file's order; the misspelt duration is not also reported missing
+    assert "duraton: unknown field; did you mean 'duration'? valid: name, story" in lines[0]
+    assert "unknown value 'sphear'; did you mean 'sphere'?" in lines[1]
+    assert "unknown field; did you mean 'size'?" in lines[2]
 
 
 def test_a_bad_path_point_is_named_by_its_index(tmp_path: Path) -> None:
-    text = GOOD.replace("points = [[0, 0], [1, 1]]", "points = [[0, 0], [1, 1], [2, 2, 0]]")
+    text = GOOD.replace("points = [[0, 0], [0.1, 0.1]]", "points = [[0, 0], [1, 1], [2, 2, 0]]")
     with pytest.raises(InvalidFile, match=r"robot\[0\]\.path: points\[2\] = \[2\.0, 2\.0, 0\.0\]"):
         load_scenario(write(tmp_path, text))
 

@@ -42,6 +42,8 @@ the field path and what was expected. The shipped case studies live in
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -56,8 +58,8 @@ from pydantic import (
     model_validator,
 )
 
-from springskin.errors import InvalidFile, InvalidName, file_error
-from springskin.robot.skin import read_toml, validation_error_to_invalid_file
+from springskin.errors import InvalidFile, InvalidName, file_error, in_file_order
+from springskin.robot.skin import read_toml, schema_problems
 
 __all__ = [
     "Scenario",
@@ -72,6 +74,9 @@ __all__ = [
     "SensorGroupSpec",
     "SensorSwitch",
     "CompareSpec",
+    "ENTRY_LISTS",
+    "FileCheck",
+    "check_file",
     "load_scenario",
     "parse_scenario",
     "path_time_problems",
@@ -322,6 +327,10 @@ class LimitsSpec(_Strict):
     _check = field_validator("qdot_max", mode="after")(_finite)
 
 
+#: The fields of a sensor that ``skin_params`` and ``skin_per_link`` may override.
+SkinOverride = Literal["rest_length", "threshold", "range", "enabled"]
+
+
 class RobotSpec(_Strict):
     """One robot with its skin, controller and path."""
 
@@ -346,12 +355,12 @@ class RobotSpec(_Strict):
         description="sensor skin: a preset (base8, base_arm16, full17), a skin TOML file "
         "relative to this file, or auto:N (N sensors laid out automatically)",
     )
-    skin_params: dict[str, float | bool] = Field(
+    skin_params: dict[SkinOverride, float | bool] = Field(
         default_factory=dict,
         description="override for every sensor: rest_length r_k [m], threshold f_k [m], "
         "range f_s [m], enabled; f_k <= r_k <= f_s must hold",
     )
-    skin_per_link: dict[str, dict[str, float | bool]] = Field(
+    skin_per_link: dict[str, dict[SkinOverride, float | bool]] = Field(
         default_factory=dict,
         description="the same overrides per link name, applied after skin_params",
     )
@@ -586,6 +595,12 @@ class Scenario(FromFile):
         "(path error), joints (q over time), snapshots (robot poses)",
     )
     _source: str = PrivateAttr(default="(scenario)")
+    _document: dict[str, Any] = PrivateAttr(default_factory=dict)
+
+    @property
+    def document(self) -> dict[str, Any]:
+        """The document the scenario was read from, in the file's order ({} if built in code)."""
+        return self._document
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -615,23 +630,127 @@ class Scenario(FromFile):
 
 
 def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Scenario:
-    """Validate a scenario given as a dict.
+    """Validate a scenario given as a dict: its fields, the names it refers to, its paths' times.
+
+    Every problem is reported at once, in the file's order (:func:`springskin.errors.
+    in_file_order`). The checks that need the robot models (joint values, skins, the start)
+    are :func:`springskin.sim.loading.scenario_problems`'s.
 
     Raises:
-        InvalidFile: a field is wrong; the message names the file and the field path.
+        InvalidFile: a field is wrong; the message names the file and the field path
+            (:class:`~springskin.errors.FileErrors` for several, one line each).
     """
+    check = check_file(data, source, base_dir)
+    if check.scenario is None or check.problems:  # no scenario comes with its problems
+        raise file_error(source, in_file_order(check.problems, data))
+    return check.scenario
+
+
+#: The lists of entries a scenario's checks can keep in part when some entries are wrong.
+ENTRY_LISTS = ("robot", "obstacle", "table")
+
+
+@dataclass(frozen=True)
+class FileCheck:
+    """A scenario file's own checks: its problems, and the part of it that is valid.
+
+    Attributes:
+        problems: ``(field path, message)`` pairs, in the order found.
+        scenario: the whole scenario, when its fields are valid (else None).
+        part: the valid part: the whole scenario, or one of the entries of ``robot``,
+            ``obstacle`` and ``table`` that are valid and the top-level fields that are (the
+            others at their defaults); None when even that is not a scenario. Checks that
+            need more than the file (the robot models) run on it.
+        index: for each list of :data:`ENTRY_LISTS`, the file's index of each entry of
+            ``part``.
+        invalid: the top-level fields of the file that are wrong or missing.
+    """
+
+    problems: list[tuple[str, str]]
+    scenario: Scenario | None
+    part: Scenario | None
+    index: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    invalid: frozenset[str] = frozenset()
+
+    def in_file(self, problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
+        """Problems found on :attr:`part`, their entries renumbered as in the file."""
+        out = []
+        for path, msg in problems:
+            m = re.match(r"(robot|obstacle|table)\[(\d+)\]", path)
+            if m and m.group(1) in self.index and int(m.group(2)) < len(self.index[m.group(1)]):
+                at = self.index[m.group(1)][int(m.group(2))]
+                path = f"{m.group(1)}[{at}]{path[m.end() :]}"
+            out.append((path, msg))
+        return out
+
+
+def check_file(data: dict[str, Any], source: str, base_dir: Path | None = None) -> FileCheck:
+    """A scenario file's own checks: its fields, then the names and the paths' times.
+
+    With wrong fields, the names and times are checked on the valid part
+    (:attr:`FileCheck.part`), so one run reports them all.
+
+    Args:
+        data: the document.
+        source: the file, for messages.
+        base_dir: the folder its relative paths are resolved against.
+    """
+    if not isinstance(data, dict):
+        what = f"expected a table of fields, got {type(data).__name__}"
+        return FileCheck([("(top level)", what)], None, None)
     try:
         scn = Scenario(**data)
     except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data, Scenario) from None
+        check = _valid_part(data, err, source, base_dir)
+        part = check.part
+        if part is None:
+            return check
+        found = name_problems(part)
+        if "duration" not in check.invalid:
+            found += path_time_problems(part)
+        return replace(check, problems=check.problems + check.in_file(found))
     except TypeError as err:  # e.g. a table where a list was expected at the top level
-        raise InvalidFile(source, "(top level)", str(err)) from None
+        return FileCheck([("(top level)", str(err))], None, None)
+    _place(scn, data, source, base_dir)
+    return FileCheck(name_problems(scn) + path_time_problems(scn), scn, scn)
+
+
+def _place(scn: Scenario, data: dict[str, Any], source: str, base_dir: Path | None) -> None:
     scn._source = source
     scn._base_dir = base_dir or Path(".")
-    problems = name_problems(scn) + path_time_problems(scn)
-    if problems:
-        raise file_error(source, problems)
-    return scn
+    scn._document = data
+
+
+def _valid_part(
+    data: dict[str, Any], err: ValidationError, source: str, base_dir: Path | None
+) -> FileCheck:
+    """The schema's problems and the scenario of the valid part of ``data``."""
+    problems = schema_problems(err, data, Scenario)
+    bad_keys: set[str] = set()
+    bad_items: dict[str, set[int]] = {k: set() for k in ENTRY_LISTS}
+    for e in err.errors():
+        loc = e["loc"]
+        if not loc:  # t_s and physics_dt disagree, or names repeat
+            bad_keys.add("physics_dt")
+        elif loc[0] in ENTRY_LISTS and len(loc) > 1 and isinstance(loc[1], int):
+            bad_items[str(loc[0])].add(loc[1])
+        else:
+            bad_keys.add(str(loc[0]))
+    kept = {k: v for k, v in data.items() if k not in bad_keys}
+    index: dict[str, tuple[int, ...]] = {}
+    for k in ENTRY_LISTS:
+        if isinstance(kept.get(k), list):
+            index[k] = tuple(j for j in range(len(kept[k])) if j not in bad_items[k])
+            kept[k] = [kept[k][j] for j in index[k]]
+    invalid = frozenset(bad_keys | {k for k in ("name", "duration") if k not in kept})
+    kept.setdefault("name", "(invalid)")
+    kept.setdefault("duration", 3600.0)  # its longest: a placeholder, no path is timed on it
+    try:
+        part = Scenario(**kept)
+    except (ValidationError, TypeError):
+        return FileCheck(problems, None, None, index, invalid)
+    _place(part, kept, source, base_dir)
+    return FileCheck(problems, None, part, index, invalid)
 
 
 def name_problems(scn: Scenario) -> list[tuple[str, str]]:
