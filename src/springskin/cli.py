@@ -237,9 +237,9 @@ def run(
     from springskin.analysis.verdict import CHECK_EXIT_CODE
     from springskin.pipeline import run_scenario
     from springskin.sensing.system import with_sensor_model
-    from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.loading import load_checked
 
-    scn = resolve_scenario(scenario)
+    scn = load_checked(scenario)  # every problem of the file at once, the model's too
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
         scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
     do_compare = scn.compare.on_run if compare is None else compare
@@ -353,10 +353,10 @@ def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:
     """MuJoCo's interactive viewer on a scenario (needs a display)."""
-    from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.loading import load_checked
     from springskin.sim.world import build_world
 
-    scn = resolve_scenario(scenario)
+    scn = load_checked(scenario)
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise SpringskinError(
             "no display here (DISPLAY is not set): the interactive viewer needs one; "

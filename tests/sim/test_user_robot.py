@@ -83,7 +83,7 @@ def test_a_user_urdf_runs(tmp_path: Path, arm2_urdf: Path) -> None:
     [
         (('model = "robots/arm3.xml"', 'model = "robots/none.xml"'), "no such robot file"),
         (('frame = "tool"', 'frame = "hand"'), r"robot\[0\] \('arm'\)\.frame"),
-        (('skin = "auto:24"', 'skin = "auto:many"'), r"robot\[0\]\.skin"),
+        (('skin = "auto:24"', 'skin = "auto:many"'), r"robot\[0\] \('arm'\)\.skin: expected"),
     ],
 )
 def test_bad_robot_fields_name_the_field(

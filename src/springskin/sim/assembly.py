@@ -33,6 +33,8 @@ from springskin.sim.world import RobotInWorld, World
 __all__ = [
     "SELF_SENSING_SKIP",
     "RobotRun",
+    "arm_start",
+    "ik_miss",
     "controller_params",
     "make_run",
     "make_sensors",
@@ -223,6 +225,39 @@ def solve_arm_ik(
     return q
 
 
+def arm_start(
+    kin: MujocoKinematics, q0: np.ndarray, point: np.ndarray, frame: str
+) -> tuple[np.ndarray, float]:
+    """``initial_ik``'s start: the arm (not the base) moved so ``frame`` reaches ``point``.
+
+    Returns:
+        The joint values and the distance by which ``frame`` still misses ``point`` [m].
+    """
+    info = kin.info
+    arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
+    q = solve_arm_ik(kin, q0, point, frame, arm)
+    return q, float(np.linalg.norm(kin.frame_pose(q, frame).pos - point))
+
+
+def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tuple[str, str] | None:
+    """The problem of an ``initial_ik`` that stops farther than ``tolerance`` from its point.
+
+    Args:
+        where: the robot's field path, e.g. ``robot[0] ('youbot')``.
+        point: ``path.points[0]`` [m].
+        miss: how far the arm stops from it [m].
+        tolerance: the scenario's ``goal_tolerance`` [m].
+    """
+    if miss <= tolerance:
+        return None
+    shown = "[" + ", ".join(f"{x:g}" for x in point) + "]"
+    return (
+        f"{where}.initial_ik",
+        f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.2f} m from it "
+        f"(goal_tolerance is {tolerance:g} m); move the point within reach or set initial_q",
+    )
+
+
 def reach_gap(
     kin: MujocoKinematics,
     q0: np.ndarray,
@@ -337,7 +372,8 @@ def make_run(
 
     Raises:
         InvalidName: an unknown controller.
-        InvalidFile: a bad skin, parameter, limit or sensor switch (names the field).
+        InvalidFile: a bad skin, parameter, limit or sensor switch, or an ``initial_ik`` that
+            cannot reach the path's first point (names the field).
     """
     r, i = rw.spec, rw.index
     rm = rw.robot
@@ -377,8 +413,10 @@ def make_run(
     q0 = world.data.qpos[rw.qpos_adr].copy()
     pts = np.asarray(r.path.points, float)
     if r.initial_ik and r.task != "planar":
-        arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
-        q0 = solve_arm_ik(kin, q0, pts[0], frame, arm)
+        q0, miss = arm_start(kin, q0, pts[0], frame)
+        missed = ik_miss(f"robot[{i}] ({r.name!r})", pts[0], miss, scn.goal_tolerance)
+        if missed is not None:
+            raise InvalidFile(scn.source, *missed)
         world.data.qpos[rw.qpos_adr] = q0
         world.data.ctrl[rw.act_pos] = q0
         mujoco.mj_forward(world.model, world.data)

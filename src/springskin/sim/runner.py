@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from springskin.errors import SpringskinError
+from springskin.errors import SpringskinError, file_error, in_file_order
 from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
@@ -60,6 +60,7 @@ from springskin.sim.assembly import (
     scenario_skin,
 )
 from springskin.sim.checks import check_start
+from springskin.sim.loading import model_problems
 from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
@@ -105,10 +106,18 @@ class Simulation:
         self.duration = scn.duration if duration is None else float(duration)
         if self.duration <= 0:
             raise SpringskinError(f"duration must be positive, got {self.duration}")
-        self.world = build_world(scn)
         self.controller_override = controller
-        self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
-        check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
+        try:
+            self.world = build_world(scn)
+            self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
+            check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
+        except SpringskinError:
+            # the first problem stopped the build: list every one, in the file's order
+            problems = model_problems(scn, controller)
+            if not problems:
+                raise
+            order = scn.document or scn.model_dump(exclude_unset=True)
+            raise file_error(scn.source, in_file_order(problems, order)) from None
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
     def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:

@@ -664,6 +664,8 @@ class FileCheck:
         index: for each list of :data:`ENTRY_LISTS`, the file's index of each entry of
             ``part``.
         invalid: the top-level fields of the file that are wrong or missing.
+        dropped: for each robot of ``part`` kept without some of its fields (those wrong,
+            left at their defaults), the fields taken out.
     """
 
     problems: list[tuple[str, str]]
@@ -671,6 +673,7 @@ class FileCheck:
     part: Scenario | None
     index: dict[str, tuple[int, ...]] = field(default_factory=dict)
     invalid: frozenset[str] = frozenset()
+    dropped: dict[int, frozenset[str]] = field(default_factory=dict)
 
     def in_file(self, problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
         """Problems found on :attr:`part`, their entries renumbered as in the file."""
@@ -738,10 +741,21 @@ def _valid_part(
             bad_keys.add(str(loc[0]))
     kept = {k: v for k, v in data.items() if k not in bad_keys}
     index: dict[str, tuple[int, ...]] = {}
+    dropped: dict[int, frozenset[str]] = {}
     for k in ENTRY_LISTS:
-        if isinstance(kept.get(k), list):
-            index[k] = tuple(j for j in range(len(kept[k])) if j not in bad_items[k])
-            kept[k] = [kept[k][j] for j in index[k]]
+        if not isinstance(kept.get(k), list):
+            continue
+        entries = []
+        for j, entry in enumerate(kept[k]):
+            if j in bad_items[k]:
+                fixed = _without_bad_fields(entry, j, err) if k == "robot" else None
+                if fixed is None:
+                    continue
+                entry, gone = fixed
+                dropped[len(entries)] = gone
+            entries.append((j, entry))
+        index[k] = tuple(j for j, _ in entries)
+        kept[k] = [entry for _, entry in entries]
     invalid = frozenset(bad_keys | {k for k in ("name", "duration") if k not in kept})
     kept.setdefault("name", "(invalid)")
     kept.setdefault("duration", 3600.0)  # its longest: a placeholder, no path is timed on it
@@ -750,7 +764,34 @@ def _valid_part(
     except (ValidationError, TypeError):
         return FileCheck(problems, None, None, index, invalid)
     _place(part, kept, source, base_dir)
-    return FileCheck(problems, None, part, index, invalid)
+    return FileCheck(problems, None, part, index, invalid, dropped)
+
+
+def _without_bad_fields(
+    entry: Any, j: int, err: ValidationError
+) -> tuple[dict[str, Any], frozenset[str]] | None:
+    """A robot entry without its wrong fields (at their defaults), if it is valid so.
+
+    Returns:
+        The entry and the fields taken out, or None when it is not valid without them (a
+        required field is wrong, or the entry as a whole).
+    """
+    if not isinstance(entry, dict):
+        return None
+    bad = set()
+    for e in err.errors():
+        loc = e["loc"]
+        if len(loc) < 2 or loc[0] != "robot" or loc[1] != j:
+            continue
+        if len(loc) < 3:
+            return None
+        bad.add(str(loc[2]))
+    fixed = {key: value for key, value in entry.items() if key not in bad}
+    try:
+        RobotSpec(**fixed)
+    except (ValidationError, TypeError):
+        return None
+    return fixed, frozenset(bad)
 
 
 def name_problems(scn: Scenario) -> list[tuple[str, str]]:

@@ -1,0 +1,329 @@
+"""Loading a scenario file: every problem of it at once, in the file's order.
+
+A scenario is checked in two stages. The file's own checks (:func:`springskin.sim.scenario.
+check_file`) need nothing but the file: its fields, the names it refers to (controllers,
+skins, robot models) and its paths' times. The model's checks (:func:`model_problems`) need the
+robots built: the length of ``initial_q`` and its joint limits, the joint speed limits, the
+skin and its overrides, the controller's parameters, the sensor switches, an ``initial_ik``
+that cannot reach the path's first point, and the obstacles a robot overlaps at the start.
+
+:func:`scenario_problems` runs both in one pass. When some fields of a file are wrong, the
+model's checks run on its valid part (the robots, obstacles and tables whose fields are all
+valid), so one run lists every mistake; each check collects its problems rather than raising
+at the first. The problems are then sorted as their fields appear in the file
+(:func:`springskin.errors.in_file_order`), each with the field path the user wrote.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from pydantic import ValidationError
+
+from springskin.control import Limits, controller_names
+from springskin.controller import SkinController
+from springskin.errors import (
+    FileErrors,
+    InvalidFile,
+    InvalidName,
+    SpringskinError,
+    file_error,
+    in_file_order,
+)
+from springskin.robot.kinematics import MujocoKinematics
+from springskin.robot.resolve import RobotModel
+from springskin.robot.skin import SensorSpec, Skin, read_toml, schema_problems
+from springskin.robot.skin_source import resolve_skin
+from springskin.sim.assembly import arm_start, ik_miss
+from springskin.sim.checks import param_error, start_problems
+from springskin.sim.robots import resolve_one
+from springskin.sim.scenario import (
+    FileCheck,
+    RobotSpec,
+    Scenario,
+    check_file,
+    shipped_scenarios,
+)
+from springskin.sim.world import build_world
+
+__all__ = [
+    "START_FIELDS",
+    "load_checked",
+    "model_problems",
+    "parse_checked",
+    "problems_of",
+    "robot_problems",
+    "scenario_problems",
+]
+
+Problems = list[tuple[str, str]]
+
+
+def problems_of(err: SpringskinError, source: str, field: str) -> Problems:
+    """An error raised by a check as ``(field path, message)`` pairs.
+
+    Args:
+        err: the error.
+        source: the scenario file: an :class:`InvalidFile` of it keeps its own field paths.
+        field: the field path for any other error (one of another file names that file).
+    """
+    if isinstance(err, FileErrors) and err.path == source:
+        return list(err.problems)
+    if isinstance(err, InvalidFile) and err.path == source:
+        return [(err.field, err.expected)]
+    text, name = str(err), getattr(err, "name", None)
+    if isinstance(name, str) and text.startswith(f"{name}: "):  # InvalidParameter names itself
+        text = text.removeprefix(f"{name}: ")
+    return [(field, text)]
+
+
+def _override_problems(where: str, r: RobotSpec, skin: Skin) -> Problems:
+    """Spring overrides (``skin_params``, ``skin_per_link``) that do not fit the skin.
+
+    A link of ``skin_per_link`` must carry sensors; every sensor must keep f_k <= r_k <= f_s
+    and positive lengths with the overrides applied. One problem per overriding field, naming
+    the first sensor that breaks and how many more do.
+    """
+    out: Problems = []
+    links = set(skin.links)
+    for link in r.skin_per_link:
+        if link not in links:
+            msg = str(InvalidName("link with sensors", link, links))
+            out.append((f"{where}.skin_per_link.{link}", msg))
+    broken: dict[str, list[str]] = {}
+    for s in skin.sensors:
+        fields = s.model_dump() | dict(r.skin_params) | dict(r.skin_per_link.get(s.link, {}))
+        try:
+            SensorSpec(**fields)
+        except ValidationError as err:
+            field, msg = schema_problems(err, fields, SensorSpec)[0]
+            at = f"skin_per_link.{s.link}" if s.link in r.skin_per_link else "skin_params"
+            what = msg if field == "(top level)" else f"{field} {msg}"
+            broken.setdefault(f"{where}.{at}", []).append(f"sensor {s.name!r} ({s.link}): {what}")
+    for at, found in broken.items():
+        more = f" (and {len(found) - 1} more sensor(s))" if len(found) > 1 else ""
+        out.append((at, f"with these overrides, {found[0]}{more}"))
+    return out
+
+
+def robot_problems(
+    scn: Scenario,
+    i: int,
+    rm: RobotModel,
+    controller: str | None = None,
+    unsure: frozenset[str] = frozenset(),
+) -> tuple[Problems, np.ndarray | None]:
+    """Every problem of one robot that needs its model; each check runs whatever the others find.
+
+    Args:
+        scn: the scenario (or its valid part).
+        i: the robot's index in ``scn.robot``.
+        rm: the robot, resolved.
+        controller: the controller that will drive it, when not the file's.
+        unsure: fields at their defaults because the file's values are wrong: a check that
+            reads one of them is left out (it would judge a value the user did not write).
+
+    Returns:
+        The problems, and the robot's start when ``initial_ik`` moved its arm (else None).
+    """
+    r = scn.robot[i]
+    where = f"robot[{i}] ({r.name!r})"
+    info = rm.info
+    out: Problems = []
+    q0 = np.zeros(info.n)
+    if r.initial_q is not None:
+        if len(r.initial_q) != info.n:
+            joints = ", ".join(info.joint_names)
+            out.append(
+                (
+                    f"{where}.initial_q",
+                    f"expected {info.n} joint values ({joints}), got {len(r.initial_q)}",
+                )
+            )
+        else:
+            q0 = np.asarray(r.initial_q, float)
+    qdot_max = r.limits.qdot_max
+    if qdot_max is not None and len(qdot_max) != info.n:
+        out.append(
+            (
+                f"{where}.limits.qdot_max",
+                f"expected {info.n} values, one per joint ({', '.join(info.joint_names)}), got "
+                f"{len(qdot_max)}",
+            )
+        )
+        qdot_max = None
+    skin: Skin | None = None
+    try:
+        skin = resolve_skin(
+            r.skin, rm.model, info.link_names, base_dir=scn.base_dir, seed=scn.seed * 1009 + i
+        )
+    except SpringskinError as err:
+        out += problems_of(err, scn.source, f"{where}.skin")
+    kin: MujocoKinematics | None = None
+    frame = info.base_site if r.task == "planar" else info.ee_site
+    if skin is not None and "skin" not in unsure:
+        overrides = _override_problems(where, r, skin)
+        out += overrides
+        if (r.skin_params or r.skin_per_link) and not overrides:
+            skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+        for j, sw in enumerate(r.sensor_switch):
+            if sw.sensor not in skin.names:
+                msg = str(InvalidName("sensor", sw.sensor, skin.names))
+                out.append((f"{where}.sensor_switch[{j}].sensor", msg))
+        name = controller or r.controller
+        if name in controller_names():
+            limits = Limits(
+                qdot_max=rm.qdot_max if qdot_max is None else np.asarray(qdot_max, float),
+                q_min=info.q_min,
+                q_max=info.q_max,
+            )
+            try:
+                ctl = SkinController(
+                    rm, skin, name, params=r.params, task=r.task, limits=limits, dt=scn.t_s
+                )
+                kin, frame = ctl.kin, ctl.frame
+            except InvalidName as err:
+                out.append((where, str(err)))
+            except SpringskinError as err:
+                bad = param_error(scn.source, f"{where}.params", err)
+                out.append((bad.field, bad.expected))
+    start = None
+    ik_reads = {"initial_q", "path", "task", "goal_tolerance"}
+    if r.initial_ik and r.task != "planar" and q0.shape == (info.n,) and not unsure & ik_reads:
+        kin = kin or MujocoKinematics(rm)
+        point = np.asarray(r.path.points[0], float)
+        start, miss = arm_start(kin, q0, point, frame)
+        missed = ik_miss(where, point, miss, scn.goal_tolerance)
+        if missed is not None:
+            out.append(missed)
+    return out, start
+
+
+#: A robot's fields that decide where it stands at t = 0.
+START_FIELDS = frozenset({"model", "frame", "initial_q", "initial_ik", "task", "path"})
+
+
+def model_problems(
+    scn: Scenario,
+    controller: str | None = None,
+    *,
+    unsure: Mapping[int, frozenset[str]] | None = None,
+) -> Problems:
+    """Every problem of a scenario that needs its robots built (see the module's docstring).
+
+    The start (joint limits, overlaps) is checked when every robot resolves and has an
+    ``initial_q`` of the right length, after ``initial_ik`` has moved the arms.
+
+    Args:
+        scn: the scenario, or the valid part of a wrong file.
+        controller: the controller that will drive every robot, when not the file's.
+        unsure: per robot index, the fields at their defaults because the file's values are
+            wrong (:attr:`springskin.sim.scenario.FileCheck.dropped`, with the top-level
+            fields that are wrong); the checks that read them are left out.
+    """
+    unsure = unsure or {}
+    out: Problems = []
+    robots: list[RobotModel | None] = []
+    for i, r in enumerate(scn.robot):
+        if unsure.get(i, frozenset()) & {"model", "frame"}:
+            robots.append(None)
+            continue
+        try:
+            robots.append(resolve_one(scn, i, r))
+        except SpringskinError as err:
+            out += problems_of(err, scn.source, f"robot[{i}] ({r.name!r}).model")
+            robots.append(None)
+    starts: dict[int, np.ndarray] = {}
+    known: list[int] = []  # the robots whose start is known
+    for i, rm in enumerate(robots):
+        if rm is None:
+            continue
+        found, start = robot_problems(scn, i, rm, controller, unsure.get(i, frozenset()))
+        out += found
+        if start is not None:
+            starts[i] = start
+        if not any(f.endswith(".initial_q") for f, _ in found) and not (
+            unsure.get(i, frozenset()) & START_FIELDS
+        ):
+            known.append(i)
+    if not known:
+        return out
+    # the start of the robots whose start is known, their problems renumbered as in scn
+    part = scn if len(known) == len(scn.robot) else _with_robots(scn, known)
+    try:
+        world = build_world(part, [robots[i] for i in known])
+    except SpringskinError as err:
+        return out + problems_of(err, scn.source, "(world)")
+    for k, i in enumerate(known):
+        if i in starts:
+            world.data.qpos[world.robots[k].qpos_adr] = starts[i]
+    if starts:
+        mujoco.mj_forward(world.model, world.data)
+    renumber = FileCheck([], None, part, {"robot": tuple(known)})
+    return out + renumber.in_file(start_problems(part, world))
+
+
+def _with_robots(scn: Scenario, keep: list[int]) -> Scenario:
+    """The scenario with only the robots ``keep`` (its file and folder kept)."""
+    return scn.model_copy(update={"robot": [scn.robot[i] for i in keep]})
+
+
+def scenario_problems(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Problems:
+    """Every problem of a scenario file, in the file's order: its own and its model's.
+
+    Args:
+        data: the document.
+        source: the file, for messages.
+        base_dir: the folder its relative paths are resolved against.
+    """
+    return _checked(data, source, base_dir)[1]
+
+
+def _checked(
+    data: dict[str, Any], source: str, base_dir: Path | None
+) -> tuple[Scenario | None, Problems]:
+    check = check_file(data, source, base_dir)
+    found = list(check.problems)
+    if check.part is not None:
+        unsure = {
+            i: check.dropped.get(i, frozenset()) | check.invalid
+            for i in range(len(check.part.robot))
+        }
+        found += check.in_file(model_problems(check.part, unsure=unsure))
+    return check.scenario, in_file_order(found, data)
+
+
+def parse_checked(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Scenario:
+    """A scenario that passed every check, the model's too.
+
+    Raises:
+        InvalidFile: the file has problems; :class:`~springskin.errors.FileErrors` lists
+            every one, a line each, in the file's order.
+    """
+    scn, found = _checked(data, source, base_dir)
+    if scn is None or found:  # no scenario comes with its problems
+        raise file_error(source, found)
+    return scn
+
+
+def load_checked(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name, or a scenario file, that passed every check.
+
+    Raises:
+        InvalidName: neither a shipped name nor an existing file (lists the shipped names).
+        InvalidFile: the file has problems (every one, in the file's order).
+    """
+    shipped = shipped_scenarios()
+    if str(name_or_path) in shipped:
+        p = shipped[str(name_or_path)]
+    else:
+        p = Path(name_or_path)
+        if not p.exists():
+            if p.suffix == ".toml":
+                raise InvalidFile(p, "(file)", "no such file")
+            raise InvalidName("scenario", str(name_or_path), shipped)
+    return parse_checked(read_toml(p), str(p), p.parent)
