@@ -375,7 +375,8 @@ class RobotSpec(_Strict):
     )
     initial_ik: bool = Field(
         default=False,
-        description="move the arm (not the base) so the controlled point starts on the path",
+        description="move the arm (not the base) so the controlled point starts on the path "
+        "(refused when it stops farther than goal_tolerance from path.points[0])",
     )
     allow_unfinished_path: bool = Field(
         default=False,
