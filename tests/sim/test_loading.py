@@ -369,3 +369,21 @@ def test_scenario_problems_of_a_good_document_is_empty() -> None:
     }
     assert scenario_problems(doc, "d.toml") == []
     assert parse_scenario(doc, "d.toml").name == "d"
+
+
+def test_a_spring_override_that_breaks_a_sensor_names_the_override_that_does(
+    tmp_path: Path,
+) -> None:
+    text = GOOD.replace(
+        "skin_params = { rest_length = 0.5 }",
+        "skin_params = { rest_length = 0.5 }\n"
+        "skin_per_link = { base_link = { enabled = false, threshold = 0.6 } }",
+    )
+    with pytest.raises(InvalidFile) as err:
+        Simulation(load_scenario(write(tmp_path, text)))
+    assert err.value.field == "robot[0] ('youbot').skin_per_link.base_link"
+    assert "got 0.6 <= 0.5 <= 1.0" in err.value.expected
+    with pytest.raises(InvalidFile) as err:
+        Simulation(load_scenario(write(tmp_path, text.replace("0.5 }\n", "1.5 }\n", 1))))
+    assert err.value.field == "robot[0] ('youbot').skin_params"
+    assert "got 0.6 <= 1.5 <= 1.0" in err.value.expected  # with both applied

@@ -101,13 +101,22 @@ def _override_problems(where: str, r: RobotSpec, skin: Skin) -> Problems:
             SensorSpec(**fields)
         except ValidationError as err:
             field, msg = schema_problems(err, fields, SensorSpec)[0]
-            at = f"skin_per_link.{s.link}" if s.link in r.skin_per_link else "skin_params"
+            at = "skin_params" if _breaks(s, r.skin_params) else f"skin_per_link.{s.link}"
             what = msg if field == "(top level)" else f"{field} {msg}"
             broken.setdefault(f"{where}.{at}", []).append(f"sensor {s.name!r} ({s.link}): {what}")
     for at, found in broken.items():
         more = f" (and {len(found) - 1} more sensor(s))" if len(found) > 1 else ""
         out.append((at, f"with these overrides, {found[0]}{more}"))
     return out
+
+
+def _breaks(sensor: SensorSpec, overrides: Mapping[str, Any]) -> bool:
+    """Whether ``overrides`` alone make ``sensor`` invalid."""
+    try:
+        SensorSpec(**(sensor.model_dump() | dict(overrides)))
+    except ValidationError:
+        return True
+    return False
 
 
 def robot_problems(
