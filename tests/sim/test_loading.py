@@ -387,3 +387,20 @@ def test_a_spring_override_that_breaks_a_sensor_names_the_override_that_does(
         Simulation(load_scenario(write(tmp_path, text.replace("0.5 }\n", "1.5 }\n", 1))))
     assert err.value.field == "robot[0] ('youbot').skin_params"
     assert "got 0.6 <= 1.5 <= 1.0" in err.value.expected  # with both applied
+
+
+def test_a_sensor_group_on_an_unknown_link_is_found_with_the_other_problems(
+    tmp_path: Path,
+) -> None:
+    head, _, tail = GOOD.partition("\n[[robot]]")
+    text = (
+        f'{head}\n[sensor_model]\nkind = "ideal"\n[[sensor_model.group]]\nlinks = ["no_link"]\n'
+        f'kind = "vl53l1x"\n\n[[robot]]{tail}'
+    ).replace('controller = "nsb-linear"', 'controller = "nsb-linear"\nparams = { gama_o = 1 }')
+    p = write(tmp_path, text)
+    with pytest.raises(FileErrors) as err:
+        load_checked(p)
+    fields = [f for f, _ in lines_of(err, p)]
+    assert fields[0].startswith("sensor_model") and fields[1:] == [
+        "robot[0] ('youbot').params.gama_o"
+    ]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -38,7 +38,7 @@ from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.resolve import RobotModel
 from springskin.robot.skin import SensorSpec, Skin, read_toml, schema_problems
 from springskin.robot.skin_source import resolve_skin
-from springskin.sim.assembly import arm_start, ik_miss
+from springskin.sim.assembly import arm_start, ik_miss, make_sensors
 from springskin.sim.checks import param_error, start_problems
 from springskin.sim.robots import resolve_one
 from springskin.sim.scenario import (
@@ -52,6 +52,7 @@ from springskin.sim.world import build_world
 
 __all__ = [
     "START_FIELDS",
+    "RobotCheck",
     "load_checked",
     "model_problems",
     "parse_checked",
@@ -119,13 +120,21 @@ def _breaks(sensor: SensorSpec, overrides: Mapping[str, Any]) -> bool:
     return False
 
 
+class RobotCheck(NamedTuple):
+    """One robot's problems, and what its checks built for the checks of the world."""
+
+    problems: Problems
+    start: np.ndarray | None  # its joint values when ``initial_ik`` moved the arm
+    skin: Skin | None  # its skin with the overrides, when they apply
+
+
 def robot_problems(
     scn: Scenario,
     i: int,
     rm: RobotModel,
     controller: str | None = None,
     unsure: frozenset[str] = frozenset(),
-) -> tuple[Problems, np.ndarray | None]:
+) -> RobotCheck:
     """Every problem of one robot that needs its model; each check runs whatever the others find.
 
     Args:
@@ -137,7 +146,7 @@ def robot_problems(
             reads one of them is left out (it would judge a value the user did not write).
 
     Returns:
-        The problems, and the robot's start when ``initial_ik`` moved its arm (else None).
+        The problems, the robot's start when ``initial_ik`` moved its arm, and its skin.
     """
     r = scn.robot[i]
     where = f"robot[{i}] ({r.name!r})"
@@ -166,6 +175,7 @@ def robot_problems(
         )
         qdot_max = None
     skin: Skin | None = None
+    sure_skin: Skin | None = None
     try:
         skin = resolve_skin(
             r.skin, rm.model, info.link_names, base_dir=scn.base_dir, seed=scn.seed * 1009 + i
@@ -179,6 +189,8 @@ def robot_problems(
         out += overrides
         if (r.skin_params or r.skin_per_link) and not overrides:
             skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+        if not overrides:
+            sure_skin = skin
         for j, sw in enumerate(r.sensor_switch):
             if sw.sensor not in skin.names:
                 msg = str(InvalidName("sensor", sw.sensor, skin.names))
@@ -209,7 +221,7 @@ def robot_problems(
         missed = ik_miss(where, point, miss, scn.goal_tolerance)
         if missed is not None:
             out.append(missed)
-    return out, start
+    return RobotCheck(out, start, sure_skin)
 
 
 #: A robot's fields that decide where it stands at t = 0.
@@ -247,14 +259,17 @@ def model_problems(
             out += problems_of(err, scn.source, f"robot[{i}] ({r.name!r}).model")
             robots.append(None)
     starts: dict[int, np.ndarray] = {}
+    skins: dict[int, Skin] = {}
     known: list[int] = []  # the robots whose start is known
     for i, rm in enumerate(robots):
         if rm is None:
             continue
-        found, start = robot_problems(scn, i, rm, controller, unsure.get(i, frozenset()))
+        found, start, skin = robot_problems(scn, i, rm, controller, unsure.get(i, frozenset()))
         out += found
         if start is not None:
             starts[i] = start
+        if skin is not None:
+            skins[i] = skin
         if not any(f.endswith(".initial_q") for f, _ in found) and not (
             unsure.get(i, frozenset()) & START_FIELDS
         ):
@@ -272,8 +287,15 @@ def model_problems(
             world.data.qpos[world.robots[k].qpos_adr] = starts[i]
     if starts:
         mujoco.mj_forward(world.model, world.data)
+    found = start_problems(part, world)
+    for k, i in enumerate(known):  # the simulated sensors of each skin ([sensor_model])
+        if i in skins:
+            try:
+                make_sensors(part, world, world.robots[k], skins[i])
+            except SpringskinError as err:
+                found += problems_of(err, scn.source, "sensor_model")
     renumber = FileCheck([], None, part, {"robot": tuple(known)})
-    return out + renumber.in_file(start_problems(part, world))
+    return out + renumber.in_file(found)
 
 
 def _with_robots(scn: Scenario, keep: list[int]) -> Scenario:

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from springskin.errors import SpringskinError, file_error, in_file_order
+from springskin.errors import InvalidFile, SpringskinError, file_error, in_file_order
 from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
@@ -91,6 +91,11 @@ class Simulation:
         controller: override every robot's controller by this name.
         kinematic: force kinematic mode.
         duration: override the duration [s].
+
+    Raises:
+        InvalidFile: the scenario cannot run as written; every problem the robots' models
+            reveal is listed (:func:`springskin.sim.loading.model_problems`), in the file's
+            order.
     """
 
     def __init__(
@@ -111,9 +116,9 @@ class Simulation:
             self.world = build_world(scn)
             self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
             check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
-        except SpringskinError:
+        except InvalidFile:
             # the first problem stopped the build: list every one, in the file's order
-            problems = model_problems(scn, controller)
+            problems = model_problems(scn, controller)  # the error caught is among them
             if not problems:
                 raise
             order = scn.document or scn.model_dump(exclude_unset=True)
