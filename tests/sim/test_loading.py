@@ -404,3 +404,29 @@ def test_a_sensor_group_on_an_unknown_link_is_found_with_the_other_problems(
     assert fields[0].startswith("sensor_model") and fields[1:] == [
         "robot[0] ('youbot').params.gama_o"
     ]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "expected"),
+    [
+        ('mode = "kinematic"', "mode = 3", "mode", "unknown value 3; valid: dynamic, kinematic"),
+        ('name = "first"', 'name = ""', "name", "must not be empty (the run's name"),
+        (
+            'name = "youbot"',
+            'name = "my robot"',
+            "robot[0] ('my robot').name",
+            "'my robot' does not fit (unique among robots; letters, digits, _ and -)",
+        ),
+        ("duration = 10.0", "duration = nan", "duration", "expected a finite number, got nan"),
+    ],
+)
+def test_no_message_is_pydantic_s_raw_text(
+    tmp_path: Path, old: str, new: str, field: str, expected: str
+) -> None:
+    p = write(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(InvalidFile) as err:
+        load_scenario(p)
+    ((got, msg),) = lines_of(err, p)
+    assert got == field
+    assert msg.startswith(expected), msg
+    assert "Input should" not in msg and "String should" not in msg

@@ -274,6 +274,8 @@ def _bound_message(e: Any, info: Any) -> str:
     desc = getattr(info, "description", None) or ""
     unit = _unit(desc)
     value = e.get("input")
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"expected a finite number, got {value}" + _describe(info)
     notes = [desc] if desc else []
     if isinstance(value, int | float) and not isinstance(value, bool):
         for factor, name in _SCALES.get(unit, ()):
@@ -366,12 +368,20 @@ def _problem(
     head = kind.split("_", 1)[0]
     if head in _KINDS and kind.endswith(("_type", "_parsing", "_from_float")):
         return loc, "", _KINDS[head] if kind != "int_from_float" else "a whole number"
-    if kind == "literal_error" and isinstance(e.get("input"), str):
+    if kind == "literal_error":
         valid = re.findall(r"'([^']*)'", str((e.get("ctx") or {}).get("expected", "")))
+        value = e.get("input")
         if valid:
-            hint = did_you_mean(e["input"], valid)
-            return loc, f"unknown value {e['input']!r}{hint or ';'} valid: {', '.join(valid)}", None
-    return loc, str(e["msg"]).removeprefix("Value error, "), None
+            hint = did_you_mean(value, valid) if isinstance(value, str) else ""
+            return loc, f"unknown value {value!r}{hint or ';'} valid: {', '.join(valid)}", None
+    if kind == "string_pattern_mismatch":
+        return loc, f"{e.get('input')!r} does not fit" + _describe(info), None
+    if kind == "string_too_short":
+        return loc, "must not be empty" + _describe(info), None
+    msg = str(e["msg"])
+    if msg.startswith("Value error, "):  # our validators' own words
+        return loc, msg.removeprefix("Value error, "), None
+    return loc, msg + _describe(info), None
 
 
 def schema_problems(
