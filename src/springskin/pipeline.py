@@ -26,9 +26,10 @@ from springskin._jit import on_compile
 from springskin.analysis.metrics import run_metrics
 from springskin.control import controller_names
 from springskin.errors import InvalidName, NotARun
+from springskin.sim.loading import load_checked
 from springskin.sim.recorder import RECORDING_NAME, TRAJECTORY_NAME, Recording
 from springskin.sim.runner import Simulation
-from springskin.sim.scenario import Scenario, resolve_scenario
+from springskin.sim.scenario import Scenario
 
 __all__ = [
     "RunResult",
@@ -177,7 +178,7 @@ def run_scenario(
     With ``mcap``, the main run is also written as ``run.mcap`` (ROS 2 messages, see
     :mod:`springskin.report.mcap`).
     """
-    scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
+    scn = load_checked(scenario) if isinstance(scenario, str) else scenario
     if controller is not None:
         _check_controller(controller)
     out = Path(out) if out is not None else Path("runs") / scn.name
@@ -224,7 +225,7 @@ def compare_scenario(
     console: Console | None = None,
 ) -> RunResult:
     """Run each controller on the same scenario; write ``compare.json``, overlays, a report."""
-    scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
+    scn = load_checked(scenario) if isinstance(scenario, str) else scenario
     if not controllers:
         _check_controller("(none given)")
     for name in controllers:
