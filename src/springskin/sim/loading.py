@@ -58,6 +58,7 @@ __all__ = [
     "parse_checked",
     "problems_of",
     "robot_problems",
+    "run_problems",
     "scenario_problems",
 ]
 
@@ -301,6 +302,22 @@ def model_problems(
 def _with_robots(scn: Scenario, keep: list[int]) -> Scenario:
     """The scenario with only the robots ``keep`` (its file and folder kept)."""
     return scn.model_copy(update={"robot": [scn.robot[i] for i in keep]})
+
+
+def run_problems(scn: Scenario, controller: str | None = None) -> Problems:
+    """:func:`model_problems` in the order of the scenario's file (read again from its source).
+
+    A scenario not read from a file keeps the order of its fields.
+    """
+    problems = model_problems(scn, controller)
+    order: dict[str, Any] = {}
+    source = Path(scn.source)
+    if problems and source.suffix == ".toml" and source.is_file():
+        try:
+            order = read_toml(source)
+        except SpringskinError:
+            order = {}
+    return in_file_order(problems, order or scn.model_dump(exclude_unset=True))
 
 
 def scenario_problems(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Problems:

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from springskin.errors import InvalidFile, SpringskinError, file_error, in_file_order
+from springskin.errors import InvalidFile, SpringskinError, file_error
 from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
@@ -60,7 +60,7 @@ from springskin.sim.assembly import (
     scenario_skin,
 )
 from springskin.sim.checks import check_start
-from springskin.sim.loading import model_problems
+from springskin.sim.loading import run_problems
 from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
@@ -94,7 +94,7 @@ class Simulation:
 
     Raises:
         InvalidFile: the scenario cannot run as written; every problem the robots' models
-            reveal is listed (:func:`springskin.sim.loading.model_problems`), in the file's
+            reveal is listed (:func:`springskin.sim.loading.run_problems`), in the file's
             order.
     """
 
@@ -118,11 +118,10 @@ class Simulation:
             check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
         except InvalidFile:
             # the first problem stopped the build: list every one, in the file's order
-            problems = model_problems(scn, controller)  # the error caught is among them
+            problems = run_problems(scn, controller)  # the error caught is among them
             if not problems:
                 raise
-            order = scn.document or scn.model_dump(exclude_unset=True)
-            raise file_error(scn.source, in_file_order(problems, order)) from None
+            raise file_error(scn.source, problems) from None
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
     def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:

@@ -596,12 +596,6 @@ class Scenario(FromFile):
         "(path error), joints (q over time), snapshots (robot poses)",
     )
     _source: str = PrivateAttr(default="(scenario)")
-    _document: dict[str, Any] = PrivateAttr(default_factory=dict)
-
-    @property
-    def document(self) -> dict[str, Any]:
-        """The document the scenario was read from, in the file's order ({} if built in code)."""
-        return self._document
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -658,10 +652,11 @@ class FileCheck:
     Attributes:
         problems: ``(field path, message)`` pairs, in the order found.
         scenario: the whole scenario, when its fields are valid (else None).
-        part: the valid part: the whole scenario, or one of the entries of ``robot``,
-            ``obstacle`` and ``table`` that are valid and the top-level fields that are (the
-            others at their defaults); None when even that is not a scenario. Checks that
-            need more than the file (the robot models) run on it.
+        part: the valid part: the whole scenario, or one made of the valid top-level fields
+            and the valid entries of ``robot``, ``obstacle`` and ``table`` (a robot entry
+            without its wrong fields when it is valid so; the rest at their defaults); None
+            when even that is not a scenario. The checks that need more than the file (the
+            robot models) run on it.
         index: for each list of :data:`ENTRY_LISTS`, the file's index of each entry of
             ``part``.
         invalid: the top-level fields of the file that are wrong or missing.
@@ -715,14 +710,13 @@ def check_file(data: dict[str, Any], source: str, base_dir: Path | None = None) 
         return replace(check, problems=check.problems + check.in_file(found))
     except TypeError as err:  # e.g. a table where a list was expected at the top level
         return FileCheck([("(top level)", str(err))], None, None)
-    _place(scn, data, source, base_dir)
+    _place(scn, source, base_dir)
     return FileCheck(name_problems(scn) + path_time_problems(scn), scn, scn)
 
 
-def _place(scn: Scenario, data: dict[str, Any], source: str, base_dir: Path | None) -> None:
+def _place(scn: Scenario, source: str, base_dir: Path | None) -> None:
     scn._source = source
     scn._base_dir = base_dir or Path(".")
-    scn._document = data
 
 
 def _valid_part(
@@ -764,7 +758,7 @@ def _valid_part(
         part = Scenario(**kept)
     except (ValidationError, TypeError):
         return FileCheck(problems, None, None, index, invalid)
-    _place(part, kept, source, base_dir)
+    _place(part, source, base_dir)
     return FileCheck(problems, None, part, index, invalid, dropped)
 
 
