@@ -430,3 +430,40 @@ def test_no_message_is_pydantic_s_raw_text(
     assert got == field
     assert msg.startswith(expected), msg
     assert "Input should" not in msg and "String should" not in msg
+
+
+def _models() -> list[type]:
+    from pydantic import BaseModel
+
+    from springskin.sim import scenario
+
+    return [
+        m
+        for m in vars(scenario).values()
+        if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == scenario.__name__
+    ]
+
+
+@pytest.mark.parametrize("model", _models(), ids=lambda m: m.__name__)
+def test_every_scenario_field_has_a_description_so_its_errors_can_say_what_it_is(
+    model: type,
+) -> None:
+    bare = [f for f, info in model.model_fields.items() if not info.description]
+    assert not bare, f"{model.__name__}: fields without a description: {bare}"
+
+
+def test_a_sensor_group_bound_names_its_unit(tmp_path: Path) -> None:
+    head, _, tail = GOOD.partition("\n[[robot]]")
+    text = (
+        f'{head}\n[[sensor_model.group]]\nlinks = ["base_link"]\nkind = "vl53l1x"\n'
+        f"latency_s = 40\n\n[[robot]]{tail}"
+    )
+    p = write(tmp_path, text)
+    with pytest.raises(InvalidFile) as err:
+        load_scenario(p)
+    ((field, msg),) = lines_of(err, p)
+    assert field == "sensor_model.group[0].latency_s"
+    assert msg == (
+        "must be at most 10 s, got 40 (measurement to reading [s]; 40 looks like "
+        "milliseconds: 0.04 s)"
+    )

@@ -253,7 +253,7 @@ def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tup
     shown = "[" + ", ".join(f"{x:g}" for x in point) + "]"
     return (
         f"{where}.initial_ik",
-        f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.2f} m from it "
+        f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.3g} m from it "
         f"(goal_tolerance is {tolerance:g} m); move the point within reach or set initial_q",
     )
 

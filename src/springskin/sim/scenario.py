@@ -428,17 +428,27 @@ class SensorGroupSpec(_Strict):
     :class:`SensorModelSpec`.
     """
 
-    links: list[str] = Field(default_factory=list)
-    sensors: list[str] = Field(default_factory=list)
-    kind: SensorKind
-    rate_hz: float | None = Field(default=None, gt=0, le=10000)
-    latency_s: float | None = Field(default=None, ge=0, le=10)
-    noise: float | None = Field(default=None, ge=0, le=1)
-    noise_rel: float | None = Field(default=None, ge=0, le=1)
-    dropout: float | None = Field(default=None, ge=0, le=1)
-    rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
-    timeout_s: float | None = Field(default=None, gt=0, le=100)
-    self_mask: bool | None = None
+    links: list[str] = Field(default_factory=list, description="links whose sensors it picks")
+    sensors: list[str] = Field(default_factory=list, description="sensors it picks, by name")
+    kind: SensorKind = Field(description="their time-of-flight model (or ideal)")
+    rate_hz: float | None = Field(default=None, gt=0, le=10000, description="rate [Hz]")
+    latency_s: float | None = Field(
+        default=None, ge=0, le=10, description="measurement to reading [s]"
+    )
+    noise: float | None = Field(default=None, ge=0, le=1, description="noise at 0 m [m]")
+    noise_rel: float | None = Field(
+        default=None, ge=0, le=1, description="its growth with distance [m/m]"
+    )
+    dropout: float | None = Field(
+        default=None, ge=0, le=1, description="probability a zone fails, per frame"
+    )
+    rays_per_zone: int | None = Field(
+        default=None, ge=1, le=1024, description="rays cast per zone (a square)"
+    )
+    timeout_s: float | None = Field(
+        default=None, gt=0, le=100, description="older readings fail [s]"
+    )
+    self_mask: bool | None = Field(default=None, description="drop rays that hit the robot")
 
     _check = field_validator("rate_hz", "latency_s", "noise", "timeout_s", mode="after")(_finite)
 
