@@ -418,6 +418,9 @@ def test_a_sensor_group_on_an_unknown_link_is_found_with_the_other_problems(
             "'my robot' does not fit (unique among robots; letters, digits, _ and -)",
         ),
         ("duration = 10.0", "duration = nan", "duration", "expected a finite number, got nan"),
+        # a negative seed reached numpy's generator, which raised a bare ValueError at the run
+        ("duration = 10.0", "duration = 10.0\nseed = -1", "seed", "must be at least 0, got -1"),
+        ("duration = 10.0", "duration = 10.0\nseed = nan", "seed", "expected a finite number"),
     ],
 )
 def test_no_message_is_pydantic_s_raw_text(

@@ -365,6 +365,8 @@ def _problem(
         return loc, f"needs at {side} {bound} item(s), got {got}" + _describe(info), None
     if kind in _BOUNDS:
         return loc, _bound_message(e, info), None
+    if kind == "finite_number":
+        return loc, f"expected a finite number, got {e.get('input')}" + _describe(info), None
     head = kind.split("_", 1)[0]
     if head in _KINDS and kind.endswith(("_type", "_parsing", "_from_float")):
         return loc, "", _KINDS[head] if kind != "int_from_float" else "a whole number"

@@ -569,7 +569,7 @@ class Scenario(FromFile):
         gt=0,
         description="physics timestep, <= t_s and dividing it; default: t_s [s]",
     )
-    seed: int = Field(default=0, description="seed of the sensor noise and dropout")
+    seed: int = Field(default=0, ge=0, description="seed of the sensor noise and dropout")
     mode: Literal["dynamic", "kinematic"] = Field(
         default="dynamic",
         description="dynamic: forward dynamics with joint servos; kinematic: commands "
