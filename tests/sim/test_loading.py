@@ -470,3 +470,30 @@ def test_a_sensor_group_bound_names_its_unit(tmp_path: Path) -> None:
         "must be at most 10 s, got 40 (measurement to reading [s]; 40 looks like "
         "milliseconds: 0.04 s)"
     )
+
+
+def test_the_controller_parameters_are_checked_whatever_the_skin(tmp_path: Path) -> None:
+    text = GOOD.replace('skin = "base8"', 'skin = "base9"').replace(
+        'controller = "nsb-linear"', 'controller = "nsb-linear"\nparams = { gama_o = 1 }'
+    )
+    p = write(tmp_path, text)
+    with pytest.raises(FileErrors) as err:
+        load_checked(p)
+    found = lines_of(err, p)
+    assert [f for f, _ in found] == [
+        "robot[0] ('youbot').skin",
+        "robot[0] ('youbot').params.gama_o",
+    ]
+    assert "did you mean 'base8'?" in found[0][1] and "did you mean 'gamma_o'?" in found[1][1]
+
+
+def test_an_initial_ik_is_not_judged_from_a_start_of_the_wrong_length(tmp_path: Path) -> None:
+    p = write(
+        tmp_path,
+        ARM.replace("initial_q = [0, 0, 0, 0, 1.4, 1.0, 0.5, 0]", "initial_q = [9, 0]").replace(
+            "[0.5, 0.0, 0.4], [0.6", "[1.5, 0.0, 0.4], [1.6"
+        ),
+    )
+    with pytest.raises(InvalidFile) as err:
+        load_checked(p)
+    assert [f for f, _ in lines_of(err, p)] == ["robot[0] ('youbot').initial_q"]

@@ -7,11 +7,18 @@ robots built: the length of ``initial_q`` and its joint limits, the joint speed 
 skin and its overrides, the controller's parameters, the sensor switches, an ``initial_ik``
 that cannot reach the path's first point, and the obstacles a robot overlaps at the start.
 
-:func:`scenario_problems` runs both in one pass. When some fields of a file are wrong, the
-model's checks run on its valid part (the robots, obstacles and tables whose fields are all
-valid), so one run lists every mistake; each check collects its problems rather than raising
-at the first. The problems are then sorted as their fields appear in the file
+:func:`scenario_problems` runs both in one pass; :func:`load_checked` (what ``springskin run``
+and ``view`` use) raises them as one :class:`~springskin.errors.FileErrors`, a line each. When
+some fields of a file are wrong, the model's checks run on its valid part: the obstacles and
+tables whose fields are all valid, and each robot without its wrong fields, a check that would
+read one of them at its default left out (a robot whose ``initial_q`` is wrong is not judged at
+the zero pose). Each check collects its problems rather than raising at the first. The
+problems are then sorted as their fields appear in the file
 (:func:`springskin.errors.in_file_order`), each with the field path the user wrote.
+
+A :class:`~springskin.sim.runner.Simulation` of a scenario that passed the file's own checks
+only (:func:`springskin.sim.scenario.load_scenario`) lists the model's problems the same way
+(:func:`run_problems`) when one of them stops its build.
 """
 
 from __future__ import annotations
@@ -24,8 +31,8 @@ import mujoco
 import numpy as np
 from pydantic import ValidationError
 
-from springskin.control import Limits, controller_names
-from springskin.controller import SkinController
+from springskin.control import Limits, controller_names, make_controller
+from springskin.control.params import ControllerParams
 from springskin.errors import (
     FileErrors,
     InvalidFile,
@@ -71,7 +78,8 @@ def problems_of(err: SpringskinError, source: str, field: str) -> Problems:
     Args:
         err: the error.
         source: the scenario file: an :class:`InvalidFile` of it keeps its own field paths.
-        field: the field path for any other error (one of another file names that file).
+        field: the field path for any other error (an error of another file, a skin file,
+            keeps that file's name in its message).
     """
     if isinstance(err, FileErrors) and err.path == source:
         return list(err.problems)
@@ -153,7 +161,7 @@ def robot_problems(
     where = f"robot[{i}] ({r.name!r})"
     info = rm.info
     out: Problems = []
-    q0 = np.zeros(info.n)
+    q0: np.ndarray | None = np.zeros(info.n)  # None: the start is not known
     if r.initial_q is not None:
         if len(r.initial_q) != info.n:
             joints = ", ".join(info.joint_names)
@@ -163,6 +171,7 @@ def robot_problems(
                     f"expected {info.n} joint values ({joints}), got {len(r.initial_q)}",
                 )
             )
+            q0 = None
         else:
             q0 = np.asarray(r.initial_q, float)
     qdot_max = r.limits.qdot_max
@@ -175,50 +184,42 @@ def robot_problems(
             )
         )
         qdot_max = None
-    skin: Skin | None = None
     sure_skin: Skin | None = None
-    try:
-        skin = resolve_skin(
-            r.skin, rm.model, info.link_names, base_dir=scn.base_dir, seed=scn.seed * 1009 + i
-        )
-    except SpringskinError as err:
-        out += problems_of(err, scn.source, f"{where}.skin")
-    kin: MujocoKinematics | None = None
-    frame = info.base_site if r.task == "planar" else info.ee_site
-    if skin is not None and "skin" not in unsure:
-        overrides = _override_problems(where, r, skin)
-        out += overrides
-        if (r.skin_params or r.skin_per_link) and not overrides:
-            skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
-        if not overrides:
-            sure_skin = skin
-        for j, sw in enumerate(r.sensor_switch):
-            if sw.sensor not in skin.names:
-                msg = str(InvalidName("sensor", sw.sensor, skin.names))
-                out.append((f"{where}.sensor_switch[{j}].sensor", msg))
-        name = controller or r.controller
-        if name in controller_names():
-            limits = Limits(
-                qdot_max=rm.qdot_max if qdot_max is None else np.asarray(qdot_max, float),
-                q_min=info.q_min,
-                q_max=info.q_max,
+    if "skin" not in unsure:
+        try:
+            skin = resolve_skin(
+                r.skin, rm.model, info.link_names, base_dir=scn.base_dir, seed=scn.seed * 1009 + i
             )
-            try:
-                ctl = SkinController(
-                    rm, skin, name, params=r.params, task=r.task, limits=limits, dt=scn.t_s
-                )
-                kin, frame = ctl.kin, ctl.frame
-            except InvalidName as err:
-                out.append((where, str(err)))
-            except SpringskinError as err:
-                bad = param_error(scn.source, f"{where}.params", err)
-                out.append((bad.field, bad.expected))
+        except SpringskinError as err:
+            out += problems_of(err, scn.source, f"{where}.skin")
+        else:
+            overrides = _override_problems(where, r, skin)
+            out += overrides
+            if not overrides:
+                sure_skin = skin.with_params(per_link=r.skin_per_link, **r.skin_params)
+            for j, sw in enumerate(r.sensor_switch):
+                if sw.sensor not in skin.names:
+                    msg = str(InvalidName("sensor", sw.sensor, skin.names))
+                    out.append((f"{where}.sensor_switch[{j}].sensor", msg))
+    name = controller or r.controller
+    if name in controller_names():  # an unknown one is the file's names' problem
+        limits = Limits(
+            qdot_max=rm.qdot_max if qdot_max is None else np.asarray(qdot_max, float),
+            q_min=info.q_min,
+            q_max=info.q_max,
+        )
+        try:  # the parameters as SkinController reads them (they need no skin)
+            params = ControllerParams.from_flat(name, r.params).for_controller(name)
+            make_controller(name, n=info.n, limits=limits, dt=scn.t_s, task=r.task, params=params)
+        except SpringskinError as err:
+            bad = param_error(scn.source, f"{where}.params", err)
+            out.append((bad.field, bad.expected))
     start = None
     ik_reads = {"initial_q", "path", "task", "goal_tolerance"}
-    if r.initial_ik and r.task != "planar" and q0.shape == (info.n,) and not unsure & ik_reads:
-        kin = kin or MujocoKinematics(rm)
+    if r.initial_ik and r.task != "planar" and q0 is not None and not unsure & ik_reads:
+        kin = MujocoKinematics(rm)
         point = np.asarray(r.path.points[0], float)
-        start, miss = arm_start(kin, q0, point, frame)
+        start, miss = arm_start(kin, q0, point, info.ee_site)
         missed = ik_miss(where, point, miss, scn.goal_tolerance)
         if missed is not None:
             out.append(missed)
