@@ -342,7 +342,9 @@ def _checked(
             i: check.dropped.get(i, frozenset()) | check.invalid
             for i in range(len(check.part.robot))
         }
-        found += check.in_file(model_problems(check.part, unsure=unsure))
+        seen = {f for f, _ in found}  # a field the file's checks refuse is theirs alone
+        model = check.in_file(model_problems(check.part, unsure=unsure))
+        found += [(f, e) for f, e in model if f not in seen]
     return check.scenario, in_file_order(found, data)
 
 
