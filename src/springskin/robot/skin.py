@@ -330,8 +330,6 @@ def _problem(
         loc = loc[:-1]
     # drop what the user did not write after the field: a union member's tag
     while len(loc) > at + 1 and isinstance(loc[-1], str) and not _value_at(data, loc)[0]:
-        if e["type"] == "missing" and len(loc) == at + 2:
-            break
         loc = loc[:-1]
     rest = loc[at + 1 :] if at >= 0 else ()
     kind = e["type"]
