@@ -29,6 +29,7 @@ WARMUP_SCENE = {
             "initial_q": [0.0, 0.0, 0.0, 0.0, 0.6, -1.0, 0.9, 0.0],
             "task": "position",
             "path": {"points": [[0.45, 0.0, 0.35], [0.45, 0.1, 0.35]], "speed": 0.1},
+            "allow_unfinished_path": True,  # three ticks load the kernels, no path ends
         }
     ],
     "obstacle": [
