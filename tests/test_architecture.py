@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("springskin.robot", "springskin.sensing", "springskin.peers"),
     ("springskin.controller",),
     ("springskin.sim",),
-    ("springskin.analysis",),
+    ("springskin.analysis", "springskin.safety"),
     ("springskin.report",),
     ("springskin.pipeline",),
     ("springskin.sweep",),

@@ -349,6 +349,77 @@ def skin_cmd(
 
 @app.command()
 @_friendly
+def safety(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")] = "youbot",
+    skin: Annotated[str, typer.Option(help="Skin preset, TOML file or auto:N.")] = "base8",
+    sensor_model: Annotated[
+        str, typer.Option(help="ideal or a time-of-flight model (e.g. vl53l5cx-8x8).")
+    ] = "vl53l5cx-8x8",
+    t_s: Annotated[float, typer.Option(help="Control period [s].")] = 0.001,
+    human_speed: Annotated[float, typer.Option(help="Human approach speed v_h [m/s].")] = 1.6,
+    intrusion: Annotated[float, typer.Option(help="Intrusion distance C [m].")] = 0.0,
+    robot_uncertainty: Annotated[
+        float, typer.Option(help="Robot position uncertainty Z_r [m].")
+    ] = 0.0,
+    kinematic: Annotated[
+        bool, typer.Option("--kinematic", help="Measure the stop without dynamics.")
+    ] = False,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the terms to this JSON file.")
+    ] = None,
+) -> None:
+    """The protective separation distance S_p of ISO/TS 15066 for a robot and its skin."""
+    from rich.table import Table
+
+    from springskin.safety import separation_distance
+
+    with console.status("measuring the robot's stop in the simulator"):
+        sp = separation_distance(
+            robot,
+            skin=skin,
+            sensor_model=sensor_model,
+            t_s=t_s,
+            human_speed=human_speed,
+            intrusion=intrusion,
+            robot_uncertainty=robot_uncertainty,
+            mode="kinematic" if kinematic else "dynamic",
+        )
+    table = Table(title=f"S_p = S_h + S_r + S_s + C + Z_d + Z_r: {robot}, {sensor_model}")
+    table.add_column("term")
+    table.add_column("[m]", justify="right", no_wrap=True)
+    table.add_column("how")
+    table.add_column("from")
+    for term in sp.terms:
+        table.add_row(term.symbol, f"{term.value:.3f}", term.formula, term.source)
+    console.print(table)
+    console.print(
+        f"S_p = {sp.total:.3f} m (T_r = {sp.reaction_time_s * 1e3:.1f} ms, "
+        f"T_s = {sp.stop.time_s * 1e3:.0f} ms, v_r = {sp.robot_speed_m_s:.2f} m/s)",
+        highlight=False,
+    )
+    if sp.total <= sp.sensor_range_m:
+        console.print(
+            f"the sensors see to {sp.sensor_range_m:.2f} m: a person approaching at "
+            f"{human_speed:g} m/s is seen {sp.sensor_range_m - sp.total:.2f} m before S_p",
+            highlight=False,
+        )
+    else:
+        console.print(
+            f"[bold red]S_p exceeds the sensors' range ({sp.sensor_range_m:.2f} m) by "
+            f"{sp.total - sp.sensor_range_m:.2f} m[/]: a person at {human_speed:g} m/s is seen "
+            "too late for the robot to stop before contact",
+            highlight=False,
+        )
+    if json_out is not None:
+        import json
+
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps(sp.as_dict(), indent=2) + "\n")
+        console.print(f"wrote {json_out}", highlight=False)
+
+
+@app.command()
+@_friendly
 def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:

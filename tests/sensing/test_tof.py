@@ -277,7 +277,7 @@ def test_scenario_sensor_model_kind_and_errors(tmp_path) -> None:
     base = resolve_scenario("case1")
     assert base.sensor_model.kind == "ideal" and not base.sensor_model.latency_margin
     text = (
-        'name = "x"\nduration = 1.0\n[sensor_model]\nkind = "{kind}"\n{extra}\n'
+        'name = "x"\nduration = 5.0\n[sensor_model]\nkind = "{kind}"\n{extra}\n'
         '[[robot]]\ntask = "planar"\n[robot.path]\npoints = [[0, 0], [1, 1]]\nspeed = 0.3\n'
     )
     f = tmp_path / "s.toml"

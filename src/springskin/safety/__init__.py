@@ -1,0 +1,21 @@
+"""The protective separation distance of ISO/TS 15066's speed and separation monitoring."""
+
+from springskin.safety.separation import (
+    HUMAN_SPEED,
+    SeparationDistance,
+    StopMeasurement,
+    Term,
+    max_point_speed,
+    measure_stop,
+    separation_distance,
+)
+
+__all__ = [
+    "HUMAN_SPEED",
+    "SeparationDistance",
+    "StopMeasurement",
+    "Term",
+    "max_point_speed",
+    "measure_stop",
+    "separation_distance",
+]
