@@ -52,7 +52,9 @@ _ZERO_TWIST.setflags(write=False)
 _JIT_CONTROLLERS = (*CONTROLLER_NAMES, "qp-damper")
 _ndarray = np.ndarray
 _bool = np.dtype(bool)
+_float = np.dtype(float)
 _SHAPE3 = (3,)
+_SHAPE33 = (3, 3)
 _SHAPE6 = (6,)
 
 
@@ -73,6 +75,8 @@ class Target:
 
 
 def _vector(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    if np.iscomplexobj(value):
+        raise InvalidParameter(name, f"real numbers of shape {shape}, got complex ones")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -190,6 +194,7 @@ class SkinController:
         self._inp: TickInput | None = None  # refilled every step
         self._qshape = (info.n,)
         self._Nshape = (len(self.skin),)
+        self._N3shape = (len(self.skin), 3)
         self._tick = self.kin.tick
         self._step = self.controller.step
 
@@ -289,20 +294,35 @@ class SkinController:
             x_d, twist, R_d = target.pos, target.twist, target.R
             if twist is None:
                 twist = _ZERO_TWIST
-            elif twist.__class__ is not _ndarray or twist.shape != _SHAPE6:
+            elif twist.__class__ is not _ndarray or twist.shape != _SHAPE6 or twist.dtype != _float:
                 twist = _vector("target.twist", twist, _SHAPE6)
             if R_d is None:
                 R_d = self._R_hold
+            elif R_d.__class__ is not _ndarray or R_d.shape != _SHAPE33 or R_d.dtype != _float:
+                R_d = _vector("target.R", R_d, _SHAPE33)
         else:
             x_d, twist, R_d = target, _ZERO_TWIST, self._R_hold
-        if x_d.__class__ is not _ndarray or x_d.shape != _SHAPE3:
+        if x_d.__class__ is not _ndarray or x_d.shape != _SHAPE3 or x_d.dtype != _float:
             x_d = _vector("target.pos", x_d, _SHAPE3)
-        if distance.__class__ is not _ndarray or distance.shape != self._Nshape:
+        if (
+            distance.__class__ is not _ndarray
+            or distance.shape != self._Nshape
+            or distance.dtype != _float
+        ):
             distance = _vector("distance", distance, self._Nshape)
-        if direction.__class__ is not _ndarray:
-            direction = _vector("direction", direction, (self.N, 3))
-        if valid.__class__ is not _ndarray or valid.dtype != _bool:
-            valid = np.asarray(valid, dtype=bool)
+        if (
+            direction.__class__ is not _ndarray
+            or direction.shape != self._N3shape
+            or direction.dtype != _float
+        ):
+            direction = _vector("direction", direction, self._N3shape)
+        if valid.__class__ is not _ndarray or valid.dtype != _bool or valid.shape != self._Nshape:
+            try:
+                valid = np.asarray(valid, dtype=bool)
+            except (TypeError, ValueError):
+                raise InvalidParameter("valid", f"{self.N} flags, got {valid!r}") from None
+            if valid.shape != self._Nshape:
+                raise InvalidParameter("valid", f"shape {self._Nshape}, got {valid.shape}")
         sp = self._sp
         inp = self._inp
         if springs is not None:  # this tick only: the next tick binds the skin's again
