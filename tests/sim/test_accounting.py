@@ -72,6 +72,7 @@ def obstacle_scene(tmp_path: Path, mode: str) -> Scenario:
         skin_params = {{ enabled = false }}
         initial_q = {ARM_UP}
         task = "planar"
+        allow_unfinished_path = true  # the run ends at the crash, before the path does
         [robot.path]
         points = [[0, 0], [1.0, 0]]
         speed = 0.4
@@ -99,6 +100,7 @@ def robots_scene(tmp_path: Path, mode: str) -> Scenario:
         skin_params = {{ enabled = false }}
         initial_q = [{x0}, 0, 0, 0, 1.4, 1.0, 0.5, 0]
         task = "planar"
+        allow_unfinished_path = true  # the run ends at the crash, before the path does
         [robot.path]
         points = [[{x0}, 0], [{x1}, 0]]
         speed = 0.4
