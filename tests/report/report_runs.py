@@ -9,7 +9,9 @@ a small inline MJCF compiled by MuJoCo and recorded as MJB bytes by
 on two slide joints with a wheel and an arm capsule on a hinge (two sensors: one on the base,
 one at the arm's tip), a standing sphere, a box that moves on a mocap body, a floor. The
 motion is scripted; the sensors' distances are the exact distances to the sphere. The metrics
-are written by hand (plain dicts, as ``metrics.json`` holds them).
+are written by hand (plain dicts, as ``metrics.json`` holds them); each robot's controller
+parameters are recorded by the simulator's own :func:`springskin.sim.assembly.controller_params`
+from the registry's control law.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from springskin.control import controller_names
 from springskin.report import ReportFiles, write_report
 from springskin.report.replay import ReplayOptions
 from springskin.sim.recorder import (
@@ -128,21 +131,39 @@ def scripted_scenario(
 
 
 def controller_params(controller: str) -> dict[str, Any]:
-    """Typed parameters as :func:`springskin.sim.assembly.controller_params` writes them."""
-    combination: dict[str, Any] = {"kind": "none"}
-    if controller == "nsb-arctan":
-        combination = {"kind": "arctan", "K": 50.0}
-    elif controller == "nsb-linear":
-        combination = {"kind": "linear", "eps": 0.08}
-    elif controller == "nsb-crisp":
-        combination = {"kind": "crisp"}
-    return {
-        "springs": {"r_k": [0.4, 0.6], "f": [0.2, 0.3], "f_s": 1.0},
-        "combination": combination,
-        "gains": {"gamma_o": 1.0, "gamma_g": 2.0},
-        "options": {},
-        "controller": f"Scripted({controller!r})",
-    }
+    """Typed parameters as :func:`springskin.sim.assembly.controller_params` records them.
+
+    The control law is the registry's (with the scenario's gains, on the box robot's three
+    joints); a name the registry does not know (a test's ``"a"``) gets ``nsb-arctan``'s law.
+    """
+    from types import SimpleNamespace
+
+    from springskin.control import Limits, make_controller
+    from springskin.control.params import ControllerParams
+    from springskin.peers import register_peers
+    from springskin.sim.assembly import controller_params as recorded
+
+    register_peers()
+    law = controller if controller in controller_names() else "nsb-arctan"
+    flat = {"gamma_o": 1.0, "gamma_g": 2.0} if law.startswith("nsb") else {"gamma_g": 2.0}
+    typed = ControllerParams.from_flat(law, flat).for_controller(law)
+    ctl = SimpleNamespace(
+        skin=SimpleNamespace(
+            rest_length=np.array([s[1] for s in SENSORS]),
+            threshold=np.array([s[2] for s in SENSORS]),
+            range=np.ones(len(SENSORS)),
+        ),
+        controller=make_controller(
+            law,
+            n=3,
+            limits=Limits(np.ones(3), np.full(3, -5.0), np.full(3, 5.0)),
+            dt=0.01,
+            task="planar",
+            params=typed,
+        ),
+        params=typed,
+    )
+    return recorded(ctl)
 
 
 def scripted_recording(

@@ -106,6 +106,15 @@ def test_the_report_shows_each_controllers_typed_parameters(folders) -> None:
     assert "γ_o = 1 1/s, γ_g = 2 1/s" in table
     for name in ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf"):
         assert f">{name}</span>" in table
+    # APF's row: what its law ran with (η, ρ₀, k_p), no task combination and no ε of its own
+    apf = next(r for r in table.split("<tr>") if ">apf</span>" in r)
+    sub = json.loads((folders["case1"] / "compare" / "apf" / "recording.json").read_text())
+    own = sub["robots"][0]["params"]
+    assert own["combination"] == {"kind": "none"} and own["gains"]["gamma_o"] is None
+    assert "ε = " not in apf and "linear" not in apf and "γ_o" not in apf
+    assert "no task combination" in apf
+    assert f"η = {own['options']['eta']:g} m⁴/s, ρ₀ = r_k of each sensor" in apf
+    assert f"k_p = {own['options']['k_p']:g} 1/s" in apf
 
 
 def test_report_of_a_missing_folder_or_a_folder_that_is_no_run_is_one_line(tmp_path) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from report_runs import scripted_run
 
+from springskin.analysis.labels import METRIC_LABELS, metric_label
 from springskin.errors import SpringskinError
 from springskin.report import REPORT_NAME, write_report
 from springskin.report.html import DATA_MARKER, format_value, split_viser_html
@@ -73,7 +74,7 @@ def test_report_shows_scenario_parameters_and_metrics(single):
     # the typed parameters each robot's recording holds
     table = page.split("Controller parameters")[1].split("</table>")[0]
     assert "r_k 0.4 … 0.6 m, f 0.2 … 0.3 m" in table and "arctan, K = 50 1/m" in table
-    assert "title='Scripted('nsb-arctan')'" in table
+    assert "title='NSBController(name='nsb-arctan'" in table  # the control law's repr
 
 
 def test_every_figure_is_embedded_as_a_png_data_uri(single):
@@ -248,7 +249,7 @@ def test_metrics_have_a_glossary_with_units(single):
     _, path = single
     page = html.unescape(skeleton(page_of(path)))
     assert "What the metrics mean" in page
-    assert "<code>min_clearance_m</code></dt><dd>smallest exact distance" in page
+    assert "<dt>min clearance [m] <code>min_clearance_m</code></dt><dd>smallest exact" in page
     assert "[m]" in page and "[µs]" in page and "[count]" in page
 
 
@@ -277,3 +278,100 @@ def test_the_replay_opens_on_demand_paused_and_without_viser_notices(single):
     assert "springskinPaused" in client
     text = html.unescape(skeleton(page))
     assert "radius 0.25 m" in text and "half-extents 0.2 × 0.2 × 0.2 m" in text
+
+
+def _rows(page: str, table_class: str) -> list[list[str]]:
+    """The body rows of the first table of that class, as text cells."""
+    table = page.split(f'<table class="{table_class}">')[1].split("</table>")[0]
+    body = table.split("<tbody>")[1]
+    rows = re.findall(r"<tr>(.*?)</tr>", body, re.S)
+    return [[re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td>(.*?)</td>", r)] for r in rows]
+
+
+def test_the_metrics_table_names_each_metric_in_words_with_its_unit(single):
+    result, path = single
+    page = html.unescape(skeleton(page_of(path)))
+    names = [row[0] for row in _rows(page, "metrics")]
+    assert names == [metric_label(k) for k in result.metrics]
+    for key, label in (
+        ("min_clearance_m", "min clearance [m]"),
+        ("control_step_us_median", "step median [µs]"),
+        ("return_time_s", "return time [s]"),
+        ("self_collisions", "self-collisions [events]"),
+    ):
+        assert label in names, key
+    assert not [n for n in names if "_" in n], names  # no snake_case key left
+    values = dict((row[0], row[1]) for row in _rows(page, "metrics"))
+    assert values["min clearance [m]"] == "0.12"  # the label sits on its own metric's row
+
+
+def test_a_label_is_made_from_the_unit_a_new_key_carries():
+    assert metric_label("min_clearance_m") == METRIC_LABELS["min_clearance_m"]
+    assert metric_label("settle_time_s") == "settle time [s]"
+    assert metric_label("loop_us_p50") == "loop p50 [µs]"
+    assert metric_label("m_count") == "m count"  # a first word is never a unit
+    assert metric_label("robot") == "robot"
+
+
+def test_the_design_contracts_metrics_all_have_a_label():
+    contract = (
+        "duration_s steps collisions self_collisions min_clearance_m min_sensor_distance_m "
+        "path_rms_error_m path_max_error_m final_error_m return_time_s chattering "
+        "max_joint_speed joint_limit_violations control_step_us_median control_step_us_p99 "
+        "realtime_factor"
+    ).split()
+    for key in contract:
+        assert key in METRIC_LABELS and "_" not in METRIC_LABELS[key], key
+    # a key that carries a unit has a label that ends in it
+    for key, label in METRIC_LABELS.items():
+        unit = {"m": "[m]", "s": "[s]"}.get(key.rsplit("_", 1)[-1])
+        assert unit is None or label.endswith(unit), key
+
+
+@pytest.fixture(scope="module")
+def three_laws(tmp_path_factory):
+    result = scripted_run(tmp_path_factory.mktemp("laws"), ("nsb-linear", "apf", "qp-damper"))
+    page = html.unescape(skeleton(page_of(result.report().page)))
+    table = page.split("Controller parameters")[1].split("</table>")[0]
+    body = table.split("<tbody>")[1]
+    rows = re.findall(r"<tr>(.*?)</tr>", body, re.S)
+    cells = [[re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td>(.*?)</td>", r)] for r in rows]
+    head = re.findall(r"<th>([^<]+)</th>", table)
+    return result, {row[1]: dict(zip(head, row, strict=True)) for row in cells}
+
+
+def test_each_controller_row_shows_its_own_parameters(three_laws):
+    result, rows = three_laws
+    apf, nsb, qp = rows["apf"], rows["nsb-linear"], rows["qp-damper"]
+    recorded = {c: rec.robots[0].params for c, rec in result.recordings.items()}
+    # APF: no task combination and no γ_o; its own η and ρ₀ first, as the run recorded them
+    assert recorded["apf"]["combination"] == {"kind": "none"}
+    assert apf["combination λ"] == "— (no task combination)"
+    assert "ε" not in apf["combination λ"] and "linear" not in apf["combination λ"]
+    eta = recorded["apf"]["options"]["eta"]
+    assert apf["its own parameters"].startswith(
+        f"η = {eta:g} m⁴/s, ρ₀ = r_k of each sensor, k_p = 2 1/s"
+    )
+    assert "feed-forward J⁺ẋ_d = yes" in apf["its own parameters"]
+    # NSB: its combination with ε, both gains, its path task's settings
+    assert nsb["combination λ"] == "linear, ε = 0.08 m"
+    assert nsb["gains"] == "γ_o = 1 1/s, γ_g = 2 1/s"
+    assert "DLS damping μ_max = 0.04" in nsb["its own parameters"]
+    # qp-damper: γ_g only, its damper's ξ, μ, d_i and d_s
+    assert qp["gains"] == "γ_g = 2 1/s" and qp["combination λ"] == "— (no task combination)"
+    own = qp["its own parameters"]
+    for text in ("ξ = 0.5 m/s", "μ = 0.001", "influence distance d_i = r_k of each sensor"):
+        assert text in own, own
+    assert "stopping distance d_s = the fraction d_s / f_k of each sensor's f_k" in own
+
+
+def test_a_set_parameter_replaces_what_an_unset_one_stands_for(three_laws, tmp_path):
+    result, _ = three_laws
+    rec = result.recordings["apf"]
+    robot = rec.robots[0]
+    params = dict(robot.params, options=dict(robot.params["options"], rho_0=0.3))
+    recs = {"apf": dataclasses.replace(rec, robots=(dataclasses.replace(robot, params=params),))}
+    page = write_report(tmp_path, recs, result.compare["apf"], figures=[]).page
+    text = html.unescape(skeleton(page_of(page)))
+    row = text.split("Controller parameters")[1].split("</table>")[0]
+    assert "ρ₀ = 0.3 m" in row and "r_k of each sensor" not in row

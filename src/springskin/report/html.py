@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from springskin.analysis.labels import metric_label
 from springskin.sim.recorder import Recording
 from springskin.sim.scenario import MotionSpec, PathSpec, Scenario
 
@@ -238,8 +239,11 @@ def _span_text(value: Any, unit: str) -> str:
     return f"{format_value(value)} {unit}"
 
 
-def _combination_text(comb: Mapping[str, Any]) -> str:
-    kind = str(comb["kind"])
+def _combination_text(comb: Mapping[str, Any] | None) -> str:
+    """The task combination λ as recorded: its kind with K or ε; ``—`` for a law without one."""
+    kind = str((comb or {}).get("kind", "none"))
+    if kind == "none":
+        return "— (no task combination)"
     if "K" in comb:
         return f"{kind}, K = {format_value(comb['K'])} 1/m"
     if "eps" in comb:
@@ -247,39 +251,65 @@ def _combination_text(comb: Mapping[str, Any]) -> str:
     return kind
 
 
+def _gains_text(gains: Mapping[str, Any] | None) -> str:
+    """γ_o and γ_g as recorded (a law without γ_o records None for it)."""
+    parts = [
+        f"{symbol} = {format_value(gains[key])} 1/s"
+        for key, symbol in (("gamma_o", "γ_o"), ("gamma_g", "γ_g"))
+        if gains and gains.get(key) is not None
+    ]
+    return ", ".join(parts) or "—"
+
+
+def _options_text(controller: str, options: Mapping[str, Any]) -> str:
+    """A controller's own parameters, each by its symbol with its unit, as recorded.
+
+    In the order of :data:`~springskin.analysis.labels.PARAMETER_LABELS` (the most telling
+    first: APF's η and ρ₀), then any others; a parameter the controller leaves unset says what
+    it stands for (:data:`~springskin.analysis.labels.UNSET_PARAMETERS`).
+    """
+    from springskin.analysis.labels import PARAMETER_LABELS, UNSET_PARAMETERS, parameter_label
+
+    values: dict[str, str] = {}
+    for key, value in options.items():
+        _, unit = parameter_label(key)
+        values[key] = format_value(value) + (f" {unit}" if unit else "")
+    for key, meaning in UNSET_PARAMETERS.get(controller, ()):
+        values.setdefault(key, meaning)
+    order = {key: i for i, key in enumerate(PARAMETER_LABELS)}
+    keys = sorted(values, key=lambda k: order.get(k, len(order)))
+    return ", ".join(f"{parameter_label(k)[0]} = {values[k]}" for k in keys) or "—"
+
+
 def _controller_params(recordings: Mapping[str, Recording]) -> str:
-    """Each controller's typed parameters, per robot: springs, combination, gains, options.
+    """Each controller's typed parameters, per robot: springs, combination, gains, its own.
 
     Read from every recording's robots (:attr:`RobotRecording.params
     <springskin.sim.recorder.RobotRecording.params>`, as
-    :func:`springskin.sim.assembly.controller_params` writes them); the control law's
-    ``repr`` (every value it runs with) sits in the row's ``title``.
+    :func:`springskin.sim.assembly.controller_params` writes them: what the control law ran
+    with); the control law's ``repr`` (every value it runs with) sits in the row's ``title``.
     """
     rows = []
     for rec in recordings.values():
         for r in rec.robots:
             p = r.params
-            springs, gains = p["springs"], p["gains"]
+            springs = p["springs"]
             spring_text = (
                 f"r_k {_span_text(springs['r_k'], 'm')}, f {_span_text(springs['f'], 'm')}"
-            )
-            gain_text = (
-                f"γ_o = {format_value(gains['gamma_o'])} 1/s, "
-                f"γ_g = {format_value(gains['gamma_g'])} 1/s"
             )
             rows.append(
                 (
                     _e(r.name),
                     f"<span title='{_e(p['controller'])}'>{_e(r.controller)}</span>",
                     _e(spring_text),
-                    _e(_combination_text(p["combination"])),
-                    _e(gain_text),
-                    _e(format_value(p["options"])),
+                    _e(_combination_text(p.get("combination"))),
+                    _e(_gains_text(p.get("gains"))),
+                    _e(_options_text(r.controller, p.get("options") or {})),
                 )
             )
     if not rows:
         return ""
-    head = ["robot", "controller", "springs", "combination λ", "gains", "options"]
+    head = ["robot", "controller", "springs", "combination λ", "gains", "its own parameters"]
     return "<h3>Controller parameters</h3>\n" + _table(head, rows)
 
 
@@ -328,7 +358,10 @@ def _verdicts(per: Mapping[str, Mapping[str, Any]]) -> str:
 
 def _glossary(per: Mapping[str, Mapping[str, Any]]) -> str:
     keys = [k for k in METRIC_GLOSSARY if any(k in m for m in per.values())]
-    items = "".join(f"<dt><code>{_e(k)}</code></dt><dd>{_e(METRIC_GLOSSARY[k])}</dd>" for k in keys)
+    items = "".join(
+        f"<dt>{_e(metric_label(k))} <code>{_e(k)}</code></dt><dd>{_e(METRIC_GLOSSARY[k])}</dd>"
+        for k in keys
+    )
     return (
         "<details class='glossary' open><summary>What the metrics mean</summary>"
         f"<dl>{items}</dl></details>"
@@ -343,7 +376,7 @@ def _metric_rows(per: Mapping[str, Mapping[str, Any]]) -> list[tuple[str, ...]]:
                 keys.append(k)
     return [
         (
-            f"<code title='{_e(METRIC_GLOSSARY.get(k, ''))}'>{_e(k)}</code>",
+            f"<span title='{_e(METRIC_GLOSSARY.get(k, k))}'>{_e(metric_label(k))}</span>",
             *(_e(format_value(m.get(k))) for m in per.values()),
         )
         for k in keys

@@ -160,20 +160,22 @@ def _span(a: np.ndarray) -> float | list[float] | None:
 def controller_params(ctl: SkinController) -> dict[str, Any]:
     r"""A controller's parameters as plain data, grouped as the thesis groups them.
 
-    Read from :attr:`SkinController.params <springskin.SkinController.params>`, its skin and
-    the control law's ``repr``: ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one
-    value, or the lowest and highest over the sensors), ``combination`` (its kind and K [1/m]
-    or :math:`\epsilon` [m]), ``gains`` (:math:`\gamma_o`, :math:`\gamma_g` [1/s]),
-    ``options`` (the controller-specific extras) and ``controller`` (the control law's
+    Read from the control law's own ``params`` (what it runs with, defaults included, not what
+    the scenario set; the controller's when the law has none), its skin and its ``repr``:
+    ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one value, or the lowest and
+    highest over the sensors), ``combination`` (its kind and K [1/m] or :math:`\epsilon` [m];
+    kind ``none`` for a law without one: ``apf``, ``qp-damper``), ``gains`` (:math:`\gamma_o`,
+    :math:`\gamma_g` [1/s]; None where the law has none), ``options`` (the controller-specific
+    extras: APF's :math:`\eta`, :math:`\rho_0`, ...) and ``controller`` (the control law's
     ``repr``: every value it runs with).
     """
     skin = ctl.skin
-    params = ctl.params
-    comb = params.combination
-    combination: dict[str, Any] = {"kind": comb.kind}
-    if comb.kind == "arctan":
+    params = getattr(ctl.controller, "params", ctl.params)  # a user's own law may have none
+    comb, gains = params.combination, params.gains
+    combination: dict[str, Any] = {"kind": "none" if comb is None else comb.kind}
+    if comb is not None and comb.kind == "arctan":
         combination["K"] = plain(comb.K)
-    elif comb.kind == "linear":
+    elif comb is not None and comb.kind == "linear":
         combination["eps"] = plain(comb.eps)
     return {
         "springs": {
@@ -182,7 +184,10 @@ def controller_params(ctl: SkinController) -> dict[str, Any]:
             "f_s": _span(skin.range),
         },
         "combination": combination,
-        "gains": {"gamma_o": plain(params.gains.gamma_o), "gamma_g": plain(params.gains.gamma_g)},
+        "gains": {
+            "gamma_o": None if gains is None else plain(gains.gamma_o),
+            "gamma_g": None if gains is None else plain(gains.gamma_g),
+        },
         "options": plain(dict(params.extra)),
         "controller": repr(ctl.controller),
     }
