@@ -375,3 +375,19 @@ def test_a_set_parameter_replaces_what_an_unset_one_stands_for(three_laws, tmp_p
     text = html.unescape(skeleton(page_of(page)))
     row = text.split("Controller parameters")[1].split("</table>")[0]
     assert "ρ₀ = 0.3 m" in row and "r_k of each sensor" not in row
+
+
+def test_the_snapshots_take_a_whole_row_of_the_page(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from springskin.analysis.figures import DPI, draw_figure
+
+    result = scripted_run(tmp_path)
+    fig = draw_figure("snapshots", result.recordings)
+    fig.savefig(tmp_path / "snapshots.png", dpi=DPI)
+    plt.close(fig)
+    result.figures.append(tmp_path / "snapshots.png")
+    page = page_of(result.report().page).split('id="figures"')[1]
+    figures = re.findall(r"<figure([^>]*)><img [^>]*title='([^']+)'", page)
+    assert figures == [("", "distance.png"), ("", "lambda.png"), (" class='wide'", "snapshots.png")]
+    assert "figure.wide { grid-column: 1 / -1; }" in page_of(result.out / REPORT_NAME)

@@ -13,6 +13,7 @@ ellipsoid, cylinder, box. Height fields, meshes and SDFs are skipped.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from typing import Any
 
@@ -48,6 +49,8 @@ _MAX_EDGE = 0.04  # [m] flat faces and long sides are split into pieces no longe
 _MAX_SPLIT = 16  # at most this many pieces per direction
 _PLANE_HALF = 1.0  # [m] half-size of the patch drawn for an infinite plane
 _DEFAULT_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's default geom colour
+#: Whether this matplotlib hides the faces outside the axis limits when asked (3.10 and later).
+_AXLIM_CLIP = "axlim_clip" in inspect.signature(Poly3DCollection.__init__).parameters
 
 
 def _splits(length: float) -> int:
@@ -251,6 +254,7 @@ def draw_geoms(
     mats: np.ndarray,
     rgba: np.ndarray,
     alpha: float = 1.0,
+    clip: bool = False,
 ) -> Poly3DCollection | None:
     """Draw primitives as shaded surfaces, all in one depth-sorted collection.
 
@@ -262,6 +266,8 @@ def draw_geoms(
         mats: (G, 9) or (G, 3, 3) world orientations.
         rgba: (G, 4) colours in [0, 1].
         alpha: opacity multiplied into every colour's alpha.
+        clip: hide the faces outside the axis limits (matplotlib 3.10 and later; earlier
+            ones draw them all).
 
     Returns:
         The collection added to ``ax``, or None when nothing was drawable.
@@ -295,6 +301,7 @@ def draw_geoms(
         facecolors=face_colours,
         edgecolors=face_colours,  # hides the hairline seams between neighbouring faces
         linewidths=0.3,
+        **({"axlim_clip": True} if clip and _AXLIM_CLIP else {}),
     )
     ax.add_collection3d(coll)
     return coll

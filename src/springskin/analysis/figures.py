@@ -1,7 +1,7 @@
 """The figures of a run (PNG): the thesis's plots, with several controllers overlaid.
 
 Each figure function takes ``recs`` (controller name ->
-:class:`~springskin.sim.recorder.Recording`, the main one first) and writes one PNG; the
+:class:`~springskin.sim.recorder.Recording`, the main one first) and draws one figure; the
 figures read the recordings' plain data only (signals, skins, the replay frames and the world's
 description), so ``springskin report DIR`` draws them again from a run's folder.
 :func:`make_figures` writes those a scenario asks for in its ``figures`` list.
@@ -9,11 +9,14 @@ description), so ``springskin report DIR`` draws them again from a run's folder.
 Figure names: ``paths`` (top view: planned and executed paths of every robot and controller,
 obstacles to scale, moving obstacles' tracks), ``paths3d`` (the controlled point in 3-D),
 ``energy`` (pseudo-energy eps_k of every sensor over time), ``base_velocity`` (base x and y
-velocity commands, one controller against another), ``lambda`` (the task combination value and
+velocity commands of every controller), ``lambda`` (the task combination value and
 the smallest margin d_k - f_k), ``error`` (path error over time), ``joints`` (q1..q4 and
-q5..q8 over time), ``snapshots`` (robot poses over time, one fixed camera on the robots and
-the obstacles near them). Obstacles are drawn in their scenario colours. :data:`CAPTIONS`
-says in a sentence what each figure shows, for the report.
+q5..q8 over time), ``snapshots`` (robot poses at six times, each panel a window of one size
+on the robots, seen from one angle). Obstacles are drawn in their scenario colours, each
+sensor in a colour of its own (:func:`sensor_colours`) and σ in bold black. Every title names
+the controllers the figure plots. :data:`CAPTIONS` says in a sentence what each figure shows,
+for the report. :func:`draw_figure` gives a figure unsaved (to look at or test), and
+:func:`make_figures` writes them.
 """
 
 from __future__ import annotations
@@ -34,6 +37,8 @@ from springskin.sim.recorder import Recording  # noqa: E402
 
 __all__ = [
     "make_figures",
+    "draw_figure",
+    "sensor_colours",
     "FIGURES",
     "CAPTIONS",
     "caption",
@@ -51,11 +56,40 @@ def _color(controller: int, robot: int, robots: int) -> str:
     return _COLORS[(controller * robots + robot) % len(_COLORS)]
 
 
+#: Resolution of every figure file [dots per inch].
+DPI = 110
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    """Write a drawn figure (laid out by its drawer) and close it."""
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path
+
+
+def _shown(recs: Recs) -> str:
+    """The controllers a figure plots, for its title: ``controller a`` or ``controllers a, b``."""
+    names = list(recs)
+    return ("controller " if len(names) == 1 else "controllers ") + ", ".join(names)
+
+
+def sensor_colours(count: int) -> list[tuple[float, float, float]]:
+    """``count`` distinct colours for sensors, none grey or black (σ is drawn in black).
+
+    Up to 18: matplotlib's ``tab20`` without its two greys, its nine dark hues first, then
+    their light pairs; more: hues spaced evenly around the ``hsv`` circle at two lightnesses.
+    """
+    if count <= 18:
+        tab = plt.get_cmap("tab20").colors
+        order = [i for i in range(0, 20, 2) if i != 14] + [i for i in range(1, 20, 2) if i != 15]
+        return [tuple(float(v) for v in tab[i]) for i in order[:count]]
+    hsv = plt.get_cmap("hsv")
+    out = []
+    for k in range(count):
+        r, g, b, _ = hsv(k / count)
+        dim = 0.75 if k % 2 else 1.0
+        out.append((float(r * dim), float(g * dim), float(b * dim)))
+    return out
 
 
 def _main(recs: Recs) -> Recording:
@@ -98,7 +132,7 @@ def _draw_obstacles_top(ax: plt.Axes, rec: Recording) -> None:
         ax.plot(track[:, 0], track[:, 1], ":", color=colour, lw=1.2, zorder=2)
 
 
-def fig_paths(recs: Recs, path: Path) -> Path:
+def fig_paths(recs: Recs) -> plt.Figure:
     """Top view of planned and executed paths of every robot and controller."""
     fig, ax = plt.subplots(figsize=(7, 6))
     main = _main(recs)
@@ -114,16 +148,17 @@ def fig_paths(recs: Recs, path: Path) -> Path:
             ax.plot(x[:, 0], x[:, 1], color=col, lw=1.6, label=label)
             ax.plot(x[0, 0], x[0, 1], "o", color=col, ms=4)
     kind = "base centre" if main.robots[0].task == "planar" else "end effector"
-    ax.set_title(f"{main.scenario.name}: planned and executed paths ({kind})")
+    ax.set_title(f"{main.scenario.name}: planned and executed paths ({kind})\n{_shown(recs)}")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_paths3d(recs: Recs, path: Path) -> Path:
+def fig_paths3d(recs: Recs) -> plt.Figure:
     """The controlled point's planned and executed paths in 3-D, with the obstacles."""
     from springskin.analysis.draw3d import draw_geoms
 
@@ -168,31 +203,36 @@ def fig_paths3d(recs: Recs, path: Path) -> Path:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    ax.set_title(f"{main.scenario.name}: end-effector path, planned and executed")
+    ax.set_title(f"{main.scenario.name}: end-effector path, planned and executed\n{_shown(recs)}")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_energy(recs: Recs, path: Path) -> Path:
+def fig_energy(recs: Recs) -> plt.Figure:
     """Pseudo-energy of every sensor over time (the main controller)."""
     ctrl, main = next(iter(recs.items()))
     n_rob = len(main.robots)
     fig, axes = plt.subplots(n_rob, 1, figsize=(8, 3.2 * n_rob), squeeze=False)
     for ax, r in zip(axes[:, 0], main.robots, strict=True):
         energy = r.rec["energy"]
-        for k, nm in enumerate(r.skin.names):
-            if np.any(energy[:, k] > 0):
-                ax.plot(main.t, energy[:, k], lw=1.2, label=nm)
-        ax.plot(main.t, r.rec["sigma"], "k", lw=0.8, alpha=0.5, label="sigma")
-        ax.set_ylabel("pseudo-energy eps_k [m²]")
-        ax.set_title(f"{r.name}: pseudo-energy of the {len(r.skin)} sensors ({ctrl})")
+        seen = [k for k in range(len(r.skin)) if np.any(energy[:, k] > 0)]
+        for k, colour in zip(seen, sensor_colours(len(seen)), strict=True):
+            ax.plot(main.t, energy[:, k], lw=1.2, color=colour, label=r.skin.names[k])
+        ax.plot(main.t, r.rec["sigma"], color="k", lw=2.4, label="σ = Σ ε_k", zorder=3)
+        ax.set_ylabel("pseudo-energy ε_k [m²]")
+        ax.set_title(
+            f"{r.name}: pseudo-energy of the {len(r.skin)} sensors and their sum σ\n"
+            f"controller {ctrl}"
+        )
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=3)
     axes[-1, 0].set_xlabel("t [s]")
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_base_velocity(recs: Recs, path: Path) -> Path:
+def fig_base_velocity(recs: Recs) -> plt.Figure:
     """Commanded base x and y velocity, every controller overlaid."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for c, (name, rec) in enumerate(recs.items()):
@@ -210,12 +250,14 @@ def fig_base_velocity(recs: Recs, path: Path) -> Path:
         ax.set_ylabel(f"base {'xy'[j]} velocity [m/s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0].set_title("Base velocity: crisp supervisor against the task combination function")
+    robot = _main(recs).robots[0].name
+    axes[0].set_title(f"{robot}: commanded base velocity\n{_shown(recs)}")
     axes[1].set_xlabel("t [s]")
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_lambda(recs: Recs, path: Path) -> Path:
+def fig_lambda(recs: Recs) -> plt.Figure:
     """The task combination value and the smallest sensor distance over time."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for c, (name, rec) in enumerate(recs.items()):
@@ -225,16 +267,17 @@ def fig_lambda(recs: Recs, path: Path) -> Path:
             axes[0].plot(rec.t, r.rec["lam"], color=col, lw=1, label=lbl)
             axes[1].plot(rec.t, r.rec["d_min"], color=col, lw=1, label=lbl)
     axes[0].set_ylabel("λ")
-    axes[0].set_title("Task combination value λ and smallest sensor distance")
+    axes[0].set_title(f"Task combination value λ and smallest sensor distance\n{_shown(recs)}")
     axes[1].set_ylabel("min_k d_k [m]")
     axes[1].set_xlabel("t [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_error(recs: Recs, path: Path) -> Path:
+def fig_error(recs: Recs) -> plt.Figure:
     """Path error ||x - x_d|| over time, every controller overlaid."""
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for c, (name, rec) in enumerate(recs.items()):
@@ -247,13 +290,14 @@ def fig_error(recs: Recs, path: Path) -> Path:
     ax.set_ylim(bottom=0.0)  # a distance: no negative ticks
     ax.set_xlabel("t [s]")
     ax.set_ylabel("position error [m]")
-    ax.set_title("Controlled-point position error against the planned path")
+    ax.set_title(f"Controlled-point position error against the planned path\n{_shown(recs)}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
-def fig_joints(recs: Recs, path: Path) -> Path:
+def fig_joints(recs: Recs) -> plt.Figure:
     """The joint positions over time, in two panels (the main controller, first robot).
 
     The youBot's eight split as q1..q4 (base and first arm joint) and q5..q8; any other robot
@@ -274,7 +318,7 @@ def fig_joints(recs: Recs, path: Path) -> Path:
     axes[0].set_title(
         f"{r.name}: configuration variables {first}"
         + (f" and {second}" if second else "")
-        + f" ({ctrl})"
+        + f"\ncontroller {ctrl}"
     )
     axes[0].set_ylabel(f"{first} [m, rad]")
     axes[1].set_ylabel(f"{second} [m, rad]" if second else "")
@@ -283,7 +327,8 @@ def fig_joints(recs: Recs, path: Path) -> Path:
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
-    return _save(fig, path)
+    fig.tight_layout()
+    return fig
 
 
 def scene_view(rec: Recording) -> dict[str, Any]:
@@ -325,7 +370,13 @@ def scene_view(rec: Recording) -> dict[str, Any]:
 
 
 def draw_frame(ax: Any, rec: Recording, frame: int, view: dict[str, Any]) -> None:
-    """Draw replay frame ``frame`` of a recording on a 3-D axis with a fixed camera."""
+    """Draw replay frame ``frame`` of a recording on a 3-D axis, seen as ``view`` says.
+
+    ``view`` is :func:`scene_view`'s (one camera for the run) or one of
+    :func:`snapshot_views` (faces outside its window hidden).
+    """
+    from matplotlib.ticker import MaxNLocator
+
     from springskin.analysis.draw3d import draw_geoms
 
     rp = rec.replay
@@ -337,6 +388,7 @@ def draw_frame(ax: Any, rec: Recording, frame: int, view: dict[str, Any]) -> Non
         rp["geom_pos"][frame, show],
         rp["geom_mat"][frame, show],
         rp["geom_rgba"][show],
+        clip=bool(view.get("clip", False)),
     )
     lo, hi = view["lo"], view["hi"]
     ax.set_xlim(lo[0], hi[0])
@@ -345,30 +397,94 @@ def draw_frame(ax: Any, rec: Recording, frame: int, view: dict[str, Any]) -> Non
     ax.set_box_aspect(tuple(float(v) for v in np.maximum(hi - lo, 1e-3)), zoom=1.0)
     ax.view_init(elev=view["elev"], azim=view["azim"])
     ax.set_zticks([round(float(lo[2]), 1), round(float(hi[2]), 1)])  # legible: two ticks
-    ax.set_xlabel("x [m]", fontsize=8)
-    ax.set_ylabel("y [m]", fontsize=8)
-    ax.tick_params(labelsize=7)
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.yaxis.set_major_locator(MaxNLocator(4))
+    ax.set_xlabel("x [m]", fontsize=9)
+    ax.set_ylabel("y [m]", fontsize=9)
+    ax.tick_params(labelsize=8)
 
 
-def fig_snapshots(recs: Recs, path: Path, count: int = 6) -> Path:
-    """Robot poses over time (the main controller), one fixed camera on robot and obstacles."""
+#: Room around the robots in each snapshot [m].
+SNAPSHOT_MARGIN = 0.6
+
+
+def snapshot_views(rec: Recording, frames: Any) -> list[dict[str, Any]]:
+    """One view per replay frame: :func:`scene_view`'s camera angle, a window on the robots.
+
+    Every window is the same size (the robots' widest extent over the run plus
+    :data:`SNAPSHOT_MARGIN` on each side, so the panels share one scale) and is centred on
+    the robots at its frame; the obstacles drawn are those reaching into it, and faces outside
+    it are hidden.
+
+    Returns:
+        :func:`scene_view`'s dictionaries, with ``clip`` True.
+    """
+    base = scene_view(rec)
+    rp = rec.replay
+    owner, pos, size = rp["geom_owner"], rp["geom_pos"], rp["geom_size"]
+    robot_g = [g for g in range(len(owner)) if owner[g] >= 0]
+    obstacles = [g for g in base["show"] if owner[g] < 0]
+    reach = np.linalg.norm(size[obstacles], axis=1) if obstacles else np.zeros(0)
+    xy = pos[:, robot_g, :2]
+    span = (xy.max(axis=1) - xy.min(axis=1)).max(axis=0)
+    half = float(span.max() / 2 + SNAPSHOT_MARGIN)
+    views = []
+    for f in np.asarray(frames, dtype=int):
+        centre = (xy[f].min(axis=0) + xy[f].max(axis=0)) / 2
+        lo = np.array([centre[0] - half, centre[1] - half, base["lo"][2]])
+        hi = np.array([centre[0] + half, centre[1] + half, base["hi"][2]])
+        near = [
+            g
+            for g, r in zip(obstacles, reach, strict=True)
+            if np.all(pos[f, g, :2] + r > lo[:2]) and np.all(pos[f, g, :2] - r < hi[:2])
+        ]
+        views.append(dict(base, show=robot_g + near, lo=lo, hi=hi, clip=True))
+    return views
+
+
+def _path_in_window(
+    ax: Any,
+    x: np.ndarray,
+    view: dict[str, Any],
+    task: str,
+    colour: Any,
+    ls: str,
+    lw: float,
+    label: str,
+) -> None:
+    """A path in a snapshot, cut at its window (on the floor for a planar task)."""
+    p = np.array(x, dtype=float)
+    if task == "planar":
+        p[:, 2] = 0.0
+    outside = np.any((p < view["lo"]) | (p > view["hi"]), axis=1)
+    p[outside] = np.nan
+    if np.isfinite(p).any():
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], ls, color=colour, lw=lw, label=label)
+
+
+def fig_snapshots(recs: Recs, count: int = 6) -> plt.Figure:
+    """Robot poses over time (the main controller), each panel a window on the robots."""
     name, main = next(iter(recs.items()))
     rp = main.replay
     F = len(rp["t"])
     idx = np.linspace(0, F - 1, count).round().astype(int)
-    view = scene_view(main)
     cols = 3
     rows = int(np.ceil(count / cols))
-    fig = plt.figure(figsize=(13, 4.4 * rows))
-    for i, f in enumerate(idx):
+    fig = plt.figure(figsize=(15, 5.4 * rows + 0.6))
+    for i, (f, view) in enumerate(zip(idx, snapshot_views(main, idx), strict=True)):
         ax = fig.add_subplot(rows, cols, i + 1, projection="3d")
         draw_frame(ax, main, int(f), view)
-        ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=11)
-    fig.suptitle(f"{main.scenario.name}: robot poses over time, controller {name}", fontsize=13)
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.9, wspace=0.02, hspace=0.15)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+        tick = int(np.searchsorted(main.t, rp["t"][f], side="right"))
+        for j, r in enumerate(main.robots):
+            _path_in_window(ax, r.rec["x_d"], view, r.task, "k", "--", 1.0, "planned")
+            col = _color(0, j, len(main.robots))
+            _path_in_window(ax, r.rec["x"][:tick], view, r.task, col, "-", 2.0, "executed")
+        ax.set_title(f"t = {rp['t'][f]:.1f} s", fontsize=12)
+        if i == 0:
+            ax.legend(fontsize=9, loc="upper left")
+    fig.suptitle(f"{main.scenario.name}: robot poses over time, controller {name}", fontsize=14)
+    fig.subplots_adjust(left=0.03, right=0.95, bottom=0.04, top=0.9, wspace=0.12, hspace=0.12)
+    return fig
 
 
 def still_frame(rec: Recording, path: Path, frame: int = 0) -> Path:
@@ -377,6 +493,7 @@ def still_frame(rec: Recording, path: Path, frame: int = 0) -> Path:
     ax = fig.add_subplot(projection="3d")
     draw_frame(ax, rec, frame, scene_view(rec))
     ax.set_title(f"t = {rec.replay['t'][frame]:.1f} s", fontsize=10)
+    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -387,18 +504,18 @@ CAPTIONS: dict[str, str] = {
     "dotted).",
     "paths3d": "The end effector's planned (dashed) and executed paths in 3-D, {all}, with "
     "the obstacles near them.",
-    "energy": "Pseudo-energy ε_k = ½ (d_k − r_k)² of each compressed sensor spring, and their "
-    "sum σ, over time [m²]; controller {main}.",
-    "base_velocity": "Commanded base velocity in x and y over time [m/s], {all}: a crisp "
-    "supervisor chatters where the continuous task combination functions do not.",
+    "energy": "Pseudo-energy ε_k = ½ (d_k − r_k)² of each compressed sensor spring (one "
+    "colour each), and their sum σ (bold black), over time [m²]; controller {main}.",
+    "base_velocity": "Commanded base velocity in x and y over time [m/s], {all}.",
     "lambda": "The task combination value λ (1: avoidance alone, 0: the path alone) and the "
     "smallest sensor distance min d_k [m] over time, {all}.",
     "error": "Distance between the controlled point and its planned path point over time [m] "
     "(linear below 1 mm, logarithmic above; dotted: 1 cm), {all}.",
     "joints": "Joint positions over time: base x, y [m] and yaw [rad], arm joints [rad]; "
     "controller {main}.",
-    "snapshots": "Robot poses at six times from one fixed camera on the robots and the "
-    "obstacles near them; controller {main}.",
+    "snapshots": "Robot poses at six times, each panel a window of one size centred on the "
+    "robots, seen from one angle, with the obstacles reaching into it, the planned path "
+    "(dashed) and the path executed so far; controller {main}.",
 }
 
 
@@ -411,7 +528,7 @@ def caption(figure: str, controllers: list[str]) -> str:
     return text.format(all=every, main=controllers[0] if controllers else "?")
 
 
-FIGURES: dict[str, Callable[[Recs, Path], Path]] = {
+FIGURES: dict[str, Callable[[Recs], plt.Figure]] = {
     "paths": fig_paths,
     "paths3d": fig_paths3d,
     "energy": fig_energy,
@@ -423,16 +540,26 @@ FIGURES: dict[str, Callable[[Recs, Path], Path]] = {
 }
 
 
+def draw_figure(name: str, recs: Recs) -> plt.Figure:
+    """Draw figure ``name`` of these runs (controller name -> recording, main first).
+
+    Returns:
+        The matplotlib figure, laid out and not yet written (:func:`make_figures` writes it);
+        close it with ``matplotlib.pyplot.close``.
+
+    Raises:
+        InvalidName: no figure has that name.
+    """
+    if name not in FIGURES:
+        from springskin.errors import InvalidName
+
+        raise InvalidName("figure", name, FIGURES)
+    return FIGURES[name](recs)
+
+
 def make_figures(recs: Recs, main: str, out: Path) -> list[Path]:
     """Write the figures the scenario lists; returns their paths."""
     rec = recs[main]
     ordered = {main: rec} | {k: v for k, v in recs.items() if k != main}
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name in rec.scenario.figures:
-        if name not in FIGURES:
-            from springskin.errors import InvalidName
-
-            raise InvalidName("figure", name, FIGURES)
-        written.append(FIGURES[name](ordered, out / f"{name}.png"))
-    return written
+    return [_save(draw_figure(name, ordered), out / f"{name}.png") for name in rec.scenario.figures]

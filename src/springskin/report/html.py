@@ -398,6 +398,17 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
     return "\n".join(out)
 
 
+#: A figure at least this wide [px] (the snapshots' panels) takes a whole row of the page.
+WIDE_FIGURE_PX = 1200
+
+
+def png_width(data: bytes) -> int:
+    """A PNG's width [px], from its header; 0 for data that is no PNG."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n" or len(data) < 24:
+        return 0
+    return int.from_bytes(data[16:20], "big")
+
+
 def _figures(figures: Sequence[Path], captions: Mapping[str, str] | None = None) -> str:
     if not figures:
         return "<p class='note'>No figure was made for this run.</p>"
@@ -408,9 +419,11 @@ def _figures(figures: Sequence[Path], captions: Mapping[str, str] | None = None)
         if not p.is_file():
             items.append(f"<figure><p class='note'>missing: {_e(p.name)}</p></figure>")
             continue
-        data = base64.b64encode(p.read_bytes()).decode("ascii")
+        raw = p.read_bytes()
+        data = base64.b64encode(raw).decode("ascii")
+        wide = " class='wide'" if png_width(raw) >= WIDE_FIGURE_PX else ""
         items.append(
-            f"<figure><img src='data:image/png;base64,{data}' alt='{_e(caption)}' "
+            f"<figure{wide}><img src='data:image/png;base64,{data}' alt='{_e(caption)}' "
             f"title='{_e(p.name)}'><figcaption>{_e(caption)}</figcaption></figure>"
         )
     return "<div class='figures'>" + "\n".join(items) + "</div>"
@@ -591,6 +604,7 @@ code { font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace;
 .figures { display: grid; grid-template-columns: repeat(auto-fill, minmax(460px, 1fr));
   gap: 14px; }
 figure { margin: 0; background: #fff; border: 1px solid var(--line); padding: 8px; }
+figure.wide { grid-column: 1 / -1; }
 figure img { width: 100%; height: auto; display: block; }
 figcaption { color: var(--muted); font-size: 13px; margin-top: 4px; }
 footer { padding: 24px 20px 40px; }
