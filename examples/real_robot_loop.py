@@ -14,10 +14,14 @@ a few per cent of failed readings, against a ball the robot's arm must reach pas
    came closer), then command zero;
 5. send ``cmd.qdot``, wait for the next deadline.
 
-It prints the tick's compute time (median, p99), the missed deadlines, the watchdog stops and
-the smallest distance any sensor reported. Run: ``python examples/real_robot_loop.py``
-(``--seconds``, ``--rate``, ``--sensor-loss-at`` to cut the sensor stream and watch the
-watchdog stop the robot).
+It prints, each with what it means: the tick's compute time (median, p99: ``prepare`` and
+``step``, the driver's time left out), the missed deadlines (ticks that took longer than the
+control period), the watchdog's stops (each an event: the readings went stale or failed while
+a spring was compressed, and the robot was held still until valid readings came back) and how
+long the robot stood stopped, the smallest distance any sensor reported, and the hand's final
+distance to its goal. Run: ``python examples/real_robot_loop.py`` (``--seconds``, ``--rate``,
+``--sensor-loss-at`` to cut the sensor stream and watch the watchdog stop the robot: one stop,
+lasting from the timeout after the last reading to the end).
 """
 
 from __future__ import annotations
@@ -29,7 +33,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from springskin import SkinController, Springs, Target
-from springskin.robot.kinematics import MujocoKinematics
 
 
 @dataclass
@@ -46,7 +49,8 @@ class FakeDriver:
     """A robot that moves as commanded, with joint states and readings at their own rates.
 
     Args:
-        ctl: the controller (for the robot model and the sensor placements only).
+        ctl: the controller (for the robot model and the sensor placements only: the driver
+            has its own SkinController of the same robot and skin, for its kinematics).
         q0: initial joint positions.
         ball: centre [m] and radius [m] of the obstacle.
         joint_rate: joint-state rate [Hz]; sensor_rate: reading rate [Hz].
@@ -66,8 +70,8 @@ class FakeDriver:
         sensor_loss_at: float | None = None,
         seed: int = 0,
     ) -> None:
-        self.kin = MujocoKinematics(ctl.robot)  # the real robot's "physics": its own model
-        self.skin = ctl.skin
+        # the fake robot's "physics": its own model of the robot, used for the sensor poses
+        self.body = SkinController(ctl.robot, skin=ctl.skin, task="position")
         self.q = np.array(q0, float)
         self.qdot = np.zeros_like(self.q)
         self.centre, self.radius = np.asarray(ball[0], float), float(ball[1])
@@ -82,7 +86,7 @@ class FakeDriver:
         self._next_q, self._next_r = self.joint_period, self.sensor_period
 
     def _measure(self) -> Readings:
-        sp = self.kin.sensor_points(self.q, self.skin)
+        sp = self.body.prepare(self.q)  # where the sensors sit at q (world frame)
         to = self.centre - sp.pos
         centre_dist = np.linalg.norm(to, axis=1)
         d = centre_dist - self.radius
@@ -124,12 +128,19 @@ class Watchdog:
 
     Args:
         timeout: readings older than this count as failed [s].
+
+    Attributes:
+        stops: how many times the robot was stopped (events: a stop lasts from the first tick
+            without a valid reading while a spring was compressed to the next tick with one).
+        stopped_ticks: the ticks the robot stood stopped, all stops together.
     """
 
     def __init__(self, timeout: float) -> None:
         self.timeout = timeout
         self.compressed = False  # a spring was compressed at the last valid reading
+        self.stopped = False  # the robot is stopped now
         self.stops = 0
+        self.stopped_ticks = 0
 
     def check(self, r: Readings, now: float) -> tuple[np.ndarray, np.ndarray, bool]:
         """The readings to use now, and whether the robot must stop.
@@ -143,7 +154,9 @@ class Watchdog:
         else:
             valid, distance = r.valid, r.distance
         stop = not valid.any() and self.compressed
-        self.stops += int(stop)
+        self.stops += int(stop and not self.stopped)  # a new stop begins
+        self.stopped_ticks += int(stop)
+        self.stopped = stop
         return distance, valid, stop
 
     def update(self, compressed: bool) -> None:
@@ -172,13 +185,20 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         dt=dt,
     )
     q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.6, 1.2, 0.9, 0.0])
-    x0 = ctl.kin.frame_pose(q0, ctl.frame).pos
+    ctl.prepare(q0)
+    x0 = ctl.frame_pose.pos.copy()  # the hand at q0 [m]
     goal = x0 + np.array([0.0, 0.35, 0.0])  # move the hand sideways past the ball
     ball = (x0 + np.array([0.05, 0.18, 0.12]), 0.05)
     driver = FakeDriver(ctl, q0, ball, sensor_loss_at=args.sensor_loss_at)
     watchdog = Watchdog(args.timeout)
     zero = np.zeros(ctl.n)
     target = Target(x0.copy(), np.zeros(6))
+
+    # Before the loop starts, as a real loop would: one tick to load every compiled kernel
+    # (the first call of each takes milliseconds), then forget it.
+    r = driver.readings()
+    ctl.step(r.distance, r.direction, r.valid, target, 0.0)
+    ctl.reset()
 
     ticks = int(round(args.seconds * args.rate))
     compute = np.empty(ticks)
@@ -212,7 +232,8 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
 
     wall = time.perf_counter() - start
     us = compute * 1e6
-    final = float(np.linalg.norm(ctl.kin.frame_pose(driver.q, ctl.frame).pos - goal))
+    ctl.prepare(driver.q)
+    final = float(np.linalg.norm(ctl.frame_pose.pos - goal))
     out = {
         "ticks": ticks,
         "tick_median_us": float(np.median(us)),
@@ -220,18 +241,26 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         "missed_deadlines": missed,
         "wall_s": wall,
         "watchdog_stops": watchdog.stops,
+        "stopped_s": watchdog.stopped_ticks * dt,
+        "last_reading_s": driver.readings().stamp,
         "min_distance_m": driver.min_distance,
         "final_error_m": final,
     }
     print(f"{ctl!r}")
     print(
-        f"{ticks} ticks at {args.rate:g} Hz: tick median {out['tick_median_us']:.1f} µs, "
-        f"p99 {out['tick_p99_us']:.1f} µs, missed deadlines {missed} "
-        f"({wall:.2f} s of wall-clock time for {args.seconds:g} s)"
+        f"{ticks} ticks at {args.rate:g} Hz in {wall:.2f} s of wall-clock time for "
+        f"{args.seconds:g} s of the robot's\n"
+        f"  compute time of one tick (prepare + step): median {out['tick_median_us']:.1f} µs, "
+        f"p99 {out['tick_p99_us']:.1f} µs\n"
+        f"  missed deadlines (ticks that ended after their deadline, start + (k + 1) × "
+        f"{dt * 1e3:g} ms): {missed}"
     )
     print(
-        f"watchdog stops {watchdog.stops}, smallest sensor distance "
-        f"{driver.min_distance:.3f} m, final error {final:.3f} m"
+        f"  watchdog stops (times the robot was held still: no valid reading within "
+        f"{args.timeout:g} s while a spring was compressed): {watchdog.stops}, "
+        f"stopped for {out['stopped_s']:.3f} s in all\n"
+        f"  smallest distance any sensor reported: {driver.min_distance:.3f} m\n"
+        f"  final error (the hand's distance to its goal): {final:.3f} m"
     )
     return out
 
