@@ -117,6 +117,22 @@ def test_the_report_shows_each_controllers_typed_parameters(folders) -> None:
     assert f"k_p = {own['options']['k_p']:g} 1/s" in apf
 
 
+def test_every_metric_a_run_writes_has_a_label_in_words(folders) -> None:
+    from springskin.analysis.labels import METRIC_LABELS
+
+    for folder in folders.values():
+        for path in folder.rglob("metrics.json"):
+            metrics = json.loads(path.read_text())
+            rows = [metrics, *metrics.get("robots", [])]
+            for m in rows:
+                for key, value in m.items():
+                    if not isinstance(value, list | dict):  # the tables show these
+                        assert key in METRIC_LABELS, f"{key}: add its label to METRIC_LABELS"
+    page = (folders["case1"] / "report.html").read_text(encoding="utf-8")
+    table = page.split('<table class="metrics">')[1].split("</table>")[0]
+    assert ">min clearance [m]</span>" in table and "min_clearance_m</" not in table
+
+
 def test_report_of_a_missing_folder_or_a_folder_that_is_no_run_is_one_line(tmp_path) -> None:
     for folder, needle in ((tmp_path / "none", "no such folder"), (tmp_path, "no recording.json")):
         res = runner.invoke(app, ["report", str(folder)])
