@@ -41,6 +41,7 @@ METRIC_LABELS: dict[str, str] = {
     "reach_gap_m": "goal outside reach by [m]",
     "final_lambda": "final λ",
     "final_compressed": "springs compressed at the end",
+    "goal_robot": "robot farthest from its goal",
     "return_time_s": "return time [s]",
     "chattering": "chattering [m/s², rad/s²]",
     "max_joint_speed": "max joint speed [m/s, rad/s]",
