@@ -5,8 +5,9 @@ replays as viser recordings with one copy of viser's client, the styles inline. 
 disk it makes no network request.
 
 Sections: the scenario (name, story), the verdict (:mod:`springskin.analysis.verdict`, one
-line per controller), the parameters used, the metrics (one column per controller) with a
-glossary of their meanings and units, the 3D replay (one per controller, chosen with
+line per controller), the parameters used, the metrics (one column per controller, each
+named in words with its unit by :mod:`springskin.analysis.labels`) with a glossary of their
+meanings and keys, the 3D replay (one per controller, chosen with
 buttons), the figures.
 """
 
