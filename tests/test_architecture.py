@@ -22,6 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "springskin",
         "springskin.errors",
         "springskin._jit",
+        "springskin.progress",
         "springskin.templates",
         "springskin.models",
         "springskin.skins",

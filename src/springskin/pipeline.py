@@ -5,7 +5,11 @@
 rebuilds a run's metrics, figures and report from its folder alone (the saved
 :class:`~springskin.sim.recorder.Recording` of every controller that ran).
 
-A run's folder (``runs/<name>/``): ``metrics.json``, the recording (``trajectory.npz``,
+A run's folder is named after the scenario's file (:func:`run_folder`: ``runs/<file stem>/``,
+so ``runs/case1/`` for the shipped case 1) and never replaces an earlier run silently: when
+that folder holds files already, the run goes to the first free ``runs/<stem>-2/``,
+``runs/<stem>-3/``, ... unless ``force`` is set. A folder given explicitly (``out``) is used
+as given. In it: ``metrics.json``, the recording (``trajectory.npz``,
 ``recording.json``, ``scenario.json``), the figures (PNG), ``report.html`` with
 ``replay_still.png``, and, when comparison controllers ran, ``compare.json`` and
 ``compare/<controller>/`` (each with its metrics and recording). ``springskin compare`` writes
@@ -20,19 +24,24 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from springskin._jit import on_compile
 from springskin.analysis.metrics import run_metrics
 from springskin.control import controller_names
-from springskin.errors import InvalidName, NotARun
+from springskin.errors import InvalidName, InvalidParameter, NotARun
+from springskin.progress import phase
 from springskin.sim.recorder import RECORDING_NAME, TRAJECTORY_NAME, Recording
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import Scenario, resolve_scenario
 
 __all__ = [
+    "MODES",
     "RunResult",
+    "check_controllers",
     "compare_scenario",
+    "fresh_folder",
+    "run_folder",
+    "with_mode",
     "report_run_dir",
     "run_scenario",
     "simulate_with_progress",
@@ -60,6 +69,70 @@ class RunResult:
     written: list[Path] = field(default_factory=list)
 
 
+#: The simulation modes (a scenario's ``mode``, the command line's ``--mode``).
+MODES = ("dynamic", "kinematic")
+
+
+def with_mode(scn: Scenario, mode: str | None, kinematic: bool = False) -> Scenario:
+    """The scenario in the mode asked for: ``mode`` or ``kinematic``, else the file's own.
+
+    Raises:
+        InvalidName: ``mode`` is neither ``kinematic`` nor ``dynamic``.
+        InvalidParameter: ``kinematic`` is set together with ``mode="dynamic"``.
+    """
+    if mode is not None and mode not in MODES:
+        raise InvalidName("mode", mode, MODES)
+    if kinematic and mode == "dynamic":
+        raise InvalidParameter(
+            "--mode", "one mode, got both --kinematic and --mode dynamic (drop one)"
+        )
+    want = "kinematic" if kinematic else mode
+    if want is None or want == scn.mode:
+        return scn
+    return scn.model_copy(update={"mode": want})
+
+
+def run_folder(scn: Scenario, suffix: str = "") -> Path:
+    """The default folder of a scenario's run: ``runs/<file stem><suffix>``.
+
+    The file's stem, not the scenario's ``name``, so that copies of one file (which keep its
+    ``name``) get folders of their own; a scenario built in code uses its ``name``.
+    """
+    src = Path(scn.source)
+    stem = src.stem if src.suffix == ".toml" else scn.name
+    return Path("runs") / f"{stem}{suffix}"
+
+
+def fresh_folder(folder: Path, force: bool = False) -> Path:
+    """``folder`` when it is empty or absent (or ``force``), else the first free ``folder-N``.
+
+    N counts from 2: ``runs/myscene/``, then ``runs/myscene-2/``, ``runs/myscene-3/``.
+    """
+    folder = Path(folder)
+    if force or not _holds_files(folder):
+        return folder
+    n = 2
+    while _holds_files(folder.with_name(f"{folder.name}-{n}")):
+        n += 1
+    return folder.with_name(f"{folder.name}-{n}")
+
+
+def _holds_files(folder: Path) -> bool:
+    return folder.exists() and (not folder.is_dir() or any(folder.iterdir()))
+
+
+def check_controllers(names: list[str]) -> None:
+    """Refuse unknown controller names (and an empty list) before anything runs.
+
+    Raises:
+        InvalidName: a name is not a controller's (the message lists the valid ones).
+    """
+    if not names:
+        _check_controller("(none given)")
+    for name in names:
+        _check_controller(name)
+
+
 def _check_controller(name: str) -> None:
     from springskin.peers import register_peers
 
@@ -78,46 +151,39 @@ def simulate_with_progress(
     console: Console | None,
     label: str,
 ) -> Recording:
-    """Run one simulation with a rich progress bar."""
-    if console is None:
+    """Run one simulation, its ticks shown on ``console`` (see :mod:`springskin.progress`)."""
+    with phase(console, f"{label}: building the world"):
         sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
-        return sim.run()
-    with console.status(f"{label}: building the world"):
-        sim = Simulation(scn, controller=controller, kinematic=kinematic, duration=duration)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total} ticks"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        transient=False,
-    ) as progress:
-        task = progress.add_task(label, total=1)
-        compiling = []
+    with phase(console, label, total=round(sim.duration / scn.t_s), unit="ticks") as ticks:
+        compiling: list[str] = []
 
         def cb(done: int, total: int) -> None:
             if compiling:  # the first tick is done: every kernel is ready
                 compiling.clear()
-                progress.update(task, description=label)
-            progress.update(task, completed=done, total=total)
+                ticks.update(detail="")
+            ticks(done, total)
 
         def on_kernel(name: str) -> None:
-            # The first run on a machine compiles the kernels (cached afterwards).
+            # a kernel that `springskin warmup` did not compile (cached afterwards)
             compiling.append(name)
-            progress.update(
-                task,
-                description=f"{label}: compiling kernel {len(compiling)} ({name}), "
-                "once per machine",
-            )
+            ticks.update(detail=f"compiling kernel {len(compiling)} ({name})")
 
         with on_compile(on_kernel):
             return sim.run(cb)
 
 
-def _write_run(out: Path, rec: Recording, metrics: dict[str, Any]) -> list[Path]:
+def _metrics(rec: Recording, console: Console | None, label: str) -> dict[str, Any]:
+    """A run's metrics, the phase shown on ``console``."""
+    with phase(console, f"{label}: metrics"):
+        return run_metrics(rec)
+
+
+def _write_run(
+    out: Path, rec: Recording, metrics: dict[str, Any], console: Console | None
+) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
-    return [_write_metrics(out, metrics), *rec.save(out)]
+    with phase(console, f"saving the recording in {out}/"):
+        return [_write_metrics(out, metrics), *rec.save(out)]
 
 
 def _write_metrics(out: Path, metrics: dict[str, Any]) -> Path:
@@ -153,8 +219,8 @@ def _run_one(
         console=console,
         label=f"{scn.name} · {controller}",
     )
-    metrics = run_metrics(rec)
-    written += _write_run(out, rec, metrics)
+    metrics = _metrics(rec, console, f"{scn.name} · {controller}")
+    written += _write_run(out, rec, metrics, console)
     return rec, metrics
 
 
@@ -169,18 +235,20 @@ def run_scenario(
     video: bool = False,
     mcap: bool = False,
     console: Console | None = None,
+    force: bool = False,
 ) -> RunResult:
     """Simulate a scenario and write metrics, trajectory, figures and the report.
 
     When ``compare`` is set and the scenario lists comparison controllers, they run too (on
     the same scene) and the figures overlay them; their data go to ``<out>/compare/<name>/``.
     With ``mcap``, the main run is also written as ``run.mcap`` (ROS 2 messages, see
-    :mod:`springskin.report.mcap`).
+    :mod:`springskin.report.mcap`). Without ``out`` the run goes to :func:`run_folder`, or to
+    a numbered folder beside it when that holds an earlier run and ``force`` is not set.
     """
     scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
     if controller is not None:
         _check_controller(controller)
-    out = Path(out) if out is not None else Path("runs") / scn.name
+    out = Path(out) if out is not None else fresh_folder(run_folder(scn), force)
     main_name = controller or ",".join(dict.fromkeys(r.controller for r in scn.robot))
     recs: dict[str, Recording] = {}
     recs[main_name] = simulate_with_progress(
@@ -191,12 +259,13 @@ def run_scenario(
         console=console,
         label=f"{scn.name} · {main_name}",
     )
-    metrics = run_metrics(recs[main_name])
-    written = _write_run(out, recs[main_name], metrics)
+    metrics = _metrics(recs[main_name], console, f"{scn.name} · {main_name}")
+    written = _write_run(out, recs[main_name], metrics, console)
     if mcap:
         from springskin.report.mcap import write_mcap
 
-        write_mcap(out / "run.mcap", recs[main_name])
+        with phase(console, "run.mcap"):
+            write_mcap(out / "run.mcap", recs[main_name])
         written.append(out / "run.mcap")
     per: dict[str, dict[str, Any]] = {}
     if compare and scn.compare.controllers:
@@ -222,14 +291,15 @@ def compare_scenario(
     kinematic: bool = False,
     duration: float | None = None,
     console: Console | None = None,
+    force: bool = False,
 ) -> RunResult:
-    """Run each controller on the same scenario; write ``compare.json``, overlays, a report."""
+    """Run each controller on the same scenario; write ``compare.json``, overlays, a report.
+
+    Without ``out``: ``runs/<file stem>-compare``, numbered as :func:`run_scenario` does.
+    """
     scn = resolve_scenario(scenario) if isinstance(scenario, str) else scenario
-    if not controllers:
-        _check_controller("(none given)")
-    for name in controllers:
-        _check_controller(name)
-    out = Path(out) if out is not None else Path("runs") / f"{scn.name}-compare"
+    check_controllers(controllers)
+    out = Path(out) if out is not None else fresh_folder(run_folder(scn, "-compare"), force)
     recs: dict[str, Recording] = {}
     per: dict[str, dict[str, Any]] = {}
     written: list[Path] = []
@@ -251,20 +321,28 @@ def _finish(result: RunResult, main: str, *, video: bool, console: Console | Non
     from springskin.analysis.figures import make_figures
     from springskin.report import write_report
 
-    result.figures = make_figures(result.recordings, main, result.out)
+    n = len(result.recordings[main].scenario.figures)
+    with phase(console, f"figures ({n})"):
+        result.figures = make_figures(result.recordings, main, result.out)
     result.written += result.figures
     if video:
         from springskin.report.video import write_video
 
-        path = write_video(result.recordings[main], result.out / "replay.mp4", console=console)
+        path = result.out / "replay.mp4"
+        if console is not None and console.is_terminal:  # the video's own bar, by frame
+            write_video(result.recordings[main], path, console=console)
+        else:
+            with phase(console, "video"):
+                write_video(result.recordings[main], path)
         result.written.append(path)
-    report = write_report(
-        result.out,
-        result.recordings,
-        result.metrics,
-        compare=result.compare,
-        figures=result.figures,
-    )
+    with phase(console, "report.html"):
+        report = write_report(
+            result.out,
+            result.recordings,
+            result.metrics,
+            compare=result.compare,
+            figures=result.figures,
+        )
     result.written += report.written
 
 
@@ -322,9 +400,16 @@ def report_run_dir(
         main = Recording.load(main_dir)
         subs = {n: folder / n for n in names[1:]}
     recs: dict[str, Recording] = {main_name: main}
-    for name, sub in subs.items():
-        recs[name] = Recording.load(sub)
-    per = {name: run_metrics(rec) for name, rec in recs.items()}
+    with phase(console, "reading the recordings", total=len(subs) + 1, unit="runs") as p:
+        p(1)
+        for i, (name, sub) in enumerate(subs.items()):
+            recs[name] = Recording.load(sub)
+            p(i + 2)
+    with phase(console, f"metrics of {len(recs)} run(s)", total=len(recs), unit="runs") as p:
+        per = {}
+        for i, (name, rec) in enumerate(recs.items()):
+            per[name] = run_metrics(rec)
+            p(i + 1)
     written = [_write_metrics(main_dir, per[main_name])]
     for name, sub in subs.items():
         written.append(_write_metrics(sub, per[name]))
