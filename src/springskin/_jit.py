@@ -38,22 +38,34 @@ from contextlib import contextmanager
 from typing import Any
 
 __all__ = [
+    "COMPILE_NOTE",
+    "cached_signatures",
+    "compile_announced",
     "compiled_count",
     "dependency_stamp",
     "jit_enabled",
     "kernels",
+    "kernels_ready",
     "njit",
     "njit_reference",
     "on_compile",
+    "write_ready_note",
 ]
 
 logger = logging.getLogger("springskin")
 
+#: How long compiling every kernel takes, as `springskin warmup` measured it on an empty cache.
+COMPILE_NOTE = (
+    "once per machine, cached afterwards; about 35 s in all on 2 cores; "
+    "`springskin warmup` compiles all of them ahead of use"
+)
 #: Every kernel made by :func:`njit`, in the order of their modules' import.
 _KERNELS: list[Any] = []
 #: Callbacks told the qualified name of each kernel as its compilation starts.
 _HOOKS: list[Callable[[str], None]] = []
-_STATE = {"listening": False, "compiled": 0, "locator": False}
+#: id of each kernel -> the module that made it (importing that module makes it again).
+_ORIGIN: dict[int, str] = {}
+_STATE = {"listening": False, "compiled": 0, "locator": False, "announced": False}
 _LOCK = threading.Lock()
 
 
@@ -82,11 +94,8 @@ def _listen() -> None:
             name = _kernel_name(ev.data)
             if name is None:
                 return
-            if _STATE["compiled"] == 0:
-                logger.warning(
-                    "springskin: compiling its numba kernels (once per machine, 10 to 20 s in "
-                    "all; cached afterwards; `springskin warmup` does it ahead of use)"
-                )
+            if _STATE["compiled"] == 0 and not _STATE["announced"]:
+                logger.warning("springskin: compiling its numba kernels (%s)", COMPILE_NOTE)
             _STATE["compiled"] += 1
             logger.info("springskin: compiling kernel %s", name)
             for hook in list(_HOOKS):
@@ -267,7 +276,23 @@ def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     _install_locator()
     kernel = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
     _KERNELS.append(kernel)
+    _ORIGIN[id(kernel)] = _calling_module()
     return kernel
+
+
+def _calling_module() -> str:
+    """The module that called :func:`njit` or :func:`njit_reference` (it holds the kernel)."""
+    import sys
+
+    frame = sys._getframe(1)
+    while frame is not None and frame.f_globals.get("__name__") == __name__:
+        frame = frame.f_back
+    return str(frame.f_globals.get("__name__", "")) if frame is not None else ""
+
+
+def _key(kernel: Any) -> str:
+    fn = kernel.py_func
+    return f"{_ORIGIN.get(id(kernel), '')}:{fn.__module__}.{fn.__qualname__}"
 
 
 def njit_reference(fn: Callable[..., Any], **calls: Callable[..., Any]) -> Callable[..., Any]:
@@ -290,3 +315,105 @@ def njit_reference(fn: Callable[..., Any], **calls: Callable[..., Any]) -> Calla
     clone.__qualname__ = fn.__qualname__
     clone.__module__ = fn.__module__
     return njit(clone)
+
+
+# -- whether every kernel is compiled and cached (`springskin warmup` leaves a note) --------
+
+#: The note :func:`write_ready_note` leaves next to the kernels' cache.
+READY_NOTE = "springskin-kernels.json"
+
+
+def _cache_folder() -> str:
+    """Where numba caches a springskin kernel of this installation (the note goes there)."""
+    from numba.core import caching
+
+    def here() -> None:  # pragma: no cover - never called, only located
+        pass
+
+    for cls in caching.CacheImpl._locator_classes:
+        if cls.__name__ == "_DependencyLocator":
+            continue
+        loc = cls.from_function(here, here.__code__.co_filename)
+        if loc is not None:
+            return str(loc.get_cache_path())
+    raise RuntimeError("numba found no cache folder for springskin's kernels")
+
+
+def cached_signatures(kernel: Any) -> int:
+    """How many signatures of ``kernel`` numba's on-disk cache holds, fresh (0: none or stale).
+
+    A kernel whose source (or a callee's, see :class:`_DependencyLocator`) changed since it
+    was cached has a stale index and counts 0.
+    """
+    cache = getattr(kernel, "_cache", None)
+    file = getattr(cache, "_cache_file", None)
+    if file is None:
+        return 0
+    try:
+        return len(file._load_index())
+    except Exception:  # an unreadable index is one numba recompiles: not cached
+        return 0
+
+
+def _note_path() -> str:
+    return os.path.join(_cache_folder(), READY_NOTE)
+
+
+def write_ready_note() -> None:
+    """Record that every kernel is compiled: the modules that make them, their signatures.
+
+    :func:`springskin.warmup.warmup` calls this once it has run every kernel.
+    """
+    import json
+
+    from springskin import __version__
+
+    counts: dict[str, int] = {}
+    for k in _KERNELS:
+        counts[_key(k)] = min(counts.get(_key(k), 1 << 30), cached_signatures(k))
+    modules = sorted({_ORIGIN.get(id(k), "") for k in _KERNELS} - {""})
+    os.makedirs(os.path.dirname(_note_path()), exist_ok=True)
+    with open(_note_path(), "w", encoding="utf-8") as f:
+        json.dump({"version": __version__, "modules": modules, "kernels": counts}, f, indent=1)
+
+
+def kernels_ready() -> bool:
+    """True when every kernel the warmup compiled is still in the cache, fresh.
+
+    Reads the note of :func:`write_ready_note` (none: not ready), imports the modules that
+    make the kernels and checks that each kernel's cache holds at least the signatures it held
+    then. Nothing is compiled or loaded here: only the caches' indexes are read.
+    """
+    import importlib
+    import json
+
+    from springskin import __version__
+
+    try:
+        with open(_note_path(), encoding="utf-8") as f:
+            note = json.load(f)
+        modules, counts = list(note["modules"]), dict(note["kernels"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+    if note.get("version") != __version__ or not counts:
+        return False
+    try:
+        for module in modules:
+            importlib.import_module(module)
+    except ImportError:
+        return False
+    have: dict[str, int] = {}
+    for k in _KERNELS:
+        have[_key(k)] = min(have.get(_key(k), 1 << 30), cached_signatures(k))
+    return all(have.get(key, 0) >= int(n) for key, n in counts.items())
+
+
+@contextmanager
+def compile_announced() -> Iterator[None]:
+    """Inside the block, compiling logs no warning: the caller has said so itself."""
+    before = _STATE["announced"]
+    _STATE["announced"] = True
+    try:
+        yield
+    finally:
+        _STATE["announced"] = before

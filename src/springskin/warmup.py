@@ -13,8 +13,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
-__all__ = ["WarmupResult", "warmup", "WARMUP_SCENE"]
+from rich.console import Console
+
+from springskin.progress import phase
+
+__all__ = ["WarmupResult", "ensure_kernels", "kernels_ready", "warmup", "WARMUP_SCENE"]
 
 #: The scene :func:`warmup` runs: the full skin near one primitive of each type.
 WARMUP_SCENE = {
@@ -85,12 +90,19 @@ class WarmupResult:
     jit: bool
 
 
-def warmup(progress: Callable[[str], None] | None = None) -> WarmupResult:
+def warmup(
+    progress: Callable[[str], None] | None = None,
+    stage: Callable[[int, int], None] | None = None,
+) -> WarmupResult:
     """Compile (or load from the cache) every springskin kernel.
+
+    Afterwards :func:`kernels_ready` is true until the cache is emptied or a kernel's source
+    changes.
 
     Args:
         progress: called with a short text at each stage and with the name of each kernel as
             it compiles.
+        stage: called as ``stage(done, total)`` after each stage (for a progress bar).
 
     Returns:
         The counts and the time taken.
@@ -100,36 +112,98 @@ def warmup(progress: Callable[[str], None] | None = None) -> WarmupResult:
     t0 = time.perf_counter()
     if not _jit.jit_enabled():
         return WarmupResult(0, 0, 0.0, False)
+    say = progress or (lambda text: None)
+    before = _jit.compiled_count()
+    stages = _stages()
+    with _jit.on_compile(lambda name: say(f"compiling {name}")):
+        for i, (text, run) in enumerate(stages):
+            say(text)
+            run()
+            if stage is not None:
+                stage(i + 1, len(stages))
+    _jit.write_ready_note()
+    done = _jit.kernels()
+    return WarmupResult(len(done), _jit.compiled_count() - before, time.perf_counter() - t0, True)
+
+
+def _stages() -> list[tuple[str, Callable[[], object]]]:
+    """The warmup's stages: (what it does, the call), each touching some of the kernels."""
     from springskin.control import controller_names
     from springskin.sim.runner import Simulation
     from springskin.sim.scenario import parse_scenario
 
-    say = progress or (lambda text: None)
-    before = _jit.compiled_count()
+    def sim(scn: Any, **kw: Any) -> Callable[[], object]:
+        return lambda: Simulation(scn, **kw).run()
+
     scn = parse_scenario(dict(WARMUP_SCENE), "(warmup scene)")
     # noise and dropout take the sensing kernels' other path
     noisy = parse_scenario(
         WARMUP_SCENE | {"sensor_model": {"noise_std": 0.001, "dropout": 0.01}}, "(warmup scene)"
     )
-    with _jit.on_compile(lambda name: say(f"compiling {name}")):
-        for name in controller_names():
-            if name == "qp-damper":
-                continue  # a QP solver, no kernel of its own
-            for kinematic in (True, False):
-                say(f"warming up: {name}, {'kinematic' if kinematic else 'dynamic'}")
-                Simulation(scn, controller=name, kinematic=kinematic).run()
-        say("warming up: noisy sensors, the NSB options, time-of-flight sensors")
-        Simulation(noisy, kinematic=True).run()
-        robot = dict(WARMUP_SCENE["robot"][0])
-        robot["params"] = {"escape_gain": 1.0, "closing_gain": 0.5, "joint_weights": [1.0] * 8}
-        options = parse_scenario(WARMUP_SCENE | {"robot": [robot]}, "(warmup scene)")
-        Simulation(options, kinematic=True).run()
-        tof = parse_scenario(
-            WARMUP_SCENE | {"sensor_model": {"kind": "vl53l5cx-4x4", "latency_margin": True}},
-            "(warmup scene)",
-        )
-        Simulation(tof, kinematic=True).run()
-        say("warming up: library calls")
-        _library_calls()
-    done = _jit.kernels()
-    return WarmupResult(len(done), _jit.compiled_count() - before, time.perf_counter() - t0, True)
+    robot = dict(WARMUP_SCENE["robot"][0])
+    robot["params"] = {"escape_gain": 1.0, "closing_gain": 0.5, "joint_weights": [1.0] * 8}
+    options = parse_scenario(WARMUP_SCENE | {"robot": [robot]}, "(warmup scene)")
+    tof = parse_scenario(
+        WARMUP_SCENE | {"sensor_model": {"kind": "vl53l5cx-4x4", "latency_margin": True}},
+        "(warmup scene)",
+    )
+    out: list[tuple[str, Callable[[], object]]] = []
+    for name in controller_names():
+        if name == "qp-damper":
+            continue  # a QP solver, no kernel of its own
+        for kinematic in (True, False):
+            mode = "kinematic" if kinematic else "dynamic"
+            out.append((f"{name}, {mode}", sim(scn, controller=name, kinematic=kinematic)))
+    out += [
+        ("noisy sensors", sim(noisy, kinematic=True)),
+        ("the NSB options", sim(options, kinematic=True)),
+        ("time-of-flight sensors", sim(tof, kinematic=True)),
+        ("library calls", _library_calls),
+    ]
+    return out
+
+
+def kernels_ready() -> bool:
+    """True when :func:`warmup` has compiled every kernel and the cache still holds them all.
+
+    Always true when the kernels are switched off (``SPRINGSKIN_NO_JIT``).
+    """
+    import springskin._jit as _jit
+
+    return not _jit.jit_enabled() or _jit.kernels_ready()
+
+
+def stage_count() -> int:
+    """How many stages :func:`warmup` runs (for a progress bar's total)."""
+    from springskin.control import controller_names
+
+    return 2 * len([n for n in controller_names() if n != "qp-damper"]) + 4
+
+
+def warmup_with_progress(console: Console | None) -> WarmupResult:
+    """:func:`warmup` with a progress bar of its stages on ``console``, compiling said once."""
+    import springskin._jit as _jit
+
+    label = "compiling the kernels"
+    with _jit.compile_announced(), phase(console, label, total=stage_count(), unit="stages") as p:
+        return warmup(progress=lambda text: p.update(detail=text), stage=p)
+
+
+def ensure_kernels(console: Console | None) -> WarmupResult | None:
+    """Compile every kernel now, with a progress bar, unless they are all cached already.
+
+    The commands that run kernels call this first, so that the first of them on a machine
+    compiles the whole set once (the set ``springskin warmup`` compiles) and says so once;
+    later commands, and library code, load them from the cache.
+
+    Returns:
+        What the warmup did, or None when every kernel was ready (or they are switched off).
+    """
+    if kernels_ready():
+        return None
+    import springskin._jit as _jit
+
+    if console is not None:
+        note = f"compiling springskin's kernels first ({_jit.COMPILE_NOTE})"
+        console.print(note, highlight=False)
+    return warmup_with_progress(console)
