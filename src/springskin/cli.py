@@ -1,7 +1,9 @@
 """The ``springskin`` command line: one command for every job.
 
-Errors caused by the user's input (:class:`springskin.SpringskinError`) end the command with
-one line on stderr and exit code 2; anything else is a bug and keeps its traceback.
+Exit codes (:data:`EXIT_CODES`): 0 when the command did its job; 2 for bad input (a
+:class:`springskin.SpringskinError`: one line on stderr per problem, naming the file and
+field); 3 when ``run --check`` found a failed verdict. Anything else is a bug and keeps its
+traceback.
 """
 
 from __future__ import annotations
@@ -21,12 +23,23 @@ from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
-from springskin.summary import COMPACT, compare_table, summary_table
+from springskin.summary import (
+    COMPACT,
+    compare_table,
+    fit_width,
+    side_by_side_table,
+    summary_table,
+    verdict_lines,
+)
+
+#: What the command line's exit codes mean (shown in ``springskin -h`` and the README).
+EXIT_CODES = "Exit codes: 0 OK; 2 bad input (one line on stderr); 3 `run --check` failed."
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="Reactive whole-body obstacle avoidance from distributed proximity sensing.",
+    epilog=EXIT_CODES,
     # help texts are plain text: "[s]" is a unit, "[compare]" a TOML table, not markup
     rich_markup_mode=None,
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -74,23 +87,56 @@ def _friendly(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def print_table(table: Table) -> None:
+    """Print a table whole, split by its columns when the console is too narrow for it."""
+    for part in fit_width(table, console):
+        console.print(part)
+
+
 def print_summary(metrics: dict[str, Any], title: str) -> None:
     """Print a run's metrics as a table."""
-    console.print(summary_table(metrics, title))
+    print_table(summary_table(metrics, title))
 
 
 def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
-    """Print one verdict line per controller; return True when every run passed."""
+    """Print each controller's verdict; return True when every run passed.
+
+    A verdict is one line when it fits the console, else it breaks between its criteria
+    (:func:`springskin.summary.verdict_lines`), never inside one.
+    """
     from springskin.analysis.verdict import verdict
 
     all_ok = True
     for name, m in per.items():
         v = verdict(m)
         all_ok &= v.ok
-        colour = "green" if v.ok else "bold red"
         who = f" {name}" if len(per) > 1 else ""
-        console.print(f"[{colour}]verdict{who}:[/] {v.line()}", highlight=False)
+        head = f"verdict{who}: {'OK' if v.ok else 'FAILED'}:"
+        style = "green" if v.ok else "bold red"
+        for line in verdict_lines(head, [c.text for c in v.checks], console.width, style):
+            console.print(line, highlight=False, soft_wrap=True)
     return all_ok
+
+
+def _ensure_kernels() -> None:
+    """Compile every kernel first, once per machine, with a progress bar (see warmup)."""
+    from springskin.warmup import ensure_kernels
+
+    ensure_kernels(console)
+
+
+def print_written(out: Path, asked: Path | None, default: Path) -> None:
+    """Print the folder a run wrote, and why it is not the default one when it is not."""
+    console.print(f"wrote {out}/ (open {out / 'report.html'})", highlight=False, soft_wrap=True)
+    if asked is None and out != default:
+        console.print(f"  ({default}/ holds an earlier run; --force replaces it)", highlight=False)
+
+
+MODE_HELP = "'kinematic' (integrated commands) or 'dynamic' (MuJoCo's forward dynamics)."
+FORCE_HELP = (
+    "Replace the earlier run in the default folder; without it a new numbered folder "
+    "(runs/NAME-2) is written. An explicit --out is always written as given."
+)
 
 
 @app.command("list")
@@ -182,15 +228,18 @@ def new(
 def run(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
     out: Annotated[
-        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>")
+        Path | None,
+        typer.Option(help="Output folder, written as given.", show_default="runs/<file stem>"),
     ] = None,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
     controller: Annotated[
         str | None,
         typer.Option(help="Override every robot's controller.", show_default="the file's"),
     ] = None,
     kinematic: Annotated[
-        bool, typer.Option(help="Integrate commands exactly, no dynamics.")
+        bool, typer.Option(help="Integrate commands exactly, no dynamics (--mode kinematic).")
     ] = False,
+    mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[
         float | None, typer.Option(help="Override the duration [s].", show_default="the file's")
     ] = None,
@@ -232,34 +281,45 @@ def run(
     Writes metrics.json, trajectory.npz, the figures and report.html into the output folder
     and prints a summary and a verdict line (collisions, self-collisions, joint-limit
     violations, goal reached). Runs one controller unless --compare is given or the file's
-    [compare] on_run is true.
+    [compare] on_run is true. The folder is runs/<file stem> (runs/case1 for case1); when that
+    holds an earlier run, runs/<file stem>-2 and so on, unless --force. Exit codes: 0 OK, 2
+    bad input, 3 --check found a failed verdict.
     """
     from springskin.analysis.verdict import CHECK_EXIT_CODE
-    from springskin.pipeline import run_scenario
+    from springskin.pipeline import (
+        check_controllers,
+        fresh_folder,
+        run_folder,
+        run_scenario,
+        with_mode,
+    )
     from springskin.sensing.system import with_sensor_model
     from springskin.sim.scenario import resolve_scenario
 
-    scn = resolve_scenario(scenario)
+    scn = with_mode(resolve_scenario(scenario), mode, kinematic)
+    if controller is not None:
+        check_controllers([controller])
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
         scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
     do_compare = scn.compare.on_run if compare is None else compare
+    dest = out if out is not None else fresh_folder(run_folder(scn), force)
+    _ensure_kernels()
     console.print(_what_runs(scn, controller, do_compare), highlight=False)
     result = run_scenario(
         scn,
-        out=out,
+        out=dest,
         controller=controller,
-        kinematic=kinematic,
         duration=duration,
         compare=do_compare,
         video=video,
         mcap=mcap,
         console=console,
     )
-    print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
+    print_summary(result.metrics, _summary_title(result.metrics))
     if result.compare:
         print_compare(result.compare)
     ok = print_verdicts(result.compare or {result.metrics["controller"]: result.metrics})
-    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    print_written(result.out, out, run_folder(scn))
     if check and not ok:
         raise typer.Exit(CHECK_EXIT_CODE)
 
@@ -275,9 +335,13 @@ def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
     return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
 
 
+def _summary_title(m: dict[str, Any]) -> str:
+    return f"metrics of {m['scenario']} · {m['controller']}"
+
+
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
-    """Print one row per controller (fits 80 columns; the verdict lines say the rest)."""
-    console.print(compare_table(per))
+    """Print one row per controller (fits 80 columns, split when narrower; see the verdicts)."""
+    print_table(compare_table(per))
 
 
 @app.command("compare")
@@ -288,24 +352,41 @@ def compare_cmd(
         str, typer.Option(help="Comma-separated controller names.")
     ] = "nsb-linear,nsb-arctan,nsb-crisp,apf",
     out: Annotated[
-        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>-compare")
+        Path | None,
+        typer.Option(
+            help="Output folder, written as given.", show_default="runs/<file stem>-compare"
+        ),
     ] = None,
-    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+    kinematic: Annotated[
+        bool, typer.Option(help="Integrate commands exactly (--mode kinematic).")
+    ] = False,
+    mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
 ) -> None:
     """Several controllers on one scenario, side by side.
 
-    Writes compare.json, one folder per controller, overlaid figures and report.html.
+    Writes compare.json, one folder per controller, overlaid figures and report.html; a new
+    numbered folder when the default one holds an earlier comparison, unless --force.
     """
-    from springskin.pipeline import compare_scenario
+    from springskin.pipeline import (
+        check_controllers,
+        compare_scenario,
+        fresh_folder,
+        run_folder,
+        with_mode,
+    )
+    from springskin.sim.scenario import resolve_scenario
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
-    result = compare_scenario(
-        scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
-    )
+    scn = with_mode(resolve_scenario(scenario), mode, kinematic)
+    check_controllers(names)
+    dest = out if out is not None else fresh_folder(run_folder(scn, "-compare"), force)
+    _ensure_kernels()
+    result = compare_scenario(scn, names, out=dest, duration=duration, console=console)
     print_compare(result.compare)
     print_verdicts(result.compare)
-    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    print_written(result.out, out, run_folder(scn, "-compare"))
 
 
 @app.command()
@@ -327,6 +408,7 @@ def model(
     """The robot's joints and limits, and a picture with its sensors."""
     from springskin.analysis.robot_commands import model_command
 
+    _ensure_kernels()
     model_command(robot, skin, q, out, console, sensor_model=sensor_model)
 
 
@@ -344,6 +426,7 @@ def skin_cmd(
     """Lay N sensors over a robot; write the skin TOML and a picture."""
     from springskin.analysis.robot_commands import skin_command
 
+    _ensure_kernels()
     skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
 
 
@@ -381,10 +464,14 @@ def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.
             f"{p}: no such file (expected the output folder of `springskin run` or `compare`)"
         )
     per: dict[str, dict[str, Any]] = json.loads(cmp.read_text()) if cmp.exists() else {}
-    m = json.loads(p.read_text()) if p.exists() else next(iter(per.values()))
-    print_summary(m, f"{m['scenario']} · {m['controller']}")
-    if per:
+    if per:  # a comparison: every controller's metrics side by side, then the short table
+        first = next(iter(per.values()))
+        title = f"metrics of {first['scenario']}, each controller"
+        print_table(side_by_side_table(title, per))
         print_compare(per)
+    else:
+        m = json.loads(p.read_text())
+        print_summary(m, _summary_title(m))
     print_verdicts(per or {m["controller"]: m})
 
 
@@ -450,6 +537,7 @@ def bench(
         return
     from springskin.bench import run_bench
 
+    _ensure_kernels()
     with console.status("benchmarking") as status:
         res = run_bench(out, peers=peers, quick=quick, progress=status.update)
     from rich import box
@@ -510,6 +598,7 @@ def _skinbench(
         raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
+    _ensure_kernels()
     with console.status("SkinBench") as status:
         res = run_skinbench(
             out,
@@ -596,6 +685,7 @@ def sweep(
     """
     from springskin.sweep import sweep_command
 
+    _ensure_kernels()  # here, once, not in each worker process
     sweep_command(
         sensor_model=sensor_model,
         latency_margin=latency_margin,
@@ -616,13 +706,12 @@ def sweep(
 def warmup() -> None:
     """Compile every kernel ahead of use (once per machine).
 
-    The first run on a machine otherwise compiles them on the way (10 to 20 s); with the
-    kernels already cached this takes a few seconds.
+    The same set the first command that needs kernels compiles otherwise (about 35 s on 2
+    cores, once); with the kernels already cached this takes a few seconds.
     """
-    from springskin.warmup import warmup as run_warmup
+    from springskin.warmup import warmup_with_progress
 
-    with console.status("warming up") as status:
-        res = run_warmup(progress=status.update)
+    res = warmup_with_progress(console)
     if not res.jit:
         console.print("kernels are switched off (SPRINGSKIN_NO_JIT): nothing to compile")
         return
@@ -636,7 +725,7 @@ def warmup() -> None:
 # ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
 from springskin.ros2.cli import register as _register_ros2  # noqa: E402
 
-_register_ros2(app, _friendly, console)
+_register_ros2(app, _friendly, console, before_kernels=_ensure_kernels)
 
 
 def main() -> None:  # pragma: no cover - the console script

@@ -1,19 +1,34 @@
 """The tables a run's metrics are shown in, on the command line of springskin and of its ROS 2 part.
 
 Both :mod:`springskin.cli` and :mod:`springskin.ros2.cli` print a run's summary; the tables
-are built here so that neither imports the other. Every table fits 80 columns.
+are built here so that neither imports the other. Every table has a title and fits 80
+columns; :func:`fit_width` splits a wider one (a narrow terminal) into parts that each repeat
+its first column, so that no number is cut. :func:`verdict_lines` breaks a verdict between its
+criteria, never inside one.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from rich import box
+from rich.cells import cell_len
+from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
-__all__ = ["COMPACT", "SUMMARY_KEYS", "compare_table", "fmt", "side_by_side_table", "summary_table"]
+__all__ = [
+    "COMPACT",
+    "SUMMARY_KEYS",
+    "compare_table",
+    "fit_width",
+    "fmt",
+    "side_by_side_table",
+    "summary_table",
+    "verdict_lines",
+]
 
 #: The metrics of a run's summary: (metrics.json key, label).
 SUMMARY_KEYS: tuple[tuple[str, str], ...] = (
@@ -62,10 +77,10 @@ def summary_table(metrics: Mapping[str, Any], title: str) -> Table:
 
 def side_by_side_table(title: str, runs: Mapping[str, Mapping[str, Any]]) -> Table:
     """Several runs' metrics (:data:`SUMMARY_KEYS`) in one column each, headed by ``runs``' keys."""
-    table = Table(title=title, header_style="bold")
-    table.add_column("metric")
+    table = Table(title=title, header_style="bold", title_justify="left")
+    table.add_column("metric", no_wrap=True)
     for name in runs:
-        table.add_column(escape(name), justify="right")
+        table.add_column(escape(name), justify="right", no_wrap=True)
     for key, label in SUMMARY_KEYS:
         table.add_row(escape(label), *(fmt(m.get(key)) for m in runs.values()))
     return table
@@ -73,10 +88,84 @@ def side_by_side_table(title: str, runs: Mapping[str, Mapping[str, Any]]) -> Tab
 
 def compare_table(per: Mapping[str, Mapping[str, Any]]) -> Table:
     """One row per controller (:data:`COMPARE_COLUMNS`; the verdict lines say the rest)."""
-    table = Table(title="controllers on the same scene", box=box.SIMPLE_HEAD, **COMPACT)
+    table = Table(
+        title="controllers on the same scene",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        **COMPACT,
+    )
     table.add_column("controller", no_wrap=True)
     for _, label in COMPARE_COLUMNS:
         table.add_column(escape(label), justify="right", no_wrap=True)
     for name, m in per.items():
         table.add_row(name, *(fmt(m.get(k), 3) for k, _ in COMPARE_COLUMNS))
     return table
+
+
+def fit_width(table: Table, console: Console) -> list[Table]:
+    """``table`` as it is when it fits ``console``'s width, else split by its columns.
+
+    Each part keeps the first column (the row's name) and as many of the others as fit, in
+    their order; the parts are titled ``"<title> (1/2)"`` and so on. A cell is never cut
+    (rich would shorten it to ``0.…``) unless one column alone is wider than the console.
+    """
+    width = console.width
+    if console.measure(table).maximum <= width or len(table.columns) <= 2:
+        return [table]
+    first, rest = table.columns[0], table.columns[1:]
+    groups: list[list[int]] = [[]]
+    for i in range(len(rest)):
+        trial = _part(table, first, [rest[j] for j in [*groups[-1], i]], "")
+        if groups[-1] and console.measure(trial).maximum > width:
+            groups.append([])
+        groups[-1].append(i)
+    if len(groups) == 1:
+        return [table]
+    title = str(table.title or "")
+    return [
+        _part(table, first, [rest[j] for j in g], f"{title} ({k + 1}/{len(groups)})")
+        for k, g in enumerate(groups)
+    ]
+
+
+def _part(table: Table, first: Any, columns: Sequence[Any], title: str) -> Table:
+    """A table of ``first`` and ``columns`` of ``table`` (their headers, cells and styles)."""
+    part = Table(
+        title=title or None,
+        title_justify=table.title_justify,
+        box=table.box,
+        show_edge=table.show_edge,
+        pad_edge=table.pad_edge,
+        header_style=table.header_style,
+        collapse_padding=table.collapse_padding,
+    )
+    cols = [first, *columns]
+    for c in cols:
+        part.add_column(c.header, justify=c.justify, no_wrap=c.no_wrap, style=c.style)
+    for r in range(table.row_count):
+        part.add_row(*(c._cells[r] if r < len(c._cells) else "" for c in cols))
+    return part
+
+
+def verdict_lines(head: str, checks: Sequence[str], width: int, style: str = "") -> list[Text]:
+    """A verdict's lines at ``width`` columns: ``head`` then the criteria, each kept whole.
+
+    One line when it fits; else the criteria fill the lines in order (a comma after each but
+    the last), the later lines indented by two spaces, a criterion that does not fit on a line
+    starting the next. A criterion longer than a line stays whole on a line of its own.
+
+    Args:
+        head: e.g. ``"verdict apf: FAILED:"`` (shown in ``style``).
+        checks: the criteria's texts, in order.
+        width: the console's width [columns].
+        style: rich style of ``head``.
+    """
+    items = [f"{c}," for c in checks[:-1]] + list(checks[-1:])
+    lines: list[Text] = [Text(head, style=style)]
+    for item in items:
+        line = lines[-1]
+        if line.cell_len + 1 + cell_len(item) <= width:
+            line.append(" " + item)
+        else:
+            lines.append(Text("  " + item))
+    return lines

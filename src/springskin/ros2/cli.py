@@ -17,8 +17,22 @@ from rich.console import Console
 __all__ = ["register"]
 
 
-def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console) -> None:
-    """Add the ROS 2 commands to ``app`` (``friendly`` turns SpringskinError into one line)."""
+MODE_HELP = "'kinematic' (integrated commands) or 'dynamic' (MuJoCo's forward dynamics)."
+FORCE_HELP = "Replace the earlier run in the default folder (else a new numbered folder)."
+
+
+def register(
+    app: typer.Typer,
+    friendly: Callable[[Any], Any],
+    console: Console,
+    before_kernels: Callable[[], None] | None = None,
+) -> None:
+    """Add the ROS 2 commands to ``app`` (``friendly`` turns SpringskinError into one line).
+
+    ``before_kernels`` is called before anything that runs springskin's kernels (the command
+    line compiles them all there, once per machine).
+    """
+    prepare = before_kernels or (lambda: None)
 
     @app.command("ros2")
     @friendly
@@ -35,6 +49,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         from springskin.ros2.config import load_config
 
         cfg = load_config(config)
+        prepare()
         from springskin.ros2.node import run_node
 
         run_node(cfg, use_sim_time=True if use_sim_time else None)
@@ -44,14 +59,22 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
     def ros2_sim(
         scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
         out: Annotated[
-            Path | None, typer.Option(help="Output folder [runs/<scenario>-ros2].")
+            Path | None,
+            typer.Option(help="Output folder, written as given [runs/<file stem>-ros2]."),
         ] = None,
+        force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
         rate: Annotated[float, typer.Option(help="The control rate of the node [Hz].")] = 100.0,
         config: Annotated[
             Path | None, typer.Option(help="A node configuration to take topic names from.")
         ] = None,
         duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
-        kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
+        kinematic: Annotated[
+            bool, typer.Option(help="Integrate commands exactly (--mode kinematic).")
+        ] = False,
+        mode: Annotated[str | None, typer.Option(help=MODE_HELP + " [the file's]")] = None,
+        ticks_file: Annotated[
+            Path | None, typer.Option(hidden=True, help="Write 'done total' ticks here.")
+        ] = None,
         timeout: Annotated[
             float, typer.Option(help="Longest wait for the node's answer to one tick [s].")
         ] = 10.0,
@@ -61,9 +84,12 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
 
         In lockstep with the node on /clock.
         """
+        from springskin.pipeline import fresh_folder, run_folder, with_mode
+        from springskin.progress import phase
         from springskin.sim.scenario import resolve_scenario
 
-        scn = resolve_scenario(scenario)
+        scn = with_mode(resolve_scenario(scenario), mode, kinematic)
+        dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2"), force)
         topics = None
         if config is not None:
             from springskin.ros2.config import load_config
@@ -75,6 +101,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         rclpy = import_rclpy()
         from springskin.ros2.sim import SimBridge
 
+        prepare()
         rclpy.init()
         try:
             bridge = SimBridge(
@@ -82,11 +109,20 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
                 rate_hz=rate,
                 topics=topics,
                 duration=duration,
-                kinematic=kinematic,
                 timeout_s=timeout,
             )
             console.print(f"{scn.name}: waiting for the springskin node ...")
-            rec = bridge.run()
+            label = f"{scn.name} over ROS 2"
+            with phase(
+                console, label, total=round(bridge.sim.duration / scn.t_s), unit="ticks"
+            ) as ticks:
+
+                def tick(done: int, total: int) -> None:
+                    ticks(done, total)
+                    if ticks_file is not None:
+                        ticks_file.write_text(f"{done} {total}\n")
+
+                rec = bridge.run(tick)
             wait_ms = 1e3 * bridge.wait_s / max(bridge.exchanges, 1)
             bridge.destroy_node()
         finally:
@@ -110,7 +146,6 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         }
         rec = dataclasses.replace(rec, metrics_extra=extra)
         metrics = run_metrics(rec)
-        dest = out if out is not None else Path("runs") / f"{scn.name}-ros2"
         dest.mkdir(parents=True, exist_ok=True)
         (dest / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=False))
         rec.save(dest)  # trajectory.npz, recording.json, scenario.json
@@ -118,9 +153,11 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             from springskin.report.mcap import write_mcap
 
             write_mcap(dest / "run.mcap", rec)
-        from springskin.summary import summary_table
+        from springskin.summary import fit_width, summary_table
 
-        console.print(summary_table(metrics, f"{scn.name} over ROS 2 · {metrics['controller']}"))
+        title = f"metrics of {scn.name} over ROS 2 · {metrics['controller']}"
+        for part in fit_width(summary_table(metrics, title), console):
+            console.print(part)
         console.print(
             f"{bridge.exchanges} exchanges with the node, {wait_ms:.2f} ms each on average; "
             f"wrote {dest}/"
@@ -131,8 +168,10 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
     def ros2_demo(
         scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
         out: Annotated[
-            Path | None, typer.Option(help="Output folder [runs/<scenario>-ros2-demo].")
+            Path | None,
+            typer.Option(help="Output folder, written as given [runs/<file stem>-ros2-demo]."),
         ] = None,
+        force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
         rate: Annotated[float, typer.Option(help="The node's control rate [Hz].")] = 100.0,
         duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
         domain_id: Annotated[
@@ -151,27 +190,48 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         from springskin.sim.scenario import resolve_scenario
 
         import_rclpy()  # fail early, with the install hint, when the extra is missing
+        from springskin.pipeline import fresh_folder, run_folder, simulate_with_progress
+        from springskin.progress import phase
+
         scn = resolve_scenario(scenario)
-        dest = out if out is not None else Path("runs") / f"{scn.name}-ros2-demo"
-        with console.status(f"{scn.name}: simulator and node over ROS 2"):
+        dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2-demo"), force)
+        prepare()  # both processes then load the kernels from the cache
+        dur = scn.duration if duration is None else duration
+        label = f"{scn.name}: simulator and node over ROS 2"
+        with phase(console, label, total=round(dur / scn.t_s), unit="ticks") as ticks:
             res = run_demo(
-                scenario, scn, dest, rate_hz=rate, duration=duration, domain_id=domain_id
+                scenario,
+                scn,
+                dest,
+                rate_hz=rate,
+                duration=duration,
+                domain_id=domain_id,
+                progress=ticks,
             )
-        from springskin.summary import side_by_side_table, summary_table
+        from springskin.summary import fit_width, side_by_side_table, summary_table
 
         if not compare:
-            console.print(summary_table(res, f"{scn.name} over ROS 2 · {res['controller']}"))
+            table = summary_table(res, f"metrics of {scn.name} over ROS 2 · {res['controller']}")
         else:
             from springskin.analysis.metrics import run_metrics
-            from springskin.sim.runner import simulate
 
-            with console.status(f"{scn.name}: the same scene in one process"):
-                ref = run_metrics(simulate(scn, duration=duration))
+            rec = simulate_with_progress(
+                scn,
+                controller=None,
+                kinematic=False,
+                duration=duration,
+                console=console,
+                label=f"{scn.name}: the same scene in one process",
+            )
+            with phase(console, f"{scn.name}: metrics"):
+                ref = run_metrics(rec)
             (dest / "in_process_metrics.json").write_text(
                 json.dumps(ref, indent=2, allow_nan=False)
             )
             runs = {"over ROS 2": res, "in one process": ref}
-            console.print(side_by_side_table(f"{scn.name} · {res['controller']}", runs))
+            table = side_by_side_table(f"metrics of {scn.name} · {res['controller']}", runs)
+        for part in fit_width(table, console):
+            console.print(part)
         r = res["ros2"]
         console.print(
             f"{r['exchanges']} exchanges at {r['rate_hz']:g} Hz ({r['round_trip_ms_mean']:.1f} ms "

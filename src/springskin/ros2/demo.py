@@ -17,6 +17,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -108,6 +109,45 @@ def _stop(proc: subprocess.Popen, grace_s: float = 5.0) -> None:
         proc.wait(grace_s)
 
 
+def read_ticks(path: Path) -> tuple[int, int] | None:
+    """The ``done total`` tick count the simulator last wrote to ``path``, if readable."""
+    try:
+        done, total = path.read_text().split()
+        return int(done), int(total)
+    except (OSError, ValueError):
+        return None
+
+
+def wait_with_ticks(
+    proc: subprocess.Popen,
+    limit_s: float,
+    ticks: Path,
+    progress: Callable[[int, int], None] | None,
+    poll_s: float = 0.5,
+) -> int:
+    """Wait for ``proc`` to end (at most ``limit_s``), reporting the ticks it writes to ``ticks``.
+
+    Returns:
+        The process's exit code.
+
+    Raises:
+        subprocess.TimeoutExpired: it ran longer than ``limit_s``.
+    """
+    t_end = time.monotonic() + limit_s
+    while True:
+        try:
+            rc = proc.wait(min(poll_s, max(t_end - time.monotonic(), 0.0)))
+        except subprocess.TimeoutExpired:
+            if time.monotonic() >= t_end:
+                raise
+            rc = None
+        count = read_ticks(ticks)
+        if progress is not None and count is not None:
+            progress(*count)
+        if rc is not None:
+            return int(rc)
+
+
 def run_demo(
     scenario: str,
     scn: Scenario,
@@ -118,6 +158,7 @@ def run_demo(
     kinematic: bool = False,
     domain_id: int | None = None,
     timeout_s: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> DemoResult:
     """Run the scenario over ROS 2 in two processes; return the simulator's metrics.
 
@@ -131,6 +172,8 @@ def run_demo(
         domain_id: the ROS_DOMAIN_ID (a random one in 1..101 when None).
         timeout_s: wall-clock bound of the whole run [s] (default: 300 s plus 10 s per
             simulated second).
+        progress: called as ``progress(done_ticks, total_ticks)`` while the simulator runs
+            (it writes its count to ``out/ticks``, read twice a second).
 
     Raises:
         Ros2Error: a process failed or the run took longer than ``timeout_s``.
@@ -143,7 +186,10 @@ def run_demo(
     dur = scn.duration if duration is None else duration
     limit = timeout_s if timeout_s is not None else 300.0 + 10.0 * dur
     exe = [sys.executable, "-m", "springskin.cli"]
+    ticks = out / "ticks"
+    ticks.unlink(missing_ok=True)
     sim_cmd = [*exe, "ros2-sim", scenario, "--out", str(out), "--rate", f"{rate_hz:g}"]
+    sim_cmd += ["--ticks-file", str(ticks)]
     if duration is not None:
         sim_cmd += ["--duration", f"{duration:g}"]
     if kinematic:
@@ -155,7 +201,7 @@ def run_demo(
         try:
             sim = subprocess.Popen(sim_cmd, env=env, stdout=sim_log, stderr=subprocess.STDOUT)
             try:
-                rc = sim.wait(limit)
+                rc = wait_with_ticks(sim, limit, ticks, progress)
             except subprocess.TimeoutExpired:
                 _stop(sim)
                 raise Ros2Error(f"the run over ROS 2 took longer than {limit:g} s") from None
