@@ -82,11 +82,13 @@ class Phase:
                 description=escape(self.shown),
             )
         elif self._plain and self.total:
+            passed = self._next_step
             while (
                 self._next_step < len(PLAIN_STEPS)
                 and self.done >= PLAIN_STEPS[self._next_step] * self.total
             ):
                 self._next_step += 1
+            if self._next_step > passed and self.done < self.total:  # the end says it too
                 self._say(self._count())
 
     def __call__(self, done: int, total: int | None = None) -> None:

@@ -110,22 +110,33 @@ def fit_width(table: Table, console: Console) -> list[Table]:
     (rich would shorten it to ``0.…``) unless one column alone is wider than the console.
     """
     width = console.width
-    if console.measure(table).maximum <= width or len(table.columns) <= 2:
+    if _natural_width(table, console) <= width or len(table.columns) <= 2:
         return [table]
     first, rest = table.columns[0], table.columns[1:]
     groups: list[list[int]] = [[]]
     for i in range(len(rest)):
         trial = _part(table, first, [rest[j] for j in [*groups[-1], i]], "")
-        if groups[-1] and console.measure(trial).maximum > width:
+        if groups[-1] and _natural_width(trial, console) > width:
             groups.append([])
         groups[-1].append(i)
     if len(groups) == 1:
         return [table]
     title = str(table.title or "")
-    return [
+    parts = [
         _part(table, first, [rest[j] for j in g], f"{title} ({k + 1}/{len(groups)})")
         for k, g in enumerate(groups)
     ]
+    for part in parts:  # a title on one line, not wrapped to a narrow part's width
+        part.min_width = min(cell_len(str(part.title)), width)
+    return parts
+
+
+def _natural_width(table: Table, console: Console) -> int:
+    """The width ``table`` takes without wrapping or cutting a cell [columns]."""
+    from rich.measure import Measurement
+
+    options = console.options.update(width=10_000)
+    return Measurement.get(console, options, table).maximum
 
 
 def _part(table: Table, first: Any, columns: Sequence[Any], title: str) -> Table:
