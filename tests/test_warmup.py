@@ -90,3 +90,45 @@ def test_warmup_compiles_every_kernel_a_run_or_a_library_call_uses() -> None:
         if not k.signatures
     }
     assert missing <= INNER_OR_TEST_ONLY, sorted(missing - INNER_OR_TEST_ONLY)
+
+
+def test_warmup_leaves_a_note_that_later_commands_trust_only_while_the_cache_holds(
+    tmp_path,
+) -> None:
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from springskin.warmup import kernels_ready
+
+    res = CliRunner().invoke(app, ["warmup"])
+    assert res.exit_code == 0, res.output
+    assert kernels_ready()
+    note = _jit._note_path()
+    data = json.loads(open(note, encoding="utf-8").read())
+    assert len(data["kernels"]) == len({_jit._key(k) for k in _jit.kernels()})
+    # the same note beside an empty cache: the kernels are not there, so not ready
+    script = (
+        "import os, shutil, springskin._jit as j\n"
+        "os.makedirs(os.path.dirname(j._note_path()), exist_ok=True)\n"
+        f"shutil.copy({note!r}, j._note_path())\n"
+        "print(j.kernels_ready())\n"
+    )
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "empty-cache"))
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "False", out.stderr
+    # a note asking for a signature more than the cache holds: not ready either
+    key = next(iter(data["kernels"]))
+    try:
+        data["kernels"][key] += 1
+        with open(note, "w", encoding="utf-8") as f:
+            json.dump(data, f)
+        assert not kernels_ready()
+    finally:
+        data["kernels"][key] -= 1
+        with open(note, "w", encoding="utf-8") as f:
+            json.dump(data, f)
+    assert kernels_ready()
