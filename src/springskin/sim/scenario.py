@@ -518,7 +518,11 @@ class CompareSpec(_Strict):
 class Scenario(FromFile):
     """A whole scenario (validated)."""
 
-    name: str = Field(min_length=1, description="the run's name (output folder runs/<name>)")
+    name: str = Field(
+        min_length=1,
+        description="the run's name in its tables and report (its folder is named after the "
+        "file: runs/<file stem>)",
+    )
     story: str = Field(default="", description="one sentence: what happens in the scene")
     t_s: float = Field(default=0.001, gt=0, le=0.1, description="control period [s]")
     duration: float = Field(gt=0, le=3600, description="simulated time [s]")
