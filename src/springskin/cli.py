@@ -23,6 +23,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
+from springskin.progress import phase
 from springskin.summary import (
     COMPACT,
     compare_table,
@@ -538,8 +539,8 @@ def bench(
     from springskin.bench import run_bench
 
     _ensure_kernels()
-    with console.status("benchmarking") as status:
-        res = run_bench(out, peers=peers, quick=quick, progress=status.update)
+    with phase(console, "benchmarking") as p:
+        res = run_bench(out, peers=peers, quick=quick, progress=lambda text: p.update(detail=text))
     from rich import box
 
     table = Table(
@@ -559,7 +560,7 @@ def bench(
                 for n in (8, 17, 100, 1000)
             ]
             table.add_row(f"  {name}", *cells)
-    console.print(table)
+    print_table(table)
     tof = res["tof_tick"]
     ttable = Table(title="full tick, case 1's world, N = 17, by sensor model [µs]")
     ttable.add_column("sensor model")
@@ -567,7 +568,7 @@ def bench(
     for label, row in tof.items():
         if isinstance(row, dict) and "p99_us" in row:  # not the target row
             ttable.add_row(label, f"{row['median_us']:.1f} / {row['p99_us']:.0f}")
-    console.print(ttable)
+    print_table(ttable)
     console.print(
         f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
         f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
@@ -599,14 +600,9 @@ def _skinbench(
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
     _ensure_kernels()
-    with console.status("SkinBench") as status:
+    with phase(console, "SkinBench", total=1, unit="runs") as p:
         res = run_skinbench(
-            out,
-            scenes=scenes,
-            workers=workers,
-            ray_address=ray,
-            mode=mode,
-            progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
+            out, scenes=scenes, workers=workers, ray_address=ray, mode=mode, progress=p
         )
     from rich import box
 
@@ -641,7 +637,7 @@ def _skinbench(
             else f"{r['jerk']:.0f}",
             f"{r['step_us']:.0f}",
         )
-    console.print(table)
+    print_table(table)
     console.print(
         f"{res['wall_s']:.0f} s; wrote {out / 'skinbench.json'} and {out / 'skinbench.png'}"
     )

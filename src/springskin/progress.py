@@ -33,6 +33,9 @@ __all__ = ["Phase", "phase"]
 
 #: Off a terminal, a line is printed each time a phase passes one of these fractions.
 PLAIN_STEPS: tuple[float, ...] = (0.25, 0.5, 0.75)
+#: Off a terminal, a new detail (what a phase without quarters does now) is printed at most
+#: this often [s].
+PLAIN_DETAIL_EVERY_S = 5.0
 
 
 class Phase:
@@ -52,7 +55,7 @@ class Phase:
         self.done = 0
         self.detail = ""
         self.console = console
-        self._t0 = time.perf_counter()
+        self._t0 = self._said = time.perf_counter()
         self._plain = console is not None and not console.is_terminal
         self._next_step = 0
         self._progress: Progress | None = None
@@ -74,6 +77,9 @@ class Phase:
             self.done = int(done)
         if detail is not None:
             self.detail = detail
+            if self._plain and time.perf_counter() - self._said >= PLAIN_DETAIL_EVERY_S:
+                now = f"{self.label}: {self.seconds:.0f} s ({self.detail})"
+                self._say(self._count() if self.total else now)
         if self._progress is not None and self._task is not None:
             self._progress.update(
                 self._task,
@@ -110,9 +116,13 @@ class Phase:
     def _count(self) -> str:
         pct = 100.0 * self.done / (self.total or 1)
         unit = f" {self.unit}" if self.unit else ""
-        return f"{self.shown}: {self.done}/{self.total}{unit} ({pct:.0f} %), {self.seconds:.0f} s"
+        now = f" ({self.detail})" if self.detail else ""
+        return (
+            f"{self.label}: {self.done}/{self.total}{unit} ({pct:.0f} %), {self.seconds:.0f} s{now}"
+        )
 
     def _say(self, text: str) -> None:
+        self._said = time.perf_counter()
         if self.console is not None:
             self.console.print(text, markup=False, highlight=False, soft_wrap=True)
 
