@@ -232,7 +232,7 @@ def run(
         Path | None,
         typer.Option(help="Output folder, written as given.", show_default="runs/<file stem>"),
     ] = None,
-    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+    force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
     controller: Annotated[
         str | None,
         typer.Option(help="Override every robot's controller.", show_default="the file's"),
@@ -358,7 +358,7 @@ def compare_cmd(
             help="Output folder, written as given.", show_default="runs/<file stem>-compare"
         ),
     ] = None,
-    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+    force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
     kinematic: Annotated[
         bool, typer.Option(help="Integrate commands exactly (--mode kinematic).")
     ] = False,

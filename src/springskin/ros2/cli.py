@@ -62,7 +62,7 @@ def register(
             Path | None,
             typer.Option(help="Output folder, written as given [runs/<file stem>-ros2]."),
         ] = None,
-        force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+        force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
         rate: Annotated[float, typer.Option(help="The control rate of the node [Hz].")] = 100.0,
         config: Annotated[
             Path | None, typer.Option(help="A node configuration to take topic names from.")
@@ -171,7 +171,7 @@ def register(
             Path | None,
             typer.Option(help="Output folder, written as given [runs/<file stem>-ros2-demo]."),
         ] = None,
-        force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+        force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
         rate: Annotated[float, typer.Option(help="The node's control rate [Hz].")] = 100.0,
         duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
         domain_id: Annotated[
