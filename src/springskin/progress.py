@@ -4,8 +4,8 @@ Every phase of a command that can take more than a second (building a world, the
 ticks, the metrics, the figures, the report, a video, the ticks of a run over ROS 2, compiling
 the kernels) runs inside :func:`phase`:
 
-* on a terminal, a rich progress line: a bar and a count when the phase knows its total, a
-  spinner and the elapsed time when it does not;
+* on a terminal, a rich progress line: a bar and a count when the phase knows its total (it
+  stays when done), a spinner and the elapsed time when it does not (it goes when done);
 * off a terminal (``springskin run case1 | cat``, a CI log), plain lines: one when the phase
   starts, one at each quarter of its total, one when it ends, with the time it took.
 
@@ -143,7 +143,10 @@ class Phase:
                 TextColumn(unit.strip()),
             ]
         )
-        self._progress = Progress(*columns, TimeElapsedColumn(), console=self.console)
+        # a bar stays (its count and time are worth keeping), a spinner goes when done
+        self._progress = Progress(
+            *columns, TimeElapsedColumn(), console=self.console, transient=self.total is None
+        )
         self._task = self._progress.add_task(escape(self.label), total=self.total)
         self._progress.start()
 

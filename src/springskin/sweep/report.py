@@ -340,7 +340,9 @@ def print_replay(replay: dict[str, Any], console: Console) -> None:
         f"({info['moving_obstacles']} moving), {'noisy' if info['noisy'] else 'exact'} "
         f"sensors, {feas}"
     )
-    table = Table(header_style="bold")
+    table = Table(
+        title=f"scene {info['seed']}, each controller", title_justify="left", header_style="bold"
+    )
     for col in ("controller", "success", "collisions", "min clear. [m]", "final err [m]"):
         table.add_column(col, justify="left" if col == "controller" else "right")
     for r in replay["results"]:
