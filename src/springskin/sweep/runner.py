@@ -27,16 +27,9 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from springskin.errors import InvalidName, SpringskinError
+from springskin.progress import phase
 from springskin.sweep.report import SUCCESS_TOLERANCE_M, print_summary, summarize
 from springskin.sweep.scenes import generate_scene, generate_scene_data, scene_info, scene_seed
 
@@ -191,20 +184,6 @@ def _check_controllers(controllers: Iterable[str] | None) -> list[str]:
     return names
 
 
-def _progress(console: Console | None) -> Progress | None:
-    if console is None:
-        return None
-    return Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("runs"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-    )
-
-
 Done = Callable[[dict[str, Any]], None]
 
 
@@ -355,32 +334,26 @@ def run_sweep(
     infos: list[dict[str, Any]] = []
     results: list[dict[str, Any]] = []
     timing: list[dict[str, Any]] = []
-    progress = _progress(console)
-    task = None
-    if progress is not None:
-        progress.start()
-        where = f"Ray {ray_address}" if ray_address else f"{n_workers} worker(s)"
-        task = progress.add_task(f"sweep · {where}", total=scenes * len(names))
+    where = f"Ray {ray_address}" if ray_address else f"{n_workers} worker(s)"
+    ticker = phase(console, f"sweep · {where}", total=scenes * len(names), unit="runs")
 
     def done(scene: dict[str, Any]) -> None:
         infos.append(scene["scene"])
         results.extend(scene["results"])
         timing.extend(scene["timing"])
-        if progress is not None:
-            progress.advance(task, len(scene["results"]))
+        bar(len(results))
 
     load0 = _load()
     wall0 = time.perf_counter()
     try:
-        if ray_address is None:
-            backend = {"backend": "local", "workers": n_workers}
-            _run_local(seeds, names, dynamic, n_workers, done, extra)
-        else:
-            cpus = _run_ray(ray, seeds, names, dynamic, done, extra)
-            backend = {"backend": "ray", "address": ray_address, "cluster_cpus": cpus}
+        with ticker as bar:
+            if ray_address is None:
+                backend = {"backend": "local", "workers": n_workers}
+                _run_local(seeds, names, dynamic, n_workers, done, extra)
+            else:
+                cpus = _run_ray(ray, seeds, names, dynamic, done, extra)
+                backend = {"backend": "ray", "address": ray_address, "cluster_cpus": cpus}
     finally:
-        if progress is not None:
-            progress.stop()
         if owned:
             ray.shutdown()
     wall = time.perf_counter() - wall0
