@@ -60,7 +60,10 @@ WARMUP_SCENE = {
 
 
 def _library_calls() -> None:
-    """The kernels a library user reaches outside a simulation: sensor poses, nearest points."""
+    """The kernels a library user reaches outside a simulation.
+
+    Sensor poses, nearest points, and the controller's step in a loop of their own.
+    """
     import numpy as np
 
     from springskin.robot.kinematics import MujocoKinematics
@@ -71,6 +74,30 @@ def _library_calls() -> None:
     kin.sensor_points(np.zeros(kin.n), preset("full17", kin.info.link_names))
     shapes = PrimitiveDistance(np.array([2, 6]), np.array([[0.1, 0.0, 0.0], [0.1, 0.1, 0.1]]))
     shapes(np.ones((3, 3)), np.zeros((2, 3)), np.tile(np.eye(3), (2, 1, 1)))
+    _own_loop()
+
+
+def _own_loop() -> None:
+    """A user's own loop (examples/minimal.py): SkinController.step on the user's own arrays.
+
+    Their arrays are contiguous where the simulator hands over views, so the kernels take
+    other signatures here.
+    """
+    import numpy as np
+
+    from springskin.controller import SkinController, Target
+
+    for controller in ("nsb-linear", "apf"):
+        for task in ("position", "pose"):
+            ctl = SkinController("youbot", skin="full17", task=task, controller=controller)
+            q = np.zeros(ctl.n)
+            for seen in (np.inf, 0.2):
+                ctl.prepare(q)
+                distance = np.full(ctl.N, seen)
+                direction = np.tile([1.0, 0.0, 0.0], (ctl.N, 1))
+                valid = np.ones(ctl.N, bool)
+                cmd = ctl.step(distance, direction, valid, Target(np.array([0.45, 0.1, 0.35])))
+                q = q + cmd.qdot * ctl.dt
 
 
 @dataclass(frozen=True)
