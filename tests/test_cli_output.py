@@ -83,15 +83,26 @@ def test_run_folders_are_named_after_the_file_and_never_overwritten(scene: Path)
     assert (Path("runs/myscene") / "metrics.json").read_text() == stamp  # untouched
     third = _ok(["run", "myscene.toml", "--no-compare"])
     assert "wrote runs/myscene-3/" in third
+    _ok(["run", "myscene.toml", "--compare", "--out", "runs/myscene"])  # with compare/
     forced = _ok(["run", "myscene.toml", "--no-compare", "--force"])
     assert "wrote runs/myscene/" in forced and "holds an earlier run" not in forced
     assert not Path("runs/myscene-4").exists()
+    assert not Path("runs/myscene/compare").exists()  # nothing of the run it replaced
     # a copy of the file (same name inside) gets a folder of its own
     Path("copy.toml").write_text(SCENE)
     assert "wrote runs/copy/" in _ok(["run", "copy.toml", "--no-compare"])
     # an explicit --out is written as given, an earlier run there or not
     _ok(["run", "myscene.toml", "--no-compare", "--out", "runs/myscene"])
     assert not Path("runs/myscene-4").exists()
+
+
+def test_force_leaves_a_folder_that_holds_no_run_alone(scene: Path) -> None:
+    Path("runs/myscene").mkdir(parents=True)
+    Path("runs/myscene/notes.txt").write_text("mine")
+    res = runner.invoke(app, ["run", "myscene.toml", "--force"])
+    assert res.exit_code == 2, res.output
+    assert "runs/myscene: not a springskin run folder (holds files but no run's" in res.output
+    assert Path("runs/myscene/notes.txt").read_text() == "mine"
 
 
 def test_compare_folders_are_numbered_too(scene: Path) -> None:

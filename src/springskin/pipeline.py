@@ -104,17 +104,35 @@ def run_folder(scn: Scenario, suffix: str = "") -> Path:
 
 
 def fresh_folder(folder: Path, force: bool = False) -> Path:
-    """``folder`` when it is empty or absent (or ``force``), else the first free ``folder-N``.
+    """``folder`` when it is empty or absent, else the first free ``folder-N`` (or ``force``).
 
-    N counts from 2: ``runs/myscene/``, then ``runs/myscene-2/``, ``runs/myscene-3/``.
+    N counts from 2: ``runs/myscene/``, then ``runs/myscene-2/``, ``runs/myscene-3/``. With
+    ``force`` the earlier run in ``folder`` is removed, so that none of its files (a
+    comparison's ``compare/``, a video) is left beside the new run's.
+
+    Raises:
+        NotARun: ``force`` and ``folder`` holds files but no run's (they are left alone).
     """
     folder = Path(folder)
-    if force or not _holds_files(folder):
+    if not _holds_files(folder):
+        return folder
+    if force:
+        if not any((folder / name).exists() for name in RUN_MARKERS):
+            raise NotARun(
+                folder, "holds files but no run's, so --force leaves them; pick another --out"
+            )
+        import shutil
+
+        shutil.rmtree(folder)
         return folder
     n = 2
     while _holds_files(folder.with_name(f"{folder.name}-{n}")):
         n += 1
     return folder.with_name(f"{folder.name}-{n}")
+
+
+#: Files that make a folder a run's (of ``springskin run`` or ``springskin compare``).
+RUN_MARKERS = ("metrics.json", "compare.json", RECORDING_NAME)
 
 
 def _holds_files(folder: Path) -> bool:
