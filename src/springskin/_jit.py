@@ -23,7 +23,9 @@ edit of any of them recompiles exactly the kernels that call into it. (A process
 Compiling is never silent: the first compile in a process logs one warning on the
 ``springskin`` logger (each kernel then an info message), and :func:`on_compile` lets a caller
 show a status line (the command line does). ``springskin warmup`` (:func:`springskin.warmup.
-warmup`) compiles every kernel ahead of use.
+warmup`) compiles every kernel ahead of use and leaves a note (:func:`write_ready_note`) of the
+signatures each kernel then has in the cache; :func:`kernels_ready` reads the note and the
+caches' indexes, compiling nothing, so that a command can tell whether it must compile first.
 """
 
 from __future__ import annotations

@@ -1,11 +1,15 @@
-"""Compile every kernel ahead of use (``springskin warmup``).
+"""Compile every kernel ahead of use (``springskin warmup``), or before a command's first use.
 
-The first run on a machine compiles springskin's numba kernels (10 to 20 s once; they are
-cached next to their modules afterwards). :func:`warmup` pays that cost up front, for example
-in a Docker build or before a timed experiment: it runs a tiny scene that touches every hot
-path (the full skin, every primitive the sensors can see, each built-in controller, both
-simulation modes), which compiles each kernel with the signature a run uses. With the kernels
-already cached it takes a few seconds.
+springskin's numba kernels are compiled once per machine (about 50 s of CPU time on an empty
+cache, see the README's Speed section) and cached next to their modules afterwards.
+:func:`warmup` compiles the whole set: it runs a tiny scene that touches every hot path (the
+full skin, every primitive the sensors can see, each built-in controller, both simulation
+modes) and a user's own control loop, which compiles each kernel with the signatures a run or
+a library call uses, and leaves a note of what it cached (:func:`springskin._jit.
+write_ready_note`). :func:`ensure_kernels` runs it, with a progress bar, when a command that
+needs the kernels finds the note missing or the cache short of what it names, so the first
+such command compiles everything once and says so once. With the kernels cached the warmup
+takes a few seconds.
 """
 
 from __future__ import annotations
