@@ -146,7 +146,11 @@ def warmup(
     say = progress or (lambda text: None)
     before = _jit.compiled_count()
     stages = _stages()
-    with _jit.on_compile(lambda name: say(f"compiling {name}")):
+
+    def compiling(name: str) -> None:
+        say(f"compiling kernel {_jit.compiled_count() - before} ({name})")
+
+    with _jit.on_compile(compiling):
         for i, (text, run) in enumerate(stages):
             say(text)
             run()
