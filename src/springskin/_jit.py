@@ -58,7 +58,7 @@ logger = logging.getLogger("springskin")
 
 #: How long compiling every kernel takes, as `springskin warmup` measured it on an empty cache.
 COMPILE_NOTE = (
-    "once per machine, cached afterwards; about 35 s in all on 2 cores; "
+    "once per machine, cached afterwards; about 50 s of CPU time, longer on busy cores; "
     "`springskin warmup` compiles all of them ahead of use"
 )
 #: Every kernel made by :func:`njit`, in the order of their modules' import.
