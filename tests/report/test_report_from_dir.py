@@ -62,8 +62,9 @@ def _rebuilt(src: Path, tmp_path: Path) -> Path:
     assert not (dst / "report.html").exists() and not list(dst.glob("*.png"))
     res = runner.invoke(app, ["report", str(dst)])
     assert res.exit_code == 0, res.output
-    # it names every file it wrote, and only those: all the outputs, which were deleted
-    said = re.fullmatch(r"wrote (.*) in (.*)/", res.output.strip())
+    # it names every file it wrote, and only those: all the outputs, which were deleted (its
+    # last line; the lines before it are the progress of its phases)
+    said = re.fullmatch(r"wrote (.*) in (.*)/", res.output.strip().splitlines()[-1])
     assert said and Path(said.group(2)) == dst, res.output
     listed = [Path(p) for p in said.group(1).split(", ")]
     assert sorted(listed) == _outputs(dst) and len(set(listed)) == len(listed), res.output
