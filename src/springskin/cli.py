@@ -593,12 +593,14 @@ def bench(
 def _skinbench(
     out: Path, scenes: int, workers: int, ray: str | None = None, mode: str = "kinematic"
 ) -> None:
-    from springskin.bench.skinbench import VERSION, run_skinbench
+    from springskin.bench.skinbench import MODES, VERSION, run_skinbench
 
     if scenes < 1:
         raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
+    if mode not in MODES:  # run_skinbench refuses it, in one line, before any progress
+        run_skinbench(out, scenes=scenes, workers=workers, ray_address=ray, mode=mode)
     _ensure_kernels()
     with phase(console, "SkinBench", total=1, unit="runs") as p:
         res = run_skinbench(
