@@ -69,7 +69,8 @@ class Phase:
         """Report progress: ``done`` units of ``total`` (either may be left as it was).
 
         ``detail`` is shown after the label (e.g. the kernel that compiles); ``""`` clears it.
-        Off a terminal it shows with the next count.
+        Off a terminal it is said with the next count, or on its own line when nothing was
+        said for :data:`PLAIN_DETAIL_EVERY_S`.
         """
         if total is not None:
             self.total = int(total)
