@@ -53,6 +53,7 @@ def _renderer(script: str) -> Callable[[object], str]:
     if spec is None or spec.loader is None:
         raise FileNotFoundError(script)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module.table
 
