@@ -50,6 +50,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - tools/griffe_rst.py:RstRoles
             docstring_style: google
             show_source: false
             show_root_heading: true
