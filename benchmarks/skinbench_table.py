@@ -1,6 +1,7 @@
-"""The README's SkinBench table from a skinbench.json.
+"""The SkinBench table of docs/skinbench.md from a skinbench.json.
 
-Run ``python benchmarks/skinbench_table.py [docs/skinbench.json]``; prints Markdown.
+Run ``python benchmarks/skinbench_table.py [docs/skinbench.json]``; prints Markdown
+(``python tools/doc_tables.py`` puts it into the page).
 """
 
 from __future__ import annotations

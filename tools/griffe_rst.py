@@ -1,7 +1,7 @@
 r"""A griffe extension for the API reference: the docstrings' reStructuredText bits as Markdown.
 
 springskin's docstrings are Google style with a few Sphinx roles and directives
-(``:class:`~springskin.control.params.Springs```, ``:math:`\\lambda```, ``.. math::``). The API
+(``:class:`~springskin.control.params.Springs```, ``:math:`\lambda```, ``.. math::``). The API
 pages (mkdocstrings, mkdocs.yml) render Markdown, so before a docstring is parsed this turns
 a cross-reference role into a code span of its name, ``:math:`` into inline math and a
 ``.. math::`` block into display math for pymdownx.arithmatex. The docstrings stay as written.
