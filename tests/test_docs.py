@@ -56,11 +56,14 @@ def test_the_results_tables_of_the_studies_are_generated() -> None:
         assert json in made, json
 
 
-def test_a_table_differing_from_its_json_is_caught(tmp_path: Path) -> None:
+def test_a_table_differing_from_its_json_is_caught() -> None:
     block = next(b for b in BLOCKS if b.json == "docs/escape_study.json")
-    changed = block.body.replace("| 0.321 |", "| 0.322 |", 1)
-    assert changed != block.body
-    assert tables.render(block) != changed.strip("\n")
+    head, sep, row = block.body.strip("\n").partition("\n|---")
+    digit = re.search(r"\d", row)
+    assert digit is not None
+    i = digit.start()
+    changed = head + sep + row[:i] + str((int(row[i]) + 1) % 10) + row[i + 1 :]
+    assert tables.render(block) != changed
 
 
 def test_the_command_line_reference_is_the_apps() -> None:
