@@ -9,16 +9,21 @@ tests compare the kernels with.
 The kernels are used when numba is installed (it is a dependency) and the environment variable
 ``SPRINGSKIN_NO_JIT`` is unset, empty or ``0``; set ``SPRINGSKIN_NO_JIT=1`` to run the numpy
 reference everywhere (slower, same numbers to rounding). Kernels are compiled on first use and
-cached next to their module, so only the first run on a machine pays the compile time.
+cached on disk (:func:`cache_root`), so only the first run on a machine pays the compile time.
 
 numba keys each cached kernel on its own source file only, yet a compiled kernel carries the
 code of every kernel it calls, and those (:func:`njit_reference` compiles reference modules'
 functions) often live in other files: an edit of ``control/tasks.py`` would leave the cached
-``control/_kernels.step`` running the old formula. springskin's kernels are therefore cached
-through a locator (:class:`_DependencyLocator`) that adds to numba's stamp the content hashes
-of every file the kernel's callees come from, found by walking the names its code uses; an
-edit of any of them recompiles exactly the kernels that call into it. (A process that sets
-``NUMBA_CACHE_LOCATOR_CLASSES`` replaces numba's locators and so bypasses this one.)
+``control/_kernels.step`` running the old formula. Each springskin kernel is therefore cached
+in a folder of its own, named by a hash of its *dependency stamp*: the content of its own file
+and of every file its callees come from (found by walking the names its code uses), with the
+numba and Python versions. An edit of any of those files gives the kernel a new folder, so it
+is compiled afresh, and only the kernels that call into the edited file are. The folder is
+set through numba's public configuration (``numba.config.CACHE_DIR``, the value of
+``NUMBA_CACHE_DIR``) for the moment the kernel is made, under :func:`cache_root`:
+``NUMBA_CACHE_DIR`` when set, else the user's cache folder (``$XDG_CACHE_HOME`` or
+``~/.cache``, then ``springskin/kernels``). Old folders are left behind (a few MB each time
+the sources change); deleting the root is always safe.
 
 Compiling is never silent: the first compile in a process logs one warning on the
 ``springskin`` logger (each kernel then an info message), and :func:`on_compile` lets a caller
@@ -41,12 +46,14 @@ from typing import Any
 
 __all__ = [
     "COMPILE_NOTE",
+    "cache_root",
     "cached_signatures",
     "compile_announced",
     "compiled_count",
     "dependency_stamp",
     "jit_enabled",
     "kernels",
+    "kernel_folder",
     "kernels_ready",
     "njit",
     "njit_reference",
@@ -67,7 +74,7 @@ _KERNELS: list[Any] = []
 _HOOKS: list[Callable[[str], None]] = []
 #: id of each kernel -> the module that made it (importing that module makes it again).
 _ORIGIN: dict[int, str] = {}
-_STATE = {"listening": False, "compiled": 0, "locator": False, "announced": False}
+_STATE = {"listening": False, "compiled": 0, "announced": False}
 _LOCK = threading.Lock()
 
 
@@ -197,14 +204,14 @@ def _content_hash(path: str, mtime_ns: int, size: int) -> bytes:
 
 
 def dependency_stamp(fn: Any) -> tuple[tuple[str, bytes], ...]:
-    """What :class:`_DependencyLocator` adds to a kernel's cache stamp: its callees' files.
+    """The files of a kernel's callees, with their contents' hashes (see :func:`kernel_folder`).
 
     Args:
         fn: the kernel's Python function (``kernel.py_func``).
 
     Returns:
         ``(file name, sha256 of its content)`` of every file of :func:`_source_files` but
-        ``fn``'s own (which numba stamps), sorted.
+        ``fn``'s own (which :func:`kernel_folder` hashes itself), sorted.
         The names are the files' base names, so a copy of the package elsewhere has the same
         stamp.
     """
@@ -217,51 +224,45 @@ def dependency_stamp(fn: Any) -> tuple[tuple[str, bytes], ...]:
 STAMPS: dict[str, tuple[tuple[str, bytes], ...]] = {}
 
 
-def _install_locator() -> None:
-    """Put :class:`_DependencyLocator` first among numba's cache locators (once)."""
-    from numba.core import caching
+def cache_root() -> str:
+    """The folder under which every kernel's own cache folder lies.
 
-    if _STATE["locator"]:
-        return
-    _STATE["locator"] = True
+    ``NUMBA_CACHE_DIR`` when set (numba's own variable), else ``springskin/kernels`` in the
+    user's cache folder (``$XDG_CACHE_HOME``, or ``~/.cache``).
+    """
+    env = os.environ.get("NUMBA_CACHE_DIR", "").strip()
+    if env:
+        return os.path.abspath(env)
+    base = os.environ.get("XDG_CACHE_HOME", "").strip() or os.path.join(
+        os.path.expanduser("~"), ".cache"
+    )
+    return os.path.join(base, "springskin", "kernels")
 
-    class _DependencyLocator(caching._CacheLocator):
-        """numba's own locator for a springskin kernel, its stamp extended by the callees'.
 
-        Cache files stay where numba puts them (next to the module, or in ``NUMBA_CACHE_DIR``
-        or the user's cache folder); only the freshness stamp changes.
-        """
+def kernel_folder(fn: Any) -> str:
+    """The cache folder of the kernel made from ``fn``: :func:`cache_root` / a stamp hash.
 
-        def __init__(self, inner: Any, py_func: Any) -> None:
-            self._inner = inner
-            self._stamp = dependency_stamp(py_func)
-            STAMPS[f"{py_func.__module__}.{py_func.__qualname__}"] = self._stamp
+    The hash covers ``fn``'s own file's content, :func:`dependency_stamp` (its callees'
+    files), its qualified name and the numba and Python versions.
+    """
+    import hashlib
+    import sys
 
-        def ensure_cache_path(self) -> None:
-            self._inner.ensure_cache_path()
+    import numba
 
-        def get_cache_path(self) -> str:
-            return self._inner.get_cache_path()
+    h = hashlib.sha256()
+    own = os.path.abspath(fn.__code__.co_filename)
+    h.update(f"{fn.__module__}.{fn.__qualname__}".encode())
+    h.update(_file_hash(own) if os.path.isfile(own) else own.encode())
+    for name, digest in dependency_stamp(fn):
+        h.update(name.encode())
+        h.update(digest)
+    h.update(f"numba {numba.__version__} python {sys.version_info[:2]}".encode())
+    return os.path.join(cache_root(), h.hexdigest()[:24])
 
-        def get_source_stamp(self) -> Any:
-            return (self._inner.get_source_stamp(), self._stamp)
 
-        def get_disambiguator(self) -> str:
-            return self._inner.get_disambiguator()
-
-        @classmethod
-        def from_function(cls, py_func: Any, py_file: str) -> Any:
-            if not (getattr(py_func, "__module__", "") or "").startswith("springskin"):
-                return None
-            for other in caching.CacheImpl._locator_classes:
-                if other is cls:
-                    continue
-                inner = other.from_function(py_func, py_file)
-                if inner is not None:
-                    return cls(inner, py_func)
-            return None
-
-    caching.CacheImpl._locator_classes.insert(0, _DependencyLocator)
+#: id of each kernel -> its cache folder.
+_FOLDERS: dict[int, str] = {}
 
 
 def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -275,10 +276,18 @@ def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
     import numba
 
     _listen()
-    _install_locator()
-    kernel = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+    folder = kernel_folder(fn)
+    STAMPS[f"{fn.__module__}.{fn.__qualname__}"] = dependency_stamp(fn)
+    with _LOCK:  # numba reads the folder when the dispatcher's cache is made, right here
+        before = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = folder
+        try:
+            kernel = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+        finally:
+            numba.config.CACHE_DIR = before
     _KERNELS.append(kernel)
     _ORIGIN[id(kernel)] = _calling_module()
+    _FOLDERS[id(kernel)] = folder
     return kernel
 
 
@@ -325,40 +334,26 @@ def njit_reference(fn: Callable[..., Any], **calls: Callable[..., Any]) -> Calla
 READY_NOTE = "springskin-kernels.json"
 
 
-def _cache_folder() -> str:
-    """Where numba caches a springskin kernel of this installation (the note goes there)."""
-    from numba.core import caching
-
-    def here() -> None:  # pragma: no cover - never called, only located
-        pass
-
-    for cls in caching.CacheImpl._locator_classes:
-        if cls.__name__ == "_DependencyLocator":
-            continue
-        loc = cls.from_function(here, here.__code__.co_filename)
-        if loc is not None:
-            return str(loc.get_cache_path())
-    raise RuntimeError("numba found no cache folder for springskin's kernels")
-
-
 def cached_signatures(kernel: Any) -> int:
-    """How many signatures of ``kernel`` numba's on-disk cache holds, fresh (0: none or stale).
+    """How many compiled signatures of ``kernel`` its cache folder holds (0: none).
 
-    A kernel whose source (or a callee's, see :class:`_DependencyLocator`) changed since it
-    was cached has a stale index and counts 0.
+    The folder is named by the kernel's dependency stamp (:func:`kernel_folder`), so what it
+    holds was compiled from today's sources; numba's own index still checks its file's time
+    and size when the kernel loads. Counted from the files numba writes there (one ``.nbc``
+    per signature), without opening them.
     """
-    cache = getattr(kernel, "_cache", None)
-    file = getattr(cache, "_cache_file", None)
-    if file is None:
+    folder = _FOLDERS.get(id(kernel))
+    if folder is None or not os.path.isdir(folder):
         return 0
-    try:
-        return len(file._load_index())
-    except Exception:  # an unreadable index is one numba recompiles: not cached
-        return 0
+    tag = f".{kernel.py_func.__qualname__}-"
+    count = 0
+    for _, _, files in os.walk(folder):
+        count += sum(1 for f in files if f.endswith(".nbc") and tag in f)
+    return count
 
 
 def _note_path() -> str:
-    return os.path.join(_cache_folder(), READY_NOTE)
+    return os.path.join(cache_root(), READY_NOTE)
 
 
 def write_ready_note() -> None:
