@@ -39,7 +39,8 @@ from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
 from springskin.errors import InvalidFile, InvalidName, InvalidParameter, SpringskinError
-from springskin.robot.kinematics import FramePose, MujocoKinematics, SensorPoints
+from springskin.robot.coupled import kinematics_for
+from springskin.robot.kinematics import FramePose, SensorPoints
 from springskin.robot.resolve import RobotModel, has_frame, resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
@@ -105,6 +106,14 @@ class SkinController:
         base_dir: folder relative robot and skin paths are resolved against.
         seed: seed of an automatic skin layout.
         jit: use the compiled kernels (None: :func:`springskin._jit.jit_enabled`).
+        package_dirs: ROS package name -> folder, for a URDF's ``package://`` URIs (see
+            :mod:`springskin.robot.files`; ``ROS_PACKAGE_PATH`` and the folders above the
+            file are searched too).
+        joints: the joints to drive; the others are locked (``locked``, else at 0). All joints
+            but mimic followers when None.
+        locked: joint -> the position [m, rad] a joint not driven is held at.
+        base: ``fixed``, or ``planar``: a fixed-base URDF on an omnidirectional base
+            (joints ``base_x``, ``base_y``, ``base_yaw``).
 
     Raises:
         SpringskinError: an unknown name or a bad parameter; every message names the
@@ -128,13 +137,19 @@ class SkinController:
         base_dir: Path | None = None,
         seed: int = 0,
         jit: bool | None = None,
+        package_dirs: Mapping[str, str | Path] | None = None,
+        joints: list[str] | tuple[str, ...] | None = None,
+        locked: Mapping[str, float] | None = None,
+        base: str = "fixed",
     ) -> None:
         from springskin.peers import register_peers
 
         register_peers()  # qp-damper is a controller name too
         if not isinstance(task, str) or task not in PATH_TASK_NAMES:
             raise InvalidName("task", str(task), PATH_TASK_NAMES)
-        self.robot = resolve_robot(robot, base_dir=base_dir)
+        self.robot = resolve_robot(
+            robot, base_dir=base_dir, packages=package_dirs, joints=joints, locked=locked, base=base
+        )
         info = self.robot.info
         if frame is None:
             frame = info.base_site if task == "planar" else info.ee_site
@@ -176,7 +191,7 @@ class SkinController:
             controller, n=info.n, limits=limits, dt=dt, task=task, params=typed
         )
         self.name = controller
-        self.kin = MujocoKinematics(self.robot, jit=jit)
+        self.kin = kinematics_for(self.robot, jit=jit)
         self.kin.tick(np.zeros(info.n), self.skin, frame)  # binds the skin and frame once
         # bound once: what TickInput carries every tick but never changes
         self._rest = self.skin.rest_length

@@ -195,7 +195,8 @@ def _self_pairs(m: mujoco.MjModel, geoms: np.ndarray) -> tuple[np.ndarray, ...]:
             w1, w2 = int(weld[m.geom_bodyid[g1]]), int(weld[m.geom_bodyid[g2]])
             if w1 == w2 or weld[m.body_parentid[w1]] == w2 or weld[m.body_parentid[w2]] == w1:
                 continue
-            if ((min(w1, w2) << 16) + max(w1, w2)) in excluded:
+            b1, b2 = int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])
+            if ((min(b1, b2) << 16) + max(b1, b2)) in excluded:  # MuJoCo excludes body pairs
                 continue
             bits = (m.geom_contype[g1] & m.geom_conaffinity[g2]) | (
                 m.geom_contype[g2] & m.geom_conaffinity[g1]

@@ -429,6 +429,18 @@ def make_run(
     )
 
 
+def _allowed(m: mujoco.MjModel, body: int, geom: int) -> bool:
+    """Whether the robot's allowed-collision matrix hides a geom from a sensor's body.
+
+    A pair excluded from contacts (touching by construction) is not an obstacle either.
+    """
+    if m.nexclude == 0:
+        return False
+    b2 = int(m.geom_bodyid[geom])
+    sig = (min(body, b2) << 16) + max(body, b2)
+    return bool(np.any(m.exclude_signature == sig))
+
+
 def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> object:
     """The simulated proximity sensors of one robot: what they see, and what they do not.
 
@@ -473,7 +485,7 @@ def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> o
                 dist = up_g.index(rb)
             else:
                 dist = SELF_SENSING_SKIP + 1
-            exclude[k, j] = dist <= SELF_SENSING_SKIP
+            exclude[k, j] = dist <= SELF_SENSING_SKIP or _allowed(m, int(b), int(g))
     sm = scn.sensor_model
     model = SensorModel(
         range=float(np.max(skin.range)),

@@ -50,7 +50,15 @@ def resolve_scenario_robots(scn: Scenario) -> list[RobotModel]:
 def resolve_one(scn: Scenario, i: int, r: RobotSpec) -> RobotModel:
     """One robot of a scenario (see :func:`resolve_scenario_robots`)."""
     try:
-        rm = resolve_robot(r.model, base_dir=scn.base_dir, name=r.model)
+        rm = resolve_robot(
+            r.model,
+            base_dir=scn.base_dir,
+            name=r.model,
+            packages=_relative(scn, r.packages),
+            joints=r.joints,
+            locked=r.locked,
+            base=r.base,
+        )
     except InvalidFile:
         raise
     except SpringskinError as err:
@@ -61,6 +69,13 @@ def resolve_one(scn: Scenario, i: int, r: RobotSpec) -> RobotModel:
         except SpringskinError as err:
             raise InvalidFile(scn.source, f"robot[{i}] ({r.name!r}).frame", str(err)) from None
     return rm
+
+
+def _relative(scn: Scenario, packages: dict[str, str]) -> dict[str, str]:
+    """Package folders relative to the scenario file (the robot file's folder otherwise)."""
+    if not packages or scn.base_dir is None:
+        return packages
+    return {k: str((scn.base_dir / v).resolve()) for k, v in packages.items()}
 
 
 def has_servos(spec: mujoco.MjSpec, joints: tuple[str, ...]) -> bool:
@@ -77,6 +92,8 @@ def servo_spec(rm: RobotModel) -> mujoco.MjSpec:
         return spec
     for act in list(spec.actuators):
         spec.delete(act)
+    for key in list(spec.keys):  # a keyframe's ctrl lists the deleted actuators
+        spec.delete(key)
     m = rm.model
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
@@ -86,8 +103,9 @@ def servo_spec(rm: RobotModel) -> mujoco.MjSpec:
     else:  # MuJoCo 4.x
         mujoco.mj_fullM(m, d, M)
     w2 = (2 * math.pi * SERVO_HZ) ** 2
-    for j, name in enumerate(joints):
-        inertia = max(float(M[m.jnt_dofadr[j], m.jnt_dofadr[j]]), MIN_INERTIA)
+    for name in joints:
+        dof = int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)])
+        inertia = max(float(M[dof, dof]), MIN_INERTIA)
         kp = inertia * w2
         kv = 2.0 * math.sqrt(kp * inertia)
         spec.add_actuator(

@@ -341,6 +341,26 @@ class RobotSpec(_Strict):
         description="the controlled site or body; default: the robot's end effector (its base "
         "centre for a planar task)",
     )
+    packages: dict[str, str] = Field(
+        default_factory=dict,
+        description="ROS package name -> folder (relative to this file) for a URDF's "
+        "package:// mesh URIs; ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and the folders above the "
+        "robot file are searched too (docs/robots.md)",
+    )
+    joints: list[str] | None = Field(
+        default=None,
+        description="the joints to drive, by name; the others are held (at 'locked', else 0); "
+        "default: every joint but mimic joints",
+    )
+    locked: dict[str, float] = Field(
+        default_factory=dict,
+        description="joint -> position [m, rad] of a joint that is not driven",
+    )
+    base: Literal["fixed", "planar"] = Field(
+        default="fixed",
+        description="planar: give a fixed-base URDF an omnidirectional base (joints base_x, "
+        "base_y, base_yaw)",
+    )
     skin: str = Field(
         default="base8",
         description="sensor skin: a preset (base8, base_arm16, full17), a skin TOML file "
