@@ -8,8 +8,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from ros_robots import ARM_JOINTS, write_menagerie, write_ros_package
 
+from ros_robots import ARM_JOINTS, write_menagerie, write_ros_package
 from springskin.controller import SkinController
 from springskin.errors import InvalidFile, InvalidName, InvalidParameter
 from springskin.robot.coupled import CoupledKinematics

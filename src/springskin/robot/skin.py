@@ -52,6 +52,9 @@ __all__ = [
     "preset",
     "PRESET_NAMES",
     "auto_layout",
+    "COVER_RADIUS",
+    "LinkCoverage",
+    "skin_coverage",
     "validation_error_to_invalid_file",
 ]
 
@@ -371,10 +374,12 @@ def auto_layout(
 ) -> Skin:
     """Spread N sensors evenly over the collision geometry of chosen links.
 
-    Candidates are drawn uniformly over the surfaces of the links' geoms (area-weighted;
-    boxes, spheres, capsules, cylinders; a mesh as its bounding box), then N of them are kept
-    by farthest-point sampling, which spreads them evenly. Each normal is the surface's outward
-    normal. Deterministic for a given seed.
+    Candidates are drawn uniformly over the surfaces of the links' collision geoms
+    (area-weighted; boxes, spheres, capsules, cylinders, and meshes on their triangles), so
+    each link gets sensors in proportion to its area; then N of them are kept by
+    farthest-point sampling, which spreads them evenly. Each sensor sits on the surface with
+    its outward normal. Geoms that collide with nothing (visual ones) are left bare.
+    Deterministic for a given seed.
 
     Args:
         model: the robot's ``mujoco.MjModel``.
@@ -391,7 +396,13 @@ def auto_layout(
     """
     import mujoco
 
-    from springskin.robot.surface import geom_area, geom_signed_distance, sample_geom_surface
+    from springskin.robot.surface import (
+        geom_area,
+        geom_signed_distance,
+        mesh_triangles,
+        sample_geom_surface,
+        sample_triangles,
+    )
 
     if n < 1:
         raise InvalidFile("auto_layout", "n", f"expected at least 1 sensor, got {n}")
@@ -409,14 +420,24 @@ def auto_layout(
             raise InvalidName("link", link, valid_links)
         geoms += [(link, int(g)) for g in np.flatnonzero(model.geom_bodyid == bid)]
 
+    collidable = [lg for lg in geoms if model.geom_contype[lg[1]] or model.geom_conaffinity[lg[1]]]
+    geoms = collidable or geoms  # visual-only geoms (contype = conaffinity = 0) carry no sensor
+    mesh_type = int(mujoco.mjtGeom.mjGEOM_MESH)
+    tris = {
+        g: mesh_triangles(model, int(model.geom_dataid[g]))
+        for _, g in geoms
+        if int(model.geom_type[g]) == mesh_type
+    }
+
     def shape(g: int) -> tuple[int, np.ndarray, np.ndarray]:
-        # A mesh is sampled as its bounding box (MuJoCo's geom_aabb: centre, half sizes).
-        if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
-            box = int(mujoco.mjtGeom.mjGEOM_BOX)
-            return box, np.asarray(model.geom_aabb[g, 3:]), np.asarray(model.geom_aabb[g, :3])
         return int(model.geom_type[g]), model.geom_size[g], np.zeros(3)
 
-    areas = np.array([geom_area(*shape(g)[:2]) for _, g in geoms])
+    def area_of(g: int) -> float:
+        if g in tris:
+            return sample_triangles(tris[g], 0, rng)[2]
+        return geom_area(*shape(g)[:2])
+
+    areas = np.array([area_of(g) for _, g in geoms])
     if len(geoms) == 0 or areas.sum() <= 0:
         raise InvalidName("link with supported geometry", ",".join(links), valid_links)
     # Spread the points in the world at the model's reference pose, store them per link.
@@ -427,9 +448,10 @@ def auto_layout(
     for (link, g), c in zip(geoms, counts, strict=True):
         if c == 0:
             continue
-        gtype, size, centre = shape(g)
-        p, nn = sample_geom_surface(gtype, size, c, rng)
-        p = p + centre
+        if g in tris:
+            p, nn, _ = sample_triangles(tris[g], c, rng)
+        else:
+            p, nn = sample_geom_surface(*shape(g)[:2], c, rng)
         Rg = np.empty(9)
         mujoco.mju_quat2Mat(Rg, model.geom_quat[g])
         Rg = Rg.reshape(3, 3)
@@ -445,7 +467,9 @@ def auto_layout(
     keep = np.ones(len(W), dtype=bool)
     for g in builtins.range(model.ngeom):
         gtype, size, centre = shape(g)
-        if geom_area(gtype, size) <= 0:
+        if geom_area(gtype, size) <= 0:  # primitives only: a mesh buries nothing here
+            continue
+        if not (model.geom_contype[g] or model.geom_conaffinity[g]):
             continue
         local_w = (W - data.geom_xpos[g]) @ data.geom_xmat[g].reshape(3, 3) - centre
         keep &= (geom_signed_distance(gtype, size, local_w) >= -1e-6) | (src == g)
@@ -470,3 +494,83 @@ def auto_layout(
         for i, c in enumerate(chosen)
     )
     return Skin(f"auto{n}", sensors)
+
+
+#: Radius around a sensor within which a link's surface counts as covered [m].
+COVER_RADIUS = 0.05
+
+
+@dataclass(frozen=True)
+class LinkCoverage:
+    """How well a skin covers one link.
+
+    Attributes:
+        link: the body.
+        area: its collision geometry's surface area [m^2].
+        sensors: the sensors on it.
+        covered: the fraction of its surface within :data:`COVER_RADIUS` of one of them.
+    """
+
+    link: str
+    area: float
+    sensors: int
+    covered: float
+
+
+def skin_coverage(
+    model: Any, skin: Skin, links: Sequence[str], *, samples: int = 4000, seed: int = 0
+) -> list[LinkCoverage]:
+    """Per link, its area, its sensors and the share of its surface they cover.
+
+    The surface is sampled uniformly (``samples`` points over all ``links``, by area, as
+    :func:`auto_layout` draws them); a sample is covered when a sensor of the same link lies
+    within :data:`COVER_RADIUS` of it, in the link's frame.
+    """
+    import mujoco
+
+    from springskin.robot.surface import (
+        geom_area,
+        mesh_triangles,
+        sample_geom_surface,
+        sample_triangles,
+    )
+
+    rng = np.random.default_rng(seed)
+    out = []
+    per: dict[str, list[tuple[int, float]]] = {}
+    for link in links:
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+        gs = [int(g) for g in np.flatnonzero(model.geom_bodyid == bid)]
+        col = [g for g in gs if model.geom_contype[g] or model.geom_conaffinity[g]] or gs
+        items = []
+        for g in col:
+            if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
+                area = sample_triangles(mesh_triangles(model, int(model.geom_dataid[g])), 0, rng)[2]
+            else:
+                area = geom_area(int(model.geom_type[g]), model.geom_size[g])
+            items.append((g, area))
+        per[link] = items
+    total = sum(a for items in per.values() for _, a in items) or 1.0
+    for link, items in per.items():
+        area = sum(a for _, a in items)
+        pos = np.array([p for lk, p in zip(skin.links, skin.positions, strict=True) if lk == link])
+        pts = []
+        for g, a in items:
+            c = max(1, int(round(samples * a / total))) if a > 0 else 0
+            if c == 0:
+                continue
+            if int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_MESH):
+                p, _, _ = sample_triangles(mesh_triangles(model, int(model.geom_dataid[g])), c, rng)
+            else:
+                p, _ = sample_geom_surface(int(model.geom_type[g]), model.geom_size[g], c, rng)
+            R = np.empty(9)
+            mujoco.mju_quat2Mat(R, model.geom_quat[g])
+            pts.append(p @ R.reshape(3, 3).T + model.geom_pos[g])
+        if pts and len(pos):
+            P = np.vstack(pts)
+            d = np.linalg.norm(P[:, None, :] - pos[None, :, :], axis=2).min(axis=1)
+            covered = float(np.mean(d <= COVER_RADIUS))
+        else:
+            covered = 0.0
+        out.append(LinkCoverage(link, float(area), len(pos), covered))
+    return out

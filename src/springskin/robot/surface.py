@@ -1,7 +1,10 @@
-"""Surface areas and uniform surface samples of MuJoCo primitives, in the geom's frame.
+r"""Surface areas and uniform surface samples of MuJoCo geoms, in the geom's frame.
 
 Size conventions are MuJoCo's: sphere (radius), box (half-extents), capsule and cylinder
-(radius, half-length along z).
+(radius, half-length along z). A mesh is sampled on its triangles, each drawn with probability
+proportional to its area and a point uniform in it (:math:`p = a + \sqrt{u}\,(1 - v)(b - a) +
+\sqrt{u}\,v\,(c - a)`), its normal the triangle's outward one (by the winding, turned when the
+mesh's signed volume is negative).
 """
 
 from __future__ import annotations
@@ -10,7 +13,13 @@ import numpy as np
 
 from springskin.errors import SpringskinError
 
-__all__ = ["geom_area", "geom_signed_distance", "sample_geom_surface"]
+__all__ = [
+    "geom_area",
+    "geom_signed_distance",
+    "mesh_triangles",
+    "sample_geom_surface",
+    "sample_triangles",
+]
 
 _SPHERE, _CAPSULE, _CYLINDER, _BOX = 2, 3, 5, 6  # mujoco.mjtGeom values
 
@@ -98,3 +107,34 @@ def geom_signed_distance(gtype: int, size: np.ndarray, p: np.ndarray) -> np.ndar
             d = np.abs(p) - np.asarray(size[:3], float)
         return np.linalg.norm(np.maximum(d, 0.0), axis=1) + np.minimum(d.max(axis=1), 0.0)
     raise SpringskinError(f"signed distance supports sphere, capsule, cylinder, box; got {gtype}")
+
+
+def mesh_triangles(model, mesh_id: int) -> np.ndarray:  # noqa: ANN001 - a mujoco.MjModel
+    """(F, 3, 3) the triangles of a compiled mesh, in its geom's frame [m], wound outward."""
+    va, vn = int(model.mesh_vertadr[mesh_id]), int(model.mesh_vertnum[mesh_id])
+    fa, fn = int(model.mesh_faceadr[mesh_id]), int(model.mesh_facenum[mesh_id])
+    vert = np.asarray(model.mesh_vert[va : va + vn], float)
+    tri = vert[np.asarray(model.mesh_face[fa : fa + fn], int)]
+    volume = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])).sum() / 6.0
+    return tri[:, ::-1] if volume < 0 else tri
+
+
+def sample_triangles(
+    tri: np.ndarray, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Draw points uniformly (by area) on triangles (F, 3, 3).
+
+    Returns:
+        (points, normals, area): (count, 3) each, and the total area [m^2].
+    """
+    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    twice = np.linalg.norm(cross, axis=1)
+    area = 0.5 * float(twice.sum())
+    if count == 0 or area <= 0:
+        return np.zeros((0, 3)), np.zeros((0, 3)), area
+    k = rng.choice(len(tri), size=count, p=twice / twice.sum())
+    u, v = np.sqrt(rng.random(count))[:, None], rng.random(count)[:, None]
+    a, b, c = tri[k, 0], tri[k, 1], tri[k, 2]
+    pts = a + u * (1 - v) * (b - a) + u * v * (c - a)
+    nrm = cross[k] / np.maximum(twice[k], 1e-300)[:, None]
+    return pts, nrm, area
