@@ -120,7 +120,7 @@ def write_ros_package(root: Path) -> Path:
         ),
         _joint("antenna", "fixed", "torso_link", "antenna_link", "-0.05 0 0.55"),
         _joint(
-            "shoulder_pan", "revolute", "torso_link", "shoulder_link", "0.15 0 0.45", lim=(-pi, pi)
+            "shoulder_pan", "revolute", "torso_link", "shoulder_link", "0.1 0 0.55", lim=(-pi, pi)
         ),
         _joint(
             "shoulder_lift",

@@ -152,6 +152,7 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
             {"t_s": e.t, "kind": e.kind, "robot_geom": e.geom1, "other_geom": e.geom2}
             for e in run.events[:50]
         ],
+        "collision_events_total": len(run.events),  # all of them are in recording.json
         "min_clearance_m": _f(np.nanmin(rec["clearance"])),
         "min_self_clearance_m": _f(np.min(rec["self_clearance"], initial=np.inf)),
         "min_sensor_distance_m": _f(finite.min()) if finite.size else None,
@@ -214,4 +215,5 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
         out["goal_robot"] = farthest["name"]
     else:
         out["collision_events"] = per[0]["collision_events"]
+        out["collision_events_total"] = per[0]["collision_events_total"]
     return out

@@ -110,8 +110,23 @@ class World:
             self.data.mocap_pos[mv.mocap_id] = pos
 
     def geom_name(self, g: int) -> str:
-        """A readable name of a world geom."""
-        return self.model.geom(int(g)).name or f"geom{int(g)}"
+        """A readable name of a world geom: its own name, else its link's.
+
+        An unnamed geom (a URDF's are all unnamed) is named by its body without the robot's
+        prefix, with its index among the body's geoms when the body has several
+        (``forearm_link``, ``base_link[1]``).
+        """
+        m = self.model
+        nm = m.geom(int(g)).name
+        if nm:
+            return nm
+        b = int(m.geom_bodyid[g])
+        body = m.body(b).name.split("/", 1)[-1] if b else "world"
+        if not body:
+            return f"geom{int(g)}"
+        if m.body_geomnum[b] > 1:
+            return f"{body}[{int(g) - int(m.body_geomadr[b])}]"
+        return body
 
 
 def _quat(euler_deg: tuple[float, float, float]) -> np.ndarray:
