@@ -330,6 +330,40 @@ def model(
     model_command(robot, skin, q, out, console, sensor_model=sensor_model)
 
 
+robot_app = typer.Typer(no_args_is_help=True, help="Look at a robot file.")
+app.add_typer(robot_app, name="robot")
+
+
+@robot_app.command("check")
+@_friendly
+def robot_check(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    write: Annotated[
+        bool, typer.Option(help="Save the allowed-collision matrix as FILE.acm.toml beside it.")
+    ] = False,
+    joints: Annotated[
+        str | None, typer.Option(help="Comma-separated joints to drive (the others locked).")
+    ] = None,
+    base: Annotated[str, typer.Option(help="fixed, or planar (an omnidirectional base).")] = (
+        "fixed"
+    ),
+    package: Annotated[
+        list[str] | None, typer.Option(help="NAME=DIR of a ROS package (repeatable).")
+    ] = None,
+    samples: Annotated[int, typer.Option(help="Poses drawn for the collision matrix.")] = 1000,
+    skin: Annotated[str, typer.Option(help="Skin whose coverage is shown.")] = "auto:24",
+) -> None:
+    """Joints, limits, frames, repairs, the allowed-collision matrix and the skin's coverage."""
+    from springskin.analysis.robot_check import robot_check_command
+
+    pk = dict(p.split("=", 1) for p in package or [] if "=" in p)
+    jn = [j.strip() for j in joints.split(",")] if joints else None
+    robot_check_command(
+        console, robot=robot, packages=pk, joints=jn, base=base, samples=samples, skin=skin,
+        write=write,
+    )  # fmt: skip
+
+
 @app.command(name="skin")
 @_friendly
 def skin_cmd(

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ros_robots import write_menagerie, write_ros_package
 
+from ros_robots import write_menagerie, write_ros_package
 from springskin.analysis.metrics import run_metrics
 from springskin.robot.collision import acm_path
 from springskin.sim.runner import Simulation
