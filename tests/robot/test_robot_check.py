@@ -52,9 +52,10 @@ def test_the_matrix_classifies_pairs_as_moveit_does(tmp_path: Path) -> None:
         rm = resolve_robot(write_ros_package(tmp_path / "ws"), acm=None)
     acm = compute_acm(rm.model, 400, 1, full_q=rm.full_q, q_min=rm.info.q_min, q_max=rm.info.q_max)
     why = acm.pairs
-    # the torso (welded to the base: named base_link) and the upper arm meet in some poses
-    # only: neither allowed nor "never", so a fold into the torso is counted
-    assert ("base_link", "upper_arm_link") not in why
+    # the torso and the upper arm meet in some poses only: neither allowed nor "never", so a
+    # fold into the torso is counted; the base box on the floor is never reached
+    assert ("torso_link", "upper_arm_link") not in why
+    assert why[("base_link", "upper_arm_link")] == "never"
     assert acm.count("adjacent") >= 8 and acm.count("never") > 0
     assert set(acm.allowed) == {p for p, w in why.items() if w in ("adjacent", "default", "always")}
 
