@@ -13,6 +13,7 @@ import pytest
 from ros_robots import write_menagerie, write_ros_package
 from springskin.analysis.metrics import run_metrics
 from springskin.robot.collision import acm_path
+from springskin.robot.resolve import RobotFileWarning
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import load_scenario
 
@@ -235,3 +236,22 @@ def test_a_menagerie_style_mjcf_avoids_a_ball_at_its_forearm(tmp_path: Path, mod
     assert _forearm_distance(rec, ball0, ball1) < 0.04 + 0.01
     assert m["collisions"] == 0 and m["self_collisions"] == 0, m["collision_events"]
     assert m["final_error_m"] < 0.005
+
+
+def test_self_seen_at_rest_and_contacts_at_the_start_are_reported_at_load(tmp_path: Path) -> None:
+    urdf = write_ros_package(tmp_path / "ws")
+    scene = tmp_path / "rest.toml"
+    text = SELF.format(
+        story="the wrist sees the upper arm at rest",
+        duration=0.1,
+        mode="kinematic",
+        joints=ARM,
+        q0="[0.0, 0.45, 1.35, 0.0, 0.9, 0.0]",
+        points="[[0.55, 0.0, 0.7]]",
+    )
+    scene.write_text(text.replace("self_sensing = false", "self_sensing = true"))
+    with pytest.warns(RobotFileWarning, match=r"sensors see its own body within their rest"):
+        Simulation(load_scenario(scene))
+    acm_path(urdf).write_text("samples = 0\nseed = 0\n")  # nothing allowed
+    with pytest.warns(RobotFileWarning, match=r"in contact at t = 0.*upper_arm_link"):
+        Simulation(load_scenario(scene))

@@ -9,6 +9,7 @@ Every error names the scenario file and the field.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ from springskin.control import Controller, Limits
 from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.resolve import resolve_robot
+from springskin.robot.resolve import RobotFileWarning, resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import SensorModel
@@ -416,6 +417,7 @@ def make_run(
         from springskin.control.latency import LatencyMargin
 
         margin = LatencyMargin(scn.sensor_model.margin_max, scn.sensor_model.obstacle_speed)
+    _warn_self_seen_at_rest(world, rw, ctl, sensors, skin, q0)
     return RobotRun(
         margin=margin,
         range_cut=None if np.all(rng == rng.max()) else rng,
@@ -427,6 +429,39 @@ def make_run(
         R_d=R_d,
         z_planar=float(fp.pos[2]),
     )
+
+
+def _warn_self_seen_at_rest(
+    world: World, rw: RobotInWorld, ctl: SkinController, sensors: Any, skin: Skin, q0: np.ndarray
+) -> None:
+    """Warn when sensors see the robot's own body within their rest length at the start.
+
+    Their springs are then compressed with nothing near: the robot pushes against itself.
+    """
+    try:
+        sp = ctl.prepare(q0)
+        reading = sensors.read(world.data, sp.pos, sp.normal, 0.0)
+    except SpringskinError:
+        return
+    if reading.geom is None:  # time-of-flight sensors report no geoms
+        ctl.reset()
+        return
+    own = {int(g) for g in rw.geoms}
+    seen = []
+    for k, (d, g) in enumerate(zip(reading.distance, reading.geom, strict=True)):
+        if int(g) in own and np.isfinite(d) and d < skin.rest_length[k]:
+            seen.append(f"{skin.names[k]} sees {world.geom_name(int(g))} at {d:.3f} m")
+    ctl.reset()
+    if seen:
+        warnings.warn(
+            f"robot {rw.spec.name!r}: at its initial pose {len(seen)} sensors see its own body "
+            f"within their rest length r_k ({'; '.join(seen[:5])}"
+            + ("; ..." if len(seen) > 5 else "")
+            + "): their springs start compressed with nothing near; set [sensor_model] "
+            "self_sensing = false, move those sensors, or start from another pose",
+            RobotFileWarning,
+            stacklevel=3,
+        )
 
 
 def _allowed(m: mujoco.MjModel, body: int, geom: int) -> bool:

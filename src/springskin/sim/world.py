@@ -15,13 +15,14 @@ not see it and touching it is no collision, since reaching it is the task.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from springskin.errors import InvalidFile
-from springskin.robot.resolve import RobotModel
+from springskin.robot.resolve import RobotFileWarning, RobotModel
 from springskin.sensing.proximity import PROBE_NAME, add_probe
 from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
 from springskin.sim.robots import resolve_scenario_robots, servo_spec
@@ -348,4 +349,28 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
     )
     world.move_obstacles(0.0)
     mujoco.mj_forward(model, data)
+    _warn_contacts_at_start(world)
     return world
+
+
+def _warn_contacts_at_start(world: World) -> None:
+    """Report the robots' contacts at t = 0 (self or with obstacles) when the world is built."""
+    d = world.data
+    owner = {int(g): rw.spec.name for rw in world.robots for g in rw.geoms}
+    pairs = []
+    for c in range(d.ncon):
+        g1, g2 = int(d.contact.geom[c, 0]), int(d.contact.geom[c, 1])
+        if d.contact.dist[c] > 0 or (g1 not in owner and g2 not in owner):
+            continue
+        pair = f"{world.geom_name(g1)}-{world.geom_name(g2)}"
+        if pair not in pairs:
+            pairs.append(pair)
+    if pairs:
+        warnings.warn(
+            "in contact at t = 0 (each counts as a collision when the run starts): "
+            + ", ".join(pairs)
+            + "; an allowed pair of one robot goes in its FILE.acm.toml "
+            "(springskin robot check FILE --write)",
+            RobotFileWarning,
+            stacklevel=3,
+        )
