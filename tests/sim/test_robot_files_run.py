@@ -12,6 +12,7 @@ import pytest
 
 from ros_robots import write_menagerie, write_ros_package
 from springskin.analysis.metrics import run_metrics
+from springskin.control.types import Command
 from springskin.robot.collision import acm_path
 from springskin.robot.resolve import RobotFileWarning
 from springskin.sim.runner import Simulation
@@ -255,3 +256,39 @@ def test_self_seen_at_rest_and_contacts_at_the_start_are_reported_at_load(tmp_pa
     acm_path(urdf).write_text("samples = 0\nseed = 0\n")  # nothing allowed
     with pytest.warns(RobotFileWarning, match=r"in contact at t = 0.*upper_arm_link"):
         Simulation(load_scenario(scene))
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_a_mimic_finger_follows_its_driven_leader_in_the_simulation(
+    tmp_path: Path, mode: str
+) -> None:
+    write_ros_package(tmp_path / "ws")
+    scene = tmp_path / "grip.toml"
+    joints = ARM[:-1] + ', "finger_l"]'
+    scene.write_text(
+        SELF.format(
+            story="the gripper's left finger is driven, the right one mimics it",
+            duration=0.4,
+            mode=mode,
+            joints=joints,
+            q0="[0.0, 0.3, 0.6, 0.0, 0.3, 0.0, 0.03]",
+            points="[[0.55, 0.0, 1.1]]",
+        )
+    )
+    sim = Simulation(load_scenario(scene), kinematic=mode == "kinematic")
+    ctl = sim.runs[0].ctl
+    inner = ctl.controller
+
+    class CloseGripper:  # the control law's command, and the gripper closing at 5 cm/s
+        def step(self, inp):  # noqa: ANN001, ANN202
+            cmd = inner.step(inp)
+            qdot = cmd.qdot.copy()
+            qdot[-1] = -0.05
+            return Command(qdot, cmd.diagnostics)
+
+    ctl.use_controller(CloseGripper())
+    sim.run()
+    m, d = sim.world.model, sim.world.data
+    fl, fr = (d.qpos[m.jnt_qposadr[m.joint(f"arm/{j}").id]] for j in ("finger_l", "finger_r"))
+    assert fl == pytest.approx(0.03 - 0.05 * 0.4, abs=3e-3)  # the leader closed
+    assert fr == pytest.approx(fl, abs=1e-3)  # and the follower with it

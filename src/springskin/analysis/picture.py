@@ -25,7 +25,7 @@ from springskin.analysis.draw3d import (
     set_equal_aspect,
 )
 from springskin.errors import SpringskinError
-from springskin.robot.kinematics import MujocoKinematics
+from springskin.robot.coupled import kinematics_for
 from springskin.robot.resolve import RobotModel, resolve_robot
 from springskin.robot.skin import Skin
 
@@ -132,10 +132,10 @@ def model_picture(
             f"got {np.asarray(q).tolist()}"
         )
     data = mujoco.MjData(model)
-    data.qpos[:] = q
+    data.qpos[:] = rm.full_q(q)  # mimic followers placed
     mujoco.mj_kinematics(model, data)
     if skin is not None and len(skin) > 0:
-        pts = MujocoKinematics(rm).sensor_points(q, skin)
+        pts = kinematics_for(rm).sensor_points(q, skin)
         sensor_pos, sensor_n = pts.pos, pts.normal
     else:
         sensor_pos, sensor_n = np.zeros((0, 3)), np.zeros((0, 3))

@@ -183,6 +183,9 @@ class Simulation:
                     if kinematic:
                         qpos += qdot * dt
                         qvel[:] = qdot
+                        fol = run.world.followers
+                        if fol is not None:  # mimic joints follow (dynamic: the constraint)
+                            d.qpos[fol[0]] = fol[2] + fol[3] * d.qpos[fol[1]]
                     else:
                         ref = run.q_ref + qdot * dt
                         np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)

@@ -65,6 +65,8 @@ class RobotInWorld:
         rigid_of_geom: world geom id -> world id of the jointed body it moves with.
         q_min, q_max: joint limits (n,).
         robot: the resolved robot (model, joint data, default frames, speed limits).
+        followers: its mimic joints, ``(qpos index, leader's qpos index, c_0, c_1)`` arrays
+            with q_f = c_0 + c_1 q_l; None when it has none.
     """
 
     index: int
@@ -80,6 +82,7 @@ class RobotInWorld:
     q_min: np.ndarray
     q_max: np.ndarray
     robot: RobotModel | None = None
+    followers: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
 @dataclass
@@ -307,6 +310,19 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
             )
         data.qpos[rw.qpos_adr] = q0
         data.ctrl[rw.act_pos] = q0
+        if rm.joints is not None and rm.joints.mimic:
+            fol = [
+                (
+                    model.jnt_qposadr[model.joint(pre + f).id],
+                    model.jnt_qposadr[model.joint(pre + lead).id],
+                    c0,
+                    c1,
+                )
+                for f, (lead, c0, c1) in rm.joints.mimic.items()
+            ]
+            fa, la, c0s, c1s = (np.array(col) for col in zip(*fol, strict=True))
+            rw.followers = (fa.astype(int), la.astype(int), c0s.astype(float), c1s.astype(float))
+            data.qpos[rw.followers[0]] = rw.followers[2] + rw.followers[3] * data.qpos[la]
         placed.append(rw)
 
     floor = model.geom("floor").id
