@@ -364,6 +364,26 @@ def robot_check(
     )  # fmt: skip
 
 
+@app.command()
+@_friendly
+def tune(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    skin: Annotated[str, typer.Option(help="Skin preset, TOML file or auto:N.")] = "auto:24",
+    obstacle_speed: Annotated[float, typer.Option(help="Approach speed to stop [m/s].")] = 0.3,
+    sensor_range: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
+    rate_hz: Annotated[float, typer.Option(help="Sensor frame rate [Hz].")] = 50.0,
+    latency: Annotated[float, typer.Option(help="Sensor latency [s].")] = 0.0,
+    clearance: Annotated[float, typer.Option(help="Clearance to stop at [m].")] = 0.05,
+) -> None:
+    """Pick gamma_o, r_k and f_k so the springs stop an approach seen at the sensor range."""
+    from springskin.analysis.tune import tune_command
+
+    tune_command(
+        console, robot, skin, obstacle_speed=obstacle_speed, sensor_range=sensor_range,
+        rate_hz=rate_hz, latency_s=latency, clearance=clearance,
+    )  # fmt: skip
+
+
 @app.command(name="skin")
 @_friendly
 def skin_cmd(

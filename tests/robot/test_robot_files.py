@@ -140,10 +140,10 @@ def test_joints_and_locked_choose_what_is_driven(tmp_path: Path) -> None:
     assert rm.info.joint_names == tuple(ARM_JOINTS) and rm.coupling is None
     assert rm.joints.locked == {"torso_lift": 0.1, "finger_l": 0.0, "finger_r": 0.0}
     assert rm.model.njnt == len(ARM_JOINTS)
-    # the torso is welded 0.1 m up: the shoulder sits at 0.1 + 0.1 + 0.45
+    # the torso is welded 0.1 m up: the shoulder sits at 0.1 (base) + 0.1 (lift) + 0.55
     d = mujoco.MjData(rm.model)
     mujoco.mj_kinematics(rm.model, d)
-    assert d.xpos[rm.model.body("shoulder_link").id][2] == pytest.approx(0.65)
+    assert d.xpos[rm.model.body("shoulder_link").id][2] == pytest.approx(0.75)
     with pytest.raises(InvalidName, match="elbw"):
         _quiet(resolve_robot, urdf, joints=["elbw"])
     with pytest.raises(InvalidParameter, match="finger_r.*mimic"):
