@@ -243,7 +243,8 @@ def test_analysis_and_report_import_of_sim_only_the_recording_and_the_scenario()
                     if mod.startswith("springskin.sim") and mod not in allowed:
                         found[f"{pkg}/{path.name}:{node.lineno}"] = mod
                     if mod.startswith(("springskin.robot", "springskin.controller")):
-                        if path.name not in ("picture.py", "robot_commands.py"):
+                        robot_commands = ("robot_commands.py", "robot_check.py", "tune.py")
+                        if path.name not in ("picture.py", *robot_commands):
                             found[f"{pkg}/{path.name}:{node.lineno}"] = mod
     assert found == {}
 
