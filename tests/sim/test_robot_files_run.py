@@ -101,8 +101,16 @@ def test_a_ros_package_arm_avoids_a_ball_thrown_at_its_forearm(tmp_path: Path, m
 
 
 @pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
-def test_a_fixed_base_urdf_with_a_planar_base_drives_round_a_box(tmp_path: Path, mode: str) -> None:
+@pytest.mark.parametrize(
+    ("model", "box_y"),
+    [("ws/src/rosarm_description/urdf/rosarm.urdf", 0.05), ("rosarm_mj/rosarm.xml", 0.15)],
+    ids=["urdf", "mjcf"],
+)
+def test_a_fixed_base_robot_with_a_planar_base_drives_round_a_box(
+    tmp_path: Path, mode: str, model: str, box_y: float
+) -> None:
     write_ros_package(tmp_path / "ws")
+    write_menagerie(tmp_path)
     scene = tmp_path / "planar.toml"
     scene.write_text(
         """name = "rosarm-planar"
@@ -129,7 +137,9 @@ name = "box"
 type = "box"
 size = [0.1, 0.1, 0.4]
 pos = [1.0, 0.05, 0.4]
-"""
+""".replace("ws/src/rosarm_description/urdf/rosarm.urdf", model).replace(
+            "0.05, 0.4]", f"{box_y}, 0.4]"
+        )
     )
     rec, m = _run(scene, mode)
     run = rec.robots[0]

@@ -101,6 +101,8 @@ class RobotFile:
                 spec = mujoco.MjSpec.from_file(str(self.path))
                 _mjcf_meshes(spec, self)
                 _mjcf_inertias(spec, self)
+                if self.planar:
+                    spec = _planar_mjcf(spec, self)
         except ValueError as err:
             raise InvalidFile(self.path, "(model)", _mujoco_message(err)) from None
         return spec
@@ -372,8 +374,11 @@ def read_robot_file(
         raise InvalidFile(path, "base", f"expected 'fixed' or 'planar', got {base!r}")
     if kind == "mjcf":
         if base == "planar":
-            raise InvalidFile(
-                path, "base", "'planar' is supported for URDF files; an MJCF adds its own joints"
+            rf.planar = True
+            rf.velocity.update(PLANAR_BASE_SPEED)
+            rf.repairs.append(
+                "a planar base added under the bodies of the worldbody: joints base_x, base_y, "
+                f"base_yaw ({PLANAR_BASE_SPEED} m/s, rad/s)"
             )
         return rf
     try:
@@ -441,3 +446,59 @@ def _mjcf_inertias(spec: mujoco.MjSpec, rf: RobotFile) -> None:
         line = f"body {body.name!r}: inertial repaired for simulation ({problem})"
         if line not in rf.repairs:
             rf.repairs.append(line)
+
+
+def _absolute_assets(spec: mujoco.MjSpec, rf: RobotFile) -> None:
+    """Give every mesh, texture and height field an absolute path.
+
+    The spec is re-read from a string, which has no folder of its own.
+    """
+    for items, folder in (
+        (spec.meshes, spec.compiler.meshdir),
+        (spec.textures, spec.compiler.texturedir),
+        (spec.hfields, spec.compiler.meshdir),
+    ):
+        base = Path(folder or "")
+        base = base if base.is_absolute() else rf.path.parent / base
+        for item in items:
+            if item.file and not Path(item.file).is_absolute():
+                item.file = str((base / item.file).resolve())
+    spec.compiler.meshdir = ""
+    spec.compiler.texturedir = ""
+
+
+def _planar_mjcf(spec: mujoco.MjSpec, rf: RobotFile) -> mujoco.MjSpec:
+    """The MJCF's bodies put on three base joints ``base_x``, ``base_y``, ``base_yaw``.
+
+    The spec is written out as XML (its ``<include>`` files inlined), its worldbody's bodies
+    moved under the base and read back; keyframes, which list every joint, are dropped.
+    """
+    _absolute_assets(spec, rf)
+    spec.compile()
+    root = ET.fromstring(spec.to_xml())
+    names = {j.get("name") for j in root.iter("joint")}
+    clash = {"base_x", "base_y", "base_yaw"} & names
+    if clash:
+        raise InvalidFile(
+            rf.path, "base", f"'planar' adds joints {sorted(clash)}, which the robot already has"
+        )
+    wb = root.find("worldbody")
+    bodies = [c for c in wb if c.tag == "body"]
+    if not bodies:
+        raise InvalidFile(rf.path, "base", "expected bodies in the worldbody for a planar base")
+    parent = wb
+    for jn, jt, axis in (("base_x", "slide", "1 0 0"), ("base_y", "slide", "0 1 0")) + (
+        ("base_yaw", "hinge", "0 0 1"),
+    ):
+        body = ET.SubElement(parent, "body", name=f"{jn}_link")
+        ET.SubElement(body, "inertial", pos="0 0 0", mass="1", diaginertia="0.01 0.01 0.01")
+        ET.SubElement(body, "joint", name=jn, type=jt, axis=axis, limited="false")
+        parent = body
+    for b in bodies:
+        wb.remove(b)
+        parent.append(b)
+    for key in root.findall("keyframe"):
+        root.remove(key)
+    for size in root.findall("size"):
+        size.attrib.pop("nkey", None)
+    return mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"))

@@ -663,9 +663,17 @@ def resolve_robot(
 
 
 def _planar_root(m: mujoco.MjModel) -> str:
-    """The robot's own root link under a planar base (the child of ``base_yaw``)."""
+    """The robot's own root link under a planar base.
+
+    The body that ``base_yaw`` moves: a URDF's root link; for an MJCF, the one body the yaw
+    body holds (else the yaw body itself).
+    """
     jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "base_yaw")
-    return m.body(int(m.jnt_bodyid[jid])).name
+    b = int(m.jnt_bodyid[jid])
+    kids = [k for k in range(m.nbody) if m.body_parentid[k] == b and k != b]
+    if m.body(b).name == "base_yaw_link" and len(kids) == 1:
+        return m.body(kids[0]).name
+    return m.body(b).name
 
 
 def _info_of(m: mujoco.MjModel, controlled: tuple[str, ...]) -> RobotInfo:
