@@ -195,3 +195,23 @@ def test_a_menagerie_style_mjcf_loads_with_one_line(tmp_path: Path) -> None:
         gs = np.flatnonzero(m.geom_bodyid == m.body(link).id)
         assert any(m.geom_contype[g] or m.geom_conaffinity[g] for g in gs)
     assert any(".dae" in n for n in rm.notes)
+
+
+def test_a_jointed_link_without_inertial_or_geometry_is_repaired(tmp_path: Path) -> None:
+    urdf = tmp_path / "fake.urdf"
+    urdf.write_text(
+        '<robot name="fake"><link name="a"><collision><geometry><box size="0.1 0.1 0.1"/>'
+        '</geometry></collision></link><link name="virtual"/>'
+        '<link name="b"><collision><geometry><sphere radius="0.05"/></geometry></collision>'
+        '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" '
+        'iyz="0"/></inertial></link>'
+        '<joint name="j1" type="revolute"><parent link="a"/><child link="virtual"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>'
+        '<joint name="j2" type="revolute"><parent link="virtual"/><child link="b"/>'
+        '<origin xyz="0 0 0.2"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" velocity="1" effort="1"/></joint></robot>'
+    )
+    with pytest.warns(RobotFileWarning, match="'virtual'"):
+        rm = resolve_robot(urdf)
+    assert rm.info.joint_names == ("j1", "j2")
+    assert rm.model.body_mass[rm.model.body("virtual").id] == pytest.approx(1e-3)

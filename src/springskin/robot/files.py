@@ -272,9 +272,25 @@ def repaired_inertia(mass: float, inertia: np.ndarray) -> tuple[float, float]:
     return m, max(tr / 3.0, 0.4 * m * MIN_RADIUS**2)
 
 
-def _urdf_inertial(link: ET.Element, rf: RobotFile) -> None:
+def _urdf_inertial(link: ET.Element, rf: RobotFile, moving: set[str]) -> None:
     inertial = link.find("inertial")
     if inertial is None:
+        if link.get("name") in moving and link.find("collision") is None:
+            # a jointed link with neither mass nor geometry: MuJoCo refuses a massless body
+            m, i = MIN_MASS, 0.4 * MIN_MASS * MIN_RADIUS**2
+            ET.SubElement(link, "inertial").extend(
+                [
+                    ET.fromstring(f'<mass value="{m:.9g}"/>'),
+                    ET.fromstring(
+                        f'<inertia ixx="{i:.9g}" iyy="{i:.9g}" izz="{i:.9g}" ixy="0" ixz="0" '
+                        'iyz="0"/>'
+                    ),
+                ]
+            )
+            rf.repairs.append(
+                f"link {link.get('name')!r}: no inertial and no collision geometry on a joint; "
+                f"inertial repaired for simulation (mass {m:g} kg)"
+            )
         return
     mass_el = inertial.find("mass")
     try:
@@ -385,6 +401,11 @@ def read_robot_file(
         root = ET.parse(path).getroot()
     except (OSError, ET.ParseError) as err:
         raise InvalidFile(path, "(xml)", f"expected well-formed URDF XML: {err}") from None
+    moving = {
+        j.find("child").get("link")
+        for j in root.iter("joint")
+        if j.get("type") != "fixed" and j.find("child") is not None
+    }
     for link in root.iter("link"):
         for vis in link.findall("visual"):
             link.remove(vis)
@@ -393,7 +414,7 @@ def read_robot_file(
                 uri = mesh.get("filename", "")
                 where = f"link {link.get('name')!r} collision[{k}] mesh"
                 mesh.set("filename", str(_mesh_path(uri, rf, packages, where)))
-        _urdf_inertial(link, rf)
+        _urdf_inertial(link, rf, moving)
     if base == "planar":
         _add_planar_base(root, rf)
     for joint in root.iter("joint"):
