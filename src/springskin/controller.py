@@ -26,6 +26,7 @@ none repeats its tick. Minimal use::
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -147,9 +148,19 @@ class SkinController:
         register_peers()  # qp-damper is a controller name too
         if not isinstance(task, str) or task not in PATH_TASK_NAMES:
             raise InvalidName("task", str(task), PATH_TASK_NAMES)
-        self.robot = resolve_robot(
-            robot, base_dir=base_dir, packages=package_dirs, joints=joints, locked=locked, base=base
-        )
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            self.robot = resolve_robot(
+                robot,
+                base_dir=base_dir,
+                packages=package_dirs,
+                joints=joints,
+                locked=locked,
+                base=base,
+            )
+        for w in caught:  # the default frame's choice does not matter when one is given
+            if frame is None or " chosen " not in str(w.message):
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         info = self.robot.info
         if frame is None:
             frame = info.base_site if task == "planar" else info.ee_site

@@ -36,6 +36,7 @@ def test_a_ros_package_urdf_loads_with_one_line(tmp_path: Path) -> None:
         ctl = SkinController(urdf, skin="auto:24", task="position")
     text = " ".join(str(w.message) for w in caught)
     assert "forearm_roll" in text  # the joint without a speed limit is named
+    assert "'gripper_tcp' chosen by name" in text and "tool0" in text  # and the frame's choice
     assert "antenna_link" in text and "wrist_link" in text  # the repaired inertias are named
     rm = ctl.robot
     # the mimic follower is not controlled; every other joint is

@@ -623,6 +623,8 @@ def resolve_robot(
         line = f"frame {ee!r} chosen {why}"
         if len(candidates) > 1:
             line += "; candidates: " + ", ".join(candidates) + " (choose one with frame=)"
+            if frame is None:
+                warnings.warn(f"{nm!r}: {line}", RobotFileWarning, stacklevel=2)
         notes.append(line)
     if frame is not None:
         if not has_frame(m, frame):

@@ -18,6 +18,7 @@ natural frequency :data:`SERVO_HZ`:
 from __future__ import annotations
 
 import math
+import warnings
 
 import mujoco
 import numpy as np
@@ -50,19 +51,24 @@ def resolve_scenario_robots(scn: Scenario) -> list[RobotModel]:
 def resolve_one(scn: Scenario, i: int, r: RobotSpec) -> RobotModel:
     """One robot of a scenario (see :func:`resolve_scenario_robots`)."""
     try:
-        rm = resolve_robot(
-            r.model,
-            base_dir=scn.base_dir,
-            name=r.model,
-            packages=_relative(scn, r.packages),
-            joints=r.joints,
-            locked=r.locked,
-            base=r.base,
-        )
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            rm = resolve_robot(
+                r.model,
+                base_dir=scn.base_dir,
+                name=r.model,
+                packages=_relative(scn, r.packages),
+                joints=r.joints,
+                locked=r.locked,
+                base=r.base,
+            )
     except InvalidFile:
         raise
     except SpringskinError as err:
         raise InvalidFile(scn.source, f"robot[{i}] ({r.name!r}).model", str(err)) from None
+    for w in caught:  # the default frame's choice does not matter when the scenario names one
+        if r.frame is None or " chosen " not in str(w.message):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     if r.frame is not None:
         try:
             rm = resolve_robot(rm, frame=r.frame)
