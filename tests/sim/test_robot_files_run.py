@@ -13,6 +13,7 @@ import pytest
 from ros_robots import write_menagerie, write_ros_package
 from springskin.analysis.metrics import run_metrics
 from springskin.control.types import Command
+from springskin.errors import InvalidFile
 from springskin.robot.collision import acm_path
 from springskin.robot.resolve import RobotFileWarning
 from springskin.sim.runner import Simulation
@@ -302,3 +303,46 @@ def test_a_mimic_finger_follows_its_driven_leader_in_the_simulation(
     fl, fr = (d.qpos[m.jnt_qposadr[m.joint(f"arm/{j}").id]] for j in ("finger_l", "finger_r"))
     assert fl == pytest.approx(0.03 - 0.05 * 0.4, abs=3e-3)  # the leader closed
     assert fr == pytest.approx(fl, abs=1e-3)  # and the follower with it
+
+
+def test_mimic_joints_between_driven_ones_are_refused_by_the_simulator_with_advice(
+    tmp_path: Path,
+) -> None:
+    inertial = (
+        '<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" '
+        'ixz="0" iyz="0"/></inertial>'
+    )
+
+    def link(name: str) -> str:
+        box = '<collision><geometry><box size="0.04 0.04 0.04"/></geometry></collision>'
+        return f'<link name="{name}">{box}{inertial}</link>'
+
+    def joint(name: str, parent: str, child: str, xyz: str, extra: str = "") -> str:
+        return (
+            f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="{xyz}"/><axis xyz="0 0 1"/>'
+            f'<limit lower="-1" upper="1" velocity="1" effort="1"/>{extra}</joint>'
+        )
+
+    (tmp_path / "hand.urdf").write_text(
+        '<robot name="hand">'
+        + "".join(link(n) for n in ("base", "l1", "fa", "fb", "l2"))
+        + joint("j1", "base", "l1", "0 0 0.1")
+        + joint("fa", "l1", "fa", "0.05 0 0.1")
+        + joint("fb", "l1", "fb", "-0.05 0 0.1", '<mimic joint="fa"/>')
+        + joint("j2", "l1", "l2", "0 0 0.3")
+        + "</robot>"
+    )
+    scene = tmp_path / "hand.toml"
+    scene.write_text(
+        'name = "hand"\nstory = "a mimic finger between driven joints"\nt_s = 0.002\n'
+        'duration = 0.1\n[[robot]]\nname = "h"\nmodel = "hand.urdf"\nskin = "auto:4"\n'
+        'task = "position"\nallow_unfinished_path = true\n[robot.path]\n'
+        "points = [[0.0, 0.0, 0.4]]\n"
+    )
+    with pytest.raises(InvalidFile, match=r"robot\[0\] \('h'\)\.joints.*fb.*lock them"):
+        Simulation(load_scenario(scene))
+    scene.write_text(
+        scene.read_text().replace('skin = "auto:4"', 'skin = "auto:4"\njoints = ["j1", "j2"]')
+    )
+    Simulation(load_scenario(scene)).run()  # the finger locked: it runs

@@ -269,6 +269,20 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         info = rm.info
         pre = f"{r.name}/"
         jids = [model.joint(pre + j).id for j in info.joint_names]
+        adr = model.jnt_qposadr[jids]
+        if len(adr) > 1 and np.any(np.diff(adr) != 1) and rm.joints and rm.joints.mimic:
+            between = [
+                f
+                for f in rm.joints.mimic
+                if adr[0] < model.jnt_qposadr[model.joint(pre + f).id] < adr[-1]
+            ]
+            raise InvalidFile(
+                scn.source,
+                f"robot[{i}] ({r.name!r}).joints",
+                f"the mimic joints {', '.join(between)} sit between driven joints in the "
+                "model's joint order, and the simulator drives one block of joints: lock them "
+                "(leave their leader out of joints, or give it in locked)",
+            )
         acts_p = [model.actuator(pre + j + "_pos").id for j in info.joint_names]
         acts_v = [model.actuator(pre + j + "_vel").id for j in info.joint_names]
         bodies = {
