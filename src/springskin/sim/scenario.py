@@ -377,8 +377,9 @@ class RobotSpec(_Strict):
     )
     initial_q: list[float] | None = Field(
         default=None,
-        description="initial joint values in the model's joint order; youbot: base_x [m], "
-        "base_y [m], base_yaw [rad], arm_joint_1..5 [rad]; default: all zero",
+        description="initial joint values in the model's joint order, driven joints only "
+        "(not locked or mimic ones); youbot: base_x [m], base_y [m], base_yaw [rad], "
+        "arm_joint_1..5 [rad]; default: all zero",
     )
     allow_outside_limits: bool = Field(
         default=False,
