@@ -375,7 +375,10 @@ def tune(
     latency: Annotated[float, typer.Option(help="Sensor latency [s].")] = 0.0,
     clearance: Annotated[float, typer.Option(help="Clearance to stop at [m].")] = 0.05,
 ) -> None:
-    """Pick gamma_o, r_k and f_k so the springs stop an approach seen at the sensor range."""
+    """gamma_o, r_k and f_k that stop an approach seen at the range.
+
+    The rule (springskin.analysis.tune) is printed with its numbers, and the scenario lines.
+    """
     from springskin.analysis.tune import tune_command
 
     tune_command(
