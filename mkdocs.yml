@@ -9,6 +9,7 @@ nav:
   - Home: index.md
   - Getting started: getting-started.md
   - Your robot: your-robot.md
+  - Robot files: robots.md
   - Scenario files: scenarios.md
   - The method: method.md
   - The case studies: case-studies.md

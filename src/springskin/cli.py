@@ -414,6 +414,63 @@ def model(
     model_command(robot, skin, q, out, console, sensor_model=sensor_model)
 
 
+robot_app = typer.Typer(no_args_is_help=True, help="Look at a robot file.")
+app.add_typer(robot_app, name="robot")
+
+
+@robot_app.command("check")
+@_friendly
+def robot_check(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    write: Annotated[
+        bool, typer.Option(help="Save the allowed-collision matrix as FILE.acm.toml beside it.")
+    ] = False,
+    joints: Annotated[
+        str | None, typer.Option(help="Comma-separated joints to drive (the others locked).")
+    ] = None,
+    base: Annotated[str, typer.Option(help="fixed, or planar (an omnidirectional base).")] = (
+        "fixed"
+    ),
+    package: Annotated[
+        list[str] | None, typer.Option(help="NAME=DIR of a ROS package (repeatable).")
+    ] = None,
+    samples: Annotated[int, typer.Option(help="Poses drawn for the collision matrix.")] = 1000,
+    skin: Annotated[str, typer.Option(help="Skin whose coverage is shown.")] = "auto:24",
+) -> None:
+    """Joints, limits, frames, repairs, the allowed-collision matrix and the skin's coverage."""
+    from springskin.analysis.robot_check import robot_check_command
+
+    pk = dict(p.split("=", 1) for p in package or [] if "=" in p)
+    jn = [j.strip() for j in joints.split(",")] if joints else None
+    robot_check_command(
+        console, robot=robot, packages=pk, joints=jn, base=base, samples=samples, skin=skin,
+        write=write,
+    )  # fmt: skip
+
+
+@app.command()
+@_friendly
+def tune(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")],
+    skin: Annotated[str, typer.Option(help="Skin preset, TOML file or auto:N.")] = "auto:24",
+    obstacle_speed: Annotated[float, typer.Option(help="Approach speed to stop [m/s].")] = 0.3,
+    sensor_range: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
+    rate_hz: Annotated[float, typer.Option(help="Sensor frame rate [Hz].")] = 50.0,
+    latency: Annotated[float, typer.Option(help="Sensor latency [s].")] = 0.0,
+    clearance: Annotated[float, typer.Option(help="Clearance to stop at [m].")] = 0.05,
+) -> None:
+    """gamma_o, r_k and f_k that stop an approach seen at the range.
+
+    The rule (springskin.analysis.tune) is printed with its numbers, and the scenario lines.
+    """
+    from springskin.analysis.tune import tune_command
+
+    tune_command(
+        console, robot, skin, obstacle_speed=obstacle_speed, sensor_range=sensor_range,
+        rate_hz=rate_hz, latency_s=latency, clearance=clearance,
+    )  # fmt: skip
+
+
 @app.command(name="skin")
 @_friendly
 def skin_cmd(

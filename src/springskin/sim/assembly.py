@@ -9,6 +9,7 @@ Every error names the scenario file and the field.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ from springskin.control import Controller, Limits
 from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.resolve import resolve_robot
+from springskin.robot.resolve import RobotFileWarning, resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import SensorModel
@@ -459,6 +460,7 @@ def make_run(
         from springskin.control.latency import LatencyMargin
 
         margin = LatencyMargin(scn.sensor_model.margin_max, scn.sensor_model.obstacle_speed)
+    _warn_self_seen_at_rest(world, rw, ctl, sensors, skin, q0)
     return RobotRun(
         margin=margin,
         range_cut=None if np.all(rng == rng.max()) else rng,
@@ -470,6 +472,51 @@ def make_run(
         R_d=R_d,
         z_planar=float(fp.pos[2]),
     )
+
+
+def _warn_self_seen_at_rest(
+    world: World, rw: RobotInWorld, ctl: SkinController, sensors: Any, skin: Skin, q0: np.ndarray
+) -> None:
+    """Warn when sensors see the robot's own body within their rest length at the start.
+
+    Their springs are then compressed with nothing near: the robot pushes against itself.
+    """
+    try:
+        sp = ctl.prepare(q0)
+        reading = sensors.read(world.data, sp.pos, sp.normal, 0.0)
+    except SpringskinError:
+        return
+    if reading.geom is None:  # time-of-flight sensors report no geoms
+        ctl.reset()
+        return
+    own = {int(g) for g in rw.geoms}
+    seen = []
+    for k, (d, g) in enumerate(zip(reading.distance, reading.geom, strict=True)):
+        if int(g) in own and np.isfinite(d) and d < skin.rest_length[k]:
+            seen.append(f"{skin.names[k]} sees {world.geom_name(int(g))} at {d:.3f} m")
+    ctl.reset()
+    if seen:
+        warnings.warn(
+            f"robot {rw.spec.name!r}: at its initial pose {len(seen)} sensors see its own body "
+            f"within their rest length r_k ({'; '.join(seen[:5])}"
+            + ("; ..." if len(seen) > 5 else "")
+            + "): their springs start compressed with nothing near; set [sensor_model] "
+            "self_sensing = false, move those sensors, or start from another pose",
+            RobotFileWarning,
+            stacklevel=3,
+        )
+
+
+def _allowed(m: mujoco.MjModel, body: int, geom: int) -> bool:
+    """Whether the robot's allowed-collision matrix hides a geom from a sensor's body.
+
+    A pair excluded from contacts (touching by construction) is not an obstacle either.
+    """
+    if m.nexclude == 0:
+        return False
+    b2 = int(m.geom_bodyid[geom])
+    sig = (min(body, b2) << 16) + max(body, b2)
+    return bool(np.any(m.exclude_signature == sig))
 
 
 def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> object:
@@ -516,7 +563,7 @@ def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> o
                 dist = up_g.index(rb)
             else:
                 dist = SELF_SENSING_SKIP + 1
-            exclude[k, j] = dist <= SELF_SENSING_SKIP
+            exclude[k, j] = dist <= SELF_SENSING_SKIP or _allowed(m, int(b), int(g))
     sm = scn.sensor_model
     model = SensorModel(
         range=float(np.max(skin.range)),

@@ -15,13 +15,14 @@ not see it and touching it is no collision, since reaching it is the task.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from springskin.errors import InvalidFile
-from springskin.robot.resolve import RobotModel
+from springskin.robot.resolve import RobotFileWarning, RobotModel
 from springskin.sensing.proximity import PROBE_NAME, add_probe
 from springskin.sim.contacts import CONTACT_MARGIN, near_contact_settings
 from springskin.sim.robots import resolve_scenario_robots, servo_spec
@@ -64,6 +65,8 @@ class RobotInWorld:
         rigid_of_geom: world geom id -> world id of the jointed body it moves with.
         q_min, q_max: joint limits (n,).
         robot: the resolved robot (model, joint data, default frames, speed limits).
+        followers: its mimic joints, ``(qpos index, leader's qpos index, c_0, c_1)`` arrays
+            with q_f = c_0 + c_1 q_l; None when it has none.
     """
 
     index: int
@@ -79,6 +82,7 @@ class RobotInWorld:
     q_min: np.ndarray
     q_max: np.ndarray
     robot: RobotModel | None = None
+    followers: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
 
 @dataclass
@@ -110,8 +114,23 @@ class World:
             self.data.mocap_pos[mv.mocap_id] = pos
 
     def geom_name(self, g: int) -> str:
-        """A readable name of a world geom."""
-        return self.model.geom(int(g)).name or f"geom{int(g)}"
+        """A readable name of a world geom: its own name, else its link's.
+
+        An unnamed geom (a URDF's are all unnamed) is named by its body without the robot's
+        prefix, with its index among the body's geoms when the body has several
+        (``forearm_link``, ``base_link[1]``).
+        """
+        m = self.model
+        nm = m.geom(int(g)).name
+        if nm:
+            return nm
+        b = int(m.geom_bodyid[g])
+        body = m.body(b).name.split("/", 1)[-1] if b else "world"
+        if not body:
+            return f"geom{int(g)}"
+        if m.body_geomnum[b] > 1:
+            return f"{body}[{int(g) - int(m.body_geomadr[b])}]"
+        return body
 
 
 def _quat(euler_deg: tuple[float, float, float]) -> np.ndarray:
@@ -250,6 +269,20 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
         info = rm.info
         pre = f"{r.name}/"
         jids = [model.joint(pre + j).id for j in info.joint_names]
+        adr = model.jnt_qposadr[jids]
+        if len(adr) > 1 and np.any(np.diff(adr) != 1) and rm.joints and rm.joints.mimic:
+            between = [
+                f
+                for f in rm.joints.mimic
+                if adr[0] < model.jnt_qposadr[model.joint(pre + f).id] < adr[-1]
+            ]
+            raise InvalidFile(
+                scn.source,
+                f"robot[{i}] ({r.name!r}).joints",
+                f"the mimic joints {', '.join(between)} sit between driven joints in the "
+                "model's joint order, and the simulator drives one block of joints: lock them "
+                "(leave their leader out of joints, or give it in locked)",
+            )
         acts_p = [model.actuator(pre + j + "_pos").id for j in info.joint_names]
         acts_v = [model.actuator(pre + j + "_vel").id for j in info.joint_names]
         bodies = {
@@ -291,6 +324,19 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
             )
         data.qpos[rw.qpos_adr] = q0
         data.ctrl[rw.act_pos] = q0
+        if rm.joints is not None and rm.joints.mimic:
+            fol = [
+                (
+                    model.jnt_qposadr[model.joint(pre + f).id],
+                    model.jnt_qposadr[model.joint(pre + lead).id],
+                    c0,
+                    c1,
+                )
+                for f, (lead, c0, c1) in rm.joints.mimic.items()
+            ]
+            fa, la, c0s, c1s = (np.array(col) for col in zip(*fol, strict=True))
+            rw.followers = (fa.astype(int), la.astype(int), c0s.astype(float), c1s.astype(float))
+            data.qpos[rw.followers[0]] = rw.followers[2] + rw.followers[3] * data.qpos[la]
         placed.append(rw)
 
     floor = model.geom("floor").id
@@ -333,4 +379,28 @@ def build_world(scn: Scenario, robots: list[RobotModel] | None = None) -> World:
     )
     world.move_obstacles(0.0)
     mujoco.mj_forward(model, data)
+    _warn_contacts_at_start(world)
     return world
+
+
+def _warn_contacts_at_start(world: World) -> None:
+    """Report the robots' contacts at t = 0 (self or with obstacles) when the world is built."""
+    d = world.data
+    owner = {int(g): rw.spec.name for rw in world.robots for g in rw.geoms}
+    pairs = []
+    for c in range(d.ncon):
+        g1, g2 = int(d.contact.geom[c, 0]), int(d.contact.geom[c, 1])
+        if d.contact.dist[c] > 0 or (g1 not in owner and g2 not in owner):
+            continue
+        pair = f"{world.geom_name(g1)}-{world.geom_name(g2)}"
+        if pair not in pairs:
+            pairs.append(pair)
+    if pairs:
+        warnings.warn(
+            "in contact at t = 0 (each counts as a collision when the run starts): "
+            + ", ".join(pairs)
+            + "; an allowed pair of one robot goes in its FILE.acm.toml "
+            "(springskin robot check FILE --write)",
+            RobotFileWarning,
+            stacklevel=3,
+        )
