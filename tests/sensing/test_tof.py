@@ -129,6 +129,8 @@ def _sensor(m, own, kind="vl53l5cx-4x4", jit=True, geoms=None, **over):
     return ToFSensors(m, ids, own, spec, 1, reach=2.0, seed=3, jit=jit)
 
 
+#: A sensor that reads the true distance: no noise, no dropout, no bias.
+EXACT = {"noise": 0.0, "noise_rel": 0.0, "dropout": 0.0, "bias_rel": 0.0, "bias_dark": 0.0}
 POS = np.array([[0.0, 0.0, 0.3]])  # above the own box: its rays miss it
 NORMAL = np.array([[1.0, 0.0, 0.0]])
 
@@ -143,7 +145,7 @@ def _settle(s, d, pos=POS, normal=NORMAL, t_end=0.3, dt=0.001):
 @pytest.mark.parametrize("kind", TOF_KINDS)
 def test_a_wall_ahead_reads_its_distance_along_the_nearest_zone(kind: str) -> None:
     m, d, own = _wall()
-    s = _sensor(m, own, kind, noise=0.0, noise_rel=0.0, dropout=0.0)
+    s = _sensor(m, own, kind, **EXACT)
     r = _settle(s, d)
     rays, _, axes = zone_rays(s.spec)
     best_cos = rays[:, 2].max()
@@ -177,7 +179,7 @@ def test_jit_and_reference_give_the_same_readings() -> None:
 @pytest.mark.parametrize("kind", ["vl53l1x", "vl53l5cx-4x4", "vl53l5cx-8x8"])
 def test_frames_come_at_the_rate_and_age_between_latency_and_a_period(kind: str) -> None:
     m, d, own = _wall()
-    s = _sensor(m, own, kind, noise=0.0, noise_rel=0.0, dropout=0.0)
+    s = _sensor(m, own, kind, **EXACT)
     spec, dt = s.spec, 0.001
     ages, valid = [], []
     for k in range(2000):
@@ -198,7 +200,7 @@ def test_frames_come_at_the_rate_and_age_between_latency_and_a_period(kind: str)
 
 def test_readings_older_than_the_timeout_fail() -> None:
     m, d, own = _wall()
-    spec = tof_spec("vl53l5cx-4x4", noise=0.0, noise_rel=0.0, dropout=0.0)
+    spec = tof_spec("vl53l5cx-4x4", **EXACT)
     s = _sensor(
         m,
         own,
@@ -217,7 +219,7 @@ def test_readings_older_than_the_timeout_fail() -> None:
 
 def test_nearer_than_the_minimum_range_fails() -> None:
     m, d, own = _wall()
-    s = _sensor(m, own, "vl53l1x", noise=0.0, noise_rel=0.0, dropout=0.0)
+    s = _sensor(m, own, "vl53l1x", **EXACT)
     r = _settle(s, d, pos=np.array([[0.48, 0.0, 0.3]]))  # 2 cm from the wall, L1X needs 4
     assert not r.valid[0] and math.isnan(r.distance[0])
 
@@ -225,24 +227,23 @@ def test_nearer_than_the_minimum_range_fails() -> None:
 def test_self_hits_are_seen_without_the_mask_and_removed_with_it() -> None:
     m, d, own = _wall()
     pos = np.array([[0.0, 0.0, 0.0]])  # the own box 0.15 m ahead, the wall behind it
-    masked = _settle(_sensor(m, own, noise=0.0, noise_rel=0.0, dropout=0.0), d, pos=pos)
-    raw = _settle(
-        _sensor(m, own, noise=0.0, noise_rel=0.0, dropout=0.0, self_mask=False), d, pos=pos
-    )
+    masked = _settle(_sensor(m, own, **EXACT), d, pos=pos)
+    raw = _settle(_sensor(m, own, **EXACT, self_mask=False), d, pos=pos)
     best_cos = zone_rays(tof_spec("vl53l5cx-4x4"))[0][:, 2].max()
     assert raw.valid[0] and raw.distance[0] == pytest.approx(0.15 / best_cos, abs=1e-6)
     # the mask drops the zones the own box explains; the wall's outer zones remain
     assert masked.valid[0] and masked.distance[0] > 0.5
     # a sensor that sees only its own robot reads nothing with the mask
-    solo = _sensor(
-        m, own, "vl53l1x", noise=0.0, noise_rel=0.0, dropout=0.0, geoms=[m.geom("own").id]
-    )
+    solo = _sensor(m, own, "vl53l1x", **EXACT, geoms=[m.geom("own").id])
     assert _settle(solo, d, pos=pos).distance[0] == np.inf
 
 
-def test_noise_and_dropout_follow_the_model() -> None:
+@pytest.mark.parametrize(
+    ("dropout", "reflectance"), [(None, None), (0.1, 0.88), (0.1, 0.05), (0.0, 1.0)]
+)
+def test_noise_bias_and_dropout_follow_the_model(dropout, reflectance) -> None:
     m, d, own = _wall()
-    spec = tof_spec("vl53l1x")
+    spec = tof_spec("vl53l1x", dropout=dropout, target_reflectance=reflectance)
     s = ToFSensors(m, np.arange(m.ngeom), own, spec, 1, reach=2.0, seed=1, jit=True)
     zones = []
     for k in range(int(40 / 0.005)):
@@ -250,11 +251,17 @@ def test_noise_and_dropout_follow_the_model() -> None:
         zones.append(s.zone_distances()[0, 0])
     z = np.array(zones[10:])
     failed = np.isnan(z)
-    assert abs(failed.mean() - spec.dropout) < 0.01
+    assert abs(failed.mean() - spec.dropout) < 0.01 + spec.dropout * 0.1
     true = 0.5 / zone_rays(spec)[0][:, 2].max()
+    # the bias, from the documented figures: b1 on white, growing towards black
+    rho = spec.target_reflectance
+    slope = spec.bias_rel + spec.bias_dark * max(0.0, 1.0 - rho / 0.88)
+    expect = true + spec.bias + slope * true
     sigma = spec.noise + spec.noise_rel * true
-    assert abs(np.nanmean(z) - true) < 3 * sigma / math.sqrt(z.size / 4)
+    assert abs(np.nanmean(z) - expect) < 3 * sigma / math.sqrt(z.size / 4)
     assert np.nanstd(z) == pytest.approx(sigma, rel=0.15)
+    # the bias is measurable: the mean reads long by it, well beyond the mean's noise
+    assert np.nanmean(z) - true > 10 * sigma / math.sqrt(z.size / 4)
 
 
 def test_specs_validate_and_overrides_apply() -> None:

@@ -10,7 +10,8 @@ capsules and cylinders are their round side plus caps or discs; boxes are six fa
 :func:`tof_tick` is one control tick of N time-of-flight sensors (:mod:`.system` holds the
 reference in numpy and MuJoCo calls, and the meaning of every array): each sensor whose next
 frame has started casts its rays, reduces them to zones and the zones to one reading, and
-stores it in a ring of pending frames; each sensor whose frame is due is handed over; every
+stores it in a ring of pending frames (only the frames the bus delivers, from the schedule's
+table, :mod:`.schedule`); each sensor whose frame is due is handed over; every
 sensor then reports its held reading, its age, and fails when the age passes the timeout.
 The random numbers (noise, dropout) come from a counter-based hash of (seed, sensor, frame,
 zone), :func:`hash_uniform`, so they do not depend on the order of evaluation or on which path
@@ -317,8 +318,12 @@ def zone_reading(
     sensor: int,
     frame: int,
     zone_out: np.ndarray,
+    bias: float,
+    bias_slope: float,
 ) -> tuple[float, int, bool]:
     """Zone distances of one frame (into ``zone_out``; NaN where a zone failed) and the reading.
+
+    A zone's distance d reads ``d + bias + bias_slope d`` plus its noise (:mod:`.tof`).
 
     Returns:
         The reading's distance (inf: nothing seen; NaN: every zone failed), its zone (-1 when
@@ -340,7 +345,7 @@ def zone_reading(
             u1 = hash_uniform(seed, sensor, frame, 3 * z + 1)
             u2 = hash_uniform(seed, sensor, frame, 3 * z + 2)
             g = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
-            d = min(max(d + (noise + noise_rel * d) * g, 0.0), reach)
+            d = min(max(d + (bias + bias_slope * d) + (noise + noise_rel * d) * g, 0.0), reach)
         zone_out[z] = d
         if d < best or best_z < 0:
             best = d
@@ -373,12 +378,16 @@ def tof_tick(
         xmat: MjData's ``geom_xmat``.
         consts: the sensors' constants, built once (``ToFSensors``): ``(ids, kinds, sizes,
             rbound, is_self, rays, ray_zone, axes, fpar, ipar)``, with ``fpar`` = (period,
-            latency, timeout, reach, min_range, noise, noise_rel, dropout, mask_tol, offset)
-            and ``ipar`` = (seed, self_mask, ring size).
-        state: the schedule and the held readings, updated in place: ``(phase, last_cast,
-            slot_frame, slot_t, slot_dist, slot_zone, slot_valid, slot_zones, held,
-            held_frame, held_zone, held_zones, work)``; ``held`` is (N, 3): the held
-            reading's sample time, distance and validity.
+            latency, timeout, reach, min_range, noise, noise_rel, dropout, mask_tol, offset,
+            bias, bias_slope) and ``ipar`` = (seed, self_mask, ring size).
+        state: the schedule and the held readings, updated in place: ``(start, delay,
+            frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay, slot_dist,
+            slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
+            work)``; ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
+            (:class:`.schedule.FrameSchedule`), ``next_entry`` each sensor's first entry not
+            yet started; ``last_cast``, ``slot_frame`` and ``held_frame`` count entries of
+            that table; ``held`` is (N, 3): the held reading's sample time, distance and
+            validity.
         out: ``(distance, direction, valid, age)``, written.
 
     Returns:
@@ -386,21 +395,29 @@ def tof_tick(
     """
     ids, kinds, sizes, rbound, is_self, rays, ray_zone, axes, fpar, ipar = consts
     (
-        phase, last_cast, slot_frame, slot_t, slot_dist, slot_zone, slot_valid, slot_zones,
-        held, held_frame, held_zone, held_zones, work,
+        start, delay, frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay,
+        slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
+        work,
     ) = state  # fmt: skip
     distance, direction, valid, age = out
-    period, latency, timeout = fpar[0], fpar[1], fpar[2]
+    period, timeout = fpar[0], fpar[2]
     reach, min_range, noise, noise_rel = fpar[3], fpar[4], fpar[5], fpar[6]
     dropout, tol, offset = fpar[7], fpar[8], fpar[9]
+    bias, bias_slope = fpar[10], fpar[11]
     seed, mask, ring = ipar[0], ipar[1] != 0, ipar[2]
     other = work[0]
     own = work[1]
     cast = 0
+    late = t + 1e-9 * period
     for k in range(positions.shape[0]):
-        since = t - phase[k]
-        started = int(math.floor(since / period + 1e-9)) if since >= 0 else -1
-        if started > last_cast[k]:
+        # the newest delivered frame whose start has come
+        e = next_entry[k]
+        started = -1
+        while e < count[k] and start[k, e] <= late:
+            started = e
+            e += 1
+        next_entry[k] = e
+        if started >= 0:
             cast_zones(
                 positions[k], normals[k], rays, ray_zone, xpos, xmat, ids, kinds, sizes,
                 rbound, is_self, reach, offset, other, own,
@@ -408,21 +425,22 @@ def tof_tick(
             s = started % ring
             d, z, ok = zone_reading(
                 other, own, mask, tol, min_range, reach, noise, noise_rel, dropout, seed, k,
-                started, slot_zones[k, s],
+                frame[k, started], slot_zones[k, s], bias, bias_slope,
             )  # fmt: skip
             slot_frame[k, s] = started
             slot_t[k, s] = t
+            slot_delay[k, s] = delay[k, started]
             slot_dist[k, s] = d
             slot_zone[k, s] = z
             slot_valid[k, s] = ok
             last_cast[k] = started
             cast += 1
-        # hand over, in order, every cast frame whose latency has passed since it sampled
+        # hand over, in order, every cast frame whose delay has passed since it sampled
         for f in range(max(held_frame[k] + 1, last_cast[k] - ring + 1), last_cast[k] + 1):
             s = f % ring
             if slot_frame[k, s] != f:
                 continue  # never cast (the tick skipped it)
-            if slot_t[k, s] + latency > t + 1e-12:
+            if slot_t[k, s] + slot_delay[k, s] > t + 1e-12:
                 break
             held[k, 0] = slot_t[k, s]
             held[k, 1] = slot_dist[k, s]

@@ -7,12 +7,14 @@ One interface for every sensor model: :func:`make_sensor_system` builds it from 
 - ``kind = "ideal"``: :class:`IdealSensors`, today's :class:`~.proximity.ProximitySensors`
   unchanged (the exact nearest point in a cone, every tick), with age 0.
 - a time-of-flight kind (:data:`~.tof.TOF_KINDS`): :class:`ToFSensors`. Sensor k ranges in
-  frames :math:`j = 0, 1, \dots` starting at :math:`t_{kj} = \phi_k + j/\text{rate}`, with a
-  phase offset :math:`\phi_k` drawn uniformly in one period from the seed. At the first tick
-  at or after :math:`t_{kj}` the frame samples the scene: every zone casts its rays
-  (:mod:`._raycast`), its distance is the nearest hit (see :mod:`.tof` for failures, noise
-  and the minimum range); the frame's reading is the nearest valid zone. It is handed to the
-  controller at the first tick at least ``latency`` after it sampled. Between frames the
+  frames :math:`j = 0, 1, \dots` starting at times :math:`t_{kj}` on its own clock, from a
+  phase :math:`\phi_k` drawn uniformly in one period from the seed; its frames reach the
+  controller after the bus has read them (:mod:`.schedule`: the table of delivered frames,
+  their sample times and delays). At the first tick at or after :math:`t_{kj}` a delivered
+  frame samples the scene: every zone casts its rays (:mod:`._raycast`), its distance is the
+  nearest hit (see :mod:`.tof` for failures, bias, noise and the minimum range); the frame's
+  reading is the nearest valid zone. It is handed to the controller at the first tick at
+  least its delay after it sampled (``latency`` with a free bus). Between frames the
   controller sees the held reading and its *age* (time since its scene was sampled); a
   reading older than the timeout, or none yet, fails (``valid`` False, distance NaN). The
   direction is the held zone's axis in the sensor's *current* pose (a real driver reports a
@@ -48,6 +50,7 @@ from springskin._jit import jit_enabled
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES
 from springskin.sensing.proximity import ProximitySensors
+from springskin.sensing.schedule import frame_schedule, max_delay
 from springskin.sensing.tof import SENSOR_KINDS, TOF_KINDS, ToFSpec, tof_spec
 
 __all__ = [
@@ -67,6 +70,8 @@ __all__ = [
 #: distances are counted from the sensor point.
 RAY_OFFSET = 1e-6
 _M64 = (1 << 64) - 1
+#: The schedule's first horizon [s]; it grows (doubling) as a run goes on.
+_HORIZON = 10.0
 
 
 @dataclass(slots=True)
@@ -245,7 +250,7 @@ class ToFSensors:
         n_sensors: N.
         reach: the longest distance the rays go [m] (at most ``spec.range``; the skin's
             range, when shorter, saves work).
-        seed: seed of the phase offsets, noise and dropout.
+        seed: seed of the phase offsets, the clocks, noise and dropout.
         jit: the compiled kernel; False: the reference; None: when
             :func:`springskin._jit.jit_enabled`.
 
@@ -292,7 +297,9 @@ class ToFSensors:
         self.is_self = np.array([int(g) in own for g in ids], np.bool_)
         self.rays, self.ray_zone, self.axes = zone_rays(spec)
         self.n_zones = spec.n_zones
-        self.ring = int(math.floor(spec.latency_s / spec.period_s)) + 2
+        # frames pending at once: a delivered frame's delay over the shortest frame period
+        shortest = spec.period_s * (1.0 - spec.clock_drift) / (1.0 + spec.clock_spread)
+        self.ring = int(math.floor(max_delay(spec) / shortest)) + 2
         self._fpar = np.array(
             [
                 spec.period_s,
@@ -305,6 +312,8 @@ class ToFSensors:
                 spec.dropout,
                 spec.mask_tol,
                 RAY_OFFSET,
+                spec.bias,
+                spec.bias_slope,
             ]
         )
         self._ipar = np.array([self.seed, int(spec.self_mask), self.ring], np.int64)
@@ -327,18 +336,22 @@ class ToFSensors:
             f"ToFSensors(kind={s.kind!r}, n={self.n}, zones={s.zones}, "
             f"rays_per_zone={s.rays_per_zone}, rate_hz={s.rate_hz:g}, "
             f"latency_s={s.latency_s:.4g}, timeout_s={s.timeout:.4g}, reach={self.reach:g}, "
-            f"noise={s.noise:g}+{s.noise_rel:g}d, dropout={s.dropout:g}, "
+            f"noise={s.noise:g}+{s.noise_rel:g}d, bias={s.bias:g}+{s.bias_slope:g}d, "
+            f"dropout={s.dropout:g}, clock_spread={s.clock_spread:g}, "
+            f"clock_drift={s.clock_drift:g}, bus_size={s.bus_size}, read_s={s.read_s:g}, "
             f"self_mask={s.self_mask}, geoms={self.ids.size}, jit={self.jit})"
         )
 
     def reset(self) -> None:
         """Restart the schedule: no frame cast, no reading held (the phases stay)."""
         n, q, z = self.n, self.ring, self.n_zones
-        rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x70F]))
-        self.phase = rng.uniform(0.0, self.spec.period_s, n)
+        self.schedule = frame_schedule(self.spec, n, self.seed, _HORIZON)
+        self.phase = self.schedule.phase
+        self.next_entry = np.zeros(n, np.int64)
         self.last_cast = np.full(n, -1, np.int64)
         self.slot_frame = np.full((n, q), -1, np.int64)
         self.slot_t = np.zeros((n, q))
+        self.slot_delay = np.zeros((n, q))
         self.slot_dist = np.zeros((n, q))
         self.slot_zone = np.full((n, q), -1, np.int64)
         self.slot_valid = np.zeros((n, q), np.bool_)
@@ -349,12 +362,24 @@ class ToFSensors:
         self.held_zone = np.full(n, -1, np.int64)
         self.held_zones = np.full((n, z), np.nan)
         self._work = np.empty((2, z))
-        self._state = (
-            self.phase, self.last_cast, self.slot_frame, self.slot_t, self.slot_dist,
-            self.slot_zone, self.slot_valid, self.slot_zones, self.held, self.held_frame,
-            self.held_zone, self.held_zones, self._work,
-        )  # fmt: skip
+        self._pack()
         self.casts = 0
+
+    def _pack(self) -> None:
+        """The compiled tick's state record (again after the schedule grew)."""
+        sc = self.schedule
+        self._state = (
+            sc.start, sc.delay, sc.frame, sc.count, self.next_entry, self.last_cast,
+            self.slot_frame, self.slot_t, self.slot_delay, self.slot_dist, self.slot_zone,
+            self.slot_valid, self.slot_zones, self.held, self.held_frame, self.held_zone,
+            self.held_zones, self._work,
+        )  # fmt: skip
+
+    def _extend(self, t: float) -> None:
+        """Grow the schedule to cover ``t`` (the frames already in it stay the same)."""
+        horizon = max(2.0 * self.schedule.horizon, float(t) + _HORIZON)
+        self.schedule = frame_schedule(self.spec, self.n, self.seed, horizon)
+        self._pack()
 
     def zone_distances(self) -> np.ndarray:
         """(N, Z) zone distances of the held frames [m] (NaN: failed or none yet)."""
@@ -382,6 +407,8 @@ class ToFSensors:
                 f"and {normals.shape}"
             )
         n = self.n
+        if t > self.schedule.horizon:
+            self._extend(t)
         out = SensorReading(np.empty(n), np.empty((n, 3)), np.empty(n, np.bool_), np.empty(n))
         self._tick(float(t), data, positions, normals, out)
         return out
@@ -458,7 +485,8 @@ class ToFSensors:
                 u1 = _hash_uniform(self.seed, k, frame, 3 * z + 1)
                 u2 = _hash_uniform(self.seed, k, frame, 3 * z + 2)
                 g = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
-                dz = min(max(dz + (s.noise + s.noise_rel * dz) * g, 0.0), self.reach)
+                bias = s.bias + s.bias_slope * dz
+                dz = min(max(dz + bias + (s.noise + s.noise_rel * dz) * g, 0.0), self.reach)
             zones[z] = dz
             if dz < best or best_z < 0:
                 best, best_z = dz, z
@@ -478,27 +506,35 @@ class ToFSensors:
     ) -> None:
         """:meth:`read` in numpy and MuJoCo calls (the reference of the compiled tick).
 
-        Per sensor: the frame started last (``floor((t - phase) / period)``) is cast if it was
-        not yet, into slot ``frame % ring``, sampled at this tick's time; every cast frame
-        whose latency has passed since it was sampled becomes, in order, the held reading;
-        the held reading is reported with its age and fails past the timeout.
+        Per sensor: the delivered frame that started last (the schedule's entry whose start has
+        come, the newest if several) is cast if it was not yet, into slot ``entry % ring``,
+        sampled at this tick's time; every cast entry whose delay has passed since it was
+        sampled becomes, in order, the held reading; the held reading is reported with its age
+        and fails past the timeout.
         """
         s = self.spec
-        period, latency, timeout = s.period_s, s.latency_s, s.timeout
-        since = t - self.phase
-        started = np.where(since >= 0, np.floor(since / period + 1e-9), -1).astype(np.int64)
-        for k in np.flatnonzero(started > self.last_cast):
-            f = int(started[k])
+        timeout = s.timeout
+        sc = self.schedule
+        tol = 1e-9 * s.period_s
+        for k in range(self.n):
+            e, last = int(self.next_entry[k]), -1
+            while e < sc.count[k] and sc.start[k, e] <= t + tol:
+                last, e = e, e + 1
+            self.next_entry[k] = e
+            if last < 0:
+                continue
+            f = int(sc.frame[k, last])
             other, own = self._cast_numpy(data, positions[k], normals[k])
             zones, d, z, ok = self._zones_numpy(other, own, int(k), f)
-            slot = f % self.ring
-            self.slot_frame[k, slot] = f
+            slot = last % self.ring
+            self.slot_frame[k, slot] = last
             self.slot_t[k, slot] = t
+            self.slot_delay[k, slot] = sc.delay[k, last]
             self.slot_dist[k, slot] = d
             self.slot_zone[k, slot] = z
             self.slot_valid[k, slot] = ok
             self.slot_zones[k, slot] = zones
-            self.last_cast[k] = f
+            self.last_cast[k] = last
             self.casts += 1
         for k in np.flatnonzero(self.last_cast > self.held_frame):
             first = max(int(self.held_frame[k]) + 1, int(self.last_cast[k]) - self.ring + 1)
@@ -506,7 +542,7 @@ class ToFSensors:
                 slot = f % self.ring
                 if self.slot_frame[k, slot] != f:
                     continue  # never cast (the tick skipped it)
-                if self.slot_t[k, slot] + latency > t + 1e-12:
+                if self.slot_t[k, slot] + self.slot_delay[k, slot] > t + 1e-12:
                     break
                 self.held[k] = (
                     self.slot_t[k, slot],
@@ -584,6 +620,14 @@ _OVERRIDES = (
     "dropout",
     "rays_per_zone",
     "timeout_s",
+    "clock_spread",
+    "clock_drift",
+    "bus_size",
+    "read_s",
+    "bias",
+    "bias_rel",
+    "bias_dark",
+    "target_reflectance",
 )
 
 
