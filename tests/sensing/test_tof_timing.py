@@ -211,3 +211,94 @@ def test_the_new_figures_are_validated() -> None:
         (name,) = bad
         with pytest.raises(SpringskinError, match=f"sensor_model.{name}: expected"):
             tof_spec("vl53l5cx-8x8", **bad)
+
+
+# -- in the simulator --------------------------------------------------------------------------
+TIMING = {
+    "clock_spread": 0.01,
+    "clock_drift": 0.005,
+    "bus_size": 5,
+    "read_s": 0.02,
+    "bias": 0.01,
+    "bias_rel": 0.05,
+    "bias_dark": 0.1,
+    "target_reflectance": 0.1,
+}
+
+
+def test_the_scenario_section_and_its_groups_set_every_new_figure(tmp_path) -> None:
+    from springskin.errors import InvalidFile
+    from springskin.sim.runner import Simulation
+    from springskin.sim.scenario import load_scenario
+
+    lines = "\n".join(f"{k} = {v}" for k, v in TIMING.items())
+    text = (
+        'name = "x"\nduration = 0.2\nmode = "kinematic"\n'
+        '[sensor_model]\nkind = "vl53l5cx-8x8"\n{top}\n'
+        '[[sensor_model.group]]\nlinks = ["base_link"]\nkind = "vl53l5cx-4x4"\n'
+        "bus_size = 2\nread_s = 0.0033\ntarget_reflectance = 0.9\n"
+        '[[robot]]\nskin = "full17"\ntask = "planar"\n'
+        "[robot.path]\npoints = [[0, 0], [1, 0]]\nspeed = 0.3\n"
+    )
+    f = tmp_path / "s.toml"
+    f.write_text(text.format(top=lines))
+    sim = Simulation(load_scenario(f), kinematic=True)
+    parts = {s.kind: s for _, s in sim.runs[0].sensors.parts}
+    top, grp = parts["vl53l5cx-8x8"].spec, parts["vl53l5cx-4x4"].spec
+    for k, v in TIMING.items():
+        assert getattr(top, k) == v, k
+    assert (grp.bus_size, grp.read_s, grp.target_reflectance) == (2, 0.0033, 0.9)
+    assert grp.clock_spread == tof_spec("vl53l5cx-4x4").clock_spread  # unset: the model's
+    assert np.isfinite(sim.run().robots[0].rec["q"]).all()
+    for bad, needle in [
+        ("bus_size = 0", "sensor_model.bus_size"),
+        ("clock_spread = 0.5", "sensor_model.clock_spread"),
+        ("target_reflectance = 0", "sensor_model.target_reflectance"),
+        ("read_s = -0.1", "sensor_model.read_s"),
+    ]:
+        f.write_text(text.format(top=bad))
+        with pytest.raises(InvalidFile, match=needle):
+            load_scenario(f)
+
+
+@pytest.mark.parametrize("case", ["case1", "case4"])
+@pytest.mark.parametrize("kinematic", [False, True])
+def test_ideal_sensors_ignore_the_timing_figures_bit_for_bit(case: str, kinematic: bool) -> None:
+    from springskin.sensing.system import IdealSensors, with_sensor_model
+    from springskin.sim.runner import Simulation
+    from springskin.sim.scenario import resolve_scenario
+
+    scn = resolve_scenario(case)
+    assert scn.sensor_model.kind == "ideal"
+    runs = []
+    for s in (scn, with_sensor_model(scn, None, **TIMING)):
+        # past the first avoidance (case 1 from 7 s, case 4 from 4.2 s)
+        sim = Simulation(s, kinematic=kinematic, duration={"case1": 9.0, "case4": 6.0}[case])
+        assert isinstance(sim.runs[0].sensors, IdealSensors)
+        runs.append(sim.run().robots[0].rec)
+    assert runs[0]["energy"].max() > 0  # the springs worked: the sensors saw something
+    for key in ("q", "qdot_cmd", "distance"):
+        np.testing.assert_array_equal(runs[0][key], runs[1][key])
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_case1_with_vl53l5cx_8x8_at_real_timing_completes_with_finite_values(
+    tmp_path, mode: str
+) -> None:
+    import json
+
+    from typer.testing import CliRunner
+
+    from springskin.cli import app
+
+    args = ["run", "case1", "--sensor-model", "vl53l5cx-8x8", "--out", str(tmp_path)]
+    res = CliRunner().invoke(app, args + (["--kinematic"] if mode == "kinematic" else []))
+    assert res.exit_code == 0, res.output
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["steps"] > 0 and m["duration_s"] > 0
+    for key in ("min_clearance_m", "path_rms_error_m", "final_error_m", "max_joint_speed"):
+        assert m[key] is not None and np.isfinite(m[key]), key
+    rec = np.load(tmp_path / "trajectory.npz")
+    for key in rec.files:
+        if key.endswith(("q", "qdot_cmd")):
+            assert np.isfinite(rec[key]).all(), key

@@ -407,6 +407,14 @@ class SensorGroupSpec(_Strict):
     rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
     timeout_s: float | None = Field(default=None, gt=0, le=100)
     self_mask: bool | None = None
+    clock_spread: float | None = Field(default=None, ge=0, le=0.2)
+    clock_drift: float | None = Field(default=None, ge=0, le=0.2)
+    bus_size: int | None = Field(default=None, ge=1, le=64)
+    read_s: float | None = Field(default=None, ge=0, le=1)
+    bias: float | None = Field(default=None, ge=-1, le=1)
+    bias_rel: float | None = Field(default=None, ge=-1, le=1)
+    bias_dark: float | None = Field(default=None, ge=-1, le=1)
+    target_reflectance: float | None = Field(default=None, gt=0, le=1)
 
     _check = field_validator("rate_hz", "latency_s", "noise", "timeout_s", mode="after")(_finite)
 
@@ -428,8 +436,10 @@ class SensorModelSpec(_Strict):
     ``noise_std`` and ``dropout``) or a time-of-flight model (:mod:`springskin.sensing.tof`)
     with the overrides ``rate_hz``, ``latency_s``, ``noise`` (σ at zero distance [m]),
     ``noise_rel`` (its growth with distance [m/m]),
-    ``dropout`` (per zone and frame), ``rays_per_zone`` (a square number), ``timeout_s`` and
-    ``self_mask``; unset overrides keep the model's datasheet figures. ``group`` gives sensors
+    ``dropout`` (per zone and frame), ``rays_per_zone`` (a square number), ``timeout_s``,
+    ``self_mask``, the clocks (``clock_spread``, ``clock_drift``), the bus (``bus_size``,
+    ``read_s`` [s]) and the bias (``bias`` [m], ``bias_rel``, ``bias_dark`` [m/m],
+    ``target_reflectance``); unset overrides keep the model's figures. ``group`` gives sensors
     picked by link or name their own model. ``latency_margin`` turns on the controller's
     latency-aware margin (:mod:`springskin.control.latency`) with ``margin_max`` [m] and
     ``obstacle_speed`` [m/s].
@@ -477,6 +487,30 @@ class SensorModelSpec(_Strict):
     )
     self_mask: bool | None = Field(
         default=None, description="time-of-flight: drop rays that hit the robot's own links"
+    )
+    clock_spread: float | None = Field(
+        default=None, ge=0, le=0.2, description="time-of-flight: spread of the sensors' rates [1]"
+    )
+    clock_drift: float | None = Field(
+        default=None, ge=0, le=0.2, description="time-of-flight: wander of each frame period [1]"
+    )
+    bus_size: int | None = Field(
+        default=None, ge=1, le=64, description="time-of-flight: sensors sharing one bus"
+    )
+    read_s: float | None = Field(
+        default=None, ge=0, le=1, description="time-of-flight: the bus's read of one result [s]"
+    )
+    bias: float | None = Field(
+        default=None, ge=-1, le=1, description="time-of-flight: range bias at 0 m [m]"
+    )
+    bias_rel: float | None = Field(
+        default=None, ge=-1, le=1, description="time-of-flight: its growth, white target [m/m]"
+    )
+    bias_dark: float | None = Field(
+        default=None, ge=-1, le=1, description="time-of-flight: more growth towards black [m/m]"
+    )
+    target_reflectance: float | None = Field(
+        default=None, gt=0, le=1, description="time-of-flight: the targets' reflectance"
     )
     group: list[SensorGroupSpec] = Field(
         default_factory=list, description="sensors picked by link or name with their own model"
