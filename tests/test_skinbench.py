@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 from springskin.bench.families import WHOLE_BODY, Draw, feasibility
 from springskin.bench.skinbench import (
     CONTESTANTS,
+    DEFAULT_SENSOR_MODELS,
     FAMILIES,
     VERSION,
     _run,
@@ -170,7 +171,10 @@ def test_the_summary_rates_and_percentiles():
     assert s["clearance_p0_m"] == 0.0 and s["clearance_p50_m"] == pytest.approx(0.25)
 
 
-@pytest.mark.parametrize("args", [["--scenes", "0"], ["--workers", "0"], ["--mode", "fast"]])
+@pytest.mark.parametrize(
+    "args",
+    [["--scenes", "0"], ["--workers", "0"], ["--mode", "fast"], ["--sensor-model", "sonar"]],
+)
 def test_bad_options_are_one_line_errors(args, tmp_path):
     res = CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path), *args])
     assert res.exit_code == 2
@@ -194,6 +198,7 @@ RUN_KEYS = {
     "family",
     "index",
     "contestant",
+    "sensor_model",
     "feasible",
     "feasible_by",
     "success",
@@ -209,6 +214,7 @@ RUN_KEYS = {
 SUMMARY_KEYS = {
     "family",
     "contestant",
+    "sensor_model",
     "runs",
     "feasible_runs",
     "success_rate",
@@ -231,6 +237,7 @@ def _check_schema(res: dict, out) -> None:
         "version",
         "scenes_per_family",
         "mode",
+        "sensor_models",
         "backend",
         "runs",
         "summary",
@@ -254,7 +261,14 @@ def test_the_json_schema_on_the_process_pool(tmp_path):
         duration=0.2,
     )
     _check_schema(res, tmp_path)
-    assert [r["family"] for r in res["runs"]] == ["pinch", "lowered-object"]
+    # every scene on each default sensor model: ideal, and the VL53L5CX 8x8 at real timing
+    assert [(r["family"], r["sensor_model"]) for r in res["runs"]] == [
+        ("pinch", "ideal"),
+        ("pinch", "vl53l5cx-8x8"),
+        ("lowered-object", "ideal"),
+        ("lowered-object", "vl53l5cx-8x8"),
+    ]
+    assert res["sensor_models"] == list(DEFAULT_SENSOR_MODELS)
     assert res["backend"] == {"backend": "local", "workers": 1}
 
 
@@ -320,3 +334,73 @@ def test_jerk_leaves_out_the_paths_own_steps_and_sees_chattering():
     chatter = follow.copy()
     chatter[100:300, 1] = 0.01 * (-1.0) ** np.arange(200)
     assert _jerk(chatter, ref, dt) > 100.0
+
+
+def test_every_person_approach_is_feasible_at_a_standard_walking_speed_and_hits_a_still_base():
+    from springskin.bench.families import (
+        _ARM_STOWED,
+        CHECK_DT,
+        PERSON_SPEEDS,
+        _clearance,
+        _kinematics,
+        obstacle_positions,
+    )
+    from springskin.sweep.scenes import robot_hull
+
+    assert PERSON_SPEEDS == (1.6, 2.0)  # ISO/TS 15066's approach speed, ISO 13855's walking
+    kin, hull = _kinematics(), robot_hull()
+    pts = kin.sensor_points(np.array([0.0, 0.0, 0.0, *_ARM_STOWED]), hull).pos
+    speeds = set()
+    for i in range(8):
+        draw = scene_draw("person-approach", i)
+        assert feasibility(draw) == (True, "escape")
+        (person,) = draw.obstacles
+        assert person["type"] == "cylinder" and person["size"] == [0.25, 0.85]
+        speeds.add(person["motion"]["speed"])
+        # a base that stays where it is gets hit: the scene asks for avoidance
+        times = np.arange(0.0, draw.duration, CHECK_DT)
+        track = obstacle_positions(person, times)
+        assert _clearance(pts, hull.radii, person, -(track - track[0])).min() < 0.0
+        assert draw.hold
+    assert speeds == set(PERSON_SPEEDS)
+
+
+def test_the_sensing_contestants_run_on_each_sensor_model_and_the_oracle_once(tmp_path):
+    pytest.importorskip("mink")
+    res = run_skinbench(
+        tmp_path,
+        scenes=1,
+        workers=1,
+        contestants=["nsb-linear", "mink (exact geometry)"],
+        families=["person-approach"],
+        duration=0.3,
+        sensor_models=["ideal", "vl53l1x", "vl53l5cx-8x8"],
+    )
+    got = [(r["contestant"], r["sensor_model"]) for r in res["runs"]]
+    assert got == [
+        ("nsb-linear", "ideal"),
+        ("nsb-linear", "vl53l1x"),
+        ("nsb-linear", "vl53l5cx-8x8"),
+        ("mink (exact geometry)", "exact"),
+    ]
+    assert {(s["contestant"], s["sensor_model"]) for s in res["summary"]} == set(got)
+    with pytest.raises(SpringskinError, match="sensor model: expected one of"):
+        run_skinbench(tmp_path, scenes=1, sensor_models=["sonar"])
+
+
+def test_a_time_of_flight_scene_reads_its_sensors_at_real_timing():
+    from springskin.sensing.system import ToFSensors
+    from springskin.sim.runner import Simulation
+
+    scn = skinbench_scene("person-approach", 0, sensor_model="vl53l5cx-8x8")
+    sim = Simulation(scn, kinematic=True, duration=2.0)
+    sensors = sim.runs[0].sensors
+    assert isinstance(sensors, ToFSensors) and sensors.spec.clock_spread > 0
+    r = sim.run().robots[0].rec
+    assert np.isfinite(r["q"]).all()
+    # the person came into view: some sensor read it, at 15 Hz, not every tick
+    seen = np.isfinite(r["distance"]) & (r["distance"] < 1.0)
+    assert seen.any()
+    k = int(np.flatnonzero(seen.any(axis=0))[0])
+    changes = np.count_nonzero(np.diff(r["distance"][:, k][seen[:, k]]))
+    assert changes < 0.1 * seen[:, k].sum()

@@ -434,6 +434,14 @@ def bench(
             show_default="the process pool",
         ),
     ] = None,
+    sensor_model: Annotated[
+        str | None,
+        typer.Option(
+            help="SkinBench: the sensor models the sensing contestants run on, "
+            "comma-separated (ideal, vl53l1x, vl53l5cx-4x4, vl53l5cx-8x8, vl53l7cx-8x8).",
+            show_default="ideal,vl53l5cx-8x8",
+        ),
+    ] = None,
 ) -> None:
     """Time the controller, kinematics, sensing and the full tick.
 
@@ -446,6 +454,7 @@ def bench(
             workers,
             ray,
             mode,
+            None if sensor_model is None else [k.strip() for k in sensor_model.split(",")],
         )
         return
     from springskin.bench import run_bench
@@ -502,7 +511,12 @@ def bench(
 
 
 def _skinbench(
-    out: Path, scenes: int, workers: int, ray: str | None = None, mode: str = "kinematic"
+    out: Path,
+    scenes: int,
+    workers: int,
+    ray: str | None = None,
+    mode: str = "kinematic",
+    sensor_models: list[str] | None = None,
 ) -> None:
     from springskin.bench.skinbench import VERSION, run_skinbench
 
@@ -518,12 +532,14 @@ def _skinbench(
             ray_address=ray,
             mode=mode,
             progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
+            sensor_models=sensor_models,
         )
     from rich import box
 
     short = {"nsb-linear+escape+closing": "nsb + options", "mink (exact geometry)": "mink exact"}
     table = Table(
-        title=f"SkinBench {VERSION}, {scenes} scene(s) per family, {mode} mode",
+        title=f"SkinBench {VERSION}, {scenes} scene(s) per family, {mode} mode, sensors: "
+        f"{', '.join(res['sensor_models'])}",
         caption="coll.: collision rate, all / feasible scenes (n feasible); clear.: clearance "
         "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
         box=box.SIMPLE_HEAD,
@@ -533,13 +549,15 @@ def _skinbench(
     for col in ("contestant", "succ.", "coll.", "clear.", "goal", "jerk", "µs"):
         table.add_column(col, no_wrap=True, justify="left" if col[0] == "c" else "right")
     family = None
+    several = len(res["sensor_models"])
     for r in res["summary"]:
         if r["family"] != family:
             family = r["family"]
             table.add_row(f"[bold]{family}[/]")
         tg, cf = r["time_to_goal_s"], r["collision_rate_feasible"]
+        kind = "" if r["sensor_model"] == "exact" or several == 1 else f" · {r['sensor_model']}"
         table.add_row(
-            f"  {short.get(r['contestant'], r['contestant'])}",
+            f"  {short.get(r['contestant'], r['contestant'])}{kind}",
             f"{r['success_rate']:.2f}",
             f"{r['collision_rate']:.2f}/{'-' if cf is None else f'{cf:.2f}'} "
             f"({r['feasible_runs']})",

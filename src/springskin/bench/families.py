@@ -19,6 +19,12 @@ Base-only families (the youBot's ``base8`` skin of case 1: rest length 0.9 m, th
   exactly; under the rule below those scenes are feasible too: stopping or backing off
   when the person comes into range avoids it).
 - ``pinch``: two balls rolling at the holding base from both sides at 0.3-0.6 m/s.
+- ``person-approach``: a person (cylinder, radius 0.25 m, 1.7 m tall) walking at the holding
+  base at 1.6 m/s (ISO/TS 15066's default approach speed of the human body) or 2.0 m/s
+  (ISO 13855's walking speed), from 4 m away, from up to 60° either side of the base's
+  front, on a line that passes up to 0.45 m from the base's centre (a still base is hit),
+  and on for 6 m. A draw the feasibility rule below does not find feasible is drawn again
+  (from the same generator), so every scene of this family is feasible.
 
 Whole-body families (the ``full17`` skin with the sweep's arm springs: rest length 0.25 m and
 threshold 0.15 m on arm links 2 and 3 and on the gripper, the base's as above; a 3-D position
@@ -78,6 +84,7 @@ __all__ = [
     "ESCAPE_SPEED",
     "FAMILIES",
     "MARGIN",
+    "PERSON_SPEEDS",
     "VERSION",
     "WHOLE_BODY",
     "Draw",
@@ -96,6 +103,10 @@ MARGIN = 0.02
 ESCAPE_SPEED = 0.8
 #: The planned speed of the base families' paths [m/s].
 BASE_PATH_SPEED = 0.25
+#: The walking speeds of ``person-approach`` [m/s]: ISO/TS 15066's default approach speed of
+#: a human body (1.6 m/s) and ISO 13855's walking speed (2.0 m/s).
+PERSON_SPEEDS = (1.6, 2.0)
+_PERSON_TRIES = 200
 
 _ARM_STOWED = (0.0, 1.4, 1.0, 0.5, 0.0)
 _ARM_RAISED = (0.0, 1.3, -1.2, 0.6, 0.0)
@@ -253,6 +264,33 @@ def _person(rng: np.random.Generator) -> Draw:
     return Draw([person], 30.0, goal_x=4.0)
 
 
+def _walker(rng: np.random.Generator) -> Draw:
+    """A person walking at the holding base at 1.6 or 2.0 m/s, drawn until feasible."""
+    speed = float(rng.choice(PERSON_SPEEDS))
+    for _ in range(_PERSON_TRIES):
+        bearing = rng.uniform(-math.pi / 3, math.pi / 3)  # where the person comes from
+        miss = rng.uniform(-0.45, 0.45)  # the walk's signed distance from the base centre [m]
+        u = np.array([-math.cos(bearing), -math.sin(bearing)])  # towards the robot
+        n = np.array([-u[1], u[0]])
+        start, end = miss * n - 4.0 * u, miss * n + 6.0 * u
+        person = {
+            "name": "person",
+            "type": "cylinder",
+            "size": [0.25, 0.85],
+            "pos": [_r(start[0]), _r(start[1]), 0.85],
+            "kind": "person",
+            "motion": {
+                "waypoints": [[_r(end[0]), _r(end[1]), 0.85]],
+                "speed": speed,
+                "start_time": 0.5,
+            },
+        }
+        draw = Draw([person], _r(0.5 + 10.0 / speed + 3.0), hold=True)
+        if _escape_feasible(draw):
+            return draw
+    raise AssertionError("person-approach: no feasible scene drawn")  # pragma: no cover
+
+
 def _pinch(rng: np.random.Generator) -> Draw:
     s = rng.uniform(0.3, 0.6)
     x = rng.uniform(-0.2, 0.2)
@@ -349,6 +387,7 @@ FAMILIES: dict[str, Callable[[np.random.Generator], Draw]] = {
     "head-on-mover": _mover,
     "person-crossing": _person,
     "pinch": _pinch,
+    "person-approach": _walker,
     "lowered-object": _lowered,
     "bar-across-reach": _bar,
 }

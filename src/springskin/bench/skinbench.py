@@ -2,8 +2,8 @@ r"""SkinBench: seeded, versioned scene families where a skin-sensing controller 
 
 Version 0.2 (:data:`VERSION`). Each scene is drawn from a family by ``(family, index)`` with
 :func:`numpy.random.default_rng` seeded from both and the version, so a scene is the same on
-every machine and in every version with the same :data:`VERSION`. Six base-only families (the
-youBot's base with the ``base8`` skin, planar task) and two whole-body ones (the ``full17``
+every machine and in every version with the same :data:`VERSION`. Seven base-only families
+(the youBot's base with the ``base8`` skin, planar task) and two whole-body ones (the ``full17``
 skin, the end effector's 3-D position task with base and arm free): see
 :mod:`springskin.bench.families` for the families (:data:`FAMILIES`) and the **feasibility
 rule** (a sufficient test that a collision-free motion exists on the known geometry: for
@@ -12,6 +12,12 @@ then keep going, stop, or translate its base at its velocity limit so as to keep
 for the whole scene; for standing ones, by construction or by a simple planner). Every run
 records ``feasible``.
 
+Sensor models (:data:`DEFAULT_SENSOR_MODELS`): the contestants that read the sensors run on
+each sensor model asked for (``ideal``: the exact nearest point in every direction, as the
+scenes give it; a time-of-flight model of :mod:`springskin.sensing.tof` at its real timing:
+unsynchronised clocks, the bus's reads, dropout and bias); by default ``ideal`` and
+``vl53l5cx-8x8``. The oracle reads no sensor and runs once (its sensor model: ``exact``).
+
 Contestants (:data:`CONTESTANTS`): ``nsb-linear`` as the thesis has it, ``nsb-linear`` with
 the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain`` 1 s), and
 ``qp-damper`` on the same readings (when daqp is installed): these read the sensors only.
@@ -19,15 +25,16 @@ the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain``
 given every obstacle's exact geometry (:func:`_mink_run`; when mink is installed); mink
 models no obstacle motion, so it sees each moving obstacle where it is at each tick.
 
-Metrics per run: success (final error of the controlled point under 2 cm and no contact),
-collisions, the clearance (smallest exact distance over the run, capped at 0.6 m), time to
-goal (from when the error to the final goal stays under 2 cm), chattering (total variation of
-the joint command per second), jerk (RMS of the command's second difference per tick divided
-by :math:`t_s^2`: the base's three velocities for a planar task [m/s³, rad/s³], all eight
-joints for a whole-body one; the ticks where the planned path's own velocity steps, at its
-start and end, are left out, :func:`_jerk`) and the compute per tick (median). Per family
-and contestant (:func:`_summary`): the success rate and the collision rate over all scenes
-and over the feasible ones, the clearance p0/p5/p50 over the runs, the medians of the rest.
+Metrics per run (each row names its ``sensor_model``): success (final error of the controlled
+point under 2 cm and no contact), collisions, the clearance (smallest exact distance over the
+run, capped at 0.6 m), time to goal (from when the error to the final goal stays under 2 cm),
+chattering (total variation of the joint command per second), jerk (RMS of the command's
+second difference per tick divided by :math:`t_s^2`: the base's three velocities for a planar
+task [m/s³, rad/s³], all eight joints for a whole-body one; the ticks where the planned path's
+own velocity steps, at its start and end, are left out, :func:`_jerk`) and the compute per
+tick (median). Per family, contestant and sensor model (:func:`_summary`): the success rate
+and the collision rate over all scenes and over the feasible ones, the clearance p0/p5/p50
+over the runs, the medians of the rest.
 
 The runs go to a local process pool (``workers``) or, with ``ray_address``, to Ray through
 the sweep's connection code (:func:`springskin.sweep.runner.connect_ray`).
@@ -52,6 +59,7 @@ from springskin.sim.scenario import Scenario, parse_scenario
 
 __all__ = [
     "CONTESTANTS",
+    "DEFAULT_SENSOR_MODELS",
     "FAMILIES",
     "MODES",
     "VERSION",
@@ -74,6 +82,11 @@ CONTESTANTS: dict[str, tuple[str, dict[str, float]]] = {
     "qp-damper": ("qp-damper", {}),
     "mink (exact geometry)": ("mink", {}),
 }
+#: The sensor models a SkinBench run takes by default: ideal, and the VL53L5CX in 8x8 mode at
+#: its real timing.
+DEFAULT_SENSOR_MODELS = ("ideal", "vl53l5cx-8x8")
+#: The sensor model of the runs that read no sensor (the oracle).
+EXACT = "exact"
 
 
 def _seed(family: str, index: int) -> list[int]:
@@ -107,6 +120,7 @@ def skinbench_scene(
     *,
     mode: str = "kinematic",
     duration: float | None = None,
+    sensor_model: str = "ideal",
 ) -> Scenario:
     """Scene ``index`` of ``family`` with controller ``params``.
 
@@ -116,11 +130,23 @@ def skinbench_scene(
         params: controller parameters added to the family's.
         mode: ``kinematic`` (the benchmark's) or ``dynamic``.
         duration: cut the scene to this length [s] (smoke runs; None: the family's).
+        sensor_model: ``ideal`` (or :data:`EXACT`: the same scene) or a time-of-flight model.
 
     Raises:
-        SpringskinError: an unknown family or a bad index (the mode is checked by
-            :func:`run_skinbench`).
+        SpringskinError: an unknown family, a bad index or an unknown sensor model (the mode
+            is checked by :func:`run_skinbench`).
     """
+    scn = _scene(family, index, params, mode, duration)
+    if sensor_model in ("ideal", EXACT):
+        return scn
+    from springskin.sensing.system import with_sensor_model
+
+    return with_sensor_model(scn, sensor_model)
+
+
+def _scene(
+    family: str, index: int, params: dict[str, Any] | None, mode: str, duration: float | None
+) -> Scenario:
     draw = scene_draw(family, index)
     name, story = f"{family}-{index}", f"SkinBench {VERSION}: {family} #{index}"
     length = draw.duration if duration is None else min(float(duration), draw.duration)
@@ -152,17 +178,24 @@ def skinbench_scene(
     return parse_scenario(data, name)
 
 
-Job = tuple[str, int, str, str, "float | None"]
+Job = tuple  # (family, index, contestant, mode, duration[, sensor model])
 
 
 def _run(job: Job) -> dict[str, Any]:
-    """One contestant on one scene: ``(family, index, contestant, mode, duration)``."""
+    """One contestant on one scene.
+
+    ``job``: ``(family, index, contestant, mode, duration[, sensor model])``, the sensor model
+    ``ideal`` when not given.
+    """
     from springskin.analysis.metrics import run_metrics
     from springskin.sim.runner import simulate
 
-    family, index, contestant, mode, duration = job
+    family, index, contestant, mode, duration = job[:5]
+    sensor_model = job[5] if len(job) > 5 else "ideal"
     controller, params = CONTESTANTS[contestant]
-    scn = skinbench_scene(family, index, params, mode=mode, duration=duration)
+    scn = skinbench_scene(
+        family, index, params, mode=mode, duration=duration, sensor_model=sensor_model
+    )
     dims = 2 if scn.robot[0].task == "planar" else 3
     t0 = time.perf_counter()
     if controller == "mink":
@@ -198,6 +231,7 @@ def _run(job: Job) -> dict[str, Any]:
         "family": family,
         "index": index,
         "contestant": contestant,
+        "sensor_model": EXACT if controller == "mink" else sensor_model,
         "feasible": feasible,
         "feasible_by": how,
         "success": success,
@@ -356,35 +390,40 @@ def _rate(flags: list[bool]) -> float | None:
 
 
 def _summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per family and contestant: rates (all scenes and feasible ones), percentiles, medians."""
+    """Per family, contestant and sensor model: rates (all and feasible scenes), percentiles."""
     out = []
-    for family in FAMILIES:
-        for c in CONTESTANTS:
-            sel = [r for r in rows if r["family"] == family and r["contestant"] == c]
-            if not sel:
-                continue
-            feas = [r for r in sel if r["feasible"]]
-            clr = np.array([r["clearance_m"] for r in sel])
-            tg = [r["time_to_goal_s"] for r in sel if r["success"]]
-            out.append(
-                {
-                    "family": family,
-                    "contestant": c,
-                    "runs": len(sel),
-                    "feasible_runs": len(feas),
-                    "success_rate": float(np.mean([r["success"] for r in sel])),
-                    "success_rate_feasible": _rate([r["success"] for r in feas]),
-                    "collision_rate": float(np.mean([r["collisions"] > 0 for r in sel])),
-                    "collision_rate_feasible": _rate([r["collisions"] > 0 for r in feas]),
-                    "clearance_p0_m": float(np.percentile(clr, 0)),
-                    "clearance_p5_m": float(np.percentile(clr, 5)),
-                    "clearance_p50_m": float(np.percentile(clr, 50)),
-                    "time_to_goal_s": float(np.median(tg)) if tg else None,
-                    "chattering": float(np.median([r["chattering"] for r in sel])),
-                    "jerk": _median([r["jerk"] for r in sel]),
-                    "step_us": float(np.median([r["step_us"] for r in sel])),
-                }
-            )
+    kinds = list(dict.fromkeys(r.get("sensor_model", "ideal") for r in rows))
+    for family, c, kind in ((f, c, k) for f in FAMILIES for c in CONTESTANTS for k in kinds):
+        sel = [
+            r
+            for r in rows
+            if (r["family"], r["contestant"], r.get("sensor_model", "ideal")) == (family, c, kind)
+        ]
+        if not sel:
+            continue
+        feas = [r for r in sel if r["feasible"]]
+        clr = np.array([r["clearance_m"] for r in sel])
+        tg = [r["time_to_goal_s"] for r in sel if r["success"]]
+        out.append(
+            {
+                "family": family,
+                "contestant": c,
+                "sensor_model": kind,
+                "runs": len(sel),
+                "feasible_runs": len(feas),
+                "success_rate": float(np.mean([r["success"] for r in sel])),
+                "success_rate_feasible": _rate([r["success"] for r in feas]),
+                "collision_rate": float(np.mean([r["collisions"] > 0 for r in sel])),
+                "collision_rate_feasible": _rate([r["collisions"] > 0 for r in feas]),
+                "clearance_p0_m": float(np.percentile(clr, 0)),
+                "clearance_p5_m": float(np.percentile(clr, 5)),
+                "clearance_p50_m": float(np.percentile(clr, 50)),
+                "time_to_goal_s": float(np.median(tg)) if tg else None,
+                "chattering": float(np.median([r["chattering"] for r in sel])),
+                "jerk": _median([r["jerk"] for r in sel]),
+                "step_us": float(np.median([r["step_us"] for r in sel])),
+            }
+        )
     return out
 
 
@@ -420,6 +459,7 @@ def run_skinbench(
     duration: float | None = None,
     ray_address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
+    sensor_models: list[str] | None = None,
 ) -> dict[str, Any]:
     """Run every contestant on ``scenes`` scenes of every family; write skinbench.json/png.
 
@@ -435,14 +475,19 @@ def run_skinbench(
         ray_address: None for the local process pool; ``"auto"``, ``"local"`` or
             ``host:port`` to run on Ray (extra ``cluster``), as ``springskin sweep --ray``.
         progress: called with (done, total) after each run.
+        sensor_models: the sensor models the sensing contestants run on (default
+            :data:`DEFAULT_SENSOR_MODELS`); the oracle runs once whatever they are.
 
     Returns:
-        ``{"version", "scenes_per_family", "mode", "backend", "runs", "summary", "wall_s"}``.
+        ``{"version", "scenes_per_family", "mode", "sensor_models", "backend", "runs",
+        "summary", "wall_s"}``.
 
     Raises:
-        SpringskinError: an unknown family, contestant or mode, or Ray missing or unreachable.
+        SpringskinError: an unknown family, contestant, sensor model or mode, or Ray missing
+            or unreachable.
     """
     from springskin.peers import mink_available, qp_damper_available
+    from springskin.sensing.tof import SENSOR_KINDS
 
     if mode not in MODES:
         raise SpringskinError(f"mode: expected {' or '.join(repr(m) for m in MODES)}, got {mode!r}")
@@ -453,12 +498,24 @@ def run_skinbench(
     if contestants is None and not mink_available():
         names.remove("mink (exact geometry)")
     fams = list(FAMILIES) if families is None else list(families)
-    for kind, given, known in (("contestant", names, CONTESTANTS), ("family", fams, FAMILIES)):
+    kinds = list(DEFAULT_SENSOR_MODELS if sensor_models is None else sensor_models)
+    checks = (
+        ("contestant", names, CONTESTANTS),
+        ("family", fams, FAMILIES),
+        ("sensor model", kinds, SENSOR_KINDS),
+    )
+    for kind, given, known in checks:
         bad = [n for n in given if n not in known]
         if bad:
             raise SpringskinError(f"{kind}: expected one of {', '.join(known)}, got {bad[0]!r}")
+    if not kinds:
+        raise SpringskinError("sensor model: expected at least one, got none")
     jobs: list[Job] = [
-        (f, i, c, mode, duration) for f in fams for i in range(scenes) for c in names
+        (f, i, c, mode, duration, k)
+        for f in fams
+        for i in range(scenes)
+        for c in names
+        for k in (kinds[:1] if CONTESTANTS[c][0] == "mink" else kinds)
     ]
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
@@ -481,12 +538,14 @@ def run_skinbench(
         ) as pool:
             for row in pool.map(_run, jobs):
                 done(row)
-    order = {(f, i, c): k for k, (f, i, c, _m, _d) in enumerate(jobs)}
-    rows.sort(key=lambda r: order[(r["family"], r["index"], r["contestant"])])
+    order = {(j[0], j[1], j[2], EXACT if CONTESTANTS[j[2]][0] == "mink" else j[5]): k
+             for k, j in enumerate(jobs)}  # fmt: skip
+    rows.sort(key=lambda r: order[(r["family"], r["index"], r["contestant"], r["sensor_model"])])
     res = {
         "version": VERSION,
         "scenes_per_family": scenes,
         "mode": mode,
+        "sensor_models": kinds,
         "backend": backend,
         "runs": rows,
         "summary": _summary(rows),
@@ -507,7 +566,8 @@ def _plot(summary: list[dict[str, Any]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fams = list(dict.fromkeys(s["family"] for s in summary))
-    cons = list(dict.fromkeys(s["contestant"] for s in summary))
+    cons = list(dict.fromkeys((s["contestant"], s["sensor_model"]) for s in summary))
+    several = len({k for _, k in cons} - {EXACT}) > 1
     keys = ("success_rate", "collision_rate_feasible", "clearance_p0_m")
     titles = ("success rate", "collision rate, feasible scenes", "clearance p0 [m]")
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -516,16 +576,23 @@ def _plot(summary: list[dict[str, Any]], path: Path) -> None:
         for ax, key in zip(axes, keys, strict=True):
             vals = [
                 next(
-                    (s[key] or 0.0 for s in summary if s["family"] == f and s["contestant"] == c), 0
+                    (
+                        s[key] or 0.0
+                        for s in summary
+                        if s["family"] == f and (s["contestant"], s["sensor_model"]) == c
+                    ),
+                    0,
                 )
                 for f in fams
             ]
-            ax.bar(np.arange(len(fams)) + j * w, vals, w, label=c)
+            label = f"{c[0]} · {c[1]}" if several and c[1] != EXACT else c[0]
+            ax.bar(np.arange(len(fams)) + j * w, vals, w, label=label)
     for ax, title in zip(axes, titles, strict=True):
         ax.set_xticks(np.arange(len(fams)) + 0.4 - w / 2, fams, rotation=30, ha="right")
         ax.set_title(title)
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(cons), fontsize=9, frameon=False)
+    ncol = min(len(cons), 4)
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=9, frameon=False)
     fig.suptitle(f"SkinBench {VERSION}")
     fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
     fig.savefig(path, dpi=110)
