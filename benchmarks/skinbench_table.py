@@ -31,10 +31,14 @@ def table(res: dict) -> str:
         "| clearance p0 / p5 / p50 m | to goal s | chatter | jerk | step µs |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
+    several = len(res.get("sensor_models", ["ideal"])) > 1
     for r in res["summary"]:
         cf = r["collision_rate_feasible"]
+        name = LABELS.get(r["contestant"], r["contestant"])
+        if several and r.get("sensor_model", "exact") != "exact":
+            name += f" · {r['sensor_model']}"  # the sensor model it read
         lines.append(
-            f"| {r['family'].replace('-', ' ')} | {LABELS.get(r['contestant'], r['contestant'])} "
+            f"| {r['family'].replace('-', ' ')} | {name} "
             f"| {r['success_rate']:.2f} "
             f"| {r['collision_rate']:.2f} / {_num(cf, '.2f')} ({r['feasible_runs']}) "
             f"| {r['clearance_p0_m']:.3f} / {r['clearance_p5_m']:.3f} / "

@@ -555,7 +555,8 @@ def _skinbench(
             family = r["family"]
             table.add_row(f"[bold]{family}[/]")
         tg, cf = r["time_to_goal_s"], r["collision_rate_feasible"]
-        kind = "" if r["sensor_model"] == "exact" or several == 1 else f" · {r['sensor_model']}"
+        model = r["sensor_model"].replace("vl53", "").replace("-", " ")  # l5cx 8x8
+        kind = "" if model == "exact" or several == 1 else f" · {model}"
         table.add_row(
             f"  {short.get(r['contestant'], r['contestant'])}{kind}",
             f"{r['success_rate']:.2f}",
