@@ -207,7 +207,7 @@ TOF_BENCH_MODELS: tuple[tuple[str, str, dict], ...] = (
     ("vl53l5cx-4x4", "vl53l5cx-4x4", {}),
     ("vl53l5cx-8x8", "vl53l5cx-8x8", {}),
     ("vl53l1x", "vl53l1x", {}),
-    ("vl53l5cx-4x4 every tick", "vl53l5cx-4x4", {"rate_hz": 1000.0}),
+    ("vl53l5cx-4x4 every tick", "vl53l5cx-4x4", {"rate_hz": 1000.0, "read_s": 0.0}),
 )
 
 
