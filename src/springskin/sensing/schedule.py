@@ -114,15 +114,18 @@ def _frame_starts(
     return phase + (j + offset) * period
 
 
-def _read_bus(ready: list[np.ndarray], read_s: float) -> list[list[tuple[int, float]]]:
-    """The reads of one bus: per sensor, (frame index, time the read ends), in order.
+def _read_bus(ready: list[np.ndarray], read_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The reads of one bus: per sensor, the frames read (indices) and when each read ends.
 
     ``ready[i]`` holds the ready times of sensor i's frames, increasing. The host polls the
     sensors in turn: when the bus is free it reads the next sensor in order after the last
     one read that has a frame ready (its newest), or, when none has, the first to get one.
     """
     n = len(ready)
-    out: list[list[tuple[int, float]]] = [[] for _ in range(n)]
+    if n == 1 and (ready[0].size < 2 or np.diff(ready[0]).min() >= read_s):
+        # alone on a bus that keeps up: every frame is read as soon as it is ready
+        return [(np.arange(ready[0].size), ready[0] + read_s)]
+    out: list[tuple[list[int], list[float]]] = [([], []) for _ in range(n)]
     size = [r.size for r in ready]
     nxt = [0] * n  # each sensor's first frame neither read nor overwritten
     free = -math.inf
@@ -130,7 +133,7 @@ def _read_bus(ready: list[np.ndarray], read_s: float) -> list[list[tuple[int, fl
     while True:
         waiting = [i for i in range(n) if nxt[i] < size[i]]
         if not waiting:
-            return out
+            break
         t = free
         now = [i for i in waiting if ready[i][nxt[i]] <= t]
         if not now:
@@ -141,9 +144,11 @@ def _read_bus(ready: list[np.ndarray], read_s: float) -> list[list[tuple[int, fl
         while j + 1 < size[i] and r[j + 1] <= t:
             j += 1  # the older frames were overwritten
         free = t + read_s
-        out[i].append((j, free))
+        out[i][0].append(j)
+        out[i][1].append(free)
         nxt[i] = j + 1
         last = i
+    return [(np.array(f, np.int64), np.array(e, float)) for f, e in out]
 
 
 def frame_schedule(spec: ToFSpec, n: int, seed: int, horizon: float) -> FrameSchedule:
@@ -169,24 +174,26 @@ def frame_schedule(spec: ToFSpec, n: int, seed: int, horizon: float) -> FrameSch
         s = starts[k]
         span = np.diff(s, append=s[-1] + spec.period_s / clock[k])
         ready.append(s + spec.budget_s * span * spec.rate_hz)  # the budget on its own clock
-    per: list[list[tuple[int, float]]] = [[] for _ in range(n)]
+    per: list[tuple[np.ndarray, np.ndarray]] = [(np.zeros(0, np.int64), np.zeros(0))] * n
     for b0 in range(0, n, spec.bus_size):
         members = list(range(b0, min(n, b0 + spec.bus_size)))
         reads = _read_bus([ready[k] for k in members], spec.read_s)
         for k, r in zip(members, reads, strict=True):
             per[k] = r
-    kept = [[(j, t) for j, t in per[k] if starts[k][j] <= horizon] for k in range(n)]
-    width = max((len(x) for x in kept), default=0)
+    kept = []
+    for k in range(n):
+        j, end = per[k]
+        keep = starts[k][j] <= horizon
+        kept.append((j[keep], end[keep]))
+    width = max((j.size for j, _ in kept), default=0)
     start = np.full((n, width), np.inf)
     delay = np.zeros((n, width))
     frame = np.full((n, width), -1, np.int64)
     count = np.zeros(n, np.int64)
-    for k in range(n):
-        c = len(kept[k])
+    for k, (j, end) in enumerate(kept):
+        c = j.size
         count[k] = c
-        if c:
-            j = np.array([x[0] for x in kept[k]], np.int64)
-            start[k, :c] = starts[k][j]
-            delay[k, :c] = np.array([x[1] for x in kept[k]]) - starts[k][j]
-            frame[k, :c] = j
+        start[k, :c] = starts[k][j]
+        delay[k, :c] = end - starts[k][j]
+        frame[k, :c] = j
     return FrameSchedule(start, delay, frame, count, float(horizon), phase, spec.rate_hz * clock)
