@@ -388,12 +388,13 @@ def test_the_sensing_contestants_run_on_each_sensor_model_and_the_oracle_once(tm
         run_skinbench(tmp_path, scenes=1, sensor_models=["sonar"])
 
 
-def test_a_time_of_flight_scene_reads_its_sensors_at_real_timing():
+@pytest.mark.parametrize("mode", ["kinematic", "dynamic"])
+def test_a_time_of_flight_scene_reads_its_sensors_at_real_timing(mode):
     from springskin.sensing.system import ToFSensors
     from springskin.sim.runner import Simulation
 
-    scn = skinbench_scene("person-approach", 0, sensor_model="vl53l5cx-8x8")
-    sim = Simulation(scn, kinematic=True, duration=2.0)
+    scn = skinbench_scene("person-approach", 0, mode=mode, sensor_model="vl53l5cx-8x8")
+    sim = Simulation(scn, kinematic=mode == "kinematic", duration=2.0)
     sensors = sim.runs[0].sensors
     assert isinstance(sensors, ToFSensors) and sensors.spec.clock_spread > 0
     r = sim.run().robots[0].rec
