@@ -198,6 +198,13 @@ def test_synchronised_clocks_are_the_schedule_without_clocks() -> None:
         np.testing.assert_allclose(sc.delay[k, :c], spec.latency_s, rtol=0, atol=1e-12)
 
 
+def test_the_read_time_keeps_its_earlier_name_and_sets_the_latency() -> None:
+    spec = tof_spec("vl53l5cx-8x8", read_s=0.0033)
+    assert spec.bus_s == spec.read_s == 0.0033
+    assert spec.latency_s == pytest.approx(spec.budget_s + 0.0033)
+    assert tof_spec("vl53l1x", latency_s=0.03).read_s == pytest.approx(0.01)
+
+
 def test_the_new_figures_are_validated() -> None:
     for bad in (
         {"bus_size": 0},

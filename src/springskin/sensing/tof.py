@@ -219,6 +219,11 @@ class ToFSpec:
         return self.budget_s + self.read_s
 
     @property
+    def bus_s(self) -> float:
+        """The bus's read of one result [s] (``read_s``, under its earlier name)."""
+        return self.read_s
+
+    @property
     def period_s(self) -> float:
         """Time between frames [s]."""
         return 1.0 / self.rate_hz
