@@ -240,12 +240,12 @@ def test_the_scenario_section_and_its_groups_set_every_new_figure(tmp_path) -> N
 
     lines = "\n".join(f"{k} = {v}" for k, v in TIMING.items())
     text = (
-        'name = "x"\nduration = 0.2\nmode = "kinematic"\n'
+        'name = "x"\nduration = 1.0\nmode = "kinematic"\n'
         '[sensor_model]\nkind = "vl53l5cx-8x8"\n{top}\n'
         '[[sensor_model.group]]\nlinks = ["base_link"]\nkind = "vl53l5cx-4x4"\n'
         "bus_size = 2\nread_s = 0.0033\ntarget_reflectance = 0.9\n"
         '[[robot]]\nskin = "full17"\ntask = "planar"\n'
-        "[robot.path]\npoints = [[0, 0], [1, 0]]\nspeed = 0.3\n"
+        "[robot.path]\npoints = [[0, 0], [0.1, 0]]\nspeed = 0.3\n"
     )
     f = tmp_path / "s.toml"
     f.write_text(text.format(top=lines))
