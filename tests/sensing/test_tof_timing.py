@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from springskin.errors import SpringskinError
-from springskin.sensing.schedule import frame_schedule, max_delay
+from springskin.sensing.schedule import frame_schedule, max_age, max_delay
 from springskin.sensing.system import ToFSensors
 from springskin.sensing.tof import TOF_KINDS, tof_spec
 
@@ -179,6 +179,9 @@ def test_schedule_invariants(kind, n, bus_size, read_s, spread, drift, seed) -> 
         # the mean rate lies within the spread of the nominal (and the wander)
         assert (1 - spread) / (1 + drift) - 1e-12 <= sc.rate_hz[k] / spec.rate_hz <= 1 + spread
         reads.append(start + delay)
+        # the held reading's age, just before the next one arrives, stays under the bound
+        if c > 1:
+            assert np.all((start + delay)[1:] - start[:-1] <= max_age(spec) + 1e-12)
     for b0 in range(0, n, bus_size):
         ends = np.sort(np.concatenate(reads[b0 : b0 + bus_size]))
         assert np.all(np.diff(ends) >= read_s - 1e-12)  # one read at a time

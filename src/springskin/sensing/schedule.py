@@ -43,7 +43,7 @@ import numpy as np
 
 from springskin.sensing.tof import ToFSpec
 
-__all__ = ["FrameSchedule", "clock_rates", "frame_schedule", "max_delay"]
+__all__ = ["FrameSchedule", "clock_rates", "frame_schedule", "max_age", "max_delay"]
 
 #: The stream of the phases (the seed's first draw, as before clocks were modelled).
 _PHASE_STREAM = 0x70F
@@ -96,6 +96,18 @@ def max_delay(spec: ToFSpec) -> float:
     """
     slow = (1.0 + spec.clock_drift) / (1.0 - spec.clock_spread)
     return (spec.budget_s + spec.period_s) * slow + spec.read_s
+
+
+def max_age(spec: ToFSpec) -> float:
+    """A bound on the age of the reading the controller holds, once the first has arrived [s].
+
+    The held reading is replaced when the sensor's next delivered frame arrives: at most one
+    frame period later than it would on a free bus, plus a turn of the bus (``bus_size``
+    reads), so the age stays under :func:`max_delay` plus those (the figure a reaction time
+    must use, not ``latency_s``).
+    """
+    slow = (1.0 + spec.clock_drift) / (1.0 - spec.clock_spread)
+    return max_delay(spec) + spec.period_s * slow + spec.bus_size * spec.read_s
 
 
 def _frame_starts(
