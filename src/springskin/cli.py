@@ -1,7 +1,9 @@
 """The ``springskin`` command line: one command for every job.
 
-Errors caused by the user's input (:class:`springskin.SpringskinError`) end the command with
-one line on stderr and exit code 2; anything else is a bug and keeps its traceback.
+Exit codes (:data:`EXIT_CODES`): 0 when the command did its job; 2 for bad input (a
+:class:`springskin.SpringskinError`: one line on stderr per problem, naming the file and
+field); 3 when ``run --check`` found a failed verdict. Anything else is a bug and keeps its
+traceback.
 """
 
 from __future__ import annotations
@@ -21,12 +23,24 @@ from rich.markup import escape
 from rich.table import Table
 
 from springskin.errors import SpringskinError
-from springskin.summary import COMPACT, compare_table, summary_table
+from springskin.progress import phase
+from springskin.summary import (
+    COMPACT,
+    compare_table,
+    fit_width,
+    side_by_side_table,
+    summary_table,
+    verdict_lines,
+)
+
+#: What the command line's exit codes mean (shown in ``springskin -h`` and the README).
+EXIT_CODES = "Exit codes: 0 OK; 2 bad input (one line on stderr); 3 `run --check` failed."
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="Reactive whole-body obstacle avoidance from distributed proximity sensing.",
+    epilog=EXIT_CODES,
     # help texts are plain text: "[s]" is a unit, "[compare]" a TOML table, not markup
     rich_markup_mode=None,
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -74,23 +88,56 @@ def _friendly(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def print_table(table: Table) -> None:
+    """Print a table whole, split by its columns when the console is too narrow for it."""
+    for part in fit_width(table, console):
+        console.print(part)
+
+
 def print_summary(metrics: dict[str, Any], title: str) -> None:
     """Print a run's metrics as a table."""
-    console.print(summary_table(metrics, title))
+    print_table(summary_table(metrics, title))
 
 
 def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:
-    """Print one verdict line per controller; return True when every run passed."""
+    """Print each controller's verdict; return True when every run passed.
+
+    A verdict is one line when it fits the console, else it breaks between its criteria
+    (:func:`springskin.summary.verdict_lines`), never inside one.
+    """
     from springskin.analysis.verdict import verdict
 
     all_ok = True
     for name, m in per.items():
         v = verdict(m)
         all_ok &= v.ok
-        colour = "green" if v.ok else "bold red"
         who = f" {name}" if len(per) > 1 else ""
-        console.print(f"[{colour}]verdict{who}:[/] {v.line()}", highlight=False)
+        head = f"verdict{who}: {'OK' if v.ok else 'FAILED'}:"
+        style = "green" if v.ok else "bold red"
+        for line in verdict_lines(head, [c.text for c in v.checks], console.width, style):
+            console.print(line, highlight=False, soft_wrap=True)
     return all_ok
+
+
+def _ensure_kernels() -> None:
+    """Compile every kernel first, once per machine, with a progress bar (see warmup)."""
+    from springskin.warmup import ensure_kernels
+
+    ensure_kernels(console)
+
+
+def print_written(out: Path, asked: Path | None, default: Path) -> None:
+    """Print the folder a run wrote, and why it is not the default one when it is not."""
+    console.print(f"wrote {out}/ (open {out / 'report.html'})", highlight=False, soft_wrap=True)
+    if asked is None and out != default:
+        console.print(f"  ({default}/ holds an earlier run; --force replaces it)", highlight=False)
+
+
+MODE_HELP = "'kinematic' (integrated commands) or 'dynamic' (MuJoCo's forward dynamics)."
+FORCE_HELP = (
+    "Replace the earlier run in the default folder; without it a new numbered folder "
+    "(runs/NAME-2) is written. An explicit --out is always written as given."
+)
 
 
 @app.command("list")
@@ -182,15 +229,18 @@ def new(
 def run(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
     out: Annotated[
-        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>")
+        Path | None,
+        typer.Option(help="Output folder, written as given.", show_default="runs/<file stem>"),
     ] = None,
+    force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
     controller: Annotated[
         str | None,
         typer.Option(help="Override every robot's controller.", show_default="the file's"),
     ] = None,
     kinematic: Annotated[
-        bool, typer.Option(help="Integrate commands exactly, no dynamics.")
+        bool, typer.Option(help="Integrate commands exactly, no dynamics (--mode kinematic).")
     ] = False,
+    mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[
         float | None, typer.Option(help="Override the duration [s].", show_default="the file's")
     ] = None,
@@ -232,34 +282,46 @@ def run(
     Writes metrics.json, trajectory.npz, the figures and report.html into the output folder
     and prints a summary and a verdict line (collisions, self-collisions, joint-limit
     violations, goal reached). Runs one controller unless --compare is given or the file's
-    [compare] on_run is true.
+    [compare] on_run is true. The folder is runs/<file stem> (runs/case1 for case1); when that
+    holds an earlier run, runs/<file stem>-2 and so on, unless --force. Exit codes: 0 OK, 2
+    bad input, 3 --check found a failed verdict.
     """
     from springskin.analysis.verdict import CHECK_EXIT_CODE
-    from springskin.pipeline import run_scenario
+    from springskin.pipeline import (
+        check_controllers,
+        fresh_folder,
+        run_folder,
+        run_scenario,
+        with_mode,
+    )
     from springskin.sensing.system import with_sensor_model
-    from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.loading import load_checked
 
-    scn = resolve_scenario(scenario)
+    # every problem of the file at once, the model's too
+    scn = with_mode(load_checked(scenario), mode, kinematic)
+    if controller is not None:
+        check_controllers([controller])
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
         scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
     do_compare = scn.compare.on_run if compare is None else compare
+    dest = out if out is not None else fresh_folder(run_folder(scn), force)
+    _ensure_kernels()
     console.print(_what_runs(scn, controller, do_compare), highlight=False)
     result = run_scenario(
         scn,
-        out=out,
+        out=dest,
         controller=controller,
-        kinematic=kinematic,
         duration=duration,
         compare=do_compare,
         video=video,
         mcap=mcap,
         console=console,
     )
-    print_summary(result.metrics, f"{result.metrics['scenario']} · {result.metrics['controller']}")
+    print_summary(result.metrics, _summary_title(result.metrics))
     if result.compare:
         print_compare(result.compare)
     ok = print_verdicts(result.compare or {result.metrics["controller"]: result.metrics})
-    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    print_written(result.out, out, run_folder(scn))
     if check and not ok:
         raise typer.Exit(CHECK_EXIT_CODE)
 
@@ -275,9 +337,13 @@ def _what_runs(scn: Any, controller: str | None, compare: bool) -> str:
     return f"running {main} only (--compare also runs {', '.join(others)}, listed in the file)"
 
 
+def _summary_title(m: dict[str, Any]) -> str:
+    return f"metrics of {m['scenario']} · {m['controller']}"
+
+
 def print_compare(per: dict[str, dict[str, Any]]) -> None:
-    """Print one row per controller (fits 80 columns; the verdict lines say the rest)."""
-    console.print(compare_table(per))
+    """Print one row per controller (fits 80 columns, split when narrower; see the verdicts)."""
+    print_table(compare_table(per))
 
 
 @app.command("compare")
@@ -288,24 +354,41 @@ def compare_cmd(
         str, typer.Option(help="Comma-separated controller names.")
     ] = "nsb-linear,nsb-arctan,nsb-crisp,apf",
     out: Annotated[
-        Path | None, typer.Option(help="Output folder.", show_default="runs/<scenario>-compare")
+        Path | None,
+        typer.Option(
+            help="Output folder, written as given.", show_default="runs/<file stem>-compare"
+        ),
     ] = None,
-    kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
+    force: Annotated[bool, typer.Option("--force", help=FORCE_HELP)] = False,
+    kinematic: Annotated[
+        bool, typer.Option(help="Integrate commands exactly (--mode kinematic).")
+    ] = False,
+    mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
 ) -> None:
     """Several controllers on one scenario, side by side.
 
-    Writes compare.json, one folder per controller, overlaid figures and report.html.
+    Writes compare.json, one folder per controller, overlaid figures and report.html; a new
+    numbered folder when the default one holds an earlier comparison, unless --force.
     """
-    from springskin.pipeline import compare_scenario
+    from springskin.pipeline import (
+        check_controllers,
+        compare_scenario,
+        fresh_folder,
+        run_folder,
+        with_mode,
+    )
+    from springskin.sim.loading import load_checked
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
-    result = compare_scenario(
-        scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
-    )
+    scn = with_mode(load_checked(scenario), mode, kinematic)
+    check_controllers(names)
+    dest = out if out is not None else fresh_folder(run_folder(scn, "-compare"), force)
+    _ensure_kernels()
+    result = compare_scenario(scn, names, out=dest, duration=duration, console=console)
     print_compare(result.compare)
     print_verdicts(result.compare)
-    console.print(f"wrote {result.out}/ (open {result.out / 'report.html'})")
+    print_written(result.out, out, run_folder(scn, "-compare"))
 
 
 @app.command()
@@ -327,6 +410,7 @@ def model(
     """The robot's joints and limits, and a picture with its sensors."""
     from springskin.analysis.robot_commands import model_command
 
+    _ensure_kernels()
     model_command(robot, skin, q, out, console, sensor_model=sensor_model)
 
 
@@ -344,7 +428,79 @@ def skin_cmd(
     """Lay N sensors over a robot; write the skin TOML and a picture."""
     from springskin.analysis.robot_commands import skin_command
 
+    _ensure_kernels()
     skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
+
+
+@app.command()
+@_friendly
+def safety(
+    robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")] = "youbot",
+    skin: Annotated[str, typer.Option(help="Skin preset, TOML file or auto:N.")] = "base8",
+    sensor_model: Annotated[
+        str, typer.Option(help="ideal or a time-of-flight model (e.g. vl53l5cx-8x8).")
+    ] = "vl53l5cx-8x8",
+    t_s: Annotated[float, typer.Option(help="Control period [s].")] = 0.001,
+    human_speed: Annotated[float, typer.Option(help="Human approach speed v_h [m/s].")] = 1.6,
+    intrusion: Annotated[float, typer.Option(help="Intrusion distance C [m].")] = 0.0,
+    robot_uncertainty: Annotated[
+        float, typer.Option(help="Robot position uncertainty Z_r [m].")
+    ] = 0.0,
+    kinematic: Annotated[
+        bool, typer.Option("--kinematic", help="Measure the stop without dynamics.")
+    ] = False,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the terms to this JSON file.")
+    ] = None,
+) -> None:
+    """The protective separation distance S_p of ISO/TS 15066 for a robot and its skin."""
+    from rich.table import Table
+
+    from springskin.safety import separation_distance
+
+    with console.status("measuring the robot's stop in the simulator"):
+        sp = separation_distance(
+            robot,
+            skin=skin,
+            sensor_model=sensor_model,
+            t_s=t_s,
+            human_speed=human_speed,
+            intrusion=intrusion,
+            robot_uncertainty=robot_uncertainty,
+            mode="kinematic" if kinematic else "dynamic",
+        )
+    table = Table(title=f"S_p = S_h + S_r + S_s + C + Z_d + Z_r: {robot}, {sensor_model}")
+    table.add_column("term")
+    table.add_column("[m]", justify="right", no_wrap=True)
+    table.add_column("how")
+    table.add_column("from")
+    for term in sp.terms:
+        table.add_row(term.symbol, f"{term.value:.3f}", term.formula, term.source)
+    console.print(table)
+    console.print(
+        f"S_p = {sp.total:.3f} m (T_r = {sp.reaction_time_s * 1e3:.1f} ms, "
+        f"T_s = {sp.stop.time_s * 1e3:.0f} ms, v_r = {sp.robot_speed_m_s:.2f} m/s)",
+        highlight=False,
+    )
+    if sp.total <= sp.sensor_range_m:
+        console.print(
+            f"the sensors see to {sp.sensor_range_m:.2f} m: a person approaching at "
+            f"{human_speed:g} m/s is seen {sp.sensor_range_m - sp.total:.2f} m before S_p",
+            highlight=False,
+        )
+    else:
+        console.print(
+            f"[bold red]S_p exceeds the sensors' range ({sp.sensor_range_m:.2f} m) by "
+            f"{sp.total - sp.sensor_range_m:.2f} m[/]: a person at {human_speed:g} m/s is seen "
+            "too late for the robot to stop before contact",
+            highlight=False,
+        )
+    if json_out is not None:
+        import json
+
+        json_out.parent.mkdir(parents=True, exist_ok=True)
+        json_out.write_text(json.dumps(sp.as_dict(), indent=2) + "\n")
+        console.print(f"wrote {json_out}", highlight=False)
 
 
 @app.command()
@@ -353,10 +509,10 @@ def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:
     """MuJoCo's interactive viewer on a scenario (needs a display)."""
-    from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.loading import load_checked
     from springskin.sim.world import build_world
 
-    scn = resolve_scenario(scenario)
+    scn = load_checked(scenario)
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise SpringskinError(
             "no display here (DISPLAY is not set): the interactive viewer needs one; "
@@ -381,10 +537,14 @@ def metrics(run_dir: Annotated[Path, typer.Argument(help="A run's output folder.
             f"{p}: no such file (expected the output folder of `springskin run` or `compare`)"
         )
     per: dict[str, dict[str, Any]] = json.loads(cmp.read_text()) if cmp.exists() else {}
-    m = json.loads(p.read_text()) if p.exists() else next(iter(per.values()))
-    print_summary(m, f"{m['scenario']} · {m['controller']}")
-    if per:
+    if per:  # a comparison: every controller's metrics side by side, then the short table
+        first = next(iter(per.values()))
+        title = f"metrics of {first['scenario']}, each controller"
+        print_table(side_by_side_table(title, per))
         print_compare(per)
+    else:
+        m = json.loads(p.read_text())
+        print_summary(m, _summary_title(m))
     print_verdicts(per or {m["controller"]: m})
 
 
@@ -459,8 +619,9 @@ def bench(
         return
     from springskin.bench import run_bench
 
-    with console.status("benchmarking") as status:
-        res = run_bench(out, peers=peers, quick=quick, progress=status.update)
+    _ensure_kernels()
+    with phase(console, "benchmarking") as p:
+        res = run_bench(out, peers=peers, quick=quick, progress=lambda text: p.update(detail=text))
     from rich import box
 
     table = Table(
@@ -480,7 +641,7 @@ def bench(
                 for n in (8, 17, 100, 1000)
             ]
             table.add_row(f"  {name}", *cells)
-    console.print(table)
+    print_table(table)
     tof = res["tof_tick"]
     ttable = Table(title="full tick, case 1's world, N = 17, by sensor model [µs]")
     ttable.add_column("sensor model")
@@ -488,7 +649,7 @@ def bench(
     for label, row in tof.items():
         if isinstance(row, dict) and "p99_us" in row:  # not the target row
             ttable.add_row(label, f"{row['median_us']:.1f} / {row['p99_us']:.0f}")
-    console.print(ttable)
+    print_table(ttable)
     console.print(
         f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
         f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
@@ -518,20 +679,30 @@ def _skinbench(
     mode: str = "kinematic",
     sensor_models: list[str] | None = None,
 ) -> None:
-    from springskin.bench.skinbench import VERSION, run_skinbench
+    from springskin.bench.skinbench import MODES, VERSION, run_skinbench
 
     if scenes < 1:
         raise SpringskinError(f"--scenes: expected a positive number of scenes, got {scenes}")
     if workers < 1:
         raise SpringskinError(f"--workers: expected at least 1, got {workers}")
-    with console.status("SkinBench") as status:
+    if mode not in MODES:  # run_skinbench refuses it, in one line, before any progress
+        run_skinbench(out, scenes=scenes, workers=workers, ray_address=ray, mode=mode)
+    from springskin.sensing.tof import SENSOR_KINDS
+
+    bad = [k for k in sensor_models or [] if k not in SENSOR_KINDS]
+    if bad:
+        raise SpringskinError(
+            f"--sensor-model: expected one of {', '.join(SENSOR_KINDS)}, got {bad[0]!r}"
+        )
+    _ensure_kernels()
+    with phase(console, "SkinBench", total=1, unit="runs") as p:
         res = run_skinbench(
             out,
             scenes=scenes,
             workers=workers,
             ray_address=ray,
             mode=mode,
-            progress=lambda done, total: status.update(f"SkinBench: {done}/{total} runs"),
+            progress=p,
             sensor_models=sensor_models,
         )
     from rich import box
@@ -571,7 +742,7 @@ def _skinbench(
             else f"{r['jerk']:.0f}",
             f"{r['step_us']:.0f}",
         )
-    console.print(table)
+    print_table(table)
     console.print(
         f"{res['wall_s']:.0f} s; wrote {out / 'skinbench.json'} and {out / 'skinbench.png'}"
     )
@@ -615,6 +786,7 @@ def sweep(
     """
     from springskin.sweep import sweep_command
 
+    _ensure_kernels()  # here, once, not in each worker process
     sweep_command(
         sensor_model=sensor_model,
         latency_margin=latency_margin,
@@ -635,13 +807,12 @@ def sweep(
 def warmup() -> None:
     """Compile every kernel ahead of use (once per machine).
 
-    The first run on a machine otherwise compiles them on the way (10 to 20 s); with the
-    kernels already cached this takes a few seconds.
+    The same set the first command that needs kernels compiles otherwise (about 35 s on 2
+    cores, once); with the kernels already cached this takes a few seconds.
     """
-    from springskin.warmup import warmup as run_warmup
+    from springskin.warmup import warmup_with_progress
 
-    with console.status("warming up") as status:
-        res = run_warmup(progress=status.update)
+    res = warmup_with_progress(console)
     if not res.jit:
         console.print("kernels are switched off (SPRINGSKIN_NO_JIT): nothing to compile")
         return
@@ -655,7 +826,7 @@ def warmup() -> None:
 # ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
 from springskin.ros2.cli import register as _register_ros2  # noqa: E402
 
-_register_ros2(app, _friendly, console)
+_register_ros2(app, _friendly, console, before_kernels=_ensure_kernels)
 
 
 def main() -> None:  # pragma: no cover - the console script

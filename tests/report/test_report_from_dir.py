@@ -62,8 +62,9 @@ def _rebuilt(src: Path, tmp_path: Path) -> Path:
     assert not (dst / "report.html").exists() and not list(dst.glob("*.png"))
     res = runner.invoke(app, ["report", str(dst)])
     assert res.exit_code == 0, res.output
-    # it names every file it wrote, and only those: all the outputs, which were deleted
-    said = re.fullmatch(r"wrote (.*) in (.*)/", res.output.strip())
+    # it names every file it wrote, and only those: all the outputs, which were deleted (its
+    # last line; the lines before it are the progress of its phases)
+    said = re.fullmatch(r"wrote (.*) in (.*)/", res.output.strip().splitlines()[-1])
     assert said and Path(said.group(2)) == dst, res.output
     listed = [Path(p) for p in said.group(1).split(", ")]
     assert sorted(listed) == _outputs(dst) and len(set(listed)) == len(listed), res.output
@@ -106,6 +107,31 @@ def test_the_report_shows_each_controllers_typed_parameters(folders) -> None:
     assert "γ_o = 1 1/s, γ_g = 2 1/s" in table
     for name in ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf"):
         assert f">{name}</span>" in table
+    # APF's row: what its law ran with (η, ρ₀, k_p), no task combination and no ε of its own
+    apf = next(r for r in table.split("<tr>") if ">apf</span>" in r)
+    sub = json.loads((folders["case1"] / "compare" / "apf" / "recording.json").read_text())
+    own = sub["robots"][0]["params"]
+    assert own["combination"] == {"kind": "none"} and own["gains"]["gamma_o"] is None
+    assert "ε = " not in apf and "linear" not in apf and "γ_o" not in apf
+    assert "no task combination" in apf
+    assert f"η = {own['options']['eta']:g} m⁴/s, ρ₀ = r_k of each sensor" in apf
+    assert f"k_p = {own['options']['k_p']:g} 1/s" in apf
+
+
+def test_every_metric_a_run_writes_has_a_label_in_words(folders) -> None:
+    from springskin.analysis.labels import METRIC_LABELS
+
+    for folder in folders.values():
+        for path in folder.rglob("metrics.json"):
+            metrics = json.loads(path.read_text())
+            rows = [metrics, *metrics.get("robots", [])]
+            for m in rows:
+                for key, value in m.items():
+                    if not isinstance(value, list | dict):  # the tables show these
+                        assert key in METRIC_LABELS, f"{key}: add its label to METRIC_LABELS"
+    page = (folders["case1"] / "report.html").read_text(encoding="utf-8")
+    table = page.split('<table class="metrics">')[1].split("</table>")[0]
+    assert ">min clearance [m]</span>" in table and "min_clearance_m</" not in table
 
 
 def test_report_of_a_missing_folder_or_a_folder_that_is_no_run_is_one_line(tmp_path) -> None:

@@ -150,6 +150,7 @@ def _scene(
     draw = scene_draw(family, index)
     name, story = f"{family}-{index}", f"SkinBench {VERSION}: {family} #{index}"
     length = draw.duration if duration is None else min(float(duration), draw.duration)
+    cut = length < draw.duration  # a smoke run may end before the path does
     if family not in WHOLE_BODY:
         return base_scene(
             name,
@@ -161,6 +162,7 @@ def _scene(
             mode=mode,
             t_s=0.005,
             hold=draw.hold,
+            allow_unfinished_path=cut,
         )
     data = {
         "name": name,
@@ -172,7 +174,7 @@ def _scene(
         "mode": mode,
         "figures": [],
         "sensor_model": {"fov_deg": 360.0, "self_sensing": False},
-        "robot": [robot_dict(draw, params)],
+        "robot": [robot_dict(draw, params) | {"allow_unfinished_path": cut}],
         "obstacle": draw.obstacles,
     }
     return parse_scenario(data, name)

@@ -33,9 +33,12 @@ from springskin.sim.world import RobotInWorld, World
 __all__ = [
     "SELF_SENSING_SKIP",
     "RobotRun",
+    "arm_start",
+    "ik_miss",
     "controller_params",
     "make_run",
     "make_sensors",
+    "reach_gap",
     "robot_skin",
     "scenario_skin",
 ]
@@ -103,7 +106,21 @@ class RobotRun:
         """The controlled frame."""
         return self.ctl.frame
 
-    def recording(self, controller: str) -> RobotRecording:
+    def goal_gap(self, goal_tolerance: float) -> float | None:
+        """:func:`reach_gap` from the final pose when the goal was missed, else None [m]."""
+        x = self.rec.get("x")
+        if x is None or len(x) == 0:
+            return None
+        planar = self.world.spec.task == "planar"
+        goal = np.asarray(self.world.spec.path.points[-1], float)
+        if len(goal) == 2:  # a 2-D path runs at the controlled point's initial height
+            goal = np.append(goal, self.rec["x_d"][-1][2])
+        k = 2 if planar else 3
+        if np.linalg.norm(x[-1][:k] - goal[:k]) <= goal_tolerance:
+            return None
+        return reach_gap(self.kin, self.rec["q"][-1], goal, self.frame, planar=planar)
+
+    def recording(self, controller: str, goal_tolerance: float = 0.0) -> RobotRecording:
         """This robot's part of the run's :class:`~springskin.sim.recorder.Recording`.
 
         Plain data read from the live pieces once, at the end of the run; the signal arrays
@@ -111,6 +128,8 @@ class RobotRun:
 
         Args:
             controller: the name of the controller that drove the robot.
+            goal_tolerance: the final error under which the goal counts as reached [m]; past
+                it, the recording says how far the goal lies outside the robot's reach.
         """
         rw = self.world
         skin = self.skin
@@ -145,6 +164,7 @@ class RobotRun:
             rec=dict(self.rec),
             events=tuple(self.events),
             zone_axes=None if axes is None else np.array(axes, float),
+            reach_gap_m=self.goal_gap(goal_tolerance),
         )
 
 
@@ -160,20 +180,22 @@ def _span(a: np.ndarray) -> float | list[float] | None:
 def controller_params(ctl: SkinController) -> dict[str, Any]:
     r"""A controller's parameters as plain data, grouped as the thesis groups them.
 
-    Read from :attr:`SkinController.params <springskin.SkinController.params>`, its skin and
-    the control law's ``repr``: ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one
-    value, or the lowest and highest over the sensors), ``combination`` (its kind and K [1/m]
-    or :math:`\epsilon` [m]), ``gains`` (:math:`\gamma_o`, :math:`\gamma_g` [1/s]),
-    ``options`` (the controller-specific extras) and ``controller`` (the control law's
+    Read from the control law's own ``params`` (what it runs with, defaults included, not what
+    the scenario set; the controller's when the law has none), its skin and its ``repr``:
+    ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one value, or the lowest and
+    highest over the sensors), ``combination`` (its kind and K [1/m] or :math:`\epsilon` [m];
+    kind ``none`` for a law without one: ``apf``, ``qp-damper``), ``gains`` (:math:`\gamma_o`,
+    :math:`\gamma_g` [1/s]; None where the law has none), ``options`` (the controller-specific
+    extras: APF's :math:`\eta`, :math:`\rho_0`, ...) and ``controller`` (the control law's
     ``repr``: every value it runs with).
     """
     skin = ctl.skin
-    params = ctl.params
-    comb = params.combination
-    combination: dict[str, Any] = {"kind": comb.kind}
-    if comb.kind == "arctan":
+    params = getattr(ctl.controller, "params", ctl.params)  # a user's own law may have none
+    comb, gains = params.combination, params.gains
+    combination: dict[str, Any] = {"kind": "none" if comb is None else comb.kind}
+    if comb is not None and comb.kind == "arctan":
         combination["K"] = plain(comb.K)
-    elif comb.kind == "linear":
+    elif comb is not None and comb.kind == "linear":
         combination["eps"] = plain(comb.eps)
     return {
         "springs": {
@@ -182,7 +204,10 @@ def controller_params(ctl: SkinController) -> dict[str, Any]:
             "f_s": _span(skin.range),
         },
         "combination": combination,
-        "gains": {"gamma_o": plain(params.gains.gamma_o), "gamma_g": plain(params.gains.gamma_g)},
+        "gains": {
+            "gamma_o": None if gains is None else plain(gains.gamma_o),
+            "gamma_g": None if gains is None else plain(gains.gamma_g),
+        },
         "options": plain(dict(params.extra)),
         "controller": repr(ctl.controller),
     }
@@ -203,6 +228,83 @@ def solve_arm_ik(
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
         q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
     return q
+
+
+def arm_start(
+    kin: MujocoKinematics, q0: np.ndarray, point: np.ndarray, frame: str
+) -> tuple[np.ndarray, float]:
+    """``initial_ik``'s start: the arm (not the base) moved so ``frame`` reaches ``point``.
+
+    Returns:
+        The joint values and the distance by which ``frame`` still misses ``point`` [m].
+    """
+    info = kin.info
+    arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
+    q = solve_arm_ik(kin, q0, point, frame, arm)
+    return q, float(np.linalg.norm(kin.frame_pose(q, frame).pos - point))
+
+
+def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tuple[str, str] | None:
+    """The problem of an ``initial_ik`` that stops farther than ``tolerance`` from its point.
+
+    Args:
+        where: the robot's field path, e.g. ``robot[0] ('youbot')``.
+        point: ``path.points[0]`` [m].
+        miss: how far the arm stops from it [m].
+        tolerance: the scenario's ``goal_tolerance`` [m].
+    """
+    if miss <= tolerance:
+        return None
+    shown = "[" + ", ".join(f"{x:g}" for x in point) + "]"
+    return (
+        f"{where}.initial_ik",
+        f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.3g} m from it "
+        f"(goal_tolerance is {tolerance:g} m); move the point within reach or set initial_q",
+    )
+
+
+def reach_gap(
+    kin: MujocoKinematics,
+    q0: np.ndarray,
+    goal: np.ndarray,
+    frame: str,
+    *,
+    planar: bool = False,
+    iterations: int = 400,
+) -> float:
+    """How far ``goal`` lies outside the reach of ``frame``, obstacles ignored [m].
+
+    Damped least squares over every joint from ``q0``, each step clipped to the joint limits,
+    until the position error stops shrinking; the error left is the gap (0 for a goal the
+    robot can reach). A local method: from a pose folded far from the goal it may stop in a
+    local minimum, so the gap is an upper bound of the true one.
+
+    Args:
+        kin: the robot's kinematics.
+        q0: (n,) the start, e.g. the run's final joint positions.
+        goal: (3,) or (2,) for ``planar`` (x, y only) [m].
+        frame: the controlled frame.
+        planar: compare x and y only.
+        iterations: the most steps taken.
+    """
+    q = np.array(q0, float)
+    lo, hi = kin.info.q_min, kin.info.q_max
+    rows = slice(0, 2) if planar else slice(0, 3)
+    goal = np.asarray(goal, float)[: 2 if planar else 3]
+    best = np.inf
+    for _ in range(iterations):
+        fp = kin.frame_pose(q, frame)
+        e = goal - fp.pos[rows]
+        err = float(np.linalg.norm(e))
+        if err < 1e-6:
+            return 0.0
+        if err > best - 1e-9:
+            break
+        best = err
+        J = fp.jac[rows]
+        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(len(e)), e)
+        q = np.clip(q + np.clip(dq, -0.2, 0.2), lo, hi)
+    return best
 
 
 def robot_skin(
@@ -275,7 +377,8 @@ def make_run(
 
     Raises:
         InvalidName: an unknown controller.
-        InvalidFile: a bad skin, parameter, limit or sensor switch (names the field).
+        InvalidFile: a bad skin, parameter, limit or sensor switch, or an ``initial_ik`` that
+            cannot reach the path's first point (names the field).
     """
     r, i = rw.spec, rw.index
     rm = rw.robot
@@ -315,8 +418,10 @@ def make_run(
     q0 = world.data.qpos[rw.qpos_adr].copy()
     pts = np.asarray(r.path.points, float)
     if r.initial_ik and r.task != "planar":
-        arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
-        q0 = solve_arm_ik(kin, q0, pts[0], frame, arm)
+        q0, miss = arm_start(kin, q0, pts[0], frame)
+        missed = ik_miss(f"robot[{i}] ({r.name!r})", pts[0], miss, scn.goal_tolerance)
+        if missed is not None:
+            raise InvalidFile(scn.source, *missed)
         world.data.qpos[rw.qpos_adr] = q0
         world.data.ctrl[rw.act_pos] = q0
         mujoco.mj_forward(world.model, world.data)

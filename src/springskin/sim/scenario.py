@@ -42,6 +42,8 @@ the field path and what was expected. The shipped case studies live in
 from __future__ import annotations
 
 import math
+import re
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
@@ -56,8 +58,8 @@ from pydantic import (
     model_validator,
 )
 
-from springskin.errors import InvalidFile, InvalidName, file_error
-from springskin.robot.skin import read_toml, validation_error_to_invalid_file
+from springskin.errors import InvalidFile, InvalidName, file_error, in_file_order
+from springskin.robot.skin import read_toml, schema_problems
 
 __all__ = [
     "Scenario",
@@ -72,8 +74,12 @@ __all__ = [
     "SensorGroupSpec",
     "SensorSwitch",
     "CompareSpec",
+    "ENTRY_LISTS",
+    "FileCheck",
+    "check_file",
     "load_scenario",
     "parse_scenario",
+    "path_time_problems",
     "shipped_scenarios",
     "resolve_scenario",
 ]
@@ -280,6 +286,22 @@ class PathSpec(_Strict):
                 raise ValueError("durations must be positive")
         return self
 
+    def end_time(self) -> float:
+        """When the path reaches its last point: ``start_time`` plus every segment's time [s].
+
+        A single point (a still target) ends at ``start_time``.
+        """
+        if self.durations is not None:
+            return self.start_time + float(sum(self.durations))
+        if len(self.points) < 2 or self.speed is None:
+            return self.start_time
+        return self.start_time + self.length() / self.speed
+
+    def length(self) -> float:
+        """The path's length along its segments [m]."""
+        pairs = zip(self.points[:-1], self.points[1:], strict=True)
+        return float(sum(math.dist(a, b) for a, b in pairs))
+
 
 class SensorSwitch(_Strict):
     """Switch a sensor off while the controlled point is within ``off_within`` of a point.
@@ -303,6 +325,10 @@ class LimitsSpec(_Strict):
     )
 
     _check = field_validator("qdot_max", mode="after")(_finite)
+
+
+#: The fields of a sensor that ``skin_params`` and ``skin_per_link`` may override.
+SkinOverride = Literal["rest_length", "threshold", "range", "enabled"]
 
 
 class RobotSpec(_Strict):
@@ -329,12 +355,12 @@ class RobotSpec(_Strict):
         description="sensor skin: a preset (base8, base_arm16, full17), a skin TOML file "
         "relative to this file, or auto:N (N sensors laid out automatically)",
     )
-    skin_params: dict[str, float | bool] = Field(
+    skin_params: dict[SkinOverride, float | bool] = Field(
         default_factory=dict,
         description="override for every sensor: rest_length r_k [m], threshold f_k [m], "
         "range f_s [m], enabled; f_k <= r_k <= f_s must hold",
     )
-    skin_per_link: dict[str, dict[str, float | bool]] = Field(
+    skin_per_link: dict[str, dict[SkinOverride, float | bool]] = Field(
         default_factory=dict,
         description="the same overrides per link name, applied after skin_params",
     )
@@ -349,7 +375,13 @@ class RobotSpec(_Strict):
     )
     initial_ik: bool = Field(
         default=False,
-        description="move the arm (not the base) so the controlled point starts on the path",
+        description="move the arm (not the base) so the controlled point starts on the path "
+        "(refused when it stops farther than goal_tolerance from path.points[0])",
+    )
+    allow_unfinished_path: bool = Field(
+        default=False,
+        description="run a path that needs longer than the scenario's duration (refused "
+        "otherwise); the verdict then reports the goal not reached in time",
     )
     controller: str = Field(
         default="nsb-linear",
@@ -396,25 +428,47 @@ class SensorGroupSpec(_Strict):
     :class:`SensorModelSpec`.
     """
 
-    links: list[str] = Field(default_factory=list)
-    sensors: list[str] = Field(default_factory=list)
-    kind: SensorKind
-    rate_hz: float | None = Field(default=None, gt=0, le=10000)
-    latency_s: float | None = Field(default=None, ge=0, le=10)
-    noise: float | None = Field(default=None, ge=0, le=1)
-    noise_rel: float | None = Field(default=None, ge=0, le=1)
-    dropout: float | None = Field(default=None, ge=0, le=1)
-    rays_per_zone: int | None = Field(default=None, ge=1, le=1024)
-    timeout_s: float | None = Field(default=None, gt=0, le=100)
-    self_mask: bool | None = None
-    clock_spread: float | None = Field(default=None, ge=0, le=0.2)
-    clock_drift: float | None = Field(default=None, ge=0, le=0.2)
-    bus_size: int | None = Field(default=None, ge=1, le=64)
-    read_s: float | None = Field(default=None, ge=0, le=1)
-    bias: float | None = Field(default=None, ge=-1, le=1)
-    bias_rel: float | None = Field(default=None, ge=-1, le=1)
-    bias_dark: float | None = Field(default=None, ge=-1, le=1)
-    target_reflectance: float | None = Field(default=None, gt=0, le=1)
+    links: list[str] = Field(default_factory=list, description="links whose sensors it picks")
+    sensors: list[str] = Field(default_factory=list, description="sensors it picks, by name")
+    kind: SensorKind = Field(description="their time-of-flight model (or ideal)")
+    rate_hz: float | None = Field(default=None, gt=0, le=10000, description="rate [Hz]")
+    latency_s: float | None = Field(
+        default=None, ge=0, le=10, description="measurement to reading [s]"
+    )
+    noise: float | None = Field(default=None, ge=0, le=1, description="noise at 0 m [m]")
+    noise_rel: float | None = Field(
+        default=None, ge=0, le=1, description="its growth with distance [m/m]"
+    )
+    dropout: float | None = Field(
+        default=None, ge=0, le=1, description="probability a zone fails, per frame"
+    )
+    rays_per_zone: int | None = Field(
+        default=None, ge=1, le=1024, description="rays cast per zone (a square)"
+    )
+    timeout_s: float | None = Field(
+        default=None, gt=0, le=100, description="older readings fail [s]"
+    )
+    self_mask: bool | None = Field(default=None, description="drop rays that hit the robot")
+    clock_spread: float | None = Field(
+        default=None, ge=0, le=0.2, description="spread of the sensors' rates [1]"
+    )
+    clock_drift: float | None = Field(
+        default=None, ge=0, le=0.2, description="wander of each frame period [1]"
+    )
+    bus_size: int | None = Field(default=None, ge=1, le=64, description="sensors sharing a bus")
+    read_s: float | None = Field(
+        default=None, ge=0, le=1, description="the bus's read of one result [s]"
+    )
+    bias: float | None = Field(default=None, ge=-1, le=1, description="range bias at 0 m [m]")
+    bias_rel: float | None = Field(
+        default=None, ge=-1, le=1, description="its growth, white target [m/m]"
+    )
+    bias_dark: float | None = Field(
+        default=None, ge=-1, le=1, description="more growth towards black [m/m]"
+    )
+    target_reflectance: float | None = Field(
+        default=None, gt=0, le=1, description="the targets' reflectance"
+    )
 
     _check = field_validator("rate_hz", "latency_s", "noise", "timeout_s", mode="after")(_finite)
 
@@ -552,7 +606,11 @@ class CompareSpec(_Strict):
 class Scenario(FromFile):
     """A whole scenario (validated)."""
 
-    name: str = Field(min_length=1, description="the run's name (output folder runs/<name>)")
+    name: str = Field(
+        min_length=1,
+        description="the run's name in its tables and report (its folder is named after the "
+        "file: runs/<file stem>)",
+    )
     story: str = Field(default="", description="one sentence: what happens in the scene")
     t_s: float = Field(default=0.001, gt=0, le=0.1, description="control period [s]")
     duration: float = Field(gt=0, le=3600, description="simulated time [s]")
@@ -561,7 +619,7 @@ class Scenario(FromFile):
         gt=0,
         description="physics timestep, <= t_s and dividing it; default: t_s [s]",
     )
-    seed: int = Field(default=0, description="seed of the sensor noise and dropout")
+    seed: int = Field(default=0, ge=0, description="seed of the sensor noise and dropout")
     mode: Literal["dynamic", "kinematic"] = Field(
         default="dynamic",
         description="dynamic: forward dynamics with joint servos; kinematic: commands "
@@ -627,23 +685,168 @@ class Scenario(FromFile):
 
 
 def parse_scenario(data: dict[str, Any], source: str, base_dir: Path | None = None) -> Scenario:
-    """Validate a scenario given as a dict.
+    """Validate a scenario given as a dict: its fields, the names it refers to, its paths' times.
+
+    Every problem is reported at once, in the file's order (:func:`springskin.errors.
+    in_file_order`). The checks that need the robot models (joint values, skins, the start)
+    are :func:`springskin.sim.loading.scenario_problems`'s.
 
     Raises:
-        InvalidFile: a field is wrong; the message names the file and the field path.
+        InvalidFile: a field is wrong; the message names the file and the field path
+            (:class:`~springskin.errors.FileErrors` for several, one line each).
     """
+    check = check_file(data, source, base_dir)
+    if check.scenario is None or check.problems:  # no scenario comes with its problems
+        raise file_error(source, in_file_order(check.problems, data))
+    return check.scenario
+
+
+#: The lists of entries a scenario's checks can keep in part when some entries are wrong.
+ENTRY_LISTS = ("robot", "obstacle", "table")
+
+
+@dataclass(frozen=True)
+class FileCheck:
+    """A scenario file's own checks: its problems, and the part of it that is valid.
+
+    Attributes:
+        problems: ``(field path, message)`` pairs, in the order found.
+        scenario: the whole scenario, when its fields are valid (else None).
+        part: the valid part: the whole scenario, or one made of the valid top-level fields
+            and the valid entries of ``robot``, ``obstacle`` and ``table`` (a robot entry
+            without its wrong fields when it is valid so; the rest at their defaults); None
+            when even that is not a scenario. The checks that need more than the file (the
+            robot models) run on it.
+        index: for each list of :data:`ENTRY_LISTS`, the file's index of each entry of
+            ``part``.
+        invalid: the top-level fields of the file that are wrong or missing.
+        dropped: for each robot of ``part`` kept without some of its fields (those wrong,
+            left at their defaults), the fields taken out.
+    """
+
+    problems: list[tuple[str, str]]
+    scenario: Scenario | None
+    part: Scenario | None
+    index: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    invalid: frozenset[str] = frozenset()
+    dropped: dict[int, frozenset[str]] = field(default_factory=dict)
+
+    def in_file(self, problems: list[tuple[str, str]]) -> list[tuple[str, str]]:
+        """Problems found on :attr:`part`, their entries renumbered as in the file."""
+        out = []
+        for path, msg in problems:
+            m = re.match(r"(robot|obstacle|table)\[(\d+)\]", path)
+            if m and m.group(1) in self.index and int(m.group(2)) < len(self.index[m.group(1)]):
+                at = self.index[m.group(1)][int(m.group(2))]
+                path = f"{m.group(1)}[{at}]{path[m.end() :]}"
+            out.append((path, msg))
+        return out
+
+
+def check_file(data: dict[str, Any], source: str, base_dir: Path | None = None) -> FileCheck:
+    """A scenario file's own checks: its fields, then the names and the paths' times.
+
+    With wrong fields, the names and times are checked on the valid part
+    (:attr:`FileCheck.part`), so one run reports them all.
+
+    Args:
+        data: the document.
+        source: the file, for messages.
+        base_dir: the folder its relative paths are resolved against.
+    """
+    if not isinstance(data, dict):
+        what = f"expected a table of fields, got {type(data).__name__}"
+        return FileCheck([("(top level)", what)], None, None)
     try:
         scn = Scenario(**data)
     except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data, Scenario) from None
+        check = _valid_part(data, err, source, base_dir)
+        part = check.part
+        if part is None:
+            return check
+        found = name_problems(part)
+        if "duration" not in check.invalid:
+            found += path_time_problems(part)
+        return replace(check, problems=check.problems + check.in_file(found))
     except TypeError as err:  # e.g. a table where a list was expected at the top level
-        raise InvalidFile(source, "(top level)", str(err)) from None
+        return FileCheck([("(top level)", str(err))], None, None)
+    _place(scn, source, base_dir)
+    return FileCheck(name_problems(scn) + path_time_problems(scn), scn, scn)
+
+
+def _place(scn: Scenario, source: str, base_dir: Path | None) -> None:
     scn._source = source
     scn._base_dir = base_dir or Path(".")
-    problems = name_problems(scn)
-    if problems:
-        raise file_error(source, problems)
-    return scn
+
+
+def _valid_part(
+    data: dict[str, Any], err: ValidationError, source: str, base_dir: Path | None
+) -> FileCheck:
+    """The schema's problems and the scenario of the valid part of ``data``."""
+    problems = schema_problems(err, data, Scenario)
+    bad_keys: set[str] = set()
+    bad_items: dict[str, set[int]] = {k: set() for k in ENTRY_LISTS}
+    for e in err.errors():
+        loc = e["loc"]
+        if not loc:  # t_s and physics_dt disagree, or names repeat
+            bad_keys.add("physics_dt")
+        elif loc[0] in ENTRY_LISTS and len(loc) > 1 and isinstance(loc[1], int):
+            bad_items[str(loc[0])].add(loc[1])
+        else:
+            bad_keys.add(str(loc[0]))
+    kept = {k: v for k, v in data.items() if k not in bad_keys}
+    index: dict[str, tuple[int, ...]] = {}
+    dropped: dict[int, frozenset[str]] = {}
+    for k in ENTRY_LISTS:
+        if not isinstance(kept.get(k), list):
+            continue
+        entries = []
+        for j, entry in enumerate(kept[k]):
+            if j in bad_items[k]:
+                fixed = _without_bad_fields(entry, j, err) if k == "robot" else None
+                if fixed is None:
+                    continue
+                entry, gone = fixed
+                dropped[len(entries)] = gone
+            entries.append((j, entry))
+        index[k] = tuple(j for j, _ in entries)
+        kept[k] = [entry for _, entry in entries]
+    invalid = frozenset(bad_keys | {k for k in ("name", "duration") if k not in kept})
+    kept.setdefault("name", "(invalid)")
+    kept.setdefault("duration", 3600.0)  # its longest: a placeholder, no path is timed on it
+    try:
+        part = Scenario(**kept)
+    except (ValidationError, TypeError):
+        return FileCheck(problems, None, None, index, invalid)
+    _place(part, source, base_dir)
+    return FileCheck(problems, None, part, index, invalid, dropped)
+
+
+def _without_bad_fields(
+    entry: Any, j: int, err: ValidationError
+) -> tuple[dict[str, Any], frozenset[str]] | None:
+    """A robot entry without its wrong fields (at their defaults), if it is valid so.
+
+    Returns:
+        The entry and the fields taken out, or None when it is not valid without them (a
+        required field is wrong, or the entry as a whole).
+    """
+    if not isinstance(entry, dict):
+        return None
+    bad = set()
+    for e in err.errors():
+        loc = e["loc"]
+        if len(loc) < 2 or loc[0] != "robot" or loc[1] != j:
+            continue
+        if len(loc) < 3:
+            return None
+        bad.add(str(loc[2]))
+    fixed = {key: value for key, value in entry.items() if key not in bad}
+    try:
+        RobotSpec(**fixed)
+    except (ValidationError, TypeError):
+        return None
+    return fixed, frozenset(bad)
 
 
 def name_problems(scn: Scenario) -> list[tuple[str, str]]:
@@ -685,6 +888,39 @@ def name_problems(scn: Scenario) -> list[tuple[str, str]]:
     for j, name in enumerate(scn.compare.controllers):
         if name not in controllers:
             out.append((f"compare.controllers[{j}]", unknown("controller", name, controllers)))
+    return out
+
+
+def path_time_problems(scn: Scenario) -> list[tuple[str, str]]:
+    """Paths that need longer than the run lasts (unless ``allow_unfinished_path``).
+
+    A run that ends before its path does cannot reach the goal; its verdict would judge the
+    robot against a point the path had not yet reached. Such a scenario is refused, with the
+    time the path needs.
+
+    Returns:
+        ``(field path, message)`` pairs.
+    """
+    out: list[tuple[str, str]] = []
+    for i, r in enumerate(scn.robot):
+        need = r.path.end_time()
+        if r.allow_unfinished_path or need <= scn.duration * (1 + 1e-9):
+            continue
+        if r.path.durations is not None:
+            how = f"its durations add up to {sum(r.path.durations):g} s"
+        else:
+            how = f"{r.path.length():g} m at {r.path.speed:g} m/s"
+        if r.path.start_time:
+            how = f"start_time {r.path.start_time:g} s + {how}"
+        out.append(
+            (
+                f"robot[{i}] ({r.name!r}).path",
+                f"the path needs {need:g} s ({how}) but duration is {scn.duration:g} s; set "
+                f"duration to at least {math.ceil(need):g} (and leave time to settle), or set "
+                "allow_unfinished_path = true in this [[robot]] to run it anyway (its verdict "
+                "then fails: goal not reached in time)",
+            )
+        )
     return out
 
 
