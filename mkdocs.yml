@@ -14,6 +14,7 @@ nav:
   - The method: method.md
   - The case studies: case-studies.md
   - "Sensor models: time-of-flight": sensor-models.md
+  - "Sensor timing: clocks, bus, bias": sensor-timing.md
   - Beyond the thesis: beyond-the-thesis.md
   - SkinBench: skinbench.md
   - Speed: speed.md
