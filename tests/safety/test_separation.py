@@ -13,6 +13,7 @@ from springskin import SkinController
 from springskin.cli import app
 from springskin.safety import HUMAN_SPEED, max_point_speed, measure_stop, separation_distance
 from springskin.safety.separation import _collision_points, _world_points
+from springskin.sensing.schedule import max_age
 from springskin.sensing.tof import tof_spec
 
 ONE_SLIDE = """
@@ -101,8 +102,10 @@ def test_every_term_from_its_source(kind: str, stop, youbot) -> None:
         sigma = 0.0
     else:
         spec = tof_spec(kind)
-        T_r = 1 / spec.rate_hz + spec.budget_s + spec.bus_s + 0.002
+        T_r = max_age(spec) + 0.002  # the held reading's age bound, measured in its own tests
+        assert T_r > 1 / spec.rate_hz + spec.budget_s  # at least a period and a measurement
         sigma = spec.noise + spec.noise_rel * sp.total
+        sigma += (spec.bias + (spec.bias_rel + spec.bias_dark) * sp.total) / 3  # black target
     assert sp.reaction_time_s == pytest.approx(T_r, rel=1e-12)
     assert terms["S_h"] == pytest.approx(HUMAN_SPEED * (T_r + stop.time_s), rel=1e-12)
     assert terms["S_r"] == pytest.approx(sp.robot_speed_m_s * T_r, rel=1e-12)

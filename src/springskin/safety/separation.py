@@ -21,16 +21,18 @@ at every instant, where
 
 For a sensor skin the terms come from springskin's own models, each with its source:
 
-* the reaction time :math:`T_r` is the sensor's frame period (a person entering just after a
-  frame started waits a whole period to be sampled), its latency (measurement plus bus
-  transfer, :class:`~springskin.sensing.tof.ToFSpec`) and one control period;
+* the reaction time :math:`T_r` is the bound on the age of the reading the controller holds
+  (:func:`springskin.sensing.schedule.max_age`: a person entering just after a frame started
+  waits up to a frame period, at the slowest clock, to be sampled; then the measurement, the
+  wait for the bus and the read) plus one control period;
 * :math:`v_r` is the largest speed of any point of the robot's collision geometry under the
   joint speed limits, over sampled poses (:func:`max_point_speed`);
 * :math:`T_s` and :math:`S_s` are *measured* in the simulator (:func:`measure_stop`): every
   joint driven at its speed limit, then a zero command; the time until every joint is under
   1 % of its limit, and the farthest any point of the robot travels meanwhile;
-* :math:`Z_d` is three standard deviations of the sensor's range noise at :math:`S_p`
-  (solved as a fixed point, since the noise grows with distance);
+* :math:`Z_d` is three standard deviations of the sensor's range noise at :math:`S_p` plus its
+  range bias there on the darkest target (reading long is the unsafe side), solved as a
+  fixed point, since both grow with distance;
 * :math:`C` is an input (0 by default: the skin senses the body itself; a hand reaching
   through a blind sector of the skin is not covered by this figure);
 * :math:`Z_r` is an input (0 by default: the controller places its sensors from the measured
@@ -54,6 +56,7 @@ import numpy as np
 from springskin.control import Command, Diagnostics, TickInput
 from springskin.controller import SkinController
 from springskin.errors import InvalidParameter
+from springskin.sensing.schedule import max_age
 from springskin.sensing.tof import SENSOR_KINDS, TOF_KINDS, tof_spec
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import parse_scenario
@@ -402,19 +405,25 @@ def separation_distance(
     v_r = max_point_speed(ctl, np.asarray(ctl.limits.qdot_max, float))
     if sensor_model in TOF_KINDS:
         spec = tof_spec(sensor_model)
-        period, latency = spec.period_s, spec.latency_s
+        held = max_age(spec)
         rng = min(spec.range, float(np.max(ctl.skin.range)))
         sensing = (
-            f"frame period {period * 1e3:.1f} ms + latency {latency * 1e3:.1f} ms "
-            f"(measurement {spec.budget_s * 1e3:.1f} + bus {spec.bus_s * 1e3:.1f})"
+            f"the held reading's age ≤ {held * 1e3:.1f} ms (frame period "
+            f"{spec.period_s * 1e3:.1f} ms at the slowest clock, measurement "
+            f"{spec.budget_s * 1e3:.1f} ms, bus wait and read {spec.read_s * 1e3:.1f} ms, "
+            f"{spec.bus_size} sensor(s) a bus)"
         )
+        slope = spec.bias_rel + spec.bias_dark  # the darkest target
 
         def sigma(dist: float) -> float:
-            return spec.noise + spec.noise_rel * dist
+            return spec.noise + spec.noise_rel * dist + max(0.0, spec.bias + slope * dist) / 3
 
-        noise_src = f"{sensor_model}: σ(d) = {spec.noise * 1e3:g} mm + {spec.noise_rel:g} d"
+        noise_src = (
+            f"{sensor_model}: σ(d) = {spec.noise * 1e3:g} mm + {spec.noise_rel:g} d, bias "
+            f"{spec.bias * 1e3:g} mm + {slope:g} d on a black target"
+        )
     else:
-        period, latency = t_s, 0.0
+        held = t_s
         rng = float(np.max(ctl.skin.range))
         sensing = f"ideal sensors read every tick ({t_s * 1e3:g} ms), no latency"
 
@@ -422,7 +431,7 @@ def separation_distance(
             return 0.0
 
         noise_src = "ideal sensors: no noise"
-    T_r = period + latency + t_s
+    T_r = held + t_s
     T_s = stop.time_s
     S_h = human_speed * (T_r + T_s)
     S_r = v_r * T_r
@@ -453,7 +462,7 @@ def separation_distance(
             f"simulator ({stop.mode}): every joint at its limit, then a zero command",
         ),
         Term("C", float(intrusion), f"{intrusion:g} m", "input (default 0: the body is sensed)"),
-        Term("Z_d", Z_d, f"3 σ(S_p) = {Z_d * 1e3:.1f} mm", noise_src),
+        Term("Z_d", Z_d, f"3 σ(S_p) + bias(S_p) = {Z_d * 1e3:.1f} mm", noise_src),
         Term(
             "Z_r",
             Z_r,
