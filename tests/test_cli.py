@@ -98,7 +98,10 @@ def test_metrics_command_prints_an_earlier_run(run_dir: Path) -> None:
 
 def test_run_without_compare_runs_one_controller_and_says_so(tmp_path: Path) -> None:
     scn = tmp_path / "scene.toml"
-    scn.write_text(SCENE.replace("duration = 6.0", "duration = 0.5"))
+    short = SCENE.replace("duration = 6.0", "duration = 0.5")  # ends before its path: allowed
+    scn.write_text(
+        short.replace('task = "planar"', 'task = "planar"\nallow_unfinished_path = true')
+    )
     res = runner.invoke(app, ["run", str(scn), "--out", str(tmp_path / "out")])
     assert res.exit_code == 0, res.output
     assert "running nsb-linear only (--compare also runs nsb-crisp" in res.output
@@ -111,6 +114,7 @@ def test_run_check_exits_3_when_the_run_went_badly(tmp_path: Path) -> None:
     bad = SCENE.replace("duration = 6.0", "duration = 1.0").replace(
         "pos = [0.8, 0.5, 0.15]", "pos = [0.2, 0.0, 0.15]\nallow_start_overlap = true"
     )
+    bad = bad.replace('task = "planar"', 'task = "planar"\nallow_unfinished_path = true')
     scn.write_text(bad)
     out = str(tmp_path / "out")
     res = runner.invoke(app, ["run", str(scn), "--out", out, "--no-compare", "--check"])

@@ -510,7 +510,7 @@ def safety(
         Path | None, typer.Option("--json", help="Also write the terms to this JSON file.")
     ] = None,
 ) -> None:
-    """The protective separation distance S_p of ISO/TS 15066 for a robot and its skin."""
+    """ISO/TS 15066's protective separation distance S_p, term by term."""
     from rich.table import Table
 
     from springskin.safety import separation_distance
