@@ -58,9 +58,12 @@ def node():
 
 @pytest.fixture()
 def sinks(node):
-    node.pub_cmd, node.pub_twist, node.pub_diag = _Sink(), _Sink(), _Sink()
+    node.pub_cmd, node.pub_twist, node.pub_diag, node.pub_beat = _Sink(), _Sink(), _Sink(), _Sink()
     node.q_stamp = node.js_stamp = node.odom_stamp = -math.inf
     node.r_stamp[:] = -math.inf
+    for st in node.sensors:
+        st.frame, st.last_ok, st.error, st.bad, st.out_of_order = None, -math.inf, "", 0, 0
+        st.stamps.clear()
     node.path = None
     node.target = None
     return node.pub_cmd, node.pub_twist, node.pub_diag
@@ -120,7 +123,7 @@ Q0 = np.array([0.5, 0.5, 0.0, 0.0, 1.4, 1.0, 0.5, 0.0])
 
 
 def _diag(pub) -> tuple[int, str, dict]:
-    (st,) = pub.msgs[-1].status
+    st = pub.msgs[-1].status[0]  # the node's own; one per sensor may follow
     level = st.level if isinstance(st.level, int) else ord(st.level)  # a ROS byte
     return level, st.message, {kv.key: json.loads(kv.value) for kv in st.values}
 

@@ -56,6 +56,10 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
             float, typer.Option(help="Longest wait for the node's answer to one tick [s].")
         ] = 10.0,
         mcap: Annotated[bool, typer.Option(help="Also write run.mcap.")] = False,
+        sensor_model: Annotated[
+            str | None,
+            typer.Option(help="Simulate this sensor model (ideal, vl53l5cx-8x8, ...)."),
+        ] = None,
     ) -> None:
         """A scenario's world as a ROS 2 robot.
 
@@ -64,11 +68,16 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         from springskin.sim.scenario import resolve_scenario
 
         scn = resolve_scenario(scenario)
-        topics = None
+        if sensor_model is not None:
+            from springskin.sensing.system import with_sensor_model
+
+            scn = with_sensor_model(scn, sensor_model)
+        topics = inputs = None
         if config is not None:
             from springskin.ros2.config import load_config
 
-            topics = load_config(config).topics
+            node_cfg = load_config(config)
+            topics, inputs = node_cfg.topics, node_cfg.inputs
         from springskin.analysis.metrics import run_metrics
         from springskin.ros2 import import_rclpy
 
@@ -81,6 +90,7 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
                 scn,
                 rate_hz=rate,
                 topics=topics,
+                inputs=inputs,
                 duration=duration,
                 kinematic=kinematic,
                 timeout_s=timeout,
@@ -141,6 +151,16 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         compare: Annotated[
             bool, typer.Option(help="Also run the scenario in one process, side by side.")
         ] = True,
+        sensor_model: Annotated[
+            str | None,
+            typer.Option(
+                help="Simulate this sensor model; a time-of-flight one is sent as zone images."
+            ),
+        ] = None,
+        inputs: Annotated[
+            str | None,
+            typer.Option(help="Send a time-of-flight model as zones-image or pointcloud."),
+        ] = None,
     ) -> None:
         """The simulator and the node as two processes over ROS 2.
 
@@ -152,10 +172,21 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
 
         import_rclpy()  # fail early, with the install hint, when the extra is missing
         scn = resolve_scenario(scenario)
+        if sensor_model is not None:
+            from springskin.sensing.system import with_sensor_model
+
+            scn = with_sensor_model(scn, sensor_model)
         dest = out if out is not None else Path("runs") / f"{scn.name}-ros2-demo"
         with console.status(f"{scn.name}: simulator and node over ROS 2"):
             res = run_demo(
-                scenario, scn, dest, rate_hz=rate, duration=duration, domain_id=domain_id
+                scenario,
+                scn,
+                dest,
+                rate_hz=rate,
+                duration=duration,
+                domain_id=domain_id,
+                sensor_model=sensor_model,
+                inputs=inputs,
             )
         from springskin.summary import side_by_side_table, summary_table
 

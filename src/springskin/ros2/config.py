@@ -35,13 +35,22 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, PrivateAttr, ValidationError
+from pydantic import Field, PrivateAttr, ValidationError, model_validator
 
 from springskin.errors import InvalidFile
 from springskin.robot.skin import read_toml, validation_error_to_invalid_file
 from springskin.sim.scenario import FromFile, RobotSpec, StrictModel
 
-__all__ = ["NodeConfig", "Topics", "load_config", "parse_config", "BASE_JOINTS"]
+__all__ = [
+    "NodeConfig",
+    "SensorInput",
+    "Inputs",
+    "Topics",
+    "load_config",
+    "parse_config",
+    "BASE_JOINTS",
+    "INPUT_KINDS",
+]
 
 #: The planar base's virtual joints (x, y, yaw in the world or odometry frame).
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
@@ -68,6 +77,131 @@ class Topics(StrictModel):
         return self.ranges.get(sensor, f"{self.range_prefix}{sensor}")
 
 
+#: What a sensor's driver publishes.
+INPUT_KINDS = ("range", "zones-image", "pointcloud")
+_SUFFIX = {"range": "", "zones-image": "/image", "pointcloud": "/points"}
+
+
+class SensorInput(StrictModel):
+    """How one sensor's driver publishes it (``[inputs]`` and ``[inputs.sensors.NAME]``).
+
+    ``kind``: ``range`` (``sensor_msgs/Range``, REP 117), ``zones-image`` (``sensor_msgs/Image``
+    ``16UC1``, millimetres per zone) or ``pointcloud`` (``sensor_msgs/PointCloud2``, x, y, z
+    per zone). ``topic`` may hold ``{name}`` (the sensor's name); empty: ``range_prefix`` +
+    name (+ ``/image`` or ``/points``). ``frame``: the ``header.frame_id`` expected (may hold
+    ``{name}``; empty: any). The zones of an image come from ``model``'s grid
+    (:func:`springskin.sensing.tof.tof_spec`, ``zones`` and ``fov_deg`` override it) or, with
+    ``layout = "camera_info"``, from the ``sensor_msgs/CameraInfo`` on ``camera_info``
+    (default: the image topic's folder + ``/camera_info``).
+    """
+
+    kind: Literal["range", "zones-image", "pointcloud"] = "range"
+    topic: str = ""
+    frame: str = ""
+    model: str = Field(default="vl53l5cx-8x8", description="time-of-flight model of the zones")
+    zones: tuple[int, int] | None = None
+    fov_deg: float | None = Field(default=None, gt=0, lt=180)
+    layout: Literal["model", "camera_info"] = "model"
+    camera_info: str = ""
+    qos: Literal["sensor_data", "reliable"] = Field(
+        default="sensor_data", description="sensor_data: best effort, depth 5 (SensorDataQoS)"
+    )
+    zero_mm: Literal["invalid", "no-target"] = Field(
+        default="invalid", description="what a 0 mm zone means"
+    )
+    max_range: float | None = Field(
+        default=None, gt=0, description="farther is nothing seen [m]; default: the model's"
+    )
+    timeout_s: float | None = Field(
+        default=None,
+        gt=0,
+        description="older readings fail [s]; default: stale_after_s for a range, the model's "
+        "timeout (latency + 2 frame periods) for zones",
+    )
+
+    @model_validator(mode="after")
+    def _model_known(self) -> SensorInput:
+        from springskin.errors import SpringskinError
+        from springskin.sensing.tof import tof_spec
+
+        if self.kind != "range":
+            try:
+                tof_spec(self.model, zones=self.zones, fov_deg=self.fov_deg)
+            except SpringskinError as err:
+                raise ValueError(str(err).replace("sensor_model.", "")) from None
+        return self
+
+    def topic_of(self, sensor: str, topics: Topics) -> str:
+        """The sensor's topic."""
+        if self.topic:
+            return self.topic.format(name=sensor)
+        if self.kind == "range":
+            return topics.range_topic(sensor)
+        return f"{topics.range_prefix}{sensor}{_SUFFIX[self.kind]}"
+
+    def camera_info_of(self, sensor: str, topics: Topics) -> str:
+        """The sensor's CameraInfo topic (``layout = "camera_info"``)."""
+        if self.camera_info:
+            return self.camera_info.format(name=sensor)
+        return self.topic_of(sensor, topics).rsplit("/", 1)[0] + "/camera_info"
+
+    def frame_of(self, sensor: str) -> str:
+        """The expected ``frame_id`` ('' : any)."""
+        return self.frame.format(name=sensor)
+
+    def timeout_or(self, stale_after_s: float) -> float:
+        """Older readings fail [s]."""
+        if self.timeout_s is not None:
+            return self.timeout_s
+        if self.kind == "range":
+            return stale_after_s
+        from springskin.sensing.tof import tof_spec
+
+        return tof_spec(self.model, zones=self.zones, fov_deg=self.fov_deg).timeout
+
+    def max_range_or(self) -> float:
+        """Farther is nothing seen [m] (a Range message carries its own ``max_range``)."""
+        if self.max_range is not None or self.kind == "range":
+            return self.max_range if self.max_range is not None else float("inf")
+        from springskin.sensing.tof import tof_spec
+
+        return tof_spec(self.model).range
+
+
+class Inputs(SensorInput):
+    """The sensors' inputs: defaults for every sensor, and per-sensor overrides."""
+
+    sensors: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="sensor name -> fields of SensorInput that differ"
+    )
+    future_tolerance_s: float = Field(
+        default=0.005, ge=0, description="readings stamped further ahead than this fail [s]"
+    )
+    startup_grace_s: float = Field(
+        default=0.0,
+        ge=0,
+        description="for this long after the first joint state a sensor without a reading yet "
+        "is a failed reading, not a zero command (as the simulator's models start) [s]",
+    )
+
+    @model_validator(mode="after")
+    def _overrides_valid(self) -> Inputs:
+        for name in self.sensors:
+            try:
+                self.of(name)
+            except ValidationError as err:
+                e = err.errors()[0]
+                where = ".".join(str(x) for x in e["loc"])
+                raise ValueError(f"sensors.{name}.{where}: {e['msg']}") from None
+        return self
+
+    def of(self, sensor: str) -> SensorInput:
+        """The input of one sensor: the defaults with its overrides."""
+        extra = {"sensors", "future_tolerance_s", "startup_grace_s"}
+        base = self.model_dump(exclude=extra, exclude_unset=True)
+        return SensorInput(**{**base, **self.sensors.get(sensor, {})})
+
+
 class NodeConfig(FromFile):
     """The node's whole configuration (validated)."""
 
@@ -78,6 +212,15 @@ class NodeConfig(FromFile):
     base: Literal["cmd_vel", "joints"] = "cmd_vel"
     robot: RobotSpec
     topics: Topics = Topics()
+    inputs: Inputs = Inputs()
+    heartbeat: str = Field(
+        default="commands_stamped",
+        description="sensor_msgs/JointState with the commanded velocities, stamped: the "
+        "robot side's watchdog reads it ('' : none)",
+    )
+    sensor_diagnostics_hz: float = Field(
+        default=1.0, gt=0, description="one status per sensor this often (at once on a fault)"
+    )
     _source: str = PrivateAttr(default="(config)")
 
     @property

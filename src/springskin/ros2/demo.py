@@ -26,10 +26,14 @@ from springskin.sim.scenario import Scenario
 __all__ = ["config_from_scenario", "to_toml", "ros2_environment", "run_demo", "DemoResult"]
 
 
-def config_from_scenario(scn: Scenario, rate_hz: float, *, base: str = "cmd_vel") -> dict[str, Any]:
+def config_from_scenario(
+    scn: Scenario, rate_hz: float, *, base: str = "cmd_vel", inputs: str | None = None
+) -> dict[str, Any]:
     """The node configuration that drives the scenario's (first) robot as the scenario does.
 
-    A skin given as a file is made absolute (the configuration is written elsewhere).
+    A skin given as a file is made absolute (the configuration is written elsewhere). With a
+    time-of-flight sensor model the sensors come as ``inputs`` (``zones-image`` by default,
+    or ``pointcloud``) of that model; with the ideal model as ``sensor_msgs/Range``.
     """
     r = scn.robot[0]
     robot = r.model_dump(exclude_defaults=True, exclude={"initial_q", "initial_ik", "name"})
@@ -39,13 +43,30 @@ def config_from_scenario(scn: Scenario, rate_hz: float, *, base: str = "cmd_vel"
     robot["task"] = r.task
     if r.skin and not Path(r.skin).is_absolute() and r.skin.endswith(".toml"):
         robot["skin"] = str((scn.base_dir / r.skin).resolve())
-    return {
+    cfg: dict[str, Any] = {
         "name": "springskin",
         "rate_hz": float(rate_hz),
         "stale_after_s": max(0.05, 3.0 / rate_hz),
         "base": base,
         "robot": robot,
     }
+    kind = scn.sensor_model.kind
+    if kind != "ideal":
+        # the simulated sensors start ranging with the run: until their first frame arrives
+        # (at most a frame period plus the latency) they are failed readings, as in the model
+        from springskin.sensing.tof import tof_spec
+
+        first = tof_spec(kind).period_s + tof_spec(kind).latency_s
+        cfg["inputs"] = {
+            "kind": inputs or "zones-image",
+            "model": kind,
+            "startup_grace_s": round(first + 0.01, 6),
+        }
+        if scn.sensor_model.timeout_s is not None:
+            cfg["inputs"]["timeout_s"] = scn.sensor_model.timeout_s
+    elif inputs not in (None, "range"):
+        raise Ros2Error(f"--inputs {inputs}: the ideal sensor model publishes ranges only")
+    return cfg
 
 
 def _value(v: Any) -> str:
@@ -118,6 +139,8 @@ def run_demo(
     kinematic: bool = False,
     domain_id: int | None = None,
     timeout_s: float | None = None,
+    sensor_model: str | None = None,
+    inputs: str | None = None,
 ) -> DemoResult:
     """Run the scenario over ROS 2 in two processes; return the simulator's metrics.
 
@@ -131,6 +154,8 @@ def run_demo(
         domain_id: the ROS_DOMAIN_ID (a random one in 1..101 when None).
         timeout_s: wall-clock bound of the whole run [s] (default: 300 s plus 10 s per
             simulated second).
+        sensor_model: the sensor model ``scn`` was given (passed on to ``ros2-sim``).
+        inputs: how a time-of-flight model is sent (``zones-image`` or ``pointcloud``).
 
     Raises:
         Ros2Error: a process failed or the run took longer than ``timeout_s``.
@@ -138,12 +163,15 @@ def run_demo(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cfg_path = out / "node.toml"
-    cfg_path.write_text(to_toml(config_from_scenario(scn, rate_hz)))
+    cfg_path.write_text(to_toml(config_from_scenario(scn, rate_hz, inputs=inputs)))
     env = ros2_environment(domain_id)
     dur = scn.duration if duration is None else duration
     limit = timeout_s if timeout_s is not None else 300.0 + 10.0 * dur
     exe = [sys.executable, "-m", "springskin.cli"]
     sim_cmd = [*exe, "ros2-sim", scenario, "--out", str(out), "--rate", f"{rate_hz:g}"]
+    sim_cmd += ["--config", str(cfg_path)]
+    if sensor_model is not None:
+        sim_cmd += ["--sensor-model", sensor_model]
     if duration is not None:
         sim_cmd += ["--duration", f"{duration:g}"]
     if kinematic:

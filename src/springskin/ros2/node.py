@@ -6,11 +6,12 @@ Subscribes (topic names from :class:`springskin.ros2.config.Topics`):
   by name; a mobile base's planar pose comes either as the virtual joints ``base_x``,
   ``base_y``, ``base_yaw`` in the same message, or, when ``odom`` names a topic, from
   ``nav_msgs/Odometry`` there (x, y and the yaw of its pose);
-* one ``sensor_msgs/Range`` per sensor on ``range_prefix + <sensor name>``: ``range`` as REP 117
-  has it (``+inf`` nothing within range, ``-inf`` something closer than the sensor can
-  measure, read as ``min_range``, ``NaN`` a failed reading, a value beyond ``max_range``
-  nothing seen); the direction of each reading is its sensor's axis
-  (:mod:`springskin.ros2.tick`);
+* per sensor, what its driver publishes (``[inputs]`` of the configuration,
+  :class:`springskin.ros2.config.SensorInput`): a ``sensor_msgs/Range`` (REP 117), a
+  ``16UC1`` zone image in millimetres or a ``PointCloud2``, decoded into a
+  :class:`springskin.ros2.zones.ZoneFrame` (a ray per zone, kept in :attr:`SkinNode.frames`);
+  the controller gets the nearest valid zone with that zone's axis as direction, as the
+  simulator's time-of-flight model gives it;
 * ``geometry_msgs/PoseStamped`` on ``target``: a goal that replaces the configured path from
   then on (position; the orientation too for a ``pose`` task).
 
@@ -26,9 +27,22 @@ Publishes, every ``1 / rate_hz`` (a timer on the node's clock; with ``use_sim_ti
   the active sensors, whether the safety envelope changed the command, the age of the
   joint state used [s], the tick's wall time [µs].
 
-Missing or stale joint states or readings (older than ``stale_after_s`` by the node's clock)
-give a zero command, a warning (at most once a second) and an ERROR diagnostic: never a stale
-command.
+* ``sensor_msgs/JointState`` on ``heartbeat`` (``commands_stamped``): the same command with
+  the joints' names, stamped with the tick's time, every tick: a robot-side watchdog
+  (:mod:`springskin.ros2.watchdog`) zeroes the forward controller when it grows old, since a
+  forward controller holds its last command forever.
+
+Stamps are the truth: a reading's age is the node's clock minus its header stamp. A joint
+state older than ``stale_after_s``, a sensor whose last reading is older than its timeout
+(``inputs.timeout_s``), stamped further in the future than ``inputs.future_tolerance_s``, or
+whose last valid reading is older than its timeout (a burst of failed zones), give a zero
+command, a warning (at most once a second) and an ERROR diagnostic naming the sensor: never a
+stale command. A single failed reading (every zone NaN or invalid) reaches the controller as a
+failed reading, as the simulator's model hands it over. A message stamped before the one held
+is dropped (out of order), unless the held one lies in the future (the clock jumped back). A
+message that cannot be decoded is counted and named, never raised. One status per sensor
+(rate, age, state) joins the diagnostics every ``1 / sensor_diagnostics_hz`` and at once when
+a sensor is at fault.
 """
 
 from __future__ import annotations
@@ -36,16 +50,27 @@ from __future__ import annotations
 import json
 import math
 import time
+from collections import deque
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from springskin.errors import InvalidFile
 from springskin.ros2 import Ros2Error, Ros2Unavailable, import_rclpy
-from springskin.ros2.config import BASE_JOINTS, NodeConfig
+from springskin.ros2.config import BASE_JOINTS, NodeConfig, SensorInput
 from springskin.ros2.tick import ControllerTick, desired_path
+from springskin.ros2.zones import (
+    BadMessage,
+    ZoneFrame,
+    ZoneLayout,
+    frame_from_cloud,
+    frame_from_image,
+    frame_from_range,
+)
 from springskin.sim.trajectory import PolylineTrajectory
 
-__all__ = ["SkinNode", "make_executor", "run_node"]
+__all__ = ["SensorState", "SkinNode", "make_executor", "run_node"]
 
 rclpy = import_rclpy()
 try:
@@ -55,7 +80,8 @@ try:
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.parameter import Parameter
-    from sensor_msgs.msg import JointState, Range
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, Range
     from std_msgs.msg import Float64MultiArray
 except ImportError as _err:  # a message package of the extra is missing
     raise Ros2Unavailable(str(_err)) from None
@@ -77,6 +103,57 @@ def _quat_to_R(w: float, x: float, y: float, z: float) -> np.ndarray:
     )
 
 
+@dataclass
+class SensorState:
+    """What the node knows of one sensor's input.
+
+    Attributes:
+        name: the sensor.
+        spec: its input (kind, topic, frame, layout, QoS, timeout).
+        topic: its topic.
+        timeout: readings older than this fail [s].
+        layout: the zone grid of a zone image (None until a CameraInfo arrived, if from one).
+        frame: the last frame accepted (None: none yet).
+        last_ok: stamp of the last frame with a valid zone [s].
+        stamps: the stamps of the last frames accepted (the measured rate).
+        out_of_order: frames dropped for a stamp before the held one.
+        bad: messages that could not be decoded.
+        error: why the last bad message was refused ('' : none).
+    """
+
+    name: str
+    spec: SensorInput
+    topic: str
+    timeout: float
+    layout: ZoneLayout | None = None
+    frame: ZoneFrame | None = None
+    last_ok: float = -math.inf
+    stamps: deque = field(default_factory=lambda: deque(maxlen=16))
+    out_of_order: int = 0
+    bad: int = 0
+    error: str = ""
+
+    def rate_hz(self) -> float | None:
+        """Frames per second over the last stamps (None before two)."""
+        if len(self.stamps) < 2 or self.stamps[-1] <= self.stamps[0]:
+            return None
+        return (len(self.stamps) - 1) / (self.stamps[-1] - self.stamps[0])
+
+    def fault(self, now: float, tolerance: float) -> str | None:
+        """Why this sensor's reading cannot be used at ``now`` (None: it can)."""
+        if self.frame is None:
+            return f"no reading yet ({self.error})" if self.error else "no reading yet"
+        age = now - self.frame.stamp
+        if age < -tolerance:
+            return f"stamped {-age:.3f} s in the future"
+        if age > self.timeout:
+            why = f"last reading {age:.3f} s old"
+            return f"{why} ({self.error})" if self.error else why
+        if now - self.last_ok > self.timeout:
+            return f"no valid zone for {now - self.last_ok:.3f} s"
+        return None
+
+
 class SkinNode(Node):
     """The node: subscriptions, the control timer, the publishers.
 
@@ -84,10 +161,20 @@ class SkinNode(Node):
         cfg: the validated configuration.
         use_sim_time: follow ``/clock`` (overrides the configuration's ``use_sim_time``).
         context: the rclpy context (the default one when None).
+        timer: create the control timer (False: the caller runs :meth:`control`).
+
+    Raises:
+        InvalidFile: ``inputs.sensors`` names a sensor the skin has not.
+        Ros2Error: the base cannot be commanded as configured.
     """
 
     def __init__(
-        self, cfg: NodeConfig, *, use_sim_time: bool | None = None, context: Any = None
+        self,
+        cfg: NodeConfig,
+        *,
+        use_sim_time: bool | None = None,
+        context: Any = None,
+        timer: bool = True,
     ) -> None:
         sim_time = cfg.use_sim_time if use_sim_time is None else use_sim_time
         super().__init__(
@@ -113,8 +200,11 @@ class SkinNode(Node):
         self.q = np.zeros(self.n)
         self.q_stamp = -math.inf
         self.dist = np.full(self.N, np.inf)
+        self.dirs = np.zeros((self.N, 3))  # in the sensors' frames
+        self.dirs[:, 2] = 1.0
         self.valid = np.ones(self.N, bool)
         self.r_stamp = np.full(self.N, -math.inf)
+        self.skin_range = np.asarray(self.tick.skin.range, float)
         # the base's pose from odometry (topics.odom), or from joint states like the others
         self.odom_idx = [names.index(j) for j in BASE_JOINTS] if cfg.topics.odom else []
         if cfg.topics.odom and len(base) != 3:
@@ -134,19 +224,58 @@ class SkinNode(Node):
         self.ticks = 0
         self.zero_ticks = 0
         self._last_warn = -math.inf
+        self._last_sensor_diag = -math.inf
+        self.first_state = -math.inf  # stamp of the first joint state [s]
         t = cfg.topics
-        self.create_subscription(JointState, t.joint_states, self._on_joint_state, 10)
-        for k, s in enumerate(self.tick.skin.names):
-            self.create_subscription(
-                Range, t.range_topic(s), lambda msg, k=k: self._on_range(k, msg), 10
+        skin_names = list(self.tick.skin.names)
+        unknown = sorted(set(cfg.inputs.sensors) - set(skin_names))
+        if unknown:
+            raise InvalidFile(
+                cfg.source,
+                f"inputs.sensors.{unknown[0]}",
+                f"no such sensor in the skin; valid: {', '.join(skin_names)}",
             )
+        self.sensors: list[SensorState] = []
+        for k, s in enumerate(skin_names):
+            spec = cfg.inputs.of(s)
+            st = SensorState(s, spec, spec.topic_of(s, t), spec.timeout_or(cfg.stale_after_s))
+            self.sensors.append(st)
+            qos = qos_profile_sensor_data if spec.qos == "sensor_data" else 10
+            if spec.kind == "range":
+                msg_type, cb = Range, self._on_range
+            elif spec.kind == "pointcloud":
+                msg_type, cb = PointCloud2, self._on_cloud
+            else:
+                msg_type, cb = Image, self._on_image
+                if spec.layout == "model":
+                    st.layout = ZoneLayout.from_model(spec.model, spec.zones, spec.fov_deg)
+                else:
+                    self.create_subscription(
+                        CameraInfo,
+                        spec.camera_info_of(s, t),
+                        lambda msg, k=k: self._on_camera_info(k, msg),
+                        qos,
+                    )
+            self.create_subscription(msg_type, st.topic, lambda msg, k=k, cb=cb: cb(k, msg), qos)
+        self.create_subscription(JointState, t.joint_states, self._on_joint_state, 10)
         self.create_subscription(PoseStamped, t.target, self._on_target, 10)
         if self.odom_idx:
             self.create_subscription(Odometry, t.odom, self._on_odom, 10)
         self.pub_cmd = self.create_publisher(Float64MultiArray, t.commands, 10)
         self.pub_twist = self.create_publisher(Twist, t.cmd_vel, 10) if self.base_idx else None
         self.pub_diag = self.create_publisher(DiagnosticArray, t.diagnostics, 10)
-        self.timer = self.create_timer(cfg.dt, self._on_timer)
+        self.pub_beat = (
+            self.create_publisher(JointState, cfg.heartbeat, 10) if cfg.heartbeat else None
+        )
+        self.beat_names = self.cmd_joint_names + (
+            [f"{j}_velocity" for j in BASE_JOINTS] if self.base_idx else []
+        )
+        self.timer = self.create_timer(cfg.dt, self._on_timer) if timer else None
+
+    @property
+    def frames(self) -> list[ZoneFrame | None]:
+        """The last zone frame of every sensor (rays in the sensors' frames; None: none yet)."""
+        return [s.frame for s in self.sensors]
 
     # -- inputs ------------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState) -> None:
@@ -166,6 +295,8 @@ class SkinNode(Node):
         self.q[self.from_js] = [pos[i] for i in self._src]
         self.js_stamp = _seconds(msg.header.stamp)
         self.q_stamp = min(self.js_stamp, self.odom_stamp)
+        if self.first_state == -math.inf:
+            self.first_state = self.js_stamp
 
     def _on_odom(self, msg: Odometry) -> None:
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
@@ -175,23 +306,73 @@ class SkinNode(Node):
         self.q_stamp = min(self.js_stamp, self.odom_stamp)
 
     def _on_range(self, k: int, msg: Range) -> None:
-        r = float(msg.range)
-        if math.isnan(r):
-            self.dist[k], self.valid[k] = np.nan, False
-        elif r == -math.inf:  # REP 117: too close to measure, the closest it could be
-            self.dist[k], self.valid[k] = max(float(msg.min_range), 0.0), True
-        elif r == math.inf or (msg.max_range > 0 and r > msg.max_range):
-            self.dist[k], self.valid[k] = np.inf, True
-        else:
-            self.dist[k], self.valid[k] = max(r, 0.0), True
-        self.r_stamp[k] = _seconds(msg.header.stamp)
+        self._accept(k, msg, frame_from_range)
+
+    def _on_image(self, k: int, msg: Image) -> None:
+        st = self.sensors[k]
+        if st.layout is None:
+            st.bad += 1
+            st.error = "no CameraInfo yet"
+            return
+        self._accept(
+            k,
+            msg,
+            lambda m: frame_from_image(
+                m, st.layout, zero=st.spec.zero_mm, max_range=st.spec.max_range_or()
+            ),
+        )
+
+    def _on_cloud(self, k: int, msg: PointCloud2) -> None:
+        mr = self.sensors[k].spec.max_range_or()
+        self._accept(k, msg, lambda m: frame_from_cloud(m, max_range=mr))
+
+    def _on_camera_info(self, k: int, msg: CameraInfo) -> None:
+        st = self.sensors[k]
+        try:
+            st.layout = ZoneLayout.from_camera_info(msg)
+        except BadMessage as err:
+            st.bad += 1
+            st.error = str(err)
+
+    def _accept(self, k: int, msg: Any, decode: Any) -> None:
+        """Decode one sensor message and hold it as the sensor's reading; never raises."""
+        st = self.sensors[k]
+        want = st.spec.frame_of(st.name)
+        try:
+            if want and msg.header.frame_id != want:
+                raise BadMessage(f"frame_id {msg.header.frame_id!r}, expected {want!r}")
+            frame = decode(msg)
+        except (BadMessage, ValueError, TypeError, AttributeError) as err:
+            st.bad += 1
+            st.error = str(err)
+            return
+        old = st.frame
+        if old is not None and frame.stamp < old.stamp:
+            now = self._now()
+            if old.stamp - now <= self.cfg.inputs.future_tolerance_s:
+                st.out_of_order += 1  # keep the newer frame
+                return
+            st.stamps.clear()  # the held frame lies in the future: the clock jumped back
+        st.frame = frame
+        st.error = ""
+        d, v, ok = frame.reading()
+        if d > self.skin_range[k]:  # beyond the skin's range: nothing seen, as simulated
+            d = math.inf
+        self.dist[k], self.valid[k], self.r_stamp[k] = d, ok, frame.stamp
+        self.dirs[k] = v if ok and math.isfinite(d) else (0.0, 0.0, 1.0)
+        if ok:
+            st.last_ok = frame.stamp
+        st.stamps.append(frame.stamp)
 
     def _on_target(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
         self.target = (np.array([p.x, p.y, p.z]), _quat_to_R(o.w, o.x, o.y, o.z))
 
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
     def _warn(self, text: str) -> None:
-        now = self.get_clock().now().nanoseconds * 1e-9
+        now = self._now()
         if now - self._last_warn >= 1.0 or now < self._last_warn:
             self.get_logger().warning(text)
             self._last_warn = now
@@ -215,6 +396,20 @@ class SkinNode(Node):
         self.t0 = self.q_stamp
         self.z0 = float(fp.pos[2])
 
+    def sensor_faults(self, now: float) -> dict[str, str]:
+        """The sensors whose readings cannot be used at ``now``, and why."""
+        tol = self.cfg.inputs.future_tolerance_s
+        grace = self.first_state + self.cfg.inputs.startup_grace_s
+        out = {}
+        for k, st in enumerate(self.sensors):
+            if st.frame is None and now <= grace:
+                self.valid[k], self.dist[k] = False, math.nan  # not yet: a failed reading
+                continue
+            why = st.fault(now, tol)
+            if why is not None:
+                out[st.name] = why
+        return out
+
     def fresh(self, now: float) -> str | None:
         """Why the data cannot be used now (None when they can)."""
         stale = self.cfg.stale_after_s
@@ -222,14 +417,24 @@ class SkinNode(Node):
             return "no joint state yet" if self.js_stamp == -math.inf else "no odometry yet"
         if now - self.q_stamp > stale:
             return f"joint state is {now - self.q_stamp:.3f} s old"
-        old = now - self.r_stamp > stale
-        if old.any():
-            names = [s for s, o in zip(self.tick.skin.names, old, strict=True) if o]
-            return f"readings missing or stale: {', '.join(names)}"
+        if self.q_stamp - now > self.cfg.inputs.future_tolerance_s:
+            return f"joint state stamped {self.q_stamp - now:.3f} s in the future"
+        faults = self.sensor_faults(now)
+        if faults:
+            return "readings missing, stale or from the future: " + "; ".join(
+                f"{k} ({v})" for k, v in faults.items()
+            )
         return None
 
     def _on_timer(self) -> None:
-        now_t = self.get_clock().now()
+        self.control(self.get_clock().now())
+
+    def control(self, now_t: Any) -> np.ndarray:
+        """One tick at the node's time ``now_t`` (an rclpy Time): command, diagnostics.
+
+        Returns:
+            The joint velocities commanded (zero when the data cannot be used).
+        """
         now = now_t.nanoseconds * 1e-9
         why = self.fresh(now)
         values: dict[str, Any]
@@ -244,24 +449,67 @@ class SkinNode(Node):
                 self._start_path()
             x_d, R_d, xdot_d = self._desired(now, self.z0)
             c0 = time.perf_counter_ns()
-            cmd = self.tick.step(self.q, self.dist, self.valid, x_d, R_d, xdot_d, now - self.t0)
+            cmd = self.tick.step(
+                self.q, self.dist, self.valid, x_d, R_d, xdot_d, now - self.t0, self.dirs
+            )
             step_us = (time.perf_counter_ns() - c0) / 1e3
             qdot = cmd.qdot
             g = cmd.diagnostics
-            active = [s for s, a in zip(self.tick.skin.names, g.active, strict=True) if a]
-            level = DiagnosticStatus.WARN if active else DiagnosticStatus.OK
+            names = self.tick.skin.names
+            active = [s for s, a in zip(names, g.active, strict=True) if a]
+            failed = [s for s, f in zip(names, g.failed, strict=True) if f]
+            level = DiagnosticStatus.WARN if active or failed else DiagnosticStatus.OK
             message = "avoiding" if active else "following the path"
+            if failed:
+                message += f"; failed readings: {', '.join(failed)}"
             values = {
                 "sigma_m2": float(g.sigma),
                 "lambda": float(g.lam),
                 "closest_m": float(g.d_min) if math.isfinite(g.d_min) else None,
                 "active": active,
+                "failed": failed,
                 "limited": g.limited,
                 "joint_state_age_s": now - self.q_stamp,
                 "step_us": step_us,
             }
         self.ticks += 1
         self._publish(now_t, qdot, level, message, values)
+        return qdot
+
+    def sensor_statuses(self, now: float) -> list[Any]:
+        """One ``DiagnosticStatus`` per sensor: its kind, topic, measured rate, age, faults."""
+        tol = self.cfg.inputs.future_tolerance_s
+        out = []
+        for st in self.sensors:
+            why = st.fault(now, tol)
+            d = DiagnosticStatus()
+            d.name = f"springskin: {self.cfg.name}/{st.name}"
+            d.hardware_id = st.topic
+            rate = st.rate_hz()
+            frame = st.frame
+            failed_zones = int((~frame.valid).sum()) if frame is not None else None
+            if why is not None:
+                d.level, d.message = DiagnosticStatus.ERROR, why
+            elif frame is not None and not self.valid[self.sensors.index(st)]:
+                d.level, d.message = DiagnosticStatus.WARN, "failed reading (no valid zone)"
+            elif st.error:
+                d.level, d.message = DiagnosticStatus.WARN, st.error
+            else:
+                d.level, d.message = DiagnosticStatus.OK, "ok"
+            values = {
+                "kind": st.spec.kind,
+                "rate_hz": rate,
+                "age_s": (now - frame.stamp) if frame is not None else None,
+                "timeout_s": st.timeout,
+                "zones": frame.n_zones if frame is not None else None,
+                "failed_zones": failed_zones,
+                "out_of_order": st.out_of_order,
+                "bad_messages": st.bad,
+                "last_error": st.error,
+            }
+            d.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]
+            out.append(d)
+        return out
 
     def _publish(
         self, now_t: Any, qdot: np.ndarray, level: int, message: str, values: dict
@@ -269,6 +517,7 @@ class SkinNode(Node):
         out = Float64MultiArray()
         out.data = [float(qdot[i]) for i in self.cmd_idx]
         self.pub_cmd.publish(out)
+        twist = ()
         if self.pub_twist is not None:
             ix, iy, iyaw = self.base_idx
             yaw = float(self.q[iyaw])
@@ -278,8 +527,16 @@ class SkinNode(Node):
             tw.linear.y = -s * float(qdot[ix]) + c * float(qdot[iy])
             tw.angular.z = float(qdot[iyaw])
             self.pub_twist.publish(tw)
+            twist = (tw.linear.x, tw.linear.y, tw.angular.z)
+        stamp = now_t.to_msg()
+        if self.pub_beat is not None:
+            beat = JointState()
+            beat.header.stamp = stamp
+            beat.name = self.beat_names
+            beat.velocity = [*out.data, *twist]
+            self.pub_beat.publish(beat)
         diag = DiagnosticArray()
-        diag.header.stamp = now_t.to_msg()
+        diag.header.stamp = stamp
         st = DiagnosticStatus()
         st.level = level
         st.name = f"springskin: {self.cfg.name}"
@@ -287,6 +544,12 @@ class SkinNode(Node):
         st.hardware_id = self.cfg.robot.name
         st.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]
         diag.status = [st]
+        now = now_t.nanoseconds * 1e-9
+        period = 1.0 / self.cfg.sensor_diagnostics_hz
+        fault = level == DiagnosticStatus.ERROR or bool(values.get("failed"))
+        if fault or not (0 <= now - self._last_sensor_diag < period):
+            diag.status.extend(self.sensor_statuses(now))
+            self._last_sensor_diag = now
         self.pub_diag.publish(diag)
 
 

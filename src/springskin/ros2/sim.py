@@ -8,9 +8,15 @@ simulated time:
 
 1. ``sensor_msgs/JointState`` on ``joint_states`` (every joint of the model, the base as its
    virtual joints ``base_x``, ``base_y``, ``base_yaw``), the base's pose and body-frame
-   velocity as ``nav_msgs/Odometry`` on ``odom`` (``/odom``), one ``sensor_msgs/Range`` per
-   sensor on ``range_prefix + <name>`` (``+inf`` nothing seen, ``NaN`` a failed reading),
-   then ``rosgraph_msgs/Clock`` on ``/clock``, all stamped with the simulated time;
+   velocity as ``nav_msgs/Odometry`` on ``odom`` (``/odom``), each sensor as its model and its
+   input (``[inputs]`` of the node's configuration) have it, then ``rosgraph_msgs/Clock`` on
+   ``/clock``, stamped with the simulated time. A ``range`` input gets a ``sensor_msgs/Range``
+   every period (``+inf`` nothing seen, ``NaN`` a failed reading); with a time-of-flight model
+   a ``zones-image`` input gets a ``16UC1`` image of the frame's zones in millimetres (0: a
+   failed zone, 65535: nothing seen) and a ``pointcloud`` input a ``PointCloud2`` (x, y, z,
+   intensity; one point per zone along its axis, failed zones NaN, zones that see nothing
+   dropped), each once per frame, when the model delivers it (at the sensor's own rate), and
+   stamped with the frame's sample time, not its publication;
 2. it waits for the node's answer to that tick: the ``std_msgs/Float64MultiArray`` on
    ``commands`` (the non-base joints when the base is driven by ``geometry_msgs/Twist`` on
    ``cmd_vel``, or every joint), and the node's diagnostics stamped with this tick's time;
@@ -34,11 +40,68 @@ import numpy as np
 from springskin.control import Command, Diagnostics
 from springskin.errors import SpringskinError
 from springskin.ros2 import Ros2Error, Ros2Unavailable, import_rclpy
-from springskin.ros2.config import BASE_JOINTS, Topics
+from springskin.ros2.config import BASE_JOINTS, Inputs, Topics
 from springskin.sim.runner import Recording, RobotRun, Simulation
 from springskin.sim.scenario import Scenario
 
-__all__ = ["RemoteController", "SimBridge"]
+__all__ = ["RemoteController", "SimBridge", "default_inputs", "zone_image", "zone_cloud"]
+
+#: The millimetres of a zone image's "nothing seen" (0 is a failed zone).
+NO_TARGET_MM = 65535
+
+
+def default_inputs(kind: str) -> Inputs:
+    """The inputs a sensor model publishes as: zone images for a time-of-flight model."""
+    if kind == "ideal":
+        return Inputs()
+    return Inputs(kind="zones-image", model=kind)
+
+
+def zone_image(zones: np.ndarray, rows: int, cols: int, stamp: Any, frame_id: str) -> Image:
+    """A frame's zone distances [m] as a driver's ``16UC1`` image in millimetres.
+
+    NaN (a failed zone) becomes 0, ``inf`` (nothing seen) :data:`NO_TARGET_MM`.
+    """
+    z = np.asarray(zones, float)
+    mm = np.where(np.isfinite(z), np.clip(np.rint(np.nan_to_num(z) * 1e3), 1, 65534), 0)
+    mm = np.where(z == np.inf, NO_TARGET_MM, mm).astype("<u2")
+    img = Image()
+    img.header.stamp = stamp
+    img.header.frame_id = frame_id
+    img.height, img.width = rows, cols
+    img.encoding = "16UC1"
+    img.is_bigendian = 0
+    img.step = 2 * cols
+    img.data = mm.tobytes()
+    return img
+
+
+def zone_cloud(zones: np.ndarray, axes: np.ndarray, stamp: Any, frame_id: str) -> PointCloud2:
+    """A frame's zones as a driver's ``PointCloud2``: x, y, z, intensity (float32).
+
+    Each zone that sees something is its distance along its axis (intensity 1), a failed zone
+    is a NaN point (intensity 0), a zone that sees nothing is dropped.
+    """
+    z = np.asarray(zones, float)
+    keep = z != np.inf
+    pts = np.zeros((int(keep.sum()), 4), "<f4")
+    pts[:, :3] = z[keep, None] * axes[keep]
+    pts[:, 3] = np.where(np.isnan(z[keep]), 0.0, 1.0)
+    pc = PointCloud2()
+    pc.header.stamp = stamp
+    pc.header.frame_id = frame_id
+    pc.height, pc.width = 1, pts.shape[0]
+    pc.fields = [
+        PointField(name=c, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+        for i, c in enumerate(("x", "y", "z", "intensity"))
+    ]
+    pc.is_bigendian = False
+    pc.point_step = 16
+    pc.row_step = 16 * pts.shape[0]
+    pc.is_dense = not np.isnan(z).any()
+    pc.data = pts.tobytes()
+    return pc
+
 
 rclpy = import_rclpy()
 try:
@@ -48,7 +111,7 @@ try:
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState, Range
+    from sensor_msgs.msg import Image, JointState, PointCloud2, PointField, Range
     from std_msgs.msg import Float64MultiArray
 except ImportError as _err:  # a message package of the extra is missing
     raise Ros2Unavailable(str(_err)) from None
@@ -66,6 +129,8 @@ class SimBridge(Node):
         scn: the scenario (one robot).
         rate_hz: the control rate [Hz]; ``1 / rate_hz`` must be a whole number of ``t_s``.
         topics: the topic names (the node's configuration has the same).
+        inputs: how each sensor is published (the node's configuration has the same);
+            default: :func:`default_inputs` of the scenario's sensor model.
         duration: override the scenario's duration [s].
         kinematic: integrate the commands exactly (no dynamics).
         timeout_s: longest wall-clock wait for the node's answer to one tick [s].
@@ -78,6 +143,7 @@ class SimBridge(Node):
         *,
         rate_hz: float = 100.0,
         topics: Topics | None = None,
+        inputs: Inputs | None = None,
         duration: float | None = None,
         kinematic: bool = False,
         timeout_s: float = 10.0,
@@ -109,8 +175,22 @@ class SimBridge(Node):
         self.arm_idx = [i for i in range(len(names)) if i not in self.base_idx]
         skin = self.robot_run.skin
         t = self.topics
+        self.inputs = inputs or default_inputs(scn.sensor_model.kind)
+        self.kinds = [self.inputs.of(s).kind for s in skin.names]
+        sens = self.robot_run.sensors
+        self.zone_src = sens if hasattr(sens, "held_zones") else None
+        if self.zone_src is None and any(k != "range" for k in self.kinds):
+            raise Ros2Error(
+                f"{scn.source}: zone images and point clouds need one time-of-flight sensor "
+                f"model for the whole skin (sensor_model.kind is {scn.sensor_model.kind!r})"
+            )
+        self.sent = np.full(len(skin), -1, np.int64)  # the last frame published per sensor
         self.pub_js = self.create_publisher(JointState, t.joint_states, 10)
-        self.pub_range = [self.create_publisher(Range, t.range_topic(s), 10) for s in skin.names]
+        types = {"range": Range, "zones-image": Image, "pointcloud": PointCloud2}
+        self.pub_range = [
+            self.create_publisher(types[k], self.inputs.of(s).topic_of(s, t), 10)
+            for s, k in zip(skin.names, self.kinds, strict=True)
+        ]
         self.pub_clock = self.create_publisher(Clock, "/clock", 10)
         self.pub_odom = (
             self.create_publisher(Odometry, t.odom or "/odom", 10) if self.base_idx else None
@@ -149,7 +229,7 @@ class SimBridge(Node):
         self.n_diag += 1
         self.diag_t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         values = {}
-        for st in msg.status:
+        for st in msg.status[:1]:  # the node's own status; one per sensor may follow
             for kv in st.values:
                 try:
                     values[kv.key] = json.loads(kv.value)
@@ -201,7 +281,21 @@ class SimBridge(Node):
             od.twist.twist.angular.z = float(qdot[iyaw])
             self.pub_odom.publish(od)
         skin = self.robot_run.skin
+        zs = self.zone_src
         for k, pub in enumerate(self.pub_range):
+            if self.kinds[k] != "range":
+                f = int(zs.held_frame[k])
+                if f <= self.sent[k]:
+                    continue  # no new frame delivered since the last period
+                self.sent[k] = f
+                at, fid = _time(float(zs.held[k, 0])), f"skin/{skin.names[k]}"
+                zones = zs.held_zones[k]
+                if self.kinds[k] == "zones-image":
+                    rows, cols = zs.spec.zones
+                    pub.publish(zone_image(zones, rows, cols, at, fid))
+                else:
+                    pub.publish(zone_cloud(zones, zs.axes, at, fid))
+                continue
             r = Range()
             r.header.stamp = stamp
             r.header.frame_id = f"skin/{skin.names[k]}"
@@ -279,6 +373,7 @@ class RemoteController:
 
     def reset(self) -> None:
         """Start afresh (the simulator resets its controller after the dry tick)."""
+        self.bridge.sent[:] = -1
         self.held = self._command(np.zeros(self.n), np.full(self.N, np.inf), np.ones(self.N, bool))
 
     def _command(self, qdot: np.ndarray, dist: np.ndarray, valid: np.ndarray) -> Command:

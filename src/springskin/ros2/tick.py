@@ -5,10 +5,13 @@ configuration exactly as the simulator does (:func:`springskin.sim.assembly.make
 skin, limits, controller and parameters), adds the sensor switches of the scenario format, and
 runs ``prepare(q)`` then ``step(...)``: the node holds no copy of the tick.
 
-The direction :math:`v_k` of each reading is the sensor's axis (its frame's x axis, the
-skin's normal moved by the kinematics): what a ``sensor_msgs/Range`` means. A simulated
-omnidirectional sensor (``fov_deg = 360``) reports the direction of the nearest point instead;
-that is the one difference between the node's tick and the simulator's.
+The direction :math:`v_k` of each reading is given in the sensor's own frame (z along the
+skin's normal moved by the kinematics, x and y as
+:func:`springskin.sensing.system.sensor_frame` builds them): the axis of the zone that gave
+the reading, or the sensor's axis ``(0, 0, 1)`` for a ``sensor_msgs/Range``. The tick turns it
+into the world frame with the sensor's pose at ``q``, as the simulator's time-of-flight model
+does. A simulated omnidirectional ideal sensor (``fov_deg = 360``) reports the direction of
+the nearest point instead, which no driver's message carries.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import FramePose
 from springskin.robot.resolve import resolve_robot
+from springskin.ros2.zones import sensor_frames
 from springskin.sim.assembly import robot_skin
 from springskin.sim.scenario import PathSpec, RobotSpec
 from springskin.sim.trajectory import PolylineTrajectory
@@ -130,8 +134,9 @@ class ControllerTick:
         R_d: np.ndarray,
         xdot_d: np.ndarray,
         t: float,
+        direction: np.ndarray | None = None,
     ) -> Command:
-        """One tick: ``SkinController.prepare(q)`` then ``step`` with the sensors' axes.
+        """One tick: ``SkinController.prepare(q)`` then ``step`` with the zones' axes.
 
         Args:
             q: (n,) joint positions [m, rad].
@@ -141,6 +146,8 @@ class ControllerTick:
             R_d: (3, 3) desired orientation.
             xdot_d: (6,) desired twist [m/s, rad/s].
             t: time [s].
+            direction: (N, 3) unit directions of the readings in the sensors' frames (the
+                zone's axis); None: the sensors' axes.
         """
         ctl = self.ctl
         sp = ctl.prepare(np.asarray(q, float))
@@ -152,7 +159,11 @@ class ControllerTick:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
         target = Target(np.asarray(x_d, float), np.asarray(xdot_d, float), np.asarray(R_d, float))
-        return ctl.step(distance, sp.normal, valid, target, t, enabled=enabled)
+        if direction is None:
+            world = sp.normal
+        else:
+            world = np.einsum("ni,nij->nj", np.asarray(direction, float), sensor_frames(sp.normal))
+        return ctl.step(distance, world, valid, target, t, enabled=enabled)
 
     def zero(self) -> np.ndarray:
         """The command when data are missing or stale."""

@@ -1,0 +1,286 @@
+r"""Zone frames: what a skin's drivers publish, turned into per-zone rays and one reading.
+
+A multizone time-of-flight sensor reports a distance per zone; each zone looks along its own
+axis. :class:`ZoneFrame` holds one frame of one sensor as plain arrays, in the sensor's frame
+(z along the skin's outward normal, x and y as :func:`springskin.sensing.system.sensor_frame`
+builds them): the sample time, the distances (Z,), the unit directions (Z, 3) and the validity
+(Z,). Three decoders build one from a message as the drivers publish it (the messages are
+read by attribute, so this module imports no ROS package):
+
+* :func:`frame_from_image`: ``sensor_msgs/Image`` in ``16UC1``, a distance in millimetres per
+  zone, row-major, zone (i, j) at row i and column j of the image; the zone axes come from a
+  :class:`ZoneLayout` (the sensor model's grid, or a ``CameraInfo``). A value of 0 means "no
+  valid return" by default (``zero="invalid"``: the VL53L5CX/L7CX drivers' convention for a
+  zone whose target status is not valid); ``zero="no-target"`` reads it as nothing seen.
+  A value at or beyond the maximum range is nothing seen.
+* :func:`frame_from_cloud`: ``sensor_msgs/PointCloud2`` with float fields x, y, z (intensity
+  and any other field are skipped): one zone per point, its direction the point's own, its
+  distance the point's norm. A point with a non-finite coordinate is a failed zone; a point at
+  or beyond the maximum range is nothing seen; a zone with no target may also be dropped, so
+  a cloud with no point at all is "nothing seen".
+* :func:`frame_from_range`: ``sensor_msgs/Range`` as REP 117 has it, one zone along the
+  sensor's axis: ``+inf`` or a range beyond ``max_range`` nothing seen, ``-inf`` closer than
+  the sensor measures (read as ``min_range``), ``NaN`` a failed reading.
+
+:func:`reduce_frame` turns a frame into the one reading the controller takes today: the
+nearest valid zone, with that zone's axis as direction, exactly what the simulator's
+time-of-flight model does (:class:`springskin.sensing.system.ToFSensors`): no valid zone is
+a failed reading (NaN), valid zones that all see nothing are nothing seen (``inf``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from springskin.errors import SpringskinError
+from springskin.sensing.system import zone_rays
+from springskin.sensing.tof import tof_spec
+
+__all__ = [
+    "ZoneFrame",
+    "ZoneLayout",
+    "BadMessage",
+    "frame_from_cloud",
+    "frame_from_image",
+    "frame_from_range",
+    "reduce_frame",
+    "sensor_frames",
+    "stamp_seconds",
+]
+
+_AXIS = np.array([[0.0, 0.0, 1.0]])
+_AXIS.setflags(write=False)
+
+
+class BadMessage(SpringskinError):
+    """A message that cannot be decoded (wrong encoding, size or fields).
+
+    The node counts it against the sensor and names it in its diagnostics; it never raises.
+    """
+
+
+def stamp_seconds(stamp: Any) -> float:
+    """A ``builtin_interfaces/Time`` in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class ZoneFrame:
+    """One frame of one sensor: a ray per zone, in the sensor's frame.
+
+    Attributes:
+        stamp: the frame's sample time, its header stamp [s].
+        distance: (Z,) distances [m]; ``inf`` nothing seen, ``NaN`` failed.
+        direction: (Z, 3) unit directions of the zones in the sensor frame.
+        valid: (Z,) False where the zone failed.
+    """
+
+    stamp: float
+    distance: np.ndarray
+    direction: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def n_zones(self) -> int:
+        """Z, the zones (or points) of the frame."""
+        return int(self.distance.shape[0])
+
+    def reading(self) -> tuple[float, np.ndarray, bool]:
+        """:func:`reduce_frame` of this frame."""
+        return reduce_frame(self)
+
+
+def reduce_frame(frame: ZoneFrame) -> tuple[float, np.ndarray, bool]:
+    """The nearest valid zone: ``(distance [m], direction (3,) in the sensor frame, valid)``.
+
+    No valid zone: ``(NaN, 0, False)``; valid zones that all see nothing: ``(inf, 0, True)``;
+    otherwise the first zone of smallest distance and its axis, as the simulator's
+    time-of-flight model reduces a frame.
+    """
+    ok = frame.valid
+    if not ok.any():
+        return math.nan, np.zeros(3), False
+    d = np.where(ok, frame.distance, np.inf)
+    z = int(np.argmin(d))
+    best = float(d[z])
+    if best == math.inf:
+        return math.inf, np.zeros(3), True
+    return best, frame.direction[z], True
+
+
+def sensor_frames(normals: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) sensor frames (rows x, y, z) of N normals, as ``sensor_frame`` builds each."""
+    n = np.asarray(normals, float)
+    z = n / np.linalg.norm(n, axis=1, keepdims=True)
+    up = np.zeros_like(z)
+    flat = np.abs(z[:, 2]) < 0.99
+    up[flat, 2] = 1.0
+    up[~flat, 0] = 1.0
+    x = np.cross(up, z)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    return np.stack([x, np.cross(z, x), z], axis=1)
+
+
+@dataclass(frozen=True)
+class ZoneLayout:
+    """The zone grid of a sensor: its shape and each zone's unit axis in the sensor frame.
+
+    Attributes:
+        rows: zone rows (the image's height).
+        cols: zone columns (the image's width).
+        axes: (rows * cols, 3) unit axes, zone (i, j) at ``i * cols + j``.
+    """
+
+    rows: int
+    cols: int
+    axes: np.ndarray
+
+    @staticmethod
+    def from_model(
+        kind: str, zones: tuple[int, int] | None = None, fov_deg: float | None = None
+    ) -> ZoneLayout:
+        """The layout of a time-of-flight model (:func:`springskin.sensing.tof.tof_spec`).
+
+        Args:
+            kind: the model's name, e.g. ``"vl53l5cx-8x8"``.
+            zones: override its (rows, columns).
+            fov_deg: override its field of view [deg].
+        """
+        spec = tof_spec(kind, zones=zones, fov_deg=fov_deg)
+        _, _, axes = zone_rays(spec)
+        axes.setflags(write=False)
+        return ZoneLayout(spec.zones[0], spec.zones[1], axes)
+
+    @staticmethod
+    def from_camera_info(msg: Any) -> ZoneLayout:
+        r"""The layout of a ``sensor_msgs/CameraInfo``.
+
+        Zone (i, j) looks along :math:`K^{-1} (j, i, 1)^T` (pixel centres at whole
+        coordinates, the optical frame as the sensor frame), normalised.
+
+        Raises:
+            BadMessage: no size or a singular ``K``.
+        """
+        w, h = int(msg.width), int(msg.height)
+        K = np.asarray(msg.k, float).reshape(3, 3)
+        if w < 1 or h < 1 or not np.isfinite(K).all() or abs(np.linalg.det(K)) < 1e-12:
+            raise BadMessage(f"CameraInfo: expected a size and an invertible K, got {w}x{h}")
+        jj, ii = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+        pix = np.column_stack([jj.ravel(), ii.ravel(), np.ones(w * h)])
+        axes = pix @ np.linalg.inv(K).T
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        axes.setflags(write=False)
+        return ZoneLayout(h, w, axes)
+
+    def camera_k(self, fov_deg: float) -> list[float]:
+        """The ``K`` of a ``CameraInfo`` that gives back a model's layout of ``fov_deg``."""
+        half = math.tan(math.radians(fov_deg) / 2.0)
+        fx, fy = self.cols / (2 * half), self.rows / (2 * half)
+        return [fx, 0.0, self.cols / 2 - 0.5, 0.0, fy, self.rows / 2 - 0.5, 0.0, 0.0, 1.0]
+
+
+def frame_from_image(
+    msg: Any,
+    layout: ZoneLayout,
+    *,
+    zero: Literal["invalid", "no-target"] = "invalid",
+    max_range: float = math.inf,
+) -> ZoneFrame:
+    """A ``16UC1`` zone image (millimetres) as a zone frame.
+
+    Args:
+        msg: the ``sensor_msgs/Image``.
+        layout: the zone grid (its size must be the image's).
+        zero: what 0 mm means: ``"invalid"`` (a failed zone) or ``"no-target"``.
+        max_range: values at or beyond it are nothing seen [m].
+
+    Raises:
+        BadMessage: another encoding, a size other than the layout's, too little data.
+    """
+    if msg.encoding.lower() not in ("16uc1", "mono16"):
+        raise BadMessage(f"expected a 16UC1 image (distances in mm), got {msg.encoding!r}")
+    h, w = int(msg.height), int(msg.width)
+    if (h, w) != (layout.rows, layout.cols):
+        raise BadMessage(
+            f"expected {layout.rows}x{layout.cols} zones (rows x columns), got {h}x{w}"
+        )
+    step = int(msg.step) or 2 * w
+    buf = np.frombuffer(bytes(msg.data), np.uint8)
+    if step < 2 * w or buf.size < step * h:
+        raise BadMessage(f"{h}x{w} 16UC1 image: {buf.size} bytes of data, step {step}")
+    rows = buf[: step * h].reshape(h, step)[:, : 2 * w]
+    mm = rows.copy().view(">u2" if msg.is_bigendian else "<u2").reshape(h * w)
+    d = mm.astype(float) * 1e-3
+    valid = np.ones(h * w, bool)
+    if zero == "invalid":
+        valid &= mm > 0
+    else:
+        d[mm == 0] = math.inf
+    d[d >= max_range] = math.inf
+    d[~valid] = math.nan
+    return ZoneFrame(stamp_seconds(msg.header.stamp), d, layout.axes, valid)
+
+
+_FLOAT_TYPES = {7: "f4", 8: "f8"}  # sensor_msgs/PointField FLOAT32, FLOAT64
+
+
+def frame_from_cloud(msg: Any, *, max_range: float = math.inf) -> ZoneFrame:
+    """A ``PointCloud2`` (fields x, y, z; one point per zone) as a zone frame.
+
+    Raises:
+        BadMessage: no float x, y, z fields, or less data than the points need.
+    """
+    fields = {f.name: f for f in msg.fields}
+    missing = [c for c in "xyz" if c not in fields or fields[c].datatype not in _FLOAT_TYPES]
+    if missing:
+        raise BadMessage(f"PointCloud2 without float fields {', '.join(missing)}")
+    n = int(msg.width) * int(msg.height)
+    step = int(msg.point_step)
+    endian = ">" if msg.is_bigendian else "<"
+    dtype = np.dtype(
+        {
+            "names": ["x", "y", "z"],
+            "formats": [endian + _FLOAT_TYPES[fields[c].datatype] for c in "xyz"],
+            "offsets": [int(fields[c].offset) for c in "xyz"],
+            "itemsize": step,
+        }
+    )
+    raw = bytes(msg.data)
+    if n and (step < dtype.itemsize or len(raw) < n * step):
+        raise BadMessage(f"PointCloud2 of {n} points, step {step}: {len(raw)} bytes of data")
+    if int(msg.height) > 1 and int(msg.row_step) not in (0, int(msg.width) * step):
+        pts = np.concatenate(
+            [
+                np.frombuffer(raw, dtype, int(msg.width), r * int(msg.row_step))
+                for r in range(int(msg.height))
+            ]
+        )
+    else:
+        pts = np.frombuffer(raw, dtype, n)
+    p = np.column_stack([pts["x"], pts["y"], pts["z"]]).astype(float)
+    d = np.linalg.norm(p, axis=1)
+    valid = np.isfinite(d) & (d > 0)
+    direction = np.zeros((n, 3))
+    direction[valid] = p[valid] / d[valid, None]
+    d[d >= max_range] = math.inf
+    d[~valid] = math.nan
+    return ZoneFrame(stamp_seconds(msg.header.stamp), d, direction, valid)
+
+
+def frame_from_range(msg: Any) -> ZoneFrame:
+    """A ``sensor_msgs/Range`` (REP 117) as a one-zone frame along the sensor's axis."""
+    r = float(msg.range)
+    valid = True
+    if math.isnan(r):
+        valid = False
+    elif r == -math.inf:  # too close to measure: the closest it could be
+        r = max(float(msg.min_range), 0.0)
+    elif r == math.inf or (msg.max_range > 0 and r > msg.max_range):
+        r = math.inf
+    else:
+        r = max(r, 0.0)
+    return ZoneFrame(stamp_seconds(msg.header.stamp), np.array([r]), _AXIS, np.array([valid]))
