@@ -159,6 +159,14 @@ class SensorInput(StrictModel):
 
         return tof_spec(self.model, zones=self.zones, fov_deg=self.fov_deg).timeout
 
+    def n_zones(self) -> int:
+        """The zones of the sensor model (1 for a range)."""
+        if self.kind == "range":
+            return 1
+        from springskin.sensing.tof import tof_spec
+
+        return tof_spec(self.model, zones=self.zones, fov_deg=self.fov_deg).n_zones
+
     def max_range_or(self) -> float:
         """Farther is nothing seen [m] (a Range message carries its own ``max_range``)."""
         if self.max_range is not None or self.kind == "range":

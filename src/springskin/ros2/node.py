@@ -323,8 +323,9 @@ class SkinNode(Node):
         )
 
     def _on_cloud(self, k: int, msg: PointCloud2) -> None:
-        mr = self.sensors[k].spec.max_range_or()
-        self._accept(k, msg, lambda m: frame_from_cloud(m, max_range=mr))
+        st = self.sensors[k]
+        mr, nz = st.spec.max_range_or(), st.spec.n_zones()
+        self._accept(k, msg, lambda m: frame_from_cloud(m, max_range=mr, n_zones=nz))
 
     def _on_camera_info(self, k: int, msg: CameraInfo) -> None:
         st = self.sensors[k]

@@ -16,8 +16,9 @@ read by attribute, so this module imports no ROS package):
 * :func:`frame_from_cloud`: ``sensor_msgs/PointCloud2`` with float fields x, y, z (intensity
   and any other field are skipped): one zone per point, its direction the point's own, its
   distance the point's norm. A point with a non-finite coordinate is a failed zone; a point at
-  or beyond the maximum range is nothing seen; a zone with no target may also be dropped, so
-  a cloud with no point at all is "nothing seen".
+  or beyond the maximum range is nothing seen; a zone with no target may also be dropped:
+  the zones the cloud lacks against the sensor model's count are zones that saw nothing (so a
+  cloud of failed points and dropped ones still reads "nothing seen", as the model has it).
 * :func:`frame_from_range`: ``sensor_msgs/Range`` as REP 117 has it, one zone along the
   sensor's axis: ``+inf`` or a range beyond ``max_range`` nothing seen, ``-inf`` closer than
   the sensor measures (read as ``min_range``), ``NaN`` a failed reading.
@@ -97,11 +98,14 @@ class ZoneFrame:
 def reduce_frame(frame: ZoneFrame) -> tuple[float, np.ndarray, bool]:
     """The nearest valid zone: ``(distance [m], direction (3,) in the sensor frame, valid)``.
 
-    No valid zone: ``(NaN, 0, False)``; valid zones that all see nothing: ``(inf, 0, True)``;
+    No zone at all (a cloud that dropped them all): ``(inf, 0, True)``; no valid zone:
+    ``(NaN, 0, False)``; valid zones that all see nothing: ``(inf, 0, True)``;
     otherwise the first zone of smallest distance and its axis, as the simulator's
     time-of-flight model reduces a frame.
     """
     ok = frame.valid
+    if ok.size == 0:  # a cloud whose zones all saw nothing (dropped)
+        return math.inf, np.zeros(3), True
     if not ok.any():
         return math.nan, np.zeros(3), False
     d = np.where(ok, frame.distance, np.inf)
@@ -228,8 +232,16 @@ def frame_from_image(
 _FLOAT_TYPES = {7: "f4", 8: "f8"}  # sensor_msgs/PointField FLOAT32, FLOAT64
 
 
-def frame_from_cloud(msg: Any, *, max_range: float = math.inf) -> ZoneFrame:
+def frame_from_cloud(
+    msg: Any, *, max_range: float = math.inf, n_zones: int | None = None
+) -> ZoneFrame:
     """A ``PointCloud2`` (fields x, y, z; one point per zone) as a zone frame.
+
+    Args:
+        msg: the ``sensor_msgs/PointCloud2``.
+        max_range: points at or beyond it are nothing seen [m].
+        n_zones: the sensor's zones; the points the cloud lacks are zones that saw nothing
+            (None: no zone was dropped).
 
     Raises:
         BadMessage: no float x, y, z fields, or less data than the points need.
@@ -268,6 +280,10 @@ def frame_from_cloud(msg: Any, *, max_range: float = math.inf) -> ZoneFrame:
     direction[valid] = p[valid] / d[valid, None]
     d[d >= max_range] = math.inf
     d[~valid] = math.nan
+    if n_zones is not None and n < n_zones:  # zones dropped for seeing nothing
+        d = np.concatenate([d, np.full(n_zones - n, math.inf)])
+        direction = np.vstack([direction, np.zeros((n_zones - n, 3))])
+        valid = np.concatenate([valid, np.ones(n_zones - n, bool)])
     return ZoneFrame(stamp_seconds(msg.header.stamp), d, direction, valid)
 
 
