@@ -40,7 +40,8 @@ command, a warning (at most once a second) and an ERROR diagnostic naming the se
 stale command. A single failed reading (every zone NaN or invalid) reaches the controller as a
 failed reading, as the simulator's model hands it over. A message stamped before the one held
 is dropped (out of order), unless the held one lies in the future (the clock jumped back). A
-message that cannot be decoded is counted and named, never raised. One status per sensor
+message that cannot be decoded is counted and named, never raised. When the clock jumps back,
+the path keeps its progress (its start moves back with the clock). One status per sensor
 (rate, age, state) joins the diagnostics every ``1 / sensor_diagnostics_hz`` and at once when
 a sensor is at fault.
 """
@@ -226,6 +227,7 @@ class SkinNode(Node):
         self._last_warn = -math.inf
         self._last_sensor_diag = -math.inf
         self.first_state = -math.inf  # stamp of the first joint state [s]
+        self.last_now = -math.inf  # the node's clock at the last tick [s]
         t = cfg.topics
         skin_names = list(self.tick.skin.names)
         unknown = sorted(set(cfg.inputs.sensors) - set(skin_names))
@@ -349,8 +351,8 @@ class SkinNode(Node):
             return
         old = st.frame
         if old is not None and frame.stamp < old.stamp:
-            now = self._now()
-            if old.stamp - now <= self.cfg.inputs.future_tolerance_s:
+            # the clock as the last tick read it: a held frame ahead of it, the clock jumped back
+            if old.stamp - self.last_now <= self.cfg.inputs.future_tolerance_s:
                 st.out_of_order += 1  # keep the newer frame
                 return
             st.stamps.clear()  # the held frame lies in the future: the clock jumped back
@@ -437,6 +439,9 @@ class SkinNode(Node):
             The joint velocities commanded (zero when the data cannot be used).
         """
         now = now_t.nanoseconds * 1e-9
+        if self.last_now - now > self.cfg.inputs.future_tolerance_s and self.path is not None:
+            self.t0 -= self.last_now - now  # the clock jumped back: the path keeps its progress
+        self.last_now = now
         why = self.fresh(now)
         values: dict[str, Any]
         if why is not None:
