@@ -80,3 +80,59 @@ def test_case1_over_ros2_matches_the_in_process_run(over_ros: tuple) -> None:
         assert res[key] == pytest.approx(m[key], abs=0.05), key
     assert res["return_time_s"] == pytest.approx(m["return_time_s"], abs=0.2)
     assert res["min_clearance_m"] > 0.1  # the sphere is passed at a distance
+
+
+TOF_SCENE = """
+name = "ros2-tof"
+t_s = 0.002
+duration = 4.0
+mode = "kinematic"
+seed = 3
+[sensor_model]
+kind = "vl53l5cx-8x8"
+self_sensing = false
+[[robot]]
+name = "youbot"
+skin = "base8"
+skin_params = { rest_length = 0.9, threshold = 0.4, range = 1.0 }
+initial_q = [0, 0, 0, 0, 1.4, 1.0, 0.5, 0]
+controller = "nsb-arctan"
+task = "planar"
+params = { gamma_o = 1.0, gamma_g = 2.0, K = 20.0, eps = 0.08 }
+[robot.path]
+points = [[0, 0], [2.0, 0]]
+speed = 0.5
+[[obstacle]]
+name = "sphere"
+type = "sphere"
+size = [0.15]
+pos = [1.2, 0.1, 0.15]
+"""
+
+
+def test_a_time_of_flight_skin_over_ros2_sends_zone_images_and_matches_one_process(
+    tmp_path,
+) -> None:
+    """``ros2-demo SCENE --sensor-model vl53l5cx-8x8`` (a short scene): zone images at 15 Hz."""
+    from typer.testing import CliRunner
+
+    from springskin.cli import app
+
+    scene = tmp_path / "tof.toml"
+    scene.write_text(TOF_SCENE)
+    out = tmp_path / "demo"
+    args = ["ros2-demo", str(scene), "--out", str(out), "--sensor-model", "vl53l5cx-8x8"]
+    args += ["--domain-id", str(1 + (os.getpid() + 3) % 100)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    cfg = load_config(out / "node.toml")
+    assert {cfg.inputs.of(s).kind for s in ("base_front", "base_left")} == {"zones-image"}
+    ros = json.loads((out / "metrics.json").read_text())
+    one = json.loads((out / "in_process_metrics.json").read_text())
+    assert ros["ros2"]["exchanges"] == 399
+    # 8 sensors at 15 Hz for 4 s, each frame published once: about 8 * 60
+    assert 8 * 55 <= ros["ros2"]["zone_frames"] <= 8 * 61
+    assert ros["ros2"]["zero_answers"] == 0  # the node never had to stop the robot
+    assert one["min_clearance_m"] < 0.5  # the sphere is close enough to be avoided
+    for key in KEYS:
+        assert ros[key] == pytest.approx(one[key], abs=0.02), key

@@ -39,6 +39,36 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
 
         run_node(cfg, use_sim_time=True if use_sim_time else None)
 
+    @app.command("ros2-watchdog")
+    @friendly
+    def ros2_watchdog(
+        timeout: Annotated[float, typer.Option(help="Heartbeat timeout T [s].")] = 0.05,
+        heartbeat: Annotated[
+            str, typer.Option(help="The node's stamped commands (JointState).")
+        ] = "commands_stamped",
+        commands: Annotated[
+            str, typer.Option(help="The forward controller's topic.")
+        ] = "/forward_velocity_controller/commands",
+        cmd_vel: Annotated[str, typer.Option(help="The base's Twist topic ('' : none).")] = (
+            "/cmd_vel"
+        ),
+        joints: Annotated[
+            int, typer.Option(help="Zero command length before the first heartbeat.")
+        ] = 0,
+        rate: Annotated[float, typer.Option(help="Check rate [Hz].")] = 100.0,
+    ) -> None:
+        """The robot side's watchdog: zero commands when the heartbeat is older than T."""
+        from springskin.ros2.watchdog import run_watchdog
+
+        run_watchdog(
+            timeout_s=timeout,
+            heartbeat=heartbeat,
+            commands=commands,
+            cmd_vel=cmd_vel,
+            n_joints=joints,
+            rate_hz=rate,
+        )
+
     @app.command("ros2-sim")
     @friendly
     def ros2_sim(
@@ -115,6 +145,8 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
                 "rate_hz": rate,
                 "exchanges": bridge.exchanges,
                 "late_ticks": bridge.late,
+                "zero_answers": bridge.zero_answers,
+                "zone_frames": bridge.frames,
                 "round_trip_ms_mean": wait_ms,
             },
         }

@@ -226,6 +226,11 @@ class NodeConfig(FromFile):
         description="sensor_msgs/JointState with the commanded velocities, stamped: the "
         "robot side's watchdog reads it ('' : none)",
     )
+    loop: Literal["timer", "thread"] = Field(
+        default="timer",
+        description="timer: an rclpy timer in the executor (follows /clock); thread: a loop "
+        "thread of its own at absolute deadlines of the wall clock",
+    )
     sensor_diagnostics_hz: float = Field(
         default=1.0, gt=0, description="one status per sensor this often (at once on a fault)"
     )

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -71,7 +72,7 @@ from springskin.ros2.zones import (
 )
 from springskin.sim.trajectory import PolylineTrajectory
 
-__all__ = ["SensorState", "SkinNode", "make_executor", "run_node"]
+__all__ = ["LoopThread", "SensorState", "SkinNode", "make_executor", "run_node"]
 
 rclpy = import_rclpy()
 try:
@@ -228,6 +229,8 @@ class SkinNode(Node):
         self._last_sensor_diag = -math.inf
         self.first_state = -math.inf  # stamp of the first joint state [s]
         self.last_now = -math.inf  # the node's clock at the last tick [s]
+        # callbacks and the tick may run on two threads (LoopThread): one lock for the data
+        self.lock = threading.Lock()
         t = cfg.topics
         skin_names = list(self.tick.skin.names)
         unknown = sorted(set(cfg.inputs.sensors) - set(skin_names))
@@ -281,6 +284,10 @@ class SkinNode(Node):
 
     # -- inputs ------------------------------------------------------------------------------
     def _on_joint_state(self, msg: JointState) -> None:
+        with self.lock:
+            self._joint_state(msg)
+
+    def _joint_state(self, msg: JointState) -> None:
         names = tuple(msg.name)
         if names != self._names_seen:
             want = [self.tick.joint_names[i] for i in self.from_js]
@@ -303,9 +310,10 @@ class SkinNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
-        self.q[self.odom_idx] = (p.x, p.y, yaw)
-        self.odom_stamp = _seconds(msg.header.stamp)
-        self.q_stamp = min(self.js_stamp, self.odom_stamp)
+        with self.lock:
+            self.q[self.odom_idx] = (p.x, p.y, yaw)
+            self.odom_stamp = _seconds(msg.header.stamp)
+            self.q_stamp = min(self.js_stamp, self.odom_stamp)
 
     def _on_range(self, k: int, msg: Range) -> None:
         self._accept(k, msg, frame_from_range)
@@ -349,6 +357,10 @@ class SkinNode(Node):
             st.bad += 1
             st.error = str(err)
             return
+        with self.lock:
+            self._hold(k, st, frame)
+
+    def _hold(self, k: int, st: SensorState, frame: ZoneFrame) -> None:
         old = st.frame
         if old is not None and frame.stamp < old.stamp:
             # the clock as the last tick read it: a held frame ahead of it, the clock jumped back
@@ -438,6 +450,10 @@ class SkinNode(Node):
         Returns:
             The joint velocities commanded (zero when the data cannot be used).
         """
+        with self.lock:
+            return self._control(now_t)
+
+    def _control(self, now_t: Any) -> np.ndarray:
         now = now_t.nanoseconds * 1e-9
         if self.last_now - now > self.cfg.inputs.future_tolerance_s and self.path is not None:
             self.t0 -= self.last_now - now  # the clock jumped back: the path keeps its progress
@@ -559,6 +575,66 @@ class SkinNode(Node):
         self.pub_diag.publish(diag)
 
 
+class LoopThread:
+    """The node's loop on a thread of its own, at absolute deadlines of the wall clock.
+
+    It sleeps to ``spin_s`` before each deadline ``t_0 + k / rate_hz``, spins on the clock
+    for the rest, and runs :meth:`SkinNode.control`; the executor serves the subscriptions on
+    the caller's thread. A tick that ends past the next deadline skips the deadlines already
+    gone (counted in :attr:`missed`) instead of bunching ticks. An exception in a tick is
+    logged and the tick publishes a zero command; the loop goes on.
+
+    Args:
+        node: the node (built with ``timer=False``).
+        rate_hz: the loop's rate [Hz].
+        spin_s: how long before a deadline the thread stops sleeping [s].
+    """
+
+    def __init__(self, node: SkinNode, rate_hz: float, spin_s: float = 0.0003) -> None:
+        self.node = node
+        self.period_ns = int(round(1e9 / rate_hz))
+        self.spin_ns = int(spin_s * 1e9)
+        self.missed = 0
+        self.errors = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="springskin-loop", daemon=True)
+
+    def start(self) -> None:
+        """Start the loop."""
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop the loop and wait for its thread."""
+        self._stop.set()
+        self._thread.join(1.0)
+
+    def _run(self) -> None:
+        clock = time.monotonic_ns
+        node = self.node
+        nxt = clock() + self.period_ns
+        while not self._stop.is_set():
+            wait = nxt - clock() - self.spin_ns
+            if wait > 0:
+                time.sleep(wait * 1e-9)
+            while clock() < nxt:
+                pass
+            try:
+                node.control(node.get_clock().now())
+            except Exception as err:  # never let the loop die with the robot moving
+                self.errors += 1
+                node.get_logger().error(f"tick failed, zero command: {err!r}")
+                with node.lock:
+                    node._publish(
+                        node.get_clock().now(), node.tick.zero(), 2, f"tick failed: {err}", {}
+                    )
+            nxt += self.period_ns
+            late = clock() - nxt
+            if late > 0:
+                skip = late // self.period_ns + 1
+                self.missed += int(skip)
+                nxt += skip * self.period_ns
+
+
 def make_executor() -> Any:
     """The events executor of rclpy (less overhead per message), else the single-threaded one."""
     try:
@@ -575,8 +651,12 @@ def run_node(cfg: NodeConfig, *, use_sim_time: bool | None = None) -> None:
     """Run the node until interrupted (Ctrl-C or SIGTERM)."""
     import signal
 
+    sim_time = cfg.use_sim_time if use_sim_time is None else use_sim_time
+    if cfg.loop == "thread" and sim_time:
+        raise Ros2Error(f"{cfg.source}: loop = 'thread' runs on the wall clock, not /clock")
     rclpy.init()
-    node = SkinNode(cfg, use_sim_time=use_sim_time)
+    node = SkinNode(cfg, use_sim_time=use_sim_time, timer=cfg.loop == "timer")
+    loop = LoopThread(node, cfg.rate_hz) if cfg.loop == "thread" else None
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node.get_logger().info(
         f"springskin node {cfg.name}: {node.N} sensors, {cfg.rate_hz:g} Hz, commands "
@@ -586,10 +666,14 @@ def run_node(cfg: NodeConfig, *, use_sim_time: bool | None = None) -> None:
     # the events executor misses timers on simulated time: the node keeps the plain one
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    if loop is not None:
+        loop.start()
     try:
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if loop is not None:
+            loop.stop()
         node.destroy_node()
         rclpy.try_shutdown()

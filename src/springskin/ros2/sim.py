@@ -208,6 +208,8 @@ class SimBridge(Node):
         self.robot_run.controller = self.remote
         self.exchanges = 0
         self.late = 0
+        self.frames = 0  # zone images or point clouds published
+        self.zero_answers = 0  # ticks the node answered with a zero command
         self.step_us: list[float] = []  # the node's tick [µs], from its diagnostics
         self.wait_s = 0.0
         # one executor for the whole run (rclpy.spin_once(node) would make one per call)
@@ -295,6 +297,7 @@ class SimBridge(Node):
                     pub.publish(zone_image(zones, rows, cols, at, fid))
                 else:
                     pub.publish(zone_cloud(zones, zs.axes, at, fid))
+                self.frames += 1
                 continue
             r = Range()
             r.header.stamp = stamp
@@ -328,6 +331,8 @@ class SimBridge(Node):
             self._exec.spin_once(timeout_sec=0.01)
         self.wait_s += time.monotonic() - t0
         self.exchanges += 1
+        if self.diag_values.get("zero_command"):
+            self.zero_answers += 1
         if "step_us" in self.diag_values:
             self.step_us.append(float(self.diag_values["step_us"]))
         if float(self.diag_values.get("joint_state_age_s") or 0.0) > 1e-9:
