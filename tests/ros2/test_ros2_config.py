@@ -105,3 +105,48 @@ def test_without_rclpy_the_commands_say_how_to_install_it(
     res = CliRunner().invoke(app, ["ros2-demo", "case1", "--out", str(tmp_path)])
     assert res.exit_code == 2 and "springskin[ros2]" in res.output
     assert "Traceback" not in res.output
+
+
+def test_the_panda_example_reads_a_multizone_skin_as_zone_images() -> None:
+    from springskin.ros2.tick import ControllerTick
+
+    cfg = load_config(EXAMPLES / "panda_tof.toml")
+    tick = ControllerTick(cfg.robot, cfg.dt, base_dir=cfg.base_dir, source=cfg.source)
+    assert len(tick.skin) == 24 and cfg.base == "joints"
+    name = tick.skin.names[3]
+    inp = cfg.inputs.of(name)
+    assert inp.kind == "zones-image" and inp.n_zones() == 64
+    assert inp.topic_of(name, cfg.topics) == f"/skin/{name}/image"
+    assert inp.frame_of(name) == f"skin/{name}"
+    assert inp.timeout_or(cfg.stale_after_s) == pytest.approx(1 / 15 + 0.005 + 2 / 15)
+    yaml = pytest.importorskip("yaml")
+    ctl = yaml.safe_load((EXAMPLES / "panda_controllers.yaml").read_text())
+    assert ctl["forward_velocity_controller"]["ros__parameters"]["joints"] == list(tick.joint_names)
+    assert ctl["controller_manager"]["ros__parameters"]["update_rate"] == cfg.rate_hz
+
+
+def test_inputs_overrides_are_validated_and_named() -> None:
+    data = tomllib.loads((EXAMPLES / "youbot.toml").read_text())
+    data["inputs"] = {"kind": "zones-image", "sensors": {"base_left": {"zero_mm": "maybe"}}}
+    with pytest.raises(InvalidFile, match="sensors.base_left.zero_mm"):
+        parse_config(data, "bad.toml")
+    data["inputs"] = {"kind": "pointcloud", "model": "vl53l9"}
+    with pytest.raises(InvalidFile, match="unknown sensor model 'vl53l9'"):
+        parse_config(data, "bad.toml")
+    data["inputs"] = {"kind": "zones-image", "sensors": {"base_left": {"kind": "range"}}}
+    cfg = parse_config(data, "ok.toml")
+    assert cfg.inputs.of("base_left").kind == "range"
+    assert cfg.inputs.of("base_front").kind == "zones-image"
+    assert cfg.inputs.of("base_left").topic_of("base_left", cfg.topics) == "/skin/base_left"
+
+
+def test_a_robot_description_replaces_the_model(tmp_path) -> None:
+    from springskin.ros2.config import with_robot_description
+
+    cfg = load_config(EXAMPLES / "panda_tof.toml")
+    urdf = Path(__file__).resolve().parents[1] / "data" / "robots" / "arm2.urdf"
+    new = with_robot_description(cfg, urdf)
+    assert new.robot.model == str(urdf) and new.robot.skin == cfg.robot.skin
+    assert new.source == cfg.source and new.base_dir == cfg.base_dir
+    with pytest.raises(InvalidFile, match="no such file"):
+        with_robot_description(cfg, tmp_path / "missing.urdf")

@@ -27,14 +27,20 @@ def register(app: typer.Typer, friendly: Callable[[Any], Any], console: Console)
         use_sim_time: Annotated[
             bool, typer.Option(help="Follow /clock (the simulator's time).")
         ] = False,
+        robot_description: Annotated[
+            Path | None,
+            typer.Option(help="The robot's URDF (the robot_description) instead of robot.model."),
+        ] = None,
     ) -> None:
         """The controller as a ROS 2 node.
 
-        JointState + Range in, velocity commands out.
+        JointState + the skin's ranges, zone images or point clouds in, velocity commands out.
         """
-        from springskin.ros2.config import load_config
+        from springskin.ros2.config import load_config, with_robot_description
 
         cfg = load_config(config)
+        if robot_description is not None:
+            cfg = with_robot_description(cfg, robot_description)
         from springskin.ros2.node import run_node
 
         run_node(cfg, use_sim_time=True if use_sim_time else None)

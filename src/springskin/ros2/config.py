@@ -48,6 +48,7 @@ __all__ = [
     "Topics",
     "load_config",
     "parse_config",
+    "with_robot_description",
     "BASE_JOINTS",
     "INPUT_KINDS",
 ]
@@ -257,6 +258,20 @@ def parse_config(data: dict[str, Any], source: str, base_dir: Path | None = None
     cfg._source = source
     cfg._base_dir = base_dir or Path(".")
     return cfg
+
+
+def with_robot_description(cfg: NodeConfig, urdf: str | Path) -> NodeConfig:
+    """The configuration with the robot's URDF file (its ``robot_description``) as the model.
+
+    Raises:
+        InvalidFile: no such file.
+    """
+    p = Path(urdf)
+    if not p.is_file():
+        raise InvalidFile(p, "(file)", "no such file (the robot's URDF)")
+    new = cfg.model_copy(update={"robot": cfg.robot.model_copy(update={"model": str(p.resolve())})})
+    new._source, new._base_dir = cfg.source, cfg.base_dir
+    return new
 
 
 def load_config(path: str | Path) -> NodeConfig:
