@@ -245,3 +245,29 @@ def test_run_mcap_from_a_run_folder_is_the_same_file(written: tuple, tmp_path: P
 
     write(again, rec, rate_hz=RATE)
     assert (tmp_path / "run.mcap").read_bytes() == again.read_bytes()
+
+
+def test_the_foxglove_layout_shows_topics_run_mcap_holds(written: tuple) -> None:
+    """The layout shipped beside the writer names the topics and keys of a youBot's run.mcap."""
+    import re
+    from importlib.resources import files
+
+    _, arrays, _, msgs, _ = written
+    layout = json.loads((files("springskin.report") / "foxglove_layout.json").read_text())
+    panels = layout["configById"]
+    named = set(panels["3D!springskin"]["topics"])
+    paths = [p["value"] for k, c in panels.items() if k.startswith("Plot!") for p in c["paths"]]
+    named |= {re.match(r"(/[^.]+)", p).group(1) for p in paths}
+    named.add(panels["DiagnosticSummary!springskin"]["topicToRender"])
+    assert named <= set(msgs), named - set(msgs)
+    keys = {kv.key for kv in msgs["/youbot/diagnostics"][0].ros_msg.status[0].values}
+    for p in paths:
+        for key in re.findall(r'key=="([^"]+)"', p):
+            assert key in keys, key
+
+    def leaves(node):
+        if isinstance(node, str):
+            return [node]
+        return leaves(node["first"]) + leaves(node["second"])
+
+    assert sorted(leaves(layout["layout"])) == sorted(panels)
