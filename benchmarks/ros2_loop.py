@@ -18,7 +18,11 @@ whole :meth:`SkinNode.control`: kinematics, controller, publishing), and the sha
 with no tick started (missed). Writes JSON (``--out``), one entry per mode and repetition,
 and prints medians and p99.
 
-Run: ``python benchmarks/ros2_loop.py --seconds 10 --repeat 3 --out ros2_loop.json``.
+The node publishes its status at ``--diagnostics-hz`` (50 Hz by default; at once on a fault)
+and the command, the twist and the heartbeat every tick. The machine's load average at the
+start and the end goes into the JSON: timings on a shared machine mean little without it.
+
+Run: ``python benchmarks/ros2_loop.py --seconds 8 --repeat 3 --out docs/ros2_loop.json``.
 """
 
 from __future__ import annotations
@@ -93,7 +97,7 @@ def feed(seconds: float) -> None:
     rclpy.try_shutdown()
 
 
-def measure(mode: str, rate: float, seconds: float) -> dict:
+def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None) -> dict:
     """Run the node in ``mode`` for ``seconds`` after a 2 s warm-up; the tick statistics."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -103,6 +107,8 @@ def measure(mode: str, rate: float, seconds: float) -> dict:
 
     data = tomllib.loads(EXAMPLE.read_text())
     data["rate_hz"] = rate
+    if diagnostics_hz:
+        data["diagnostics_hz"] = diagnostics_hz
     data["inputs"] = {"kind": "zones-image", "model": "vl53l5cx-8x8", "qos": "reliable"}
     cfg = parse_config(data, str(EXAMPLE), EXAMPLE.parent)
     rclpy.init()
@@ -179,6 +185,9 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", type=Path, default=Path("ros2_loop.json"))
+    ap.add_argument(
+        "--diagnostics-hz", type=float, default=50.0, help="the node's status rate (0: every tick)"
+    )
     ap.add_argument("--feed", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -186,13 +195,14 @@ def main() -> None:
         feed(args.feed)
         return
     if args.one is not None:
-        print(json.dumps(measure(args.one, args.rate, args.seconds)))
+        print(json.dumps(measure(args.one, args.rate, args.seconds, args.diagnostics_hz)))
         return
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(random.randint(120, 200))
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     me = [sys.executable, str(Path(__file__).resolve())]
+    load0 = os.getloadavg()
     results = []
     for rep in range(args.repeat):
         for mode in args.mode:
@@ -200,7 +210,12 @@ def main() -> None:
             try:
                 time.sleep(3.0)  # the feeder is up and publishing
                 run = [*me, "--one", mode, "--rate", str(args.rate)]
-                run += ["--seconds", str(args.seconds)]
+                run += [
+                    "--seconds",
+                    str(args.seconds),
+                    "--diagnostics-hz",
+                    str(args.diagnostics_hz),
+                ]
                 out = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
                 r = json.loads(out.stdout.strip().splitlines()[-1])
                 r["repetition"] = rep
@@ -223,6 +238,9 @@ def main() -> None:
             for k in ("lateness_us_p99", "tick_us_median", "tick_us_p99", "missed_share")
         }
     meta = {"rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat}
+    meta["diagnostics_hz"] = args.diagnostics_hz
+    meta["load_average_at_start"] = load0
+    meta["load_average_at_end"] = os.getloadavg()
     meta["cpus"] = os.cpu_count()
     args.out.write_text(
         json.dumps({"meta": meta, "runs": results, "median_of_runs": summary}, indent=2)

@@ -232,6 +232,12 @@ class NodeConfig(FromFile):
         description="timer: an rclpy timer in the executor (follows /clock); thread: a loop "
         "thread of its own at absolute deadlines of the wall clock",
     )
+    diagnostics_hz: float | None = Field(
+        default=None,
+        gt=0,
+        description="the node's status this often (at once on a fault); None: every tick "
+        "(what ros2-sim's lockstep reads)",
+    )
     sensor_diagnostics_hz: float = Field(
         default=1.0, gt=0, description="one status per sensor this often (at once on a fault)"
     )

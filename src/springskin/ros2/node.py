@@ -226,7 +226,7 @@ class SkinNode(Node):
         self.ticks = 0
         self.zero_ticks = 0
         self._last_warn = -math.inf
-        self._last_sensor_diag = -math.inf
+        self._last_sensor_diag = self._last_diag = -math.inf
         self.first_state = -math.inf  # stamp of the first joint state [s]
         self.last_now = -math.inf  # the node's clock at the last tick [s]
         # callbacks and the tick may run on two threads (LoopThread): one lock for the data
@@ -551,12 +551,18 @@ class SkinNode(Node):
             self.pub_twist.publish(tw)
             twist = (tw.linear.x, tw.linear.y, tw.angular.z)
         stamp = now_t.to_msg()
+        now = now_t.nanoseconds * 1e-9
         if self.pub_beat is not None:
             beat = JointState()
             beat.header.stamp = stamp
             beat.name = self.beat_names
             beat.velocity = [*out.data, *twist]
             self.pub_beat.publish(beat)
+        every = self.cfg.diagnostics_hz
+        fault = level == DiagnosticStatus.ERROR or bool(values.get("failed"))
+        if every is not None and not fault and 0 <= now - self._last_diag < 1.0 / every:
+            return
+        self._last_diag = now
         diag = DiagnosticArray()
         diag.header.stamp = stamp
         st = DiagnosticStatus()
@@ -566,9 +572,7 @@ class SkinNode(Node):
         st.hardware_id = self.cfg.robot.name
         st.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]
         diag.status = [st]
-        now = now_t.nanoseconds * 1e-9
         period = 1.0 / self.cfg.sensor_diagnostics_hz
-        fault = level == DiagnosticStatus.ERROR or bool(values.get("failed"))
         if fault or not (0 <= now - self._last_sensor_diag < period):
             diag.status.extend(self.sensor_statuses(now))
             self._last_sensor_diag = now
@@ -612,7 +616,7 @@ class LoopThread:
         clock = time.monotonic_ns
         node = self.node
         nxt = clock() + self.period_ns
-        while not self._stop.is_set():
+        while not self._stop.is_set() and node.context.ok():
             wait = nxt - clock() - self.spin_ns
             if wait > 0:
                 time.sleep(wait * 1e-9)

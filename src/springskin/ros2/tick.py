@@ -159,10 +159,14 @@ class ControllerTick:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
         target = Target(np.asarray(x_d, float), np.asarray(xdot_d, float), np.asarray(R_d, float))
-        if direction is None:
-            world = sp.normal
-        else:
-            world = np.einsum("ni,nij->nj", np.asarray(direction, float), sensor_frames(sp.normal))
+        world = sp.normal
+        if direction is not None:
+            # only a finite reading's direction counts: turn those into the world frame
+            seen = np.isfinite(distance)
+            if seen.any():
+                world = sp.normal.copy()
+                d = np.asarray(direction, float)[seen]
+                world[seen] = np.einsum("ni,nij->nj", d, sensor_frames(sp.normal[seen]))
         return ctl.step(distance, world, valid, target, t, enabled=enabled)
 
     def zero(self) -> np.ndarray:

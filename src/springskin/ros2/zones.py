@@ -117,16 +117,23 @@ def reduce_frame(frame: ZoneFrame) -> tuple[float, np.ndarray, bool]:
 
 
 def sensor_frames(normals: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) sensor frames (rows x, y, z) of N normals, as ``sensor_frame`` builds each."""
+    """(N, 3, 3) sensor frames (rows x, y, z) of N normals, as ``sensor_frame`` builds each.
+
+    The cross products are written out (``np.cross`` costs more than the rest of a tick).
+    """
     n = np.asarray(normals, float)
-    z = n / np.linalg.norm(n, axis=1, keepdims=True)
-    up = np.zeros_like(z)
-    flat = np.abs(z[:, 2]) < 0.99
-    up[flat, 2] = 1.0
-    up[~flat, 0] = 1.0
-    x = np.cross(up, z)
-    x /= np.linalg.norm(x, axis=1, keepdims=True)
-    return np.stack([x, np.cross(z, x), z], axis=1)
+    z = n / np.sqrt((n * n).sum(axis=1))[:, None]
+    zx, zy, zz = z[:, 0], z[:, 1], z[:, 2]
+    flat = np.abs(zz) < 0.99
+    # x = up x z, up = e_z where the normal is not vertical, else e_x
+    x = np.empty_like(z)
+    x[:, 0] = np.where(flat, -zy, 0.0)
+    x[:, 1] = np.where(flat, zx, -zz)
+    x[:, 2] = np.where(flat, 0.0, zy)
+    x /= np.sqrt((x * x).sum(axis=1))[:, None]
+    xx, xy, xz = x[:, 0], x[:, 1], x[:, 2]
+    y = np.stack([zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx], axis=1)
+    return np.stack([x, y, z], axis=1)
 
 
 @dataclass(frozen=True)
