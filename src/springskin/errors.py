@@ -150,6 +150,14 @@ class Ros2Unavailable(Ros2Error):
         )
 
 
+class BadMessage(Ros2Error):
+    """A sensor message that cannot be decoded (its encoding, size or fields).
+
+    The ROS 2 node counts it against the sensor and names it in its diagnostics; it never
+    leaves a callback.
+    """
+
+
 class FileErrors(InvalidFile):
     """Several errors in one file, all reported at once (one line each).
 

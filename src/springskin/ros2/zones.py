@@ -37,7 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from springskin.errors import SpringskinError
+from springskin.errors import BadMessage
 from springskin.sensing.system import zone_rays
 from springskin.sensing.tof import tof_spec
 
@@ -55,13 +55,6 @@ __all__ = [
 
 _AXIS = np.array([[0.0, 0.0, 1.0]])
 _AXIS.setflags(write=False)
-
-
-class BadMessage(SpringskinError):
-    """A message that cannot be decoded (wrong encoding, size or fields).
-
-    The node counts it against the sensor and names it in its diagnostics; it never raises.
-    """
 
 
 def stamp_seconds(stamp: Any) -> float:
