@@ -246,3 +246,25 @@ def test_sensor_frames_are_the_models_sensor_frame() -> None:
     frames = sensor_frames(normals)
     for n, f in zip(normals, frames, strict=True):
         np.testing.assert_allclose(f, sensor_frame(n), atol=1e-12)
+
+
+def test_zone_images_with_a_camera_info_layout_give_the_models_readings(ctx, scene_8x8) -> None:
+    from sensor_msgs.msg import CameraInfo
+
+    scn, q, sp, sens, reading, t = scene_8x8
+    node = _node(ctx, scn, {"kind": "zones-image", "layout": "camera_info"})
+    try:
+        assert node.sensors[0].layout is None  # until the CameraInfo comes
+        name = node.tick.skin.names[0]
+        node._on_image(0, _driver_image(sens.held_zones[0], 8, 8, float(sens.held[0, 0]), name))
+        assert node.sensors[0].frame is None and node.sensors[0].error == "no CameraInfo yet"
+        spec = tof_spec("vl53l5cx-8x8")
+        ci = CameraInfo()
+        ci.height, ci.width = spec.zones
+        ci.k = ZoneLayout.from_model("vl53l5cx-8x8").camera_k(spec.fov_deg)
+        for k, name in enumerate(node.tick.skin.names):
+            node._on_camera_info(k, ci)
+            node._on_image(k, _driver_image(sens.held_zones[k], 8, 8, float(sens.held[k, 0]), name))
+        _assert_same_readings(node, sp, reading, 0.0005)
+    finally:
+        node.destroy_node()
