@@ -604,7 +604,14 @@ class LoopThread:
         self._thread = threading.Thread(target=self._run, name="springskin-loop", daemon=True)
 
     def start(self) -> None:
-        """Start the loop."""
+        """Start the loop; the interpreter's thread switch interval drops to a tenth of a period.
+
+        (By default Python hands the GIL between threads every 5 ms, longer than a period at
+        500 Hz: the executor's thread would hold the loop up.)
+        """
+        import sys
+
+        sys.setswitchinterval(min(sys.getswitchinterval(), self.period_ns * 1e-10))
         self._thread.start()
 
     def stop(self) -> None:
@@ -621,7 +628,7 @@ class LoopThread:
             if wait > 0:
                 time.sleep(wait * 1e-9)
             while clock() < nxt:
-                pass
+                time.sleep(0)  # spin, but let the executor's thread take the GIL
             try:
                 node.control(node.get_clock().now())
             except Exception as err:  # never let the loop die with the robot moving
