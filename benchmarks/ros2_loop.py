@@ -14,7 +14,8 @@ wall clock for ``--seconds``, in one of three ways:
   subscriptions in the main thread (``springskin ros2 --loop thread``).
 
 Per tick: its lateness (start minus its deadline ``t_first + k / rate``), its duration (the
-whole :meth:`SkinNode.control`: kinematics, controller, publishing), and the share of periods
+whole :meth:`SkinNode.control`: kinematics, controller, publishing; in wall time and in the
+loop thread's CPU time, which the machine's load does not stretch), and the share of periods
 with no tick started (missed). Writes JSON (``--out``), one entry per mode and repetition,
 and prints medians and p99.
 
@@ -92,8 +93,11 @@ def feed(seconds: float) -> None:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        ex.spin_once(timeout_sec=0.05)
+    try:
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+    except Exception:  # terminated by the benchmark: stop quietly
+        pass
     rclpy.try_shutdown()
 
 
@@ -115,16 +119,18 @@ def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None
     node = SkinNode(cfg, timer=mode != "thread")
     starts: list[int] = []
     durations: list[int] = []
+    cpu: list[int] = []
     zero = [0]
     control = node.control
-    clock = time.perf_counter_ns
+    clock, cpu_clock = time.perf_counter_ns, time.thread_time_ns
 
     def timed(now_t):
-        t0 = clock()
+        t0, c0 = clock(), cpu_clock()
         qdot = control(now_t)
-        t1 = clock()
+        t1, c1 = clock(), cpu_clock()
         starts.append(t0)
         durations.append(t1 - t0)
+        cpu.append(c1 - c0)
         zero[0] += not qdot.any()
         return qdot
 
@@ -156,6 +162,7 @@ def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None
     rclpy.try_shutdown()
     s = np.asarray(starts[n_warm or 0 :], float) * 1e-9
     d = np.asarray(durations[n_warm or 0 :], float) * 1e-9
+    c = np.asarray(cpu[n_warm or 0 :], float) * 1e-9
     period = 1.0 / rate
     k = np.floor((s - s[0]) / period + 1e-6)  # the period each tick started in
     late = np.maximum((s - s[0]) - k * period, 0.0)  # its start after that period's deadline
@@ -173,6 +180,8 @@ def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None
         "lateness_us_p99": float(np.percentile(late, 99) * 1e6),
         "tick_us_median": float(np.median(d) * 1e6),
         "tick_us_p99": float(np.percentile(d, 99) * 1e6),
+        "tick_cpu_us_median": float(np.median(c) * 1e6),
+        "tick_cpu_us_p99": float(np.percentile(c, 99) * 1e6),
         "zero_command_ticks": zero[0],
     }
 
@@ -235,7 +244,14 @@ def main() -> None:
         rs = [r for r in results if r["mode"] == mode]
         summary[mode] = {
             k: float(np.median([r[k] for r in rs]))
-            for k in ("lateness_us_p99", "tick_us_median", "tick_us_p99", "missed_share")
+            for k in (
+                "lateness_us_p99",
+                "tick_us_median",
+                "tick_us_p99",
+                "tick_cpu_us_median",
+                "tick_cpu_us_p99",
+                "missed_share",
+            )
         }
     meta = {"rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat}
     meta["diagnostics_hz"] = args.diagnostics_hz

@@ -227,10 +227,11 @@ class NodeConfig(FromFile):
         description="sensor_msgs/JointState with the commanded velocities, stamped: the "
         "robot side's watchdog reads it ('' : none)",
     )
-    loop: Literal["timer", "thread"] = Field(
+    loop: Literal["timer", "events", "thread"] = Field(
         default="timer",
-        description="timer: an rclpy timer in the executor (follows /clock); thread: a loop "
-        "thread of its own at absolute deadlines of the wall clock",
+        description="timer: an rclpy timer in the single-threaded executor (follows /clock); "
+        "events: the timer in rclpy's events executor (wall clock); thread: a loop thread of "
+        "its own at absolute deadlines of the wall clock",
     )
     diagnostics_hz: float | None = Field(
         default=None,

@@ -663,10 +663,10 @@ def run_node(cfg: NodeConfig, *, use_sim_time: bool | None = None) -> None:
     import signal
 
     sim_time = cfg.use_sim_time if use_sim_time is None else use_sim_time
-    if cfg.loop == "thread" and sim_time:
-        raise Ros2Error(f"{cfg.source}: loop = 'thread' runs on the wall clock, not /clock")
+    if cfg.loop != "timer" and sim_time:
+        raise Ros2Error(f"{cfg.source}: loop = {cfg.loop!r} runs on the wall clock, not /clock")
     rclpy.init()
-    node = SkinNode(cfg, use_sim_time=use_sim_time, timer=cfg.loop == "timer")
+    node = SkinNode(cfg, use_sim_time=use_sim_time, timer=cfg.loop != "thread")
     loop = LoopThread(node, cfg.rate_hz) if cfg.loop == "thread" else None
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node.get_logger().info(
@@ -674,8 +674,8 @@ def run_node(cfg: NodeConfig, *, use_sim_time: bool | None = None) -> None:
         f"{', '.join(node.cmd_joint_names)} on {cfg.topics.commands}"
         + (f", base on {cfg.topics.cmd_vel}" if node.base_idx else "")
     )
-    # the events executor misses timers on simulated time: the node keeps the plain one
-    executor = SingleThreadedExecutor()
+    # the events executor misses timers on simulated time: there the node keeps the plain one
+    executor = make_executor() if cfg.loop == "events" else SingleThreadedExecutor()
     executor.add_node(node)
     if loop is not None:
         loop.start()
