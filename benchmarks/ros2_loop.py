@@ -186,6 +186,29 @@ def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None
     }
 
 
+NAMES = {
+    "executor": "rclpy timer, SingleThreadedExecutor",
+    "events": "rclpy timer, EventsExecutor",
+    "thread": 'loop thread (`loop = "thread"`)',
+}
+
+
+def table(data: dict) -> str:
+    """The Markdown table of docs/ros2.md from this script's JSON (medians of the runs)."""
+    rows = [
+        "| loop | tick median [µs] | tick p99 [µs] | tick CPU median [µs] | tick CPU p99 [µs] "
+        "| start lateness p99 [µs] | periods missed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for mode, v in data["median_of_runs"].items():
+        rows.append(
+            f"| {NAMES[mode]} | {v['tick_us_median']:.0f} | {v['tick_us_p99']:.0f} "
+            f"| {v['tick_cpu_us_median']:.0f} | {v['tick_cpu_us_p99']:.0f} "
+            f"| {v['lateness_us_p99']:.0f} | {100 * v['missed_share']:.0f} % |"
+        )
+    return "\n".join(rows)
+
+
 def main() -> None:
     """Command line: ``--mode``, ``--rate``, ``--seconds``, ``--repeat``, ``--out``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from springskin.errors import SpringskinError
+from springskin.errors import InvalidFile, SpringskinError, file_error
 from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
@@ -60,6 +60,7 @@ from springskin.sim.assembly import (
     scenario_skin,
 )
 from springskin.sim.checks import check_start
+from springskin.sim.loading import run_problems
 from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
@@ -90,6 +91,11 @@ class Simulation:
         controller: override every robot's controller by this name.
         kinematic: force kinematic mode.
         duration: override the duration [s].
+
+    Raises:
+        InvalidFile: the scenario cannot run as written; every problem the robots' models
+            reveal is listed (:func:`springskin.sim.loading.run_problems`), in the file's
+            order.
     """
 
     def __init__(
@@ -105,10 +111,17 @@ class Simulation:
         self.duration = scn.duration if duration is None else float(duration)
         if self.duration <= 0:
             raise SpringskinError(f"duration must be positive, got {self.duration}")
-        self.world = build_world(scn)
         self.controller_override = controller
-        self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
-        check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
+        try:
+            self.world = build_world(scn)
+            self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
+            check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
+        except InvalidFile:
+            # the first problem stopped the build: list every one, in the file's order
+            problems = run_problems(scn, controller)  # the error caught is among them
+            if not problems:
+                raise
+            raise file_error(scn.source, problems) from None
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
     def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:
