@@ -41,18 +41,54 @@ def register(
         use_sim_time: Annotated[
             bool, typer.Option(help="Follow /clock (the simulator's time).")
         ] = False,
+        robot_description: Annotated[
+            Path | None,
+            typer.Option(help="The robot's URDF (the robot_description) instead of robot.model."),
+        ] = None,
     ) -> None:
         """The controller as a ROS 2 node.
 
-        JointState + Range in, velocity commands out.
+        JointState + the skin's ranges, zone images or point clouds in, velocity commands out.
         """
-        from springskin.ros2.config import load_config
+        from springskin.ros2.config import load_config, with_robot_description
 
         cfg = load_config(config)
+        if robot_description is not None:
+            cfg = with_robot_description(cfg, robot_description)
         prepare()
         from springskin.ros2.node import run_node
 
         run_node(cfg, use_sim_time=True if use_sim_time else None)
+
+    @app.command("ros2-watchdog")
+    @friendly
+    def ros2_watchdog(
+        timeout: Annotated[float, typer.Option(help="Heartbeat timeout T [s].")] = 0.05,
+        heartbeat: Annotated[
+            str, typer.Option(help="The node's stamped commands (JointState).")
+        ] = "commands_stamped",
+        commands: Annotated[
+            str, typer.Option(help="The forward controller's topic.")
+        ] = "/forward_velocity_controller/commands",
+        cmd_vel: Annotated[str, typer.Option(help="The base's Twist topic ('' : none).")] = (
+            "/cmd_vel"
+        ),
+        joints: Annotated[
+            int, typer.Option(help="Zero command length before the first heartbeat.")
+        ] = 0,
+        rate: Annotated[float, typer.Option(help="Check rate [Hz].")] = 100.0,
+    ) -> None:
+        """The robot side's watchdog: zero commands when the heartbeat is older than T."""
+        from springskin.ros2.watchdog import run_watchdog
+
+        run_watchdog(
+            timeout_s=timeout,
+            heartbeat=heartbeat,
+            commands=commands,
+            cmd_vel=cmd_vel,
+            n_joints=joints,
+            rate_hz=rate,
+        )
 
     @app.command("ros2-sim")
     @friendly
@@ -79,6 +115,10 @@ def register(
             float, typer.Option(help="Longest wait for the node's answer to one tick [s].")
         ] = 10.0,
         mcap: Annotated[bool, typer.Option(help="Also write run.mcap.")] = False,
+        sensor_model: Annotated[
+            str | None,
+            typer.Option(help="Simulate this sensor model (ideal, vl53l5cx-8x8, ...)."),
+        ] = None,
     ) -> None:
         """A scenario's world as a ROS 2 robot.
 
@@ -89,12 +129,17 @@ def register(
         from springskin.sim.scenario import resolve_scenario
 
         scn = with_mode(resolve_scenario(scenario), mode, kinematic)
+        if sensor_model is not None:
+            from springskin.sensing.system import with_sensor_model
+
+            scn = with_sensor_model(scn, sensor_model)
         dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2"), force)
-        topics = None
+        topics = inputs = None
         if config is not None:
             from springskin.ros2.config import load_config
 
-            topics = load_config(config).topics
+            node_cfg = load_config(config)
+            topics, inputs = node_cfg.topics, node_cfg.inputs
         from springskin.analysis.metrics import run_metrics
         from springskin.ros2 import import_rclpy
 
@@ -108,6 +153,7 @@ def register(
                 scn,
                 rate_hz=rate,
                 topics=topics,
+                inputs=inputs,
                 duration=duration,
                 timeout_s=timeout,
             )
@@ -141,6 +187,8 @@ def register(
                 "rate_hz": rate,
                 "exchanges": bridge.exchanges,
                 "late_ticks": bridge.late,
+                "zero_answers": bridge.zero_answers,
+                "zone_frames": bridge.frames,
                 "round_trip_ms_mean": wait_ms,
             },
         }
@@ -180,6 +228,16 @@ def register(
         compare: Annotated[
             bool, typer.Option(help="Also run the scenario in one process, side by side.")
         ] = True,
+        sensor_model: Annotated[
+            str | None,
+            typer.Option(
+                help="Simulate this sensor model; a time-of-flight one is sent as zone images."
+            ),
+        ] = None,
+        inputs: Annotated[
+            str | None,
+            typer.Option(help="Send a time-of-flight model as zones-image or pointcloud."),
+        ] = None,
     ) -> None:
         """The simulator and the node as two processes over ROS 2.
 
@@ -194,6 +252,10 @@ def register(
         from springskin.progress import phase
 
         scn = resolve_scenario(scenario)
+        if sensor_model is not None:
+            from springskin.sensing.system import with_sensor_model
+
+            scn = with_sensor_model(scn, sensor_model)
         dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2-demo"), force)
         prepare()  # both processes then load the kernels from the cache
         dur = scn.duration if duration is None else duration
@@ -206,6 +268,8 @@ def register(
                 rate_hz=rate,
                 duration=duration,
                 domain_id=domain_id,
+                sensor_model=sensor_model,
+                inputs=inputs,
                 progress=ticks,
             )
         from springskin.summary import fit_width, side_by_side_table, summary_table
