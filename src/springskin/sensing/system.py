@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
+from springskin.control.memory import ZoneFrames
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES
 from springskin.sensing.proximity import ProximitySensors
@@ -59,6 +60,7 @@ __all__ = [
     "sensor_frame",
     "with_sensor_model",
     "zone_cones",
+    "zone_geometry",
     "zone_rays",
     "RAY_OFFSET",
 ]
@@ -128,6 +130,14 @@ class IdealSensors:
         """Ideal sensors have no zones."""
         return None
 
+    def zone_frames(self) -> ZoneFrames | None:
+        """Ideal sensors have no zone frames (the memory has nothing to take)."""
+        return None
+
+    def memory_geometry(self) -> None:
+        """Ideal sensors have no zones."""
+        return None
+
 
 def zone_rays(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r"""Ray directions of one sensor in its own frame (z along the normal).
@@ -166,6 +176,41 @@ def zone_rays(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ax = np.array(axes, float)
     ax /= np.linalg.norm(ax, axis=1, keepdims=True)
     return r, np.array(zone, np.int64), ax
+
+
+def zone_geometry(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Each zone's axis and the half-angles of the cones inscribed in it and around it.
+
+    A zone is a cell of the tangent-plane grid of :func:`zone_rays` (cut by the circle of a
+    circular field of view). Its boundary is sampled densely; the inscribed half-angle
+    (``clear_angle``) is the smallest angle between the zone's axis and the boundary, the
+    circumscribing one (``spread``) the largest.
+
+    Returns:
+        (Z, 3) unit zone axes (sensor frame), (Z,) clear_angle [rad], (Z,) spread [rad].
+    """
+    rows, cols = spec.zones
+    half = math.tan(math.radians(spec.fov_deg) / 2.0)
+    _, _, axes = zone_rays(spec)
+    u = np.linspace(0.0, 1.0, 65)
+    clear, spread = np.zeros(rows * cols), np.zeros(rows * cols)
+    for i in range(rows):
+        for j in range(cols):
+            x0, x1 = -half + j * 2 * half / cols, -half + (j + 1) * 2 * half / cols
+            y0, y1 = -half + i * 2 * half / rows, -half + (i + 1) * 2 * half / rows
+            xs = np.concatenate([x0 + (x1 - x0) * u, np.full(65, x1), x1 - (x1 - x0) * u,
+                                 np.full(65, x0)])  # fmt: skip
+            ys = np.concatenate([np.full(65, y0), y0 + (y1 - y0) * u, np.full(65, y1),
+                                 y1 - (y1 - y0) * u])  # fmt: skip
+            if spec.circular:
+                r = np.hypot(xs, ys)
+                scale = np.where(r > half, half / np.maximum(r, 1e-300), 1.0)
+                xs, ys = xs * scale, ys * scale
+            b = np.column_stack([xs, ys, np.ones_like(xs)])
+            b /= np.linalg.norm(b, axis=1, keepdims=True)
+            ang = np.arccos(np.clip(b @ axes[i * cols + j], -1.0, 1.0))
+            clear[i * cols + j], spread[i * cols + j] = ang.min(), ang.max()
+    return axes, clear, spread
 
 
 def zone_cones(
@@ -359,6 +404,29 @@ class ToFSensors:
     def zone_distances(self) -> np.ndarray:
         """(N, Z) zone distances of the held frames [m] (NaN: failed or none yet)."""
         return self.held_zones
+
+    def zone_frames(self) -> ZoneFrames:
+        """The held frame of every sensor, as a memory takes it.
+
+        Frame counter, sample time [s] and zone distances [m] (views, not copies).
+        """
+        return ZoneFrames(self.held_frame, self.held[:, 0], self.held_zones)
+
+    def memory_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The zone geometry of the N sensors for a memory (see :func:`zone_geometry`).
+
+        Returns:
+            ``(axes, clear_angle, spread, reach)``: (N, Z, 3), (N, Z) [rad], (N, Z) [rad],
+            (N,) [m].
+        """
+        axes, clear, spread = zone_geometry(self.spec)
+        n = self.n
+        return (
+            np.repeat(axes[None], n, axis=0),
+            np.repeat(clear[None], n, axis=0),
+            np.repeat(spread[None], n, axis=0),
+            np.full(n, self.reach),
+        )
 
     def read(
         self, data: mujoco.MjData, positions: np.ndarray, normals: np.ndarray, t: float
@@ -574,6 +642,35 @@ class MixedSensors:
             if z is not None:
                 out[idx, : z.shape[1]] = z
         return out
+
+    def zone_frames(self) -> ZoneFrames | None:
+        """The held frames of every part (ideal sensors: no frame, NaN zones)."""
+        if self.n_zones == 0:
+            return None
+        n = self.n
+        out = ZoneFrames(np.full(n, -1, np.int64), np.zeros(n), np.full((n, self.n_zones), np.nan))
+        for idx, s in self.parts:
+            f = s.zone_frames()
+            if f is not None:
+                out.frame[idx] = f.frame
+                out.sample_t[idx] = f.sample_t
+                out.zones[idx, : f.zones.shape[1]] = f.zones
+        return out
+
+    def memory_geometry(self) -> tuple[np.ndarray, ...] | None:
+        """The parts' zone geometry for a memory (ideal parts: no zone, reach 0)."""
+        if self.n_zones == 0:
+            return None
+        n, z = self.n, self.n_zones
+        axes, clear = np.zeros((n, z, 3)), np.zeros((n, z))
+        axes[:, :, 2] = 1.0
+        spread, reach = np.zeros((n, z)), np.zeros(n)
+        for idx, s in self.parts:
+            g = s.memory_geometry()
+            if g is not None:
+                zk = g[0].shape[1]
+                axes[idx, :zk], clear[idx, :zk], spread[idx, :zk], reach[idx] = g
+        return axes, clear, spread, reach
 
 
 _OVERRIDES = (

@@ -1,0 +1,162 @@
+"""The memory's update as one compiled loop (see :mod:`springskin.control.memory`).
+
+The same steps, in the same order, as :meth:`SkinMemory._update_numpy
+<springskin.control.memory.SkinMemory._update_numpy>`: push the pose, per new frame find the
+pose at its sample time, clear the points its zones' rays passed through, add or refresh one
+point per zone return, then forget the expired points. Nothing is allocated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from springskin._jit import njit
+
+__all__ = ["update"]
+
+_TIME_TOL = 1e-9
+
+
+@njit
+def _basis(n0: float, n1: float, n2: float) -> tuple:
+    """Rows x, y, z of a sensor frame (as :func:`springskin.control.memory.sensor_basis`)."""
+    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    z0, z1, z2 = n0 / norm, n1 / norm, n2 / norm
+    if abs(z2) < 0.99:
+        a0, a1, a2 = 0.0, 0.0, 1.0
+    else:
+        a0, a1, a2 = 1.0, 0.0, 0.0
+    x0 = a1 * z2 - a2 * z1
+    x1 = a2 * z0 - a0 * z2
+    x2 = a0 * z1 - a1 * z0
+    xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = x0 / xn, x1 / xn, x2 / xn
+    y0 = z1 * x2 - z2 * x1
+    y1 = z2 * x0 - z0 * x2
+    y2 = z0 * x1 - z1 * x0
+    return x0, x1, x2, y0, y1, y2, z0, z1, z2
+
+
+@njit
+def update(
+    t: float,
+    pos: np.ndarray,
+    nrm: np.ndarray,
+    frame: np.ndarray,
+    sample_t: np.ndarray,
+    zones: np.ndarray,
+    axes: np.ndarray,
+    cos_clear: np.ndarray,
+    sin_spread: np.ndarray,
+    reach: np.ndarray,
+    fpar: np.ndarray,
+    ipar: np.ndarray,
+    last_frame: np.ndarray,
+    hist_t: np.ndarray,
+    hist_pos: np.ndarray,
+    hist_nrm: np.ndarray,
+    P: np.ndarray,
+    seen_t: np.ndarray,
+    radius: np.ndarray,
+    alive: np.ndarray,
+) -> None:
+    """One update of the memory, in place (arguments as the arrays of ``SkinMemory``)."""
+    retention, merge, margin = fpar[0], fpar[1], fpar[2]
+    h = hist_t.shape[0]
+    n = pos.shape[0]
+    nz = axes.shape[1]
+    cap = P.shape[0]
+    head = (ipar[0] + 1) % h
+    ipar[0] = head
+    ipar[1] = min(ipar[1] + 1, h)
+    hist_t[head] = t
+    for k in range(n):
+        for c in range(3):
+            hist_pos[head, k, c] = pos[k, c]
+            hist_nrm[head, k, c] = nrm[k, c]
+    count = ipar[1]
+    merge2 = merge * merge
+    for k in range(n):
+        f = frame[k]
+        if f < 0 or f == last_frame[k]:
+            continue
+        last_frame[k] = f
+        ts = sample_t[k]
+        # the pose at the sample time
+        found = -1
+        newer = -1
+        for back in range(count):
+            i = (head - back) % h
+            if hist_t[i] <= ts + _TIME_TOL:
+                found = i
+                break
+            newer = i
+        if found < 0:
+            continue
+        if newer < 0 or ts - hist_t[found] <= _TIME_TOL:
+            w = 0.0
+            newer = found
+        else:
+            w = (ts - hist_t[found]) / (hist_t[newer] - hist_t[found])
+        s0 = hist_pos[found, k, 0] + w * (hist_pos[newer, k, 0] - hist_pos[found, k, 0])
+        s1 = hist_pos[found, k, 1] + w * (hist_pos[newer, k, 1] - hist_pos[found, k, 1])
+        s2 = hist_pos[found, k, 2] + w * (hist_pos[newer, k, 2] - hist_pos[found, k, 2])
+        m0 = hist_nrm[found, k, 0] + w * (hist_nrm[newer, k, 0] - hist_nrm[found, k, 0])
+        m1 = hist_nrm[found, k, 1] + w * (hist_nrm[newer, k, 1] - hist_nrm[found, k, 1])
+        m2 = hist_nrm[found, k, 2] + w * (hist_nrm[newer, k, 2] - hist_nrm[found, k, 2])
+        x0, x1, x2, y0, y1, y2, z0, z1, z2 = _basis(m0, m1, m2)
+        # clear: every point a zone's rays passed through
+        for i in range(cap):
+            if not alive[i]:
+                continue
+            r0, r1, r2 = P[i, 0] - s0, P[i, 1] - s1, P[i, 2] - s2
+            dist = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            if dist <= 0.0:
+                continue
+            for z in range(nz):
+                d = zones[k, z]
+                if d != d:
+                    continue
+                upto = min(d, reach[k]) - margin
+                if not dist < upto:
+                    continue
+                a0, a1, a2 = axes[k, z, 0], axes[k, z, 1], axes[k, z, 2]
+                u0 = a0 * x0 + a1 * y0 + a2 * z0
+                u1 = a0 * x1 + a1 * y1 + a2 * z1
+                u2 = a0 * x2 + a1 * y2 + a2 * z2
+                if (r0 * u0 + r1 * u1 + r2 * u2) / dist >= cos_clear[k, z]:
+                    alive[i] = False
+                    break
+        # add or refresh
+        for z in range(nz):
+            d = zones[k, z]
+            if not d < np.inf:
+                continue
+            a0, a1, a2 = axes[k, z, 0], axes[k, z, 1], axes[k, z, 2]
+            p0 = s0 + d * (a0 * x0 + a1 * y0 + a2 * z0)
+            p1 = s1 + d * (a0 * x1 + a1 * y1 + a2 * z1)
+            p2 = s2 + d * (a0 * x2 + a1 * y2 + a2 * z2)
+            best = np.inf
+            bi = -1
+            free = -1
+            oldest = 0
+            for i in range(cap):
+                if alive[i]:
+                    g = (P[i, 0] - p0) ** 2 + (P[i, 1] - p1) ** 2 + (P[i, 2] - p2) ** 2
+                    if g < best:
+                        best, bi = g, i
+                elif free < 0:
+                    free = i
+                if seen_t[i] < seen_t[oldest]:
+                    oldest = i
+            if bi < 0 or best > merge2:
+                bi = free if free >= 0 else oldest
+            P[bi, 0], P[bi, 1], P[bi, 2] = p0, p1, p2
+            seen_t[bi] = ts
+            radius[bi] = d * sin_spread[k, z]
+            alive[bi] = True
+    for i in range(cap):
+        if alive[i] and t - seen_t[i] > retention:
+            alive[i] = False

@@ -1,0 +1,369 @@
+r"""A short-term memory of what the skin has seen: zone returns kept as points in the world.
+
+Time-of-flight sensors report per zone, a few tens of times a second, some milliseconds late,
+and their cones leave blind sectors between them: an obstacle seen at 0.4 m can drop out of
+every cone at 0.2 m, its springs relax and the path drives the robot into it. The memory keeps
+what was seen where it was seen, so the springs can act on it after the cones have lost it
+(:mod:`springskin.whole_body` turns the points into springs on the robot's whole geometry).
+
+Placing. A zone return of frame j of sensor k, distance :math:`d_z` along the zone's axis
+:math:`a_z` (in the sensor frame), becomes the world point
+
+.. math::
+
+    p = s_k(t_{kj}) + d_z\, B_k(t_{kj})^\top a_z
+
+with the sensor's position :math:`s_k` and frame :math:`B_k` (rows x, y, z; z the outward
+normal, x level: :func:`sensor_basis`) *at the frame's sample time* :math:`t_{kj}`, not at its
+arrival: the memory keeps a ring of the last ``history`` sensor poses, one per update, and
+interpolates linearly between the two that bracket :math:`t_{kj}` (exact when the sample time
+is an update time, as in the simulator). A standing obstacle is placed where it stands, whatever
+the latency and however the robot moved meanwhile. A frame older than the ring is dropped.
+
+Forgetting. A point is removed
+
+- when a later ray passes through it: it lies within a zone's *clearing cone* (the cone
+  inscribed in the zone, half-angle ``clear_angle``) nearer than that zone's distance minus
+  ``clear_margin`` (a no-target zone, ``inf``, clears up to the sensor's reach; a failed zone,
+  ``NaN``, clears nothing);
+- after ``retention_s`` without being seen again;
+- when the memory is full and a new point needs its slot (the oldest goes first).
+
+A new return within ``merge_radius`` of a point refreshes that point (position, time) instead
+of adding one, so a standing surface seen frame after frame occupies a bounded set of slots.
+Every array is allocated once; an update allocates nothing.
+
+Uncertainty and moving obstacles (conservative by design). A zone reports the nearest surface
+anywhere in its cone, not on its axis: the point carries the radius :math:`d_z \sin\beta_z`
+(``spread``, the half-angle of the cone circumscribing the zone), the farthest the surface
+point can lie from the axis point. An obstacle may move after it was seen: the point's radius
+grows with its age at ``obstacle_speed`` (an assumed bound on obstacle speeds [m/s]), up to
+``inflate_max``; a moving obstacle leaves behind points that the next rays through them clear,
+and those no ray reaches expire after ``retention_s``. The springs see
+:math:`d = \lVert p - p_o\rVert - \rho`, the radius :math:`\rho` subtracted.
+
+Self-returns are not remembered because the sensing system's self-mask already discards the
+zones the robot's own geometry explains (they arrive as no-target zones).
+
+Two backends with the same numbers: :meth:`SkinMemory._update_numpy` (vectorized over the
+points, the reference) and the compiled kernel :func:`springskin.control._memory_kernel.update`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from springskin._jit import jit_enabled
+from springskin.errors import InvalidParameter
+
+__all__ = ["MemoryParams", "SkinMemory", "ZoneFrames", "sensor_basis"]
+
+#: Two times closer than this [s] are the same time (pose lookup).
+TIME_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class MemoryParams:
+    """The memory's parameters.
+
+    Attributes:
+        retention_s: a point not seen again for this long is forgotten [s].
+        capacity: the most points kept (the oldest is replaced when full).
+        merge_radius: a return this close to a point refreshes it [m].
+        clear_margin: a ray clears a point only if it reached this much beyond it [m].
+        obstacle_speed: assumed bound on obstacle speeds: a point's radius grows by this
+            times its age [m/s].
+        inflate_max: the largest growth of a point's radius with age [m].
+        history: how many sensor poses (one per update) are kept for placing late frames.
+    """
+
+    retention_s: float = 1.0
+    capacity: int = 512
+    merge_radius: float = 0.02
+    clear_margin: float = 0.02
+    obstacle_speed: float = 0.1
+    inflate_max: float = 0.1
+    history: int = 256
+
+    def __post_init__(self) -> None:
+        for name in ("retention_s", "merge_radius", "clear_margin", "obstacle_speed"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise InvalidParameter(f"memory.{name}", f"a finite number >= 0, got {v!r}")
+        if not (isinstance(self.inflate_max, int | float) and self.inflate_max >= 0):
+            raise InvalidParameter("memory.inflate_max", f"a number >= 0, got {self.inflate_max!r}")
+        for name in ("capacity", "history"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 2:
+                raise InvalidParameter(f"memory.{name}", f"an integer >= 2, got {v!r}")
+
+
+@dataclass(slots=True)
+class ZoneFrames:
+    """The newest delivered frame of each zone sensor, as a driver reports it.
+
+    Attributes:
+        frame: (N,) int64 frame counter of each sensor's newest frame (-1: none yet); the
+            memory takes a frame once, when its counter changes.
+        sample_t: (N,) the time the frame sampled the scene [s] (its arrival minus its
+            latency).
+        zones: (N, Z) zone distances [m] along the zone axes: ``inf`` nothing seen within
+            range, ``NaN`` a failed zone (or a zone the sensor does not have).
+    """
+
+    frame: np.ndarray
+    sample_t: np.ndarray
+    zones: np.ndarray
+
+
+def sensor_basis(normal: np.ndarray) -> np.ndarray:
+    """(3, 3) rows x, y, z of a sensor frame: z the unit normal, x level when possible.
+
+    The convention of the simulated sensors (:func:`springskin.sensing.system.sensor_frame`):
+    x = up x z with up the world z, or the world x for a normal within 8° of vertical.
+    """
+    z = normal / math.sqrt(float(normal @ normal))
+    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(up, z)
+    x /= math.sqrt(float(x @ x))
+    return np.array([x, np.cross(z, x), z])
+
+
+class SkinMemory:
+    """Remembered zone returns of N zone sensors, as world points.
+
+    Args:
+        zone_axes: (N, Z, 3) unit zone axes in each sensor's frame (rows past a sensor's own
+            zone count: anything, their zones are NaN).
+        clear_angle: (N, Z) half-angle of the cone inscribed in each zone [rad].
+        spread: (N, Z) half-angle of the cone circumscribing each zone [rad].
+        reach: (N,) how far each sensor sees [m] (a no-target zone clears up to it).
+        params: the :class:`MemoryParams`; defaults when None.
+        jit: the compiled kernel; None: when :func:`springskin._jit.jit_enabled`.
+
+    Raises:
+        InvalidParameter: arrays of the wrong shape, or a bad parameter.
+    """
+
+    def __init__(
+        self,
+        zone_axes: np.ndarray,
+        clear_angle: np.ndarray,
+        spread: np.ndarray,
+        reach: np.ndarray,
+        params: MemoryParams | None = None,
+        *,
+        jit: bool | None = None,
+    ) -> None:
+        axes = np.ascontiguousarray(zone_axes, dtype=float)
+        if axes.ndim != 3 or axes.shape[2] != 3:
+            raise InvalidParameter("zone_axes", f"shape (N, Z, 3), got {axes.shape}")
+        n, z = axes.shape[:2]
+        clear = np.ascontiguousarray(clear_angle, dtype=float)
+        spr = np.ascontiguousarray(spread, dtype=float)
+        rch = np.ascontiguousarray(reach, dtype=float)
+        for name, arr, shape in (
+            ("clear_angle", clear, (n, z)),
+            ("spread", spr, (n, z)),
+            ("reach", rch, (n,)),
+        ):
+            if arr.shape != shape:
+                raise InvalidParameter(name, f"shape {shape}, got {arr.shape}")
+        self.params = MemoryParams() if params is None else params
+        if not isinstance(self.params, MemoryParams):
+            raise InvalidParameter("params", f"a MemoryParams, got {type(params).__name__}")
+        self.n, self.n_zones = n, z
+        self.axes, self.reach = axes, rch
+        self.cos_clear = np.cos(clear)
+        self.sin_spread = np.sin(spr)
+        p = self.params
+        self._fpar = np.array(
+            [p.retention_s, p.merge_radius, p.clear_margin, p.obstacle_speed, p.inflate_max]
+        )
+        c, h = p.capacity, p.history
+        self.pos = np.zeros((c, 3))
+        self.seen_t = np.zeros(c)
+        self.radius = np.zeros(c)  # the spread radius of the return
+        self.alive = np.zeros(c, np.bool_)
+        self.hist_t = np.zeros(h)
+        self.hist_pos = np.zeros((h, n, 3))
+        self.hist_nrm = np.zeros((h, n, 3))
+        self._ipar = np.zeros(2, np.int64)  # [head, count] of the pose ring
+        self.last_frame = np.full(n, -1, np.int64)
+        self._out_radius = np.zeros(c)
+        self.jit = jit_enabled() if jit is None else bool(jit)
+        if self.jit:
+            from springskin.control import _memory_kernel
+
+            self._kernel = _memory_kernel.update
+            self._update = self._update_kernel
+        else:
+            self._update = self._update_numpy
+        self.reset()
+
+    def __repr__(self) -> str:
+        p = self.params
+        return (
+            f"SkinMemory(N={self.n}, Z={self.n_zones}, retention_s={p.retention_s:g}, "
+            f"capacity={p.capacity}, merge_radius={p.merge_radius:g}, "
+            f"obstacle_speed={p.obstacle_speed:g}, jit={self.jit})"
+        )
+
+    def reset(self) -> None:
+        """Forget every point, pose and frame."""
+        self.alive[:] = False
+        self.seen_t[:] = -np.inf
+        self._ipar[:] = (-1, 0)
+        self.last_frame[:] = -1
+
+    @property
+    def count(self) -> int:
+        """How many points are remembered."""
+        return int(np.count_nonzero(self.alive))
+
+    def update(
+        self,
+        t: float,
+        sensor_pos: np.ndarray,
+        sensor_normal: np.ndarray,
+        frames: ZoneFrames | None,
+    ) -> None:
+        """Record the sensor poses at t, take the new frames, forget expired points.
+
+        Args:
+            t: time [s], not decreasing between calls.
+            sensor_pos: (N, 3) sensor positions at t [m].
+            sensor_normal: (N, 3) outward normals at t.
+            frames: the newest frame of each sensor (None: no zone data this tick).
+
+        Raises:
+            InvalidParameter: arrays of the wrong shape.
+        """
+        n = self.n
+        if sensor_pos.shape != (n, 3) or sensor_normal.shape != (n, 3):
+            raise InvalidParameter(
+                "sensor_pos, sensor_normal",
+                f"shapes ({n}, 3), got {sensor_pos.shape} and {sensor_normal.shape}",
+            )
+        if frames is None:
+            frame, sample_t, zones = self.last_frame, np.zeros(n), np.zeros((n, self.n_zones))
+        else:
+            frame, sample_t, zones = frames.frame, frames.sample_t, frames.zones
+            if frame.shape != (n,) or sample_t.shape != (n,) or zones.shape != (n, self.n_zones):
+                raise InvalidParameter(
+                    "frames",
+                    f"frame ({n},), sample_t ({n},), zones ({n}, {self.n_zones}); got "
+                    f"{frame.shape}, {sample_t.shape}, {zones.shape}",
+                )
+        self._update(float(t), sensor_pos, sensor_normal, frame, sample_t, zones)
+
+    def points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The remembered points and their radii at time t.
+
+        Returns:
+            ``(pos, radius)``: (M, 3) [m] and (M,) [m], the spread radius plus the growth
+            with age, ``min(obstacle_speed * (t - seen), inflate_max)``.
+        """
+        idx = np.flatnonzero(self.alive)
+        p = self.params
+        grow = np.minimum(p.obstacle_speed * np.maximum(t - self.seen_t[idx], 0.0), p.inflate_max)
+        return self.pos[idx], self.radius[idx] + grow
+
+    # -- the two backends --------------------------------------------------------------------
+    def _update_kernel(self, t, pos, nrm, frame, sample_t, zones) -> None:
+        self._kernel(
+            t,
+            np.ascontiguousarray(pos, dtype=float),
+            np.ascontiguousarray(nrm, dtype=float),
+            np.ascontiguousarray(frame, dtype=np.int64),
+            np.ascontiguousarray(sample_t, dtype=float),
+            np.ascontiguousarray(zones, dtype=float),
+            self.axes,
+            self.cos_clear,
+            self.sin_spread,
+            self.reach,
+            self._fpar,
+            self._ipar,
+            self.last_frame,
+            self.hist_t,
+            self.hist_pos,
+            self.hist_nrm,
+            self.pos,
+            self.seen_t,
+            self.radius,
+            self.alive,
+        )
+
+    def _pose_at(self, k: int, ts: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """Sensor k's position and normal at time ts from the pose ring (None: too old)."""
+        head, count = int(self._ipar[0]), int(self._ipar[1])
+        h = self.hist_t.shape[0]
+        newer = -1
+        for back in range(count):
+            i = (head - back) % h
+            ti = self.hist_t[i]
+            if ti <= ts + TIME_TOL:
+                if newer < 0 or ts - ti <= TIME_TOL:
+                    return self.hist_pos[i, k], self.hist_nrm[i, k]
+                w = (ts - ti) / (self.hist_t[newer] - ti)
+                p = self.hist_pos[i, k] + w * (self.hist_pos[newer, k] - self.hist_pos[i, k])
+                nv = self.hist_nrm[i, k] + w * (self.hist_nrm[newer, k] - self.hist_nrm[i, k])
+                return p, nv
+            newer = i
+        return None
+
+    def _update_numpy(self, t, pos, nrm, frame, sample_t, zones) -> None:
+        """:meth:`update` in numpy, vectorized over the points (the kernel's reference)."""
+        retention, merge, margin = self._fpar[0], self._fpar[1], self._fpar[2]
+        h = self.hist_t.shape[0]
+        head = (int(self._ipar[0]) + 1) % h
+        self._ipar[0] = head
+        self._ipar[1] = min(int(self._ipar[1]) + 1, h)
+        self.hist_t[head] = t
+        self.hist_pos[head] = pos
+        self.hist_nrm[head] = nrm
+        P, alive = self.pos, self.alive
+        for k in range(self.n):
+            f = int(frame[k])
+            if f < 0 or f == self.last_frame[k]:
+                continue
+            self.last_frame[k] = f
+            ts = float(sample_t[k])
+            pose = self._pose_at(k, ts)
+            if pose is None:
+                continue
+            s, nv = pose
+            dirs = self.axes[k] @ sensor_basis(nv)  # (Z, 3) world zone axes
+            dz = zones[k]
+            # clear: every point a zone's rays passed through
+            rel = P - s
+            dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+            for z in range(self.n_zones):
+                d = dz[z]
+                if d != d:
+                    continue
+                upto = min(d, self.reach[k]) - margin
+                inside = alive & (dist < upto) & (dist > 0.0)
+                if inside.any():
+                    cos = (rel[inside] @ dirs[z]) / dist[inside]
+                    idx = np.flatnonzero(inside)[cos >= self.cos_clear[k, z]]
+                    alive[idx] = False
+            # add or refresh
+            for z in range(self.n_zones):
+                d = dz[z]
+                if not (d < np.inf):  # NaN or inf: no point
+                    continue
+                p = s + d * dirs[z]
+                gap = np.where(alive, np.sum((P - p) ** 2, axis=1), np.inf)
+                i = int(np.argmin(gap))
+                if gap[i] > merge * merge:
+                    free = np.flatnonzero(~alive)
+                    i = int(free[0]) if free.size else int(np.argmin(self.seen_t))
+                P[i] = p
+                self.seen_t[i] = ts
+                self.radius[i] = d * self.sin_spread[k, z]
+                alive[i] = True
+        alive &= (t - self.seen_t) <= retention
