@@ -167,7 +167,7 @@ def test_capacity_drops_the_oldest_and_merging_refreshes(jit):
 
 @JITS
 def test_a_frame_is_taken_once_and_points_grow_with_age(jit):
-    mem = one_zone_memory(jit, half_deg=10.0, obstacle_speed=0.2, inflate_max=0.05)
+    mem = one_zone_memory(jit, half_deg=10.0, obstacle_speed=0.2, inflate_max=0.05, spread=True)
     s, n = np.zeros((1, 3)), np.array([[1.0, 0.0, 0.0]])
     fr = frame(0, 0.0, 0.5)
     mem.update(0.0, s, n, fr)
@@ -193,7 +193,7 @@ def test_kernel_and_reference_agree(seed):
             np.repeat(clear[None], N, 0),
             np.repeat(spread[None], N, 0),
             np.full(N, 1.0),
-            MemoryParams(capacity=40, retention_s=0.05, history=16),
+            MemoryParams(capacity=40, retention_s=0.05, history=16, spread=True),
             jit=jit,
         )
         for jit in (False, True)

@@ -51,6 +51,7 @@ def update(
     cos_clear: np.ndarray,
     sin_spread: np.ndarray,
     reach: np.ndarray,
+    empty_reach: np.ndarray,
     fpar: np.ndarray,
     ipar: np.ndarray,
     last_frame: np.ndarray,
@@ -119,7 +120,7 @@ def update(
                 d = zones[k, z]
                 if d != d:
                     continue
-                upto = min(d, reach[k]) - margin
+                upto = (min(d, reach[k]) if d < np.inf else empty_reach[k]) - margin
                 if not dist < upto:
                     continue
                 a0, a1, a2 = axes[k, z, 0], axes[k, z, 1], axes[k, z, 2]
@@ -132,7 +133,7 @@ def update(
         # add or refresh
         for z in range(nz):
             d = zones[k, z]
-            if not d < np.inf:
+            if not d <= reach[k]:  # NaN, inf or beyond the reach: no point
                 continue
             a0, a1, a2 = axes[k, z, 0], axes[k, z, 1], axes[k, z, 2]
             p0 = s0 + d * (a0 * x0 + a1 * y0 + a2 * z0)

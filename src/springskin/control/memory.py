@@ -24,8 +24,8 @@ Forgetting. A point is removed
 
 - when a later ray passes through it: it lies within a zone's *clearing cone* (the cone
   inscribed in the zone, half-angle ``clear_angle``) nearer than that zone's distance minus
-  ``clear_margin`` (a no-target zone, ``inf``, clears up to the sensor's reach; a failed zone,
-  ``NaN``, clears nothing);
+  ``clear_margin`` (a no-target zone, ``inf``, clears up to ``empty_reach``, the sensor's
+  reach unless its returns are self-masked; a failed zone, ``NaN``, clears nothing);
 - after ``retention_s`` without being seen again;
 - when the memory is full and a new point needs its slot (the oldest goes first).
 
@@ -43,7 +43,11 @@ and those no ray reaches expire after ``retention_s``. The springs see
 :math:`d = \lVert p - p_o\rVert - \rho`, the radius :math:`\rho` subtracted.
 
 Self-returns are not remembered because the sensing system's self-mask already discards the
-zones the robot's own geometry explains (they arrive as no-target zones).
+zones the robot's own geometry explains. They arrive as no-target zones, indistinguishable
+from empty ones, yet their rays stopped at the robot's own link: such a zone must not clear
+what lies behind that link. A sensor whose returns are self-masked therefore has
+``empty_reach = 0`` (:meth:`springskin.sensing.system.ToFSensors.memory_geometry`): its
+no-target zones clear nothing, its finite returns clear up to their distance.
 
 Two backends with the same numbers: :meth:`SkinMemory._update_numpy` (vectorized over the
 points, the reference) and the compiled kernel :func:`springskin.control._memory_kernel.update`.
@@ -78,15 +82,17 @@ class MemoryParams:
             times its age [m/s].
         inflate_max: the largest growth of a point's radius with age [m].
         history: how many sensor poses (one per update) are kept for placing late frames.
+        spread: give each point the radius of its zone's cone at its distance (False: 0).
     """
 
-    retention_s: float = 1.0
+    retention_s: float = 2.0
     capacity: int = 512
     merge_radius: float = 0.02
     clear_margin: float = 0.02
-    obstacle_speed: float = 0.1
+    obstacle_speed: float = 0.0
     inflate_max: float = 0.1
     history: int = 256
+    spread: bool = False
 
     def __post_init__(self) -> None:
         for name in ("retention_s", "merge_radius", "clear_margin", "obstacle_speed"):
@@ -140,8 +146,9 @@ class SkinMemory:
             zone count: anything, their zones are NaN).
         clear_angle: (N, Z) half-angle of the cone inscribed in each zone [rad].
         spread: (N, Z) half-angle of the cone circumscribing each zone [rad].
-        reach: (N,) how far each sensor sees [m] (a no-target zone clears up to it).
+        reach: (N,) how far each sensor sees [m]: returns beyond it are not remembered.
         params: the :class:`MemoryParams`; defaults when None.
+        empty_reach: (N,) how far a no-target zone clears [m]; ``reach`` when None.
         jit: the compiled kernel; None: when :func:`springskin._jit.jit_enabled`.
 
     Raises:
@@ -156,6 +163,7 @@ class SkinMemory:
         reach: np.ndarray,
         params: MemoryParams | None = None,
         *,
+        empty_reach: np.ndarray | None = None,
         jit: bool | None = None,
     ) -> None:
         axes = np.ascontiguousarray(zone_axes, dtype=float)
@@ -165,10 +173,12 @@ class SkinMemory:
         clear = np.ascontiguousarray(clear_angle, dtype=float)
         spr = np.ascontiguousarray(spread, dtype=float)
         rch = np.ascontiguousarray(reach, dtype=float)
+        empty = rch.copy() if empty_reach is None else np.array(empty_reach, dtype=float)
         for name, arr, shape in (
             ("clear_angle", clear, (n, z)),
             ("spread", spr, (n, z)),
             ("reach", rch, (n,)),
+            ("empty_reach", empty, (n,)),
         ):
             if arr.shape != shape:
                 raise InvalidParameter(name, f"shape {shape}, got {arr.shape}")
@@ -176,9 +186,9 @@ class SkinMemory:
         if not isinstance(self.params, MemoryParams):
             raise InvalidParameter("params", f"a MemoryParams, got {type(params).__name__}")
         self.n, self.n_zones = n, z
-        self.axes, self.reach = axes, rch
+        self.axes, self.reach, self.empty_reach = axes, rch, empty
         self.cos_clear = np.cos(clear)
-        self.sin_spread = np.sin(spr)
+        self.sin_spread = np.sin(spr) if self.params.spread else np.zeros_like(spr)
         p = self.params
         self._fpar = np.array(
             [p.retention_s, p.merge_radius, p.clear_margin, p.obstacle_speed, p.inflate_max]
@@ -285,6 +295,7 @@ class SkinMemory:
             self.cos_clear,
             self.sin_spread,
             self.reach,
+            self.empty_reach,
             self._fpar,
             self._ipar,
             self.last_frame,
@@ -345,7 +356,7 @@ class SkinMemory:
                 d = dz[z]
                 if d != d:
                     continue
-                upto = min(d, self.reach[k]) - margin
+                upto = (min(d, self.reach[k]) if d < np.inf else self.empty_reach[k]) - margin
                 inside = alive & (dist < upto) & (dist > 0.0)
                 if inside.any():
                     cos = (rel[inside] @ dirs[z]) / dist[inside]
@@ -355,6 +366,8 @@ class SkinMemory:
             for z in range(self.n_zones):
                 d = dz[z]
                 if not (d < np.inf):  # NaN or inf: no point
+                    continue
+                if d > self.reach[k]:  # beyond the sensor's reach: seen free, not kept
                     continue
                 p = s + d * dirs[z]
                 gap = np.where(alive, np.sum((P - p) ** 2, axis=1), np.inf)

@@ -415,9 +415,12 @@ class ToFSensors:
     def memory_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The zone geometry of the N sensors for a memory (see :func:`zone_geometry`).
 
+        With the self-mask a masked zone reads as no target although its rays stopped at the
+        robot's own link, so no-target zones clear nothing (``empty_reach`` 0).
+
         Returns:
-            ``(axes, clear_angle, spread, reach)``: (N, Z, 3), (N, Z) [rad], (N, Z) [rad],
-            (N,) [m].
+            ``(axes, clear_angle, spread, reach, empty_reach)``: (N, Z, 3), (N, Z) [rad],
+            (N, Z) [rad], (N,) [m], (N,) [m].
         """
         axes, clear, spread = zone_geometry(self.spec)
         n = self.n
@@ -426,6 +429,7 @@ class ToFSensors:
             np.repeat(clear[None], n, axis=0),
             np.repeat(spread[None], n, axis=0),
             np.full(n, self.reach),
+            np.full(n, 0.0 if self.spec.self_mask else self.reach),
         )
 
     def read(
@@ -664,13 +668,14 @@ class MixedSensors:
         n, z = self.n, self.n_zones
         axes, clear = np.zeros((n, z, 3)), np.zeros((n, z))
         axes[:, :, 2] = 1.0
-        spread, reach = np.zeros((n, z)), np.zeros(n)
+        spread, reach, empty = np.zeros((n, z)), np.zeros(n), np.zeros(n)
         for idx, s in self.parts:
             g = s.memory_geometry()
             if g is not None:
                 zk = g[0].shape[1]
-                axes[idx, :zk], clear[idx, :zk], spread[idx, :zk], reach[idx] = g
-        return axes, clear, spread, reach
+                axes[idx, :zk], clear[idx, :zk], spread[idx, :zk] = g[:3]
+                reach[idx], empty[idx] = g[3], g[4]
+        return axes, clear, spread, reach, empty
 
 
 _OVERRIDES = (
