@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 
 from springskin.control import CONTROLLER_NAMES, Limits, TickInput, make_controller
+from springskin.control.memory import SkinMemory, ZoneFrames
 from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
@@ -43,8 +44,9 @@ from springskin.robot.kinematics import FramePose, MujocoKinematics, SensorPoint
 from springskin.robot.resolve import RobotModel, has_frame, resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
+from springskin.sensing.body import BodyGeoms
 
-__all__ = ["SkinController", "Target"]
+__all__ = ["SkinController", "Target", "geom_springs"]
 
 _ZERO_TWIST = np.zeros(6)
 _ZERO_TWIST.setflags(write=False)
@@ -105,6 +107,13 @@ class SkinController:
         base_dir: folder relative robot and skin paths are resolved against.
         seed: seed of an automatic skin layout.
         jit: use the compiled kernels (None: :func:`springskin._jit.jit_enabled`).
+        memory: a :class:`~springskin.control.memory.SkinMemory` of the skin's zone returns:
+            every collision geom of the robot then gets a virtual sensor on the remembered
+            points (:mod:`springskin.sensing.body`), appended to the skin's rows
+            (:meth:`step` takes the zone frames). None: the skin's rows alone, the thesis's
+            law unchanged.
+        memory_springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: from
+            the skin, per geom (:func:`geom_springs`).
 
     Raises:
         SpringskinError: an unknown name or a bad parameter; every message names the
@@ -128,6 +137,8 @@ class SkinController:
         base_dir: Path | None = None,
         seed: int = 0,
         jit: bool | None = None,
+        memory: SkinMemory | None = None,
+        memory_springs: tuple[float, float] | None = None,
     ) -> None:
         from springskin.peers import register_peers
 
@@ -192,6 +203,12 @@ class SkinController:
         self._Nshape = (len(self.skin),)
         self._tick = self.kin.tick
         self._step = self.controller.step
+        self.memory: SkinMemory | None = None
+        self.body: BodyGeoms | None = None
+        if memory is not None:
+            self.use_memory(memory, memory_springs, jit=jit)
+        #: the virtual sensors of the last step with a memory: (link point, d, v), (G, ...)
+        self.virtual: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- what it is --------------------------------------------------------------------------
     @property
@@ -225,7 +242,9 @@ class SkinController:
             f"SkinController(robot={self.robot.name!r}, n={self.n}, skin={self.skin.name!r}, "
             f"N={self.N}, controller={self.name!r}, task={self.task!r}, frame={self.frame!r}, "
             f"f={span(self._threshold)}, r_k={span(self._rest)}, {self.params.combination!r}, "
-            f"{self.params.gains!r}, dt={self.dt:g})"
+            f"{self.params.gains!r}, dt={self.dt:g}"
+            + ("" if self.memory is None else f", memory={self.memory!r}")
+            + ")"
         )
 
     # -- the tick ----------------------------------------------------------------------------
@@ -261,6 +280,7 @@ class SkinController:
         *,
         enabled: np.ndarray | None = None,
         springs: tuple[np.ndarray, np.ndarray] | None = None,
+        frames: ZoneFrames | None = None,
     ) -> Command:
         """One control step on this tick's readings, at the q of the last :meth:`prepare`.
 
@@ -274,6 +294,9 @@ class SkinController:
             springs: ``(threshold, rest_length)``, (N,) each [m]: this tick's f_k and r_k in
                 place of the bound ones (e.g. a latency-aware margin,
                 :class:`springskin.control.latency.LatencyMargin`); the skin's when None.
+            frames: with a memory, the newest zone frame of each sensor (its counter, sample
+                time and zone distances, :class:`~springskin.control.memory.ZoneFrames`);
+                None: no new zone data this tick.
 
         Returns:
             The command: ``qdot`` (n,) within the limits, and its diagnostics.
@@ -304,6 +327,10 @@ class SkinController:
         if valid.__class__ is not _ndarray or valid.dtype != _bool:
             valid = np.asarray(valid, dtype=bool)
         sp = self._sp
+        if self.memory is not None:
+            return self._step_memory(
+                distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+            )
         inp = self._inp
         if springs is not None:  # this tick only: the next tick binds the skin's again
             self._inp = None
@@ -346,11 +373,109 @@ class SkinController:
             inp.t = t
         return self._step(inp)
 
+    def use_memory(
+        self,
+        memory: SkinMemory,
+        springs: tuple[float, float] | None = None,
+        *,
+        jit: bool | None = None,
+    ) -> None:
+        """Step with a memory: one virtual sensor per collision geom of the robot.
+
+        Args:
+            memory: the memory of the skin's zone returns (one entry per skin sensor).
+            springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: per geom
+                from the skin (:func:`geom_springs`).
+            jit: the compiled distance kernel; None: when :func:`springskin._jit.jit_enabled`.
+
+        Raises:
+            InvalidParameter: not a memory, one of another number of sensors, or bad springs.
+        """
+        if not isinstance(memory, SkinMemory):
+            raise InvalidParameter("memory", f"a SkinMemory, got {type(memory).__name__}")
+        if memory.n != self.N:
+            raise InvalidParameter("memory", f"one per sensor ({self.N}), got {memory.n}")
+        geoms = self.kin.collision_geoms()
+        thr, rest, source = geom_springs(self.robot.model, self.skin, geoms)
+        if springs is not None:
+            try:
+                f, r = (float(x) for x in springs)
+            except (TypeError, ValueError):
+                raise InvalidParameter(
+                    "memory_springs", f"(threshold, rest_length) [m], got {springs!r}"
+                ) from None
+            if not 0 <= f <= r:
+                raise InvalidParameter(
+                    "memory_springs", f"0 <= threshold <= rest_length, got {springs!r}"
+                )
+            thr, rest = np.full(len(geoms), f), np.full(len(geoms), r)
+        reach = float(rest.max()) if rest.size else 0.0
+        self.memory = memory
+        self.body = BodyGeoms(self.robot.model, geoms, reach, jit=jit)
+        self._v_rest = np.concatenate([self._rest, rest])
+        self._v_threshold = np.concatenate([self._threshold, thr])
+        self._v_ids = geoms
+        self._v_source = source
+        self._v_free = ~source.any(axis=1)  # geoms that follow no sensor's switch
+        on = self._v_free | (source & self._enabled[None, :]).any(axis=1)
+        self._v_enabled = np.concatenate([self._enabled, on])
+        self._v_valid = np.ones(len(geoms), bool)
+
+    def _step_memory(
+        self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+    ):
+        """:meth:`step` with the memory: the skin's rows plus one virtual sensor per geom."""
+        sp, fp, body, mem = self._sp, self._fp, self.body, self.memory
+        mem.update(t, sp.pos, sp.normal, frames)
+        pts, rad = mem.points(t)
+        d = self.kin.data
+        ids = self._v_ids
+        link, dist, direc = body.nearest(
+            pts, rad, d.geom_xpos[ids], d.geom_xmat[ids].reshape(-1, 3, 3)
+        )
+        jac = self.kin.point_jacobians(body.body, link)
+        self.virtual = (link, dist, direc)
+        N = self.N
+        if springs is None:
+            rest, thr = self._v_rest, self._v_threshold
+        else:
+            rest = np.concatenate([springs[1], self._v_rest[N:]])
+            thr = np.concatenate([springs[0], self._v_threshold[N:]])
+        if enabled is None:
+            en = self._v_enabled
+        else:  # a geom is off when every sensor it took its springs from is off
+            on = self._v_free | (self._v_source & enabled[None, :]).any(axis=1)
+            en = np.concatenate([enabled, on])
+        inp = TickInput(
+            self._q,
+            np.concatenate([sp.pos, link]),
+            np.concatenate([sp.jac, jac]),
+            np.concatenate([distance, dist]),
+            np.concatenate([direction, direc]),
+            np.concatenate([valid, self._v_valid]),
+            rest,
+            thr,
+            en,
+            fp.pos,
+            fp.R,
+            fp.jac,
+            x_d,
+            R_d,
+            twist,
+            t,
+        )
+        cmd = self._step(inp)
+        g = cmd.diagnostics  # the skin's rows, as without a memory (d_min counts both)
+        g.energy, g.active, g.failed = g.energy[:N], g.active[:N], g.failed[:N]
+        return cmd
+
     def reset(self) -> None:
-        """Forget the state kept between ticks (the controller's, the held orientation)."""
+        """Forget the state kept between ticks (controller, held orientation, memory)."""
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()
+        if self.memory is not None:
+            self.memory.reset()
         self._q = self._sp = self._fp = self._inp = None
         self._R_hold = self._R_explicit
 
@@ -371,6 +496,58 @@ class SkinController:
     def hold_orientation(self, R: np.ndarray) -> None:
         """Set the orientation a :class:`Target` without ``R`` asks for (``pose`` task)."""
         self._R_hold = self._R_explicit = _vector("R", R, (3, 3)).copy()
+
+
+def geom_springs(
+    model: mujoco.MjModel, skin: Skin, geoms: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The threshold f and rest length r of each collision geom's virtual spring, from the skin.
+
+    A geom takes the springs of the sensors on its body (the largest f and r among them); a
+    body without sensors takes those of the nearest sensorised body in the body tree
+    (counted in bodies, welded parts included; on a tie the smaller springs, so that an
+    unsensorised link between a stiff base and a soft arm is not held back by the base's); a
+    skin without sensors gives none (zero springs).
+
+    Returns:
+        (G,) thresholds [m], (G,) rest lengths [m], and (G, N) bool: the sensors each geom
+        took its springs from (a geom whose sensors are all switched off is off too).
+    """
+    parent = model.body_parentid
+    link_of = {}
+    for k, link in enumerate(skin.links):
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+        f, r = float(skin.threshold[k]), float(skin.rest_length[k])
+        old = link_of.get(b, (0.0, 0.0))
+        link_of[b] = (max(old[0], f), max(old[1], r))
+
+    # neighbours: body tree as an undirected graph
+    adj: dict[int, set[int]] = {b: set() for b in range(model.nbody)}
+    for b in range(1, model.nbody):
+        adj[b].add(int(parent[b]))
+        adj[int(parent[b])].add(b)
+    thr, rest = np.zeros(len(geoms)), np.zeros(len(geoms))
+    bodies = np.array(
+        [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link) for link in skin.links], int
+    )
+    source = np.zeros((len(geoms), len(bodies)), bool)
+    for g, gid in enumerate(geoms):
+        start = int(model.geom_bodyid[gid])
+        if start in link_of:
+            thr[g], rest[g] = link_of[start]
+            source[g] = bodies == start
+            continue
+        seen, level = {start, 0}, [start]
+        found: list[tuple[float, float]] = []
+        while level and not found:
+            nxt = [c for b in level for c in adj[b] if c not in seen]
+            seen.update(nxt)
+            found = [(link_of[b], b) for b in nxt if b in link_of]
+            level = nxt
+        if found:
+            (thr[g], rest[g]), b = min(found, key=lambda fb: (fb[0][1], fb[0][0]))
+            source[g] = bodies == b
+    return thr, rest, source
 
 
 def _frames(m: mujoco.MjModel) -> list[str]:

@@ -433,6 +433,40 @@ class MujocoKinematics:
         _mj_kinematics(self.model, self.data)
         return self._evaluate(plan)
 
+    def collision_geoms(self) -> np.ndarray:
+        """Ids of the model's collision geoms (``contype`` or ``conaffinity`` set, no plane)."""
+        m = self.model
+        hit = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        return np.flatnonzero(hit & (m.geom_type != mujoco.mjtGeom.mjGEOM_PLANE))
+
+    def point_jacobians(self, bodies: np.ndarray, points: np.ndarray) -> np.ndarray:
+        r"""Translational Jacobians of world points fixed to bodies, at the last FK.
+
+        .. math::
+
+            J_k[:, j] = \begin{cases} a_j & \text{slide joint } j \\
+                        a_j \times (p_k - o_j) & \text{hinge joint } j \end{cases}
+
+        for every joint j that moves body :math:`b_k` (zero otherwise), as the sensor points'
+        (the poses of the last :meth:`tick`, :meth:`sensor_points` or :meth:`frame_pose`).
+
+        Args:
+            bodies: (K,) body ids.
+            points: (K, 3) world points [m], each fixed to its body.
+
+        Returns:
+            (K, 3, n) Jacobians :math:`\partial p_k / \partial q`.
+        """
+        d = self.data
+        axis, anchor = d.xaxis, d.xanchor
+        rel = points[:, None, :] - anchor[None, :, :]  # (K, J, 3)
+        col = np.cross(np.broadcast_to(axis, rel.shape), rel)
+        col[:, self._slide_idx] = axis[self._slide_idx]
+        col *= self._body_moves[bodies][:, :, None]
+        jac = np.zeros((len(bodies), 3, self.n))
+        jac[:, :, self.model.jnt_dofadr] = col.transpose(0, 2, 1)
+        return jac
+
     def _evaluate_kernel(self, plan: _TickPlan) -> tuple[SensorPoints, FramePose]:
         """The sensor points and the frame after ``mj_kinematics``, in one kernel call."""
         vec, jac = plan.vec_shape, plan.jac_shape

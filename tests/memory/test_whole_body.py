@@ -1,0 +1,211 @@
+"""Whole-body springs from remembered points: closest pairs, Jacobians, the controller's rows.
+
+The closest pairs are checked against MuJoCo's own ``mj_geomDistance`` (a tiny sphere geom at
+the remembered point), the Jacobians against finite differences, and the controller with a
+memory that holds nothing against the controller without one, bit for bit.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from springskin.control.memory import MemoryParams, SkinMemory, ZoneFrames
+from springskin.controller import SkinController, Target, geom_springs
+from springskin.errors import InvalidParameter
+from springskin.robot.kinematics import MujocoKinematics
+from springskin.robot.model import load_model
+from springskin.robot.skin import preset
+from springskin.sensing.body import BodyGeoms
+
+JITS = pytest.mark.parametrize("jit", [False, True], ids=["numpy", "kernel"])
+
+#: One body with every primitive the shipped robots use (and an ellipsoid), rotated, plus a
+#: tiny free sphere (mocap) standing for a remembered point.
+SHAPES_XML = """
+<mujoco>
+  <worldbody>
+    <body name="link" pos="0.1 -0.2 0.3" euler="20 -35 50">
+      <geom name="box" type="box" size="0.1 0.05 0.03" pos="0.3 0 0" euler="10 0 30"/>
+      <geom name="capsule" type="capsule" size="0.04 0.1" pos="-0.3 0 0" euler="0 40 0"/>
+      <geom name="cylinder" type="cylinder" size="0.05 0.08" pos="0 0.3 0" euler="70 0 0"/>
+      <geom name="sphere" type="sphere" size="0.06" pos="0 -0.3 0"/>
+      <geom name="ellipsoid" type="ellipsoid" size="0.08 0.05 0.03" pos="0 0 0.3"/>
+    </body>
+    <body name="probe" mocap="true" pos="1 1 1">
+      <geom name="probe" type="sphere" size="1e-4" contype="0" conaffinity="0"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+PROBE_R = 1e-4
+
+
+@JITS
+def test_closest_pairs_match_mujoco_geom_distance(jit):
+    m = mujoco.MjModel.from_xml_string(SHAPES_XML)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    geoms = np.arange(5)
+    probe = 5
+    body = BodyGeoms(m, geoms, reach=10.0, jit=jit)
+    rng = np.random.default_rng(3)
+    fromto = np.zeros(6)
+    pos, rot = d.geom_xpos[geoms], d.geom_xmat[geoms].reshape(-1, 3, 3)
+    for _ in range(40):
+        p = d.xpos[1] + rng.uniform(-0.6, 0.6, 3)
+        link, dist, direc = body.nearest(p[None], np.zeros(1), pos, rot)
+        d.mocap_pos[0] = p
+        mujoco.mj_forward(m, d)
+        for g in geoms:
+            ref = mujoco.mj_geomDistance(m, d, int(g), probe, 10.0, fromto)
+            if ref + PROBE_R <= 0:  # inside: MuJoCo's depth is not the distance to the surface
+                assert dist[g] == 0.0
+                continue
+            tol = 2e-4 if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_ELLIPSOID else 1e-6
+            assert abs(dist[g] - (ref + PROBE_R)) < tol, m.geom(int(g)).name
+            np.testing.assert_allclose(link[g], fromto[:3], atol=tol)
+            np.testing.assert_allclose(link[g] + dist[g] * direc[g], p, atol=tol)
+
+
+@JITS
+def test_the_closest_point_wins_and_far_points_are_ignored(jit):
+    m = mujoco.MjModel.from_xml_string(SHAPES_XML)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    body = BodyGeoms(m, [3], reach=0.2, jit=jit)  # the sphere geom only
+    c, r = d.geom_xpos[3], 0.06
+    pts = np.array([c + [0.3, 0, 0], c + [0, 0.15, 0], c + [0, 0, 1.0]])
+    rad = np.array([0.0, 0.02, 0.0])
+    link, dist, direc = body.nearest(pts, rad, d.geom_xpos[[3]], d.geom_xmat[[3]].reshape(-1, 3, 3))
+    np.testing.assert_allclose(dist, [0.15 - r - 0.02], atol=1e-12)  # radius subtracted
+    np.testing.assert_allclose(direc[0], [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(link[0], c + [0, r, 0], atol=1e-12)
+    far = body.nearest(pts[2:], np.zeros(1), d.geom_xpos[[3]], d.geom_xmat[[3]].reshape(-1, 3, 3))
+    assert far[1][0] == np.inf and not far[2].any()
+
+
+@pytest.mark.parametrize("jit", [False, True], ids=["numpy", "kernel"])
+def test_point_jacobians_match_finite_differences(jit):
+    kin = MujocoKinematics("youbot", jit=jit)
+    m = kin.model
+    rng = np.random.default_rng(7)
+    bodies = np.array([m.geom_bodyid[g] for g in kin.collision_geoms()])
+    local = rng.uniform(-0.05, 0.05, (len(bodies), 3))
+
+    def world(q: np.ndarray) -> np.ndarray:
+        kin.sensor_points(q, preset("full17"))  # one FK
+        R = kin.data.xmat[bodies].reshape(-1, 3, 3)
+        return kin.data.xpos[bodies] + np.einsum("kij,kj->ki", R, local)
+
+    for _ in range(5):
+        q = rng.uniform(-1.0, 1.0, kin.n)
+        p = world(q)
+        J = kin.point_jacobians(bodies, p)
+        h = 1e-6
+        fd = np.zeros_like(J)
+        for j in range(kin.n):
+            dq = np.zeros(kin.n)
+            dq[j] = h
+            fd[:, :, j] = (world(q + dq) - world(q - dq)) / (2 * h)
+        np.testing.assert_allclose(J, fd, atol=1e-7)
+
+
+def test_the_fd_check_catches_a_wrong_body():
+    """The same check fails when the Jacobian is taken for the wrong body."""
+    kin = MujocoKinematics("youbot", jit=False)
+    q = np.full(kin.n, 0.3)
+    kin.sensor_points(q, preset("full17"))
+    gid = mujoco.mj_name2id(kin.model, mujoco.mjtObj.mjOBJ_GEOM, "arm_link_5")
+    b = kin.model.geom_bodyid[gid]
+    p = kin.data.geom_xpos[[gid]] + 0.05  # off the last joint's axis
+    right = kin.point_jacobians(np.array([b]), p)
+    wrong = kin.point_jacobians(np.array([kin.model.body_parentid[b]]), p)
+    assert np.abs(right - wrong).max() > 1e-3
+
+
+def test_virtual_springs_come_from_the_skin():
+    m = load_model("youbot")
+    kin = MujocoKinematics("youbot")
+    skin = preset("full17")
+    geoms = kin.collision_geoms()
+    thr, rest, source = geom_springs(m, skin, geoms)
+    name = {m.geom(int(g)).name: i for i, g in enumerate(geoms)}
+    k = {n: i for i, n in enumerate(skin.names)}
+    base, l3, grip = k["base_front"], k["link3_top"], k["ee_tip"]
+    # own sensors, welded parts, nearest sensorised body; ties to the smaller springs
+    for geom, sensor in [
+        ("base_chassis", base), ("wheel_fl", base), ("arm_link_3", l3), ("arm_link_4", l3),
+        ("gripper_palm", grip), ("arm_link_5", grip),
+    ]:  # fmt: skip
+        g = name[geom]
+        assert (thr[g], rest[g]) == (skin.threshold[sensor], skin.rest_length[sensor]), geom
+        assert source[g, sensor]
+
+
+def _random_tick(ctl: SkinController, rng: np.random.Generator):
+    N = ctl.N
+    dist = rng.uniform(0.05, 1.5, N)
+    dist[rng.random(N) < 0.3] = np.inf
+    direc = rng.normal(size=(N, 3))
+    direc /= np.linalg.norm(direc, axis=1, keepdims=True)
+    return dist, direc, np.ones(N, bool)
+
+
+@pytest.mark.parametrize("controller", ["nsb-linear", "nsb-arctan", "apf"])
+def test_an_empty_memory_changes_no_command_bit_for_bit(controller):
+    """With nothing remembered, the virtual rows are inf: the law is the thesis's exactly."""
+    rng = np.random.default_rng(11)
+    plain = SkinController("youbot", "full17", controller)
+    N = plain.N
+    mem = SkinMemory(
+        np.tile([0.0, 0.0, 1.0], (N, 1, 1)), np.full((N, 1), 0.1), np.full((N, 1), 0.1),
+        np.ones(N),
+    )  # fmt: skip
+    withm = SkinController("youbot", "full17", controller, memory=mem)
+    for k in range(40):
+        q = rng.uniform(-0.8, 0.8, plain.n)
+        dist, direc, valid = _random_tick(plain, rng)
+        target = Target(rng.uniform(-0.5, 0.5, 3))
+        a = plain.prepare(q)
+        withm.prepare(q)
+        c1 = plain.step(dist, direc, valid, target, k * 1e-3)
+        c2 = withm.step(dist, direc, valid, target, k * 1e-3, frames=None)
+        np.testing.assert_array_equal(c1.qdot, c2.qdot)
+        assert c1.diagnostics.lam == c2.diagnostics.lam
+        np.testing.assert_array_equal(c1.diagnostics.energy, c2.diagnostics.energy)
+        assert a.pos.shape == (N, 3)
+
+
+def test_a_remembered_point_pushes_the_link_it_is_near():
+    """One point beside the chassis: its virtual spring pushes the base away from it."""
+    skin = preset("full17")
+    N = len(skin)
+    axes = np.tile([0.0, 0.0, 1.0], (N, 1, 1))
+    mem = SkinMemory(axes, np.full((N, 1), 0.05), np.full((N, 1), 0.05), np.full(N, 1.0))
+    ctl = SkinController("youbot", skin, "nsb-linear", memory=mem, task="planar")
+    q = np.zeros(ctl.n)
+    sp = ctl.prepare(q)
+    k = skin.names.index("base_left")  # looks along +y from (0, 0.19)
+    fr = ZoneFrames(np.full(N, -1, np.int64), np.zeros(N), np.full((N, 1), np.nan))
+    fr.frame[k], fr.zones[k, 0] = 0, 0.2
+    cmd = ctl.step(np.full(N, np.inf), np.zeros((N, 3)), np.ones(N, bool), np.zeros(3), 0.0,
+                   frames=fr)  # fmt: skip
+    link, dist, _ = ctl.virtual
+    g = [ctl.robot.model.geom(int(i)).name for i in ctl._v_ids].index("base_chassis")
+    np.testing.assert_allclose(link[g], [link[g][0], 0.19, link[g][2]], atol=1e-9)
+    assert abs(dist[g] - 0.2) < 1e-9
+    assert cmd.diagnostics.lam > 0
+    assert cmd.qdot[1] < 0  # base_y away from the point at +y
+    assert sp.pos.shape == (N, 3)
+
+
+def test_bad_memory_arguments_are_refused():
+    mem = SkinMemory(np.tile([0.0, 0.0, 1.0], (3, 1, 1)), np.ones((3, 1)), np.ones((3, 1)),
+                     np.ones(3), MemoryParams())  # fmt: skip
+    with pytest.raises(InvalidParameter, match="memory"):
+        SkinController("youbot", "full17", memory=mem)
+    ctl = SkinController("youbot", "full17")
+    with pytest.raises(InvalidParameter, match="memory"):
+        ctl.use_memory("yes")
