@@ -226,6 +226,13 @@ def run(
     self_mask: Annotated[
         bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
     ] = None,
+    memory: Annotated[
+        bool | None,
+        typer.Option(
+            help="The skin's memory of zone returns on or off.",
+            show_default="on with time-of-flight sensors",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario: summary, verdict, figures, report.html.
 
@@ -237,11 +244,13 @@ def run(
     from springskin.analysis.verdict import CHECK_EXIT_CODE
     from springskin.pipeline import run_scenario
     from springskin.sensing.system import with_sensor_model
+    from springskin.sim.assembly import with_memory
     from springskin.sim.scenario import resolve_scenario
 
     scn = resolve_scenario(scenario)
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
         scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
+    scn = with_memory(scn, memory)
     do_compare = scn.compare.on_run if compare is None else compare
     console.print(_what_runs(scn, controller, do_compare), highlight=False)
     result = run_scenario(
@@ -292,16 +301,26 @@ def compare_cmd(
     ] = None,
     kinematic: Annotated[bool, typer.Option(help="Integrate commands exactly.")] = False,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+    memory: Annotated[
+        bool | None,
+        typer.Option(
+            help="The skin's memory of zone returns on or off.",
+            show_default="on with time-of-flight sensors",
+        ),
+    ] = None,
 ) -> None:
     """Several controllers on one scenario, side by side.
 
     Writes compare.json, one folder per controller, overlaid figures and report.html.
     """
     from springskin.pipeline import compare_scenario
+    from springskin.sim.assembly import with_memory
+    from springskin.sim.scenario import resolve_scenario
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
+    scn = scenario if memory is None else with_memory(resolve_scenario(scenario), memory)
     result = compare_scenario(
-        scenario, names, out=out, kinematic=kinematic, duration=duration, console=console
+        scn, names, out=out, kinematic=kinematic, duration=duration, console=console
     )
     print_compare(result.compare)
     print_verdicts(result.compare)

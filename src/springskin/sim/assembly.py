@@ -34,8 +34,11 @@ __all__ = [
     "SELF_SENSING_SKIP",
     "RobotRun",
     "controller_params",
+    "make_memory",
     "make_run",
     "make_sensors",
+    "memory_on",
+    "with_memory",
     "robot_skin",
     "scenario_skin",
 ]
@@ -263,7 +266,11 @@ def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
 
 
 def make_run(
-    scn: Scenario, world: World, rw: RobotInWorld, controller: str | None = None
+    scn: Scenario,
+    world: World,
+    rw: RobotInWorld,
+    controller: str | None = None,
+    memory: bool | None = None,
 ) -> RobotRun:
     """One robot made ready: its SkinController, path, sensors and switches, validated.
 
@@ -272,6 +279,7 @@ def make_run(
         world: the compiled world (its initial configuration may be moved by ``initial_ik``).
         rw: the robot in the world.
         controller: override the robot's controller by this name.
+        memory: turn the skin's memory on or off; None: the robot's ``memory.enabled``.
 
     Raises:
         InvalidName: an unknown controller.
@@ -339,6 +347,7 @@ def make_run(
         R_d = fp.R.copy()
     ctl.hold_orientation(R_d)
     sensors = make_sensors(scn, world, rw, skin)
+    make_memory(scn, r, i, ctl, sensors, memory)
     switches = []
     for j, sw in enumerate(r.sensor_switch):
         if sw.sensor not in skin.names:
@@ -365,6 +374,70 @@ def make_run(
         R_d=R_d,
         z_planar=float(fp.pos[2]),
     )
+
+
+def memory_on(scn: Scenario, r: RobotSpec, override: bool | None = None) -> bool:
+    """Whether a robot's memory runs.
+
+    The override when given, else the robot's ``memory.enabled``, else whether any of its
+    sensors is a time-of-flight model.
+    """
+    if override is not None:
+        return bool(override)
+    if r.memory.enabled is not None:
+        return bool(r.memory.enabled)
+    sm = scn.sensor_model
+    kinds = [sm.kind] + [g.kind for g in (getattr(sm, "group", None) or [])]
+    return any(k != "ideal" for k in kinds)
+
+
+def with_memory(scn: Scenario, on: bool | None) -> Scenario:
+    """A copy of a scenario with every robot's memory turned on or off (None: unchanged)."""
+    if on is None:
+        return scn
+    robots = [
+        r.model_copy(update={"memory": r.memory.model_copy(update={"enabled": bool(on)})})
+        for r in scn.robot
+    ]
+    return scn.model_copy(update={"robot": robots})
+
+
+def make_memory(
+    scn: Scenario, r: RobotSpec, i: int, ctl: SkinController, sensors: Any, override: bool | None
+) -> None:
+    """Give a robot's controller its memory when it runs (zone sensors only).
+
+    Raises:
+        InvalidFile: bad memory parameters (names ``robot[i].memory``).
+    """
+    if not memory_on(scn, r, override):
+        return
+    geometry = sensors.memory_geometry()
+    if geometry is None:  # ideal sensors: no zones to remember
+        return
+    from springskin.control.memory import MemoryParams, SkinMemory
+
+    axes, clear, spread, reach, empty = geometry
+    reach = np.minimum(reach, np.asarray(ctl.skin.range, float))
+    empty = np.minimum(empty, reach)
+    spec = r.memory
+    try:
+        params = MemoryParams(
+            retention_s=spec.retention_s,
+            capacity=spec.capacity,
+            merge_radius=spec.merge_radius,
+            clear_margin=spec.clear_margin,
+            obstacle_speed=spec.obstacle_speed,
+            inflate_max=spec.inflate_max,
+            spread=spec.spread,
+        )
+        springs = None
+        if spec.threshold is not None:
+            springs = (spec.threshold, spec.rest_length)
+        memory = SkinMemory(axes, clear, spread, reach, params, empty_reach=empty)
+        ctl.use_memory(memory, springs)
+    except SpringskinError as err:
+        raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
 
 
 def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> object:

@@ -90,6 +90,8 @@ class Simulation:
         controller: override every robot's controller by this name.
         kinematic: force kinematic mode.
         duration: override the duration [s].
+        memory: turn every robot's skin memory on or off; None: each robot's
+            ``memory.enabled`` (on with time-of-flight sensors).
     """
 
     def __init__(
@@ -99,6 +101,7 @@ class Simulation:
         controller: str | None = None,
         kinematic: bool = False,
         duration: float | None = None,
+        memory: bool | None = None,
     ) -> None:
         self.scn = scn
         self.mode = "kinematic" if kinematic else scn.mode
@@ -107,7 +110,7 @@ class Simulation:
             raise SpringskinError(f"duration must be positive, got {self.duration}")
         self.world = build_world(scn)
         self.controller_override = controller
-        self.runs = [make_run(scn, self.world, rw, controller) for rw in self.world.robots]
+        self.runs = [make_run(scn, self.world, rw, controller, memory) for rw in self.world.robots]
         check_start(scn, self.world)  # refuse overlaps and initial_q outside the limits
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
@@ -275,9 +278,12 @@ class Simulation:
                 run.skin.threshold, run.skin.rest_length, direction, sp.jac, run.qdot_cmd, age,
                 valid,
             )  # fmt: skip
+        frames = None if ctl.memory is None else run.sensors.zone_frames()
         clock = time.perf_counter_ns
         t0 = clock()
-        cmd = ctl.step(dist, direction, valid, target, t, enabled=enabled, springs=springs)
+        cmd = ctl.step(
+            dist, direction, valid, target, t, enabled=enabled, springs=springs, frames=frames
+        )
         elapsed = clock() - t0
         run.qdot_cmd = qdot = cmd.qdot.copy()
         run.log.append(
@@ -351,8 +357,9 @@ def simulate(
     kinematic: bool = False,
     duration: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    memory: bool | None = None,
 ) -> Recording:
     """Build and run a scenario in one call."""
-    return Simulation(scn, controller=controller, kinematic=kinematic, duration=duration).run(
-        progress
-    )
+    return Simulation(
+        scn, controller=controller, kinematic=kinematic, duration=duration, memory=memory
+    ).run(progress)

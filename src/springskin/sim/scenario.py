@@ -71,6 +71,7 @@ __all__ = [
     "SensorModelSpec",
     "SensorGroupSpec",
     "SensorSwitch",
+    "MemorySpec",
     "CompareSpec",
     "load_scenario",
     "parse_scenario",
@@ -305,6 +306,45 @@ class LimitsSpec(_Strict):
     _check = field_validator("qdot_max", mode="after")(_finite)
 
 
+class MemorySpec(_Strict):
+    """The skin's short-term memory (:mod:`springskin.control.memory`) and its springs."""
+
+    enabled: bool | None = Field(
+        default=None,
+        description="remember zone returns and spring every collision geom from them; default: "
+        "on with a time-of-flight sensor model, off with ideal sensors",
+    )
+    retention_s: float = Field(default=2.0, ge=0, description="forget a point unseen this long [s]")
+    capacity: int = Field(default=512, ge=2, le=65536, description="the most points kept")
+    merge_radius: float = Field(
+        default=0.02, ge=0, description="a return this close to a point refreshes it [m]"
+    )
+    clear_margin: float = Field(
+        default=0.02, ge=0, description="a ray clears a point it reached this far beyond [m]"
+    )
+    obstacle_speed: float = Field(
+        default=0.0, ge=0, description="assumed obstacle speed bound: points grow with age [m/s]"
+    )
+    inflate_max: float = Field(default=0.1, ge=0, description="the most a point grows with age [m]")
+    spread: bool = Field(
+        default=False, description="give each point the radius of its zone's cone at its distance"
+    )
+    threshold: float | None = Field(
+        default=None, ge=0, description="f of every virtual spring [m]; default: from the skin"
+    )
+    rest_length: float | None = Field(
+        default=None, ge=0, description="r of every virtual spring [m]; default: from the skin"
+    )
+
+    @model_validator(mode="after")
+    def _springs(self) -> MemorySpec:
+        if (self.threshold is None) != (self.rest_length is None):
+            raise ValueError("give both threshold and rest_length, or neither")
+        if self.threshold is not None and self.threshold > self.rest_length:
+            raise ValueError("threshold must not exceed rest_length")
+        return self
+
+
 class RobotSpec(_Strict):
     """One robot with its skin, controller and path."""
 
@@ -373,6 +413,7 @@ class RobotSpec(_Strict):
     sensor_switch: list[SensorSwitch] = Field(
         default_factory=list, description="sensors switched off near a point"
     )
+    memory: MemorySpec = Field(default=MemorySpec(), description="the skin's short-term memory")
 
     _check = field_validator("initial_q", "params", mode="after")(_finite)
 
