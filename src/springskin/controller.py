@@ -409,9 +409,8 @@ class SkinController:
                     "memory_springs", f"0 <= threshold <= rest_length, got {springs!r}"
                 )
             thr, rest = np.full(len(geoms), f), np.full(len(geoms), r)
-        reach = float(rest.max()) if rest.size else 0.0
         self.memory = memory
-        self.body = BodyGeoms(self.robot.model, geoms, reach, jit=jit)
+        self.body = BodyGeoms(self.robot.model, geoms, rest, jit=jit)
         self._v_rest = np.concatenate([self._rest, rest])
         self._v_threshold = np.concatenate([self._threshold, thr])
         self._v_ids = geoms

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from springskin._jit import njit
 
-__all__ = ["sensor_kernel", "site_kernel", "tick_kernel"]
+__all__ = ["point_jac_kernel", "sensor_kernel", "site_kernel", "tick_kernel"]
 
 
 @njit
@@ -167,3 +167,13 @@ def tick_kernel(
         site_rot,
         site_jac,
     )
+
+
+@njit
+def point_jac_kernel(xanchor, xaxis, moves, slide, dof, bodies, points, jac):
+    """Translational Jacobians (K, 3, nv) of K world points, each fixed to its body, into jac."""
+    for k in range(bodies.shape[0]):
+        _point_columns(
+            xanchor, xaxis, moves, slide, dof, bodies[k], points[k, 0], points[k, 1],
+            points[k, 2], jac[k], False,
+        )  # fmt: skip

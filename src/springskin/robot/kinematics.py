@@ -457,6 +457,12 @@ class MujocoKinematics:
         Returns:
             (K, 3, n) Jacobians :math:`\partial p_k / \partial q`.
         """
+        if self.jit:
+            jac = np.empty((len(bodies), 3, self.n))
+            self._kernels.point_jac_kernel(
+                *self._sensor_inputs[2:4], *self._sensor_inputs[4:], bodies, points, jac
+            )
+            return jac
         d = self.data
         axis, anchor = d.xaxis, d.xanchor
         rel = points[:, None, :] - anchor[None, :, :]  # (K, J, 3)

@@ -19,8 +19,9 @@ surface normal at the nearest surface point (moving along :math:`-v_g` frees it)
 Distances are MuJoCo's primitives in closed form (:class:`~.geometry.PrimitiveDistance`:
 sphere, capsule, cylinder, box exactly, ellipsoid by a safeguarded root search); a mesh geom
 is replaced by its bounding box (``geom_aabb``), which contains it: the distances are then
-lower bounds (conservative). Broad phase: a point farther than ``reach`` plus the geom's
-bounding radius from every geom centre is dropped before the exact query.
+lower bounds (conservative). Broad phase: a geom skips a point farther than its ``reach``
+(its spring's rest length: a spring beyond it is relaxed) plus its bounding radius from its
+centre, before the exact query.
 """
 
 from __future__ import annotations
@@ -42,8 +43,8 @@ class BodyGeoms:
     Args:
         model: the robot's compiled model (the robot alone, as its kinematics uses it).
         geoms: (G,) ids of its collision geoms.
-        reach: points farther than this from every geom's bounding sphere are ignored [m]
-            (the largest rest length of the virtual springs).
+        reach: (G,) or one number: points farther than this from a geom are ignored by it [m]
+            (its virtual spring's rest length).
         jit: the compiled distance kernel; None: when :func:`springskin._jit.jit_enabled`.
 
     Raises:
@@ -51,7 +52,12 @@ class BodyGeoms:
     """
 
     def __init__(
-        self, model: mujoco.MjModel, geoms: np.ndarray, reach: float, *, jit: bool | None = None
+        self,
+        model: mujoco.MjModel,
+        geoms: np.ndarray,
+        reach: float | np.ndarray,
+        *,
+        jit: bool | None = None,
     ) -> None:
         ids = np.asarray(geoms, np.int64)
         types = model.geom_type[ids].astype(np.int64)
@@ -73,12 +79,18 @@ class BodyGeoms:
         self.center = center
         self.has_center = bool(np.any(center != 0.0))
         self.rbound = np.array(model.geom_rbound[ids], float) + np.linalg.norm(center, axis=1)
-        self.reach = float(reach)
+        self.reach = np.ascontiguousarray(np.broadcast_to(np.asarray(reach, float), (len(ids),)))
         self.shapes = PrimitiveDistance(types, sizes, jit=jit)
         self.n = len(ids)
+        self._query = self._nearest_numpy
+        if self.shapes.jit:
+            from springskin.sensing import _body_kernel
+
+            self._kernel = _body_kernel.closest_pairs
+            self._query = self._nearest_kernel
 
     def __repr__(self) -> str:
-        return f"BodyGeoms(G={self.n}, reach={self.reach:g}, {self.shapes!r})"
+        return f"BodyGeoms(G={self.n}, reach<={self.reach.max(initial=0):g}, {self.shapes!r})"
 
     def nearest(
         self, points: np.ndarray, radius: np.ndarray, geom_pos: np.ndarray, geom_rot: np.ndarray
@@ -96,19 +108,43 @@ class BodyGeoms:
             [m], (G,) :math:`d_g` [m] (inf where no point is within reach) and (G, 3)
             :math:`v_g` (zeros where none).
         """
+        pos = geom_pos
+        if self.has_center:
+            pos = geom_pos + np.einsum("gij,gj->gi", geom_rot, self.center)
+        return self._query(points, radius, pos, geom_rot)
+
+    def _nearest_kernel(self, points, radius, pos, rot):
+        """:meth:`nearest` in one compiled loop (the broad phase per pair)."""
         G = self.n
-        link = np.array(geom_pos, float)
+        link, dist, direc = np.empty((G, 3)), np.empty(G), np.empty((G, 3))
+        par, ints = self.shapes.kernel_tables
+        self._kernel(
+            np.ascontiguousarray(points, dtype=float),
+            np.ascontiguousarray(radius, dtype=float),
+            np.ascontiguousarray(pos, dtype=float),
+            np.ascontiguousarray(rot, dtype=float).reshape(-1, 9),
+            self.rbound,
+            self.reach,
+            par,
+            ints,
+            link,
+            dist,
+            direc,
+        )
+        return link, dist, direc
+
+    def _nearest_numpy(self, points, radius, pos, geom_rot):
+        """:meth:`nearest` in numpy: broad phase per point, then the exact query (reference)."""
+        G = self.n
+        link = np.array(pos, float)
         dist = np.full(G, np.inf)
         direc = np.zeros((G, 3))
         if points.shape[0] == 0 or G == 0:
             return link, dist, direc
-        pos = geom_pos
-        if self.has_center:
-            pos = geom_pos + np.einsum("gij,gj->gi", geom_rot, self.center)
         # broad phase: centre distance minus the bounding radius and the point's radius
         gap = np.sqrt(((points[:, None, :] - pos[None, :, :]) ** 2).sum(axis=2))
         gap -= self.rbound[None, :] + radius[:, None]
-        keep = np.flatnonzero(gap.min(axis=1) <= self.reach)
+        keep = np.flatnonzero((gap <= self.reach[None, :]).any(axis=1))
         if keep.size == 0:
             return link, dist, direc
         pts, rad = points[keep], radius[keep]
