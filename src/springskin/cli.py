@@ -503,6 +503,8 @@ def bench(
         f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
         f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
     )
+    if "ratio_memory" in tof:
+        console.print(f"vl53l5cx-4x4 with / without the memory: {tof['ratio_memory']:.2f}x")
     sc = res["skin_controller"]
     console.print(
         f"SkinController step (kinematics + control, N = {sc['N']}, {sc['controller']}): "

@@ -426,11 +426,10 @@ class SkinController:
         """:meth:`step` with the memory: the skin's rows plus one virtual sensor per geom."""
         sp, fp, body, mem = self._sp, self._fp, self.body, self.memory
         mem.update(t, sp.pos, sp.normal, frames)
-        pts, rad = mem.points(t)
         d = self.kin.data
         ids = self._v_ids
-        link, dist, direc = body.nearest(
-            pts, rad, d.geom_xpos[ids], d.geom_xmat[ids].reshape(-1, 3, 3)
+        link, dist, direc = body.nearest_memory(
+            mem, t, d.geom_xpos[ids], d.geom_xmat[ids].reshape(-1, 3, 3)
         )
         jac = self.kin.point_jacobians(body.body, link)
         self.virtual = (link, dist, direc)

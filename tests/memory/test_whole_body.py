@@ -209,3 +209,32 @@ def test_bad_memory_arguments_are_refused():
     ctl = SkinController("youbot", "full17")
     with pytest.raises(InvalidParameter, match="memory"):
         ctl.use_memory("yes")
+
+
+@JITS
+def test_the_memory_query_is_the_points_query(jit):
+    """nearest_memory reads the memory's arrays (kernel) and answers as nearest(points)."""
+    m = mujoco.MjModel.from_xml_string(SHAPES_XML)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    body = BodyGeoms(m, np.arange(5), reach=np.full(5, 0.3), jit=jit)
+    rng = np.random.default_rng(5)
+    N = 4
+    mem = SkinMemory(
+        np.tile([0.0, 0.0, 1.0], (N, 1, 1)), np.full((N, 1), 0.05), np.full((N, 1), 0.2),
+        np.full(N, 1.0), MemoryParams(spread=True, obstacle_speed=0.3, inflate_max=0.05),
+    )  # fmt: skip
+    for k in range(30):
+        fr = ZoneFrames(
+            np.full(N, k, np.int64), np.full(N, k * 0.01), rng.uniform(0.1, 0.8, (N, 1))
+        )
+        mem.update(
+            k * 0.01, d.xpos[1] + rng.uniform(-0.5, 0.5, (N, 3)), rng.normal(size=(N, 3)), fr
+        )
+    t = 0.35
+    pos, rot = d.geom_xpos[:5], d.geom_xmat[:5].reshape(-1, 3, 3)
+    a = body.nearest_memory(mem, t, pos, rot)
+    b = body.nearest(*mem.points(t), pos, rot)
+    assert np.isfinite(a[1]).sum() >= 2
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_allclose(x, y, atol=1e-12)

@@ -208,6 +208,7 @@ TOF_BENCH_MODELS: tuple[tuple[str, str, dict], ...] = (
     ("vl53l5cx-8x8", "vl53l5cx-8x8", {}),
     ("vl53l1x", "vl53l1x", {}),
     ("vl53l5cx-4x4 every tick", "vl53l5cx-4x4", {"rate_hz": 1000.0}),
+    ("vl53l5cx-4x4 + memory", "vl53l5cx-4x4", {"memory": True}),
 )
 
 
@@ -219,9 +220,10 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     t)`` of the sensor system, the controller step. The time-of-flight models cast the rays of
     the sensors whose frame starts in that tick (at 60 Hz about one sensor in 17 per tick);
     ``every tick`` runs the 4x4 model at 1 kHz, so all 17 sensors cast 64 rays every tick
-    (the worst case). ``mj_multiRay`` times MuJoCo's own ray casting for the same 17 x 64 rays
-    from Python (one call per sensor), the path the compiled kernel replaces. The models take
-    turns every 50 ticks.
+    (the worst case); ``+ memory`` adds the skin's memory and its whole-body springs (the
+    zone frames fed to the controller; every other row runs without it). ``mj_multiRay``
+    times MuJoCo's own ray casting for the same 17 x 64 rays from Python (one call per
+    sensor), the path the compiled kernel replaces. The models take turns every 50 ticks.
 
     Returns:
         ``{label: {median_us, p99_us, min_us, calls, ...}}``, ``ratio_4x4_to_ideal`` and
@@ -240,8 +242,10 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     fns = []
     labels = []
     for label, kind, over in TOF_BENCH_MODELS:
+        over = dict(over)
+        memory = bool(over.pop("memory", False))
         scn = with_sensor_model(base, kind, **over)
-        sim = Simulation(scn, controller=controller, kinematic=True)
+        sim = Simulation(scn, controller=controller, kinematic=True, memory=memory)
         run = sim.runs[0]
         d = sim.world.data
         q = d.qpos[run.world.qpos_adr].copy()
@@ -252,7 +256,8 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
             t = k * 0.001
             sp = run.ctl.prepare(q)
             rd = run.sensors.read(d, sp.pos, sp.normal, t)
-            run.ctl.step(rd.distance, rd.direction, rd.valid, target, t)
+            frames = None if run.ctl.memory is None else run.sensors.zone_frames()
+            run.ctl.step(rd.distance, rd.direction, rd.valid, target, t, frames=frames)
 
         fns.append(tick)
         labels.append(label)
@@ -281,6 +286,9 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     out: dict = {label: summary(ns, None) for label, ns in zip(labels, samples, strict=True)}
     ideal = out["ideal"]["median_us"]
     out["ratio_4x4_to_ideal"] = out["vl53l5cx-4x4"]["median_us"] / ideal
+    out["ratio_memory"] = (
+        out["vl53l5cx-4x4 + memory"]["median_us"] / out["vl53l5cx-4x4"]["median_us"]
+    )
     out["target"] = {"median_us": 60.0, "ratio": 3.0}
     out["met"] = bool(out["vl53l5cx-4x4"]["median_us"] <= 60.0 and out["ratio_4x4_to_ideal"] <= 3)
     return out

@@ -203,7 +203,8 @@ class SkinMemory:
         self.hist_nrm = np.zeros((h, n, 3))
         self._ipar = np.zeros(2, np.int64)  # [head, count] of the pose ring
         self.last_frame = np.full(n, -1, np.int64)
-        self._out_radius = np.zeros(c)
+        #: ``[obstacle_speed, inflate_max]``: how a point's radius grows with its age
+        self.grow = np.array([p.obstacle_speed, p.inflate_max])
         self.jit = jit_enabled() if jit is None else bool(jit)
         if self.jit:
             from springskin.control import _memory_kernel

@@ -2,8 +2,9 @@
 
 Per point and geom: the broad phase (the distance between the point and the geom's centre,
 less the geom's bounding radius and the point's radius, beyond ``reach``: skipped), then the
-exact signed distance of :func:`springskin.sensing._kernels._nearest`; the nearest point per
-geom wins (the first on a tie, as ``argmin`` in the numpy reference).
+exact signed distance of :func:`springskin.sensing._kernels._nearest`, unless that lower
+bound already reaches the geom's best so far; the nearest point per geom wins (the first on
+a tie, as ``argmin`` in the numpy reference).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 from springskin._jit import njit
 from springskin.sensing._kernels import _nearest
 
-__all__ = ["closest_pairs"]
+__all__ = ["closest_pairs", "closest_pairs_memory"]
 
 
 @njit
@@ -44,7 +45,65 @@ def closest_pairs(
         rk = radius[k]
         for g in range(n_geoms):
             c0, c1, c2 = p0 - pos[g, 0], p1 - pos[g, 1], p2 - pos[g, 2]
-            if math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - rbound[g] - rk > reach[g]:
+            low = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - rbound[g] - rk  # <= the distance
+            if low > reach[g] or low >= best[g]:
+                continue
+            d, v0, v1, v2 = _nearest(p0, p1, p2, pos, rot, g, par, ints, g)
+            e = d - rk
+            if e < best[g]:
+                best[g] = e
+                link[g, 0] = d * v0 + p0
+                link[g, 1] = d * v1 + p1
+                link[g, 2] = d * v2 + p2
+                direc[g, 0], direc[g, 1], direc[g, 2] = -v0, -v1, -v2
+    for g in range(n_geoms):
+        if best[g] <= reach[g]:
+            dist[g] = max(best[g], 0.0)
+        else:
+            link[g, 0], link[g, 1], link[g, 2] = pos[g, 0], pos[g, 1], pos[g, 2]
+            direc[g, 0] = direc[g, 1] = direc[g, 2] = 0.0
+
+
+@njit
+def closest_pairs_memory(
+    P: np.ndarray,
+    seen_t: np.ndarray,
+    spread: np.ndarray,
+    alive: np.ndarray,
+    grow: np.ndarray,
+    t: float,
+    pos: np.ndarray,
+    rot: np.ndarray,
+    rbound: np.ndarray,
+    reach: np.ndarray,
+    par: np.ndarray,
+    ints: np.ndarray,
+    link: np.ndarray,
+    dist: np.ndarray,
+    direc: np.ndarray,
+) -> None:
+    """:func:`closest_pairs` on a memory's own arrays: its live points, radii grown with age.
+
+    ``grow`` is ``[obstacle_speed, inflate_max]``; a point's radius is its spread radius plus
+    ``min(obstacle_speed * max(t - seen, 0), inflate_max)``, as
+    :meth:`springskin.control.memory.SkinMemory.points`.
+    """
+    n_geoms = pos.shape[0]
+    best = np.full(n_geoms, np.inf)
+    for g in range(n_geoms):
+        dist[g] = np.inf
+        link[g, 0], link[g, 1], link[g, 2] = pos[g, 0], pos[g, 1], pos[g, 2]
+        direc[g, 0] = direc[g, 1] = direc[g, 2] = 0.0
+    speed, cap = grow[0], grow[1]
+    for k in range(P.shape[0]):
+        if not alive[k]:
+            continue
+        p0, p1, p2 = P[k, 0], P[k, 1], P[k, 2]
+        rk = spread[k] + min(speed * max(t - seen_t[k], 0.0), cap)
+        for g in range(n_geoms):
+            c0, c1, c2 = p0 - pos[g, 0], p1 - pos[g, 1], p2 - pos[g, 2]
+            low = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - rbound[g] - rk  # <= the distance
+            if low > reach[g] or low >= best[g]:
                 continue
             d, v0, v1, v2 = _nearest(p0, p1, p2, pos, rot, g, par, ints, g)
             e = d - rk

@@ -26,6 +26,8 @@ centre, before the exact query.
 
 from __future__ import annotations
 
+from typing import Any
+
 import mujoco
 import numpy as np
 
@@ -87,6 +89,7 @@ class BodyGeoms:
             from springskin.sensing import _body_kernel
 
             self._kernel = _body_kernel.closest_pairs
+            self._kernel_memory = _body_kernel.closest_pairs_memory
             self._query = self._nearest_kernel
 
     def __repr__(self) -> str:
@@ -112,6 +115,38 @@ class BodyGeoms:
         if self.has_center:
             pos = geom_pos + np.einsum("gij,gj->gi", geom_rot, self.center)
         return self._query(points, radius, pos, geom_rot)
+
+    def nearest_memory(
+        self, memory: Any, t: float, geom_pos: np.ndarray, geom_rot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`nearest` on the points of a :class:`~springskin.control.memory.SkinMemory`.
+
+        The same answer as ``nearest(*memory.points(t), geom_pos, geom_rot)``; with the
+        kernel on, read straight from the memory's arrays (no copy of its live points).
+        """
+        if not self.shapes.jit or self.has_center:
+            return self.nearest(*memory.points(t), geom_pos, geom_rot)
+        G = self.n
+        link, dist, direc = np.empty((G, 3)), np.empty(G), np.empty((G, 3))
+        par, ints = self.shapes.kernel_tables
+        self._kernel_memory(
+            memory.pos,
+            memory.seen_t,
+            memory.radius,
+            memory.alive,
+            memory.grow,
+            float(t),
+            np.ascontiguousarray(geom_pos, dtype=float),
+            np.ascontiguousarray(geom_rot, dtype=float).reshape(-1, 9),
+            self.rbound,
+            self.reach,
+            par,
+            ints,
+            link,
+            dist,
+            direc,
+        )
+        return link, dist, direc
 
     def _nearest_kernel(self, points, radius, pos, rot):
         """:meth:`nearest` in one compiled loop (the broad phase per pair)."""
