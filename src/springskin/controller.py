@@ -26,6 +26,7 @@ none repeats its tick. Minimal use::
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -378,14 +379,22 @@ class SkinController:
         memory: SkinMemory,
         springs: tuple[float, float] | None = None,
         *,
+        self_springs: bool = True,
         jit: bool | None = None,
     ) -> None:
-        """Step with a memory: one virtual sensor per collision geom of the robot.
+        r"""Step with a memory: one virtual sensor per collision geom of the robot.
+
+        Each geom's virtual sensor takes the nearest of the remembered points and, with
+        ``self_springs``, of the robot's own geoms more than :data:`SELF_SKIP` jointed links
+        away along the chain (the self-mask hides those from the skin; the model knows them):
+        for such a pair the row is :math:`v^\top (J_g(p_g) - J_a(p_a))`, the pair's relative
+        velocity along the line between its closest points (``mj_geomDistance``).
 
         Args:
             memory: the memory of the skin's zone returns (one entry per skin sensor).
             springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: per geom
                 from the skin (:func:`geom_springs`).
+            self_springs: also spring each geom from the robot's own distant geoms.
             jit: the compiled distance kernel; None: when :func:`springskin._jit.jit_enabled`.
 
         Raises:
@@ -419,6 +428,14 @@ class SkinController:
         on = self._v_free | (source & self._enabled[None, :]).any(axis=1)
         self._v_enabled = np.concatenate([self._enabled, on])
         self._v_valid = np.ones(len(geoms), bool)
+        pairs = _self_pairs(self.robot.model, geoms) if self_springs else []
+        rows = np.array([r for r, _ in pairs], np.int64)
+        gas = np.array([a for _, a in pairs], np.int64)
+        gs = geoms[rows] if pairs else np.zeros(0, np.int64)
+        self._pairs = (rows, gs, gas, rest[rows]) if pairs else None
+        rb = self.robot.model.geom_rbound
+        self._pair_rb = rb[gs] + rb[gas] if pairs else None
+        self._fromto = np.zeros(6)
 
     def _step_memory(
         self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
@@ -432,6 +449,8 @@ class SkinController:
             mem, t, d.geom_xpos[ids], d.geom_xmat[ids].reshape(-1, 3, 3)
         )
         jac = self.kin.point_jacobians(body.body, link)
+        if self._pairs is not None:
+            self._self_rows(link, dist, direc, jac)
         self.virtual = (link, dist, direc)
         N = self.N
         if springs is None:
@@ -467,6 +486,37 @@ class SkinController:
         g.energy, g.active, g.failed = g.energy[:N], g.active[:N], g.failed[:N]
         return cmd
 
+    def _self_rows(self, link, dist, direc, jac) -> None:
+        """Put each geom's nearest distant own geom into its row when nearer than its point."""
+        m, d = self.kin.model, self.kin.data
+        rows, gs, gas, reach = self._pairs
+        xpos, ft = d.geom_xpos, self._fromto
+        c = xpos[gs] - xpos[gas]
+        low = np.sqrt(np.einsum("ij,ij->i", c, c)) - self._pair_rb
+        for i in np.flatnonzero(low <= np.minimum(reach, dist[rows])):
+            g, gid, a = int(rows[i]), int(gs[i]), int(gas[i])
+            r = reach[i]
+            if not low[i] <= min(r, dist[g]):  # an earlier pair of this row got nearer
+                continue
+            dd = mujoco.mj_geomDistance(m, d, gid, a, r, ft)
+            if not dd < min(r, dist[g]):
+                continue
+            v = ft[3:] - ft[:3]
+            nv = math.sqrt(v @ v)
+            if dd <= 0 or nv < 1e-9:  # touching: along the centres
+                v = -c[i]
+                nv = math.sqrt(v @ v)
+            else:
+                v = v.copy()
+            link[g] = ft[:3]
+            dist[g] = max(dd, 0.0)
+            direc[g] = v / nv if nv > 0 else 0.0
+            two = self.kin.point_jacobians(
+                np.array([m.geom_bodyid[gid], m.geom_bodyid[a]], np.int64),
+                np.ascontiguousarray(ft.reshape(2, 3)),
+            )
+            jac[g] = two[0] - two[1]
+
     def reset(self) -> None:
         """Forget the state kept between ticks (controller, held orientation, memory)."""
         reset = getattr(self.controller, "reset", None)
@@ -494,6 +544,48 @@ class SkinController:
     def hold_orientation(self, R: np.ndarray) -> None:
         """Set the orientation a :class:`Target` without ``R`` asks for (``pose`` task)."""
         self._R_hold = self._R_explicit = _vector("R", R, (3, 3)).copy()
+
+
+#: Own geoms farther than this many jointed links apart along the chain spring each other
+#: (as the simulated sensors' self-sensing skip).
+SELF_SKIP = 2
+
+
+def _self_pairs(model: mujoco.MjModel, geoms: np.ndarray) -> list[tuple[int, int]]:
+    """``(row, geom id)``: each geom's own geoms more than :data:`SELF_SKIP` links away.
+
+    A pair is listed once, on the geom deeper in the body tree (whose row gets it).
+    """
+    parent = model.body_parentid
+
+    def jointed_chain(b: int) -> list[int]:
+        out = []
+        while b > 0:
+            if model.body_jntnum[b] > 0 or parent[b] == 0:
+                out.append(b)
+            b = int(parent[b])
+        return out
+
+    def rigid(b: int) -> int:
+        while model.body_jntnum[b] == 0 and parent[b] != 0:
+            b = int(parent[b])
+        return b
+
+    chains = {int(g): jointed_chain(rigid(int(model.geom_bodyid[g]))) for g in geoms}
+    pairs = []
+    for row, g in enumerate(geoms):
+        cg = chains[int(g)]
+        for a in geoms:
+            ca = chains[int(a)]
+            if a == g or len(ca) >= len(cg):  # only partners nearer the root
+                continue
+            if ca[0] in cg:
+                hops = cg.index(ca[0])
+            else:
+                hops = SELF_SKIP + 1
+            if hops > SELF_SKIP:
+                pairs.append((row, int(a)))
+    return pairs
 
 
 def geom_springs(

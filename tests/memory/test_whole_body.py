@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from springskin.control.memory import MemoryParams, SkinMemory, ZoneFrames
-from springskin.controller import SkinController, Target, geom_springs
+from springskin.controller import SkinController, Target, _self_pairs, geom_springs
 from springskin.errors import InvalidParameter
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import load_model
@@ -163,7 +163,8 @@ def test_an_empty_memory_changes_no_command_bit_for_bit(controller):
         np.tile([0.0, 0.0, 1.0], (N, 1, 1)), np.full((N, 1), 0.1), np.full((N, 1), 0.1),
         np.ones(N),
     )  # fmt: skip
-    withm = SkinController("youbot", "full17", controller, memory=mem)
+    withm = SkinController("youbot", "full17", controller)
+    withm.use_memory(mem, self_springs=False)  # no own geoms either: nothing to spring from
     for k in range(40):
         q = rng.uniform(-0.8, 0.8, plain.n)
         dist, direc, valid = _random_tick(plain, rng)
@@ -238,3 +239,43 @@ def test_the_memory_query_is_the_points_query(jit):
     assert np.isfinite(a[1]).sum() >= 2
     for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(x, y, atol=1e-12)
+
+
+def test_self_springs_give_the_distance_to_the_robots_own_distant_geoms():
+    """Gripper folded over the chassis: the palm's row is its distance to the nearest distant
+    own geom (as mj_geomDistance), and v^T (J_g - J_a) is its derivative (finite differences)."""
+    skin = preset("full17")
+    N = len(skin)
+    mem = SkinMemory(np.tile([0.0, 0.0, 1.0], (N, 1, 1)), np.full((N, 1), 0.05),
+                     np.full((N, 1), 0.05), np.full(N, 1.0))  # fmt: skip
+    ctl = SkinController("youbot", skin.with_params(rest_length=0.3, threshold=0.1), memory=mem)
+    m = ctl.robot.model
+    ids = ctl._v_ids
+    g = [m.geom(int(i)).name for i in ids].index("gripper_palm")
+    partners = [a for r, a in _self_pairs(m, ids) if r == g]
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "base_chassis") in partners
+    zeros = (np.full(N, np.inf), np.zeros((N, 3)), np.ones(N, bool), np.zeros(3))
+
+    def nearest(q):
+        ctl.prepare(q)
+        data = ctl.kin.data
+        ft = np.zeros(6)
+        best = min(partners, key=lambda a: mujoco.mj_geomDistance(m, data, ids[g], a, 1.0, ft))
+        return mujoco.mj_geomDistance(m, data, ids[g], best, 1.0, ft), best, ft
+
+    q = np.array([0.0, 0.0, 0.0, 1.0, 0.85, -0.56, 0.3, 0.0])  # palm 10 cm from the robot
+    ref, a, ft = nearest(q)
+    ctl.prepare(q)
+    ctl.step(*zeros, 0.0)
+    link, dist, direc = ctl.virtual
+    assert 0.05 < dist[g] < 0.3 and abs(dist[g] - ref) < 1e-9
+    np.testing.assert_allclose(link[g], ft[:3], atol=1e-9)
+    two = ctl.kin.point_jacobians(np.array([m.geom_bodyid[ids[g]], m.geom_bodyid[a]]),
+                                  ft.reshape(2, 3).copy())  # fmt: skip
+    grad = -(direc[g] @ (two[0] - two[1]))  # the spring shortens along +v
+    h = 1e-6
+    for j in range(ctl.n):
+        dq = np.zeros(ctl.n)
+        dq[j] = h
+        fd = (nearest(q + dq)[0] - nearest(q - dq)[0]) / (2 * h)
+        assert abs(grad[j] - fd) < 1e-5, j

@@ -329,6 +329,11 @@ class MemorySpec(_Strict):
     spread: bool = Field(
         default=False, description="give each point the radius of its zone's cone at its distance"
     )
+    self_springs: bool = Field(
+        default=True,
+        description="also spring each geom from the robot's own geoms more than two jointed "
+        "links away (the self-mask hides them from the skin)",
+    )
     threshold: float | None = Field(
         default=None, ge=0, description="f of every virtual spring [m]; default: from the skin"
     )

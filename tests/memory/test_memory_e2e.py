@@ -1,0 +1,52 @@
+"""End to end: case 1 with the VL53L5CX 4x4 zones, with and without the memory.
+
+Without the memory the sphere, lost between the cones, is hit in dynamic mode (88 contact
+events at the time of writing); with it there is no contact in either mode. The ideal sensors
+run without a memory by default, and their trajectories are those of a run that turns it off
+explicitly, bit for bit.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+import pytest
+
+from springskin.analysis.metrics import run_metrics
+from springskin.sensing.system import with_sensor_model
+from springskin.sim.runner import Recording, simulate
+from springskin.sim.scenario import resolve_scenario
+
+
+@cache
+def _run(case: str, kind: str, mode: str, memory: bool | None) -> Recording:
+    scn = with_sensor_model(resolve_scenario(case), kind)
+    return simulate(scn, kinematic=mode == "kinematic", memory=memory)
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_case1_with_the_4x4_zones_and_the_memory_has_no_contact(mode):
+    rec = _run("case1", "vl53l5cx-4x4", mode, None)  # on by default with time-of-flight
+    m = run_metrics(rec)
+    assert m["collisions"] == 0
+    assert m["min_clearance_m"] > 0.05
+    assert m["final_error_m"] < 1e-3
+    robot = rec.robots[0]
+    assert robot.rec["energy"].shape[1] == len(robot.skin.names)  # the skin's rows only
+
+
+def test_case1_with_the_4x4_zones_collides_without_the_memory():
+    """What the memory changes: the same run with it off hits the sphere (dynamic mode)."""
+    m = run_metrics(_run("case1", "vl53l5cx-4x4", "dynamic", False))
+    assert m["collisions"] > 0
+
+
+def test_ideal_sensors_run_without_a_memory_bit_for_bit():
+    scn = resolve_scenario("case1")
+    a = simulate(scn, duration=3.0)
+    b = simulate(scn, duration=3.0, memory=False)
+    c = simulate(scn, duration=3.0, memory=True)  # no zones: nothing to remember, no rows
+    for other in (b, c):
+        for key in ("q", "qdot_cmd", "energy"):
+            np.testing.assert_array_equal(a.robots[0].rec[key], other.robots[0].rec[key])
