@@ -435,7 +435,8 @@ def make_memory(
         if spec.threshold is not None:
             springs = (spec.threshold, spec.rest_length)
         memory = SkinMemory(axes, clear, spread, reach, params, empty_reach=empty)
-        ctl.use_memory(memory, springs, self_springs=spec.self_springs)
+        own = scn.sensor_model.self_sensing if spec.self_springs is None else spec.self_springs
+        ctl.use_memory(memory, springs, self_springs=bool(own))
     except SpringskinError as err:
         raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
 

@@ -242,6 +242,7 @@ def scenario_reference() -> str:
     from springskin.sim.scenario import (
         CompareSpec,
         LimitsSpec,
+        MemorySpec,
         MotionSpec,
         ObstacleSpec,
         PathSpec,
@@ -259,6 +260,7 @@ def scenario_reference() -> str:
         ("`[robot.path]`", PathSpec, ""),
         ("`[robot.limits]`", LimitsSpec, ""),
         ("`[[robot.sensor_switch]]`", SensorSwitch, ""),
+        ("`[robot.memory]`", MemorySpec, "See docs/memory.md."),
         ("`[[obstacle]]`", ObstacleSpec, "Sizes follow MuJoCo's conventions, below."),
         ("`[obstacle.motion]`", MotionSpec, ""),
         ("`[[table]]`", TableSpec, ""),

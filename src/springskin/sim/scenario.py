@@ -307,7 +307,7 @@ class LimitsSpec(_Strict):
 
 
 class MemorySpec(_Strict):
-    """The skin's short-term memory (:mod:`springskin.control.memory`) and its springs."""
+    """The skin's short-term memory of zone returns and the whole-body springs it feeds."""
 
     enabled: bool | None = Field(
         default=None,
@@ -329,10 +329,11 @@ class MemorySpec(_Strict):
     spread: bool = Field(
         default=False, description="give each point the radius of its zone's cone at its distance"
     )
-    self_springs: bool = Field(
-        default=True,
+    self_springs: bool | None = Field(
+        default=None,
         description="also spring each geom from the robot's own geoms more than two jointed "
-        "links away (the self-mask hides them from the skin)",
+        "links away (the self-mask hides them from the skin); default: as "
+        "sensor_model.self_sensing",
     )
     threshold: float | None = Field(
         default=None, ge=0, description="f of every virtual spring [m]; default: from the skin"
