@@ -379,7 +379,7 @@ class SkinController:
         memory: SkinMemory,
         springs: tuple[float, float] | None = None,
         *,
-        self_springs: bool = True,
+        self_springs: bool = False,
         jit: bool | None = None,
     ) -> None:
         r"""Step with a memory: one virtual sensor per collision geom of the robot.
@@ -394,7 +394,9 @@ class SkinController:
             memory: the memory of the skin's zone returns (one entry per skin sensor).
             springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: per geom
                 from the skin (:func:`geom_springs`).
-            self_springs: also spring each geom from the robot's own distant geoms.
+            self_springs: also spring each geom from the robot's own distant geoms (their
+                springs are the geom's own: meant for skins whose springs suit the robot's
+                own links, as a self-sensing skin's).
             jit: the compiled distance kernel; None: when :func:`springskin._jit.jit_enabled`.
 
         Raises:

@@ -248,7 +248,8 @@ def test_self_springs_give_the_distance_to_the_robots_own_distant_geoms():
     N = len(skin)
     mem = SkinMemory(np.tile([0.0, 0.0, 1.0], (N, 1, 1)), np.full((N, 1), 0.05),
                      np.full((N, 1), 0.05), np.full(N, 1.0))  # fmt: skip
-    ctl = SkinController("youbot", skin.with_params(rest_length=0.3, threshold=0.1), memory=mem)
+    ctl = SkinController("youbot", skin.with_params(rest_length=0.3, threshold=0.1))
+    ctl.use_memory(mem, self_springs=True)
     m = ctl.robot.model
     ids = ctl._v_ids
     g = [m.geom(int(i)).name for i in ids].index("gripper_palm")
