@@ -446,10 +446,7 @@ class SkinController:
         sp, fp, body, mem = self._sp, self._fp, self.body, self.memory
         mem.update(t, sp.pos, sp.normal, frames)
         d = self.kin.data
-        ids = self._v_ids
-        link, dist, direc = body.nearest_memory(
-            mem, t, d.geom_xpos[ids], d.geom_xmat[ids].reshape(-1, 3, 3)
-        )
+        link, dist, direc = body.nearest_memory(mem, t, d.geom_xpos, d.geom_xmat)
         jac = self.kin.point_jacobians(body.body, link)
         if self._pairs is not None:
             self._self_rows(link, dist, direc, jac)

@@ -234,7 +234,7 @@ def test_the_memory_query_is_the_points_query(jit):
         )
     t = 0.35
     pos, rot = d.geom_xpos[:5], d.geom_xmat[:5].reshape(-1, 3, 3)
-    a = body.nearest_memory(mem, t, pos, rot)
+    a = body.nearest_memory(mem, t, d.geom_xpos, d.geom_xmat)
     b = body.nearest(*mem.points(t), pos, rot)
     assert np.isfinite(a[1]).sum() >= 2
     for x, y in zip(a, b, strict=True):

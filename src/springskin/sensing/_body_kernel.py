@@ -74,6 +74,7 @@ def closest_pairs_memory(
     t: float,
     pos: np.ndarray,
     rot: np.ndarray,
+    rows: np.ndarray,
     rbound: np.ndarray,
     reach: np.ndarray,
     par: np.ndarray,
@@ -86,13 +87,15 @@ def closest_pairs_memory(
 
     ``grow`` is ``[obstacle_speed, inflate_max]``; a point's radius is its spread radius plus
     ``min(obstacle_speed * max(t - seen, 0), inflate_max)``, as
-    :meth:`springskin.control.memory.SkinMemory.points`.
+    :meth:`springskin.control.memory.SkinMemory.points`. ``pos`` and ``rot`` are MjData's
+    ``geom_xpos`` and ``geom_xmat`` (every geom); ``rows`` the G geoms' rows in them.
     """
-    n_geoms = pos.shape[0]
+    n_geoms = rows.shape[0]
     best = np.full(n_geoms, np.inf)
     for g in range(n_geoms):
+        r = rows[g]
         dist[g] = np.inf
-        link[g, 0], link[g, 1], link[g, 2] = pos[g, 0], pos[g, 1], pos[g, 2]
+        link[g, 0], link[g, 1], link[g, 2] = pos[r, 0], pos[r, 1], pos[r, 2]
         direc[g, 0] = direc[g, 1] = direc[g, 2] = 0.0
     speed, cap = grow[0], grow[1]
     for k in range(P.shape[0]):
@@ -101,11 +104,12 @@ def closest_pairs_memory(
         p0, p1, p2 = P[k, 0], P[k, 1], P[k, 2]
         rk = spread[k] + min(speed * max(t - seen_t[k], 0.0), cap)
         for g in range(n_geoms):
-            c0, c1, c2 = p0 - pos[g, 0], p1 - pos[g, 1], p2 - pos[g, 2]
+            r = rows[g]
+            c0, c1, c2 = p0 - pos[r, 0], p1 - pos[r, 1], p2 - pos[r, 2]
             low = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) - rbound[g] - rk  # <= the distance
             if low > reach[g] or low >= best[g]:
                 continue
-            d, v0, v1, v2 = _nearest(p0, p1, p2, pos, rot, g, par, ints, g)
+            d, v0, v1, v2 = _nearest(p0, p1, p2, pos, rot, r, par, ints, g)
             e = d - rk
             if e < best[g]:
                 best[g] = e
@@ -117,5 +121,6 @@ def closest_pairs_memory(
         if best[g] <= reach[g]:
             dist[g] = max(best[g], 0.0)
         else:
-            link[g, 0], link[g, 1], link[g, 2] = pos[g, 0], pos[g, 1], pos[g, 2]
+            r = rows[g]
+            link[g, 0], link[g, 1], link[g, 2] = pos[r, 0], pos[r, 1], pos[r, 2]
             direc[g, 0] = direc[g, 1] = direc[g, 2] = 0.0

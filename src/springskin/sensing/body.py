@@ -117,35 +117,30 @@ class BodyGeoms:
         return self._query(points, radius, pos, geom_rot)
 
     def nearest_memory(
-        self, memory: Any, t: float, geom_pos: np.ndarray, geom_rot: np.ndarray
+        self, memory: Any, t: float, geom_xpos: np.ndarray, geom_xmat: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`nearest` on the points of a :class:`~springskin.control.memory.SkinMemory`.
 
-        The same answer as ``nearest(*memory.points(t), geom_pos, geom_rot)``; with the
-        kernel on, read straight from the memory's arrays (no copy of its live points).
+        The same answer as ``nearest(*memory.points(t), geom_xpos[ids], geom_xmat[ids])``;
+        with the kernel on, read straight from the memory's and MjData's arrays (no copies).
+
+        Args:
+            memory: the memory.
+            t: time [s] (the points' age).
+            geom_xpos: (ngeom, 3) every geom's world position (MjData ``geom_xpos``).
+            geom_xmat: (ngeom, 9) every geom's rotation (MjData ``geom_xmat``).
         """
+        ids = self.ids
         if not self.shapes.jit or self.has_center:
-            return self.nearest(*memory.points(t), geom_pos, geom_rot)
+            rot = geom_xmat[ids].reshape(-1, 3, 3)
+            return self.nearest(*memory.points(t), geom_xpos[ids], rot)
         G = self.n
         link, dist, direc = np.empty((G, 3)), np.empty(G), np.empty((G, 3))
         par, ints = self.shapes.kernel_tables
         self._kernel_memory(
-            memory.pos,
-            memory.seen_t,
-            memory.radius,
-            memory.alive,
-            memory.grow,
-            float(t),
-            np.ascontiguousarray(geom_pos, dtype=float),
-            np.ascontiguousarray(geom_rot, dtype=float).reshape(-1, 9),
-            self.rbound,
-            self.reach,
-            par,
-            ints,
-            link,
-            dist,
-            direc,
-        )
+            memory.pos, memory.seen_t, memory.radius, memory.alive, memory.grow, float(t),
+            geom_xpos, geom_xmat, ids, self.rbound, self.reach, par, ints, link, dist, direc,
+        )  # fmt: skip
         return link, dist, direc
 
     def _nearest_kernel(self, points, radius, pos, rot):
