@@ -50,3 +50,30 @@ def test_ideal_sensors_run_without_a_memory_bit_for_bit():
     for other in (b, c):
         for key in ("q", "qdot_cmd", "energy"):
             np.testing.assert_array_equal(a.robots[0].rec[key], other.robots[0].rec[key])
+
+
+def test_mixed_sensor_groups_feed_one_memory():
+    """Groups of zone and ideal sensors: the memory gets every zone sensor's frames (padded to
+    the largest zone grid), the ideal ones none (no zones, no reach)."""
+    from springskin.sensing.system import MixedSensors
+    from springskin.sim.runner import Simulation
+    from springskin.sim.scenario import SensorGroupSpec
+
+    scn = resolve_scenario("case3")
+    grp = SensorGroupSpec(links=["gripper"], kind="ideal")
+    grp2 = SensorGroupSpec(links=["arm_link_3"], kind="vl53l1x")
+    sm = scn.sensor_model.model_copy(update={"kind": "vl53l5cx-4x4", "group": [grp, grp2]})
+    sim = Simulation(scn.model_copy(update={"sensor_model": sm}), kinematic=True, duration=0.5)
+    run = sim.runs[0]
+    assert isinstance(run.sensors, MixedSensors)
+    mem = run.ctl.memory
+    assert mem is not None and mem.n_zones == 16
+    links = np.array(run.skin.links)
+    assert np.all(mem.reach[links == "gripper"] == 0.0)
+    assert np.all(mem.reach[links != "gripper"] > 0.0)
+    rec = sim.run()
+    assert np.isfinite(rec.robots[0].rec["q"]).all()
+    fr = run.sensors.zone_frames()
+    assert np.all(fr.frame[links == "gripper"] == -1)
+    assert np.all(fr.frame[links != "gripper"] >= 0)  # every zone sensor delivered frames
+    assert np.all(np.isnan(fr.zones[links == "arm_link_3"][:, 1:]))  # one zone, padded
