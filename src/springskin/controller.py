@@ -429,7 +429,12 @@ class SkinController:
         self._v_free = ~source.any(axis=1)  # geoms that follow no sensor's switch
         on = self._v_free | (source & self._enabled[None, :]).any(axis=1)
         self._v_enabled = np.concatenate([self._enabled, on])
-        self._v_valid = np.ones(len(geoms), bool)
+        NG, n = self.N + len(geoms), self.n
+        self._v_buf = (
+            np.zeros((NG, 3)), np.zeros((NG, 3, n)), np.zeros(NG), np.zeros((NG, 3)),
+            np.ones(NG, bool),
+        )  # fmt: skip
+        self._v_inp: TickInput | None = None
         pairs = _self_pairs(self.robot.model, geoms) if self_springs else []
         rows = np.array([r for r, _ in pairs], np.int64)
         gas = np.array([a for _, a in pairs], np.int64)
@@ -462,24 +467,25 @@ class SkinController:
         else:  # a geom is off when every sensor it took its springs from is off
             on = self._v_free | (self._v_source & enabled[None, :]).any(axis=1)
             en = np.concatenate([enabled, on])
-        inp = TickInput(
-            self._q,
-            np.concatenate([sp.pos, link]),
-            np.concatenate([sp.jac, jac]),
-            np.concatenate([distance, dist]),
-            np.concatenate([direction, direc]),
-            np.concatenate([valid, self._v_valid]),
-            rest,
-            thr,
-            en,
-            fp.pos,
-            fp.R,
-            fp.jac,
-            x_d,
-            R_d,
-            twist,
-            t,
-        )
+        # the skin's rows and the virtual ones in buffers bound once (the law copies what it
+        # keeps between ticks)
+        pos, jc, dst, drc, vld = self._v_buf
+        pos[:N], pos[N:] = sp.pos, link
+        jc[:N], jc[N:] = sp.jac, jac
+        dst[:N], dst[N:] = distance, dist
+        drc[:N], drc[N:] = direction, direc
+        vld[:N] = valid
+        inp = self._v_inp
+        if inp is None:
+            inp = self._v_inp = TickInput(
+                self._q, pos, jc, dst, drc, vld, rest, thr, en, fp.pos, fp.R, fp.jac, x_d, R_d,
+                twist, t,
+            )  # fmt: skip
+        else:
+            inp.q = self._q
+            inp.rest_length, inp.threshold, inp.enabled = rest, thr, en
+            inp.x, inp.R, inp.jac_g = fp.pos, fp.R, fp.jac
+            inp.x_d, inp.R_d, inp.xdot_d, inp.t = x_d, R_d, twist, t
         cmd = self._step(inp)
         g = cmd.diagnostics  # the skin's rows, as without a memory (d_min counts both)
         g.energy, g.active, g.failed = g.energy[:N], g.active[:N], g.failed[:N]
