@@ -10,6 +10,7 @@ nav:
   - Getting started: getting-started.md
   - Your robot: your-robot.md
   - Robot files: robots.md
+  - "The memory and whole-body springs": memory.md
   - Scenario files: scenarios.md
   - The method: method.md
   - The case studies: case-studies.md

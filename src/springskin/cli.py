@@ -276,6 +276,13 @@ def run(
     self_mask: Annotated[
         bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
     ] = None,
+    memory: Annotated[
+        bool | None,
+        typer.Option(
+            help="The skin's memory of zone returns on or off.",
+            show_default="on with time-of-flight sensors",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario: summary, verdict, figures, report.html.
 
@@ -295,6 +302,7 @@ def run(
         with_mode,
     )
     from springskin.sensing.system import with_sensor_model
+    from springskin.sim.assembly import with_memory
     from springskin.sim.loading import load_checked
 
     # every problem of the file at once, the model's too
@@ -303,6 +311,7 @@ def run(
         check_controllers([controller])
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
         scn = with_sensor_model(scn, sensor_model, latency_margin, self_mask=self_mask)
+    scn = with_memory(scn, memory)
     do_compare = scn.compare.on_run if compare is None else compare
     dest = out if out is not None else fresh_folder(run_folder(scn), force)
     _ensure_kernels()
@@ -365,6 +374,13 @@ def compare_cmd(
     ] = False,
     mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
+    memory: Annotated[
+        bool | None,
+        typer.Option(
+            help="The skin's memory of zone returns on or off.",
+            show_default="on with time-of-flight sensors",
+        ),
+    ] = None,
 ) -> None:
     """Several controllers on one scenario, side by side.
 
@@ -378,10 +394,11 @@ def compare_cmd(
         run_folder,
         with_mode,
     )
+    from springskin.sim.assembly import with_memory
     from springskin.sim.loading import load_checked
 
     names = [c.strip() for c in controllers.split(",") if c.strip()]
-    scn = with_mode(load_checked(scenario), mode, kinematic)
+    scn = with_memory(with_mode(load_checked(scenario), mode, kinematic), memory)
     check_controllers(names)
     dest = out if out is not None else fresh_folder(run_folder(scn, "-compare"), force)
     _ensure_kernels()
@@ -711,6 +728,8 @@ def bench(
         f"vl53l5cx-4x4 / ideal: {tof['ratio_4x4_to_ideal']:.2f}x "
         f"(target <= 60 µs and <= 3x: {'met' if tof['met'] else 'NOT met'})"
     )
+    if "ratio_memory" in tof:
+        console.print(f"vl53l5cx-4x4 with / without the memory: {tof['ratio_memory']:.2f}x")
     sc = res["skin_controller"]
     console.print(
         f"SkinController step (kinematics + control, N = {sc['N']}, {sc['controller']}): "

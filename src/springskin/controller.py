@@ -26,6 +26,7 @@ none repeats its tick. Minimal use::
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ import mujoco
 import numpy as np
 
 from springskin.control import CONTROLLER_NAMES, Limits, TickInput, make_controller
+from springskin.control.memory import SkinMemory, ZoneFrames
 from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
@@ -45,8 +47,9 @@ from springskin.robot.kinematics import FramePose, SensorPoints
 from springskin.robot.resolve import RobotModel, has_frame, resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
+from springskin.sensing.body import BodyGeoms
 
-__all__ = ["SkinController", "Target"]
+__all__ = ["SkinController", "Target", "geom_springs"]
 
 _ZERO_TWIST = np.zeros(6)
 _ZERO_TWIST.setflags(write=False)
@@ -111,6 +114,13 @@ class SkinController:
         base_dir: folder relative robot and skin paths are resolved against.
         seed: seed of an automatic skin layout.
         jit: use the compiled kernels (None: :func:`springskin._jit.jit_enabled`).
+        memory: a :class:`~springskin.control.memory.SkinMemory` of the skin's zone returns:
+            every collision geom of the robot then gets a virtual sensor on the remembered
+            points (:mod:`springskin.sensing.body`), appended to the skin's rows
+            (:meth:`step` takes the zone frames). None: the skin's rows alone, the thesis's
+            law unchanged.
+        memory_springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: from
+            the skin, per geom (:func:`geom_springs`).
         package_dirs: ROS package name -> folder, for a URDF's ``package://`` URIs (see
             :mod:`springskin.robot.files`; ``ROS_PACKAGE_PATH`` and the folders above the
             file are searched too).
@@ -142,6 +152,8 @@ class SkinController:
         base_dir: Path | None = None,
         seed: int = 0,
         jit: bool | None = None,
+        memory: SkinMemory | None = None,
+        memory_springs: tuple[float, float] | None = None,
         package_dirs: Mapping[str, str | Path] | None = None,
         joints: list[str] | tuple[str, ...] | None = None,
         locked: Mapping[str, float] | None = None,
@@ -223,6 +235,12 @@ class SkinController:
         self._N3shape = (len(self.skin), 3)
         self._tick = self.kin.tick
         self._step = self.controller.step
+        self.memory: SkinMemory | None = None
+        self.body: BodyGeoms | None = None
+        if memory is not None:
+            self.use_memory(memory, memory_springs, jit=jit)
+        #: the virtual sensors of the last step with a memory: (link point, d, v), (G, ...)
+        self.virtual: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- what it is --------------------------------------------------------------------------
     @property
@@ -256,7 +274,9 @@ class SkinController:
             f"SkinController(robot={self.robot.name!r}, n={self.n}, skin={self.skin.name!r}, "
             f"N={self.N}, controller={self.name!r}, task={self.task!r}, frame={self.frame!r}, "
             f"f={span(self._threshold)}, r_k={span(self._rest)}, {self.params.combination!r}, "
-            f"{self.params.gains!r}, dt={self.dt:g})"
+            f"{self.params.gains!r}, dt={self.dt:g}"
+            + ("" if self.memory is None else f", memory={self.memory!r}")
+            + ")"
         )
 
     # -- the tick ----------------------------------------------------------------------------
@@ -292,6 +312,7 @@ class SkinController:
         *,
         enabled: np.ndarray | None = None,
         springs: tuple[np.ndarray, np.ndarray] | None = None,
+        frames: ZoneFrames | None = None,
     ) -> Command:
         """One control step on this tick's readings, at the q of the last :meth:`prepare`.
 
@@ -305,6 +326,9 @@ class SkinController:
             springs: ``(threshold, rest_length)``, (N,) each [m]: this tick's f_k and r_k in
                 place of the bound ones (e.g. a latency-aware margin,
                 :class:`springskin.control.latency.LatencyMargin`); the skin's when None.
+            frames: with a memory, the newest zone frame of each sensor (its counter, sample
+                time and zone distances, :class:`~springskin.control.memory.ZoneFrames`);
+                None: no new zone data this tick.
 
         Returns:
             The command: ``qdot`` (n,) within the limits, and its diagnostics.
@@ -350,6 +374,10 @@ class SkinController:
             if valid.shape != self._Nshape:
                 raise InvalidParameter("valid", f"shape {self._Nshape}, got {valid.shape}")
         sp = self._sp
+        if self.memory is not None:
+            return self._step_memory(
+                distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+            )
         inp = self._inp
         if springs is not None:  # this tick only: the next tick binds the skin's again
             self._inp = None
@@ -392,11 +420,161 @@ class SkinController:
             inp.t = t
         return self._step(inp)
 
+    def use_memory(
+        self,
+        memory: SkinMemory,
+        springs: tuple[float, float] | None = None,
+        *,
+        self_springs: bool = False,
+        jit: bool | None = None,
+    ) -> None:
+        r"""Step with a memory: one virtual sensor per collision geom of the robot.
+
+        Each geom's virtual sensor takes the nearest of the remembered points and, with
+        ``self_springs``, of the robot's own geoms more than :data:`SELF_SKIP` jointed links
+        away along the chain (the self-mask hides those from the skin; the model knows them):
+        for such a pair the row is :math:`v^\top (J_g(p_g) - J_a(p_a))`, the pair's relative
+        velocity along the line between its closest points (``mj_geomDistance``).
+
+        Args:
+            memory: the memory of the skin's zone returns (one entry per skin sensor).
+            springs: ``(threshold, rest_length)`` [m] of every virtual spring; None: per geom
+                from the skin (:func:`geom_springs`).
+            self_springs: also spring each geom from the robot's own distant geoms (their
+                springs are the geom's own: meant for skins whose springs suit the robot's
+                own links, as a self-sensing skin's).
+            jit: the compiled distance kernel; None: when :func:`springskin._jit.jit_enabled`.
+
+        Raises:
+            InvalidParameter: not a memory, one of another number of sensors, or bad springs.
+        """
+        if not isinstance(memory, SkinMemory):
+            raise InvalidParameter("memory", f"a SkinMemory, got {type(memory).__name__}")
+        if memory.n != self.N:
+            raise InvalidParameter("memory", f"one per sensor ({self.N}), got {memory.n}")
+        geoms = self.kin.collision_geoms()
+        thr, rest, source = geom_springs(self.robot.model, self.skin, geoms)
+        if springs is not None:
+            try:
+                f, r = (float(x) for x in springs)
+            except (TypeError, ValueError):
+                raise InvalidParameter(
+                    "memory_springs", f"(threshold, rest_length) [m], got {springs!r}"
+                ) from None
+            if not 0 <= f <= r:
+                raise InvalidParameter(
+                    "memory_springs", f"0 <= threshold <= rest_length, got {springs!r}"
+                )
+            thr, rest = np.full(len(geoms), f), np.full(len(geoms), r)
+        self.memory = memory
+        self.body = BodyGeoms(self.robot.model, geoms, rest, jit=jit)
+        self._v_rest = np.concatenate([self._rest, rest])
+        self._v_threshold = np.concatenate([self._threshold, thr])
+        self._v_ids = geoms
+        self._v_source = source
+        self._v_free = ~source.any(axis=1)  # geoms that follow no sensor's switch
+        on = self._v_free | (source & self._enabled[None, :]).any(axis=1)
+        self._v_enabled = np.concatenate([self._enabled, on])
+        NG, n = self.N + len(geoms), self.n
+        self._v_buf = (
+            np.zeros((NG, 3)), np.zeros((NG, 3, n)), np.zeros(NG), np.zeros((NG, 3)),
+            np.ones(NG, bool),
+        )  # fmt: skip
+        self._v_inp: TickInput | None = None
+        pairs = _self_pairs(self.robot.model, geoms) if self_springs else []
+        rows = np.array([r for r, _ in pairs], np.int64)
+        gas = np.array([a for _, a in pairs], np.int64)
+        gs = geoms[rows] if pairs else np.zeros(0, np.int64)
+        self._pairs = (rows, gs, gas, rest[rows]) if pairs else None
+        rb = self.robot.model.geom_rbound
+        self._pair_rb = rb[gs] + rb[gas] if pairs else None
+        self._fromto = np.zeros(6)
+
+    def _step_memory(
+        self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+    ):
+        """:meth:`step` with the memory: the skin's rows plus one virtual sensor per geom."""
+        sp, fp, body, mem = self._sp, self._fp, self.body, self.memory
+        mem.update(t, sp.pos, sp.normal, frames)
+        d = self.kin.data
+        link, dist, direc = body.nearest_memory(mem, t, d.geom_xpos, d.geom_xmat)
+        jac = self.kin.point_jacobians(body.body, link)
+        if self._pairs is not None:
+            self._self_rows(link, dist, direc, jac)
+        self.virtual = (link, dist, direc)
+        N = self.N
+        if springs is None:
+            rest, thr = self._v_rest, self._v_threshold
+        else:
+            rest = np.concatenate([springs[1], self._v_rest[N:]])
+            thr = np.concatenate([springs[0], self._v_threshold[N:]])
+        if enabled is None:
+            en = self._v_enabled
+        else:  # a geom is off when every sensor it took its springs from is off
+            on = self._v_free | (self._v_source & enabled[None, :]).any(axis=1)
+            en = np.concatenate([enabled, on])
+        # the skin's rows and the virtual ones in buffers bound once (the law copies what it
+        # keeps between ticks)
+        pos, jc, dst, drc, vld = self._v_buf
+        pos[:N], pos[N:] = sp.pos, link
+        jc[:N], jc[N:] = sp.jac, jac
+        dst[:N], dst[N:] = distance, dist
+        drc[:N], drc[N:] = direction, direc
+        vld[:N] = valid
+        inp = self._v_inp
+        if inp is None:
+            inp = self._v_inp = TickInput(
+                self._q, pos, jc, dst, drc, vld, rest, thr, en, fp.pos, fp.R, fp.jac, x_d, R_d,
+                twist, t,
+            )  # fmt: skip
+        else:
+            inp.q = self._q
+            inp.rest_length, inp.threshold, inp.enabled = rest, thr, en
+            inp.x, inp.R, inp.jac_g = fp.pos, fp.R, fp.jac
+            inp.x_d, inp.R_d, inp.xdot_d, inp.t = x_d, R_d, twist, t
+        cmd = self._step(inp)
+        g = cmd.diagnostics  # the skin's rows, as without a memory (d_min counts both)
+        g.energy, g.active, g.failed = g.energy[:N], g.active[:N], g.failed[:N]
+        return cmd
+
+    def _self_rows(self, link, dist, direc, jac) -> None:
+        """Put each geom's nearest distant own geom into its row when nearer than its point."""
+        m, d = self.kin.model, self.kin.data
+        rows, gs, gas, reach = self._pairs
+        xpos, ft = d.geom_xpos, self._fromto
+        c = xpos[gs] - xpos[gas]
+        low = np.sqrt(np.einsum("ij,ij->i", c, c)) - self._pair_rb
+        for i in np.flatnonzero(low <= np.minimum(reach, dist[rows])):
+            g, gid, a = int(rows[i]), int(gs[i]), int(gas[i])
+            r = reach[i]
+            if not low[i] <= min(r, dist[g]):  # an earlier pair of this row got nearer
+                continue
+            dd = mujoco.mj_geomDistance(m, d, gid, a, r, ft)
+            if not dd < min(r, dist[g]):
+                continue
+            v = ft[3:] - ft[:3]
+            nv = math.sqrt(v @ v)
+            if dd <= 0 or nv < 1e-9:  # touching: along the centres
+                v = -c[i]
+                nv = math.sqrt(v @ v)
+            else:
+                v = v.copy()
+            link[g] = ft[:3]
+            dist[g] = max(dd, 0.0)
+            direc[g] = v / nv if nv > 0 else 0.0
+            two = self.kin.point_jacobians(
+                np.array([m.geom_bodyid[gid], m.geom_bodyid[a]], np.int64),
+                np.ascontiguousarray(ft.reshape(2, 3)),
+            )
+            jac[g] = two[0] - two[1]
+
     def reset(self) -> None:
-        """Forget the state kept between ticks (the controller's, the held orientation)."""
+        """Forget the state kept between ticks (controller, held orientation, memory)."""
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()
+        if self.memory is not None:
+            self.memory.reset()
         self._q = self._sp = self._fp = self._inp = None
         self._R_hold = self._R_explicit
 
@@ -417,6 +595,100 @@ class SkinController:
     def hold_orientation(self, R: np.ndarray) -> None:
         """Set the orientation a :class:`Target` without ``R`` asks for (``pose`` task)."""
         self._R_hold = self._R_explicit = _vector("R", R, (3, 3)).copy()
+
+
+#: Own geoms farther than this many jointed links apart along the chain spring each other
+#: (as the simulated sensors' self-sensing skip).
+SELF_SKIP = 2
+
+
+def _self_pairs(model: mujoco.MjModel, geoms: np.ndarray) -> list[tuple[int, int]]:
+    """``(row, geom id)``: each geom's own geoms more than :data:`SELF_SKIP` links away.
+
+    A pair is listed once, on the geom deeper in the body tree (whose row gets it).
+    """
+    parent = model.body_parentid
+
+    def jointed_chain(b: int) -> list[int]:
+        out = []
+        while b > 0:
+            if model.body_jntnum[b] > 0 or parent[b] == 0:
+                out.append(b)
+            b = int(parent[b])
+        return out
+
+    def rigid(b: int) -> int:
+        while model.body_jntnum[b] == 0 and parent[b] != 0:
+            b = int(parent[b])
+        return b
+
+    chains = {int(g): jointed_chain(rigid(int(model.geom_bodyid[g]))) for g in geoms}
+    pairs = []
+    for row, g in enumerate(geoms):
+        cg = chains[int(g)]
+        for a in geoms:
+            ca = chains[int(a)]
+            if a == g or len(ca) >= len(cg):  # only partners nearer the root
+                continue
+            if ca[0] in cg:
+                hops = cg.index(ca[0])
+            else:
+                hops = SELF_SKIP + 1
+            if hops > SELF_SKIP:
+                pairs.append((row, int(a)))
+    return pairs
+
+
+def geom_springs(
+    model: mujoco.MjModel, skin: Skin, geoms: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The threshold f and rest length r of each collision geom's virtual spring, from the skin.
+
+    A geom takes the springs of the sensors on its body (the largest f and r among them); a
+    body without sensors takes those of the nearest sensorised body in the body tree
+    (counted in bodies, welded parts included; on a tie the smaller springs, so that an
+    unsensorised link between a stiff base and a soft arm is not held back by the base's); a
+    skin without sensors gives none (zero springs).
+
+    Returns:
+        (G,) thresholds [m], (G,) rest lengths [m], and (G, N) bool: the sensors each geom
+        took its springs from (a geom whose sensors are all switched off is off too).
+    """
+    parent = model.body_parentid
+    link_of = {}
+    for k, link in enumerate(skin.links):
+        b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+        f, r = float(skin.threshold[k]), float(skin.rest_length[k])
+        old = link_of.get(b, (0.0, 0.0))
+        link_of[b] = (max(old[0], f), max(old[1], r))
+
+    # neighbours: body tree as an undirected graph
+    adj: dict[int, set[int]] = {b: set() for b in range(model.nbody)}
+    for b in range(1, model.nbody):
+        adj[b].add(int(parent[b]))
+        adj[int(parent[b])].add(b)
+    thr, rest = np.zeros(len(geoms)), np.zeros(len(geoms))
+    bodies = np.array(
+        [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link) for link in skin.links], int
+    )
+    source = np.zeros((len(geoms), len(bodies)), bool)
+    for g, gid in enumerate(geoms):
+        start = int(model.geom_bodyid[gid])
+        if start in link_of:
+            thr[g], rest[g] = link_of[start]
+            source[g] = bodies == start
+            continue
+        seen, level = {start, 0}, [start]
+        found: list[tuple[float, float]] = []
+        while level and not found:
+            nxt = [c for b in level for c in adj[b] if c not in seen]
+            seen.update(nxt)
+            found = [(link_of[b], b) for b in nxt if b in link_of]
+            level = nxt
+        if found:
+            (thr[g], rest[g]), b = min(found, key=lambda fb: (fb[0][1], fb[0][0]))
+            source[g] = bodies == b
+    return thr, rest, source
 
 
 def _frames(m: mujoco.MjModel) -> list[str]:
