@@ -546,6 +546,8 @@ def make_memory(
         ctl.use_memory(memory, springs, self_springs=bool(own))
     except SpringskinError as err:
         raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
+
+
 def _warn_self_seen_at_rest(
     world: World, rw: RobotInWorld, ctl: SkinController, sensors: Any, skin: Skin, q0: np.ndarray
 ) -> None:

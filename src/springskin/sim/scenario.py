@@ -371,6 +371,8 @@ class MemorySpec(_Strict):
         if self.threshold is not None and self.threshold > self.rest_length:
             raise ValueError("threshold must not exceed rest_length")
         return self
+
+
 #: The fields of a sensor that ``skin_params`` and ``skin_per_link`` may override.
 SkinOverride = Literal["rest_length", "threshold", "range", "enabled"]
 
