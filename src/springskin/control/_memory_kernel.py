@@ -12,31 +12,16 @@ import math
 
 import numpy as np
 
-from springskin._jit import njit
+from springskin._jit import njit, njit_reference
+from springskin.control.frames import sensor_axes
 
 __all__ = ["update"]
 
 _TIME_TOL = 1e-9
 
 
-@njit
-def _basis(n0: float, n1: float, n2: float) -> tuple:
-    """Rows x, y, z of a sensor frame (as :func:`springskin.control.memory.sensor_basis`)."""
-    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    z0, z1, z2 = n0 / norm, n1 / norm, n2 / norm
-    if abs(z2) < 0.99:
-        a0, a1, a2 = 0.0, 0.0, 1.0
-    else:
-        a0, a1, a2 = 1.0, 0.0, 0.0
-    x0 = a1 * z2 - a2 * z1
-    x1 = a2 * z0 - a0 * z2
-    x2 = a0 * z1 - a1 * z0
-    xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-    x0, x1, x2 = x0 / xn, x1 / xn, x2 / xn
-    y0 = z1 * x2 - z2 * x1
-    y1 = z2 * x0 - z0 * x2
-    y2 = z0 * x1 - z1 * x0
-    return x0, x1, x2, y0, y1, y2, z0, z1, z2
+#: Rows x, y, z of a sensor frame: the one formula, compiled.
+_basis = njit_reference(sensor_axes)
 
 
 @njit

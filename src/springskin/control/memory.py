@@ -61,6 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from springskin._jit import jit_enabled
+from springskin.control.frames import sensor_axes
 from springskin.errors import InvalidParameter
 
 __all__ = ["MemoryParams", "SkinMemory", "ZoneFrames", "sensor_basis"]
@@ -85,7 +86,7 @@ class MemoryParams:
         spread: give each point the radius of its zone's cone at its distance (False: 0).
     """
 
-    retention_s: float = 2.0
+    retention_s: float = 3.0
     capacity: int = 512
     merge_radius: float = 0.02
     clear_margin: float = 0.02
@@ -131,11 +132,8 @@ def sensor_basis(normal: np.ndarray) -> np.ndarray:
     The convention of the simulated sensors (:func:`springskin.sensing.system.sensor_frame`):
     x = up x z with up the world z, or the world x for a normal within 8° of vertical.
     """
-    z = normal / math.sqrt(float(normal @ normal))
-    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(up, z)
-    x /= math.sqrt(float(x @ x))
-    return np.array([x, np.cross(z, x), z])
+    n = [float(v) for v in normal]
+    return np.array(sensor_axes(n[0], n[1], n[2])).reshape(3, 3)
 
 
 class SkinMemory:

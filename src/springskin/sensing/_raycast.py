@@ -24,7 +24,8 @@ import math
 
 import numpy as np
 
-from springskin._jit import njit
+from springskin._jit import njit, njit_reference
+from springskin.control.frames import sensor_axes
 
 __all__ = ["ray_geom", "tof_tick", "hash_uniform", "MINVAL"]
 
@@ -211,25 +212,9 @@ def hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
     return (float(z >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
 
 
-@njit
-def sensor_basis(n0: float, n1: float, n2: float) -> tuple:
-    """Unit axes (x, y, z) of a sensor with outward normal n: z = n, x level when possible."""
-    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
-    z0, z1, z2 = n0 / norm, n1 / norm, n2 / norm
-    # x = up x z (horizontal), with up = world z, or world x for a vertical normal
-    if abs(z2) < 0.99:
-        a0, a1, a2 = 0.0, 0.0, 1.0
-    else:
-        a0, a1, a2 = 1.0, 0.0, 0.0
-    x0 = a1 * z2 - a2 * z1
-    x1 = a2 * z0 - a0 * z2
-    x2 = a0 * z1 - a1 * z0
-    xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-    x0, x1, x2 = x0 / xn, x1 / xn, x2 / xn
-    y0 = z1 * x2 - z2 * x1
-    y1 = z2 * x0 - z0 * x2
-    y2 = z0 * x1 - z1 * x0
-    return x0, x1, x2, y0, y1, y2, z0, z1, z2
+#: Unit axes (x, y, z) of a sensor with outward normal n (:func:`springskin.control.frames.
+#: sensor_axes`, compiled).
+sensor_basis = njit_reference(sensor_axes)
 
 
 @njit

@@ -47,6 +47,7 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
+from springskin.control.frames import sensor_axes
 from springskin.control.memory import ZoneFrames
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES
@@ -275,12 +276,9 @@ def _hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
 
 
 def sensor_frame(n: np.ndarray) -> np.ndarray:
-    """(3, 3) rows x, y, z of a sensor frame (as :func:`._raycast.sensor_basis`)."""
-    z = n / math.sqrt(float(n @ n))
-    up = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(up, z)
-    x /= math.sqrt(float(x @ x))
-    return np.array([x, np.cross(z, x), z])
+    """(3, 3) rows x, y, z of a sensor frame (:func:`springskin.control.frames.sensor_axes`)."""
+    v = [float(c) for c in n]
+    return np.array(sensor_axes(v[0], v[1], v[2])).reshape(3, 3)
 
 
 class ToFSensors:

@@ -336,7 +336,7 @@ class MemorySpec(_Strict):
         description="remember zone returns and spring every collision geom from them; default: "
         "on with a time-of-flight sensor model, off with ideal sensors",
     )
-    retention_s: float = Field(default=2.0, ge=0, description="forget a point unseen this long [s]")
+    retention_s: float = Field(default=3.0, ge=0, description="forget a point unseen this long [s]")
     capacity: int = Field(default=512, ge=2, le=65536, description="the most points kept")
     merge_radius: float = Field(
         default=0.02, ge=0, description="a return this close to a point refreshes it [m]"
