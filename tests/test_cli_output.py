@@ -37,6 +37,7 @@ skin_params = { rest_length = 0.9, threshold = 0.4, range = 1.0 }
 initial_q = [0, 0, 0, 0, 1.4, 1.0, 0.5, 0]
 controller = "nsb-linear"
 task = "planar"
+allow_unfinished_path = true  # a short run: it ends before the path does
 [robot.path]
 points = [[0, 0], [1.5, 0]]
 speed = 0.3
@@ -341,9 +342,11 @@ def test_a_verdict_breaks_between_its_criteria_never_inside_one(
     lines = buf.getvalue().splitlines()
     assert lines[0].startswith("verdict nsb-linear: FAILED:")
     for check in LONG_CHECKS:
-        assert sum(check.text in line for line in lines) == 2, (check.text, lines)
-    if width >= 60:  # narrower, a criterion (or the head) longer than a line stays whole
-        assert all(len(line) <= width for line in lines), lines
+        if len(check.text) + 3 <= width:  # one that fits a line is never broken
+            assert sum(check.text in line for line in lines) == 2, (check.text, lines)
+    # only a head longer than the line may stick out; a criterion that long is broken
+    heads = ("verdict nsb-linear: FAILED:", "verdict a-longer-controller-name: FAILED:")
+    assert all(len(line) <= width or line.startswith(heads) for line in lines), lines
     joined = " ".join(line.strip() for line in lines)
     assert ", ".join(c.text for c in LONG_CHECKS) in joined  # in order, commas between
 

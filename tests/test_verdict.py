@@ -67,7 +67,7 @@ def test_a_path_that_outlasts_the_run_is_not_reached_whatever_the_error() -> Non
     v = verdict(GOOD | {"path_end_s": 120.0, "duration_s": 20.0})
     assert not v.ok
     assert v.failed[0].text.startswith(
-        "goal not reached in time: the path needs 120 s, the run lasted 20 s"
+        "goal not reached in time: the path needs 120 s, the run 20 s"
     )
     assert verdict(GOOD | {"path_end_s": 20.0, "duration_s": 20.0}).ok
 

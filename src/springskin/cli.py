@@ -284,7 +284,7 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Simulate a scenario: summary, verdict, figures, report.html.
+    """Simulate a scenario: verdict, figures, report.
 
     Writes metrics.json, trajectory.npz, the figures and report.html into the output folder
     and prints a summary and a verdict line (collisions, self-collisions, joint-limit
@@ -424,7 +424,7 @@ def model(
         typer.Option(help="Draw the zone cones of a time-of-flight model (e.g. vl53l5cx-4x4)."),
     ] = None,
 ) -> None:
-    """The robot's joints and limits, and a picture with its sensors."""
+    """A robot's joints, limits and sensors, drawn."""
     from springskin.analysis.robot_commands import model_command
 
     _ensure_kernels()
@@ -476,7 +476,7 @@ def tune(
     latency: Annotated[float, typer.Option(help="Sensor latency [s].")] = 0.0,
     clearance: Annotated[float, typer.Option(help="Clearance to stop at [m].")] = 0.05,
 ) -> None:
-    """gamma_o, r_k and f_k that stop an approach seen at the range.
+    """Springs and gain that stop a seen approach.
 
     The rule (springskin.analysis.tune) is printed with its numbers, and the scenario lines.
     """
@@ -499,7 +499,7 @@ def skin_cmd(
     threshold: Annotated[float, typer.Option(help="f of every sensor [m].")] = 0.15,
     range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
 ) -> None:
-    """Lay N sensors over a robot; write the skin TOML and a picture."""
+    """Lay N sensors over a robot: a skin TOML."""
     from springskin.analysis.robot_commands import skin_command
 
     _ensure_kernels()
@@ -527,7 +527,7 @@ def safety(
         Path | None, typer.Option("--json", help="Also write the terms to this JSON file.")
     ] = None,
 ) -> None:
-    """ISO/TS 15066's protective separation distance S_p, term by term."""
+    """ISO/TS 15066's separation distance S_p."""
     from rich.table import Table
 
     from springskin.safety import separation_distance
@@ -582,7 +582,7 @@ def safety(
 def view(
     scenario: Annotated[str, typer.Argument(help="A shipped scenario name or a TOML path.")],
 ) -> None:
-    """MuJoCo's interactive viewer on a scenario (needs a display)."""
+    """MuJoCo's viewer on a scenario (a display)."""
     from springskin.sim.loading import load_checked
     from springskin.sim.world import build_world
 

@@ -9,6 +9,7 @@ criteria, never inside one.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -163,7 +164,8 @@ def verdict_lines(head: str, checks: Sequence[str], width: int, style: str = "")
 
     One line when it fits; else the criteria fill the lines in order (a comma after each but
     the last), the later lines indented by two spaces, a criterion that does not fit on a line
-    starting the next. A criterion longer than a line stays whole on a line of its own.
+    starting the next. Only a criterion longer than a whole line is broken, between words, its
+    continuation indented by four spaces.
 
     Args:
         head: e.g. ``"verdict apf: FAILED:"`` (shown in ``style``).
@@ -177,6 +179,9 @@ def verdict_lines(head: str, checks: Sequence[str], width: int, style: str = "")
         line = lines[-1]
         if line.cell_len + 1 + cell_len(item) <= width:
             line.append(" " + item)
-        else:
+        elif 2 + cell_len(item) <= width:
             lines.append(Text("  " + item))
+        else:  # longer than a line: broken between words, no wider than the console
+            parts = textwrap.wrap(item, width=max(width - 2, 20), subsequent_indent="  ")
+            lines += [Text("  " + part) for part in parts]
     return lines

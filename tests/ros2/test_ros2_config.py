@@ -118,7 +118,8 @@ def test_the_panda_example_reads_a_multizone_skin_as_zone_images() -> None:
     assert inp.kind == "zones-image" and inp.n_zones() == 64
     assert inp.topic_of(name, cfg.topics) == f"/skin/{name}/image"
     assert inp.frame_of(name) == f"skin/{name}"
-    assert inp.timeout_or(cfg.stale_after_s) == pytest.approx(1 / 15 + 0.005 + 2 / 15)
+    # the model's own timeout: measurement, a turn of the bus (one 19 ms read), two periods
+    assert inp.timeout_or(cfg.stale_after_s) == pytest.approx(1 / 15 + 0.019 + 0.019 + 2 / 15)
     yaml = pytest.importorskip("yaml")
     ctl = yaml.safe_load((EXAMPLES / "panda_controllers.yaml").read_text())
     assert ctl["forward_velocity_controller"]["ros__parameters"]["joints"] == list(tick.joint_names)

@@ -31,6 +31,7 @@ METRIC_LABELS: dict[str, str] = {
     "goal_tolerance_m": "goal tolerance [m]",
     "collisions": "collisions [events]",
     "self_collisions": "self-collisions [events]",
+    "collision_events_total": "contact events in all",
     "min_clearance_m": "min clearance [m]",
     "min_self_clearance_m": "min self-clearance [m]",
     "min_sensor_distance_m": "min sensor distance [m]",

@@ -127,7 +127,7 @@ def _goal(m: dict[str, Any], tol: float) -> Check:
         return Check(
             "final_error_m",
             False,
-            f"goal not reached in time: the path needs {need:.3g} s, the run lasted "
+            f"goal not reached in time: the path needs {need:.3g} s, the run "
             f"{ran:.3g} s (final error {_length(final)})",
         )
     if final <= tol:

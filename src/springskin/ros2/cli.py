@@ -78,7 +78,7 @@ def register(
         ] = 0,
         rate: Annotated[float, typer.Option(help="Check rate [Hz].")] = 100.0,
     ) -> None:
-        """The robot side's watchdog: zero commands when the heartbeat is older than T."""
+        """Robot-side watchdog: zero stale commands."""
         from springskin.ros2.watchdog import run_watchdog
 
         run_watchdog(
@@ -256,6 +256,10 @@ def register(
             from springskin.sensing.system import with_sensor_model
 
             scn = with_sensor_model(scn, sensor_model)
+        from springskin.sim.assembly import with_memory
+
+        # the node does not run the skin's memory yet: neither does the run it is compared with
+        scn = with_memory(scn, False)
         dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2-demo"), force)
         prepare()  # both processes then load the kernels from the cache
         dur = scn.duration if duration is None else duration

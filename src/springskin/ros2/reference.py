@@ -70,7 +70,11 @@ class NodeInTheLoop:
 def simulate_node_in_process(
     scn: Scenario, cfg: NodeConfig, *, duration: float | None = None, kinematic: bool = False
 ) -> Recording:
-    """Run the scenario with the node's loop as its (first) robot's controller."""
-    sim = Simulation(scn, duration=duration, kinematic=kinematic)
+    """Run the scenario with the node's loop as its (first) robot's controller.
+
+    Without the skin's memory: the node feeds its controller each sensor's nearest zone and
+    does not run the memory yet, so its reference does not either.
+    """
+    sim = Simulation(scn, duration=duration, kinematic=kinematic, memory=False)
     sim.runs[0].controller = NodeInTheLoop(cfg, scn.t_s)
     return sim.run()

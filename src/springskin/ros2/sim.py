@@ -165,7 +165,9 @@ class SimBridge(Node):
         self.every = int(round(every))
         self.timeout_s = timeout_s
         self.startup_s = startup_s
-        self.sim = Simulation(scn, duration=duration, kinematic=kinematic)
+        # the node is the controller, and it does not run the skin's memory yet: nor does the
+        # simulator's stand-in for it (its rows would not match the node's sensors)
+        self.sim = Simulation(scn, duration=duration, kinematic=kinematic, memory=False)
         self.robot_run = self.sim.runs[0]
         names = self.robot_run.kin.info.joint_names
         self.joint_names = list(names)
