@@ -78,8 +78,10 @@ def test_a_missed_goal_says_why() -> None:
     held = verdict(far | {"reach_gap_m": 0.0, "final_compressed": ["a", "b"], "final_lambda": 1})
     assert "held by the springs of a, b at λ = 1.00" in held.line()
     assert "outside reach" not in held.line()
-    idle = verdict(far | {"reach_gap_m": 0.0, "final_compressed": []}).line()
-    assert "within reach and no spring compressed" in idle
+    idle = verdict(far | {"reach_gap_m": 0.0, "final_compressed": [], "final_lambda": 0.0})
+    assert "within reach and no spring compressed" in idle.line()
+    body = verdict(far | {"reach_gap_m": 0.0, "final_compressed": [], "final_lambda": 0.7})
+    assert "held by the whole-body springs at λ = 0.70" in body.line()  # the memory's rows
 
 
 def test_limit_violations_give_their_depth_and_joint() -> None:

@@ -141,6 +141,9 @@ def _goal(m: dict[str, Any], tol: float) -> Check:
         lam = m.get("final_lambda")
         at = f" at λ = {lam:.2f}" if lam is not None else ""
         why.append(f"held by the springs of {_names(list(held))}{at}")
+    lam = m.get("final_lambda")
+    if not held and lam is not None and lam > 0.01:  # springs the skin does not name (memory)
+        why.append(f"held by the whole-body springs at λ = {lam:.2f}")
     if not why and gap is not None:
         why.append("within reach and no spring compressed: the path task had not settled")
     return Check("final_error_m", False, text + (": " + "; ".join(why) if why else ""))
