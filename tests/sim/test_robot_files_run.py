@@ -34,14 +34,12 @@ self_sensing = false
 name = "arm"
 model = "{model}"
 skin = "auto:24"
-skin_params = {{ rest_length = 0.25, threshold = 0.15, range = 0.5 }}
-joints = {joints}
+{springs}joints = {joints}
 initial_q = {q0}
 initial_ik = true
 controller = "nsb-linear"
 task = "position"
-params = {{ gamma_o = 4.0 }}
-[robot.path]
+{gains}[robot.path]
 points = {points}
 speed = 0.1
 [[obstacle]]
@@ -77,13 +75,30 @@ def _forearm_distance(rec, ball0, ball1) -> float:  # noqa: ANN001
     return float(np.min(np.linalg.norm(a + s[:, None] * (b - a) - p0, axis=1)))
 
 
+#: The defaults (the skin's springs, gamma_o = 1), and the springs and gain set for the scene.
+SETTINGS = {
+    "defaults": ("", "", 0.0),
+    "tuned": (
+        "skin_params = { rest_length = 0.25, threshold = 0.15, range = 0.5 }\n",
+        "params = { gamma_o = 4.0 }\n",
+        0.02,
+    ),
+}
+
+
+@pytest.mark.parametrize("settings", list(SETTINGS))
 @pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
-def test_a_ros_package_arm_avoids_a_ball_thrown_at_its_forearm(tmp_path: Path, mode: str) -> None:
+def test_a_ros_package_arm_avoids_a_ball_thrown_at_its_forearm(
+    tmp_path: Path, mode: str, settings: str
+) -> None:
     write_ros_package(tmp_path / "ws")
     scene = tmp_path / "ball.toml"
     ball0, ball1 = [0.36, -0.7, 0.93], [0.36, 1.3, 0.93]
+    springs, gains, clearance = SETTINGS[settings]
     scene.write_text(
         BALL.format(
+            springs=springs,
+            gains=gains,
             model="ws/src/rosarm_description/urdf/rosarm.urdf",
             joints=ARM,
             q0="[0.0, 0.6, 0.9, 0.0, 0.5, 0.0]",
@@ -96,7 +111,7 @@ def test_a_ros_package_arm_avoids_a_ball_thrown_at_its_forearm(tmp_path: Path, m
     # the ball's line passes through the forearm where the arm starts: without avoidance it hits
     assert _forearm_distance(rec, ball0, ball1) < 0.04 + 0.01
     assert m["collisions"] == 0 and m["self_collisions"] == 0, m["collision_events"]
-    assert m["min_clearance_m"] > 0.02
+    assert m["min_clearance_m"] > clearance  # the defaults graze it (5 mm), the tuned 7 cm
     assert m["final_error_m"] < 0.005  # the goal reached once the ball has gone by
     assert rec.robots[0].joint_names == tuple(ARM.strip("[]").replace('"', "").split(", "))
 
@@ -236,6 +251,8 @@ def test_a_menagerie_style_mjcf_avoids_a_ball_at_its_forearm(tmp_path: Path, mod
     ball0, ball1 = [0.16, -0.7, 0.5], [0.16, 1.3, 0.5]
     scene.write_text(
         BALL.format(
+            springs=SETTINGS["tuned"][0],
+            gains=SETTINGS["tuned"][1],
             model="rosarm_mj/rosarm.xml",
             joints='["shoulder_pan", "shoulder_lift", "elbow", "wrist_pitch"]',
             q0="[0.0, 0.4, 1.0, 0.5]",
