@@ -111,7 +111,7 @@ def test_a_ros_package_arm_avoids_a_ball_thrown_at_its_forearm(
     # the ball's line passes through the forearm where the arm starts: without avoidance it hits
     assert _forearm_distance(rec, ball0, ball1) < 0.04 + 0.01
     assert m["collisions"] == 0 and m["self_collisions"] == 0, m["collision_events"]
-    assert m["min_clearance_m"] > clearance  # the defaults graze it (5 mm), the tuned 7 cm
+    assert m["min_clearance_m"] > clearance  # the defaults graze it (5 mm), the tuned 4.7 cm
     assert m["final_error_m"] < 0.005  # the goal reached once the ball has gone by
     assert rec.robots[0].joint_names == tuple(ARM.strip("[]").replace('"', "").split(", "))
 
