@@ -8,7 +8,8 @@ light; all faces of one call go into a single
 together. Resolutions are modest to keep a figure fast (a youBot is about 2000 faces).
 
 Supported geom types (MuJoCo's ``mjtGeom`` values): plane (a finite patch), sphere, capsule,
-ellipsoid, cylinder, box. Height fields, meshes and SDFs are skipped.
+ellipsoid, cylinder, box; :func:`draw_model` draws a mesh as its bounding box. Height fields
+and SDFs are skipped.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ __all__ = [
     "CAMERA_FOV_DEG",
 ]
 
-_PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 0, 2, 3, 4, 5, 6
+_PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = 0, 2, 3, 4, 5, 6, 7
 SUPPORTED_TYPES: frozenset[int] = frozenset(
     {_PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX}
 )
@@ -331,12 +332,23 @@ def draw_model(
         ids = np.flatnonzero(rgba[:, 3] > 0)
     else:
         ids = np.asarray(geom_ids, dtype=int)
+    types = np.array(model.geom_type[ids], int)
+    sizes = np.array(model.geom_size[ids], float)
+    pos = np.array(data.geom_xpos[ids], float)
+    mats = np.array(data.geom_xmat[ids], float)
+    mesh = np.flatnonzero(types == _MESH)
+    if len(mesh):  # a mesh is drawn as its bounding box (centre and half-extents, geom frame)
+        aabb = np.asarray(model.geom_aabb[ids[mesh]], float)
+        R = mats[mesh].reshape(-1, 3, 3)
+        pos[mesh] += np.einsum("gij,gj->gi", R, aabb[:, :3])
+        sizes[mesh] = aabb[:, 3:]
+        types[mesh] = _BOX
     return draw_geoms(
         ax,
-        model.geom_type[ids],
-        model.geom_size[ids],
-        data.geom_xpos[ids],
-        data.geom_xmat[ids],
+        types,
+        sizes,
+        pos,
+        mats,
         rgba[ids],
         alpha=alpha,
     )
