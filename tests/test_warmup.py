@@ -58,7 +58,7 @@ INNER_OR_TEST_ONLY = {
     "sensing._raycast.cast_zones",
     "sensing._raycast.zone_reading",
     "sensing._raycast.hash_uniform",
-    "sensing._raycast.sensor_basis",
+    "control.frames.sensor_axes",
 }
 
 

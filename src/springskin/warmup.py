@@ -79,6 +79,14 @@ def _library_calls() -> None:
     kin.sensor_points(np.zeros(kin.n), preset("full17", kin.info.link_names))
     shapes = PrimitiveDistance(np.array([2, 6]), np.array([[0.1, 0.0, 0.0], [0.1, 0.1, 0.1]]))
     shapes(np.ones((3, 3)), np.zeros((2, 3)), np.tile(np.eye(3), (2, 1, 1)))
+    # whole-body springs on points of one's own (the runs use the memory's arrays directly)
+    from springskin.sensing.body import BodyGeoms
+
+    geoms = kin.collision_geoms()
+    body = BodyGeoms(kin.model, geoms, 0.3)
+    data = kin.data
+    rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
+    body.nearest(np.ones((2, 3)), np.zeros(2), data.geom_xpos[geoms], rot)
     _own_loop()
 
 

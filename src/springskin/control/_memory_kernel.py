@@ -12,16 +12,16 @@ import math
 
 import numpy as np
 
-from springskin._jit import njit, njit_reference
-from springskin.control.frames import sensor_axes
+from springskin._jit import njit
+from springskin.control.frames import sensor_basis
 
 __all__ = ["update"]
 
 _TIME_TOL = 1e-9
 
 
-#: Rows x, y, z of a sensor frame: the one formula, compiled.
-_basis = njit_reference(sensor_axes)
+#: Rows x, y, z of a sensor frame: the one formula, compiled once.
+_basis = sensor_basis
 
 
 @njit

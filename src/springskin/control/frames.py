@@ -1,16 +1,18 @@
 """A sensor's frame from its outward normal, written once for every backend.
 
 The simulated time-of-flight sensors cast their zones in this frame, and the memory places the
-zones' returns with it, so both must use the same axes. The function is plain float arithmetic
-(it imports nothing), so the numpy code calls it and the kernels compile it
-(:func:`springskin._jit.njit_reference`).
+zones' returns with it, so both must use the same axes. The function is plain float arithmetic,
+so the numpy code calls it, and :data:`sensor_basis` is its one compiled form
+(:func:`springskin._jit.njit_reference`), which the ray caster's and the memory's kernels call.
 """
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["sensor_axes"]
+from springskin._jit import njit_reference
+
+__all__ = ["sensor_axes", "sensor_basis"]
 
 
 def sensor_axes(n0: float, n1: float, n2: float) -> tuple:
@@ -37,3 +39,7 @@ def sensor_axes(n0: float, n1: float, n2: float) -> tuple:
     y1 = z2 * x0 - z0 * x2
     y2 = z0 * x1 - z1 * x0
     return x0, x1, x2, y0, y1, y2, z0, z1, z2
+
+
+#: :func:`sensor_axes` compiled, one dispatcher for every kernel that calls it (so one cache).
+sensor_basis = njit_reference(sensor_axes)

@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
-from springskin._jit import njit, njit_reference
-from springskin.control.frames import sensor_axes
+from springskin._jit import njit
+from springskin.control.frames import sensor_basis
 
 __all__ = ["ray_geom", "tof_tick", "hash_uniform", "MINVAL"]
 
@@ -210,11 +210,6 @@ def hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
     z = (z ^ (z >> np.uint64(27))) * _M2
     z = z ^ (z >> np.uint64(31))
     return (float(z >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
-
-
-#: Unit axes (x, y, z) of a sensor with outward normal n (:func:`springskin.control.frames.
-#: sensor_axes`, compiled).
-sensor_basis = njit_reference(sensor_axes)
 
 
 @njit
