@@ -140,6 +140,16 @@ FORCE_HELP = (
 )
 
 
+#: ``--memory/--no-memory`` of run and compare: the skin's memory of zone returns.
+MemoryOption = Annotated[
+    bool | None,
+    typer.Option(
+        help="The skin's memory of zone returns on or off.",
+        show_default="on with time-of-flight sensors",
+    ),
+]
+
+
 @app.command("list")
 @_friendly
 def list_scenarios() -> None:
@@ -276,13 +286,7 @@ def run(
     self_mask: Annotated[
         bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
     ] = None,
-    memory: Annotated[
-        bool | None,
-        typer.Option(
-            help="The skin's memory of zone returns on or off.",
-            show_default="on with time-of-flight sensors",
-        ),
-    ] = None,
+    memory: MemoryOption = None,
 ) -> None:
     """Simulate a scenario: verdict, figures, report.
 
@@ -374,13 +378,7 @@ def compare_cmd(
     ] = False,
     mode: Annotated[str | None, typer.Option(help=MODE_HELP, show_default="the file's")] = None,
     duration: Annotated[float | None, typer.Option(help="Override the duration [s].")] = None,
-    memory: Annotated[
-        bool | None,
-        typer.Option(
-            help="The skin's memory of zone returns on or off.",
-            show_default="on with time-of-flight sensors",
-        ),
-    ] = None,
+    memory: MemoryOption = None,
 ) -> None:
     """Several controllers on one scenario, side by side.
 
