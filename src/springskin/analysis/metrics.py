@@ -136,9 +136,7 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
     depth = past.max(axis=0) if len(past) else np.zeros(len(lo))
     worst = int(np.argmax(depth)) if depth.size and depth.max() > 0 else None
     spec = recording.scenario.robot[run.index]
-    goal = np.asarray(spec.path.points[-1], float)
-    if len(goal) == 2:  # a 2-D path runs at the controlled point's initial height (x_d's z)
-        goal = np.append(goal, rec["x_d"][-1][2])
+    goal = np.asarray(spec.path.goal(rec["x_d"][-1][2]))  # a 2-D path at x_d's height
     k = 2 if planar else 3
     final = float(np.linalg.norm(rec["x"][-1][:k] - goal[:k]))
     compressed = rec["active"][-1] if len(rec["active"]) else np.zeros(0, bool)

@@ -116,9 +116,7 @@ class RobotRun:
         if x is None or len(x) == 0:
             return None
         planar = self.world.spec.task == "planar"
-        goal = np.asarray(self.world.spec.path.points[-1], float)
-        if len(goal) == 2:  # a 2-D path runs at the controlled point's initial height
-            goal = np.append(goal, self.rec["x_d"][-1][2])
+        goal = np.asarray(self.world.spec.path.goal(self.rec["x_d"][-1][2]))
         k = 2 if planar else 3
         if np.linalg.norm(x[-1][:k] - goal[:k]) <= goal_tolerance:
             return None

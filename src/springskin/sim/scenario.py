@@ -298,6 +298,11 @@ class PathSpec(_Strict):
             return self.start_time
         return self.start_time + self.length() / self.speed
 
+    def goal(self, height: float) -> tuple[float, float, float]:
+        """The path's last point in 3-D [m]; a 2-D path runs at ``height`` (the planned z)."""
+        p = [float(v) for v in self.points[-1]]
+        return (p[0], p[1], p[2] if len(p) == 3 else float(height))
+
     def length(self) -> float:
         """The path's length along its segments [m]."""
         pairs = zip(self.points[:-1], self.points[1:], strict=True)
