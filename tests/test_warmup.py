@@ -56,6 +56,7 @@ INNER_OR_TEST_ONLY = {
     "sensing._raycast._sphere_test",
     "sensing._raycast.ray_geom",
     "sensing._raycast.cast_zones",
+    "sensing._raycast.cone_candidates",
     "sensing._raycast.zone_reading",
     "sensing._raycast.hash_uniform",
     "control.frames.sensor_axes",

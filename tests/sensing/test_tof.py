@@ -93,6 +93,41 @@ def test_nearest_over_geoms_matches_mj_ray(shapes) -> None:
         assert got == pytest.approx(ref, rel=1e-12, abs=1e-12)
 
 
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 10_000), half_angle=st.floats(0.05, 1.4))
+def test_cast_zones_culls_only_geoms_its_cone_cannot_hit(shapes, seed, half_angle) -> None:
+    """The per-sensor cone culling keeps every hit: each ray's nearest is mj_ray's."""
+    m, d = shapes
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-1.5, 1.5, 3)
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    # rays in the cone of the half-angle about the sensor's z axis (its frame's third column)
+    cos_t = rng.uniform(math.cos(half_angle), 1.0, 40)
+    phi = rng.uniform(0, 2 * math.pi, 40)
+    sin_t = np.sqrt(1 - cos_t**2)
+    rays = np.column_stack([sin_t * np.cos(phi), sin_t * np.sin(phi), cos_t])
+    ids = np.arange(m.ngeom, dtype=np.int64)
+    kinds = m.geom_type.astype(np.int64)
+    sizes = np.ascontiguousarray(m.geom_size, float)
+    rbound = np.ascontiguousarray(m.geom_rbound, float)
+    is_self = np.zeros(m.ngeom, np.bool_)
+    reach = 2.5
+    other, own = np.empty(40), np.empty(40)
+    cand = np.empty(m.ngeom, np.int64)
+    rc.cast_zones(
+        p, n, rays, np.arange(40), d.geom_xpos, d.geom_xmat, ids, kinds, sizes, rbound, is_self,
+        reach, 0.0, other, own, cand,
+    )  # fmt: skip
+    basis = sensor_frame(n)
+    gid = np.zeros(1, np.int32)
+    for r in range(40):
+        u = rays[r] @ basis
+        x = mujoco.mj_ray(m, d, p, u, None, 1, -1, gid)
+        want = x if 0 <= x < reach else np.inf
+        assert other[r] == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
 def test_hash_uniform_is_the_same_in_python_and_compiled() -> None:
     for args in [(0, 0, 0, 0), (7, 3, 12345, 17), (2**31, 16, 2**40, 191)]:
         u = rc.hash_uniform(*args)

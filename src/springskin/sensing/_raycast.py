@@ -213,6 +213,57 @@ def hash_uniform(seed: int, sensor: int, frame: int, slot: int) -> float:
 
 
 @njit
+def cone_candidates(
+    o0: float,
+    o1: float,
+    o2: float,
+    z0: float,
+    z1: float,
+    z2: float,
+    rays: np.ndarray,
+    xpos: np.ndarray,
+    ids: np.ndarray,
+    kinds: np.ndarray,
+    rbound: np.ndarray,
+    limit: float,
+    cand: np.ndarray,
+) -> int:
+    """The geoms a sensor's rays can hit, written to ``cand``; returns how many.
+
+    Every ray lies in the cone of half-angle alpha about the sensor's axis z, where cos alpha is
+    the smallest z component of the (unit) rays. A geom's bounding ball of radius rb about the
+    point w (from the ray origin) meets that cone only if the angle between w and z is at most
+    alpha + asin(rb / |w|), and meets the rays' reach only if |w| - rb <= ``limit``; a ball
+    that holds the origin and every plane (unbounded) are kept. The test is conservative: a
+    geom it drops no ray of the sensor can hit, so the hits are those of testing every geom.
+    """
+    cmin = 1.0
+    for r in range(rays.shape[0]):
+        if rays[r, 2] < cmin:
+            cmin = rays[r, 2]
+    alpha = math.acos(max(-1.0, min(1.0, cmin)))
+    nc = 0
+    for g in range(ids.shape[0]):
+        keep = kinds[g] == _PLANE
+        if not keep:
+            row = ids[g]
+            w0 = xpos[row, 0] - o0
+            w1 = xpos[row, 1] - o1
+            w2 = xpos[row, 2] - o2
+            dist = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+            rb = rbound[g]
+            if dist <= rb:
+                keep = True
+            elif dist - rb <= limit:
+                cw = max(-1.0, min(1.0, (w0 * z0 + w1 * z1 + w2 * z2) / dist))
+                keep = math.acos(cw) <= alpha + math.asin(rb / dist) + 1e-9
+        if keep:
+            cand[nc] = g
+            nc += 1
+    return nc
+
+
+@njit
 def cast_zones(
     p: np.ndarray,
     n: np.ndarray,
@@ -229,12 +280,15 @@ def cast_zones(
     offset: float,
     other_out: np.ndarray,
     self_out: np.ndarray,
+    cand: np.ndarray,
 ) -> None:
     """Per zone, the nearest hit of a sensor's rays on other geoms and on the robot itself.
 
     Rays start ``offset`` along the normal from the sensor point (so that the surface it sits
     on is not hit) and their distances are counted from the sensor point; hits beyond
-    ``reach`` are ignored (inf where nothing is hit).
+    ``reach`` are ignored (inf where nothing is hit). ``cand`` (at least as long as ``ids``)
+    is scratch space: the geoms the sensor's cone can reach (:func:`cone_candidates`), found
+    once per sensor, so that each ray tests only those.
     """
     x0, x1, x2, y0, y1, y2, z0, z1, z2 = sensor_basis(n[0], n[1], n[2])
     o0 = p[0] + offset * z0
@@ -243,6 +297,7 @@ def cast_zones(
     other_out[:] = np.inf
     self_out[:] = np.inf
     limit = reach - offset
+    nc = cone_candidates(o0, o1, o2, z0, z1, z2, rays, xpos, ids, kinds, rbound, limit, cand)
     for r in range(rays.shape[0]):
         a, b, c = rays[r, 0], rays[r, 1], rays[r, 2]
         u0 = a * x0 + b * y0 + c * z0
@@ -250,7 +305,8 @@ def cast_zones(
         u2 = a * x2 + b * y2 + c * z2
         best_o = limit
         best_s = limit
-        for g in range(ids.shape[0]):
+        for i in range(nc):
+            g = cand[i]
             row = ids[g]
             kind = kinds[g]
             best = best_s if is_self[g] else best_o
@@ -363,7 +419,7 @@ def tof_tick(
         state: the schedule and the held readings, updated in place: ``(start, delay,
             frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay, slot_dist,
             slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-            work)``; ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
+            work, cand)``; ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
             (:class:`.schedule.FrameSchedule`), ``next_entry`` each sensor's first entry not
             yet started; ``last_cast``, ``slot_frame`` and ``held_frame`` count entries of
             that table; ``held`` is (N, 3): the held reading's sample time, distance and
@@ -377,7 +433,7 @@ def tof_tick(
     (
         start, delay, frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay,
         slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-        work,
+        work, cand,
     ) = state  # fmt: skip
     distance, direction, valid, age = out
     period, timeout = fpar[0], fpar[2]
@@ -400,7 +456,7 @@ def tof_tick(
         if started >= 0:
             cast_zones(
                 positions[k], normals[k], rays, ray_zone, xpos, xmat, ids, kinds, sizes,
-                rbound, is_self, reach, offset, other, own,
+                rbound, is_self, reach, offset, other, own, cand,
             )  # fmt: skip
             s = started % ring
             d, z, ok = zone_reading(

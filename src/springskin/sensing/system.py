@@ -405,6 +405,7 @@ class ToFSensors:
         self.held_zone = np.full(n, -1, np.int64)
         self.held_zones = np.full((n, z), np.nan)
         self._work = np.empty((2, z))
+        self._cand = np.empty(self.ids.size, np.int64)  # the cone's geoms (cast_zones)
         self._pack()
         self.casts = 0
 
@@ -415,7 +416,7 @@ class ToFSensors:
             sc.start, sc.delay, sc.frame, sc.count, self.next_entry, self.last_cast,
             self.slot_frame, self.slot_t, self.slot_delay, self.slot_dist, self.slot_zone,
             self.slot_valid, self.slot_zones, self.held, self.held_frame, self.held_zone,
-            self.held_zones, self._work,
+            self.held_zones, self._work, self._cand,
         )  # fmt: skip
 
     def _extend(self, t: float) -> None:
