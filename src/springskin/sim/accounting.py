@@ -96,24 +96,28 @@ class ContactAccounting:
         for r, sp in enumerate(self._self_pairs):
             out[r][i] = self.clearance_exact(sp)
 
-    def tick_clearance(self, k: int, last: int, out: list[np.ndarray]) -> None:
-        """Write each robot's clearance of tick k into ``out[i][k]`` and start the next tick.
+    def tick_clearance(
+        self, k: int, last: int, out: list[np.ndarray], at: int | None = None
+    ) -> None:
+        """Write each robot's clearance of tick k into ``out[i][at]`` and start the next tick.
 
         Args:
             k: the tick.
             last: the last tick of the run (always measured exactly).
-            out: per robot, the (T,) clearance array [m].
+            out: per robot, the clearance array [m].
+            at: where in ``out`` (default k; a run without recording reuses a block's).
         """
+        at = k if at is None else at
         for i in range(len(self.names)):
             near = self._near[i]
             if len(self._robot_pairs[i][0]):
                 near = min(near, self.clearance_exact(self._robot_pairs[i], MARGIN))
             if near < np.inf:
-                out[i][k] = near
+                out[i][at] = near
             elif k % CLEARANCE_EVERY == 0 or k == last:
-                out[i][k] = self.clearance_exact(self._all_pairs[i])
+                out[i][at] = self.clearance_exact(self._all_pairs[i])
             else:
-                out[i][k] = np.nan
+                out[i][at] = np.nan
             self._near[i] = np.inf
 
     def clearance_exact(self, pairs: tuple[np.ndarray, ...], within: float = np.inf) -> float:

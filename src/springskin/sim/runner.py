@@ -41,8 +41,8 @@ exactly what it would be without it.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -66,6 +66,7 @@ from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
 
 __all__ = [
+    "Block",
     "CLEARANCE_EVERY",
     "CollisionEvent",
     "REF_LEAD_MAX",
@@ -139,103 +140,176 @@ class Simulation:
         Args:
             progress: called as ``progress(done_ticks, total_ticks)`` now and then.
         """
-        scn, world = self.scn, self.world
-        m, d = world.model, world.data
-        t_s, sub = scn.t_s, scn.substeps
-        dt = t_s / sub
-        T = int(round(self.duration / t_s))
-        every, frames = replay_frames(T, t_s)
-        acc = self.accounting
-        replay_pos = np.zeros((len(frames), m.ngeom, 3), np.float32)
-        replay_mat = np.zeros((len(frames), m.ngeom, 9), np.float32)
-        t_arr = np.arange(T) * t_s
-        obstacle_pos = np.zeros((T, len(world.movers), 3))
+        T = int(round(self.duration / self.scn.t_s))
+        loop = self._begin(T, record=True)
+        wall0 = time.perf_counter()
+        for k in range(T):
+            self._tick(loop, k)
+            if progress is not None and (k % 500 == 0 or k == T - 1):
+                progress(k + 1, T)
+        return self._end(loop, time.perf_counter() - wall0)
+
+    def blocks(self, ticks: int | None = None, block: int = 1000) -> Iterator[Block]:
+        """Run without a recording, ``block`` ticks at a time: for runs of hours.
+
+        Nothing grows with the run's length: per block only its ticks' durations and
+        clearances are kept (reused buffers), and what the accounting counts. A long run this
+        way is the same run as :meth:`run`'s, tick for tick.
+
+        Args:
+            ticks: how many ticks (default: the scenario's duration).
+            block: ticks per :class:`Block` yielded.
+
+        Yields:
+            After every ``block`` ticks (and the last, shorter one), a :class:`Block`.
+        """
+        T = int(round(self.duration / self.scn.t_s)) if ticks is None else int(ticks)
+        if T <= 0 or block <= 0:
+            raise SpringskinError(f"blocks: ticks and block must be positive, got {T}, {block}")
+        loop = self._begin(T, record=False, block=block)
+        clock = time.perf_counter_ns
+        tick_ns = np.zeros(block, np.int64)
+        for b0 in range(0, T, block):
+            n = min(block, T - b0)
+            for j in range(n):
+                t0 = clock()
+                self._tick(loop, b0 + j)
+                tick_ns[j] = clock() - t0
+            yield Block(
+                first=b0,
+                ticks=n,
+                tick_ns=tick_ns[:n],
+                step_ns=[s[:n] for s in loop.step_ns],
+                clearance=[c[:n] for c in loop.clearance],
+                nonfinite=list(loop.nonfinite),
+                collisions=[sum(e.kind != "self" for e in run.events) for run in self.runs],
+                self_collisions=[sum(e.kind == "self" for e in run.events) for run in self.runs],
+                qdot=[run.qdot_cmd for run in self.runs],
+            )
+
+    # -- the loop's steps ---------------------------------------------------------------------
+    def _begin(self, T: int, *, record: bool, block: int = 0) -> _Loop:
+        """Buffers for a run of T ticks, the robots' views into MjData, the primed kernels."""
+        m, d = self.world.model, self.world.data
+        every, frames = replay_frames(T, self.scn.t_s) if record else (T + 1, np.zeros(0, int))
+        width = T if record else block  # the clearance buffers: the run's, or one block's
+        loop = _Loop(
+            T=T,
+            record=record,
+            every=every,
+            frames=frames,
+            replay_pos=np.zeros((len(frames), m.ngeom, 3), np.float32),
+            replay_mat=np.zeros((len(frames), m.ngeom, 9), np.float32),
+            obstacle_pos=np.zeros((T if record else 0, len(self.world.movers), 3)),
+            clearance=[np.zeros(width) for _ in self.runs],
+            self_clearance=[np.full(len(frames), np.inf) for _ in self.runs],
+            step_ns=[np.zeros(width, np.int64) for _ in self.runs],
+            nonfinite=[0 for _ in self.runs],
+            mocap_ids=np.array([mv.mocap_id for mv in self.world.movers], int),
+            kinematic=self.mode == "kinematic",
+        )
         for run in self.runs:
             run.log = []
-            run.rec = {"sensor_pos": np.zeros((len(frames), len(run.skin), 3), np.float32)}
-            if run.sensors.kind != "ideal":  # [sensor-model hook] zones for the replay
-                nf, ns = len(frames), len(run.skin)
-                run.rec["sensor_normal"] = np.zeros((nf, ns, 3), np.float32)
-                run.rec["sensor_age"] = np.zeros((nf, ns), np.float32)
-                run.rec["zone_distance"] = np.full(
-                    (nf, ns, run.sensors.n_zones), np.nan, np.float32
-                )
+            run.rec = self._recording_buffers(run, len(frames))
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
-        kinematic = self.mode == "kinematic"
-        clearance = [np.zeros(T) for _ in self.runs]
-        self_clearance = [np.full(len(frames), np.inf) for _ in self.runs]
-        for run in self.runs:
             run.slices = _Slices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
-        views = [sl.views(d) for sl in (run.slices for run in self.runs)]
-        for run in self.runs:
-            # One dry tick loads the compiled kernels (a one-time cost of the process) before
-            # the clock starts; then the controller and the sensor noise start afresh.
-            self._control_tick(run, 0, 0.0, False, 0)
+        loop.views = [run.slices.views(d) for run in self.runs]
+        self._prime(loop)
+        return loop
+
+    @staticmethod
+    def _recording_buffers(run: RobotRun, frames: int) -> dict[str, np.ndarray]:
+        """What the replay draws of one robot, per frame."""
+        rec = {"sensor_pos": np.zeros((frames, len(run.skin), 3), np.float32)}
+        if run.sensors.kind != "ideal":  # [sensor-model hook] zones for the replay
+            ns = len(run.skin)
+            rec["sensor_normal"] = np.zeros((frames, ns, 3), np.float32)
+            rec["sensor_age"] = np.zeros((frames, ns), np.float32)
+            rec["zone_distance"] = np.full((frames, ns, run.sensors.n_zones), np.nan, np.float32)
+        return rec
+
+    def _prime(self, loop: _Loop) -> None:
+        """Load the compiled kernels before the clock starts, then start afresh.
+
+        One dry tick per robot loads them (a one-time cost of the process); the controller and
+        the sensor noise then restart, so the run is what it would be without it.
+        """
+        for i, run in enumerate(self.runs):
+            self._control_tick(run, 0, 0.0, False, 0, loop, i)
             run.log.clear()
             run.qdot_cmd = np.zeros(run.kin.n)
             run.ctl.reset()
             run.sensors.reset()
-        acc.warm()
-        movers = len(world.movers) > 0
-        mocap_ids = np.array([mv.mocap_id for mv in world.movers], int)
-        frame_i = 0
-        wall0 = time.perf_counter()
-        for k in range(T):
-            t = k * t_s
-            record_frame = k % every == 0
-            for run in self.runs:
-                self._control_tick(run, k, t, record_frame, frame_i)
-            if record_frame:
-                replay_pos[frame_i] = d.geom_xpos
-                replay_mat[frame_i] = d.geom_xmat
-                acc.self_clearance(frame_i, self_clearance)
-                frame_i += 1
-            if movers:
-                obstacle_pos[k] = d.mocap_pos[mocap_ids]
-            for s in range(sub):
-                ts = t + s * dt
-                world.move_obstacles(ts)
-                for run, (qpos, qvel, ctrl_pos, ctrl_vel) in zip(self.runs, views, strict=True):
-                    qdot = run.qdot_cmd
-                    if kinematic:
-                        qpos += qdot * dt
-                        qvel[:] = qdot
-                        fol = run.world.followers
-                        if fol is not None:  # mimic joints follow (dynamic: the constraint)
-                            d.qpos[fol[0]] = fol[2] + fol[3] * d.qpos[fol[1]]
-                    else:
-                        ref = run.q_ref + qdot * dt
-                        np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
-                        np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
-                        np.clip(ref, run.world.q_min, run.world.q_max, out=ref)
-                        run.q_ref = ref
-                        ctrl_pos[:] = ref
-                        ctrl_vel[:] = qdot
-                if kinematic:  # geometry and contacts are all that is read: no inertia, no forces
-                    d.time = ts + dt
-                    mujoco.mj_kinematics(m, d)
-                    mujoco.mj_collision(m, d)
+        loop.nonfinite = [0 for _ in self.runs]
+        self.accounting.warm()
+
+    def _tick(self, loop: _Loop, k: int) -> None:
+        """Tick k: every robot senses and commands, then the world advances one period."""
+        d = self.world.data
+        t = k * self.scn.t_s
+        record_frame = loop.record and k % loop.every == 0
+        for i, run in enumerate(self.runs):
+            self._control_tick(run, k, t, record_frame, loop.frame_i, loop, i)
+        if record_frame:
+            loop.replay_pos[loop.frame_i] = d.geom_xpos
+            loop.replay_mat[loop.frame_i] = d.geom_xmat
+            self.accounting.self_clearance(loop.frame_i, loop.self_clearance)
+            loop.frame_i += 1
+        if loop.record and len(loop.mocap_ids):
+            loop.obstacle_pos[k] = d.mocap_pos[loop.mocap_ids]
+        self._advance(loop, t)
+        at = k if loop.record else k % len(loop.clearance[0]) if loop.clearance else 0
+        self.accounting.tick_clearance(k, loop.T - 1, loop.clearance, at=at)
+
+    def _advance(self, loop: _Loop, t: float) -> None:
+        """The world's physics steps of one control period, the commands held."""
+        m, d = self.world.model, self.world.data
+        sub = self.scn.substeps
+        dt = self.scn.t_s / sub
+        for s in range(sub):
+            ts = t + s * dt
+            self.world.move_obstacles(ts)
+            for run, (qpos, qvel, ctrl_pos, ctrl_vel) in zip(self.runs, loop.views, strict=True):
+                qdot = run.qdot_cmd
+                if loop.kinematic:
+                    qpos += qdot * dt
+                    qvel[:] = qdot
+                    fol = run.world.followers
+                    if fol is not None:  # mimic joints follow (dynamic: the constraint)
+                        d.qpos[fol[0]] = fol[2] + fol[3] * d.qpos[fol[1]]
                 else:
-                    mujoco.mj_step(m, d)
-                acc.after_step(ts + dt)
-            acc.tick_clearance(k, T - 1, clearance)
-            if progress is not None and (k % 500 == 0 or k == T - 1):
-                progress(k + 1, T)
-        wall = time.perf_counter() - wall0
-        for run, c, sc in zip(self.runs, clearance, self_clearance, strict=True):
+                    ref = run.q_ref + qdot * dt
+                    np.minimum(ref, qpos + REF_LEAD_MAX, out=ref)
+                    np.maximum(ref, qpos - REF_LEAD_MAX, out=ref)
+                    np.clip(ref, run.world.q_min, run.world.q_max, out=ref)
+                    run.q_ref = ref
+                    ctrl_pos[:] = ref
+                    ctrl_vel[:] = qdot
+            if loop.kinematic:  # geometry and contacts are all that is read: no inertia, no forces
+                d.time = ts + dt
+                mujoco.mj_kinematics(m, d)
+                mujoco.mj_collision(m, d)
+            else:
+                mujoco.mj_step(m, d)
+            self.accounting.after_step(ts + dt)
+
+    def _end(self, loop: _Loop, wall: float) -> Recording:
+        """The run's :class:`Recording`, from the log and the buffers."""
+        scn, world, m = self.scn, self.world, self.world.model
+        for run, c, sc in zip(self.runs, loop.clearance, loop.self_clearance, strict=True):
             run.rec.update(assemble(run.log, len(run.skin), run.kin.n))
             run.rec["clearance"] = c
             run.rec["self_clearance"] = sc
             run.log = []
         replay = {
-            "t": frames * t_s,
-            "geom_pos": replay_pos,
-            "geom_mat": replay_mat,
+            "t": loop.frames * scn.t_s,
+            "geom_pos": loop.replay_pos,
+            "geom_mat": loop.replay_mat,
             "geom_type": m.geom_type.copy(),
             "geom_size": m.geom_size.copy(),
             "geom_rgba": m.geom_rgba.copy(),
-            "geom_owner": acc.owner.copy(),
+            "geom_owner": self.accounting.owner.copy(),
         }
         return record(
             scenario=scn,
@@ -250,8 +324,8 @@ class Simulation:
             obstacle_kinds=world.obstacle_kinds,
             target_names=world.target_names,
             mover_bodies=[mv.body_id for mv in world.movers],
-            t=t_arr,
-            obstacle_pos=obstacle_pos,
+            t=np.arange(loop.T) * scn.t_s,
+            obstacle_pos=loop.obstacle_pos,
             replay=replay,
             wall_time_s=wall,
             mode=self.mode,
@@ -274,7 +348,10 @@ class Simulation:
                 dist = np.where(beyond, np.inf, dist)
         return dist, readings.direction, readings.valid, readings.age
 
-    def _control_tick(self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int) -> None:
+    def _control_tick(
+        self, run: RobotRun, k: int, t: float, record_frame: bool, fi: int, loop: _Loop, i: int
+    ) -> None:
+        """Robot i's control tick k: sense at its pose, step its controller, log or count."""
         d = self.world.data
         sl = run.slices
         ctl = run.ctl
@@ -306,6 +383,11 @@ class Simulation:
         )
         elapsed = clock() - t0
         run.qdot_cmd = qdot = cmd.qdot.copy()
+        if not loop.record:  # a long run: the step's time and whether the command was finite
+            loop.step_ns[i][k % len(loop.step_ns[i])] = elapsed
+            if not np.isfinite(qdot).all():
+                loop.nonfinite[i] += 1
+            return
         run.log.append(
             (
                 q,
@@ -329,6 +411,56 @@ class Simulation:
                 zones = run.sensors.zone_distances()
                 if zones is not None and "zone_distance" in rec:
                     rec["zone_distance"][fi] = zones
+
+
+@dataclass
+class _Loop:
+    """The state one run of the loop carries from step to step (:meth:`Simulation._begin`)."""
+
+    T: int
+    record: bool
+    every: int
+    frames: np.ndarray
+    replay_pos: np.ndarray
+    replay_mat: np.ndarray
+    obstacle_pos: np.ndarray
+    clearance: list[np.ndarray]
+    self_clearance: list[np.ndarray]
+    step_ns: list[np.ndarray]
+    nonfinite: list[int]
+    mocap_ids: np.ndarray
+    kinematic: bool
+    views: list[tuple[np.ndarray, ...]] = field(default_factory=list)
+    frame_i: int = 0
+
+
+@dataclass(frozen=True)
+class Block:
+    """Ticks ``first`` to ``first + ticks - 1`` of a run without recording.
+
+    The arrays are views of buffers the next block overwrites: copy what you keep.
+
+    Attributes:
+        first: the block's first tick.
+        ticks: its number of ticks.
+        tick_ns: (ticks,) each whole tick's wall time: sensing, control and physics [ns].
+        step_ns: per robot, (ticks,) each controller step's wall time [ns].
+        clearance: per robot, (ticks,) its clearance [m] (NaN where not measured).
+        nonfinite: per robot, the commands so far that were not finite.
+        collisions: per robot, its collision events so far.
+        self_collisions: per robot, its self-collision events so far.
+        qdot: per robot, the last command.
+    """
+
+    first: int
+    ticks: int
+    tick_ns: np.ndarray
+    step_ns: list[np.ndarray]
+    clearance: list[np.ndarray]
+    nonfinite: list[int]
+    collisions: list[int]
+    self_collisions: list[int]
+    qdot: list[np.ndarray]
 
 
 @dataclass(frozen=True)
