@@ -8,7 +8,7 @@ from springskin.robot.kinematics import (
     SensorPoints,
 )
 from springskin.robot.model import RobotInfo, load_model, load_spec, model_path, robot_info
-from springskin.robot.skin import PRESET_NAMES, SensorSpec, Skin, auto_layout, load_skin, preset
+from springskin.robot.skin import PRESET_NAMES, Sensor, Skin, auto_layout, load_skin, preset
 
 __all__ = [
     "DHKinematics",
@@ -22,7 +22,7 @@ __all__ = [
     "model_path",
     "robot_info",
     "PRESET_NAMES",
-    "SensorSpec",
+    "Sensor",
     "Skin",
     "auto_layout",
     "load_skin",

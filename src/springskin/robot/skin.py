@@ -20,443 +20,184 @@ from __future__ import annotations
 
 import builtins
 import math
-import re
 import tomllib
-import types
-import typing
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    StrictBool,
-    StrictFloat,
-    ValidationError,
-    field_validator,
-    model_validator,
-)
 
-from springskin.errors import InvalidFile, InvalidName, closest, did_you_mean, file_error
+from springskin.errors import InvalidFile, InvalidName, InvalidParameter, did_you_mean
 
 __all__ = [
-    "SensorSpec",
-    "SkinFile",
+    "COVER_RADIUS",
+    "PRESET_NAMES",
+    "SENSOR_FIELDS",
+    "LinkCoverage",
+    "Sensor",
     "Skin",
+    "auto_layout",
     "load_skin",
     "parse_skin",
     "preset",
-    "PRESET_NAMES",
-    "auto_layout",
-    "schema_problems",
-    "COVER_RADIUS",
-    "LinkCoverage",
+    "read_toml",
     "skin_coverage",
-    "validation_error_to_invalid_file",
 ]
 
+#: The file schema's names, kept here for the modules that import them from this one; they
+#: live in :mod:`springskin.robot.skin_schema` (pydantic, the ``sim`` extra), imported on use.
+_SCHEMA_NAMES = (
+    "SensorSpec",
+    "SkinFile",
+    "fields_at",
+    "schema_problems",
+    "validation_error_to_invalid_file",
+)
 
-class SensorSpec(BaseModel):
-    """One sensor placement (validated)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+def __getattr__(name: str) -> Any:
+    if name in _SCHEMA_NAMES:
+        from springskin.robot import skin_schema
 
-    name: str = Field(min_length=1, description="unique within the skin")
-    link: str = Field(min_length=1, description="the robot body the sensor is fixed to")
-    position: tuple[StrictFloat, StrictFloat, StrictFloat] = Field(
-        description="where it sits, in the link's frame [m]"
-    )
-    normal: tuple[StrictFloat, StrictFloat, StrictFloat] = Field(
-        description="outward direction it looks along, in the link's frame (normalised)"
-    )
-    rest_length: StrictFloat = Field(
-        gt=0, description="r_k, the spring's rest length: closer obstacles compress it [m]"
-    )
-    threshold: StrictFloat = Field(
-        ge=0, description="f_k, where the task combination function gives avoidance 1/2 [m]"
-    )
-    range: StrictFloat = Field(gt=0, description="f_s, how far the sensor sees [m]")
-    enabled: StrictBool = Field(default=True, description="false: the sensor is ignored")
+        return getattr(skin_schema, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-    @field_validator("position", "normal", "rest_length", "threshold", "range", mode="after")
-    @classmethod
-    def _finite(cls, v: Any) -> Any:
-        vals = v if isinstance(v, tuple) else (v,)
-        if not all(math.isfinite(x) for x in vals):
-            raise ValueError("expected finite numbers")
-        return v
 
-    @field_validator("normal", mode="after")
-    @classmethod
-    def _unit(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
-        n = math.sqrt(sum(x * x for x in v))
+def _finite_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@dataclass(frozen=True)
+class Sensor:
+    r"""One sensor placement, validated at construction (numpy and the standard library only).
+
+    The fields of a skin file's ``[[sensor]]`` table. A wrong field raises
+    :class:`~springskin.errors.InvalidParameter` naming it (a skin file's errors name the
+    file and the sensor too, see :func:`parse_skin`).
+
+    Attributes:
+        name: unique within the skin.
+        link: the robot body the sensor is fixed to.
+        position: where it sits, in the link's frame [m].
+        normal: the outward direction it looks along, in the link's frame (normalised here).
+        rest_length: :math:`r_k`, the spring's rest length [m], > 0.
+        threshold: :math:`f_k`, where the task combination function gives 1/2 [m], >= 0.
+        range: :math:`f_s`, how far the sensor sees [m], > 0.
+        enabled: False: the sensor is ignored.
+    """
+
+    name: str
+    link: str
+    position: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    rest_length: float
+    threshold: float
+    range: float
+    enabled: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("name", "link"):
+            if not isinstance(getattr(self, key), str) or not getattr(self, key):
+                raise InvalidParameter(f"sensor.{key}", "a non-empty string")
+        for key in ("position", "normal"):
+            v = getattr(self, key)
+            if not isinstance(v, Sequence) or len(v) != 3 or not all(map(_finite_number, v)):
+                raise InvalidParameter(f"sensor.{key}", f"[x, y, z]: 3 finite numbers, got {v!r}")
+            object.__setattr__(self, key, tuple(float(x) for x in v))
+        v = self.normal
+        n = math.sqrt(sum(x * x for x in v))  # as the file schema normalises it
         if n < 1e-9:
-            raise ValueError("expected a non-zero vector")
-        return (v[0] / n, v[1] / n, v[2] / n)
-
-    @model_validator(mode="after")
-    def _order(self) -> SensorSpec:
+            raise InvalidParameter("sensor.normal", "a non-zero vector")
+        object.__setattr__(self, "normal", (v[0] / n, v[1] / n, v[2] / n))
+        for key, strict in (("rest_length", True), ("threshold", False), ("range", True)):
+            x = getattr(self, key)
+            if not _finite_number(x) or (x <= 0 if strict else x < 0):
+                bound = "> 0" if strict else ">= 0"
+                raise InvalidParameter(f"sensor.{key}", f"a finite number {bound} [m], got {x!r}")
+            object.__setattr__(self, key, float(x))
+        if not isinstance(self.enabled, bool):
+            raise InvalidParameter("sensor.enabled", f"true or false, got {self.enabled!r}")
         if not self.threshold <= self.rest_length <= self.range:
-            raise ValueError(
-                f"expected threshold <= rest_length <= range (f <= r_k <= f_s), got "
-                f"{self.threshold} <= {self.rest_length} <= {self.range}"
+            raise InvalidParameter(
+                "sensor",
+                f"threshold <= rest_length <= range (f <= r_k <= f_s), got "
+                f"{self.threshold} <= {self.rest_length} <= {self.range}",
             )
-        return self
+
+    @classmethod
+    def _checked(cls, values: Mapping[str, Any]) -> Sensor:
+        """A placement the file schema validated already (its normal normalised once)."""
+        out = object.__new__(cls)
+        for f in fields(cls):
+            object.__setattr__(out, f.name, values[f.name])
+        return out
+
+    def as_dict(self) -> dict[str, Any]:
+        """The fields by name, as a skin file's ``[[sensor]]`` table holds them."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-class SkinFile(BaseModel):
-    """A skin file: an optional name and one ``[[sensor]]`` table per sensor.
-
-    Every sensor must satisfy threshold <= rest_length <= range (f_k <= r_k <= f_s).
-    """
-
-    model_config = ConfigDict(extra="forbid")
-    name: str | None = Field(default=None, description="default: the file's name")
-    sensor: list[SensorSpec] = Field(min_length=1, description="one table per sensor")
+#: The fields of a sensor table (all but ``enabled`` required).
+SENSOR_FIELDS = tuple(f.name for f in fields(Sensor))
+_REQUIRED = SENSOR_FIELDS[:-1]
 
 
-def _loc(loc: Sequence[Any], data: dict[str, Any]) -> str:
-    """Format a pydantic error location, naming list entries that have a ``name``.
-
-    ``("obstacle", 0, "size")`` becomes ``obstacle[0] ('ball').size``.
-    """
-    out = ""
-    node: Any = data
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-            try:
-                node = node[part]
-                nm = node.get("name") if isinstance(node, dict) else None
-            except (KeyError, IndexError, TypeError, AttributeError):
-                node, nm = None, None
-            if isinstance(nm, str) and nm:
-                out += f" ({nm!r})"
-        else:
-            out += ("." if out else "") + str(part)
-            node = node.get(part) if isinstance(node, dict) else None
-    return out or "(top level)"
-
-
-def _model_in(annotation: Any) -> type[BaseModel] | None:
-    """The pydantic model inside a field's annotation (``list[RobotSpec] | None`` -> RobotSpec)."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in typing.get_args(annotation):
-        found = _model_in(arg)
-        if found is not None:
-            return found
-    return None
-
-
-def fields_at(model: type[BaseModel], loc: Sequence[Any]) -> list[str]:
-    """The field names valid at a location inside ``model`` ([] when it cannot be followed)."""
-    current: type[BaseModel] | None = model
-    for part in loc:
-        if isinstance(part, int) or current is None:
-            continue
-        info = current.model_fields.get(str(part))
-        current = _model_in(info.annotation) if info is not None else None
-    return list(current.model_fields) if current is not None else []
-
-
-def _field_at(model: type[BaseModel] | None, loc: Sequence[Any]) -> tuple[Any, int]:
-    """The deepest model field a location passes through, and its index in ``loc``.
-
-    ``(None, -1)`` when the location names no field of ``model``. The parts after the index
-    are inside the field's value: list indices, a table's keys, a union member's tag.
-    """
-    current, info, at = model, None, -1
-    for k, part in enumerate(loc):
-        if isinstance(part, int):
-            continue
-        if current is None:
-            break
-        found = current.model_fields.get(str(part))
-        if found is None:
-            break
-        info, at = found, k
-        current = _model_in(found.annotation)
-    return info, at
-
-
-def _strip_optional(annotation: Any) -> Any:
-    args = [a for a in typing.get_args(annotation) if a is not type(None)]
-    if typing.get_origin(annotation) in (typing.Union, types.UnionType) and len(args) == 1:
-        return args[0]
-    return annotation
-
-
-def _annotation_at(annotation: Any, parts: Sequence[Any]) -> Any:
-    """The annotation of the value at ``parts`` inside a field (list items, tuple members)."""
-    ann = _strip_optional(annotation)
-    for part in parts:
-        origin, args = typing.get_origin(ann), typing.get_args(ann)
-        if origin is list and args:
-            ann = args[0]
-        elif origin is tuple and args and args[-1] is not Ellipsis and isinstance(part, int):
-            ann = args[part] if part < len(args) else None
-        elif origin is dict and len(args) == 2:
-            ann = args[1]
-        else:
-            return None
-        ann = _strip_optional(ann)
-    return ann
-
-
-def _tuple_length(annotation: Any) -> int | None:
-    """N for a fixed-length ``tuple[X, ..., X]`` annotation, else None."""
-    ann = _strip_optional(annotation)
-    args = typing.get_args(ann)
-    if typing.get_origin(ann) is tuple and args and args[-1] is not Ellipsis:
-        return len(args)
-    return None
-
-
-#: The unit at the end of a field's description, ``[m/s]``; a bracket with a comma is a
-#: list or an interval, no unit.
-_UNIT = re.compile(r"\[([^\[\],]+)\]")
-#: Unit slips worth naming: a value that fits its bounds once scaled by the factor.
-_SCALES = {
-    "s": ((1e-3, "milliseconds"),),
-    "m": ((1e-2, "centimetres"), (1e-3, "millimetres")),
-    "rad": ((math.pi / 180, "degrees"),),
-}
-_FORMS = {2: "[x, y]", 3: "[x, y, z]"}
-_KINDS = {
-    "float": "a number",
-    "int": "a whole number",
-    "bool": "true/false",
-    "string": "a string in quotes",
-    "list": "a list [...]",
-    "tuple": "a list [...]",
-    "dict": "a table",
-    "model": "a table",
-}
-_BOUNDS = {
-    "greater_than": ("gt", "greater than"),
-    "greater_than_equal": ("ge", "at least"),
-    "less_than": ("lt", "less than"),
-    "less_than_equal": ("le", "at most"),
-}
-
-
-def _unit(description: str) -> str:
-    found = _UNIT.findall(description or "")
-    return found[-1].strip() if found else ""
-
-
-def _num(x: Any) -> str:
-    return f"{x:g}" if isinstance(x, int | float) and not isinstance(x, bool) else repr(x)
-
-
-def _within(value: float, info: Any) -> bool:
-    """Whether ``value`` meets every bound of a field (``gt``, ``ge``, ``lt``, ``le``)."""
-    for m in getattr(info, "metadata", ()):
-        for attr, ok in (
-            ("gt", lambda b: value > b),
-            ("ge", lambda b: value >= b),
-            ("lt", lambda b: value < b),
-            ("le", lambda b: value <= b),
-        ):
-            bound = getattr(m, attr, None)
-            if bound is not None and not ok(bound):
-                return False
-    return True
-
-
-def _bound_message(e: Any, info: Any) -> str:
-    """``must be at most 0.1 s, got 10 (control period [s]; 10 looks like milliseconds: ...)``."""
-    key, words = _BOUNDS[e["type"]]
-    bound = (e.get("ctx") or {}).get(key)
-    desc = getattr(info, "description", None) or ""
-    unit = _unit(desc)
-    value = e.get("input")
-    if isinstance(value, float) and not math.isfinite(value):
-        return f"expected a finite number, got {value}" + _describe(info)
-    notes = [desc] if desc else []
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        for factor, name in _SCALES.get(unit, ()):
-            if _within(value * factor, info):
-                notes.append(f"{_num(value)} looks like {name}: {_num(value * factor)} {unit}")
-                break
-    text = f"must be {words} {_num(bound)}{' ' + unit if unit else ''}, got {_num(value)}"
-    return text + (f" ({'; '.join(notes)})" if notes else "")
-
-
-def _shape_message(n: int, value: Any, info: Any) -> str:
-    """``needs [x, y, z] (3 numbers), got 2: [2.5, 2.9] (centre ... [m])``."""
-    form = _FORMS.get(n)
-    text = f"needs {form} ({n} numbers)" if form else f"needs {n} numbers"
-    if isinstance(value, list | tuple):
-        text += f", got {len(value)}: {list(value)}"
-    desc = getattr(info, "description", None)
-    return text + (f" ({desc})" if desc else "")
-
-
-def _describe(info: Any) -> str:
-    desc = getattr(info, "description", None)
-    return f" ({desc})" if desc else ""
-
-
-def _value_at(data: Any, loc: Sequence[Any]) -> tuple[bool, Any]:
-    """(found, value) of the document at ``loc``."""
-    node = data
-    for part in loc:
-        if isinstance(part, int) and isinstance(node, list) and 0 <= part < len(node):
-            node = node[part]
-        elif isinstance(part, str) and isinstance(node, dict) and part in node:
-            node = node[part]
-        else:
-            return False, None
-    return True, node
-
-
-def _problem(
-    e: Any, data: dict[str, Any], model: type[BaseModel] | None
-) -> tuple[tuple[Any, ...], str, str | None]:
-    """One pydantic error as ``(location, message, expected kind)``.
-
-    The location is the one the user wrote: a union member's tag or a key marker is dropped,
-    and a tuple with an item too few or too many is named as a whole. The kind is set for a
-    value of the wrong type (``a number``), so the errors of a union's members merge.
-    """
-    loc = tuple(e["loc"])
-    info, at = _field_at(model, loc)
-    key_error = bool(loc) and loc[-1] == "[key]"
-    if key_error:
-        loc = loc[:-1]
-    # drop what the user did not write after the field: a union member's tag
-    while len(loc) > at + 1 and isinstance(loc[-1], str) and not _value_at(data, loc)[0]:
-        loc = loc[:-1]
-    rest = loc[at + 1 :] if at >= 0 else ()
-    kind = e["type"]
-    if key_error and kind == "literal_error":
-        valid = re.findall(r"'([^']*)'", str((e.get("ctx") or {}).get("expected", "")))
-        hint = did_you_mean(str(loc[-1]), valid)
-        return loc, f"unknown field{hint or ';'} valid: {', '.join(valid)}", None
-    if kind == "extra_forbidden" and model is not None:
-        valid = fields_at(model, e["loc"][:-1])
-        if valid:
-            hint = did_you_mean(str(loc[-1]), valid)
-            return loc, f"unknown field{hint or ';'} valid: {', '.join(valid)}", None
-    if info is not None and rest and isinstance(rest[-1], int) and kind == "missing":
-        n = _tuple_length(_annotation_at(info.annotation, rest[:-1]))
-        if n is not None:
-            return loc[:-1], _shape_message(n, e.get("input"), info), None
-    if kind == "missing":
-        return loc, "a required field is missing" + _describe(info), None
-    if kind == "too_long" and (e.get("ctx") or {}).get("field_type") == "Tuple":
-        n = _tuple_length(_annotation_at(info.annotation, rest)) if info is not None else None
-        if n is not None:
-            return loc, _shape_message(n, e.get("input"), info), None
-    if kind in ("too_short", "too_long"):
-        ctx = e.get("ctx") or {}
-        side, bound = (
-            ("least", ctx.get("min_length"))
-            if kind == "too_short"
-            else ("most", ctx.get("max_length"))
+def _sensor_at(source: object, where: str, values: Mapping[str, Any]) -> Sensor:
+    """A :class:`Sensor` from a table; an error is an :class:`InvalidFile` at ``where``."""
+    unknown = sorted(set(values) - set(SENSOR_FIELDS))
+    if unknown:
+        hint = did_you_mean(unknown[0], SENSOR_FIELDS) or ";"
+        raise InvalidFile(
+            source,
+            f"{where}.{unknown[0]}",
+            f"unknown field{hint} valid: {', '.join(SENSOR_FIELDS)}",
         )
-        got = ctx.get("actual_length")
-        return loc, f"needs at {side} {bound} item(s), got {got}" + _describe(info), None
-    if kind in _BOUNDS:
-        return loc, _bound_message(e, info), None
-    if kind == "finite_number":
-        return loc, f"expected a finite number, got {e.get('input')}" + _describe(info), None
-    head = kind.split("_", 1)[0]
-    if head in _KINDS and kind.endswith(("_type", "_parsing", "_from_float")):
-        return loc, "", _KINDS[head] if kind != "int_from_float" else "a whole number"
-    if kind == "literal_error":
-        valid = re.findall(r"'([^']*)'", str((e.get("ctx") or {}).get("expected", "")))
-        value = e.get("input")
-        if valid:
-            hint = did_you_mean(value, valid) if isinstance(value, str) else ""
-            return loc, f"unknown value {value!r}{hint or ';'} valid: {', '.join(valid)}", None
-    if kind == "string_pattern_mismatch":
-        return loc, f"{e.get('input')!r} does not fit" + _describe(info), None
-    if kind == "string_too_short":
-        return loc, "must not be empty" + _describe(info), None
-    msg = str(e["msg"])
-    if msg.startswith("Value error, "):  # our validators' own words
-        return loc, msg.removeprefix("Value error, "), None
-    return loc, msg + _describe(info), None
+    missing = [k for k in _REQUIRED if k not in values]
+    if missing:
+        raise InvalidFile(source, f"{where}.{missing[0]}", "expected a value (missing)")
+    try:
+        return Sensor(**values)
+    except InvalidParameter as err:
+        field = err.name.removeprefix("sensor")
+        raise InvalidFile(source, where + field, f"expected {err.expected}") from None
 
 
-def schema_problems(
-    err: ValidationError, data: dict[str, Any], model: type[BaseModel] | None = None
-) -> list[tuple[str, str]]:
-    """Every error pydantic found, as ``(field path, message)`` pairs, each once.
-
-    A field path is the one the user wrote (list entries named by their ``name``); with the
-    model, an unknown field gets the valid names and the closest one, a required field whose
-    name is misspelt is reported once (as the misspelling, not also as missing), and a
-    message says what was expected: the bound with the field's unit and description, the
-    number of values of a tuple, the type of a value.
-
-    Args:
-        err: pydantic's error.
-        data: the document that was validated.
-        model: the document's model.
-    """
-    errors = err.errors()
-    suggested = set()
-    for e in errors:
-        if e["type"] == "extra_forbidden" and model is not None:
-            best = closest(str(e["loc"][-1]), fields_at(model, e["loc"][:-1]))
-            if best:
-                suggested.add((*e["loc"][:-1], best[0]))
-    found: dict[tuple[Any, ...], list[str]] = {}  # a wrong type's expected kinds, per field
-    out: list[tuple[tuple[Any, ...], str]] = []
-    for e in errors:
-        if e["type"] == "missing" and tuple(e["loc"]) in suggested:
-            continue
-        loc, msg, kind = _problem(e, data, model)
-        if kind is not None:
-            if loc not in found:
-                found[loc] = []
-                out.append((loc, ""))
-            found[loc].append(kind)
-            continue
-        out.append((loc, msg))
-    problems: list[tuple[str, str]] = []
-    for loc, msg in out:
-        if loc in found:
-            kinds = " or ".join(dict.fromkeys(found[loc]))
-            ok, value = _value_at(data, loc)
-            info, _ = _field_at(model, loc)
-            msg = f"expected {kinds}" + (f", got {value!r}" if ok else "") + _describe(info)
-        item = (_loc(loc, data), msg)
-        if item not in problems:
-            problems.append(item)
-    return problems
+def _plain_file(data: dict[str, Any], source: str) -> tuple[str | None, list[Sensor]]:
+    """A skin file checked without the file schema (pydantic absent): the same rules."""
+    for key in data:
+        if key not in ("name", "sensor"):
+            raise InvalidFile(source, key, "unknown field; valid: name, sensor")
+    name = data.get("name")
+    if name is not None and not isinstance(name, str):
+        raise InvalidFile(source, "name", f"expected a string, got {name!r}")
+    tables = data.get("sensor")
+    if not isinstance(tables, list) or not tables:
+        raise InvalidFile(source, "sensor", "expected at least one [[sensor]] table")
+    out = []
+    for k, s in enumerate(tables):
+        if not isinstance(s, dict):
+            raise InvalidFile(source, f"sensor[{k}]", "expected a table")
+        nm = s.get("name")
+        where = f"sensor[{k}]" + (f" ({nm!r})" if isinstance(nm, str) and nm else "")
+        out.append(_sensor_at(source, where, s))
+    return name, out
 
 
-def validation_error_to_invalid_file(
-    path: object,
-    err: ValidationError,
-    data: dict[str, Any],
-    model: type[BaseModel] | None = None,
-) -> InvalidFile:
-    """Turn every error pydantic found into one :class:`InvalidFile` naming each field.
-
-    Args:
-        path: the file, for the message.
-        err: pydantic's error.
-        data: the document that was validated (to name list entries by their ``name``).
-        model: the document's model; with it, an unknown field gets the valid names and the
-            closest one as a suggestion, and a message the field's unit and description
-            (:func:`schema_problems`).
-
-    Returns:
-        An :class:`InvalidFile` for one error, a :class:`~springskin.errors.FileErrors`
-        listing all of them for several.
-    """
-    return file_error(path, schema_problems(err, data, model))
+def _file_sensors(data: dict[str, Any], source: str) -> tuple[str | None, list[Sensor]]:
+    """The name and sensors of a skin file: by the file schema, or without it when absent."""
+    try:
+        from springskin.robot import skin_schema
+    except ImportError:  # pydantic is not installed: the core's own check
+        return _plain_file(data, source)
+    try:
+        doc = skin_schema.SkinFile(**data)
+    except skin_schema.ValidationError as err:
+        raise skin_schema.validation_error_to_invalid_file(
+            source, err, data, skin_schema.SkinFile
+        ) from None
+    return doc.name, [Sensor._checked(s.model_dump()) for s in doc.sensor]
 
 
 @dataclass(frozen=True)
@@ -469,7 +210,7 @@ class Skin:
     """
 
     name: str
-    sensors: tuple[SensorSpec, ...]
+    sensors: tuple[Sensor, ...]
 
     def __post_init__(self) -> None:
         arrays = {
@@ -530,18 +271,10 @@ class Skin:
             raise InvalidName("link with sensors", sorted(unknown)[0], set(self.links))
         out = []
         for k, s in enumerate(self.sensors):
-            fields = s.model_dump()
-            fields.update(common)
-            fields.update(per_link.get(s.link, {}))
-            try:
-                out.append(SensorSpec(**fields))
-            except ValidationError as err:
-                first = err.errors()[0]
-                loc = ".".join(str(p) for p in first["loc"])
-                where = f"sensor[{k}] ({s.name!r})" + (f".{loc}" if loc else "")
-                raise InvalidFile(
-                    f"skin {self.name}", where, first["msg"].removeprefix("Value error, ")
-                ) from None
+            values = s.as_dict()
+            values.update(common)
+            values.update(per_link.get(s.link, {}))
+            out.append(_sensor_at(f"skin {self.name}", f"sensor[{k}] ({s.name!r})", values))
         return Skin(self.name, tuple(out))
 
 
@@ -553,24 +286,21 @@ def parse_skin(data: dict[str, Any], source: str, links: Iterable[str] | None = 
         source: where it came from, for messages.
         links: the robot's valid link names; None skips that check.
     """
-    try:
-        doc = SkinFile(**data)
-    except ValidationError as err:
-        raise validation_error_to_invalid_file(source, err, data, SkinFile) from None
-    names = [s.name for s in doc.sensor]
+    name, sensors = _file_sensors(data, source)
+    names = [s.name for s in sensors]
     for k, nm in enumerate(names):
         if names.index(nm) != k:
             raise InvalidFile(source, f"sensor[{k}] ({nm!r}).name", "expected a unique name")
     if links is not None:
         valid = set(links)
-        for k, s in enumerate(doc.sensor):
+        for k, s in enumerate(sensors):
             if s.link not in valid:
                 raise InvalidFile(
                     source,
                     f"sensor[{k}] ({s.name!r}).link",
                     f"unknown link {s.link!r}; valid: {', '.join(sorted(valid))}",
                 )
-    return Skin(doc.name or Path(source).stem, tuple(doc.sensor))
+    return Skin(name or Path(source).stem, tuple(sensors))
 
 
 def load_skin(path: str | Path, links: Iterable[str] | None = None) -> Skin:
@@ -659,10 +389,8 @@ def auto_layout(
     if n < 1:
         raise InvalidFile("auto_layout", "n", f"expected at least 1 sensor, got {n}")
     springs = {"rest_length": rest_length, "threshold": threshold, "range": range}
-    try:
-        SensorSpec(name="auto", link="auto", position=(0, 0, 0), normal=(0, 0, 1), **springs)
-    except ValidationError as err:
-        raise validation_error_to_invalid_file("auto_layout", err, {}) from None
+    probe = {"name": "auto", "link": "auto", "position": (0, 0, 0), "normal": (0, 0, 1)}
+    _sensor_at("auto_layout", "springs", probe | springs)
     rng = np.random.default_rng(seed)
     valid_links = {model.body(i).name for i in builtins.range(model.nbody)}
     geoms: list[tuple[str, int]] = []
@@ -734,7 +462,7 @@ def auto_layout(
         dist = np.minimum(dist, np.linalg.norm(W - W[chosen[-1]], axis=1))
         chosen.append(int(np.argmax(dist)))
     sensors = tuple(
-        SensorSpec(
+        Sensor(
             name=f"auto_{i}",
             link=owner[c],
             position=(float(P[c, 0]), float(P[c, 1]), float(P[c, 2])),

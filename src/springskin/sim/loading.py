@@ -43,7 +43,8 @@ from springskin.errors import (
 )
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.resolve import RobotModel
-from springskin.robot.skin import SensorSpec, Skin, read_toml, schema_problems
+from springskin.robot.skin import Sensor, Skin, read_toml
+from springskin.robot.skin_schema import SensorSpec, schema_problems
 from springskin.robot.skin_source import resolve_skin
 from springskin.sim.assembly import arm_start, ik_miss, make_sensors
 from springskin.sim.checks import param_error, start_problems
@@ -106,7 +107,7 @@ def _override_problems(where: str, r: RobotSpec, skin: Skin) -> Problems:
             out.append((f"{where}.skin_per_link.{link}", msg))
     broken: dict[str, list[str]] = {}
     for s in skin.sensors:
-        fields = s.model_dump() | dict(r.skin_params) | dict(r.skin_per_link.get(s.link, {}))
+        fields = s.as_dict() | dict(r.skin_params) | dict(r.skin_per_link.get(s.link, {}))
         try:
             SensorSpec(**fields)
         except ValidationError as err:
@@ -120,10 +121,10 @@ def _override_problems(where: str, r: RobotSpec, skin: Skin) -> Problems:
     return out
 
 
-def _breaks(sensor: SensorSpec, overrides: Mapping[str, Any]) -> bool:
+def _breaks(sensor: Sensor, overrides: Mapping[str, Any]) -> bool:
     """Whether ``overrides`` alone make ``sensor`` invalid."""
     try:
-        SensorSpec(**(sensor.model_dump() | dict(overrides)))
+        SensorSpec(**(sensor.as_dict() | dict(overrides)))
     except ValidationError:
         return True
     return False
