@@ -2,7 +2,10 @@
 
 Virtual springs around sensor points on a robot's links, null-space-based behavioural (NSB)
 control, and a continuous task combination function. The one object a user builds is
-:class:`SkinController` (:mod:`springskin.controller`); see the README for the layout.
+:class:`SkinController` (:mod:`springskin.controller`), with a controller object
+(``NSB(combination=Linear(eps=0.08), gains=Gains(1, 2))``, ``APF(...)``, ``QPDamper(...)``,
+:mod:`springskin.control.laws`) or a law of one's own (:class:`Law`); see the README for the
+layout.
 """
 
 from __future__ import annotations
@@ -12,13 +15,24 @@ from typing import Any
 from springskin.errors import SpringskinError
 
 __all__ = [
+    "APF",
+    "DLS",
+    "NSB",
+    "Arctan",
+    "Closing",
     "Combination",
     "ControllerParams",
+    "Crisp",
+    "Escape",
     "Gains",
+    "Law",
+    "Linear",
+    "QPDamper",
     "SkinController",
     "SpringskinError",
     "Springs",
     "Target",
+    "Tick",
     "__version__",
 ]
 __version__ = "0.1.0"
@@ -31,6 +45,17 @@ _LAZY = {
     "Combination": "springskin.control.params",
     "Gains": "springskin.control.params",
     "Springs": "springskin.control.params",
+    "NSB": "springskin.control.laws",
+    "APF": "springskin.control.laws",
+    "Linear": "springskin.control.laws",
+    "Arctan": "springskin.control.laws",
+    "Crisp": "springskin.control.laws",
+    "Escape": "springskin.control.laws",
+    "Closing": "springskin.control.laws",
+    "DLS": "springskin.control.laws",
+    "Law": "springskin.control.laws",
+    "Tick": "springskin.control.laws",
+    "QPDamper": "springskin.peers",
 }
 
 

@@ -36,9 +36,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from springskin.control import CONTROLLER_NAMES, Limits, TickInput, make_controller
+from springskin.control import Limits, TickInput, make_controller
+from springskin.control.laws import ControllerSpec, Law, Own
 from springskin.control.memory import SkinMemory, ZoneFrames
 from springskin.control.params import ControllerParams, Springs
+from springskin.control.registry import controller_names, spec_for
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
 from springskin.errors import InvalidFile, InvalidName, InvalidParameter, SpringskinError
@@ -49,12 +51,10 @@ from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
 from springskin.sensing.body import BodyGeoms
 
-__all__ = ["SkinController", "Target", "geom_springs"]
+__all__ = ["SkinController", "Target", "controller_spec", "geom_springs"]
 
 _ZERO_TWIST = np.zeros(6)
 _ZERO_TWIST.setflags(write=False)
-#: The controllers whose parameters take ``jit`` (the built-in ones and the peer qp-damper).
-_JIT_CONTROLLERS = (*CONTROLLER_NAMES, "qp-damper")
 _ndarray = np.ndarray
 _bool = np.dtype(bool)
 _float = np.dtype(float)
@@ -99,11 +99,17 @@ class SkinController:
             of the robot alone, or a resolved :class:`~springskin.robot.resolve.RobotModel`.
         skin: a :class:`~springskin.robot.skin.Skin`, a preset name, a TOML path, or
             ``auto:N`` (N sensors spread over the moving links).
-        controller: a registered controller name (``nsb-linear``, ``nsb-arctan``,
-            ``nsb-crisp``, ``apf``, ``qp-damper``).
-        params: the controller's :class:`~springskin.control.params.ControllerParams`, or a
-            flat mapping as a scenario's ``[robot.params]`` (``gamma_o``, ``gamma_g``, ``K``,
-            ``eps``, extras); defaults when None.
+        controller: a controller object (:class:`~springskin.control.laws.NSB`,
+            :class:`~springskin.control.laws.APF`, :class:`~springskin.peers.QPDamper`), a
+            law of one's own (:class:`~springskin.control.laws.Law`: an object with
+            ``qdot(tick)``), or a name as a scenario file gives it (``nsb-linear``,
+            ``nsb-arctan``, ``nsb-crisp``, ``apf``, ``qp-damper``, or one registered with
+            :func:`~springskin.control.registry.register`), mapped to its object by
+            :func:`controller_spec`.
+        params: with a name only: the controller's
+            :class:`~springskin.control.params.ControllerParams`, or a flat mapping as a
+            scenario's ``[robot.params]`` (``gamma_o``, ``gamma_g``, ``K``, ``eps``, extras);
+            defaults when None. An object carries its own parameters.
         springs: r_k, f and f_s for every sensor (:class:`~springskin.control.params.Springs`),
             replacing the skin's.
         task: ``position`` (3-D point), ``pose`` (6-D) or ``planar`` (x, y of the base).
@@ -113,7 +119,8 @@ class SkinController:
         dt: the control period :math:`t_s` [s].
         base_dir: folder relative robot and skin paths are resolved against.
         seed: seed of an automatic skin layout.
-        jit: use the compiled kernels (None: :func:`springskin._jit.jit_enabled`).
+        jit: use the compiled kernels, of the controller and the kinematics (None: a name's
+            ``jit`` parameter if it has one, else :func:`springskin._jit.jit_enabled`).
         memory: a :class:`~springskin.control.memory.SkinMemory` of the skin's zone returns:
             every collision geom of the robot then gets a virtual sensor on the remembered
             points (:mod:`springskin.sensing.body`), appended to the skin's rows
@@ -141,7 +148,7 @@ class SkinController:
         self,
         robot: str | Path | mujoco.MjModel | RobotModel = "youbot",
         skin: Skin | str | Path = "auto",
-        controller: str = "nsb-linear",
+        controller: str | ControllerSpec | Law = "nsb-linear",
         *,
         params: ControllerParams | Mapping[str, Any] | None = None,
         springs: Springs | None = None,
@@ -159,9 +166,6 @@ class SkinController:
         locked: Mapping[str, float] | None = None,
         base: str = "fixed",
     ) -> None:
-        from springskin.peers import register_peers
-
-        register_peers()  # qp-damper is a controller name too
         if not isinstance(task, str) or task not in PATH_TASK_NAMES:
             raise InvalidName("task", str(task), PATH_TASK_NAMES)
         with warnings.catch_warnings(record=True) as caught:
@@ -196,28 +200,43 @@ class SkinController:
                 msg = err.expected.removeprefix("expected ")
                 raise InvalidParameter("springs", f"{msg}, at {err.field}") from None
         self.skin = skin_obj
-        if params is None:
-            params = ControllerParams.from_flat(controller, {})
-        elif isinstance(params, Mapping):
-            params = ControllerParams.from_flat(controller, params)
-        elif not isinstance(params, ControllerParams):
-            raise InvalidParameter(
-                "params", f"a ControllerParams or a mapping, got {type(params).__name__}"
-            )
-        self.params = params.for_controller(controller)
         if limits is None:
             limits = Limits(self.robot.qdot_max, info.q_min, info.q_max)
         elif not isinstance(limits, Limits):
             raise InvalidParameter("limits", f"a Limits, got {type(limits).__name__}")
         self.limits = limits
         self.dt = float(dt)
-        typed = self.params
-        if jit is not None and controller in _JIT_CONTROLLERS:
-            typed = ControllerParams(typed.gains, typed.combination, {**typed.extra, "jit": jit})
-        self.controller = make_controller(
-            controller, n=info.n, limits=limits, dt=dt, task=task, params=typed
-        )
-        self.name = controller
+        if isinstance(controller, str):
+            if params is None:
+                params = ControllerParams.from_flat(controller, {})
+            elif isinstance(params, Mapping):
+                params = ControllerParams.from_flat(controller, params)
+            elif not isinstance(params, ControllerParams):
+                raise InvalidParameter(
+                    "params", f"a ControllerParams or a mapping, got {type(params).__name__}"
+                )
+            self.params = params.for_controller(controller)
+            spec = controller_spec(controller, self.params, registered=True)
+            law_jit = self.params.extra.get("jit") if jit is None else jit
+        else:
+            if params is not None:
+                raise InvalidParameter(
+                    "params", "None with a controller object (its parameters are its own)"
+                )
+            spec = _as_spec(controller)
+            make = getattr(spec, "params", None)
+            self.params = make() if callable(make) else ControllerParams(None, None, {})
+            law_jit = jit
+        #: the controller object (None for a name registered with a factory of its own)
+        self.spec: ControllerSpec | None = spec
+        if spec is None:  # a factory registered by name: it reads its parameters itself
+            self.controller = make_controller(
+                controller, n=info.n, limits=limits, dt=dt, task=task, params=self.params
+            )
+            self.name = controller
+        else:
+            self.controller = spec.build(n=info.n, limits=limits, dt=dt, task=task, jit=law_jit)
+            self.name = spec.name
         self.kin = kinematics_for(self.robot, jit=jit)
         self.kin.tick(np.zeros(info.n), self.skin, frame)  # binds the skin and frame once
         # bound once: what TickInput carries every tick but never changes
@@ -270,11 +289,12 @@ class SkinController:
             lo, hi = float(a.min()), float(a.max())
             return f"{lo:g}" if lo == hi else f"{lo:g}..{hi:g}"
 
+        shown = [self.params.combination, self.params.gains]
+        params = "".join(f"{p!r}, " for p in shown if p is not None)
         return (
             f"SkinController(robot={self.robot.name!r}, n={self.n}, skin={self.skin.name!r}, "
             f"N={self.N}, controller={self.name!r}, task={self.task!r}, frame={self.frame!r}, "
-            f"f={span(self._threshold)}, r_k={span(self._rest)}, {self.params.combination!r}, "
-            f"{self.params.gains!r}, dt={self.dt:g}"
+            f"f={span(self._threshold)}, r_k={span(self._rest)}, {params}dt={self.dt:g}"
             + ("" if self.memory is None else f", memory={self.memory!r}")
             + ")"
         )
@@ -595,6 +615,56 @@ class SkinController:
     def hold_orientation(self, R: np.ndarray) -> None:
         """Set the orientation a :class:`Target` without ``R`` asks for (``pose`` task)."""
         self._R_hold = self._R_explicit = _vector("R", R, (3, 3)).copy()
+
+
+def controller_spec(
+    name: str, params: ControllerParams | None = None, *, registered: bool = False
+) -> ControllerSpec | None:
+    """The controller object of a name and its parameters, as a scenario file gives them.
+
+    The built-in names are in :data:`springskin.control.registry.BUILT_IN`, the peers' in
+    :data:`springskin.peers.PEERS` (imported here, on use: nothing is registered).
+
+    Args:
+        name: ``nsb-linear``, ``nsb-arctan``, ``nsb-crisp``, ``apf``, ``qp-damper``.
+        params: the typed parameters; defaults when None.
+        registered: return None for a name registered with a factory of its own (instead of
+            refusing it).
+
+    Raises:
+        InvalidName: an unknown name (the message lists the valid ones).
+        InvalidParameter: an unknown or invalid parameter (the message names it).
+    """
+    from springskin.peers import PEERS
+
+    if not isinstance(name, str):
+        raise InvalidParameter("controller", f"a name or a controller object, got {name!r}")
+    if params is None:
+        params = ControllerParams.from_flat(name, {})
+    spec = spec_for(name, params)
+    if spec is not None:
+        return spec
+    if name in PEERS:
+        return PEERS[name](params)
+    names = controller_names()
+    if registered and name in names:
+        return None
+    raise InvalidName("controller", name, sorted({*names, *PEERS}))
+
+
+def _as_spec(controller: Any) -> ControllerSpec:
+    """A controller object as given, or a law of one's own wrapped in :class:`Own`."""
+    if callable(getattr(controller, "build", None)) and isinstance(
+        getattr(controller, "name", None), str
+    ):
+        return controller
+    if callable(getattr(controller, "qdot", None)):
+        return Own(controller)
+    raise InvalidParameter(
+        "controller",
+        "a name (nsb-linear, ...), a controller object (NSB(...), APF(...), QPDamper(...)) or "
+        f"a law with qdot(tick), got {type(controller).__name__}",
+    )
 
 
 #: Own geoms farther than this many jointed links apart along the chain spring each other

@@ -1,7 +1,11 @@
-"""Controllers by name.
+"""Controllers by name: the one table from a scenario's ``controller`` to a controller object.
 
-:func:`make_controller` builds any registered controller; :func:`register` adds new ones. A
-factory receives the controller's typed parameters, grouped as the thesis groups them
+A scenario file names its controller (``controller = "nsb-linear"``) and gives its parameters
+flat (``[robot.params]``); :data:`BUILT_IN` maps each name and its typed parameters to the
+object of :mod:`springskin.control.laws` (``nsb-linear`` with ``eps`` to
+``NSB(combination=Linear(eps))``), which builds the controller. :func:`make_controller` builds
+any name; :func:`register` adds a name of one's own (a factory). A factory receives the
+controller's typed parameters, grouped as the thesis groups them
 (:class:`~springskin.control.params.ControllerParams`: gains, combination, and the
 controller-specific ``extra``), never a flat union of everybody's keywords.
 
@@ -29,15 +33,8 @@ from collections.abc import Callable
 from typing import Any
 
 from springskin.control import validate as _validate
-from springskin.control.apf import APFController
-from springskin.control.combination import (
-    ArctanCombination,
-    CrispCombination,
-    LinearCombination,
-)
-from springskin.control.dls import DampedLeastSquares
-from springskin.control.nsb import NSBController
-from springskin.control.params import ControllerParams, Gains
+from springskin.control.laws import APF, NSB, ControllerSpec
+from springskin.control.params import ControllerParams
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Controller, InvalidParameter, Limits
 from springskin.errors import InvalidName, SpringskinError, did_you_mean
@@ -50,6 +47,8 @@ __all__ = [
     "controller_names",
     "make_controller",
     "register",
+    "spec_for",
+    "BUILT_IN",
 ]
 
 #: A controller factory: called with keyword arguments ``n``, ``limits``, ``dt``, ``task`` and
@@ -103,61 +102,65 @@ def check_parameters(name: str, extra: dict[str, Any], allowed: tuple[str, ...])
 _check_extra = check_parameters
 
 
-def _dls(extra: dict[str, Any]) -> DampedLeastSquares:
-    return DampedLeastSquares(
-        **{key.removeprefix("dls_"): extra[key] for key in _DLS_KEYS if key in extra}
-    )
+def _nsb(kind: str) -> SpecMaker:
+    def maker(params: ControllerParams) -> NSB:
+        extra = dict(params.extra)
+        extra.pop("jit", None)
+        _check_extra(f"nsb-{kind}", extra, NSB_PARAMETERS)
+        return NSB.from_params(kind, params)
+
+    return maker
 
 
-def _nsb_factory(name: str, kind: str) -> ControllerFactory:
+def _apf(params: ControllerParams) -> APF:
+    extra = dict(params.extra)
+    extra.pop("jit", None)
+    _check_extra("apf", extra, APF_PARAMETERS)
+    return APF.from_params(params)
+
+
+#: A name's entry: its parameters (a scenario's ``[robot.params]``, typed) to the object.
+SpecMaker = Callable[[ControllerParams], ControllerSpec]
+
+#: The one table of names: a scenario's ``controller`` and its parameters to the controller
+#: object (:mod:`springskin.control.laws`). The peer ``qp-damper`` (:mod:`springskin.peers`,
+#: a layer above) is found by :func:`springskin.controller.controller_spec` without being
+#: registered here.
+BUILT_IN: dict[str, SpecMaker] = {
+    "nsb-arctan": _nsb("arctan"),
+    "nsb-linear": _nsb("linear"),
+    "nsb-crisp": _nsb("crisp"),
+    "apf": _apf,
+}
+
+
+def _spec_factory(maker: SpecMaker) -> ControllerFactory:
     def factory(
         *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
     ) -> Controller:
-        extra = dict(params.extra)
-        _check_extra(name, extra, NSB_PARAMETERS)
-        c = params.combination
-        gains = params.gains or Gains()
-        combination = {
-            "arctan": lambda: ArctanCombination(c.K),
-            "linear": lambda: LinearCombination(c.eps),
-            "crisp": CrispCombination,
-        }[kind]()
-        return NSBController(
-            n,
-            limits,
-            dt,
-            combination,
-            task=task,
-            gamma_o=gains.gamma_o,
-            gamma_g=gains.gamma_g,
-            dls=_dls(extra),
-            name=name,
-            joint_weights=extra.get("joint_weights"),
-            jit=extra.get("jit"),
-            **{key: extra[key] for key in _NSB_OPTION_KEYS if key in extra},
-        )
+        return maker(params).build(n=n, limits=limits, dt=dt, task=task, jit=_jit_of(params))
 
     return factory
 
 
-def _apf_factory(
-    *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
-) -> Controller:
-    extra = dict(params.extra)
-    _check_extra("apf", extra, APF_PARAMETERS)
-    kw = {key: extra[key] for key in _APF_KEYS if key in extra}
-    kw.setdefault("k_p", (params.gains or Gains()).gamma_g)
-    return APFController(
-        n, limits, dt, task=task, dls=_dls(extra), name="apf", jit=extra.get("jit"), **kw
-    )
+def _jit_of(params: ControllerParams) -> bool | None:
+    """The ``jit`` a flat table carries (scenario files may set it), None when absent."""
+    return params.extra.get("jit")
 
 
 _REGISTRY: dict[str, ControllerFactory] = {
-    "nsb-arctan": _nsb_factory("nsb-arctan", "arctan"),
-    "nsb-linear": _nsb_factory("nsb-linear", "linear"),
-    "nsb-crisp": _nsb_factory("nsb-crisp", "crisp"),
-    "apf": _apf_factory,
+    name: _spec_factory(maker) for name, maker in BUILT_IN.items()
 }
+
+
+def spec_for(name: str, params: ControllerParams) -> ControllerSpec | None:
+    """The object of a built-in name and its parameters; None for a name not built in.
+
+    Raises:
+        InvalidParameter: an unknown or invalid parameter (the message names it).
+    """
+    maker = BUILT_IN.get(name)
+    return None if maker is None else maker(params.for_controller(name))
 
 
 def controller_names() -> tuple[str, ...]:
