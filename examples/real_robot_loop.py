@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from springskin import SkinController, Springs, Target
+from springskin import NSB, Linear, SkinController, Springs, Target
 
 
 @dataclass
@@ -178,8 +178,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ctl = SkinController(
         "youbot",
         skin="full17",
-        controller="nsb-linear",
-        params={"eps": 0.05},
+        controller=NSB(combination=Linear(eps=0.05)),  # as "nsb-linear" with eps = 0.05
         springs=Springs(rest_length=0.25, threshold=0.12, range=0.5),
         task="position",
         dt=dt,

@@ -31,7 +31,7 @@ def loop() -> ModuleType:
 
 
 def test_every_example_is_tested() -> None:
-    assert {p.stem for p in EXAMPLES.glob("*.py")} == {"minimal", "real_robot_loop"}
+    assert {p.stem for p in EXAMPLES.glob("*.py")} == {"minimal", "own_law", "real_robot_loop"}
 
 
 @pytest.fixture(scope="module")
@@ -88,6 +88,30 @@ def test_the_examples_use_the_public_api_only() -> None:
             assert module == "springskin", f"{path.name} imports {module}"
             for name in (n.strip() for n in names.split(",")):
                 assert name in springskin.__all__, f"{path.name} imports {name}"
+
+
+@pytest.fixture(scope="module")
+def own_law() -> ModuleType:
+    return _load("own_law")
+
+
+def test_the_own_law_keeps_off_the_ball_the_path_alone_runs_into(own_law: ModuleType) -> None:
+    closest, error, fastest = own_law.run(own_law.DampedRepulsion())
+    alone, alone_error, _ = own_law.run(own_law.PathOnly())
+    assert alone < 0.0 and alone_error < 0.005  # the path alone goes through the ball
+    assert closest > 0.05  # the law keeps 5 cm and more
+    assert error > 0.05  # ... and the ball holds the hand off its goal, as the docstring says
+    assert fastest <= 1.0 + 1e-9  # every command within the joint speed limits
+
+
+def test_the_own_law_example_prints_what_it_measured(own_law: ModuleType) -> None:
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        runpy.run_path(str(EXAMPLES / "own_law.py"), run_name="__main__")
+    lines = out.getvalue().strip().splitlines()
+    closest = own_law.run(own_law.DampedRepulsion())[0]
+    assert lines[0].startswith(f"damped repulsion: closest to the ball {closest * 100:.1f} cm")
+    assert lines[1].startswith("path alone: closest to the ball -")
 
 
 def test_the_loop_reaches_its_goal_past_the_ball(loop: ModuleType) -> None:
