@@ -40,6 +40,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("springskin.summary",),  # the metric tables of both command lines
     ("springskin.ros2", "springskin.warmup"),
     ("springskin.cli",),
+    ("springskin.console",),  # the entry point: the command line, or the extra it needs
 )
 LAYER = {pkg: i for i, group in enumerate(LAYERS) for pkg in group}
 
@@ -224,3 +225,76 @@ def test_every_exception_lives_in_errors_py() -> None:
                 assert not any(b.endswith(("Error", "Exception")) for b in bases), (
                     f"{name}: class {node.name} is an exception outside springskin/errors.py"
                 )
+
+
+#: What ``pip install springskin`` (no extra) holds: the method, without the simulator.
+CORE: tuple[str, ...] = (
+    "springskin",
+    "springskin.errors",
+    "springskin._jit",
+    "springskin.models",
+    "springskin.skins",
+    "springskin.control",
+    "springskin.robot",
+    "springskin.sensing",
+    "springskin.peers",
+    "springskin.controller",
+    "springskin.console",
+)
+#: The packages of the extras (``sim`` and the peers' solvers): never imported by the core at
+#: module level (inside a function, where the extra's feature is used, they may be).
+EXTRAS = ("typer", "rich", "pydantic", "matplotlib", "viser", "daqp", "qpsolvers", "mink", "ray")
+#: Core modules that are the extras' own, each with the reason.
+CORE_EXEMPT = {
+    "springskin.robot.skin_schema": "the skin file's pydantic schema; skin.py checks a file "
+    "without it when pydantic is absent",
+}
+
+
+def _module_level_imports(path: Path) -> list[tuple[str, int]]:
+    """The modules a file imports outside every function (what importing it runs)."""
+    out: list[tuple[str, int]] = []
+
+    def visit(node: ast.AST) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
+                continue
+            if isinstance(child, ast.Import):
+                out.extend((a.name, child.lineno) for a in child.names)
+            elif isinstance(child, ast.ImportFrom) and not child.level:
+                out.append((child.module or "", child.lineno))
+            elif isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                continue
+            visit(child)
+
+    visit(ast.parse(path.read_text()))
+    return out
+
+
+CORE_MODULES = sorted(
+    m for m in MODULES if (m in CORE or _package(m) in CORE[1:]) and m not in CORE_EXEMPT
+)
+
+
+def test_the_core_modules_are_found() -> None:
+    assert "springskin.controller" in CORE_MODULES and "springskin.control.nsb" in CORE_MODULES
+    assert "springskin.robot.skin" in CORE_MODULES and "springskin.cli" not in CORE_MODULES
+    # the walk sees a module-level import and skips one inside a function
+    found = [m for m, _ in _module_level_imports(MODULES["springskin.robot.skin_schema"])]
+    assert "pydantic" in found
+    lazy = [m for m, _ in _module_level_imports(MODULES["springskin.console"])]
+    assert "springskin.cli" not in lazy
+
+
+@pytest.mark.parametrize("module", CORE_MODULES)
+def test_the_core_imports_no_extra_at_module_level(module: str) -> None:
+    for target, line in _module_level_imports(MODULES[module]):
+        assert target.split(".")[0] not in EXTRAS, (
+            f"{module}:{line} imports {target} at module level: the core (pip install "
+            "springskin) would need an extra"
+        )
+    for target, line in _module_level_imports(MODULES[module]):
+        if target.startswith("springskin") and target in MODULES:
+            assert target in CORE_MODULES or target in CORE_EXEMPT or _package(target) in CORE, (
+                f"{module}:{line} imports {target}, which is not in the core"
+            )

@@ -86,7 +86,8 @@ def test_the_readme_is_short_and_keeps_the_ci_commands_in_order() -> None:
     ci = (ROOT / ".ci" / "run").read_text()
     assert len(readme.splitlines()) <= 200
     for command in (
-        "python3 -m venv .venv && . .venv/bin/activate && pip install -e . && springskin run case1",
+        "python3 -m venv .venv && . .venv/bin/activate && "
+        'pip install -e ".[sim]" && springskin run case1',
         'pip install -e ".[test]" && python -m pytest',
     ):
         assert command in readme and command in ci, command
