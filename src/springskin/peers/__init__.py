@@ -8,9 +8,11 @@
   :mod:`springskin.bench.mink` (needs ``mink``; :func:`mink_available` says whether it is
   installed).
 
-:func:`register_peers` adds ``qp-damper`` to the controller registry (importing this package
-does not; a second call does nothing), so that ``make_controller("qp-damper", ...)`` and
-``springskin run --controller qp-damper`` work like the built-in names. Its ``extra``
+:class:`QPDamper` is ``qp-damper`` as an object (``SkinController(..., controller=QPDamper())``);
+:data:`PEERS` maps the name to it, where :func:`springskin.controller.controller_spec` finds it
+without registering anything. :func:`register_peers` adds ``qp-damper`` to the controller
+registry too (importing this package does not; a second call does nothing), so that
+``make_controller("qp-damper", ...)`` works like the built-in names. Its ``extra``
 parameters: ``d_i``, ``d_s``, ``d_s_fraction``, ``xi``, ``mu``, ``solver``, ``via_qpsolvers``,
 ``primal_tol`` (see :class:`QPDamperController`) and ``jit`` (the compiled readings and
 springs); ``gamma_o``, ``K``, ``eps``,
