@@ -12,7 +12,9 @@ One :class:`TickInput` per tick goes into a controller's ``step``; a :class:`Com
 - :mod:`~springskin.control.apf`: the artificial potential field baseline.
 - :mod:`~springskin.control.safety`: the safety envelope applied to every command.
 - :mod:`~springskin.control.metrics`: chattering and total variation.
-- :mod:`~springskin.control.registry`: controllers by name.
+- :mod:`~springskin.control.laws`: controllers as objects (``NSB``, ``APF``, their
+  combination functions and options) and the protocol of a law of one's own (``Law``).
+- :mod:`~springskin.control.registry`: controllers by name (a scenario's ``controller``).
 - :mod:`~springskin.control._kernels`: the NSB step compiled with numba (same law, same
   numbers; the numpy modules above are the reference it is tested against).
 
@@ -30,6 +32,20 @@ from springskin.control.combination import (
     combination_margin,
 )
 from springskin.control.dls import DampedLeastSquares
+from springskin.control.laws import (
+    APF,
+    DLS,
+    NSB,
+    Arctan,
+    Closing,
+    ControllerSpec,
+    Crisp,
+    Escape,
+    Law,
+    Linear,
+    Own,
+    Tick,
+)
 from springskin.control.metrics import chattering, total_variation
 from springskin.control.nsb import NSBController, null_projector, row_pinv
 from springskin.control.readings import classify_readings
@@ -59,6 +75,18 @@ from springskin.control.types import (
 )
 
 __all__ = [
+    "APF",
+    "DLS",
+    "NSB",
+    "Arctan",
+    "Closing",
+    "ControllerSpec",
+    "Crisp",
+    "Escape",
+    "Law",
+    "Linear",
+    "Own",
+    "Tick",
     "APFController",
     "ArctanCombination",
     "CONTROLLER_NAMES",
