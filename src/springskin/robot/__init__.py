@@ -1,5 +1,7 @@
 """The robot: models, kinematics (MuJoCo-backed and DH) and the sensor skin."""
 
+from typing import Any
+
 from springskin.robot.kinematics import (
     DHKinematics,
     FramePose,
@@ -28,3 +30,11 @@ __all__ = [
     "load_skin",
     "preset",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "SensorSpec":  # the skin file's schema (pydantic), imported on use
+        from springskin.robot.skin_schema import SensorSpec
+
+        return SensorSpec
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
