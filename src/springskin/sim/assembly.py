@@ -27,7 +27,7 @@ from springskin.robot.skin_source import resolve_skin
 from springskin.sensing import SensorModel
 from springskin.sim.checks import param_error
 from springskin.sim.recorder import CollisionEvent, RobotRecording, SkinRecord, plain
-from springskin.sim.scenario import RobotSpec, Scenario
+from springskin.sim.scenario import MemorySpec, RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
 
@@ -41,6 +41,7 @@ __all__ = [
     "make_run",
     "make_sensors",
     "memory_on",
+    "memory_params",
     "with_memory",
     "reach_gap",
     "robot_skin",
@@ -520,30 +521,44 @@ def make_memory(
     geometry = sensors.memory_geometry()
     if geometry is None:  # ideal sensors: no zones to remember
         return
-    from springskin.control.memory import MemoryParams, SkinMemory
+    from springskin.control.memory import SkinMemory
 
     axes, clear, spread, reach, empty = geometry
     reach = np.minimum(reach, np.asarray(ctl.skin.range, float))
     empty = np.minimum(empty, reach)
     spec = r.memory
     try:
-        params = MemoryParams(
-            retention_s=spec.retention_s,
-            capacity=spec.capacity,
-            merge_radius=spec.merge_radius,
-            clear_margin=spec.clear_margin,
-            obstacle_speed=spec.obstacle_speed,
-            inflate_max=spec.inflate_max,
-            spread=spec.spread,
-        )
-        springs = None
-        if spec.threshold is not None:
-            springs = (spec.threshold, spec.rest_length)
+        params, springs = memory_params(spec)
         memory = SkinMemory(axes, clear, spread, reach, params, empty_reach=empty)
         own = scn.sensor_model.self_sensing if spec.self_springs is None else spec.self_springs
         ctl.use_memory(memory, springs, self_springs=bool(own))
     except SpringskinError as err:
         raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
+
+
+def memory_params(spec: MemorySpec) -> tuple[Any, tuple[float, float] | None]:
+    """The :class:`~springskin.control.memory.MemoryParams` of a ``[robot.memory]`` section.
+
+    Returns:
+        ``(params, springs)``: the parameters, and ``(threshold, rest_length)`` [m] of every
+        virtual spring (None: from the skin).
+
+    Raises:
+        InvalidParameter: a bad parameter.
+    """
+    from springskin.control.memory import MemoryParams
+
+    params = MemoryParams(
+        retention_s=spec.retention_s,
+        capacity=spec.capacity,
+        merge_radius=spec.merge_radius,
+        clear_margin=spec.clear_margin,
+        obstacle_speed=spec.obstacle_speed,
+        inflate_max=spec.inflate_max,
+        spread=spec.spread,
+    )
+    springs = None if spec.threshold is None else (spec.threshold, spec.rest_length)
+    return params, springs
 
 
 def _warn_self_seen_at_rest(
