@@ -53,6 +53,9 @@ def node():
         "model": "vl53l5cx-8x8",
         "sensors": {"base_back": {"kind": "pointcloud"}, "base_right": {"frame": "tof/{name}"}},
     }
+    # the readings' faults alone: with the memory (on with zone inputs) its remembered points
+    # would be the closest in the diagnostics (the memory: tests/ros2/test_ros2_memory.py)
+    data["robot"]["memory"] = {"enabled": False}
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
     n = SkinNode(parse_config(data, "faults.toml", EXAMPLE.parent), context=ctx, timer=False)

@@ -58,9 +58,10 @@ from typing import Any
 
 import numpy as np
 
-from springskin.errors import InvalidFile
+from springskin.errors import InvalidFile, SpringskinError
 from springskin.ros2 import Ros2Error, Ros2Unavailable, import_rclpy
 from springskin.ros2.config import BASE_JOINTS, NodeConfig, SensorInput
+from springskin.ros2.memory import NodeMemory, memory_wanted
 from springskin.ros2.tick import ControllerTick, desired_path
 from springskin.ros2.zones import (
     BadMessage,
@@ -275,6 +276,16 @@ class SkinNode(Node):
         self.beat_names = self.cmd_joint_names + (
             [f"{j}_velocity" for j in BASE_JOINTS] if self.base_idx else []
         )
+        #: the skin's memory (:mod:`springskin.ros2.memory`), None when off
+        self.memory: NodeMemory | None = None
+        specs = [st.spec for st in self.sensors]
+        if memory_wanted(cfg.robot.memory, specs):
+            try:
+                self.memory = NodeMemory(specs, self.skin_range, cfg.robot.memory)
+            except SpringskinError as err:
+                raise InvalidFile(cfg.source, "robot.memory", str(err)) from None
+            own = cfg.robot.memory.self_springs
+            self.tick.use_memory(self.memory, self_springs=True if own is None else own)
         self.timer = self.create_timer(cfg.dt, self._on_timer) if timer else None
 
     @property
@@ -378,6 +389,8 @@ class SkinNode(Node):
         if ok:
             st.last_ok = frame.stamp
         st.stamps.append(frame.stamp)
+        if self.memory is not None:
+            self.memory.push(k, frame)
 
     def _on_target(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
@@ -471,8 +484,18 @@ class SkinNode(Node):
                 self._start_path()
             x_d, R_d, xdot_d = self._desired(now, self.z0)
             c0 = time.perf_counter_ns()
+            mem = self.memory
             cmd = self.tick.step(
-                self.q, self.dist, self.valid, x_d, R_d, xdot_d, now - self.t0, self.dirs
+                self.q,
+                self.dist,
+                self.valid,
+                x_d,
+                R_d,
+                xdot_d,
+                now - self.t0,
+                self.dirs,
+                memory=mem,
+                rounds=mem.rounds(self.t0) if mem is not None else (),
             )
             step_us = (time.perf_counter_ns() - c0) / 1e3
             qdot = cmd.qdot
@@ -494,6 +517,8 @@ class SkinNode(Node):
                 "joint_state_age_s": now - self.q_stamp,
                 "step_us": step_us,
             }
+            if mem is not None:
+                values["memory_points"] = mem.memory.count
         self.ticks += 1
         self._publish(now_t, qdot, level, message, values)
         return qdot

@@ -16,7 +16,9 @@ the nearest point instead, which no driver's message carries.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -30,6 +32,9 @@ from springskin.ros2.zones import sensor_frames
 from springskin.sim.assembly import robot_skin
 from springskin.sim.scenario import PathSpec, RobotSpec
 from springskin.sim.trajectory import PolylineTrajectory
+
+if TYPE_CHECKING:
+    from springskin.ros2.memory import NodeMemory
 
 __all__ = ["ControllerTick", "desired_path"]
 
@@ -70,6 +75,7 @@ class ControllerTick:
 
     def __init__(self, spec: RobotSpec, dt: float, *, base_dir: Path, source: str) -> None:
         self.spec = spec
+        self.source = source
         rm = resolve_robot(spec.model, base_dir=base_dir)
         info = rm.info
         self.joint_names = info.joint_names
@@ -135,6 +141,10 @@ class ControllerTick:
         xdot_d: np.ndarray,
         t: float,
         direction: np.ndarray | None = None,
+        *,
+        world_direction: np.ndarray | None = None,
+        memory: NodeMemory | None = None,
+        rounds: Sequence[Any] = (),
     ) -> Command:
         """One tick: ``SkinController.prepare(q)`` then ``step`` with the zones' axes.
 
@@ -148,9 +158,21 @@ class ControllerTick:
             t: time [s].
             direction: (N, 3) unit directions of the readings in the sensors' frames (the
                 zone's axis); None: the sensors' axes.
+            world_direction: (N, 3) the directions in the world frame already (in place of
+                ``direction``; the in-process reference passes the simulator's).
+            memory: the node's memory (the one :meth:`use_memory` gave the controller).
+            rounds: the zone frames queued since the last tick
+                (:meth:`springskin.ros2.memory.NodeMemory.rounds`), the oldest first: all but
+                the last update the memory at this tick's sensor poses, the last goes with the
+                step.
         """
         ctl = self.ctl
         sp = ctl.prepare(np.asarray(q, float))
+        frames = None
+        if memory is not None and rounds:
+            for rnd in rounds[:-1]:
+                memory.memory.update(t, sp.pos, sp.normal, memory.apply(rnd))
+            frames = memory.apply(rounds[-1])
         enabled = None
         if self.switches:  # as the simulator: a sensor off near a point of the task
             fp = ctl.frame_pose
@@ -159,15 +181,30 @@ class ControllerTick:
                 if np.linalg.norm(fp.pos - point) < radius:
                     enabled[idx] = False
         target = Target(np.asarray(x_d, float), np.asarray(xdot_d, float), np.asarray(R_d, float))
-        world = sp.normal
-        if direction is not None:
+        world = sp.normal if world_direction is None else world_direction
+        if direction is not None and world_direction is None:
             # only a finite reading's direction counts: turn those into the world frame
             seen = np.isfinite(distance)
             if seen.any():
                 world = sp.normal.copy()
                 d = np.asarray(direction, float)[seen]
                 world[seen] = np.einsum("ni,nij->nj", d, sensor_frames(sp.normal[seen]))
-        return ctl.step(distance, world, valid, target, t, enabled=enabled)
+        return ctl.step(distance, world, valid, target, t, enabled=enabled, frames=frames)
+
+    def use_memory(self, memory: NodeMemory, *, self_springs: bool) -> None:
+        """Give the controller the node's memory (whole-body springs from its points).
+
+        Args:
+            memory: the node's memory.
+            self_springs: also spring each geom from the robot's own distant geoms.
+
+        Raises:
+            InvalidFile: bad memory parameters (names ``robot.memory``).
+        """
+        try:
+            self.ctl.use_memory(memory.memory, memory.springs, self_springs=self_springs)
+        except SpringskinError as err:
+            raise InvalidFile(self.source, "robot.memory", str(err)) from None
 
     def zero(self) -> np.ndarray:
         """The command when data are missing or stale."""
