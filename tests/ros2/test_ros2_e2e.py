@@ -110,16 +110,21 @@ pos = [1.2, 0.1, 0.15]
 """
 
 
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
 def test_a_time_of_flight_skin_over_ros2_sends_zone_images_and_matches_one_process(
-    tmp_path,
+    tmp_path, mode: str
 ) -> None:
-    """``ros2-demo SCENE --sensor-model vl53l5cx-8x8`` (a short scene): zone images at 15 Hz."""
+    """``ros2-demo SCENE --sensor-model vl53l5cx-8x8`` (a short scene): zone images at 15 Hz.
+
+    The node runs the skin's memory from the images (on by default with zone inputs), as the
+    run in one process does from its frames.
+    """
     from typer.testing import CliRunner
 
     from springskin.cli import app
 
     scene = tmp_path / "tof.toml"
-    scene.write_text(TOF_SCENE)
+    scene.write_text(TOF_SCENE.replace('mode = "kinematic"', f'mode = "{mode}"'))
     out = tmp_path / "demo"
     args = ["ros2-demo", str(scene), "--out", str(out), "--sensor-model", "vl53l5cx-8x8"]
     args += ["--domain-id", str(1 + (os.getpid() + 3) % 100)]
@@ -127,12 +132,25 @@ def test_a_time_of_flight_skin_over_ros2_sends_zone_images_and_matches_one_proce
     assert res.exit_code == 0, res.output
     cfg = load_config(out / "node.toml")
     assert {cfg.inputs.of(s).kind for s in ("base_front", "base_left")} == {"zones-image"}
+    assert cfg.robot.memory.enabled is True  # as in one process
     ros = json.loads((out / "metrics.json").read_text())
     one = json.loads((out / "in_process_metrics.json").read_text())
     assert ros["ros2"]["exchanges"] == 399
     # 8 sensors at 15 Hz for 4 s, each frame published once: about 8 * 60
     assert 8 * 55 <= ros["ros2"]["zone_frames"] <= 8 * 61
     assert ros["ros2"]["zero_answers"] == 0  # the node never had to stop the robot
+    assert ros["ros2"]["memory_points_max"] >= 20  # the node remembered the sphere
+    assert ros["collisions"] == one["collisions"] == 0
     assert one["min_clearance_m"] < 0.5  # the sphere is close enough to be avoided
     for key in KEYS:
         assert ros[key] == pytest.approx(one[key], abs=0.02), key
+    # the node's loop in one process (100 Hz, its memory fed the same frames as millimetres):
+    # only the transport differs (measured: 0.03 mm on these metrics)
+    from springskin.sensing.system import with_sensor_model
+    from springskin.sim.scenario import load_scenario
+
+    ref = run_metrics(
+        simulate_node_in_process(with_sensor_model(load_scenario(scene), "vl53l5cx-8x8"), cfg)
+    )
+    for key in KEYS:
+        assert ros[key] == pytest.approx(ref[key], abs=0.005), key

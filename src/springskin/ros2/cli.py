@@ -19,6 +19,8 @@ __all__ = ["register"]
 
 MODE_HELP = "'kinematic' (integrated commands) or 'dynamic' (MuJoCo's forward dynamics)."
 FORCE_HELP = "Replace the earlier run in the default folder (else a new numbered folder)."
+#: ``--memory/--no-memory``: :data:`springskin.cli.MemoryOption`, bound by :func:`register`
+MemoryOption: Any = None
 
 
 def register(
@@ -33,6 +35,8 @@ def register(
     line compiles them all there, once per machine).
     """
     prepare = before_kernels or (lambda: None)
+    global MemoryOption  # the option of run and compare, declared once (the annotations
+    from springskin.cli import MemoryOption  # below are read from this module's globals)
 
     @app.command("ros2")
     @friendly
@@ -189,6 +193,7 @@ def register(
                 "late_ticks": bridge.late,
                 "zero_answers": bridge.zero_answers,
                 "zone_frames": bridge.frames,
+                "memory_points_max": bridge.memory_points_max,
                 "round_trip_ms_mean": wait_ms,
             },
         }
@@ -238,6 +243,7 @@ def register(
             str | None,
             typer.Option(help="Send a time-of-flight model as zones-image or pointcloud."),
         ] = None,
+        memory: MemoryOption = None,
     ) -> None:
         """The simulator and the node as two processes over ROS 2.
 
@@ -258,8 +264,8 @@ def register(
             scn = with_sensor_model(scn, sensor_model)
         from springskin.sim.assembly import with_memory
 
-        # the node does not run the skin's memory yet: neither does the run it is compared with
-        scn = with_memory(scn, False)
+        # the node runs the memory as the run it is compared with: on with time-of-flight
+        scn = with_memory(scn, memory)
         dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2-demo"), force)
         prepare()  # both processes then load the kernels from the cache
         dur = scn.duration if duration is None else duration

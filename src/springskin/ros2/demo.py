@@ -34,7 +34,8 @@ def config_from_scenario(
 
     A skin given as a file is made absolute (the configuration is written elsewhere). With a
     time-of-flight sensor model the sensors come as ``inputs`` (``zones-image`` by default,
-    or ``pointcloud``) of that model; with the ideal model as ``sensor_msgs/Range``.
+    or ``pointcloud``) of that model, with the skin's memory as the simulator runs it
+    (``robot.memory``); with the ideal model as ``sensor_msgs/Range``.
     """
     r = scn.robot[0]
     robot = r.model_dump(exclude_defaults=True, exclude={"initial_q", "initial_ik", "name"})
@@ -65,6 +66,16 @@ def config_from_scenario(
         }
         if scn.sensor_model.timeout_s is not None:
             cfg["inputs"]["timeout_s"] = scn.sensor_model.timeout_s
+        # the memory as the simulator runs it: on unless the scenario says otherwise, its self
+        # springs as the sensor model's self_sensing
+        from springskin.sim.assembly import memory_on
+
+        mem = robot.setdefault("memory", {})
+        mem["enabled"] = memory_on(scn, r)
+        if r.memory.self_springs is None:
+            mem["self_springs"] = scn.sensor_model.self_sensing
+    elif r.memory.enabled:
+        robot.pop("memory", None)  # ranges have no zones: the node has nothing to remember
     elif inputs not in (None, "range"):
         raise Ros2Error(f"--inputs {inputs}: the ideal sensor model publishes ranges only")
     return cfg
@@ -85,7 +96,7 @@ def _value(v: Any) -> str:
 
 
 #: Keys below the top level that are written as tables (the others inline).
-TABLES = ("path", "limits", "ranges")
+TABLES = ("path", "limits", "ranges", "memory")
 
 
 def to_toml(data: dict[str, Any]) -> str:

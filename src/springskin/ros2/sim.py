@@ -63,7 +63,9 @@ def zone_image(zones: np.ndarray, rows: int, cols: int, stamp: Any, frame_id: st
     NaN (a failed zone) becomes 0, ``inf`` (nothing seen) :data:`NO_TARGET_MM`.
     """
     z = np.asarray(zones, float)
-    mm = np.where(np.isfinite(z), np.clip(np.rint(np.nan_to_num(z) * 1e3), 1, 65534), 0)
+    seen = np.isfinite(z)
+    mm = np.zeros(z.shape)
+    mm[seen] = np.clip(np.rint(z[seen] * 1e3), 1, 65534)
     mm = np.where(z == np.inf, NO_TARGET_MM, mm).astype("<u2")
     img = Image()
     img.header.stamp = stamp
@@ -165,8 +167,8 @@ class SimBridge(Node):
         self.every = int(round(every))
         self.timeout_s = timeout_s
         self.startup_s = startup_s
-        # the node is the controller, and it does not run the skin's memory yet: nor does the
-        # simulator's stand-in for it (its rows would not match the node's sensors)
+        # the node is the controller and runs the skin's memory itself (from the zone images
+        # this side publishes): the simulator's stand-in for it runs none
         self.sim = Simulation(scn, duration=duration, kinematic=kinematic, memory=False)
         self.robot_run = self.sim.runs[0]
         names = self.robot_run.kin.info.joint_names
@@ -212,6 +214,7 @@ class SimBridge(Node):
         self.late = 0
         self.frames = 0  # zone images or point clouds published
         self.zero_answers = 0  # ticks the node answered with a zero command
+        self.memory_points_max: int | None = None  # the most the node's memory held (None: none)
         self.step_us: list[float] = []  # the node's tick [µs], from its diagnostics
         self.wait_s = 0.0
         # one executor for the whole run (rclpy.spin_once(node) would make one per call)
@@ -335,6 +338,9 @@ class SimBridge(Node):
         self.exchanges += 1
         if self.diag_values.get("zero_command"):
             self.zero_answers += 1
+        if "memory_points" in self.diag_values:
+            n = int(self.diag_values["memory_points"])
+            self.memory_points_max = max(self.memory_points_max or 0, n)
         if "step_us" in self.diag_values:
             self.step_us.append(float(self.diag_values["step_us"]))
         if float(self.diag_values.get("joint_state_age_s") or 0.0) > 1e-9:
