@@ -24,7 +24,7 @@ pytest.importorskip("rclpy", reason="rclpy is not installed (extra 'ros2', Pytho
 
 from springskin.ros2.config import parse_config  # noqa: E402
 from springskin.ros2.demo import config_from_scenario  # noqa: E402
-from springskin.ros2.zones import ZoneLayout, sensor_frames  # noqa: E402
+from springskin.ros2.zones import ZoneLayout, sensor_frames, world_directions  # noqa: E402
 from springskin.sensing.system import sensor_frame, zone_rays  # noqa: E402
 from springskin.sensing.tof import tof_spec  # noqa: E402
 from springskin.sim.runner import Simulation  # noqa: E402
@@ -246,6 +246,10 @@ def test_sensor_frames_are_the_models_sensor_frame() -> None:
     frames = sensor_frames(normals)
     for n, f in zip(normals, frames, strict=True):
         np.testing.assert_allclose(f, sensor_frame(n), atol=1e-12)
+    dirs = rng.normal(size=normals.shape)  # what the tick turns with them: the same numbers
+    np.testing.assert_allclose(
+        world_directions(dirs, normals), np.einsum("ni,nij->nj", dirs, frames), atol=1e-12
+    )
 
 
 def test_zone_images_with_a_camera_info_layout_give_the_models_readings(ctx, scene_8x8) -> None:

@@ -276,6 +276,9 @@ class SkinNode(Node):
         self.beat_names = self.cmd_joint_names + (
             [f"{j}_velocity" for j in BASE_JOINTS] if self.base_idx else []
         )
+        beat = JointState()
+        beat.name = self.beat_names
+        self._msgs = (Float64MultiArray(), Twist(), beat)
         #: the skin's memory (:mod:`springskin.ros2.memory`), None when off
         self.memory: NodeMemory | None = None
         specs = [st.spec for st in self.sensors]
@@ -561,27 +564,27 @@ class SkinNode(Node):
     def _publish(
         self, now_t: Any, qdot: np.ndarray, level: int, message: str, values: dict
     ) -> None:
-        out = Float64MultiArray()
-        out.data = [float(qdot[i]) for i in self.cmd_idx]
+        # one message of each kind, refilled (publish serialises it at once): building them
+        # cost a fifth of a tick
+        out, tw, beat = self._msgs
+        data = qdot[self.cmd_idx].tolist()
+        out.data = data
         self.pub_cmd.publish(out)
-        twist = ()
         if self.pub_twist is not None:
             ix, iy, iyaw = self.base_idx
             yaw = float(self.q[iyaw])
             c, s = math.cos(yaw), math.sin(yaw)
-            tw = Twist()
-            tw.linear.x = c * float(qdot[ix]) + s * float(qdot[iy])
-            tw.linear.y = -s * float(qdot[ix]) + c * float(qdot[iy])
-            tw.angular.z = float(qdot[iyaw])
+            vx, vy, w = float(qdot[ix]), float(qdot[iy]), float(qdot[iyaw])
+            tw.linear.x = c * vx + s * vy
+            tw.linear.y = -s * vx + c * vy
+            tw.angular.z = w
             self.pub_twist.publish(tw)
-            twist = (tw.linear.x, tw.linear.y, tw.angular.z)
+            data += [tw.linear.x, tw.linear.y, w]
         stamp = now_t.to_msg()
         now = now_t.nanoseconds * 1e-9
         if self.pub_beat is not None:
-            beat = JointState()
             beat.header.stamp = stamp
-            beat.name = self.beat_names
-            beat.velocity = [*out.data, *twist]
+            beat.velocity = data
             self.pub_beat.publish(beat)
         every = self.cfg.diagnostics_hz
         fault = level == DiagnosticStatus.ERROR or bool(values.get("failed"))

@@ -28,7 +28,7 @@ from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
 from springskin.robot.kinematics import FramePose
 from springskin.robot.resolve import resolve_robot
-from springskin.ros2.zones import sensor_frames
+from springskin.ros2.zones import world_directions
 from springskin.sim.assembly import robot_skin
 from springskin.sim.scenario import PathSpec, RobotSpec
 from springskin.sim.trajectory import PolylineTrajectory
@@ -188,7 +188,7 @@ class ControllerTick:
             if seen.any():
                 world = sp.normal.copy()
                 d = np.asarray(direction, float)[seen]
-                world[seen] = np.einsum("ni,nij->nj", d, sensor_frames(sp.normal[seen]))
+                world[seen] = world_directions(d, sp.normal[seen])
         return ctl.step(distance, world, valid, target, t, enabled=enabled, frames=frames)
 
     def use_memory(self, memory: NodeMemory, *, self_springs: bool) -> None:

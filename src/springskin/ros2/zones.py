@@ -37,6 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from springskin.control.frames import sensor_axes
 from springskin.errors import BadMessage
 from springskin.sensing.system import zone_rays
 from springskin.sensing.tof import tof_spec
@@ -50,6 +51,7 @@ __all__ = [
     "frame_from_range",
     "reduce_frame",
     "sensor_frames",
+    "world_directions",
     "stamp_seconds",
 ]
 
@@ -127,6 +129,22 @@ def sensor_frames(normals: np.ndarray) -> np.ndarray:
     xx, xy, xz = x[:, 0], x[:, 1], x[:, 2]
     y = np.stack([zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx], axis=1)
     return np.stack([x, y, z], axis=1)
+
+
+def world_directions(direction: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(M, 3) directions given in M sensor frames, turned into the world frame.
+
+    ``direction[m] @ sensor_frames(normals)[m]``, the frame's axes from
+    :func:`springskin.control.frames.sensor_axes` on plain floats: for the few sensors of a
+    tick a quarter of :func:`sensor_frames`' numpy calls' time, and the same numbers.
+    """
+    rows = []
+    for (n0, n1, n2), (a0, a1, a2) in zip(normals.tolist(), direction.tolist(), strict=True):
+        x0, x1, x2, y0, y1, y2, z0, z1, z2 = sensor_axes(n0, n1, n2)
+        rows.append(
+            (a0 * x0 + a1 * y0 + a2 * z0, a0 * x1 + a1 * y1 + a2 * z1, a0 * x2 + a1 * y2 + a2 * z2)
+        )
+    return np.array(rows, float).reshape(-1, 3)
 
 
 @dataclass(frozen=True)
