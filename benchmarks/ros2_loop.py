@@ -23,6 +23,9 @@ The node publishes its status at ``--diagnostics-hz`` (50 Hz by default; at once
 and the command, the twist and the heartbeat every tick. The machine's load average at the
 start and the end goes into the JSON: timings on a shared machine mean little without it.
 
+The skin's memory is off unless ``--memory`` is given (the node's default with zone images is
+on): the table measures the tick alone.
+
 Run: ``python benchmarks/ros2_loop.py --seconds 8 --repeat 3 --out docs/ros2_loop.json``.
 """
 
@@ -101,7 +104,9 @@ def feed(seconds: float) -> None:
     rclpy.try_shutdown()
 
 
-def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None) -> dict:
+def measure(
+    mode: str, rate: float, seconds: float, diagnostics_hz: float | None, memory: bool = False
+) -> dict:
     """Run the node in ``mode`` for ``seconds`` after a 2 s warm-up; the tick statistics."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
@@ -114,6 +119,7 @@ def measure(mode: str, rate: float, seconds: float, diagnostics_hz: float | None
     if diagnostics_hz:
         data["diagnostics_hz"] = diagnostics_hz
     data["inputs"] = {"kind": "zones-image", "model": "vl53l5cx-8x8", "qos": "reliable"}
+    data["robot"]["memory"] = {"enabled": memory}  # on by default with zone images
     cfg = parse_config(data, str(EXAMPLE), EXAMPLE.parent)
     rclpy.init()
     node = SkinNode(cfg, timer=mode != "thread")
@@ -220,6 +226,9 @@ def main() -> None:
     ap.add_argument(
         "--diagnostics-hz", type=float, default=50.0, help="the node's status rate (0: every tick)"
     )
+    ap.add_argument(
+        "--memory", action="store_true", help="the skin's memory on (default: off, the tick alone)"
+    )
     ap.add_argument("--feed", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--one", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -227,7 +236,8 @@ def main() -> None:
         feed(args.feed)
         return
     if args.one is not None:
-        print(json.dumps(measure(args.one, args.rate, args.seconds, args.diagnostics_hz)))
+        r = measure(args.one, args.rate, args.seconds, args.diagnostics_hz, args.memory)
+        print(json.dumps(r))
         return
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(random.randint(120, 200))
@@ -248,6 +258,7 @@ def main() -> None:
                     "--diagnostics-hz",
                     str(args.diagnostics_hz),
                 ]
+                run += ["--memory"] if args.memory else []
                 out = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
                 r = json.loads(out.stdout.strip().splitlines()[-1])
                 r["repetition"] = rep
@@ -278,6 +289,7 @@ def main() -> None:
         }
     meta = {"rate_hz": args.rate, "seconds": args.seconds, "repeat": args.repeat}
     meta["diagnostics_hz"] = args.diagnostics_hz
+    meta["memory"] = args.memory
     meta["load_average_at_start"] = load0
     meta["load_average_at_end"] = os.getloadavg()
     meta["cpus"] = os.cpu_count()

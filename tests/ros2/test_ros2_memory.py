@@ -248,3 +248,13 @@ def test_the_memory_is_on_with_zone_inputs_and_off_with_ranges_or_when_switched_
             assert (node.tick.ctl.memory is not None) == on
         finally:
             node.destroy_node()
+
+
+def test_a_bad_memory_field_in_the_nodes_configuration_names_it() -> None:
+    from springskin.errors import InvalidFile
+
+    scn = parse_scenario(_scene(), "memory-scene")
+    data = config_from_scenario(scn, 100.0)
+    data["robot"]["memory"] = {"retention_s": -1.0}
+    with pytest.raises(InvalidFile, match=r"node\.toml.*robot\.memory\.retention_s"):
+        parse_config(data, "node.toml")
