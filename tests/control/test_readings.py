@@ -45,3 +45,50 @@ def test_fast_path_agrees_with_the_general_rules(seed, N, dirty):
     assert margin == ((want_d - f).min() if N else np.inf)
     if not dirty:
         assert clean and d_eff is d
+
+
+def test_the_fast_path_never_takes_a_reading_the_rules_refuse():
+    # every sensor enabled and every direction finite: the fast path's own guards must still
+    # refuse a driver-flagged reading, a -inf distance and a NaN one
+    f = np.full(3, 0.1)
+    v = np.ones((3, 3))
+    on = np.ones(3, bool)
+    cases = [
+        (np.array([0.5, 0.2, 0.3]), np.array([True, False, True])),  # flagged by the driver
+        (np.array([0.5, -np.inf, 0.3]), on),  # -inf: too close to measure is no reading
+        (np.array([0.5, np.nan, 0.3]), on),
+    ]
+    for d, valid in cases:
+        d_eff, failed, d_min, margin, clean = ReadingClassifier(3)(d, v, valid, on, f)
+        np.testing.assert_array_equal(failed, [False, True, False])
+        np.testing.assert_array_equal(d_eff, [0.5, np.inf, 0.3])
+        assert (d_min, margin, clean) == (0.3, 0.3 - 0.1, False)
+    d = np.array([0.5, 0.2, 0.3])
+    d_eff, failed, d_min, margin, clean = ReadingClassifier(3)(d, v, on, on, f)
+    assert clean and d_eff is d and not failed.any() and d_min == 0.2
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, k=st.integers(1, 6), n=st.integers(1, 9))
+def test_joint_sum_is_the_sum_of_the_rows(seed, k, n):
+    from springskin.control.readings import joint_sum
+
+    rng = np.random.default_rng(seed)
+    vecs = rng.normal(size=(k, 3))
+    jac = rng.normal(size=(k, 3, n))
+    want = sum(vecs[i] @ jac[i] for i in range(k))
+    np.testing.assert_allclose(joint_sum(vecs, jac), want, rtol=1e-12, atol=1e-12)
+
+
+def test_nonfinite_rows_names_exactly_the_sensors_that_break_the_sum():
+    from springskin.control.readings import nonfinite_rows
+
+    vecs = np.ones((5, 3))
+    jac = np.ones((5, 3, 4))
+    vecs[1, 2] = np.inf  # its vector
+    jac[3, 0, 2] = np.nan  # its Jacobian
+    jac[4, 1, 0] = np.inf
+    vecs[4, 1] = 0.0  # 0 * inf is NaN: still broken
+    got = nonfinite_rows(vecs, jac)
+    assert got.dtype == np.bool_
+    np.testing.assert_array_equal(got, [False, True, False, True, True])
