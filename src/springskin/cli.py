@@ -140,7 +140,8 @@ FORCE_HELP = (
 )
 
 
-#: ``--memory/--no-memory`` of run and compare: the skin's memory of zone returns.
+#: ``--memory/--no-memory`` of run, compare, sweep and bench --skinbench: the skin's memory
+#: of zone returns.
 MemoryOption = Annotated[
     bool | None,
     typer.Option(
@@ -674,6 +675,13 @@ def bench(
             show_default="ideal,vl53l5cx-8x8",
         ),
     ] = None,
+    memory: Annotated[
+        bool | None,
+        typer.Option(
+            help="SkinBench: the skin's memory of zone returns on or off.",
+            show_default="on with time-of-flight sensors",
+        ),
+    ] = None,
 ) -> None:
     """Time the controller, kinematics, sensing and the full tick.
 
@@ -687,6 +695,7 @@ def bench(
             ray,
             mode,
             None if sensor_model is None else [k.strip() for k in sensor_model.split(",")],
+            memory,
         )
         return
     from springskin.bench import run_bench
@@ -752,6 +761,7 @@ def _skinbench(
     ray: str | None = None,
     mode: str = "kinematic",
     sensor_models: list[str] | None = None,
+    memory: bool | None = None,
 ) -> None:
     from springskin.bench.skinbench import MODES, VERSION, run_skinbench
 
@@ -778,13 +788,14 @@ def _skinbench(
             mode=mode,
             progress=p,
             sensor_models=sensor_models,
+            memory=memory,
         )
     from rich import box
 
     short = {"nsb-linear+escape+closing": "nsb + options", "mink (exact geometry)": "mink exact"}
     table = Table(
         title=f"SkinBench {VERSION}, {scenes} scene(s) per family, {mode} mode, sensors: "
-        f"{', '.join(res['sensor_models'])}",
+        f"{', '.join(res['sensor_models'])}, memory: {res['memory']}",
         caption="coll.: collision rate, all / feasible scenes (n feasible); clear.: clearance "
         "p0 / p5 / p50 (m); goal: median time to goal (s); jerk (per s³); µs: compute per tick",
         box=box.SIMPLE_HEAD,
@@ -853,6 +864,7 @@ def sweep(
     latency_margin: Annotated[
         bool, typer.Option(help="Turn on the controllers' latency-aware margin.")
     ] = False,
+    memory: MemoryOption = None,
 ) -> None:
     """Every controller on many random scenes: success rates.
 
@@ -873,6 +885,7 @@ def sweep(
         replay=replay,
         dynamic=dynamic,
         console=console,
+        memory=memory,
     )
 
 

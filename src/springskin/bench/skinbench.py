@@ -121,6 +121,7 @@ def skinbench_scene(
     mode: str = "kinematic",
     duration: float | None = None,
     sensor_model: str = "ideal",
+    memory: bool | None = None,
 ) -> Scenario:
     """Scene ``index`` of ``family`` with controller ``params``.
 
@@ -131,12 +132,16 @@ def skinbench_scene(
         mode: ``kinematic`` (the benchmark's) or ``dynamic``.
         duration: cut the scene to this length [s] (smoke runs; None: the family's).
         sensor_model: ``ideal`` (or :data:`EXACT`: the same scene) or a time-of-flight model.
+        memory: the skin's memory on or off (None: the scene's default, on with
+            time-of-flight sensors).
 
     Raises:
         SpringskinError: an unknown family, a bad index or an unknown sensor model (the mode
             is checked by :func:`run_skinbench`).
     """
-    scn = _scene(family, index, params, mode, duration)
+    from springskin.sim.assembly import with_memory
+
+    scn = with_memory(_scene(family, index, params, mode, duration), memory)
     if sensor_model in ("ideal", EXACT):
         return scn
     from springskin.sensing.system import with_sensor_model
@@ -180,26 +185,35 @@ def _scene(
     return parse_scenario(data, name)
 
 
-Job = tuple  # (family, index, contestant, mode, duration[, sensor model])
+Job = tuple  # (family, index, contestant, mode, duration[, sensor model[, memory]])
 
 
 def _run(job: Job) -> dict[str, Any]:
     """One contestant on one scene.
 
-    ``job``: ``(family, index, contestant, mode, duration[, sensor model])``, the sensor model
-    ``ideal`` when not given.
+    ``job``: ``(family, index, contestant, mode, duration[, sensor model[, memory]])``, the
+    sensor model ``ideal`` and the memory the scene's default when not given. The row's
+    ``memory`` says whether the skin's memory ran.
     """
     from springskin.analysis.metrics import run_metrics
-    from springskin.sim.runner import simulate
+    from springskin.sim.runner import Simulation
 
     family, index, contestant, mode, duration = job[:5]
     sensor_model = job[5] if len(job) > 5 else "ideal"
+    memory = job[6] if len(job) > 6 else None
     controller, params = CONTESTANTS[contestant]
     scn = skinbench_scene(
-        family, index, params, mode=mode, duration=duration, sensor_model=sensor_model
+        family,
+        index,
+        params,
+        mode=mode,
+        duration=duration,
+        sensor_model=sensor_model,
+        memory=memory,
     )
     dims = 2 if scn.robot[0].task == "planar" else 3
     t0 = time.perf_counter()
+    remembers = False
     if controller == "mink":
         mk = _mink_run(scn)
         err = np.linalg.norm(mk["x"] - mk["goal"], axis=1)
@@ -212,7 +226,9 @@ def _run(job: Job) -> dict[str, Any]:
         }
         cmd, ref = mk["cmd"], mk["x_d"]
     else:
-        rec = simulate(scn, controller=controller, kinematic=mode == "kinematic")
+        sim = Simulation(scn, controller=controller, kinematic=mode == "kinematic")
+        remembers = sim.runs[0].ctl.memory is not None
+        rec = sim.run()
         m = run_metrics(rec)
         r = rec.robots[0].rec
         err = np.linalg.norm(r["x"][:, :dims] - r["x_d"][-1, :dims], axis=1)
@@ -234,6 +250,7 @@ def _run(job: Job) -> dict[str, Any]:
         "index": index,
         "contestant": contestant,
         "sensor_model": EXACT if controller == "mink" else sensor_model,
+        "memory": remembers,
         "feasible": feasible,
         "feasible_by": how,
         "success": success,
@@ -462,6 +479,7 @@ def run_skinbench(
     ray_address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     sensor_models: list[str] | None = None,
+    memory: bool | None = None,
 ) -> dict[str, Any]:
     """Run every contestant on ``scenes`` scenes of every family; write skinbench.json/png.
 
@@ -479,10 +497,12 @@ def run_skinbench(
         progress: called with (done, total) after each run.
         sensor_models: the sensor models the sensing contestants run on (default
             :data:`DEFAULT_SENSOR_MODELS`); the oracle runs once whatever they are.
+        memory: the skin's memory on or off in every run (None: the scenes' default, on with
+            the time-of-flight models); each run's row says whether it ran.
 
     Returns:
-        ``{"version", "scenes_per_family", "mode", "sensor_models", "backend", "runs",
-        "summary", "wall_s"}``.
+        ``{"version", "scenes_per_family", "mode", "sensor_models", "memory", "backend",
+        "runs", "summary", "wall_s"}``; ``memory``: ``"on"``, ``"off"`` or ``"default"``.
 
     Raises:
         SpringskinError: an unknown family, contestant, sensor model or mode, or Ray missing
@@ -513,7 +533,7 @@ def run_skinbench(
     if not kinds:
         raise SpringskinError("sensor model: expected at least one, got none")
     jobs: list[Job] = [
-        (f, i, c, mode, duration, k)
+        (f, i, c, mode, duration, k, memory)
         for f in fams
         for i in range(scenes)
         for c in names
@@ -548,6 +568,7 @@ def run_skinbench(
         "scenes_per_family": scenes,
         "mode": mode,
         "sensor_models": kinds,
+        "memory": "default" if memory is None else "on" if memory else "off",
         "backend": backend,
         "runs": rows,
         "summary": _summary(rows),

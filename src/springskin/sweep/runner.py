@@ -114,6 +114,7 @@ def run_scene(
     dynamic: bool = False,
     sensor_model: str | None = None,
     latency_margin: bool = False,
+    memory: bool | None = None,
 ) -> dict[str, Any]:
     """Run the controllers on one scene; the unit of work of both back ends.
 
@@ -123,6 +124,8 @@ def run_scene(
         dynamic: simulate the dynamics instead of the kinematic mode.
         sensor_model: the sensor model of the scene (None: the scene's own, ideal).
         latency_margin: turn on the latency-aware margin.
+        memory: the skin's memory on or off (None: the scene's default, on with
+            time-of-flight sensors).
 
     Returns:
         ``scene``: the scene's record (:func:`~springskin.sweep.scenes.scene_info`);
@@ -144,7 +147,7 @@ def run_scene(
     for name in controllers:
         t0 = time.perf_counter()
         try:
-            rec = Simulation(scn, controller=name, kinematic=not dynamic).run()
+            rec = Simulation(scn, controller=name, kinematic=not dynamic, memory=memory).run()
         except SpringskinError as err:
             res = scene_result(seed, name, {})
             res["success"] = False
@@ -286,6 +289,7 @@ def run_sweep(
     console: Console | None = None,
     sensor_model: str | None = None,
     latency_margin: bool = False,
+    memory: bool | None = None,
 ) -> dict[str, Any]:
     """Run every controller on ``scenes`` random scenes; write ``out/sweep.json``.
 
@@ -306,6 +310,8 @@ def run_sweep(
         console: where the progress bar and the summary go (quiet when None).
         sensor_model: the sensor model of every scene (None: the scenes' own, ideal).
         latency_margin: turn on the controllers' latency-aware margin.
+        memory: the skin's memory on or off (None: the scenes' default, on with
+            time-of-flight sensors); ``sweep.json`` says under ``memory`` whether it ran.
 
     Returns:
         The content of ``sweep.json`` (see :mod:`springskin.sweep.report`).
@@ -327,8 +333,9 @@ def run_sweep(
                 f"--sensor-model: unknown sensor model {sensor_model!r}; valid: "
                 f"{', '.join(SENSOR_KINDS)}"
             )
-    extra = (sensor_model, bool(latency_margin))
+    extra = (sensor_model, bool(latency_margin), memory)
     seeds = [scene_seed(seed, i) for i in range(scenes)]
+    memory_runs = _memory_runs(seeds[0], dynamic, sensor_model, memory)
     ray, owned = connect_ray(ray_address, workers) if ray_address is not None else (None, False)
     n_workers = workers or os.cpu_count() or 1
     infos: list[dict[str, Any]] = []
@@ -364,6 +371,7 @@ def run_sweep(
         "mode": "dynamic" if dynamic else "kinematic",
         "sensor_model": sensor_model or "ideal",
         "latency_margin": bool(latency_margin),
+        "memory": memory_runs,
     }
     run_info = {
         **backend,
@@ -382,6 +390,18 @@ def run_sweep(
     return summary
 
 
+def _memory_runs(seed: int, dynamic: bool, sensor_model: str | None, memory: bool | None) -> bool:
+    """Whether the skin's memory runs in a sweep's scenes (on, off or the scene's default).
+
+    The memory remembers zone returns: with the ideal sensors it never runs, asked for or not.
+    """
+    from springskin.sensing.system import with_sensor_model
+    from springskin.sim.assembly import memory_on
+
+    scn = with_sensor_model(generate_scene(seed, dynamic=dynamic), sensor_model)
+    return scn.sensor_model.kind != "ideal" and all(memory_on(scn, r, memory) for r in scn.robot)
+
+
 def _load() -> list[float] | None:
     try:
         return [round(x, 2) for x in os.getloadavg()]
@@ -397,6 +417,7 @@ def replay_scene(
     dynamic: bool = False,
     sensor_model: str | None = None,
     latency_margin: bool = False,
+    memory: bool | None = None,
 ) -> dict[str, Any]:
     """Run one scene of a sweep alone, through the normal pipeline (figures, report).
 
@@ -412,6 +433,7 @@ def replay_scene(
         dynamic: simulate the dynamics.
         sensor_model: the sensor model (None: the scene's own, ideal).
         latency_margin: turn on the latency-aware margin.
+        memory: the skin's memory on or off (None: the scene's default).
 
     Returns:
         The content of ``replay.json``.
@@ -429,6 +451,9 @@ def replay_scene(
         from springskin.sensing.system import with_sensor_model
 
         scn = with_sensor_model(scn, sensor_model, latency_margin or None)
+    from springskin.sim.assembly import with_memory
+
+    scn = with_memory(scn, memory)
     results = []
     for name in names:
         run = run_scenario(
@@ -463,6 +488,7 @@ def sweep_command(
     console: Console | None = None,
     sensor_model: str | None = None,
     latency_margin: bool = False,
+    memory: bool | None = None,
 ) -> dict[str, Any]:
     """The body of ``springskin sweep``: a sweep, or with ``replay`` one scene alone.
 
@@ -479,6 +505,8 @@ def sweep_command(
         console: progress bars and tables.
         sensor_model: the sensor model of every scene (None: ideal).
         latency_margin: turn on the controllers' latency-aware margin.
+        memory: the skin's memory on or off (None: the scenes' default, on with
+            time-of-flight sensors).
 
     Returns:
         The content of ``sweep.json`` (or of ``replay.json``).
@@ -496,6 +524,7 @@ def sweep_command(
             dynamic=dynamic,
             sensor_model=sensor_model,
             latency_margin=latency_margin,
+            memory=memory,
         )
     where = Path(out) if out is not None else Path("runs") / f"sweep-{seed}"
     return run_sweep(
@@ -509,4 +538,5 @@ def sweep_command(
         console=console,
         sensor_model=sensor_model,
         latency_margin=latency_margin,
+        memory=memory,
     )
