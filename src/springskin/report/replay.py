@@ -22,7 +22,10 @@ What the replay shows, per replay frame (the recording holds 30 frames/s):
 - with a time-of-flight sensor model, every zone of every sensor as a ray along the zone's
   axis out to the zone's held distance, coloured as the springs by :math:`c = \mathrm{clip}
   ((r_k - d)/r_k, 0, 1)`; zones that see nothing are short grey rays
-  (:data:`ZONE_IDLE_LENGTH`), failed zones are not drawn.
+  (:data:`ZONE_IDLE_LENGTH`), failed zones are not drawn;
+- with the skin's memory, the points it remembers as a point cloud (:data:`MEMORY_RGB`), as
+  recorded ten times a second (:data:`springskin.sim.recorder.MEMORY_EVERY`): each replay
+  frame shows the newest memory frame not after it.
 """
 
 from __future__ import annotations
@@ -60,6 +63,8 @@ __all__ = [
     "replay_html",
     "zone_segments",
     "ZONE_IDLE_LENGTH",
+    "MEMORY_RGB",
+    "memory_clouds",
 ]
 
 #: Most replay frames kept in one replay; longer runs are played at a lower frame rate.
@@ -74,6 +79,10 @@ COMPRESSED_RGB = (220, 40, 40)
 PLANNED_RGB = (40, 110, 230)
 #: Colour of the executed path and of its marker.
 EXECUTED_RGB = (235, 120, 20)
+#: Colour of the memory's remembered points.
+MEMORY_RGB = (150, 60, 200)
+#: Size of a remembered point in the replay [m].
+MEMORY_POINT_SIZE = 0.03
 
 _PLANE, _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX, _MESH = 0, 2, 3, 4, 5, 6, 7
 _POS_TOL = 5e-4  # [m] a pose change below this is not sent again
@@ -100,6 +109,7 @@ class ReplayOptions:
         show_springs: draw the spring spheres.
         show_paths: draw the planned and executed paths.
         show_zones: draw the zones of time-of-flight sensors as rays (when recorded).
+        show_memory: draw the skin memory's remembered points (when recorded).
     """
 
     max_frames: int = MAX_FRAMES
@@ -107,6 +117,7 @@ class ReplayOptions:
     show_springs: bool = True
     show_paths: bool = True
     show_zones: bool = True
+    show_memory: bool = True
 
     def __post_init__(self) -> None:
         if self.max_frames < 1:
@@ -415,9 +426,26 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
     springs: list[tuple[_Follow, np.ndarray, np.ndarray]] = []
     markers: list[_Follow] = []
     zones: list[tuple[Any, np.ndarray, np.ndarray]] = []
+    clouds: list[tuple[Any, list[np.ndarray]]] = []
     for run in robots:
         rname = _safe(run.name)
         rec = run.rec
+        if options.show_memory and "memory_pos" in rec:
+            pts = memory_clouds(
+                np.asarray(rec["memory_t"], float),
+                np.asarray(rec["memory_pos"], float),
+                frame_t[keep],
+            )
+            h = scene.add_point_cloud(
+                f"/robots/{rname}/memory",
+                pts[0] if len(pts[0]) else np.zeros((1, 3), np.float32),
+                colors=MEMORY_RGB,
+                point_size=MEMORY_POINT_SIZE,
+                point_shape="circle",
+                precision="float32",
+                visible=bool(len(pts[0])),
+            )
+            clouds.append((h, pts))
         axes = run.zone_axes  # None unless time-of-flight sensors recorded their zones
         if options.show_zones and axes is not None and "zone_distance" in rec:
             seg, col = zone_segments(
@@ -505,6 +533,13 @@ def _build_scene(server: Any, recording: Recording, options: ReplayOptions) -> A
                 h.points = seg[j]
             if not np.array_equal(col[j], col[j - 1]):
                 h.colors = col[j]
+        for h, pts in clouds:
+            if pts[j] is pts[j - 1]:
+                continue
+            if len(pts[j]):
+                h.points = pts[j]
+            if h.visible != bool(len(pts[j])):
+                h.visible = bool(len(pts[j]))
     # Hold the last frame a little so that the slider's end shows the final state.
     serializer.insert_sleep(0.5)
     return serializer
@@ -552,6 +587,27 @@ def zone_segments(
     seg = np.round(seg / 0.005) * 0.005
     col[:] = rgb[..., None, :].astype(np.uint8)
     return seg.reshape(f, n * z, 2, 3).astype(np.float32), col.reshape(f, n * z, 2, 3)
+
+
+def memory_clouds(
+    memory_t: np.ndarray, memory_pos: np.ndarray, frame_t: np.ndarray
+) -> list[np.ndarray]:
+    """The remembered points to show at each replay frame.
+
+    Args:
+        memory_t: (Fm,) times of the memory frames [s].
+        memory_pos: (Fm, M, 3) remembered points [m], NaN past each frame's points.
+        frame_t: (F,) times of the replay frames [s].
+
+    Returns:
+        F arrays (P_j, 3) float32: the points of the newest memory frame at or before each
+        replay frame (none before the first); frames that show the same memory frame share
+        one array.
+    """
+    per = [p[np.all(np.isfinite(p), axis=1)].astype(np.float32) for p in memory_pos]
+    empty = np.zeros((0, 3), np.float32)
+    which = np.searchsorted(memory_t, np.asarray(frame_t, float) + 1e-9, side="right") - 1
+    return [per[i] if i >= 0 else empty for i in which]
 
 
 def replay_scene_bytes(recording: Recording, options: ReplayOptions | None = None) -> bytes:

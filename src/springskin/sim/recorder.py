@@ -2,12 +2,15 @@
 
 During a run each robot appends one tuple per tick to its log (references to that tick's fresh
 arrays, nothing copied twice); :func:`assemble` turns the log into one array per signal at the
-end. Replay frames (every geom's pose) are kept at :data:`REPLAY_FPS`. :func:`record` then
-builds the :class:`Recording` once, at the end of the run: numpy arrays and small frozen
-dataclasses only (:class:`RobotRecording`, :class:`SkinRecord`, :class:`WorldRecord`,
-:class:`CollisionEvent`), with no controller, kinematics, MjData or world in it. The compiled
-world model travels as MJB bytes, so figures, replay and video draw the scene from a run's
-folder alone.
+end. Replay frames (every geom's pose) are kept at :data:`REPLAY_FPS`; with a skin memory, its
+remembered points every :data:`MEMORY_EVERY` replay frames, at most :data:`MEMORY_POINTS` of
+them (the most recently seen), as ``memory_t`` (Fm,) [s], ``memory_pos`` (Fm, M, 3) and
+``memory_radius`` (Fm, M) [m], NaN past a frame's points (:func:`memory_frames`).
+:func:`record` then builds the :class:`Recording` once, at the end of the run: numpy arrays
+and small frozen dataclasses only (:class:`RobotRecording`, :class:`SkinRecord`,
+:class:`WorldRecord`, :class:`CollisionEvent`), with no controller, kinematics, MjData or world
+in it. The compiled world model travels as MJB bytes, so figures, replay and video draw the
+scene from a run's folder alone.
 
 A run's folder (:meth:`Recording.save`, :meth:`Recording.load`) holds:
 
@@ -43,6 +46,8 @@ from springskin.sim.scenario import Scenario
 
 __all__ = [
     "FORMAT",
+    "MEMORY_EVERY",
+    "MEMORY_POINTS",
     "RECORDING_NAME",
     "REPLAY_FPS",
     "SCENARIO_NAME",
@@ -53,6 +58,7 @@ __all__ = [
     "SkinRecord",
     "WorldRecord",
     "assemble",
+    "memory_frames",
     "plain",
     "record",
     "replay_frames",
@@ -60,6 +66,10 @@ __all__ = [
 
 #: Replay frames per second recorded for the 3D replay.
 REPLAY_FPS = 30.0
+#: The skin memory's points are recorded every this many replay frames (10 per second).
+MEMORY_EVERY = 3
+#: The most remembered points recorded per memory frame (the most recently seen first).
+MEMORY_POINTS = 256
 #: Version of a run folder's format (``recording.json``'s ``format`` field).
 FORMAT = 1
 #: File names inside a run's folder.
@@ -76,6 +86,11 @@ def replay_frames(T: int, t_s: float) -> tuple[int, np.ndarray]:
     """``(every, frames)``: a replay frame every ``every`` ticks, at ticks ``frames``."""
     every = max(1, int(round(1.0 / (REPLAY_FPS * t_s))))
     return every, np.arange(0, T, every)
+
+
+def memory_frames(n_frames: int) -> int:
+    """How many memory frames a run of ``n_frames`` replay frames records."""
+    return (n_frames + MEMORY_EVERY - 1) // MEMORY_EVERY
 
 
 @dataclass(frozen=True)

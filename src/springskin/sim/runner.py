@@ -61,7 +61,16 @@ from springskin.sim.assembly import (
 )
 from springskin.sim.checks import check_start
 from springskin.sim.loading import run_problems
-from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
+from springskin.sim.recorder import (
+    MEMORY_EVERY,
+    MEMORY_POINTS,
+    REPLAY_FPS,
+    Recording,
+    assemble,
+    memory_frames,
+    record,
+    replay_frames,
+)
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
 
@@ -160,6 +169,11 @@ class Simulation:
                 run.rec["zone_distance"] = np.full(
                     (nf, ns, run.sensors.n_zones), np.nan, np.float32
                 )
+            if run.ctl.memory is not None:  # the remembered points, for the replay
+                nm = memory_frames(len(frames))
+                run.rec["memory_t"] = np.zeros(nm)
+                run.rec["memory_pos"] = np.full((nm, MEMORY_POINTS, 3), np.nan, np.float32)
+                run.rec["memory_radius"] = np.full((nm, MEMORY_POINTS), np.nan, np.float32)
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
         kinematic = self.mode == "kinematic"
         clearance = [np.zeros(T) for _ in self.runs]
@@ -329,6 +343,20 @@ class Simulation:
                 zones = run.sensors.zone_distances()
                 if zones is not None and "zone_distance" in rec:
                     rec["zone_distance"][fi] = zones
+            if "memory_pos" in rec and fi % MEMORY_EVERY == 0:
+                _record_memory(rec, fi // MEMORY_EVERY, ctl.memory, t)
+
+
+def _record_memory(rec: dict[str, np.ndarray], j: int, memory, t: float) -> None:
+    """Memory frame j: the remembered points at time t, the most recently seen first."""
+    pos, radius = memory.points(t)
+    if len(pos) > MEMORY_POINTS:
+        newest = np.argsort(-memory.seen_t[np.flatnonzero(memory.alive)], kind="stable")
+        pos, radius = pos[newest[:MEMORY_POINTS]], radius[newest[:MEMORY_POINTS]]
+    m = len(pos)
+    rec["memory_t"][j] = t
+    rec["memory_pos"][j, :m] = pos
+    rec["memory_radius"][j, :m] = radius
 
 
 @dataclass(frozen=True)
