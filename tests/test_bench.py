@@ -7,6 +7,7 @@ import math
 
 from typer.testing import CliRunner
 
+from springskin.bench.full import P99_64_US, ROW_64
 from springskin.cli import app
 
 
@@ -40,3 +41,11 @@ def test_quick_bench_writes_every_part(tmp_path):
     assert {"case1_dynamic", "case1_kinematic"} <= set(rt)
     assert all(v > 0 for v in rt.values())
     assert all(math.isfinite(v) for v in _numbers(saved["controller"]))
+    tof = res["tof_tick"]
+    assert tof["vl53l5cx-4x4"] == tof["vl53l5cx-4x4"] | {"sensors": 17, "memory": False}
+    for label in (ROW_64, ROW_64 + " (CPU time)"):  # 64 sensors with the memory, two clocks
+        assert tof[label]["sensors"] == 64 and tof[label]["memory"] is True, label
+        assert 0 < tof[label]["median_us"] <= tof[label]["p99_us"]
+    assert tof["vl53l5cx-8x8, N = 64"]["memory"] is False
+    assert tof["met_64"] == (tof[ROW_64]["p99_us"] < P99_64_US)
+    assert "64 sensors, 8x8 at 15 Hz, memory: p99" in result.output

@@ -737,6 +737,15 @@ def bench(
     )
     if "ratio_memory" in tof:
         console.print(f"vl53l5cx-4x4 with / without the memory: {tof['ratio_memory']:.2f}x")
+    if "met_64" in tof:
+        from springskin.bench.full import P99_64_US, ROW_64
+
+        wall, cpu = tof[ROW_64]["p99_us"], tof[ROW_64 + " (CPU time)"]["p99_us"]
+        console.print(
+            f"64 sensors, 8x8 at 15 Hz, memory: p99 {wall:.0f} µs wall-clock, {cpu:.0f} µs CPU "
+            f"(target < {P99_64_US:.0f} µs: {'met' if tof['met_64'] else 'NOT met'} / "
+            f"{'met' if tof['met_64_cpu'] else 'NOT met'})"
+        )
     sc = res["skin_controller"]
     console.print(
         f"SkinController step (kinematics + control, N = {sc['N']}, {sc['controller']}): "

@@ -30,6 +30,8 @@ __all__ = [
     "bench_tof_tick",
     "LAYOUT_LINKS",
     "TOF_BENCH_MODELS",
+    "ROW_64",
+    "P99_64_US",
 ]
 
 LAYOUT_LINKS = ("base_link", "arm_link_1", "arm_link_2", "arm_link_3", "arm_link_4", "gripper")
@@ -209,7 +211,13 @@ TOF_BENCH_MODELS: tuple[tuple[str, str, dict], ...] = (
     ("vl53l1x", "vl53l1x", {}),
     ("vl53l5cx-4x4 every tick", "vl53l5cx-4x4", {"rate_hz": 1000.0, "read_s": 0.0}),
     ("vl53l5cx-4x4 + memory", "vl53l5cx-4x4", {"memory": True}),
+    ("vl53l5cx-8x8, N = 64", "vl53l5cx-8x8", {"skin": "auto:64"}),
+    ("vl53l5cx-8x8, N = 64 + memory", "vl53l5cx-8x8", {"skin": "auto:64", "memory": True}),
 )
+#: The row of the 1 kHz-loop figure: 64 sensors in 8x8 mode at 15 Hz with the memory.
+ROW_64 = "vl53l5cx-8x8, N = 64 + memory"
+#: Its target: p99 under 1 ms [µs], a 1 kHz loop holds.
+P99_64_US = 1000.0
 
 
 def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-linear") -> dict:
@@ -221,13 +229,18 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     the sensors whose frame starts in that tick (at 60 Hz about one sensor in 17 per tick);
     ``every tick`` runs the 4x4 model at 1 kHz, so all 17 sensors cast 64 rays every tick
     (the worst case); ``+ memory`` adds the skin's memory and its whole-body springs (the
-    zone frames fed to the controller; every other row runs without it). ``mj_multiRay``
+    zone frames fed to the controller; every other row runs without it). ``N = 64``: 64
+    sensors spread over every link (``auto:64``, the robot where the 17-sensor rows have it) in
+    8x8 mode at 15 Hz, without and with the memory (:data:`ROW_64`: p99 under
+    :data:`P99_64_US`, ``met_64``; timed once more on the thread's CPU clock, ``met_64_cpu``,
+    as a shared machine's wall-clock p99 is the time other processes hold the core).
+    ``mj_multiRay``
     times MuJoCo's own ray casting for the same 17 x 64 rays from Python (one call per
     sensor), the path the compiled kernel replaces. The models take turns every 50 ticks.
 
     Returns:
-        ``{label: {median_us, p99_us, min_us, calls, ...}}``, ``ratio_4x4_to_ideal`` and
-        ``env``-free figures.
+        ``{label: {median_us, p99_us, min_us, calls, ...}}``, ``ratio_4x4_to_ideal``,
+        ``ratio_memory``, ``met_64``, ``met_64_cpu`` and ``env``-free figures.
     """
     import mujoco
 
@@ -241,10 +254,15 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     base = base.model_copy(update={"robot": [robot]})
     fns = []
     labels = []
+    what: dict[str, dict] = {}  # per row: how many sensors, whether the memory runs
     for label, kind, over in TOF_BENCH_MODELS:
         over = dict(over)
         memory = bool(over.pop("memory", False))
+        skin = over.pop("skin", None)
         scn = with_sensor_model(base, kind, **over)
+        if skin is not None:
+            robot = scn.robot[0].model_copy(update={"skin": skin})
+            scn = scn.model_copy(update={"robot": [robot]})
         sim = Simulation(scn, controller=controller, kinematic=True, memory=memory)
         run = sim.runs[0]
         d = sim.world.data
@@ -261,6 +279,7 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
 
         fns.append(tick)
         labels.append(label)
+        what[label] = {"sensors": len(run.skin), "memory": run.ctl.memory is not None}
     # MuJoCo's own ray casting of the same rays, one mj_multiRay per sensor.
     scn = with_sensor_model(base, "vl53l5cx-4x4")
     sim = Simulation(scn, controller=controller, kinematic=True)
@@ -284,11 +303,20 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     labels.append("mj_multiRay, 17 x 64 rays")
     samples = alternate(fns, list(range(ticks)), warmup)
     out: dict = {label: summary(ns, None) for label, ns in zip(labels, samples, strict=True)}
+    for label, row in what.items():
+        out[label].update(row)
+    # the 64-sensor row once more on the thread's CPU clock: its own compute, without the
+    # time other processes take the core away (which a shared machine's p99 is made of)
+    fn64 = fns[labels.index(ROW_64)]
+    cpu = alternate([fn64], list(range(ticks, 2 * ticks)), 0, clock=time.thread_time_ns)[0]
+    out[ROW_64 + " (CPU time)"] = summary(cpu, None) | what[ROW_64]
     ideal = out["ideal"]["median_us"]
     out["ratio_4x4_to_ideal"] = out["vl53l5cx-4x4"]["median_us"] / ideal
     out["ratio_memory"] = (
         out["vl53l5cx-4x4 + memory"]["median_us"] / out["vl53l5cx-4x4"]["median_us"]
     )
-    out["target"] = {"median_us": 60.0, "ratio": 3.0}
+    out["target"] = {"median_us": 60.0, "ratio": 3.0, "p99_64_us": P99_64_US}
     out["met"] = bool(out["vl53l5cx-4x4"]["median_us"] <= 60.0 and out["ratio_4x4_to_ideal"] <= 3)
+    out["met_64"] = bool(out[ROW_64]["p99_us"] < P99_64_US)
+    out["met_64_cpu"] = bool(out[ROW_64 + " (CPU time)"]["p99_us"] < P99_64_US)
     return out

@@ -18,6 +18,7 @@ def alternate(
     inputs: Sequence[Any],
     warmup: int,
     block: int = 50,
+    clock: Callable[[], int] = time.perf_counter_ns,
 ) -> list[np.ndarray]:
     """Per-call durations [ns] of each fn over ``inputs``, the fns taking turns every block.
 
@@ -30,13 +31,14 @@ def alternate(
         inputs: one input per timed call.
         warmup: untimed calls of each fn first (cycling through ``inputs``).
         block: calls per turn.
+        clock: the clock [ns]: wall-clock time, or ``time.thread_time_ns`` for the CPU time
+            of the calls alone (what preemption by other processes does not add to).
     """
     n = len(inputs)
     for i in range(warmup):
         for fn in fns:
             fn(inputs[i % n])
     out = [np.empty(n, dtype=np.int64) for _ in fns]
-    clock = time.perf_counter_ns
     for start in range(0, n, block):
         for fn, ns in zip(fns, out, strict=True):
             for i in range(start, min(start + block, n)):
