@@ -121,3 +121,23 @@ def test_the_memory_switch_reaches_skinbench(tmp_path, mode):
     assert tof(default) != tof(off), "the memory changed nothing"
     on_disk = json.loads((tmp_path / "off" / "skinbench.json").read_text())
     assert on_disk["memory"] == "off"
+
+
+@pytest.mark.parametrize(("flag", "expected"), [("--memory", True), ("--no-memory", False)])
+def test_bench_skinbench_on_the_command_line_passes_the_switch(
+    monkeypatch, tmp_path, flag, expected
+):
+    import springskin.bench.skinbench as sb
+
+    asked = {}
+
+    def fake(out, **kw):
+        asked.update(kw)
+        return {"sensor_models": ["vl53l5cx-8x8"], "summary": [], "memory": "x", "wall_s": 0.0}
+
+    monkeypatch.setattr(sb, "run_skinbench", fake)
+    res = CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path), flag])
+    assert res.exit_code == 0, res.output
+    assert asked["memory"] is expected
+    CliRunner().invoke(app, ["bench", "--skinbench", "--out", str(tmp_path)])
+    assert asked["memory"] is None  # the scenes' default
