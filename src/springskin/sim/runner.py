@@ -64,7 +64,16 @@ from springskin.sim.assembly import (
 )
 from springskin.sim.checks import check_start
 from springskin.sim.loading import run_problems
-from springskin.sim.recorder import REPLAY_FPS, Recording, assemble, record, replay_frames
+from springskin.sim.recorder import (
+    MEMORY_EVERY,
+    MEMORY_POINTS,
+    REPLAY_FPS,
+    Recording,
+    assemble,
+    memory_frames,
+    record,
+    replay_frames,
+)
 from springskin.sim.scenario import Scenario
 from springskin.sim.world import RobotInWorld, build_world
 
@@ -230,6 +239,11 @@ class Simulation:
             rec["sensor_normal"] = np.zeros((frames, ns, 3), np.float32)
             rec["sensor_age"] = np.zeros((frames, ns), np.float32)
             rec["zone_distance"] = np.full((frames, ns, run.sensors.n_zones), np.nan, np.float32)
+        if run.ctl.memory is not None:  # the remembered points, for the replay
+            nm = memory_frames(frames)
+            rec["memory_t"] = np.zeros(nm)
+            rec["memory_pos"] = np.full((nm, MEMORY_POINTS, 3), np.nan, np.float32)
+            rec["memory_radius"] = np.full((nm, MEMORY_POINTS), np.nan, np.float32)
         return rec
 
     def _prime(self, loop: _Loop) -> None:
@@ -419,6 +433,20 @@ class Simulation:
                 zones = run.sensors.zone_distances()
                 if zones is not None and "zone_distance" in rec:
                     rec["zone_distance"][fi] = zones
+            if "memory_pos" in rec and fi % MEMORY_EVERY == 0:
+                _record_memory(rec, fi // MEMORY_EVERY, ctl.memory, t)
+
+
+def _record_memory(rec: dict[str, np.ndarray], j: int, memory, t: float) -> None:
+    """Memory frame j: the remembered points at time t, the most recently seen first."""
+    pos, radius = memory.points(t)
+    if len(pos) > MEMORY_POINTS:
+        newest = np.argsort(-memory.seen_t[np.flatnonzero(memory.alive)], kind="stable")
+        pos, radius = pos[newest[:MEMORY_POINTS]], radius[newest[:MEMORY_POINTS]]
+    m = len(pos)
+    rec["memory_t"][j] = t
+    rec["memory_pos"][j, :m] = pos
+    rec["memory_radius"][j, :m] = radius
 
 
 @dataclass
