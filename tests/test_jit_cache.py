@@ -30,6 +30,7 @@ KERNEL_MODULES = (
     "springskin.sim._kernels",
     "springskin.control._kernels",
     "springskin.control._latency_kernel",
+    "springskin.control._health_kernel",
 )
 
 

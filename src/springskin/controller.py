@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 from springskin.control import CONTROLLER_NAMES, Limits, TickInput, make_controller
+from springskin.control.health import HealthParams, SensorHealth, SkinHealth
 from springskin.control.memory import SkinMemory, ZoneFrames
 from springskin.control.params import ControllerParams, Springs
 from springskin.control.tasks import PATH_TASK_NAMES
@@ -129,6 +130,9 @@ class SkinController:
         locked: joint -> the position [m, rad] a joint not driven is held at.
         base: ``fixed``, or ``planar``: a fixed-base URDF on an omnidirectional base
             (joints ``base_x``, ``base_y``, ``base_yaw``).
+        health: the skin's health checks (:mod:`springskin.control.health`: stale readings,
+            stuck sensors, ghosts, a blind side): a :class:`HealthParams`, True for the
+            defaults; None or False: the readings go to the law as they come.
 
     Raises:
         SpringskinError: an unknown name or a bad parameter; every message names the
@@ -158,6 +162,7 @@ class SkinController:
         joints: list[str] | tuple[str, ...] | None = None,
         locked: Mapping[str, float] | None = None,
         base: str = "fixed",
+        health: HealthParams | bool | None = None,
     ) -> None:
         from springskin.peers import register_peers
 
@@ -239,6 +244,18 @@ class SkinController:
         self.body: BodyGeoms | None = None
         if memory is not None:
             self.use_memory(memory, memory_springs, jit=jit)
+        self.health_checks: SkinHealth | None = None
+        if health is True:
+            health = HealthParams()
+        if health is not None and health is not False:
+            if not isinstance(health, HealthParams):
+                raise InvalidParameter(
+                    "health", f"a HealthParams, True or None, got {type(health).__name__}"
+                )
+            self.health_checks = SkinHealth(
+                len(self.skin), health, tuple(self.skin.names), self.skin.range, jit=jit
+            )
+        self._zones_buf: np.ndarray | None = None
         #: the virtual sensors of the last step with a memory: (link point, d, v), (G, ...)
         self.virtual: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -313,6 +330,7 @@ class SkinController:
         enabled: np.ndarray | None = None,
         springs: tuple[np.ndarray, np.ndarray] | None = None,
         frames: ZoneFrames | None = None,
+        age: np.ndarray | None = None,
     ) -> Command:
         """One control step on this tick's readings, at the q of the last :meth:`prepare`.
 
@@ -329,6 +347,8 @@ class SkinController:
             frames: with a memory, the newest zone frame of each sensor (its counter, sample
                 time and zone distances, :class:`~springskin.control.memory.ZoneFrames`);
                 None: no new zone data this tick.
+            age: (N,) how old each reading is [s] (its scene's sample time to ``t``), for
+                the health checks' ``max_age_s``; None: every reading is new.
 
         Returns:
             The command: ``qdot`` (n,) within the limits, and its diagnostics.
@@ -374,6 +394,43 @@ class SkinController:
             if valid.shape != self._Nshape:
                 raise InvalidParameter("valid", f"shape {self._Nshape}, got {valid.shape}")
         sp = self._sp
+        health = self.health_checks
+        if health is not None:
+            if age is not None and (
+                age.__class__ is not _ndarray or age.shape != self._Nshape or age.dtype != _float
+            ):
+                age = _vector("age", age, self._Nshape)
+            distance, valid = health.filter(t, self._q, distance, direction, valid, age, sp.jac)
+            if frames is not None and health.any_withheld:
+                buf = self._zones_buf
+                if buf is None or buf.shape != frames.zones.shape:
+                    buf = self._zones_buf = np.empty_like(frames.zones)
+                np.copyto(buf, frames.zones)
+                buf[health.withhold] = np.nan  # neither placed nor clearing
+                frames = ZoneFrames(frames.frame, frames.sample_t, buf)
+            cmd = self._step_checked(
+                distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+            )
+            if health.any_blind:
+                qdot = cmd.qdot.copy()
+                lim = self.limits
+                if health.guard(
+                    qdot, sp.normal, sp.jac, self._q, self.dt, np.asarray(lim.qdot_max),
+                    np.asarray(lim.q_min), np.asarray(lim.q_max),
+                ):  # fmt: skip
+                    cmd.qdot = qdot
+                    g = cmd.diagnostics
+                    g.limited = "blind" if g.limited is None else f"{g.limited}+blind"
+            return cmd
+        return self._step_checked(
+            distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+        )
+
+    def _step_checked(
+        self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
+    ) -> Command:
+        """:meth:`step` on checked readings: the law, with or without the memory."""
+        sp, fp = self._sp, self._fp
         if self.memory is not None:
             return self._step_memory(
                 distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
@@ -568,11 +625,20 @@ class SkinController:
             )
             jac[g] = two[0] - two[1]
 
+    def health(self) -> list[SensorHealth] | None:
+        """The skin's health: each sensor's state now and its counts since :meth:`reset`.
+
+        None without the health checks (``health=None``).
+        """
+        return None if self.health_checks is None else self.health_checks.report()
+
     def reset(self) -> None:
-        """Forget the state kept between ticks (controller, held orientation, memory)."""
+        """Forget the state kept between ticks (controller, held orientation, memory, health)."""
         reset = getattr(self.controller, "reset", None)
         if reset is not None:
             reset()
+        if self.health_checks is not None:
+            self.health_checks.reset()
         if self.memory is not None:
             self.memory.reset()
         self._q = self._sp = self._fp = self._inp = None

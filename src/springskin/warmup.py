@@ -102,14 +102,20 @@ def _own_loop() -> None:
 
     for controller in ("nsb-linear", "apf"):
         for task in ("position", "pose"):
-            ctl = SkinController("youbot", skin="full17", task=task, controller=controller)
+            ctl = SkinController(
+                "youbot", skin="full17", task=task, controller=controller,
+                health=controller == "nsb-linear",
+            )  # fmt: skip
             q = np.zeros(ctl.n)
             for seen in (np.inf, 0.2):
                 ctl.prepare(q)
                 distance = np.full(ctl.N, seen)
                 direction = np.tile([1.0, 0.0, 0.0], (ctl.N, 1))
                 valid = np.ones(ctl.N, bool)
-                cmd = ctl.step(distance, direction, valid, Target(np.array([0.45, 0.1, 0.35])))
+                cmd = ctl.step(
+                    distance, direction, valid, Target(np.array([0.45, 0.1, 0.35])),
+                    age=np.zeros(ctl.N),
+                )  # fmt: skip
                 q = q + cmd.qdot * ctl.dt
 
 
