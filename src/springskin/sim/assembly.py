@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -167,7 +167,14 @@ class RobotRun:
             events=tuple(self.events),
             zone_axes=None if axes is None else np.array(axes, float),
             reach_gap_m=self.goal_gap(goal_tolerance),
+            health=_health(self.ctl),
         )
+
+
+def _health(ctl: SkinController) -> tuple[dict[str, Any], ...] | None:
+    """The controller's skin health as plain data (None without the health checks)."""
+    h = ctl.health()
+    return None if h is None else tuple(asdict(s) for s in h)
 
 
 def _span(a: np.ndarray) -> float | list[float] | None:
@@ -414,6 +421,7 @@ def make_run(
             task=r.task,
             limits=Limits(qdot_max=qdot_max, q_min=info.q_min, q_max=info.q_max),
             dt=scn.t_s,
+            health=r.health.params(),
         )
     except InvalidName as err:
         if err.kind == "controller":
@@ -648,9 +656,16 @@ def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> o
     from springskin.sensing.system import make_sensor_system
 
     try:
-        return make_sensor_system(
+        system = make_sensor_system(
             m, seen_arr, exclude, sorted(own), skin.links, skin.names,
             float(np.max(skin.range)), sm, model, scn.seed * 1009 + rw.index,
         )  # fmt: skip
     except SpringskinError as err:
         raise InvalidFile(scn.source, "sensor_model", str(err)) from None
+    if not sm.faults:
+        return system
+    # [sensor-model hook] faults put into the readings
+    from springskin.sensing.faults import FaultySensors, faults_of
+
+    faults = faults_of(sm.faults, skin.links, skin.names, scn.source)
+    return FaultySensors(system, faults, seed=scn.seed * 1013 + rw.index)

@@ -155,6 +155,9 @@ class RobotRecording:
             within the limits reaches from the final pose, obstacles ignored
             (:func:`springskin.sim.assembly.reach_gap`) [m]; None when not computed (the
             goal was reached).
+        health: the skin's health at the end of the run, one dict per sensor (``name``,
+            ``state``, counts of ticks ``failed_ticks``, ``stuck_ticks``, ``blind_ticks``,
+            ``stale_ticks`` and ``ghost_frames`` held back); None without the health checks.
     """
 
     name: str
@@ -176,6 +179,7 @@ class RobotRecording:
     events: tuple[CollisionEvent, ...] = ()
     zone_axes: np.ndarray | None = None
     reach_gap_m: float | None = None
+    health: tuple[dict[str, Any], ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,6 +315,7 @@ class Recording:
                     "signals": list(r.rec),
                     "zone_axes": r.zone_axes is not None,
                     "reach_gap_m": r.reach_gap_m,
+                    "health": None if r.health is None else list(r.health),
                     "events": [
                         {
                             "t": e.t,
@@ -451,6 +456,7 @@ def _from_parts(folder: Path, meta: dict[str, Any]) -> Recording:
                 events=tuple(CollisionEvent(**e) for e in field_("events")),
                 zone_axes=arr(f"{name}/zone_axes") if field_("zone_axes") else None,
                 reach_gap_m=r.get("reach_gap_m"),  # absent in folders written before it
+                health=None if r.get("health") is None else tuple(r["health"]),
             )
         )
     prefix = "replay/"

@@ -241,6 +241,8 @@ def scenario_reference() -> str:
     from springskin.robot.skin import SensorSpec, SkinFile
     from springskin.sim.scenario import (
         CompareSpec,
+        FaultSpec,
+        HealthSpec,
         LimitsSpec,
         MemorySpec,
         MotionSpec,
@@ -256,11 +258,13 @@ def scenario_reference() -> str:
     sections: list[tuple[str, type[BaseModel], str]] = [
         ("Top level", Scenario, ""),
         ("`[sensor_model]`", SensorModelSpec, ""),
+        ("`[[sensor_model.faults]]`", FaultSpec, "See docs/reliability.md."),
         ("`[[robot]]`", RobotSpec, ""),
         ("`[robot.path]`", PathSpec, ""),
         ("`[robot.limits]`", LimitsSpec, ""),
         ("`[[robot.sensor_switch]]`", SensorSwitch, ""),
         ("`[robot.memory]`", MemorySpec, "See docs/memory.md."),
+        ("`[robot.health]`", HealthSpec, "See docs/reliability.md."),
         ("`[[obstacle]]`", ObstacleSpec, "Sizes follow MuJoCo's conventions, below."),
         ("`[obstacle.motion]`", MotionSpec, ""),
         ("`[[table]]`", TableSpec, ""),

@@ -302,8 +302,9 @@ class Simulation:
         clock = time.perf_counter_ns
         t0 = clock()
         cmd = ctl.step(
-            dist, direction, valid, target, t, enabled=enabled, springs=springs, frames=frames
-        )
+            dist, direction, valid, target, t, enabled=enabled, springs=springs, frames=frames,
+            age=age,
+        )  # fmt: skip
         elapsed = clock() - t0
         run.qdot_cmd = qdot = cmd.qdot.copy()
         run.log.append(

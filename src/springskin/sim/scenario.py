@@ -378,6 +378,42 @@ class MemorySpec(_Strict):
         return self
 
 
+class HealthSpec(_Strict):
+    """The skin's health checks (:mod:`springskin.control.health`)."""
+
+    enabled: bool = Field(
+        default=False,
+        description="check readings before the law: stale ages, stuck sensors, ghosts, a "
+        "blind side",
+    )
+    max_age_s: float = Field(default=0.25, gt=0, le=100, description="older readings fail [s]")
+    stuck_motion_m: float = Field(
+        default=0.05,
+        gt=0,
+        le=10,
+        description="own motion calling an unchanged reading stuck [m]",
+    )
+    ghost_jump_m: float = Field(
+        default=0.25, gt=0, le=10, description="a reading this much nearer is held a frame [m]"
+    )
+    blind_after_s: float = Field(
+        default=0.1, gt=0, le=1e6, description="a sensor failed this long guards its side [s]"
+    )
+
+    def params(self) -> Any:
+        """The :class:`~springskin.control.health.HealthParams`, or None when off."""
+        if not self.enabled:
+            return None
+        from springskin.control.health import HealthParams
+
+        return HealthParams(
+            max_age_s=self.max_age_s,
+            stuck_motion_m=self.stuck_motion_m,
+            ghost_jump_m=self.ghost_jump_m,
+            blind_after_s=self.blind_after_s,
+        )
+
+
 #: The fields of a sensor that ``skin_params`` and ``skin_per_link`` may override.
 SkinOverride = Literal["rest_length", "threshold", "range", "enabled"]
 
@@ -478,6 +514,7 @@ class RobotSpec(_Strict):
         default_factory=list, description="sensors switched off near a point"
     )
     memory: MemorySpec = Field(default=MemorySpec(), description="the skin's short-term memory")
+    health: HealthSpec = Field(default=HealthSpec(), description="the skin's health checks")
 
     _check = field_validator("initial_q", "params", mode="after")(_finite)
 
@@ -553,6 +590,86 @@ class SensorGroupSpec(_Strict):
             self.rays_per_zone
         ):
             raise ValueError("rays_per_zone must be a square number (1, 4, 9, 16, ...)")
+        return self
+
+
+FaultKind = Literal["stuck", "dead", "ghost", "sunlight", "clock", "bias"]
+
+
+class FaultSpec(_Strict):
+    """A sensor fault put into the simulated readings (:mod:`springskin.sensing.faults`).
+
+    ``kind``: ``stuck`` (repeats ``value_m``, or its reading at ``start_s``), ``dead`` (no
+    reading), ``ghost`` (a near reading ``value_m`` that is not there, ``rate_hz`` frames a
+    second), ``sunlight`` (frames fail with probability ``invalid``, else get ``noise_m`` and
+    ghosts with probability ``ghost`` up to ``value_m``), ``clock`` (stamps fall behind by
+    ``drift`` times the time since ``start_s`` plus ``jump_s``), ``bias`` (``bias_m`` on every
+    distance). It picks sensors by ``links`` or ``sensors`` (names).
+    """
+
+    kind: FaultKind = Field(description="stuck, dead, ghost, sunlight, clock or bias")
+    links: list[str] = Field(default_factory=list, description="links whose sensors it hits")
+    sensors: list[str] = Field(default_factory=list, description="sensors it hits, by name")
+    start_s: float = Field(default=0.0, ge=0, le=1e6, description="when it starts [s]")
+    duration_s: float | None = Field(
+        default=None, gt=0, le=1e6, description="how long it lasts; to the end when unset [s]"
+    )
+    value_m: float | None = Field(
+        default=None,
+        ge=0,
+        le=100,
+        description="stuck: the value (unset: its reading at start_s); ghost: its distance "
+        "(0.05 unset); sunlight: the farthest ghost (0.3 unset) [m]",
+    )
+    rate_hz: float | None = Field(
+        default=None, ge=0, le=10000, description="ghost: ghost frames per second (2 unset) [1/s]"
+    )
+    invalid: float | None = Field(
+        default=None, ge=0, le=1, description="sunlight: probability a frame fails (0.5 unset)"
+    )
+    noise_m: float | None = Field(
+        default=None, ge=0, le=1, description="sunlight: noise on the distances (0.05 unset) [m]"
+    )
+    ghost: float | None = Field(
+        default=None,
+        ge=0,
+        le=1,
+        description="sunlight: probability of a ghost per frame (0.2 unset)",
+    )
+    drift: float | None = Field(
+        default=None,
+        ge=-1,
+        le=1,
+        description="clock: how fast the stamps fall behind (0 unset) [s/s]",
+    )
+    jump_s: float | None = Field(
+        default=None, ge=-10, le=10, description="clock: a step of the stamps (0 unset) [s]"
+    )
+    bias_m: float | None = Field(
+        default=None, ge=-1, le=1, description="bias: the range offset (0 unset) [m]"
+    )
+
+    _check = field_validator("start_s", "duration_s", "value_m", mode="after")(_finite)
+
+    @model_validator(mode="after")
+    def _picks(self) -> FaultSpec:
+        if not self.links and not self.sensors:
+            raise ValueError("a fault needs links or sensors")
+        own = {
+            "stuck": {"value_m"},
+            "dead": set(),
+            "ghost": {"value_m", "rate_hz"},
+            "sunlight": {"value_m", "invalid", "noise_m", "ghost"},
+            "clock": {"drift", "jump_s"},
+            "bias": {"bias_m"},
+        }[self.kind]
+        params = {"value_m", "rate_hz", "invalid", "noise_m", "ghost", "drift", "jump_s"}
+        stray = sorted((self.model_fields_set & (params | {"bias_m"})) - own)
+        if stray:
+            raise ValueError(
+                f"a {self.kind} fault takes no {stray[0]} (it takes "
+                f"{', '.join(sorted(own)) or 'no parameter'})"
+            )
         return self
 
 
@@ -641,6 +758,9 @@ class SensorModelSpec(_Strict):
     )
     group: list[SensorGroupSpec] = Field(
         default_factory=list, description="sensors picked by link or name with their own model"
+    )
+    faults: list[FaultSpec] = Field(
+        default_factory=list, description="sensor faults put into the readings"
     )
     latency_margin: bool = Field(
         default=False, description="grow f_k and r_k with closing speed times reading age"
