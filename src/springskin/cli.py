@@ -28,6 +28,7 @@ from springskin.summary import (
     COMPACT,
     compare_table,
     fit_width,
+    health_table,
     side_by_side_table,
     summary_table,
     verdict_lines,
@@ -95,8 +96,11 @@ def print_table(table: Table) -> None:
 
 
 def print_summary(metrics: dict[str, Any], title: str) -> None:
-    """Print a run's metrics as a table."""
+    """Print a run's metrics as a table (and the skin's health when not all was ok)."""
     print_table(summary_table(metrics, title))
+    health = health_table(metrics)
+    if health is not None:
+        print_table(health)
 
 
 def print_verdicts(per: dict[str, dict[str, Any]]) -> bool:

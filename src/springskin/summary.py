@@ -26,6 +26,7 @@ __all__ = [
     "compare_table",
     "fit_width",
     "fmt",
+    "health_table",
     "side_by_side_table",
     "summary_table",
     "verdict_lines",
@@ -74,6 +75,27 @@ def fmt(v: Any, digits: int = 4) -> str:
 def summary_table(metrics: Mapping[str, Any], title: str) -> Table:
     """One run's metrics (:data:`SUMMARY_KEYS`), a row each."""
     return side_by_side_table(title, {"value": metrics})
+
+
+def health_table(metrics: Mapping[str, Any]) -> Table | None:
+    """The sensors whose health was not ok during the run (None: every one was, or no checks).
+
+    Counts in ticks (ghost frames held back in frames), from ``metrics["sensor_health"]``.
+    """
+    rows = metrics.get("sensor_health") or []
+    if not rows:
+        return None
+    table = Table(title="skin health", box=COMPACT)
+    for head in ("sensor", "state", "failed", "stuck", "blind", "stale", "ghosts held"):
+        table.add_column(head, justify="left" if head in ("sensor", "state") else "right")
+    for h in rows:
+        who = h["name"] if "robot" not in h else f"{h['robot']}/{h['name']}"
+        table.add_row(
+            who, h["state"], *(str(h[k]) for k in ("failed_ticks", "stuck_ticks",
+                                                   "blind_ticks", "stale_ticks",
+                                                   "ghost_frames")),
+        )  # fmt: skip
+    return table
 
 
 def side_by_side_table(title: str, runs: Mapping[str, Mapping[str, Any]]) -> Table:

@@ -174,7 +174,17 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
         else ("m" if run.joint_types[worst] == "slide" else "rad"),
         "control_step_us_median": float(np.median(rec["ctrl_us"])),
         "control_step_us_p99": float(np.percentile(rec["ctrl_us"], 99)),
+        "sensor_health": None if run.health is None else _unhealthy(run.health),
     }
+
+
+def _unhealthy(health: Any) -> list[dict[str, Any]]:
+    """The sensors whose health was not ok at some time of the run.
+
+    The ticks before a sensor's first reading count as failed ones (``failed_ticks``).
+    """
+    counts = ("failed_ticks", "stuck_ticks", "ghost_frames", "blind_ticks", "stale_ticks")
+    return [dict(h) for h in health if h["state"] != "ok" or any(h[c] for c in counts)]
 
 
 def _worst(values: list[Any], how: str) -> Any:
@@ -208,6 +218,16 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
     farthest = max(per, key=lambda p: p["final_error_m"])
     out["final_lambda"] = farthest["final_lambda"]
     out["final_compressed"] = farthest["final_compressed"]
+    health = [p["sensor_health"] for p in per]
+    out["sensor_health"] = (
+        None
+        if all(h is None for h in health)
+        else [
+            {**h, "robot": p["name"]} if len(per) > 1 else h
+            for p in per
+            for h in (p["sensor_health"] or [])
+        ]
+    )
     if len(per) > 1:
         out["robots"] = per
         out["goal_robot"] = farthest["name"]

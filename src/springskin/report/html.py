@@ -395,7 +395,43 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
     for robot, by_ctrl in robots.items():
         out.append(f"<h3>robot {_e(robot)}</h3>")
         out.append(_table(["metric", *[_e(n) for n in by_ctrl]], _metric_rows(by_ctrl), "metrics"))
+    out.append(_health(per))
     out.append(_glossary(per))
+    return "\n".join(out)
+
+
+_HEALTH_COLUMNS = (
+    ("failed_ticks", "failed [ticks]"),
+    ("stuck_ticks", "stuck [ticks]"),
+    ("blind_ticks", "side guarded [ticks]"),
+    ("stale_ticks", "too old [ticks]"),
+    ("ghost_frames", "ghosts held [frames]"),
+)
+
+
+def _health(per: Mapping[str, Mapping[str, Any]]) -> str:
+    """The skin's health: the sensors that were not ok, per controller (empty when all were)."""
+    out = []
+    for name, m in per.items():
+        rows = m.get("sensor_health") or []
+        if not rows:
+            continue
+        who = f" ({_e(name)})" if len(per) > 1 else ""
+        out.append(f"<h3>skin health{who}</h3>")
+        out.append(
+            _table(
+                ["sensor", "state", *(label for _, label in _HEALTH_COLUMNS)],
+                [
+                    (
+                        _e(h["name"] if "robot" not in h else f"{h['robot']}/{h['name']}"),
+                        _e(h["state"]),
+                        *(_e(h[k]) for k, _ in _HEALTH_COLUMNS),
+                    )
+                    for h in rows
+                ],
+                "metrics",
+            )
+        )
     return "\n".join(out)
 
 
