@@ -36,7 +36,8 @@ def tick(
 ) -> None:
     """One tick of the checks, in place (arguments as the arrays of ``SkinHealth``).
 
-    ``fpar``: max_age_s, stuck_tol_m, stuck_motion_m, ghost_jump_m, blind_after_s;
+    ``fpar``: max_age_s, stuck_tol_m, stuck_motion_m, ghost_jump_m, blind_after_s,
+    ghost_agree_m;
     ``ipar``: stuck check on, ghost filter on, a previous q known, ages given; out: a
     sensor blind, a frame withheld. ``F`` (9, N)
     float rows: d, ref, moved, last, pending, st, failed_since, range, (zero ages); ``B``
@@ -54,6 +55,7 @@ def tick(
     )
     ok, withhold, stuck, held, blind = B[0], B[1], B[2], B[3], B[4]
     max_age, tol, motion, jump, blind_after = fpar[0], fpar[1], fpar[2], fpar[3], fpar[4]
+    agree = fpar[5]
     n_s = distance.shape[0]
     nq = q.shape[0]
     has_prev = ipar[2] != 0
@@ -95,7 +97,7 @@ def tick(
             cur = min(dk, rng[k]) if okk else np.nan
             if held[k] and new:
                 held[k] = False
-                if cur <= pending[k] + jump:
+                if cur <= pending[k] + agree:
                     last[k] = cur
             if new and okk and not held[k] and cur < last[k] - jump:
                 held[k] = True

@@ -18,7 +18,8 @@ before the law sees a tick's readings (:meth:`SkinHealth.filter`), each answerin
 - **Ghosts** (crosstalk, sunlight: a near return that is not there): a reading nearer than
   the previous frame's by more than ``ghost_jump_m`` (the previous frame's "nothing seen"
   counts as ``ghost_range_m``) is held back for that frame (the law sees the previous
-  frame's distance) and accepted when the next frame is as near (within ``ghost_jump_m``). A
+  frame's distance) and accepted when the next frame is as near (no farther than it plus
+  ``ghost_agree_m``; an obstacle closing in is nearer still). A
   single-frame ghost never reaches a spring; a real obstacle that appears that suddenly is
   acted on one frame later (1 tick for ideal sensors, a measurement period for
   time-of-flight ones). An obstacle entering a cone from its far end, at most its closing
@@ -63,6 +64,7 @@ class HealthParams:
         stuck_tol_m: a reading within this of its last value has not changed [m].
         stuck_motion_m: own motion along the reading that calls an unchanged one stuck [m].
         ghost_jump_m: a reading this much nearer than the last frame's is held a frame [m].
+        ghost_agree_m: the next frame confirms it when no farther than it plus this [m].
         ghost_range_m: the farthest "nothing seen" counts as for that comparison [m] (the
             sensor's range when shorter).
         blind_after_s: a sensor failed this long guards its side [s] (inf: no guard).
@@ -74,13 +76,14 @@ class HealthParams:
     stuck_tol_m: float = 0.002
     stuck_motion_m: float = 0.05
     ghost_jump_m: float = 0.25
+    ghost_agree_m: float = 0.05
     ghost_range_m: float = 1.0
     blind_after_s: float = 0.1
     stuck: bool = True
     ghosts: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("max_age_s", "stuck_tol_m", "stuck_motion_m", "ghost_jump_m",
+        for name in ("max_age_s", "stuck_tol_m", "stuck_motion_m", "ghost_jump_m", "ghost_agree_m",
                      "ghost_range_m", "blind_after_s"):  # fmt: skip
             v = getattr(self, name)
             if not (isinstance(v, int | float) and not isinstance(v, bool)) or not v > 0:
@@ -154,7 +157,14 @@ class SkinHealth:
         self.counts = np.zeros((5, n), np.int64)  # failed, stuck, ghost, blind, stale
         p = self.params
         self._fpar = np.array(
-            [p.max_age_s, p.stuck_tol_m, p.stuck_motion_m, p.ghost_jump_m, p.blind_after_s]
+            [
+                p.max_age_s,
+                p.stuck_tol_m,
+                p.stuck_motion_m,
+                p.ghost_jump_m,
+                p.blind_after_s,
+                p.ghost_agree_m,
+            ]  # fmt: skip
         )
         self._ipar = np.array([int(p.stuck), int(p.ghosts), 0, 0, 0, 0], np.int64)
         if self.jit is None:
@@ -228,8 +238,9 @@ class SkinHealth:
         if age is None:
             new = np.ones(self.n, bool)
         else:
-            st = t - age
-            new = ~(np.abs(st - self._st) <= TIME_TOL)  # NaN: the first
+            with np.errstate(invalid="ignore"):  # no reading yet: age inf
+                st = t - age
+                new = ~(np.abs(st - self._st) <= TIME_TOL)  # NaN: the first
             self._st[new] = st[new]
         if p.stuck:
             self._stuck_check(q, d, direction, ok, jac, new)
@@ -286,7 +297,7 @@ class SkinHealth:
         # a held reading is decided on the next frame: as near again -> accepted
         decide = held & new
         if decide.any():
-            conf = decide & (cur <= self._pending + p.ghost_jump_m)
+            conf = decide & (cur <= self._pending + p.ghost_agree_m)
             held[decide] = False
             self._last[conf] = cur[conf]
         jump = new & ok & (cur < self._last - p.ghost_jump_m) & ~held
