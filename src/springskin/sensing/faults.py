@@ -157,17 +157,17 @@ class FaultySensors:
         r = self.inner.read(data, positions, normals, t)
         d, v, ok, age = r.distance.copy(), r.direction.copy(), r.valid.copy(), r.age.copy()
         n = d.shape[0]
-        st = t - age
+        with np.errstate(invalid="ignore"):  # no reading yet: age inf, st -inf
+            st = t - age
+            gap = st - self._last_st if self._last_st is not None else None
         # a new frame: its sample time moved (t - age rounds: within TIME_TOL is the same)
-        new = (
-            np.ones(n, bool) if self._last_st is None else ~(np.abs(st - self._last_st) <= TIME_TOL)
-        )
+        new = np.ones(n, bool) if gap is None else ~(np.abs(gap) <= TIME_TOL)
         if self._last_st is None:
             self._last_st = st.copy()
             self._gap = np.full(n, t - self._t_last if self._t_last is not None else 1e-3)
         else:
             # a frame's period: from the last frame's sample time to its own
-            self._gap[new] = st[new] - self._last_st[new]
+            self._gap[new] = gap[new]
             self._last_st[new] = st[new]
         fr = self.inner.zone_frames()
         zones = None
