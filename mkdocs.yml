@@ -22,6 +22,7 @@ nav:
   - The run folder and report: run-folder.md
   - ROS 2: ros2.md
   - Safety distances: safety.md
+  - "Reliability: sensor faults": reliability.md
   - The command line: cli.md
   - Architecture: architecture.md
   - Testing: testing.md
