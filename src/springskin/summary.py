@@ -85,7 +85,7 @@ def health_table(metrics: Mapping[str, Any]) -> Table | None:
     rows = metrics.get("sensor_health") or []
     if not rows:
         return None
-    table = Table(title="skin health", box=COMPACT)
+    table = Table(title="skin health", **COMPACT)
     for head in ("sensor", "state", "failed", "stuck", "blind", "stale", "ghosts held"):
         table.add_column(head, justify="left" if head in ("sensor", "state") else "right")
     for h in rows:

@@ -174,17 +174,23 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
         else ("m" if run.joint_types[worst] == "slide" else "rad"),
         "control_step_us_median": float(np.median(rec["ctrl_us"])),
         "control_step_us_p99": float(np.percentile(rec["ctrl_us"], 99)),
-        "sensor_health": None if run.health is None else _unhealthy(run.health),
+        "sensor_health": None if run.health is None else _unhealthy(run.health, len(t)),
     }
 
 
-def _unhealthy(health: Any) -> list[dict[str, Any]]:
-    """The sensors whose health was not ok at some time of the run.
+def _unhealthy(health: Any, ticks: int) -> list[dict[str, Any]]:
+    """The sensors whose health was not ok during the run.
 
-    The ticks before a sensor's first reading count as failed ones (``failed_ticks``).
+    Stuck, blind, stale or ghost-held at some tick, not ok at the end, or failed in more
+    than 1 % of the ticks (a sensor fails until its first reading, and a zone sensor's frame
+    fails now and then: those alone are not listed).
     """
-    counts = ("failed_ticks", "stuck_ticks", "ghost_frames", "blind_ticks", "stale_ticks")
-    return [dict(h) for h in health if h["state"] != "ok" or any(h[c] for c in counts)]
+    counts = ("stuck_ticks", "ghost_frames", "blind_ticks", "stale_ticks")
+    return [
+        dict(h)
+        for h in health
+        if h["state"] != "ok" or any(h[c] for c in counts) or h["failed_ticks"] > 0.01 * ticks
+    ]
 
 
 def _worst(values: list[Any], how: str) -> Any:
