@@ -42,6 +42,7 @@ METRIC_LABELS: dict[str, str] = {
     "reach_gap_m": "goal outside reach by [m]",
     "final_lambda": "final λ",
     "final_compressed": "springs compressed at the end",
+    "sensor_health": "sensors not ok (skin health)",
     "goal_robot": "robot farthest from its goal",
     "return_time_s": "return time [s]",
     "chattering": "chattering [m/s², rad/s²]",

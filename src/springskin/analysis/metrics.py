@@ -24,6 +24,9 @@ Keys (SI units; the names carry the unit):
   the final pose, obstacles ignored (0: within reach); null when the goal was reached.
 * ``final_lambda``: the task combination value at the last tick; ``final_compressed``: the
   sensors whose springs were compressed then (what holds the robot off its goal).
+* ``sensor_health`` (with the skin's health checks only, ``[robot.health]``): the sensors
+  that were not ok during the run, each with its state at the end and its counts
+  (:mod:`springskin.control.health`); with several robots each entry names its robot.
 * ``return_time_s``: time from the end of the avoidance until the path error stays below
   :data:`RETURN_TOLERANCE_M` for the rest of the run; null if it never returns. The end of the
   avoidance is the last tick at which some enabled sensor read closer than its threshold
@@ -174,8 +177,7 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
         else ("m" if run.joint_types[worst] == "slide" else "rad"),
         "control_step_us_median": float(np.median(rec["ctrl_us"])),
         "control_step_us_p99": float(np.percentile(rec["ctrl_us"], 99)),
-        "sensor_health": None if run.health is None else _unhealthy(run.health, len(t)),
-    }
+    } | ({} if run.health is None else {"sensor_health": _unhealthy(run.health, len(t))})
 
 
 def _unhealthy(health: Any, ticks: int) -> list[dict[str, Any]]:
@@ -224,16 +226,12 @@ def run_metrics(recording: Recording) -> dict[str, Any]:
     farthest = max(per, key=lambda p: p["final_error_m"])
     out["final_lambda"] = farthest["final_lambda"]
     out["final_compressed"] = farthest["final_compressed"]
-    health = [p["sensor_health"] for p in per]
-    out["sensor_health"] = (
-        None
-        if all(h is None for h in health)
-        else [
+    if any("sensor_health" in p for p in per):  # with the health checks only
+        out["sensor_health"] = [
             {**h, "robot": p["name"]} if len(per) > 1 else h
             for p in per
-            for h in (p["sensor_health"] or [])
+            for h in p.get("sensor_health", [])
         ]
-    )
     if len(per) > 1:
         out["robots"] = per
         out["goal_robot"] = farthest["name"]
