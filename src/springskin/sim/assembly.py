@@ -42,6 +42,7 @@ __all__ = [
     "make_sensors",
     "memory_on",
     "with_memory",
+    "with_skin",
     "reach_gap",
     "robot_skin",
     "scenario_skin",
@@ -318,6 +319,7 @@ def robot_skin(
     i: int = 0,
     model: mujoco.MjModel | None = None,
     seed: int = 0,
+    sensor_model: str | None = None,
 ) -> Skin:
     """A robot's skin: a preset, a file (relative to ``base_dir``) or ``auto:N``, with overrides.
 
@@ -332,6 +334,8 @@ def robot_skin(
         model: the robot's compiled model (for ``auto:N``; resolved from ``r.model`` when
             None).
         seed: the automatic layout's seed.
+        sensor_model: the scenario's sensor model (a time-of-flight one lays ``auto:N`` out
+            for its zones).
 
     Raises:
         InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
@@ -341,7 +345,9 @@ def robot_skin(
     if model is None and parse_auto_safe(r.skin):
         model = resolve_robot(r.model, base_dir=base_dir).model
     try:
-        skin = resolve_skin(r.skin, model, links, base_dir=base_dir, seed=seed)
+        skin = resolve_skin(
+            r.skin, model, links, base_dir=base_dir, seed=seed, sensor_model=sensor_model
+        )
     except (InvalidFile, InvalidName):
         raise
     except SpringskinError as err:
@@ -362,8 +368,9 @@ def parse_auto_safe(spec: str) -> bool:
 def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
     """The skin of the scenario's robot ``i`` (see :func:`robot_skin`)."""
     return robot_skin(
-        scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i, seed=scn.seed * 1009 + i
-    )
+        scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i,
+        seed=scn.seed * 1009 + i, sensor_model=scn.sensor_model.kind,
+    )  # fmt: skip
 
 
 def make_run(
@@ -398,6 +405,7 @@ def make_run(
         i=i,
         model=rm.model,
         seed=scn.seed * 1009 + i,
+        sensor_model=scn.sensor_model.kind,
     )
     qdot_max = (
         np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
@@ -504,6 +512,30 @@ def with_memory(scn: Scenario, on: bool | None) -> Scenario:
         r.model_copy(update={"memory": r.memory.model_copy(update={"enabled": bool(on)})})
         for r in scn.robot
     ]
+    return scn.model_copy(update={"robot": robots})
+
+
+def with_skin(scn: Scenario, skin: str | None) -> Scenario:
+    """A copy of a scenario with every robot on another skin (None: unchanged).
+
+    The robots' ``skin_params``, ``skin_per_link`` and sensor switches stay, so the case's
+    springs apply to the new skin's sensors (a link in ``skin_per_link`` must carry sensors,
+    a switched sensor must be in it). A skin file that exists from the working folder is
+    taken from there, not from the scenario's folder.
+
+    Raises:
+        InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
+    """
+    if skin is None:
+        return scn
+    from springskin.robot.skin import PRESET_NAMES
+
+    p = Path(skin)
+    if skin not in PRESET_NAMES and not parse_auto_safe(skin):
+        if not p.is_file():
+            raise InvalidName("skin preset or file", skin, PRESET_NAMES + ("auto:N",))
+        skin = str(p.resolve())
+    robots = [r.model_copy(update={"skin": skin}) for r in scn.robot]
     return scn.model_copy(update={"robot": robots})
 
 
