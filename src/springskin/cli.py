@@ -287,6 +287,13 @@ def run(
         bool | None, typer.Option(help="Time-of-flight sensors: the self-mask on or off.")
     ] = None,
     memory: MemoryOption = None,
+    skin: Annotated[
+        str | None,
+        typer.Option(
+            help="Every robot on this skin (preset, TOML); the file's springs stay.",
+            show_default="the file's",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario: verdict, figures, report.
 
@@ -306,11 +313,11 @@ def run(
         with_mode,
     )
     from springskin.sensing.system import with_sensor_model
-    from springskin.sim.assembly import with_memory
+    from springskin.sim.assembly import with_memory, with_skin
     from springskin.sim.loading import load_checked
 
     # every problem of the file at once, the model's too
-    scn = with_mode(load_checked(scenario), mode, kinematic)
+    scn = with_skin(with_mode(load_checked(scenario), mode, kinematic), skin)
     if controller is not None:
         check_controllers([controller])
     if sensor_model is not None or latency_margin is not None or self_mask is not None:
@@ -496,12 +503,38 @@ def skin_cmd(
     rest_length: Annotated[float, typer.Option(help="r_k of every spring [m].")] = 0.3,
     threshold: Annotated[float, typer.Option(help="f of every sensor [m].")] = 0.15,
     range_: Annotated[float, typer.Option("--range", help="Sensor range f_s [m].")] = 0.5,
+    sensor_model: Annotated[
+        str | None,
+        typer.Option(help="Place and tilt for a time-of-flight model's zones (vl53l5cx-8x8)."),
+    ] = None,
+    coverage: Annotated[
+        bool, typer.Option("--coverage", help="Print the zones' coverage, draw the blind spots.")
+    ] = False,
+    skin: Annotated[
+        str | None, typer.Option(help="Measure this skin (preset or TOML), lay none out.")
+    ] = None,
+    keep: Annotated[
+        str | None, typer.Option(help="A skin whose sensors stay; N more are added.")
+    ] = None,
+    q: Annotated[
+        str | None, typer.Option(help="Comma-separated joint values of the pose measured.")
+    ] = None,
+    shell: Annotated[
+        float | None, typer.Option(help="Shell distance f [m] (default: the thresholds).")
+    ] = None,
+    obstacle: Annotated[
+        float, typer.Option(help="Smallest obstacle [m]: no shell nearer than D/2 to a link.")
+    ] = 0.0,
 ) -> None:
-    """Lay N sensors over a robot: a skin TOML."""
+    """Lay N sensors over a robot: a skin TOML; with a sensor model, what its zones see."""
     from springskin.analysis.robot_commands import skin_command
 
     _ensure_kernels()
-    skin_command(robot, sensors, out, seed, (rest_length, threshold, range_), console)
+    skin_command(
+        robot, sensors, out, seed, (rest_length, threshold, range_), console,
+        sensor_model=sensor_model, coverage=coverage or skin is not None, skin=skin, keep=keep,
+        q=q, shell=shell, obstacle=obstacle,
+    )  # fmt: skip
 
 
 @app.command()

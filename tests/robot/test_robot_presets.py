@@ -23,8 +23,13 @@ def posed(model: mujoco.MjModel) -> mujoco.MjData:
     return data
 
 
-def _surface_geom(model, data, geom_sdf, link: str, p: np.ndarray, n: np.ndarray) -> int:
-    """The geom of ``link`` whose surface holds p, checked to be left outward along n."""
+def _surface_geom(
+    model, data, geom_sdf, link: str, p: np.ndarray, n: np.ndarray, tilt_deg: float = 0.0
+) -> int:
+    """The geom of ``link`` whose surface holds p, checked to be left outward along n.
+
+    ``tilt_deg``: n may lean this far from the surface's normal (a skin tilted for zones).
+    """
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
     geoms = np.flatnonzero(model.geom_bodyid == bid)
     dist = [abs(geom_sdf(model, data, int(g), p)[0]) for g in geoms]
@@ -32,7 +37,11 @@ def _surface_geom(model, data, geom_sdf, link: str, p: np.ndarray, n: np.ndarray
     assert min(dist) < 1e-6, f"{link}: {p} is {min(dist):.2e} m from the nearest surface"
     out = geom_sdf(model, data, g, p + _DELTA * n)[0]
     inward = geom_sdf(model, data, g, p - _DELTA * n)[0]
-    assert out == pytest.approx(_DELTA, abs=1e-9), f"{link}: normal {n} is not outward"
+    if tilt_deg == 0.0:
+        assert out == pytest.approx(_DELTA, abs=1e-9), f"{link}: normal {n} is not outward"
+    else:
+        lean = np.cos(np.radians(tilt_deg + 2.0)) * _DELTA  # 2°: a curved surface's own lean
+        assert out >= lean, f"{link}: normal {n} leans more than {tilt_deg}° off the surface's"
     assert inward < 0.0, f"{link}: normal {n} does not point out of the geom"
     return g
 
@@ -46,7 +55,9 @@ def test_preset_sensors_sit_on_their_links_with_outward_normals(
     for k, link in enumerate(skin.links):
         if link == "gripper":
             continue  # between the fingertips, at the ee site: see the full17 tests
-        _surface_geom(model, posed, geom_sdf, link, pts.pos[k], pts.normal[k])
+        # tof66's sensors are tilted by up to 40° for their zones (springskin.robot.coverage)
+        tilt = 40.0 if name == "tof66" else 0.0
+        _surface_geom(model, posed, geom_sdf, link, pts.pos[k], pts.normal[k], tilt)
     np.testing.assert_allclose(np.linalg.norm(skin.normals, axis=1), 1.0, atol=1e-12)
     assert np.all(skin.threshold <= skin.rest_length)
     assert np.all(skin.rest_length <= skin.range)

@@ -598,11 +598,14 @@ def _preset_files() -> dict[str, Path]:
     return {Path(str(f)).stem: Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml")}
 
 
-PRESET_NAMES: tuple[str, ...] = ("base8", "base_arm16", "full17")
+PRESET_NAMES: tuple[str, ...] = ("base8", "base_arm16", "full17", "tof66")
 
 
 def preset(name: str, links: Iterable[str] | None = None) -> Skin:
-    """A shipped skin preset by name (``base8``, ``base_arm16``, ``full17``).
+    """A shipped skin preset by name (``base8``, ``base_arm16``, ``full17``, ``tof66``).
+
+    ``tof66`` is full17 with 49 more sensors laid out for the VL53L5CX's zones
+    (:mod:`springskin.robot.coverage`; its file says how).
 
     Raises:
         InvalidName: not a preset; the message lists them.

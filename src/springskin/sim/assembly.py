@@ -43,6 +43,7 @@ __all__ = [
     "memory_on",
     "with_memory",
     "with_skin",
+    "inherited_link",
     "reach_gap",
     "robot_skin",
     "scenario_skin",
@@ -519,9 +520,12 @@ def with_skin(scn: Scenario, skin: str | None) -> Scenario:
     """A copy of a scenario with every robot on another skin (None: unchanged).
 
     The robots' ``skin_params``, ``skin_per_link`` and sensor switches stay, so the case's
-    springs apply to the new skin's sensors (a link in ``skin_per_link`` must carry sensors,
-    a switched sensor must be in it). A skin file that exists from the working folder is
-    taken from there, not from the scenario's folder.
+    springs apply to the new skin's sensors (a switched sensor must be in it). A link that the
+    scenario's own skin leaves bare and its ``skin_per_link`` does not name takes the springs
+    of the nearest link it names along the chain towards the tip (the youBot's wrist those of
+    the gripper, its shoulder those of arm link 2), else towards the base, else the common
+    ``skin_params`` (:func:`inherited_link`). A skin file that exists from the working folder
+    is taken from there, not from the scenario's folder.
 
     Raises:
         InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
@@ -535,8 +539,50 @@ def with_skin(scn: Scenario, skin: str | None) -> Scenario:
         if not p.is_file():
             raise InvalidName("skin preset or file", skin, PRESET_NAMES + ("auto:N",))
         skin = str(p.resolve())
-    robots = [r.model_copy(update={"skin": skin}) for r in scn.robot]
+    robots = []
+    for i, r in enumerate(scn.robot):
+        rm = resolve_robot(r.model, base_dir=scn.base_dir)
+        links = rm.info.link_names
+        seed = scn.seed * 1009 + i
+        kind = scn.sensor_model.kind
+        old = resolve_skin(r.skin, rm.model, links, base_dir=scn.base_dir, seed=seed)
+        new = resolve_skin(skin, rm.model, links, seed=seed, sensor_model=kind)
+        per_link = {k: dict(v) for k, v in (r.skin_per_link or {}).items()}
+        named = set(per_link)
+        for link in dict.fromkeys(new.links):
+            if link in named or link in old.links:
+                continue
+            src = inherited_link(rm.model, link, named)
+            if src is not None:
+                per_link[link] = dict(per_link[src])
+        robots.append(r.model_copy(update={"skin": skin, "skin_per_link": per_link}))
     return scn.model_copy(update={"robot": robots})
+
+
+def inherited_link(model: mujoco.MjModel, link: str, named: set[str]) -> str | None:
+    """The link of ``named`` whose springs a bare ``link`` takes, None for the common ones.
+
+    The nearest one among its descendants (breadth first, in body order), else the nearest
+    among its ancestors.
+    """
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+    if bid < 0:
+        return None
+    frontier = [bid]
+    while frontier:
+        children = [
+            b for b in range(model.nbody) if b != 0 and int(model.body_parentid[b]) in frontier
+        ]
+        for b in children:
+            if model.body(b).name in named:
+                return model.body(b).name
+        frontier = [b for b in children if b not in frontier]
+    b = int(model.body_parentid[bid])
+    while b > 0:
+        if model.body(b).name in named:
+            return model.body(b).name
+        b = int(model.body_parentid[b])
+    return None
 
 
 def make_memory(
