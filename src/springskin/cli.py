@@ -525,6 +525,9 @@ def skin_cmd(
     obstacle: Annotated[
         float, typer.Option(help="Smallest obstacle [m]: no shell nearer than D/2 to a link.")
     ] = 0.0,
+    candidates: Annotated[
+        int, typer.Option(help="Candidate points of a layout for zones (fewer: faster).")
+    ] = 600,
 ) -> None:
     """Lay N sensors over a robot: a skin TOML; with a sensor model, what its zones see."""
     from springskin.analysis.robot_commands import skin_command
@@ -533,7 +536,7 @@ def skin_cmd(
     skin_command(
         robot, sensors, out, seed, (rest_length, threshold, range_), console,
         sensor_model=sensor_model, coverage=coverage or skin is not None, skin=skin, keep=keep,
-        q=q, shell=shell, obstacle=obstacle,
+        q=q, shell=shell, obstacle=obstacle, candidates=candidates,
     )  # fmt: skip
 
 

@@ -48,3 +48,39 @@ def test_model_works_for_a_robot_file(tmp_path: Path, arm3_xml: Path) -> None:
     assert (tmp_path / "arm3_auto24.png").exists()
     res = runner.invoke(app, ["model", str(arm3_xml), "--out", str(tmp_path), "--q", "0,1"])
     assert res.exit_code != 0 and "expected 3 values" in res.output
+
+
+def test_skin_coverage_prints_the_zones_table_and_draws_the_blind_points(tmp_path: Path) -> None:
+    out = tmp_path / "f17.toml"
+    res = runner.invoke(
+        app,
+        ["skin", "youbot", "--sensor-model", "vl53l5cx-8x8", "--skin", "full17", "--shell",
+         "0.1", "--out", str(out)],
+        terminal_width=120,
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert "widest blind" in res.output and "gripper" in res.output
+    assert (tmp_path / "f17_vl53l5cx-8x8_coverage.png").stat().st_size > 10_000
+
+
+def test_skin_for_zones_lays_out_tilted_sensors_that_load_back(tmp_path: Path, arm2_urdf: Path):
+    out = tmp_path / "arm.toml"
+    res = runner.invoke(
+        app,
+        ["skin", str(arm2_urdf), "--sensors", "4", "--sensor-model", "vl53l7cx-8x8", "--out",
+         str(out), "--coverage", "--candidates", "40"],
+        terminal_width=120,
+    )  # fmt: skip
+    assert res.exit_code == 0, res.output
+    rm = resolve_robot(arm2_urdf)
+    skin = load_skin(out, rm.info.link_names)
+    assert len(skin) == 4 and skin.name == "tof4"
+    assert "--sensor-model vl53l7cx-8x8" in out.read_text().splitlines()[0]
+    assert "seen" in res.output
+
+
+def test_skin_coverage_needs_a_time_of_flight_model() -> None:
+    res = runner.invoke(app, ["skin", "youbot", "--coverage"])
+    assert res.exit_code == 2 and "--coverage" in res.output
+    res = runner.invoke(app, ["skin", "youbot", "--sensor-model", "vl53l9"])
+    assert res.exit_code == 2 and "vl53l5cx-8x8" in res.output

@@ -104,6 +104,7 @@ def skin_command(
     q: str | None = None,
     shell: float | None = None,
     obstacle: float = 0.0,
+    candidates: int = 600,
 ) -> tuple[Path, Path]:
     """Write an automatic skin of ``sensors`` sensors for ``robot`` and its picture.
 
@@ -157,6 +158,7 @@ def skin_command(
         sk = tof_layout(
             rm.model, links, sensors, spec, qpos=qpos, threshold=f if shell is None else shell,
             rest_length=r, range=fs, keep=kept, seed=seed, obstacle=obstacle, name=f"tof{total}",
+            candidates=candidates,
         )  # fmt: skip
         default = f"{rm.name}_tof{total}.toml"
         words = [f"springskin skin {source} --sensors {sensors} --sensor-model {spec.kind}"]
@@ -169,6 +171,8 @@ def skin_command(
             words.append(f"--shell {shell:g}")
         if obstacle:
             words.append(f"--obstacle {obstacle:g}")
+        if candidates != 600:
+            words.append(f"--candidates {candidates}")
         words.append(f"--seed {seed}")
         comment = " ".join(words)
     else:
