@@ -8,7 +8,9 @@ faces pushed out by :math:`f` with quarter-cylinders along its edges and eighth-
 corners, a cylinder's its side pushed out, its caps and the quarter-tori between them; a mesh's
 triangles are pushed out along their normals (an approximation: the rounded parts at its edges
 are missing). Points within :math:`f` of another geom of the same link, inside any geom of the
-robot, or below the floor (:math:`z < 0` by default) are dropped: no obstacle can be there.
+robot, or below the floor (:math:`z < 0` by default) are dropped: no obstacle can be there;
+given the smallest obstacle's diameter :math:`D` (``obstacle``), so are the points nearer
+than :math:`D/2` to another link or to the floor, where no such obstacle can be centred.
 
 A shell point :math:`x` is *seen* when, for some sensor :math:`k` at :math:`p_k` with frame
 :math:`B_k` (rows x, y, z; z its look direction), :math:`v = B_k (x - p_k)` lies inside the
@@ -35,7 +37,9 @@ over the links' surfaces (:func:`springskin.robot.skin.auto_layout`), each along
 normal and tilted by the given angles towards ``azimuths`` directions around it; a greedy
 search adds, one at a time, the candidate that sees the most shell points not yet seen, each
 link's points weighted by one over their number (so the sum of the links' shares grows
-fastest), one sensor per candidate point. Deterministic for a seed.
+fastest), one sensor per candidate point; once nothing more can be seen it goes on for points
+seen twice. The search adds one sensor at a time, so the first k sensors of a layout of N are
+the layout of k. Deterministic for a seed.
 """
 
 from __future__ import annotations
