@@ -200,3 +200,20 @@ def test_the_shipped_real_sensor_skin_leaves_no_blind_region_wider_than_4_cm(mod
         assert cmap.seen.mean() > 0.99
     before = zone_coverage(model, full, SPEC, links, qpos=Q_CASE3, threshold=0.1, obstacle=0.04)
     assert max(r.blind_width for r in before.per_link) > 0.3  # full17 is blind to most of it
+
+
+def test_auto_n_with_a_time_of_flight_model_is_laid_out_for_its_zones(arm2_urdf) -> None:
+    from springskin.robot.resolve import resolve_robot
+    from springskin.robot.skin_source import moving_links, resolve_skin
+
+    rm = resolve_robot(arm2_urdf)
+    links = moving_links(rm.model, rm.info.link_names)
+    tof = resolve_skin("auto:3", rm.model, rm.info.link_names, sensor_model="vl53l7cx-8x8")
+    even = resolve_skin("auto:3", rm.model, rm.info.link_names, sensor_model="ideal")
+    assert tof.name == even.name == "auto3" and len(tof) == 3
+    spec = tof_spec("vl53l7cx-8x8")
+
+    def seen(skin: Skin) -> float:
+        return zone_coverage(rm.model, skin, spec, links, spacing=0.02).seen.mean()
+
+    assert seen(tof) > seen(even)
