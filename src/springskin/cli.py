@@ -529,7 +529,13 @@ def skin_cmd(
         int, typer.Option(help="Candidate points of a layout for zones (fewer: faster).")
     ] = 600,
 ) -> None:
-    """Lay N sensors over a robot: a skin TOML; with a sensor model, what its zones see."""
+    """Lay N sensors over a robot: a skin TOML, or what zones see.
+
+    With --sensor-model the sensors are placed and tilted so that the model's zones see as
+    much as they can of each link's threshold shell (--keep adds them to a skin); --coverage
+    prints, per link, the share of the shell seen and its widest blind region, and draws the
+    blind points; --skin measures a skin instead of laying one out.
+    """
     from springskin.analysis.robot_commands import skin_command
 
     _ensure_kernels()
