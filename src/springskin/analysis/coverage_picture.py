@@ -59,6 +59,8 @@ def coverage_picture(
         ax.set_proj_type(proj)
         ax.set_title(name, fontsize=11)
         ax.tick_params(labelsize=7)
+        if elev == 0.0 and azim == -90.0:  # y points into the page: its ticks only clutter
+            ax.set_yticks([])
     worst = max(cmap.per_link, key=lambda r: r.blind_width, default=None)
     share = float(seen.mean()) if len(seen) else 1.0
     sub = f"shell points seen {100 * share:.1f} %"
