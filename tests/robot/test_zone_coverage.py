@@ -208,10 +208,10 @@ def test_auto_n_with_a_time_of_flight_model_is_laid_out_for_its_zones(arm2_urdf)
 
     rm = resolve_robot(arm2_urdf)
     links = moving_links(rm.model, rm.info.link_names)
-    tof = resolve_skin("auto:3", rm.model, rm.info.link_names, sensor_model="vl53l7cx-8x8")
-    even = resolve_skin("auto:3", rm.model, rm.info.link_names, sensor_model="ideal")
-    assert tof.name == even.name == "auto3" and len(tof) == 3
     spec = tof_spec("vl53l7cx-8x8")
+    tof = resolve_skin("auto:3", rm.model, rm.info.link_names, zones=spec)
+    even = resolve_skin("auto:3", rm.model, rm.info.link_names)
+    assert tof.name == even.name == "auto3" and len(tof) == 3
 
     def seen(skin: Skin) -> float:
         return zone_coverage(rm.model, skin, spec, links, spacing=0.02).seen.mean()

@@ -19,7 +19,9 @@ field of view (:math:`v_z > 0` and :math:`|v_x|, |v_y| \le v_z \tan(\mathrm{fov}
 zones, at a distance in ``[min_range, min(range, f_s,k)]``, and the straight line from the
 sensor to it crosses none of the robot's geoms (``mujoco.mj_multiRay`` on the robot alone,
 from 1 mm out along the look direction). The simulation casts ``rays_per_zone`` rays per zone;
-coverage counts the zones' whole cones, as the part ranges them.
+coverage counts the zones' whole cones, as the part ranges them. A sensor model is a
+:class:`springskin.sensing.tof.ToFSpec` (its ``fov_deg``, ``circular``, ``min_range`` and
+``range`` are read).
 
 Per link the report gives the share of shell points seen and the *blind width*:
 
@@ -63,7 +65,6 @@ from springskin.robot.surface import (
     sample_geom_surface,
     sample_triangles,
 )
-from springskin.sensing.tof import ToFSpec
 
 __all__ = [
     "CoverageMap",
@@ -306,7 +307,7 @@ def seen_mask(
     X: np.ndarray,
     p: np.ndarray,
     n: np.ndarray,
-    spec: ToFSpec,
+    spec: Any,
     reach: float,
 ) -> np.ndarray:
     """(M,) which world points ``X`` one sensor at ``p`` looking along ``n`` sees.
@@ -469,7 +470,7 @@ def _report(
 def zone_coverage(
     model: Any,
     skin: Skin,
-    spec: ToFSpec,
+    spec: Any,
     links: Sequence[str],
     *,
     qpos: np.ndarray | None = None,
@@ -509,7 +510,7 @@ def zone_coverage(
 def sensor_masks(
     model: Any,
     skin: Skin,
-    spec: ToFSpec,
+    spec: Any,
     links: Sequence[str],
     **kw: Any,
 ) -> tuple[CoverageMap, np.ndarray]:
@@ -616,7 +617,7 @@ def tof_layout(
     model: Any,
     links: Sequence[str],
     n: int,
-    spec: ToFSpec,
+    spec: Any,
     *,
     qpos: np.ndarray | None = None,
     threshold: float = 0.15,

@@ -3,7 +3,7 @@
 ``auto:N`` spreads N sensors evenly over the collision geometry of the robot's moving links
 (:func:`springskin.robot.skin.auto_layout`; links welded to the world are left bare, since
 their sensors could not move away from anything); ``auto`` alone lays out
-:data:`AUTO_DEFAULT_N`. With a time-of-flight sensor model (``sensor_model``) the N sensors
+:data:`AUTO_DEFAULT_N`. With a time-of-flight sensor model (``zones``) the N sensors
 are placed and tilted instead so that their zones see as much of the links' threshold shells
 as they can, at the model's reference pose (:func:`springskin.robot.coverage.tof_layout`).
 The springs of an automatic skin start at :data:`AUTO_SPRINGS` and are usually set with
@@ -13,6 +13,7 @@ The springs of an automatic skin start at :data:`AUTO_SPRINGS` and are usually s
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import mujoco
 
@@ -67,7 +68,7 @@ def resolve_skin(
     *,
     base_dir: Path | None = None,
     seed: int = 0,
-    sensor_model: str | None = None,
+    zones: Any = None,
 ) -> Skin:
     """A skin for the robot of ``model``.
 
@@ -79,8 +80,8 @@ def resolve_skin(
             link_names`); a sensor's link must be one of them.
         base_dir: folder a relative skin path is resolved against.
         seed: the automatic layout's seed.
-        sensor_model: the sensors' model; a time-of-flight one lays ``auto:N`` out for its
-            zones (``ideal`` or None: spread evenly).
+        zones: a time-of-flight model (:class:`springskin.sensing.tof.ToFSpec`) that
+            ``auto:N`` is laid out for; None: spread evenly.
 
     Raises:
         InvalidName: not a preset, not a file, not ``auto``; or a sensor's link is unknown.
@@ -96,12 +97,11 @@ def resolve_skin(
     n = parse_auto(text)
     if n is not None:
         moving = moving_links(model, links) or links
-        if sensor_model is not None and sensor_model != "ideal":
+        if zones is not None:
             from springskin.robot.coverage import tof_layout
-            from springskin.sensing.tof import tof_spec
 
             return tof_layout(
-                model, moving, n, tof_spec(sensor_model), seed=seed, name=f"auto{n}", spacing=0.02,
+                model, moving, n, zones, seed=seed, name=f"auto{n}", spacing=0.02,
                 **AUTO_SPRINGS,
             )  # fmt: skip
         return auto_layout(model, moving, n, seed=seed, **AUTO_SPRINGS)

@@ -347,7 +347,7 @@ def robot_skin(
         model = resolve_robot(r.model, base_dir=base_dir).model
     try:
         skin = resolve_skin(
-            r.skin, model, links, base_dir=base_dir, seed=seed, sensor_model=sensor_model
+            r.skin, model, links, base_dir=base_dir, seed=seed, zones=zones_of(sensor_model)
         )
     except (InvalidFile, InvalidName):
         raise
@@ -359,6 +359,15 @@ def robot_skin(
         except SpringskinError as err:
             raise InvalidFile(source, f"robot[{i}].skin_params", str(err)) from None
     return skin
+
+
+def zones_of(kind: str | None) -> Any:
+    """The time-of-flight model ``auto:N`` is laid out for (None for ideal sensors)."""
+    if kind is None or kind == "ideal":
+        return None
+    from springskin.sensing.tof import tof_spec
+
+    return tof_spec(kind)
 
 
 def parse_auto_safe(spec: str) -> bool:
@@ -546,7 +555,7 @@ def with_skin(scn: Scenario, skin: str | None) -> Scenario:
         seed = scn.seed * 1009 + i
         kind = scn.sensor_model.kind
         old = resolve_skin(r.skin, rm.model, links, base_dir=scn.base_dir, seed=seed)
-        new = resolve_skin(skin, rm.model, links, seed=seed, sensor_model=kind)
+        new = resolve_skin(skin, rm.model, links, seed=seed, zones=zones_of(kind))
         per_link = {k: dict(v) for k, v in (r.skin_per_link or {}).items()}
         named = set(per_link)
         for link in dict.fromkeys(new.links):
