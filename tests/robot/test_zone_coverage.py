@@ -217,3 +217,14 @@ def test_auto_n_with_a_time_of_flight_model_is_laid_out_for_its_zones(arm2_urdf)
         return zone_coverage(rm.model, skin, spec, links, spacing=0.02).seen.mean()
 
     assert seen(tof) > seen(even)
+
+
+def test_bad_shells_and_springs_are_clear_errors(model) -> None:
+    from springskin.errors import SpringskinError
+
+    with pytest.raises(SpringskinError, match="threshold"):
+        zone_coverage(model, preset("full17"), SPEC, ARM, threshold=-0.1)
+    with pytest.raises(SpringskinError, match="obstacle"):
+        zone_coverage(model, preset("full17"), SPEC, ARM, threshold=0.1, obstacle=math.nan)
+    with pytest.raises(SpringskinError, match="rest_length"):
+        tof_layout(model, ARM, 2, SPEC, threshold=0.3, rest_length=0.2)

@@ -55,10 +55,16 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from pydantic import ValidationError
 
 from springskin.control.frames import sensor_axes
 from springskin.errors import InvalidName, InvalidParameter
-from springskin.robot.skin import SensorSpec, Skin, auto_layout
+from springskin.robot.skin import (
+    SensorSpec,
+    Skin,
+    auto_layout,
+    validation_error_to_invalid_file,
+)
 from springskin.robot.surface import (
     geom_signed_distance,
     mesh_triangles,
@@ -408,6 +414,15 @@ def posed_data(model: Any, qpos: np.ndarray | None) -> Any:
     return data
 
 
+def _check_shell(threshold: float | None, obstacle: float, spacing: float) -> None:
+    """Shell distance >= 0, obstacle >= 0, spacing > 0 (finite), or an InvalidParameter."""
+    for name, v, low in (("threshold", threshold, 0.0), ("obstacle", obstacle, 0.0)):
+        if v is not None and not (math.isfinite(v) and v >= low):
+            raise InvalidParameter(name, f"a finite distance >= 0 [m], got {v}")
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise InvalidParameter("spacing", f"a finite distance > 0 [m], got {spacing}")
+
+
 def _thresholds(skin: Skin | None, links: Sequence[str], threshold: float | None) -> list[float]:
     if threshold is not None:
         return [float(threshold)] * len(links)
@@ -519,6 +534,7 @@ def sensor_masks(
     The masks give the coverage of any subset of the sensors without casting again
     (:func:`subset_coverage`).
     """
+    _check_shell(kw.get("threshold"), kw.get("obstacle", 0.0), kw.get("spacing", SPACING))
     data = posed_data(model, kw.get("qpos"))
     fs = _thresholds(skin, links, kw.get("threshold"))
     X, owner = _shells(
@@ -664,10 +680,14 @@ def tof_layout(
     """
     if n < 1:
         raise InvalidParameter("n", f"at least 1 sensor, got {n}")
-    SensorSpec(
-        name="t", link="t", position=(0, 0, 0), normal=(0, 0, 1), rest_length=rest_length,
-        threshold=threshold, range=range,
-    )  # fmt: skip
+    try:
+        SensorSpec(
+            name="t", link="t", position=(0, 0, 0), normal=(0, 0, 1), rest_length=rest_length,
+            threshold=threshold, range=range,
+        )  # fmt: skip
+    except ValidationError as err:
+        raise validation_error_to_invalid_file("tof_layout", err, {}) from None
+    _check_shell(threshold, obstacle, spacing)
     data = posed_data(model, qpos)
     fs = [float(threshold)] * len(links)
     X, owner = _shells(model, data, links, fs, spacing, seed, floor, obstacle)
