@@ -43,6 +43,8 @@ __all__ = [
     "memory_on",
     "memory_params",
     "with_memory",
+    "with_skin",
+    "inherited_link",
     "reach_gap",
     "robot_skin",
     "scenario_skin",
@@ -326,6 +328,7 @@ def robot_skin(
     i: int = 0,
     model: mujoco.MjModel | None = None,
     seed: int = 0,
+    sensor_model: str | None = None,
 ) -> Skin:
     """A robot's skin: a preset, a file (relative to ``base_dir``) or ``auto:N``, with overrides.
 
@@ -340,6 +343,8 @@ def robot_skin(
         model: the robot's compiled model (for ``auto:N``; resolved from ``r.model`` when
             None).
         seed: the automatic layout's seed.
+        sensor_model: the scenario's sensor model (a time-of-flight one lays ``auto:N`` out
+            for its zones).
 
     Raises:
         InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
@@ -349,7 +354,9 @@ def robot_skin(
     if model is None and parse_auto_safe(r.skin):
         model = resolve_robot(r.model, base_dir=base_dir).model
     try:
-        skin = resolve_skin(r.skin, model, links, base_dir=base_dir, seed=seed)
+        skin = resolve_skin(
+            r.skin, model, links, base_dir=base_dir, seed=seed, zones=zones_of(sensor_model)
+        )
     except (InvalidFile, InvalidName):
         raise
     except SpringskinError as err:
@@ -362,6 +369,15 @@ def robot_skin(
     return skin
 
 
+def zones_of(kind: str | None) -> Any:
+    """The time-of-flight model ``auto:N`` is laid out for (None for ideal sensors)."""
+    if kind is None or kind == "ideal":
+        return None
+    from springskin.sensing.tof import tof_spec
+
+    return tof_spec(kind)
+
+
 def parse_auto_safe(spec: str) -> bool:
     """Whether a skin field asks for an automatic layout (``auto`` or ``auto:...``)."""
     return spec == "auto" or spec.startswith("auto:")
@@ -370,8 +386,9 @@ def parse_auto_safe(spec: str) -> bool:
 def scenario_skin(scn: Scenario, i: int, links: tuple[str, ...]) -> Skin:
     """The skin of the scenario's robot ``i`` (see :func:`robot_skin`)."""
     return robot_skin(
-        scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i, seed=scn.seed * 1009 + i
-    )
+        scn.robot[i], links, base_dir=scn.base_dir, source=scn.source, i=i,
+        seed=scn.seed * 1009 + i, sensor_model=scn.sensor_model.kind,
+    )  # fmt: skip
 
 
 def make_run(
@@ -406,6 +423,7 @@ def make_run(
         i=i,
         model=rm.model,
         seed=scn.seed * 1009 + i,
+        sensor_model=scn.sensor_model.kind,
     )
     qdot_max = (
         np.asarray(r.limits.qdot_max, float) if r.limits.qdot_max is not None else rm.qdot_max
@@ -514,6 +532,75 @@ def with_memory(scn: Scenario, on: bool | None) -> Scenario:
         for r in scn.robot
     ]
     return scn.model_copy(update={"robot": robots})
+
+
+def with_skin(scn: Scenario, skin: str | None) -> Scenario:
+    """A copy of a scenario with every robot on another skin (None: unchanged).
+
+    The robots' ``skin_params``, ``skin_per_link`` and sensor switches stay, so the case's
+    springs apply to the new skin's sensors (a switched sensor must be in it). A link that the
+    scenario's own skin leaves bare and its ``skin_per_link`` does not name takes the springs
+    of the nearest link it names along the chain towards the tip (the youBot's wrist those of
+    the gripper, its shoulder those of arm link 2), else towards the base, else the common
+    ``skin_params`` (:func:`inherited_link`). A skin file that exists from the working folder
+    is taken from there, not from the scenario's folder.
+
+    Raises:
+        InvalidName: neither a preset, nor an existing file, nor ``auto:N``.
+    """
+    if skin is None:
+        return scn
+    from springskin.robot.skin import PRESET_NAMES
+
+    p = Path(skin)
+    if skin not in PRESET_NAMES and not parse_auto_safe(skin):
+        if not p.is_file():
+            raise InvalidName("skin preset or file", skin, PRESET_NAMES + ("auto:N",))
+        skin = str(p.resolve())
+    robots = []
+    for i, r in enumerate(scn.robot):
+        rm = resolve_robot(r.model, base_dir=scn.base_dir)
+        links = rm.info.link_names
+        seed = scn.seed * 1009 + i
+        kind = scn.sensor_model.kind
+        old = resolve_skin(r.skin, rm.model, links, base_dir=scn.base_dir, seed=seed)
+        new = resolve_skin(skin, rm.model, links, seed=seed, zones=zones_of(kind))
+        per_link = {k: dict(v) for k, v in (r.skin_per_link or {}).items()}
+        named = set(per_link)
+        for link in dict.fromkeys(new.links):
+            if link in named or link in old.links:
+                continue
+            src = inherited_link(rm.model, link, named)
+            if src is not None:
+                per_link[link] = dict(per_link[src])
+        robots.append(r.model_copy(update={"skin": skin, "skin_per_link": per_link}))
+    return scn.model_copy(update={"robot": robots})
+
+
+def inherited_link(model: mujoco.MjModel, link: str, named: set[str]) -> str | None:
+    """The link of ``named`` whose springs a bare ``link`` takes, None for the common ones.
+
+    The nearest one among its descendants (breadth first, in body order), else the nearest
+    among its ancestors.
+    """
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link)
+    if bid < 0:
+        return None
+    frontier = [bid]
+    while frontier:
+        children = [
+            b for b in range(model.nbody) if b != 0 and int(model.body_parentid[b]) in frontier
+        ]
+        for b in children:
+            if model.body(b).name in named:
+                return model.body(b).name
+        frontier = [b for b in children if b not in frontier]
+    b = int(model.body_parentid[bid])
+    while b > 0:
+        if model.body(b).name in named:
+            return model.body(b).name
+        b = int(model.body_parentid[b])
+    return None
 
 
 def make_memory(
