@@ -180,10 +180,27 @@ def test_a_frame_is_taken_once_and_points_grow_with_age(jit):
     np.testing.assert_allclose([r0[0], r1[0], r2[0]], [spread, spread + 0.02, spread + 0.05])
 
 
+TRACKING = {"speed_max": 1.0, "speed_window_s": 0.004, "speed_band": 0.0, "speed_band_rel": 0.0}
+
+
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1))
-def test_kernel_and_reference_agree(seed):
-    """Random frames of three 4x4 sensors on a moving robot: the same points on both."""
+@given(seed=st.integers(0, 2**31 - 1), tracking=st.booleans())
+def test_kernel_and_reference_agree(seed, tracking):
+    """Random frames of three 4x4 sensors on a moving robot: the same points on both, and with
+    the tracking of approaching obstacles on (a short window, no band) the same closing speeds
+    and growth rates."""
+    compare_backends(seed, tracking)
+
+
+def test_the_backends_are_compared_on_approaches():
+    """The random frames above do hold approaches (else the tracking went uncompared)."""
+    assert sum(compare_backends(seed, True) for seed in range(5)) >= 3
+
+
+def compare_backends(seed: int, tracking: bool) -> bool:
+    """Run both backends on one random sequence; whether any point was seen approaching."""
+    extra = TRACKING if tracking else {}
+    seen_moving = False
     rng = np.random.default_rng(seed)
     axes, clear, spread = zone_geometry(tof_spec("vl53l5cx-4x4"))
     N = 3
@@ -193,7 +210,7 @@ def test_kernel_and_reference_agree(seed):
             np.repeat(clear[None], N, 0),
             np.repeat(spread[None], N, 0),
             np.full(N, 1.0),
-            MemoryParams(capacity=40, retention_s=0.05, history=16, spread=True),
+            MemoryParams(capacity=40, retention_s=0.05, history=16, spread=True, **extra),
             jit=jit,
         )
         for jit in (False, True)
@@ -214,9 +231,15 @@ def test_kernel_and_reference_agree(seed):
         for m in mems:
             m.update(t, pos, nrm, fr)
         a, b = mems
+        seen_moving |= bool(np.any(a.rate[a.alive] > 0))
         np.testing.assert_array_equal(a.alive, b.alive)
         np.testing.assert_allclose(a.pos[a.alive], b.pos[b.alive], atol=1e-12)
         np.testing.assert_allclose(a.radius[a.alive], b.radius[b.alive], atol=1e-12)
+        np.testing.assert_allclose(a.speed, b.speed, atol=1e-9)
+        np.testing.assert_allclose(a.rate[a.alive], b.rate[b.alive], atol=1e-9)
+        np.testing.assert_array_equal(a.direct[a.alive], b.direct[b.alive])
+        np.testing.assert_allclose(a.points(t + 0.01)[1], b.points(t + 0.01)[1], atol=1e-9)
+    return seen_moving
 
 
 def test_zone_geometry_nests_the_zone_between_its_cones():
@@ -245,3 +268,96 @@ def test_bad_parameters_are_refused():
         mem.update(0.0, np.zeros((2, 3)), np.zeros((2, 3)), None)
     with pytest.raises(InvalidParameter, match="zone_axes"):
         SkinMemory(np.zeros((2, 3)), np.zeros((2, 1)), np.zeros((2, 1)), np.zeros(2))
+
+
+# -- approaching obstacles ----------------------------------------------------------------------
+
+
+def approach(jit: bool, speed: float, drive: float = 0.0, **kw) -> SkinMemory:
+    """One zone along +x at 15 Hz for 1 s: a surface that closes in at ``speed`` while the
+    sensor drives towards it at ``drive`` (the zone sees the two together)."""
+    params = {"speed_max": 1.0, "approach_speed": 0.3, "approach_max": 0.6, **kw}
+    mem = one_zone_memory(jit, half_deg=3.0, **params)
+    n = np.array([[1.0, 0.0, 0.0]])
+    for j in range(16):
+        t = j / 15.0
+        s = np.array([[drive * t, 0.0, 0.0]])
+        mem.update(t, s, n, frame(j, t, 1.0 - (speed + drive) * t))
+    return mem
+
+
+@JITS
+def test_an_approaching_point_grows_at_its_closing_speed(jit):
+    """A surface closing in at 0.5 m/s: the zone's closing speed is 0.5 m/s, the newest point
+    grows with its age at it (up to approach_max); without the tracking it does not grow."""
+    mem = approach(jit, 0.5)
+    assert mem.speed[0, 0] == pytest.approx(0.5, abs=1e-9)
+    t_last = 15 / 15.0
+    newest = int(np.argmax(np.where(mem.alive, mem.seen_t, -np.inf)))
+    assert mem.rate[newest] == pytest.approx(0.5, abs=1e-9)
+    pos, rad = mem.points(t_last + 0.4)
+    i = int(np.argmin(np.linalg.norm(pos - mem.pos[newest], axis=1)))
+    assert rad[i] == pytest.approx(0.2, abs=1e-9)
+    assert mem.points(t_last + 5.0)[1].max() == pytest.approx(0.6)  # approach_max
+    off = approach(jit, 0.5, speed_max=0.0)
+    assert np.all(off.rate == 0) and np.all(off.points(t_last + 0.4)[1] == 0)
+
+
+@JITS
+def test_a_slow_approach_grows_at_the_approach_speed(jit):
+    """Closing at 0.1 m/s (3.3 cm a window, beyond the 1 cm band): at least approach_speed."""
+    mem = approach(jit, 0.1, speed_band=0.01, speed_band_rel=0.0)
+    assert mem.speed[0, 0] == pytest.approx(0.1, abs=1e-9)
+    assert set(np.round(mem.rate[mem.alive & (mem.rate > 0)], 9)) == {0.3}
+
+
+@JITS
+def test_a_standing_obstacle_the_sensor_drives_at_is_not_approaching(jit):
+    """The sensor drives at a standing surface at 0.5 m/s: its distance falls as fast as an
+    approaching one's, but both frames are placed with their own poses: no closing speed,
+    the point placed exactly where the surface stands and not grown."""
+    mem = one_zone_memory(jit, half_deg=3.0, speed_max=1.0)
+    n = np.array([[1.0, 0.0, 0.0]])
+    for j in range(16):
+        t = j / 15.0
+        mem.update(t, np.array([[0.5 * t, 0.0, 0.0]]), n, frame(j, t, 1.0 - 0.5 * t))
+    assert np.all(mem.speed == 0) and np.all(mem.rate == 0)
+    pos, rad = mem.points(3.0)
+    np.testing.assert_allclose(pos, [[1.0, 0.0, 0.0]], atol=1e-12)
+    assert np.all(rad == 0)
+
+
+@JITS
+def test_the_points_around_an_approach_are_one_obstacle(jit):
+    """Two other sensors saw standing points once: one 14 cm from where the surface is first
+    seen approaching (within track_radius: the same obstacle, it grows with it), one 60 cm
+    away (it does not)."""
+    axes = np.array([[[0.0, 0.0, 1.0]]] * 3)
+    ang = np.full((3, 1), math.radians(3.0))
+    mem = SkinMemory(
+        axes, ang, ang, np.full(3, 2.0), MemoryParams(speed_max=1.0, track_radius=0.3), jit=jit
+    )
+    s = np.array([[0.0, 0.0, 0.0], [0.8, -0.1, 0.0], [1.5, -0.1, 0.0]])
+    n = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0]])
+    for j in range(16):
+        t = j / 15.0
+        fr = ZoneFrames(
+            np.array([j, 0, 0]), np.array([t, 0.0, 0.0]), np.array([[1.0 - 0.5 * t], [0.2], [0.2]])
+        )
+        mem.update(t, s, n, fr)
+    pos, rate = mem.pos[mem.alive], mem.rate[mem.alive]
+
+    def rate_at(p):
+        i = np.flatnonzero(np.linalg.norm(pos - p, axis=1) < 1e-9)
+        assert i.size == 1
+        return rate[i[0]]
+
+    assert rate_at([0.8, 0.1, 0.0]) == pytest.approx(0.5, abs=1e-9)
+    assert rate_at([1.5, 0.1, 0.0]) == 0.0
+
+
+def test_tracking_parameters_are_checked_and_off_by_default():
+    assert MemoryParams().speed_max == 0.0
+    for name in ("speed_max", "speed_band", "approach_max", "track_radius"):
+        with pytest.raises(InvalidParameter, match=f"memory.{name}"):
+            MemoryParams(**{name: -0.1})

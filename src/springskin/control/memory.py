@@ -42,6 +42,19 @@ grows with its age at ``obstacle_speed`` (an assumed bound on obstacle speeds [m
 and those no ray reaches expire after ``retention_s``. The springs see
 :math:`d = \lVert p - p_o\rVert - \rho`, the radius :math:`\rho` subtracted.
 
+Approaching obstacles (``speed_max > 0``; off by default). Every ``speed_window_s`` each
+sensor's frame is compared with its reference frame, the one taken a window before: a return
+that lies in the space the reference saw free (within a reference zone's clearing cone, or
+its own zone's circumscribing cone, nearer than that zone's distance) by more than the band
+``speed_band + speed_band_rel * d`` came nearer than anything there was, at the closing speed
+:math:`c = e / (t_{kj} - t_{ref})` of its depth :math:`e` (at most ``speed_max``). Both frames
+are placed with their own sensor poses, so the sensor's own motion is not counted, and a
+standing surface, which the reference's rays would have met, gives none. A point so seen
+(and every point within ``track_radius`` of it, the same obstacle; and a later return within
+``track_radius`` of such a point) grows with its age at :math:`\max(c,` ``approach_speed``
+:math:`)`, up to ``approach_max``, instead of ``obstacle_speed``; a refreshed point keeps its
+rate. A standing point's rate is 0: its radius is exactly as without the tracking.
+
 Self-returns are not remembered because the sensing system's self-mask already discards the
 zones the robot's own geometry explains. They arrive as no-target zones, indistinguishable
 from empty ones, yet their rays stopped at the robot's own link: such a zone must not clear
@@ -84,6 +97,19 @@ class MemoryParams:
         inflate_max: the largest growth of a point's radius with age [m].
         history: how many sensor poses (one per update) are kept for placing late frames.
         spread: give each point the radius of its zone's cone at its distance (False: 0).
+        speed_max: the fastest closing speed a zone's returns are credited with [m/s]; 0
+            switches the tracking of moving obstacles off.
+        speed_window_s: the time between the two frames of a sensor whose returns give its
+            zones' closing speeds [s].
+        speed_band: a return counts as an approach only when it lies this much inside the
+            space the earlier frame saw free, plus ``speed_band_rel`` times its distance [m]
+            (the sensor noise of both frames, about 3 sigma of their difference).
+        speed_band_rel: the band's growth with the return's distance [m/m].
+        approach_speed: the slowest a point seen approaching is assumed to move: its radius
+            grows with its age at its zone's closing speed, at least this [m/s].
+        approach_max: the largest growth of an approaching point's radius [m].
+        track_radius: the points within this of a return seen approaching, and the later
+            returns within it of such a return, are taken as the same moving obstacle [m].
     """
 
     retention_s: float = 3.0
@@ -94,9 +120,28 @@ class MemoryParams:
     inflate_max: float = 0.1
     history: int = 256
     spread: bool = False
+    speed_max: float = 0.0
+    speed_window_s: float = 0.2
+    speed_band: float = 0.03
+    speed_band_rel: float = 0.03
+    approach_speed: float = 0.3
+    approach_max: float = 0.6
+    track_radius: float = 0.3
 
     def __post_init__(self) -> None:
-        for name in ("retention_s", "merge_radius", "clear_margin", "obstacle_speed"):
+        for name in (
+            "retention_s",
+            "merge_radius",
+            "clear_margin",
+            "obstacle_speed",
+            "speed_max",
+            "speed_window_s",
+            "speed_band",
+            "speed_band_rel",
+            "approach_speed",
+            "approach_max",
+            "track_radius",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise InvalidParameter(f"memory.{name}", f"a finite number >= 0, got {v!r}")
@@ -187,22 +232,40 @@ class SkinMemory:
         self.axes, self.reach, self.empty_reach = axes, rch, empty
         self.cos_clear = np.cos(clear)
         self.sin_spread = np.sin(spr) if self.params.spread else np.zeros_like(spr)
+        self.cos_spread = np.cos(spr)
         p = self.params
         self._fpar = np.array(
-            [p.retention_s, p.merge_radius, p.clear_margin, p.obstacle_speed, p.inflate_max]
-        )
+            [
+                p.retention_s, p.merge_radius, p.clear_margin, p.obstacle_speed, p.inflate_max,
+                p.speed_max, p.speed_window_s, p.speed_band, p.speed_band_rel, p.approach_speed,
+                p.track_radius,
+            ]
+        )  # fmt: skip
         c, h = p.capacity, p.history
         self.pos = np.zeros((c, 3))
         self.seen_t = np.zeros(c)
         self.radius = np.zeros(c)  # the spread radius of the return
         self.alive = np.zeros(c, np.bool_)
+        #: how fast each point's radius grows with its age [m/s]: its zone's closing speed
+        #: (at least ``approach_speed``) when it was seen approaching, else 0
+        self.rate = np.zeros(c)
+        #: whether a point's own zone saw it approaching (points within ``track_radius`` of
+        #: such a point, and the returns near it, approach too: one moving obstacle)
+        self.direct = np.zeros(c, np.bool_)
+        # each sensor's reference frame for the closing speeds: sample time, pose, zones
+        self.ref_t = np.full(n, -np.inf)
+        self.ref_pos = np.zeros((n, 3))
+        self.ref_nrm = np.zeros((n, 3))
+        self.ref_d = np.full((n, z), np.nan)
+        #: (N, Z) each zone's closing speed from its sensor's last two reference frames [m/s]
+        self.speed = np.zeros((n, z))
         self.hist_t = np.zeros(h)
         self.hist_pos = np.zeros((h, n, 3))
         self.hist_nrm = np.zeros((h, n, 3))
         self._ipar = np.zeros(2, np.int64)  # [head, count] of the pose ring
         self.last_frame = np.full(n, -1, np.int64)
-        #: ``[obstacle_speed, inflate_max]``: how a point's radius grows with its age
-        self.grow = np.array([p.obstacle_speed, p.inflate_max])
+        #: ``[obstacle_speed, inflate_max, approach_max]``: how a point's radius grows with age
+        self.grow = np.array([p.obstacle_speed, p.inflate_max, p.approach_max])
         self.jit = jit_enabled() if jit is None else bool(jit)
         if self.jit:
             from springskin.control import _memory_kernel
@@ -225,8 +288,13 @@ class SkinMemory:
         """Forget every point, pose and frame."""
         self.alive[:] = False
         self.seen_t[:] = -np.inf
+        self.rate[:] = 0.0
+        self.direct[:] = False
         self._ipar[:] = (-1, 0)
         self.last_frame[:] = -1
+        self.ref_t[:] = -np.inf
+        self.ref_d[:] = np.nan
+        self.speed[:] = 0.0
 
     @property
     def count(self) -> int:
@@ -274,11 +342,14 @@ class SkinMemory:
 
         Returns:
             ``(pos, radius)``: (M, 3) [m] and (M,) [m], the spread radius plus the growth
-            with age, ``min(obstacle_speed * (t - seen), inflate_max)``.
+            with age: the larger of ``min(obstacle_speed * age, inflate_max)`` and, for a point
+            seen approaching, ``min(rate * age, approach_max)`` (age ``t - seen``).
         """
         idx = np.flatnonzero(self.alive)
         p = self.params
-        grow = np.minimum(p.obstacle_speed * np.maximum(t - self.seen_t[idx], 0.0), p.inflate_max)
+        age = np.maximum(t - self.seen_t[idx], 0.0)
+        grow = np.minimum(p.obstacle_speed * age, p.inflate_max)
+        grow = np.maximum(grow, np.minimum(self.rate[idx] * age, p.approach_max))
         return self.pos[idx], self.radius[idx] + grow
 
     # -- the two backends --------------------------------------------------------------------
@@ -292,6 +363,7 @@ class SkinMemory:
             np.ascontiguousarray(zones, dtype=float),
             self.axes,
             self.cos_clear,
+            self.cos_spread,
             self.sin_spread,
             self.reach,
             self.empty_reach,
@@ -305,6 +377,13 @@ class SkinMemory:
             self.seen_t,
             self.radius,
             self.alive,
+            self.rate,
+            self.direct,
+            self.ref_t,
+            self.ref_pos,
+            self.ref_nrm,
+            self.ref_d,
+            self.speed,
         )
 
     def _pose_at(self, k: int, ts: float) -> tuple[np.ndarray, np.ndarray] | None:
@@ -325,9 +404,53 @@ class SkinMemory:
             newer = i
         return None
 
+    def _closing_speeds(self, k: int, ts: float, s: np.ndarray, nv: np.ndarray, dirs, dz) -> None:
+        """Sensor k's zones' closing speeds against its reference frame (numpy reference).
+
+        Once ``speed_window_s`` has passed since the reference frame, each zone's return of
+        this frame is compared with the space the reference frame saw free: the reference's
+        zones whose clearing cones hold it, each free up to its distance (as when clearing).
+        A return that far inside by more than the band came nearer than anything there was:
+        the zone's closing speed is that depth over the time between the frames (at most
+        ``speed_max``); any other return's is zero. The frame becomes the new reference.
+        """
+        fp = self._fpar
+        smax, window, band0, band1 = fp[5], fp[6], fp[7], fp[8]
+        rt = self.ref_t[k]
+        el = ts - rt
+        if rt > -np.inf and el < window - TIME_TOL:
+            return  # the speeds of the last window hold
+        speed = self.speed[k]
+        speed[:] = 0.0
+        if rt > -np.inf and el > 0.0:
+            reach = self.reach[k]
+            ok = dz <= reach  # finite and within the reach: a point
+            rdirs = self.axes[k] @ sensor_basis(self.ref_nrm[k])
+            rd = self.ref_d[k]
+            upto = np.where(rd < np.inf, np.minimum(rd, reach), self.empty_reach[k])
+            upto = np.where(rd == rd, upto, -np.inf)  # a failed zone saw nothing free
+            p = s + np.where(ok, dz, 0.0)[:, None] * dirs
+            rel = p - self.ref_pos[k]
+            dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
+            ok &= dist > 0.0
+            cos = (rel @ rdirs.T) / np.where(ok, dist, 1.0)[:, None]
+            within = cos >= self.cos_clear[k][None, :]
+            # its own zone: anywhere within the cone circumscribing it
+            own = np.arange(self.n_zones)
+            within[own, own] |= cos[own, own] >= self.cos_spread[k]
+            depth = np.where(within, upto[None, :] - dist[:, None], -np.inf)
+            e = depth.max(axis=1)
+            hit = ok & (e > band0 + band1 * np.where(ok, dz, 0.0))
+            speed[hit] = np.minimum(e[hit] / el, smax)
+        self.ref_t[k] = ts
+        self.ref_pos[k] = s
+        self.ref_nrm[k] = nv
+        self.ref_d[k] = dz
+
     def _update_numpy(self, t, pos, nrm, frame, sample_t, zones) -> None:
         """:meth:`update` in numpy, vectorized over the points (the kernel's reference)."""
         retention, merge, margin = self._fpar[0], self._fpar[1], self._fpar[2]
+        track, floor, track2 = self._fpar[5] > 0.0, self._fpar[9], self._fpar[10] ** 2
         h = self.hist_t.shape[0]
         head = (int(self._ipar[0]) + 1) % h
         self._ipar[0] = head
@@ -348,6 +471,8 @@ class SkinMemory:
             s, nv = pose
             dirs = self.axes[k] @ sensor_basis(nv)  # (Z, 3) world zone axes
             dz = zones[k]
+            if track:
+                self._closing_speeds(k, ts, s, nv, dirs, dz)
             # clear: every point a zone's rays passed through
             rel = P - s
             dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
@@ -371,11 +496,24 @@ class SkinMemory:
                 p = s + d * dirs[z]
                 gap = np.where(alive, np.sum((P - p) ** 2, axis=1), np.inf)
                 i = int(np.argmin(gap))
+                within = gap <= track2
+                ahead = within & self.direct
+                near = float(self.rate[ahead].max()) if ahead.any() else 0.0
+                own = float(self.speed[k, z])
+                c = own if own > 0.0 else near
                 if gap[i] > merge * merge:
                     free = np.flatnonzero(~alive)
                     i = int(free[0]) if free.size else int(np.argmin(self.seen_t))
+                    origin = own > 0.0
+                else:  # a refreshed point stays approaching
+                    c = max(c, float(self.rate[i]))
+                    origin = own > 0.0 or bool(self.direct[i])
+                if own > 0.0:  # the points around a return seen approaching: one obstacle
+                    self.rate[within] = np.maximum(self.rate[within], max(own, floor))
                 P[i] = p
                 self.seen_t[i] = ts
                 self.radius[i] = d * self.sin_spread[k, z]
+                self.rate[i] = max(c, floor) if c > 0.0 else 0.0
+                self.direct[i] = origin
                 alive[i] = True
         alive &= (t - self.seen_t) <= retention

@@ -70,6 +70,7 @@ def closest_pairs_memory(
     seen_t: np.ndarray,
     spread: np.ndarray,
     alive: np.ndarray,
+    rate: np.ndarray,
     grow: np.ndarray,
     t: float,
     pos: np.ndarray,
@@ -85,8 +86,9 @@ def closest_pairs_memory(
 ) -> None:
     """:func:`closest_pairs` on a memory's own arrays: its live points, radii grown with age.
 
-    ``grow`` is ``[obstacle_speed, inflate_max]``; a point's radius is its spread radius plus
-    ``min(obstacle_speed * max(t - seen, 0), inflate_max)``, as
+    ``grow`` is ``[obstacle_speed, inflate_max, approach_max]``; a point's radius is its
+    spread radius plus the larger of ``min(obstacle_speed * age, inflate_max)`` and
+    ``min(rate * age, approach_max)``, age ``max(t - seen, 0)``, as
     :meth:`springskin.control.memory.SkinMemory.points`. ``pos`` and ``rot`` are MjData's
     ``geom_xpos`` and ``geom_xmat`` (every geom); ``rows`` the G geoms' rows in them.
     """
@@ -97,12 +99,13 @@ def closest_pairs_memory(
         dist[g] = np.inf
         link[g, 0], link[g, 1], link[g, 2] = pos[r, 0], pos[r, 1], pos[r, 2]
         direc[g, 0] = direc[g, 1] = direc[g, 2] = 0.0
-    speed, cap = grow[0], grow[1]
+    speed, cap, amax = grow[0], grow[1], grow[2]
     for k in range(P.shape[0]):
         if not alive[k]:
             continue
         p0, p1, p2 = P[k, 0], P[k, 1], P[k, 2]
-        rk = spread[k] + min(speed * max(t - seen_t[k], 0.0), cap)
+        age = max(t - seen_t[k], 0.0)
+        rk = spread[k] + max(min(speed * age, cap), min(rate[k] * age, amax))
         for g in range(n_geoms):
             r = rows[g]
             c0, c1, c2 = p0 - pos[r, 0], p1 - pos[r, 1], p2 - pos[r, 2]

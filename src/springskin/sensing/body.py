@@ -138,7 +138,8 @@ class BodyGeoms:
         link, dist, direc = np.empty((G, 3)), np.empty(G), np.empty((G, 3))
         par, ints = self.shapes.kernel_tables
         self._kernel_memory(
-            memory.pos, memory.seen_t, memory.radius, memory.alive, memory.grow, float(t),
+            memory.pos, memory.seen_t, memory.radius, memory.alive, memory.rate,
+            memory.grow, float(t),
             geom_xpos, geom_xmat, ids, self.rbound, self.reach, par, ints, link, dist, direc,
         )  # fmt: skip
         return link, dist, direc

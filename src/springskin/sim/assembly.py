@@ -535,6 +535,13 @@ def make_memory(
             obstacle_speed=spec.obstacle_speed,
             inflate_max=spec.inflate_max,
             spread=spec.spread,
+            speed_max=spec.speed_max,
+            speed_window_s=spec.speed_window_s,
+            speed_band=spec.speed_band,
+            speed_band_rel=spec.speed_band_rel,
+            approach_speed=spec.approach_speed,
+            approach_max=spec.approach_max,
+            track_radius=spec.track_radius,
         )
         springs = None
         if spec.threshold is not None:

@@ -356,6 +356,39 @@ class MemorySpec(_Strict):
     spread: bool = Field(
         default=False, description="give each point the radius of its zone's cone at its distance"
     )
+    speed_max: float = Field(
+        default=0.0,
+        ge=0,
+        description="tell approaching obstacles apart: the fastest closing speed a zone's "
+        "returns are credited with; 0: off (see docs/memory.md) [m/s]",
+    )
+    speed_window_s: float = Field(
+        default=0.2, ge=0, description="time between the two frames that give a closing speed [s]"
+    )
+    speed_band: float = Field(
+        default=0.03,
+        ge=0,
+        description="a return is an approach when this much inside what the earlier frame saw "
+        "free, plus speed_band_rel x its distance [m]",
+    )
+    speed_band_rel: float = Field(
+        default=0.03, ge=0, description="the approach band's growth with distance [m/m]"
+    )
+    approach_speed: float = Field(
+        default=0.3,
+        ge=0,
+        description="a point seen approaching grows with age at its closing speed, at least this "
+        "[m/s]",
+    )
+    approach_max: float = Field(
+        default=0.6, ge=0, description="the most an approaching point grows with age [m]"
+    )
+    track_radius: float = Field(
+        default=0.3,
+        ge=0,
+        description="points within this of a return seen approaching approach too (one moving "
+        "obstacle) [m]",
+    )
     self_springs: bool | None = Field(
         default=None,
         description="also spring each geom from the robot's own geoms more than two jointed "
