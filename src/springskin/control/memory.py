@@ -98,18 +98,23 @@ class MemoryParams:
         history: how many sensor poses (one per update) are kept for placing late frames.
         spread: give each point the radius of its zone's cone at its distance (False: 0).
         speed_max: the fastest closing speed a zone's returns are credited with [m/s]; 0
-            switches the tracking of moving obstacles off.
+            (the default) switches the tracking of approaching obstacles off: on, it costs
+            case 5 its goal (docs/memory.md, "Moving obstacles").
         speed_window_s: the time between the two frames of a sensor whose returns give its
-            zones' closing speeds [s].
+            zones' closing speeds [s] (0.2 s: three frames of the 8x8 zones at 15 Hz).
         speed_band: a return counts as an approach only when it lies this much inside the
             space the earlier frame saw free, plus ``speed_band_rel`` times its distance [m]
-            (the sensor noise of both frames, about 3 sigma of their difference).
+            (3 cm + 3 %: about three standard deviations of the difference of two VL53L5CX
+            frames, sigma 5 mm + 1 % each, at 0.5 to 1 m).
         speed_band_rel: the band's growth with the return's distance [m/m].
         approach_speed: the slowest a point seen approaching is assumed to move: its radius
-            grows with its age at its zone's closing speed, at least this [m/s].
-        approach_max: the largest growth of an approaching point's radius [m].
+            grows with its age at its zone's closing speed, at least this [m/s] (0.3 m/s, the
+            walking people of case 2).
+        approach_max: the largest growth of an approaching point's radius [m] (0.6 m: case 2's
+            person walks unseen for about 2 s at 0.3 m/s).
         track_radius: the points within this of a return seen approaching, and the later
-            returns within it of such a return, are taken as the same moving obstacle [m].
+            returns within it of such a return, are taken as the same moving obstacle [m]
+            (0.3 m: about a person's width, 0.4 m in case 2).
     """
 
     retention_s: float = 3.0
