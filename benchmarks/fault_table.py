@@ -17,9 +17,9 @@ import time
 from pathlib import Path
 
 from springskin.analysis.metrics import run_metrics
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import FaultSpec, HealthSpec, resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 CASE, MODEL = "case1", "vl53l5cx-4x4"
 #: The sensor on case 1's path side: the first to see the sphere (6.7 s without faults).

@@ -16,10 +16,10 @@ import time
 from pathlib import Path
 
 from springskin.analysis.metrics import run_metrics
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.assembly import with_memory, with_skin
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 CASES = ("case1", "case2", "case3", "case4", "case5", "self-collision")
 MODELS = ("vl53l5cx-4x4", "vl53l5cx-8x8", "vl53l7cx-8x8")

@@ -46,9 +46,9 @@ LABELS = (
 
 def _world():
     """Case 1's world, the full17 skin at the benchmark pose, the 4x4 zones."""
-    from springskin.sensing.system import with_sensor_model
     from springskin.sim.runner import Simulation
     from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.variants import with_sensor_model
 
     base = resolve_scenario("case1")
     robot = base.robot[0].model_copy(

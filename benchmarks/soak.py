@@ -39,8 +39,8 @@ BLOCK_S = 10.0
 
 def scenario(minutes: float, seed: int = 1, sensor_model: str = "vl53l5cx-8x8"):
     """The soak's scene: the youBot holding its place, three obstacles circling past it."""
-    from springskin.sensing.system import with_sensor_model
     from springskin.sim.scenario import parse_scenario
+    from springskin.sim.variants import with_sensor_model
 
     def loop(name, typ, size, z, radius, centre, speed, kind="obstacle", start=0.0, corners=12):
         # a closed polygon about ``centre``, its nearest pass `radius - |centre|` from the robot

@@ -317,9 +317,9 @@ def run(
         run_scenario,
         with_mode,
     )
-    from springskin.sensing.system import with_sensor_model
     from springskin.sim.assembly import with_memory, with_skin
     from springskin.sim.loading import load_checked
+    from springskin.sim.variants import with_sensor_model
 
     # every problem of the file at once, the model's too
     scn = with_skin(with_mode(load_checked(scenario), mode, kinematic), skin)
@@ -968,7 +968,7 @@ def warmup() -> None:
 # ROS 2: springskin ros2 / ros2-sim / ros2-demo (springskin.ros2.cli)
 from springskin.ros2.cli import register as _register_ros2  # noqa: E402
 
-_register_ros2(app, _friendly, console, before_kernels=_ensure_kernels)
+_register_ros2(app, _friendly, console, before_kernels=_ensure_kernels, memory_option=MemoryOption)
 
 
 def main() -> None:  # pragma: no cover - the console script

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from springskin.analysis.metrics import run_metrics
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.runner import Recording, simulate
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 
 @cache

@@ -16,10 +16,10 @@ import pytest
 import zstandard
 
 from springskin.report.replay import memory_clouds, replay_scene_bytes
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.recorder import MEMORY_EVERY, MEMORY_POINTS, Recording
 from springskin.sim.runner import simulate
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 DURATION = 14.0  # [s] the sphere is seen, and remembered, from about 8 s on
 

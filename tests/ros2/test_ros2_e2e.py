@@ -146,8 +146,8 @@ def test_a_time_of_flight_skin_over_ros2_sends_zone_images_and_matches_one_proce
         assert ros[key] == pytest.approx(one[key], abs=0.02), key
     # the node's loop in one process (100 Hz, its memory fed the same frames as millimetres):
     # only the transport differs (measured: 0.03 mm on these metrics)
-    from springskin.sensing.system import with_sensor_model
     from springskin.sim.scenario import load_scenario
+    from springskin.sim.variants import with_sensor_model
 
     ref = run_metrics(
         simulate_node_in_process(with_sensor_model(load_scenario(scene), "vl53l5cx-8x8"), cfg)

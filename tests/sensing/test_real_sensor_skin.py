@@ -15,10 +15,10 @@ import pytest
 from springskin.analysis.metrics import run_metrics
 from springskin.errors import InvalidName
 from springskin.robot.resolve import resolve_robot
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.assembly import inherited_link, scenario_skin, with_memory, with_skin
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 
 def test_a_bare_link_takes_the_springs_of_the_nearest_named_link_towards_the_tip() -> None:

@@ -17,10 +17,10 @@ from springskin.sensing.system import (
     ToFSensors,
     _hash_uniform,
     sensor_frame,
-    with_sensor_model,
     zone_rays,
 )
 from springskin.sensing.tof import TOF_KINDS, tof_spec
+from springskin.sim.variants import with_sensor_model
 
 SHAPES = """
 <mujoco><worldbody>

@@ -15,13 +15,13 @@ from springskin.sensing.system import (
     MixedSensors,
     ToFSensors,
     sensor_frame,
-    with_sensor_model,
     zone_cones,
     zone_rays,
 )
 from springskin.sensing.tof import tof_spec
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 
 @pytest.fixture(scope="module")

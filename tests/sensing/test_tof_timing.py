@@ -274,9 +274,10 @@ def test_the_scenario_section_and_its_groups_set_every_new_figure(tmp_path) -> N
 @pytest.mark.parametrize("case", ["case1", "case4"])
 @pytest.mark.parametrize("kinematic", [False, True])
 def test_ideal_sensors_ignore_the_timing_figures_bit_for_bit(case: str, kinematic: bool) -> None:
-    from springskin.sensing.system import IdealSensors, with_sensor_model
+    from springskin.sensing.system import IdealSensors
     from springskin.sim.runner import Simulation
     from springskin.sim.scenario import resolve_scenario
+    from springskin.sim.variants import with_sensor_model
 
     scn = resolve_scenario(case)
     assert scn.sensor_model.kind == "ideal"

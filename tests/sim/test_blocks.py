@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from springskin.errors import SpringskinError
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 
 def _case1(duration: float) -> object:

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from springskin.analysis.metrics import run_metrics
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import FaultSpec, HealthSpec, resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 PATH_SIDE = ("base_front_left",)
 DURATION = 16.0  # the sphere is reached at about 12 s

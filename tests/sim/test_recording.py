@@ -13,7 +13,6 @@ import pytest
 from pydantic import BaseModel
 
 from springskin.errors import NotARun
-from springskin.sensing.system import with_sensor_model
 from springskin.sim import recorder
 from springskin.sim.recorder import (
     FORMAT,
@@ -24,6 +23,7 @@ from springskin.sim.recorder import (
 )
 from springskin.sim.runner import Simulation
 from springskin.sim.scenario import Scenario, resolve_scenario
+from springskin.sim.variants import with_sensor_model
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from springskin.bench.scenes import base_scene
-from springskin.sensing.system import with_sensor_model
 from springskin.sim.runner import simulate
+from springskin.sim.variants import with_sensor_model
 
 
 @pytest.mark.parametrize("mode", ["dynamic", "kinematic"])

@@ -245,7 +245,7 @@ def bench_tof_tick(ticks: int = 3000, warmup: int = 300, controller: str = "nsb-
     import mujoco
 
     from springskin.bench.timing import alternate, summary
-    from springskin.sensing.system import with_sensor_model
+    from springskin.sim.variants import with_sensor_model
 
     base = resolve_scenario("case1")
     robot = base.robot[0].model_copy(

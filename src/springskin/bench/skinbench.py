@@ -144,7 +144,7 @@ def skinbench_scene(
     scn = with_memory(_scene(family, index, params, mode, duration), memory)
     if sensor_model in ("ideal", EXACT):
         return scn
-    from springskin.sensing.system import with_sensor_model
+    from springskin.sim.variants import with_sensor_model
 
     return with_sensor_model(scn, sensor_model)
 

@@ -55,16 +55,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from pydantic import ValidationError
 
 from springskin.control.frames import sensor_axes
 from springskin.errors import InvalidName, InvalidParameter
-from springskin.robot.skin import (
-    SensorSpec,
-    Skin,
-    auto_layout,
-    validation_error_to_invalid_file,
-)
+from springskin.robot.skin import Sensor, Skin, auto_layout
 from springskin.robot.surface import (
     geom_signed_distance,
     mesh_triangles,
@@ -680,13 +674,11 @@ def tof_layout(
     """
     if n < 1:
         raise InvalidParameter("n", f"at least 1 sensor, got {n}")
-    try:
-        SensorSpec(
-            name="t", link="t", position=(0, 0, 0), normal=(0, 0, 1), rest_length=rest_length,
-            threshold=threshold, range=range,
-        )  # fmt: skip
-    except ValidationError as err:
-        raise validation_error_to_invalid_file("tof_layout", err, {}) from None
+    # the springs checked as a sensor's (f <= r_k <= f_s): InvalidParameter names the field
+    Sensor(
+        name="t", link="t", position=(0, 0, 0), normal=(0, 0, 1), rest_length=rest_length,
+        threshold=threshold, range=range,
+    )  # fmt: skip
     _check_shell(threshold, obstacle, spacing)
     data = posed_data(model, qpos)
     fs = [float(threshold)] * len(links)
@@ -721,7 +713,7 @@ def tof_layout(
         R = np.asarray(data.xmat[bid]).reshape(3, 3)
         local = R.T @ look
         sensors.append(
-            SensorSpec(
+            Sensor(
                 name=f"tof_{i}",
                 link=cand.links[c],
                 position=tuple(float(v) for v in cand.positions[c]),  # type: ignore[arg-type]

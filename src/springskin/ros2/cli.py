@@ -28,15 +28,17 @@ def register(
     friendly: Callable[[Any], Any],
     console: Console,
     before_kernels: Callable[[], None] | None = None,
+    memory_option: Any = None,
 ) -> None:
     """Add the ROS 2 commands to ``app`` (``friendly`` turns SpringskinError into one line).
 
     ``before_kernels`` is called before anything that runs springskin's kernels (the command
-    line compiles them all there, once per machine).
+    line compiles them all there, once per machine); ``memory_option`` is the
+    ``--memory/--no-memory`` option of ``run`` and ``compare``, declared once there.
     """
     prepare = before_kernels or (lambda: None)
-    global MemoryOption  # the option of run and compare, declared once (the annotations
-    from springskin.cli import MemoryOption  # below are read from this module's globals)
+    global MemoryOption  # the annotations below are read from this module's globals
+    MemoryOption = memory_option
 
     @app.command("ros2")
     @friendly
@@ -134,7 +136,7 @@ def register(
 
         scn = with_mode(resolve_scenario(scenario), mode, kinematic)
         if sensor_model is not None:
-            from springskin.sensing.system import with_sensor_model
+            from springskin.sim.variants import with_sensor_model
 
             scn = with_sensor_model(scn, sensor_model)
         dest = out if out is not None else fresh_folder(run_folder(scn, "-ros2"), force)
@@ -259,7 +261,7 @@ def register(
 
         scn = resolve_scenario(scenario)
         if sensor_model is not None:
-            from springskin.sensing.system import with_sensor_model
+            from springskin.sim.variants import with_sensor_model
 
             scn = with_sensor_model(scn, sensor_model)
         from springskin.sim.assembly import with_memory

@@ -62,7 +62,6 @@ __all__ = [
     "ToFSensors",
     "make_sensor_system",
     "sensor_frame",
-    "with_sensor_model",
     "zone_cones",
     "zone_geometry",
     "zone_rays",
@@ -830,47 +829,6 @@ def make_sensor_system(
     if len(parts) == 1:
         return parts[0][1]
     return MixedSensors(parts, n)
-
-
-def with_sensor_model(
-    scn: Any, kind: str | None = None, latency_margin: bool | None = None, **overrides: Any
-) -> Any:
-    """A copy of a scenario with another sensor model (for ``--sensor-model`` and sweeps).
-
-    The scenario's own ``[sensor_model]`` fields stay, except that a time-of-flight kind keeps
-    its datasheet dropout (the file's ``dropout`` is the ideal model's).
-
-    Args:
-        scn: a :class:`springskin.sim.scenario.Scenario`.
-        kind: the sensor model; None keeps the scenario's.
-        latency_margin: turn the latency-aware margin on or off; None keeps the scenario's.
-        **overrides: other ``[sensor_model]`` fields (None values ignored).
-
-    Raises:
-        SpringskinError: an unknown kind or a bad value.
-    """
-    from pydantic import ValidationError
-
-    sm = scn.sensor_model
-    data = sm.model_dump(exclude_unset=True)
-    if kind is not None:
-        if kind not in SENSOR_KINDS:
-            raise SpringskinError(
-                f"--sensor-model: unknown sensor model {kind!r}; valid: {', '.join(SENSOR_KINDS)}"
-            )
-        data["kind"] = kind
-        if kind != "ideal":
-            data.pop("dropout", None)
-    if latency_margin is not None:
-        data["latency_margin"] = bool(latency_margin)
-    data.update({k: v for k, v in overrides.items() if v is not None})
-    try:
-        new = type(sm)(**data)
-    except ValidationError as err:
-        first = err.errors()[0]
-        where = ".".join(str(x) for x in first["loc"])
-        raise SpringskinError(f"sensor_model.{where}: {first['msg']}") from None
-    return scn.model_copy(update={"sensor_model": new})
 
 
 def is_tof(kind: str) -> bool:

@@ -140,7 +140,7 @@ def run_scene(
     scn = generate_scene(seed, dynamic=dynamic)
     info = scene_info(seed, scn)
     if sensor_model is not None or latency_margin:
-        from springskin.sensing.system import with_sensor_model
+        from springskin.sim.variants import with_sensor_model
 
         scn = with_sensor_model(scn, sensor_model, latency_margin or None)
     out: dict[str, Any] = {"scene": info, "results": [], "timing": []}
@@ -395,8 +395,8 @@ def _memory_runs(seed: int, dynamic: bool, sensor_model: str | None, memory: boo
 
     The memory remembers zone returns: with the ideal sensors it never runs, asked for or not.
     """
-    from springskin.sensing.system import with_sensor_model
     from springskin.sim.assembly import memory_on
+    from springskin.sim.variants import with_sensor_model
 
     scn = with_sensor_model(generate_scene(seed, dynamic=dynamic), sensor_model)
     return scn.sensor_model.kind != "ideal" and all(memory_on(scn, r, memory) for r in scn.robot)
@@ -448,7 +448,7 @@ def replay_scene(
     (out / "scene.toml").write_text(scene_toml(data))
     scn = generate_scene(seed, dynamic=dynamic)
     if sensor_model is not None or latency_margin:
-        from springskin.sensing.system import with_sensor_model
+        from springskin.sim.variants import with_sensor_model
 
         scn = with_sensor_model(scn, sensor_model, latency_margin or None)
     from springskin.sim.assembly import with_memory
