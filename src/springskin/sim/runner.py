@@ -26,7 +26,10 @@ robot's MJCF). In ``kinematic`` mode the command is integrated exactly (no dynam
 the geometry and the contacts are computed (``mj_kinematics`` and ``mj_collision``: the
 contacts equal those of the full position stage,
 tests/sim/test_loop.py). Moving obstacles advance every physics step. Contacts are
-counted as collision events after every physics step. The clearance between each robot's
+counted as collision events after every physics step. Before each control tick of ``dynamic``
+mode the geometry is brought to the joint positions the tick reads (``mj_kinematics``: after
+``mj_step`` it is still where the step began), so that the sensors and the world they read
+are at one instant. The clearance between each robot's
 geometry and everything else is exact: MuJoCo reports every robot-obstacle pair within the
 contact band (:data:`springskin.sim.contacts.CONTACT_MARGIN`) with its distance, robot-robot
 pairs within it are measured with ``mj_geomDistance`` every tick, and the minimum over the
@@ -184,6 +187,11 @@ class Simulation:
         for k in range(T):
             t = k * t_s
             record_frame = k % every == 0
+            if not kinematic:
+                # mj_step leaves the geometry where the step began, its qpos one step on: the
+                # sensors, placed from qpos, would sit up to a step's motion inside their own
+                # link (a retreating base's rays then hit its own chassis from inside)
+                mujoco.mj_kinematics(m, d)
             for run in self.runs:
                 self._control_tick(run, k, t, record_frame, frame_i)
             if record_frame:
