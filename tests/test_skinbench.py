@@ -44,7 +44,7 @@ def test_the_version_is_part_of_the_seed(monkeypatch):
         b = sb.scene_draw("clutter", 0)
     finally:
         sb.scene_draw.cache_clear()
-    assert VERSION == "0.2" and a.obstacles != b.obstacles
+    assert VERSION == "0.3" and a.obstacles != b.obstacles
 
 
 def test_whole_body_families_move_the_end_effector_with_base_and_arm_free():
@@ -336,10 +336,11 @@ def test_jerk_leaves_out_the_paths_own_steps_and_sees_chattering():
     assert _jerk(chatter, ref, dt) > 100.0
 
 
-def test_every_person_approach_is_feasible_at_a_standard_walking_speed_and_hits_a_still_base():
+def test_every_person_approach_walks_at_a_standard_speed_hits_a_still_base_and_is_seen_far():
     from springskin.bench.families import (
         _ARM_STOWED,
         CHECK_DT,
+        PERSON_RANGE,
         PERSON_SPEEDS,
         _clearance,
         _kinematics,
@@ -353,7 +354,8 @@ def test_every_person_approach_is_feasible_at_a_standard_walking_speed_and_hits_
     speeds = set()
     for i in range(8):
         draw = scene_draw("person-approach", i)
-        assert feasibility(draw) == (True, "escape")
+        for kind in DEFAULT_SENSOR_MODELS:
+            assert feasibility(draw, kind) == (True, "escape")
         (person,) = draw.obstacles
         assert person["type"] == "cylinder" and person["size"] == [0.25, 0.85]
         speeds.add(person["motion"]["speed"])
@@ -362,7 +364,56 @@ def test_every_person_approach_is_feasible_at_a_standard_walking_speed_and_hits_
         track = obstacle_positions(person, times)
         assert _clearance(pts, hull.radii, person, -(track - track[0])).min() < 0.0
         assert draw.hold
+        assert skinbench_scene("person-approach", i).robot[0].skin_params["range"] == PERSON_RANGE
     assert speeds == set(PERSON_SPEEDS)
+
+
+def _walker_at_the_base(speed: float, skin_range: float) -> Draw:
+    """A person (radius 0.25 m) walking head-on through the holding base's centre."""
+    person = {
+        "name": "person",
+        "type": "cylinder",
+        "size": [0.25, 0.85],
+        "pos": [4.0, 0.0, 0.85],
+        "kind": "person",
+        "motion": {"waypoints": [[-6.0, 0.0, 0.85]], "speed": speed, "start_time": 0.5},
+    }
+    return Draw([person], 0.5 + 10.0 / speed + 3.0, hold=True, skin_range=skin_range)
+
+
+def test_the_rule_counts_the_sensors_reaction_time():
+    # seen at 1.5 m, a person at 1.6 m/s can be sidestepped 10 ms after (ideal sensors: a
+    # tick's reading and a control period), not 0.25 s after (the 8x8 zones' held reading's
+    # age bound and a control period)
+    from springskin.bench.families import reaction_steps
+
+    assert reaction_steps("ideal") == 1 and reaction_steps("vl53l5cx-8x8") == 13
+    walker = _walker_at_the_base(1.6, 1.5)
+    assert feasibility(walker, "ideal") == (True, "escape")
+    assert feasibility(walker, "vl53l5cx-8x8") == (False, "escape")
+
+
+def test_the_rule_refuses_a_person_seen_too_late_and_accepts_one_seen_in_time():
+    # at 2 m/s a person seen at the base8 skin's 1 m leaves no escape to any sensing robot
+    # (version 0.2's rule, acting the instant the sensor could see, at full speed at once,
+    # called it feasible); seen from the person family's range it does
+    from springskin.bench.families import PERSON_RANGE
+
+    for kind in DEFAULT_SENSOR_MODELS:
+        assert feasibility(_walker_at_the_base(2.0, 1.0), kind) == (False, "escape")
+        assert feasibility(_walker_at_the_base(2.0, PERSON_RANGE), kind) == (True, "escape")
+
+
+def test_the_rule_counts_the_bases_acceleration(monkeypatch):
+    import springskin.bench.families as families
+
+    walker = _walker_at_the_base(2.0, 1.0)
+    assert not feasibility(walker, "ideal")[0]
+    # at the measured stop's rate the base takes 0.6 s to reach its limit; were that
+    # instant, the same scene would pass
+    assert 1.0 < families._base_acceleration() < 2.0
+    monkeypatch.setattr(families, "_base_acceleration", lambda: 1e9)
+    assert feasibility(walker, "ideal") == (True, "escape")
 
 
 def test_the_sensing_contestants_run_on_each_sensor_model_and_the_oracle_once(tmp_path):

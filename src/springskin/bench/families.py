@@ -23,8 +23,11 @@ Base-only families (the youBot's ``base8`` skin of case 1: rest length 0.9 m, th
   base at 1.6 m/s (ISO/TS 15066's default approach speed of the human body) or 2.0 m/s
   (ISO 13855's walking speed), from 4 m away, from up to 60° either side of the base's
   front, on a line that passes up to 0.45 m from the base's centre (a still base is hit),
-  and on for 6 m. A draw the feasibility rule below does not find feasible is drawn again
-  (from the same generator), so every scene of this family is feasible.
+  and on for 6 m. Its skin sees farther: range :data:`PERSON_RANGE` (2.5 m), at least the
+  protective separation distance :math:`S_p` of ISO/TS 15066 for the base with ideal
+  sensors (1.03 m) and with the VL53L5CX in 8x8 mode at its timing (2.32 m,
+  :mod:`springskin.safety`); with case 1's 1 m no sensing robot could escape a person at
+  2.0 m/s, and with the 8x8 zones' timing none one at 1.6 m/s (the rule below says so).
 
 Whole-body families (the ``full17`` skin with the sweep's arm springs: rest length 0.25 m and
 threshold 0.15 m on arm links 2 and 3 and on the gripper, the base's as above; a 3-D position
@@ -49,13 +52,24 @@ collision geometry, :func:`springskin.sweep.scenes.robot_hull`, at every
 
 - *scenes with moving obstacles*: the robot moves as planned (a base task: its base centre
   on the planned path, the arm stowed; a whole-body task: still in its initial
-  configuration) until a moving obstacle comes within a sensor's range of a sensor; from
-  then on it either keeps that motion, stops, or translates its base (joints locked) at
-  :data:`ESCAPE_SPEED` (the base's velocity limit) in one of 16 horizontal directions until
-  the end. The scene is feasible when one of these 18 motions keeps the margin from every
-  obstacle (moving and standing) for the whole scene. This asks only that a collision-free
-  motion exists from what the skin can know (the robot need not reach its goal meanwhile;
-  every moving obstacle leaves the goal before the end by construction).
+  configuration) until a moving obstacle comes within the skin's sensed range of a sensor
+  (the skin's range cut to the sensor model's own, :func:`springskin.safety.sensed_range`),
+  and on for the reaction time :math:`T_r` of the sensor model
+  (:func:`springskin.safety.reaction_time`: the bound on the held reading's age plus a
+  control period; :func:`reaction_steps`); from then on it either keeps that motion, stops,
+  or translates its base (joints locked) in one of 16 horizontal directions towards
+  :data:`ESCAPE_SPEED` (the base's velocity limit), changing its velocity at the base's
+  acceleration (its limit over the stop measured by :func:`springskin.safety.measure_stop`,
+  about 1.3 m/s², :func:`_base_acceleration`). The scene is feasible when one of these 18
+  motions keeps the margin from every obstacle (moving and standing) for the whole scene.
+  This asks only that a collision-free motion exists from what the skin can know, when it
+  can know it (the robot need not reach its goal meanwhile; every moving obstacle leaves
+  the goal before the end by construction). Feasibility is therefore per sensor model: a
+  scene a robot with ideal sensors escapes may be too fast for the 8x8 zones' timing.
+  (Version 0.2 let the robot act the instant a sensor could see, at full speed at once:
+  there every person walking at the base at 2.0 m/s seen from 1 m was "feasible".) The
+  skin's blind sectors are not modelled (between the base's sensors they close within
+  about 0.25 m of the base).
 - *scenes with standing obstacles only*: the goal is reachable with clearance.
   Base families, by construction: the pillar and the clutter leave gaps of 0.7 m or more
   (the base is 0.38 m wide), the passage's gap is 1.4 m or more, and the goal is free.
@@ -84,19 +98,24 @@ __all__ = [
     "ESCAPE_SPEED",
     "FAMILIES",
     "MARGIN",
+    "PERSON_RANGE",
     "PERSON_SPEEDS",
+    "SCENE_T_S",
     "VERSION",
     "WHOLE_BODY",
     "Draw",
     "feasibility",
     "obstacle_positions",
+    "reaction_steps",
     "robot_dict",
 ]
 
 #: The scene families' version: scenes with the same (family, index, VERSION) are the same.
-VERSION = "0.2"
+VERSION = "0.3"
 #: The feasibility test's time step [s].
 CHECK_DT = 0.02
+#: The scenes' control period [s].
+SCENE_T_S = 0.005
 #: The feasibility test's margin between the robot's covering spheres and an obstacle [m].
 MARGIN = 0.02
 #: The base's escape speed in the feasibility test: the youBot's base limit [m/s].
@@ -106,7 +125,11 @@ BASE_PATH_SPEED = 0.25
 #: The walking speeds of ``person-approach`` [m/s]: ISO/TS 15066's default approach speed of
 #: a human body (1.6 m/s) and ISO 13855's walking speed (2.0 m/s).
 PERSON_SPEEDS = (1.6, 2.0)
-_PERSON_TRIES = 200
+#: The base's sensors' range in ``person-approach`` [m]: at least the protective separation
+#: distance S_p of ISO/TS 15066 for the youBot's base with ``ideal`` sensors (1.03 m) and with
+#: the VL53L5CX in 8x8 mode at its timing (2.32 m; :mod:`springskin.safety`, docs/safety.md),
+#: within the VL53L5CX's datasheet range (4 m in the dark).
+PERSON_RANGE = 2.5
 
 _ARM_STOWED = (0.0, 1.4, 1.0, 0.5, 0.0)
 _ARM_RAISED = (0.0, 1.3, -1.2, 0.6, 0.0)
@@ -131,6 +154,8 @@ class Draw:
         ee_path: whole-body families: the end effector's path points (1 or 2, [m]).
         static_feasible: how a scene with standing obstacles only is feasible
             (``"construction"`` or ``"planner"``).
+        skin_range: the base's sensors' range [m] (``person-approach``: long enough to see
+            a walking person at the protective separation distance).
     """
 
     obstacles: list[dict[str, Any]]
@@ -141,6 +166,7 @@ class Draw:
     q0: list[float] = field(default_factory=list)
     ee_path: list[list[float]] = field(default_factory=list)
     static_feasible: str = "construction"
+    skin_range: float = 1.0
 
 
 def _r(x: float) -> float:
@@ -265,30 +291,26 @@ def _person(rng: np.random.Generator) -> Draw:
 
 
 def _walker(rng: np.random.Generator) -> Draw:
-    """A person walking at the holding base at 1.6 or 2.0 m/s, drawn until feasible."""
+    """A person walking at the holding base at 1.6 or 2.0 m/s, seen from :data:`PERSON_RANGE`."""
     speed = float(rng.choice(PERSON_SPEEDS))
-    for _ in range(_PERSON_TRIES):
-        bearing = rng.uniform(-math.pi / 3, math.pi / 3)  # where the person comes from
-        miss = rng.uniform(-0.45, 0.45)  # the walk's signed distance from the base centre [m]
-        u = np.array([-math.cos(bearing), -math.sin(bearing)])  # towards the robot
-        n = np.array([-u[1], u[0]])
-        start, end = miss * n - 4.0 * u, miss * n + 6.0 * u
-        person = {
-            "name": "person",
-            "type": "cylinder",
-            "size": [0.25, 0.85],
-            "pos": [_r(start[0]), _r(start[1]), 0.85],
-            "kind": "person",
-            "motion": {
-                "waypoints": [[_r(end[0]), _r(end[1]), 0.85]],
-                "speed": speed,
-                "start_time": 0.5,
-            },
-        }
-        draw = Draw([person], _r(0.5 + 10.0 / speed + 3.0), hold=True)
-        if _escape_feasible(draw):
-            return draw
-    raise AssertionError("person-approach: no feasible scene drawn")  # pragma: no cover
+    bearing = rng.uniform(-math.pi / 3, math.pi / 3)  # where the person comes from
+    miss = rng.uniform(-0.45, 0.45)  # the walk's signed distance from the base centre [m]
+    u = np.array([-math.cos(bearing), -math.sin(bearing)])  # towards the robot
+    n = np.array([-u[1], u[0]])
+    start, end = miss * n - 4.0 * u, miss * n + 6.0 * u
+    person = {
+        "name": "person",
+        "type": "cylinder",
+        "size": [0.25, 0.85],
+        "pos": [_r(start[0]), _r(start[1]), 0.85],
+        "kind": "person",
+        "motion": {
+            "waypoints": [[_r(end[0]), _r(end[1]), 0.85]],
+            "speed": speed,
+            "start_time": 0.5,
+        },
+    }
+    return Draw([person], _r(0.5 + 10.0 / speed + 3.0), hold=True, skin_range=PERSON_RANGE)
 
 
 def _pinch(rng: np.random.Generator) -> Draw:
@@ -455,7 +477,44 @@ def _clearance(points: np.ndarray, radii: np.ndarray, ob: dict, shift: np.ndarra
     return d.min(axis=1)
 
 
-def _escape_feasible(draw: Draw) -> bool:
+@functools.cache
+def _base_acceleration() -> float:
+    r"""The base's acceleration in the escape [m/s²]: its speed limit over the measured stop.
+
+    :func:`springskin.safety.measure_stop` (dynamic mode) drives every joint at its limit
+    and commands zero: the base comes from :data:`ESCAPE_SPEED` to rest within the stop's
+    time :math:`T_s`, so a change of velocity :math:`\Delta v` is taken to need
+    :math:`T_s \|\Delta v\| / v_{max}`.
+    """
+    from springskin.safety import measure_stop
+
+    return ESCAPE_SPEED / measure_stop("youbot", skin="base8", t_s=0.001).time_s
+
+
+def _ramp(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, accel: float) -> np.ndarray:
+    """(T, 3) displacements at times ``t`` >= 0 of a velocity going from v0 to v1 at ``accel``."""
+    dv = v1 - v0
+    size = float(np.linalg.norm(dv))
+    if size == 0.0:
+        return v0[None, :] * t[:, None]
+    T = size / accel
+    g = np.where(t < T, t * t / (2.0 * T), t - T / 2.0)  # the change's share, integrated [s]
+    return v0[None, :] * t[:, None] + dv[None, :] * g[:, None]
+
+
+def reaction_steps(sensor_model: str) -> int:
+    """How many :data:`CHECK_DT` steps the robot waits, after a sensor could see, to act.
+
+    :math:`T_r` of :func:`springskin.safety.reaction_time` (the held reading's age bound
+    plus a control period of :data:`SCENE_T_S`), rounded up to the test's steps.
+    """
+    from springskin.safety import reaction_time
+
+    return math.ceil(reaction_time(sensor_model, SCENE_T_S) / CHECK_DT - 1e-9)
+
+
+def _escape_feasible(draw: Draw, sensor_model: str = "ideal") -> bool:
+    from springskin.safety import sensed_range
     from springskin.sweep.scenes import robot_hull
 
     kin, hull = _kinematics(), robot_hull()
@@ -467,14 +526,15 @@ def _escape_feasible(draw: Draw) -> bool:
         skin = _skins()["base"]
     pts = kin.sensor_points(q0, hull).pos.copy()
     sensors = kin.sensor_points(q0, skin).pos.copy()
-    reach = float(np.max(skin.range))
+    skin_range = float(np.max(skin.range)) if draw.whole_body else draw.skin_range
+    reach = sensed_range(sensor_model, skin_range)
     times = np.arange(0.0, draw.duration + 1e-9, CHECK_DT)
     plan = np.zeros((len(times), 3))  # the robot's planned displacement
     if not draw.whole_body and not draw.hold:
         plan[:, 0] = np.minimum(BASE_PATH_SPEED * times, draw.goal_x)
     tracks = [obstacle_positions(ob, times) for ob in draw.obstacles]
     moving = [i for i, ob in enumerate(draw.obstacles) if "motion" in ob]
-    # when a sensor first sees a moving obstacle (its surface within the range)
+    # when a sensor first could see a moving obstacle (its surface within the range)
     seen = len(times) - 1
     for i in moving:
         ob = draw.obstacles[i]
@@ -483,16 +543,20 @@ def _escape_feasible(draw: Draw) -> bool:
         hits = np.flatnonzero(d.min(axis=1) <= reach)
         if hits.size:
             seen = min(seen, int(hits[0]))
-    after = np.clip(times - times[seen], 0.0, None)
-    candidates = [
-        plan,
-        np.vstack([plan[: seen + 1], np.tile(plan[seen], (len(times) - seen - 1, 1))]),
-    ]
-    for a in np.arange(16) * (2 * math.pi / 16):
-        u = np.array([math.cos(a), math.sin(a), 0.0])
+    # the robot acts T_r later, and changes its velocity at the base's acceleration
+    act = min(seen + reaction_steps(sensor_model), len(times) - 1)
+    v_plan = (plan[act] - plan[act - 1]) / CHECK_DT if act > 0 else np.zeros(3)
+    after = times[act:] - times[act]
+    accel = _base_acceleration()
+
+    def turn(v_new: np.ndarray) -> np.ndarray:
         moved = plan.copy()
-        moved[seen:] = plan[seen] + ESCAPE_SPEED * after[seen:, None] * u
-        candidates.append(moved)
+        moved[act:] = plan[act] + _ramp(v_plan, v_new, after, accel)
+        return moved
+
+    candidates = [plan, turn(np.zeros(3))]
+    for a in np.arange(16) * (2 * math.pi / 16):
+        candidates.append(turn(ESCAPE_SPEED * np.array([math.cos(a), math.sin(a), 0.0])))
     for motion in candidates:
         ok = True
         for ob, track in zip(draw.obstacles, tracks, strict=True):
@@ -536,15 +600,23 @@ def _planner_feasible(draw: Draw) -> bool:
     return False
 
 
-def feasibility(draw: Draw) -> tuple[bool, str]:
+def feasibility(draw: Draw, sensor_model: str = "ideal") -> tuple[bool, str]:
     """Whether the rule of the module docstring finds the scene feasible, and by which test.
+
+    Args:
+        draw: the scene.
+        sensor_model: what the skin senses with (its range and its reaction time; the oracle
+            reading the exact geometry counts as ``ideal``).
 
     Returns:
         ``(feasible, how)``: ``how`` is ``"escape"`` (moving obstacles), ``"planner"`` or
         ``"construction"`` (standing obstacles only).
+
+    Raises:
+        InvalidName: an unknown sensor model.
     """
     if any("motion" in ob for ob in draw.obstacles):
-        return _escape_feasible(draw), "escape"
+        return _escape_feasible(draw, sensor_model), "escape"
     if draw.static_feasible == "planner":
         return _planner_feasible(draw), "planner"
     return True, "construction"

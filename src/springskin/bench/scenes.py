@@ -51,10 +51,12 @@ def base_scene(
     path_speed: float = PATH_SPEED,
     hold: bool = False,
     allow_unfinished_path: bool = False,
+    skin_range: float = 1.0,
 ) -> Scenario:
     """The base on a path from the origin to ``(goal_x, 0)`` (``hold``: staying at the origin).
 
-    ``allow_unfinished_path`` lets a run shorter than the path be built (a smoke run).
+    ``allow_unfinished_path`` lets a run shorter than the path be built (a smoke run);
+    ``skin_range`` is the sensors' range [m] (case 1's 1 m by default).
     """
     points = [[0.0, 0.0], [goal_x, 0.0]] if not hold else [[0.0, 0.0], [1e-6, 0.0]]
     data = {
@@ -71,7 +73,7 @@ def base_scene(
             {
                 "name": "youbot",
                 "skin": "base8",
-                "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": 1.0},
+                "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": skin_range},
                 "initial_q": [0.0, 0.0, 0.0, 0.0, 1.4, 1.0, 0.5, 0.0],
                 "controller": "nsb-linear",
                 "task": "planar",

@@ -1,6 +1,6 @@
 r"""SkinBench: seeded, versioned scene families where a skin-sensing controller must lead.
 
-Version 0.2 (:data:`VERSION`). Each scene is drawn from a family by ``(family, index)`` with
+Version 0.3 (:data:`VERSION`). Each scene is drawn from a family by ``(family, index)`` with
 :func:`numpy.random.default_rng` seeded from both and the version, so a scene is the same on
 every machine and in every version with the same :data:`VERSION`. Seven base-only families
 (the youBot's base with the ``base8`` skin, planar task) and two whole-body ones (the ``full17``
@@ -9,8 +9,9 @@ skin, the end effector's 3-D position task with base and arm free): see
 rule** (a sufficient test that a collision-free motion exists on the known geometry: for
 moving obstacles, that the robot, moving as planned until a sensor can see the obstacle, can
 then keep going, stop, or translate its base at its velocity limit so as to keep a margin
-for the whole scene; for standing ones, by construction or by a simple planner). Every run
-records ``feasible``.
+for the whole scene, acting only a reaction time after a sensor could see and changing its
+velocity at the base's acceleration; for standing ones, by construction or by a simple
+planner). Every run records ``feasible`` for the sensor model it read.
 
 Sensor models (:data:`DEFAULT_SENSOR_MODELS`): the contestants that read the sensors run on
 each sensor model asked for (``ideal``: the exact nearest point in every direction, as the
@@ -52,7 +53,15 @@ from typing import Any
 
 import numpy as np
 
-from springskin.bench.families import FAMILIES, VERSION, WHOLE_BODY, Draw, feasibility, robot_dict
+from springskin.bench.families import (
+    FAMILIES,
+    SCENE_T_S,
+    VERSION,
+    WHOLE_BODY,
+    Draw,
+    feasibility,
+    robot_dict,
+)
 from springskin.bench.scenes import base_scene
 from springskin.errors import SpringskinError
 from springskin.sim.scenario import Scenario, parse_scenario
@@ -107,10 +116,15 @@ def scene_draw(family: str, index: int) -> Draw:
     return FAMILIES[family](np.random.default_rng(_seed(family, index)))
 
 
-@functools.lru_cache(maxsize=64)
-def scene_feasibility(family: str, index: int) -> tuple[bool, str]:
-    """The feasibility rule (:func:`springskin.bench.families.feasibility`) on one scene."""
-    return feasibility(scene_draw(family, index))
+@functools.lru_cache(maxsize=256)
+def scene_feasibility(family: str, index: int, sensor_model: str = "ideal") -> tuple[bool, str]:
+    """The feasibility rule (:func:`springskin.bench.families.feasibility`) on one scene.
+
+    ``sensor_model``: what the skin senses with (:data:`EXACT`, the oracle's, counts as
+    ``ideal``).
+    """
+    kind = "ideal" if sensor_model == EXACT else sensor_model
+    return feasibility(scene_draw(family, index), kind)
 
 
 def skinbench_scene(
@@ -160,14 +174,15 @@ def _scene(
             length,
             params,
             mode=mode,
-            t_s=0.005,
+            t_s=SCENE_T_S,
             hold=draw.hold,
             allow_unfinished_path=cut,
+            skin_range=draw.skin_range,
         )
     data = {
         "name": name,
         "story": story,
-        "t_s": 0.005,
+        "t_s": SCENE_T_S,
         "duration": length,
         "physics_dt": 0.001,
         "seed": 1,
@@ -228,7 +243,9 @@ def _run(job: Job) -> dict[str, Any]:
         t_goal = None
     dt = scn.t_s
     success = bool(m["collisions"] == 0 and float(err[-1]) < GOAL_TOLERANCE)
-    feasible, how = scene_feasibility(family, index)
+    feasible, how = scene_feasibility(
+        family, index, EXACT if controller == "mink" else sensor_model
+    )
     return {
         "family": family,
         "index": index,

@@ -7,6 +7,8 @@ from springskin.safety.separation import (
     Term,
     max_point_speed,
     measure_stop,
+    reaction_time,
+    sensed_range,
     separation_distance,
 )
 
@@ -17,5 +19,7 @@ __all__ = [
     "Term",
     "max_point_speed",
     "measure_stop",
+    "reaction_time",
+    "sensed_range",
     "separation_distance",
 ]

@@ -69,6 +69,8 @@ __all__ = [
     "Term",
     "max_point_speed",
     "measure_stop",
+    "reaction_time",
+    "sensed_range",
     "separation_distance",
 ]
 
@@ -358,6 +360,39 @@ def measure_stop(
     )
 
 
+def reaction_time(sensor_model: str, t_s: float) -> float:
+    """:math:`T_r` [s]: the bound on the held reading's age plus one control period ``t_s``.
+
+    ``ideal`` sensors are read every tick (the held reading is at most ``t_s`` old); a
+    time-of-flight model's bound is :func:`springskin.sensing.schedule.max_age` of its
+    datasheet timing (:func:`springskin.sensing.tof.tof_spec`).
+
+    Raises:
+        InvalidName: an unknown sensor model.
+    """
+    if sensor_model not in SENSOR_KINDS:
+        from springskin.errors import InvalidName
+
+        raise InvalidName("sensor model", sensor_model, SENSOR_KINDS)
+    held = max_age(tof_spec(sensor_model)) if sensor_model in TOF_KINDS else t_s
+    return float(held + t_s)
+
+
+def sensed_range(sensor_model: str, skin_range: float) -> float:
+    """How far the skin sees [m]: its range, cut to a time-of-flight model's own range.
+
+    Raises:
+        InvalidName: an unknown sensor model.
+    """
+    if sensor_model not in SENSOR_KINDS:
+        from springskin.errors import InvalidName
+
+        raise InvalidName("sensor model", sensor_model, SENSOR_KINDS)
+    if sensor_model in TOF_KINDS:
+        return float(min(tof_spec(sensor_model).range, skin_range))
+    return float(skin_range)
+
+
 def separation_distance(
     robot: str = "youbot",
     *,
@@ -403,10 +438,10 @@ def separation_distance(
     ctl = SkinController(robot, skin, task="position", dt=t_s)
     stop = stop or measure_stop(robot, skin=skin, t_s=t_s, mode=mode)
     v_r = max_point_speed(ctl, np.asarray(ctl.limits.qdot_max, float))
+    rng = sensed_range(sensor_model, float(np.max(ctl.skin.range)))
     if sensor_model in TOF_KINDS:
         spec = tof_spec(sensor_model)
         held = max_age(spec)
-        rng = min(spec.range, float(np.max(ctl.skin.range)))
         sensing = (
             f"the held reading's age ≤ {held * 1e3:.1f} ms (frame period "
             f"{spec.period_s * 1e3:.1f} ms at the slowest clock, measurement "
@@ -424,14 +459,13 @@ def separation_distance(
         )
     else:
         held = t_s
-        rng = float(np.max(ctl.skin.range))
         sensing = f"ideal sensors read every tick ({t_s * 1e3:g} ms), no latency"
 
         def sigma(dist: float) -> float:
             return 0.0
 
         noise_src = "ideal sensors: no noise"
-    T_r = held + t_s
+    T_r = reaction_time(sensor_model, t_s)
     T_s = stop.time_s
     S_h = human_speed * (T_r + T_s)
     S_r = v_r * T_r
