@@ -1,0 +1,94 @@
+"""SkinBench in dynamic mode: nsb-linear with and without its options, ideal and 8x8 sensors.
+
+Run ``python benchmarks/skinbench_dynamic.py [--scenes 3] [--person-scenes 8]
+[--json docs/skinbench_dynamic.json]``: every family (``person-approach`` with more scenes,
+so that both walking speeds come up), ``nsb-linear`` and ``nsb-linear+escape+closing`` (the
+deadlock escape and the closing springs), each on ``ideal`` sensors and on the VL53L5CX in
+8x8 mode at its real timing with the skin's memory (on by default for time-of-flight models;
+the script checks that it is), MuJoCo's forward dynamics, one worker. It writes the JSON and
+prints, per family, the collisions on feasible scenes; ``python
+benchmarks/skinbench_table.py docs/skinbench_dynamic.json`` renders the table of
+docs/skinbench.md (``python tools/doc_tables.py`` puts it there).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from springskin.bench.skinbench import FAMILIES, _summary, run_skinbench, skinbench_scene
+from springskin.sim.runner import Simulation
+
+CONTESTANTS = ["nsb-linear", "nsb-linear+escape+closing"]
+SENSOR_MODELS = ["ideal", "vl53l5cx-8x8"]
+
+
+def memory_on() -> bool:
+    """Whether a SkinBench run on the 8x8 model builds the controller with its memory."""
+    scn = skinbench_scene("clutter", 0, mode="dynamic", sensor_model="vl53l5cx-8x8")
+    return Simulation(scn, controller="nsb-linear").runs[0].ctl.memory is not None
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--scenes", type=int, default=3)
+    ap.add_argument("--person-scenes", type=int, default=8)
+    ap.add_argument("--json", type=Path, default=Path("docs/skinbench_dynamic.json"))
+    args = ap.parse_args()
+    memory = memory_on()
+    print(f"memory on in the 8x8 runs: {memory}", flush=True)
+    t0 = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        print(f"  {done}/{total} runs, {time.perf_counter() - t0:.0f} s", flush=True)
+
+    runs = {}
+    person = "person-approach"
+    others = [f for f in FAMILIES if f != person]
+    with tempfile.TemporaryDirectory() as tmp:
+        for fams, n in ((others, args.scenes), ([person], args.person_scenes)):
+            runs[n if fams == others else -1] = run_skinbench(
+                Path(tmp),
+                scenes=n,
+                workers=1,
+                contestants=CONTESTANTS,
+                families=fams,
+                mode="dynamic",
+                sensor_models=SENSOR_MODELS,
+                progress=progress,
+            )
+    first, extra = runs[args.scenes], runs[-1]
+    rows = first["runs"] + extra["runs"]
+    order = list(FAMILIES)
+    rows.sort(key=lambda r: order.index(r["family"]))  # stable: each family's own order kept
+    res = {
+        **first,
+        "scenes_per_family": {f: args.person_scenes if f == person else args.scenes for f in order},
+        "runs": rows,
+        "summary": _summary(rows),
+        "wall_s": first["wall_s"] + extra["wall_s"],
+    }
+    res["memory"] = memory
+    args.json.write_text(json.dumps(res, indent=1) + "\n")
+    for s in res["summary"]:
+        hit = sum(
+            1
+            for r in res["runs"]
+            if (r["family"], r["contestant"], r["sensor_model"])
+            == (s["family"], s["contestant"], s["sensor_model"])
+            and r["feasible"]
+            and r["collisions"] > 0
+        )
+        print(
+            f"{s['family']:18s} {s['contestant']:26s} {s['sensor_model']:13s} "
+            f"collided on {hit} of {s['feasible_runs']} feasible scenes, "
+            f"success {s['success_rate']:.2f}, clearance p0 {s['clearance_p0_m']:.3f} m"
+        )
+    print(f"wrote {args.json} ({res['wall_s']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
