@@ -458,7 +458,6 @@ def separation_distance(
             f"{spec.bias * 1e3:g} mm + {slope:g} d on a black target"
         )
     else:
-        held = t_s
         sensing = f"ideal sensors read every tick ({t_s * 1e3:g} ms), no latency"
 
         def sigma(dist: float) -> float:
