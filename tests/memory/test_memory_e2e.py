@@ -1,7 +1,9 @@
 """End to end: case 1 with the VL53L5CX 4x4 zones, with and without the memory.
 
-Without the memory the sphere, lost between the cones, is hit in dynamic mode (88 contact
-events at the time of writing); with it there is no contact in either mode. The ideal sensors
+With the memory there is no contact in either mode. Without it the sphere, lost between the
+cones, is passed closer (in dynamic mode it used to be hit, 88 contact events: an artefact of
+the loop, whose sensors read MuJoCo's geometry a physics step behind their own pose and went
+blind while the base backed off; ``tests/sim/test_sensing_instant.py``). The ideal sensors
 run without a memory by default, and their trajectories are those of a run that turns it off
 explicitly, bit for bit.
 """
@@ -36,10 +38,12 @@ def test_case1_with_the_4x4_zones_and_the_memory_has_no_contact(mode):
     assert robot.rec["energy"].shape[1] == len(robot.skin.names)  # the skin's rows only
 
 
-def test_case1_with_the_4x4_zones_collides_without_the_memory():
-    """What the memory changes: the same run with it off hits the sphere (dynamic mode)."""
-    m = run_metrics(_run("case1", "vl53l5cx-4x4", "dynamic", False))
-    assert m["collisions"] > 0
+def test_case1_with_the_4x4_zones_passes_closer_without_the_memory():
+    """What the memory changes: the same run with it off passes the sphere closer (dynamic)."""
+    off = run_metrics(_run("case1", "vl53l5cx-4x4", "dynamic", False))
+    on = run_metrics(_run("case1", "vl53l5cx-4x4", "dynamic", None))
+    assert off["collisions"] == 0
+    assert on["min_clearance_m"] > off["min_clearance_m"] + 0.02
 
 
 def test_ideal_sensors_run_without_a_memory_bit_for_bit():
