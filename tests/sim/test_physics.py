@@ -156,17 +156,19 @@ def test_recorded_clearance_equals_mujocos_exact_distance() -> None:
     rw = sim.world.robots[0]
     obstacle = m.geom("pillar").id
     exact: list[float] = []
-    move = sim.world.move_obstacles
+    acc = sim.accounting
+    record = acc.tick_clearance
 
-    def measuring_move(t: float) -> None:
-        if t > 0:  # the state after the previous tick's step
-            fromto = np.zeros(6)
-            exact.append(
-                min(mujoco.mj_geomDistance(m, d, int(g), obstacle, 10.0, fromto) for g in rw.geoms)
-            )
-        move(t)
+    def measuring_record(k: int, last: int, out: list[np.ndarray]) -> None:
+        # the state after tick k's step, when the loop records its clearance (the loop brings
+        # the geometry to the joint positions only before the next tick's sensing)
+        fromto = np.zeros(6)
+        exact.append(
+            min(mujoco.mj_geomDistance(m, d, int(g), obstacle, 10.0, fromto) for g in rw.geoms)
+        )
+        record(k, last, out)
 
-    sim.world.move_obstacles = measuring_move
+    acc.tick_clearance = measuring_record
     rec = sim.run()
     clearance = rec.robots[0].rec["clearance"][: len(exact)]
     exact_arr = np.array(exact)
