@@ -112,3 +112,13 @@ def test_each_built_in_function_names_its_formula():
         assert (comb.code, comb.param) == (code, param)
         for m in (-0.1, -0.02, 0.0, 0.03, 0.2, math.nan):
             assert combination_value(code, param, m) == comb(m)
+
+
+def test_the_defaults_are_the_documented_ones():
+    # eps = 0.08 m is the thesis's linear combination (case 5) and K = 50 1/m the arctan
+    # steepness of docs/your-robot.md; a user relying on the defaults gets these, so changing
+    # one is an API change
+    assert LinearCombination().eps == 0.08
+    assert ArctanCombination().K == 50.0
+    assert LinearCombination()(0.04) == pytest.approx(0.25)
+    assert ArctanCombination()(0.0) == 0.5
