@@ -5,10 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from springskin._jit import jit_enabled
 
 DATA = Path(__file__).parent / "data"
+
+# No property test asserts a time: on shared machines a first call that loads a cached kernel
+# can take a second, which hypothesis's default 200 ms deadline would call a failure.
+settings.register_profile("springskin", deadline=None)
+settings.load_profile("springskin")
 
 
 @pytest.fixture(scope="session")
