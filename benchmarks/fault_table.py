@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 
@@ -136,11 +135,10 @@ def readme_table(res: dict) -> str:
 
 
 def _write(path: Path, begin: str, end: str, body: str) -> None:
-    text = path.read_text()
-    if begin in text:
-        block = f"{begin}\n{body}\n{end}"
-        text = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S)
-        path.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    if begin in path.read_text():
+        write_block(path, begin, end, body)
 
 
 def main() -> None:

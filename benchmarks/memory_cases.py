@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 
@@ -108,13 +107,9 @@ def main() -> None:
         res[k] = measure(*job, skin=args.skin)
         print(f"    {res[k]}", flush=True)
         args.json.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
-    text = args.doc.read_text()
-    block = f"{begin}\n{table(res)}\n{end}"
-    if begin in text:
-        text = re.sub(re.escape(begin) + ".*?" + re.escape(end), lambda _: block, text, flags=re.S)
-    else:
-        text += "\n" + block + "\n"
-    args.doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(args.doc, begin, end, table(res), append=True)
     print(f"wrote {args.json} and the table in {args.doc}")
 
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 
@@ -195,12 +194,9 @@ def table(data: dict) -> str:
 
 
 def write_page(data: dict) -> None:
-    text = PAGE.read_text()
-    pattern = re.compile(re.escape(BEGIN) + r"\n.*?" + re.escape(END), re.S)
-    block = f"{BEGIN}\n{table(data)}\n{END}"
-    if not pattern.search(text):
-        raise SystemExit(f"{PAGE}: no {BEGIN!r} marker")
-    PAGE.write_text(pattern.sub(lambda _m: block, text))
+    from springskin.bench.doctable import write_block
+
+    write_block(PAGE, BEGIN, END, table(data))
 
 
 def main() -> None:

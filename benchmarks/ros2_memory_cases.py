@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -97,13 +96,9 @@ def main() -> None:
         res[k] = measure(case, MODEL, args.domain_id)
         print(f"    {res[k]}", flush=True)
         args.json.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
-    text = args.doc.read_text()
-    block = f"{BEGIN}\n{table(res)}\n{END}"
-    if BEGIN in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    else:
-        text += "\n" + block + "\n"
-    args.doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(args.doc, BEGIN, END, table(res), append=True)
     print(f"wrote {args.json} and the table in {args.doc}")
 
 

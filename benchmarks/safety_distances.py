@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 
 from springskin.safety import measure_stop, separation_distance
@@ -61,10 +60,9 @@ def main() -> None:
         models.append(sp.as_dict())
     res = {"skin": args.skin, "t_s": args.t_s, "stop": models[0]["stop"], "models": models}
     args.json.write_text(json.dumps(res, indent=2) + "\n")
-    text = args.doc.read_text()
-    block = f"{BEGIN}\n{table(res)}\n{END}"
-    text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    args.doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(args.doc, BEGIN, END, table(res))
     print(f"wrote {args.json} and the table in {args.doc}")
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import time
 from pathlib import Path
 
@@ -83,10 +82,9 @@ def main() -> None:
         "wall_s": time.perf_counter() - t0,
     }
     args.json.write_text(json.dumps(res, indent=1) + "\n")
-    text = args.doc.read_text()
-    block = f"{BEGIN}\n{table(res)}\n{END}"
-    text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    args.doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(args.doc, BEGIN, END, table(res))
     print(f"wrote {args.json} and the table in {args.doc} ({res['wall_s']:.0f} s)")
 
 

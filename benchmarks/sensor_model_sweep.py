@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 
 #: The time-of-flight models, in table order.
@@ -197,13 +196,9 @@ def figure(data: dict, path: Path) -> None:
 
 def write_doc(data: dict, doc: Path) -> None:
     """The table in ``doc`` between the sweep-table markers (appended when absent)."""
-    text = doc.read_text()
-    block = f"{BEGIN}\n{table(data)}\n{END}"
-    if BEGIN in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    else:
-        text += "\n" + block + "\n"
-    doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(doc, BEGIN, END, table(data), append=True)
 
 
 def main() -> None:

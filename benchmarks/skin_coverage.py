@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -187,13 +186,9 @@ def main() -> None:
     res["skins"] = {s: {m: measure(s, m) for m in MODELS} for s in (DESIGN["keep"], name)}
     res = _json_safe(res)
     args.json.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
-    text = args.doc.read_text()
-    block = f"{BEGIN}\n{table(res)}\n{END}"
-    if BEGIN in text:
-        text = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, text, flags=re.S)
-    else:
-        text += "\n" + block + "\n"
-    args.doc.write_text(text)
+    from springskin.bench.doctable import write_block
+
+    write_block(args.doc, BEGIN, END, table(res), append=True)
     print(f"{name}: {added} sensors beside {DESIGN['keep']}; wrote {args.json} and {args.doc}")
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import shutil
 import sqlite3
 import subprocess
@@ -132,11 +131,9 @@ def table(data: dict) -> str:
 
 def write_page(data: dict) -> None:
     """Regenerate the table of tests/README.md between its markers."""
-    text = PAGE.read_text()
-    pattern = re.compile(re.escape(BEGIN) + r"\n.*?" + re.escape(END), re.S)
-    if not pattern.search(text):
-        raise SystemExit(f"{PAGE}: no {BEGIN!r} marker")
-    PAGE.write_text(pattern.sub(lambda _m: f"{BEGIN}\n{table(data)}\n{END}", text))
+    from springskin.bench.doctable import write_block
+
+    write_block(PAGE, BEGIN, END, table(data))
 
 
 def main() -> int:

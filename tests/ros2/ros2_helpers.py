@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 BASE_SCENE: dict[str, Any] = {
@@ -21,3 +24,30 @@ BASE_SCENE: dict[str, Any] = {
         }
     ],
 }
+
+
+@contextmanager
+def rclpy_context(offset: int) -> Iterator[Any]:
+    """An rclpy context of the test's own, on a domain of its own (offset), localhost only.
+
+    The ROS environment variables are restored afterwards.
+    """
+    env = {
+        "ROS_DOMAIN_ID": str(150 + (os.getpid() + offset) % 50),
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    }
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    import rclpy
+
+    c = rclpy.Context()
+    rclpy.init(context=c)
+    try:
+        yield c
+    finally:
+        rclpy.try_shutdown(context=c)
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v

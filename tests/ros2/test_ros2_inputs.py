@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 
 import mujoco
 import numpy as np
 import pytest
-from ros2_helpers import BASE_SCENE
+from ros2_helpers import BASE_SCENE, rclpy_context
 
 pytest.importorskip("rclpy", reason="rclpy is not installed (extra 'ros2', Python 3.11)")
 
@@ -68,23 +67,8 @@ def _in_process(kind: str):
 
 @pytest.fixture(scope="module")
 def ctx():
-    env = {
-        "ROS_DOMAIN_ID": str(150 + (os.getpid() + 7) % 50),
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-    }
-    old = {k: os.environ.get(k) for k in env}
-    os.environ.update(env)
-    import rclpy
-
-    c = rclpy.Context()
-    rclpy.init(context=c)
-    yield c
-    rclpy.try_shutdown(context=c)
-    for k, v in old.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
+    with rclpy_context(7) as c:
+        yield c
 
 
 def _node(ctx, scn, inputs: dict):
