@@ -2,13 +2,15 @@
 
 Known answers on small inline models: one sensor facing a flat shell sees exactly the square
 its field of view cuts out of it; a geom between a sensor and the shell hides what is behind
-it; the shells lie at their distance from the geometry. Then the layout beats random ones of
-the same size, and the shipped real-sensor skin leaves no blind region wider than the smallest
-obstacle of the case studies (docs/sensor-models.md).
+it, and a zone whose own rays hit the robot nearer than a point does not see it (the
+self-mask); the shells lie at their distance from the geometry. Then the layout beats random
+ones of the same size, and the shipped real-sensor skin leaves no blind region wider than the
+smallest obstacle of the case studies (docs/sensor-models.md).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mujoco
@@ -18,14 +20,17 @@ import pytest
 from springskin.robot.coverage import (
     blind_width,
     offset_area,
+    point_zone,
     posed_data,
     sample_offset_surface,
     seen_mask,
     tof_layout,
     zone_coverage,
+    zone_self_distance,
 )
 from springskin.robot.skin import SensorSpec, Skin, auto_layout, preset
 from springskin.robot.surface import geom_signed_distance
+from springskin.sensing.system import zone_rays
 from springskin.sensing.tof import tof_spec
 
 SPEC = tof_spec("vl53l5cx-8x8")  # 45° x 45°, 2 cm to 4 m
@@ -113,6 +118,44 @@ def test_the_robots_own_geom_hides_what_is_behind_it() -> None:
         bare, posed_data(bare, None), X, np.array([0, 0, 1.01]), np.array([0, 0, 1.0]), SPEC, 1.0
     )
     assert seen_bare[behind].all()
+
+
+# A finger 5 cm over the sensor, small enough to sit on one ray of the 4x4 zone (row 2,
+# column 2: tan in [0, 0.207] both ways) at its sub-cell centre tan = (0.155, 0.155).
+_FINGER = """
+    <body name="finger" pos="0.00775 0.00775 1.06">
+      <freejoint/>
+      <geom name="tip" type="box" size="0.002 0.002 0.001"/>
+    </body>
+"""
+
+
+def test_a_zone_holding_the_robots_own_link_nearer_than_a_point_does_not_see_it() -> None:
+    model = _model(_FINGER)
+    data = posed_data(model, None)
+    p, n = np.array([0, 0, 1.01]), np.array([0, 0, 1.0])
+    # far: 10 cm up at tan (0.18, 0.02), in the finger's 4x4 zone, its straight line clear of
+    # the finger (at 5 cm up it passes at y = 1 mm, the finger spans 5.75-9.75 mm); near: the
+    # same direction 2.5 cm up, nearer than the finger by more than the mask's tolerance;
+    # other: 10 cm up in another 4x4 zone
+    far, near, other = [0.018, 0.002, 1.11], [0.0045, 0.0005, 1.035], [-0.01, 0.01, 1.11]
+    X = np.array([far, near, other])
+    s4, s8 = tof_spec("vl53l5cx-4x4"), tof_spec("vl53l5cx-8x8")
+    B = np.eye(3)  # the sensor frame of an upward normal
+    np.testing.assert_array_equal(point_zone(X - p, s4), [10, 10, 9])
+    own = zone_self_distance(model, data, p, B, s4, 1.0)
+    assert np.isfinite(own[10]) and abs(own[10] - 0.049) < 2e-3, own[10]
+    assert np.isinf(np.delete(own, 10)).all()
+    # the finger masks its whole 4x4 zone beyond it: the far point is lost with it
+    np.testing.assert_array_equal(seen_mask(model, data, X, p, n, s4, 1.0), [0, 1, 1])
+    # without the self-mask, the same points are seen (the line to each is clear)
+    bare = dataclasses.replace(s4, self_mask=False)
+    np.testing.assert_array_equal(seen_mask(model, data, X, p, n, bare, 1.0), [1, 1, 1])
+    # the 8x8 zones are a quarter as wide: the far point's zone holds no finger ray
+    rays, zone, _ = zone_rays(s8)
+    z8 = int(point_zone((X[:1] - p), s8)[0])
+    assert np.isinf(zone_self_distance(model, data, p, B, s8, 1.0)[z8]) and (zone == z8).any()
+    np.testing.assert_array_equal(seen_mask(model, data, X, p, n, s8, 1.0), [1, 1, 1])
 
 
 def test_points_nearer_than_the_minimum_range_or_beyond_the_reach_are_not_seen() -> None:

@@ -18,10 +18,17 @@ field of view (:math:`v_z > 0` and :math:`|v_x|, |v_y| \le v_z \tan(\mathrm{fov}
 :math:`\sqrt{v_x^2 + v_y^2} \le v_z \tan(\mathrm{fov}/2)` for a cone), that is in one of its
 zones, at a distance in ``[min_range, min(range, f_s,k)]``, and the straight line from the
 sensor to it crosses none of the robot's geoms (``mujoco.mj_multiRay`` on the robot alone,
-from 1 mm out along the look direction). The simulation casts ``rays_per_zone`` rays per zone;
+from 1 mm out along the look direction), and the zone it lies in is not *self-masked*: a zone
+reports only its nearest return, and the simulated sensors discard a zone whose return the
+robot's own geometry explains (``self_mask``, :mod:`springskin.sensing.system`), so a zone
+whose own rays (:func:`springskin.sensing.system.zone_rays`, ``rays_per_zone`` per zone) hit
+the robot at :math:`d_z` sees no point farther than :math:`d_z - \mathrm{mask\_tol}`
+(:func:`zone_self_distance`; the zone of a point is :func:`point_zone`). A link inside a
+zone thus hides that zone's whole cone beyond it, not only the part behind it; wide zones
+(4x4) lose more than narrow ones (8x8). The simulation casts ``rays_per_zone`` rays per zone;
 coverage counts the zones' whole cones, as the part ranges them. A sensor model is a
-:class:`springskin.sensing.tof.ToFSpec` (its ``fov_deg``, ``circular``, ``min_range`` and
-``range`` are read).
+:class:`springskin.sensing.tof.ToFSpec` (its ``zones``, ``fov_deg``, ``circular``,
+``min_range``, ``range``, ``rays_per_zone``, ``self_mask`` and ``mask_tol`` are read).
 
 Per link the report gives the share of shell points seen and the *blind width*:
 
@@ -70,6 +77,7 @@ __all__ = [
     "CoverageMap",
     "LinkZoneCoverage",
     "offset_area",
+    "point_zone",
     "sample_offset_surface",
     "shell_points",
     "seen_mask",
@@ -77,6 +85,7 @@ __all__ = [
     "subset_coverage",
     "tof_layout",
     "zone_coverage",
+    "zone_self_distance",
 ]
 
 _SPHERE, _CAPSULE, _CYLINDER, _BOX, _MESH = 2, 3, 5, 6, 7  # mujoco.mjtGeom values
@@ -301,6 +310,58 @@ def _sensor_world(
     return P, N
 
 
+def _zone_rays(spec: Any) -> tuple[np.ndarray, np.ndarray]:
+    key = (tuple(spec.zones), float(spec.fov_deg), bool(spec.circular), int(spec.rays_per_zone))
+    if key not in _ZONE_RAYS:
+        from springskin.sensing.system import zone_rays
+
+        rays, zone, _ = zone_rays(spec)
+        _ZONE_RAYS[key] = (rays, zone)
+    return _ZONE_RAYS[key]
+
+
+_ZONE_RAYS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def point_zone(v: np.ndarray, spec: Any) -> np.ndarray:
+    r"""(M,) the zone (``row * columns + column``) of points ``v`` (M, 3) in the sensor frame.
+
+    The zone grid of :func:`springskin.sensing.system.zone_rays`: equal steps of
+    :math:`\tan\theta` in x (columns) and y (rows) over the field of view; points are
+    assumed inside it (edges go to the nearest zone).
+    """
+    rows, cols = spec.zones
+    half = math.tan(math.radians(spec.fov_deg) / 2.0)
+    vz = np.maximum(v[:, 2], 1e-12)
+    j = np.floor((v[:, 0] / vz + half) / (2 * half) * cols).astype(np.int64)
+    i = np.floor((v[:, 1] / vz + half) / (2 * half) * rows).astype(np.int64)
+    return np.clip(i, 0, rows - 1) * cols + np.clip(j, 0, cols - 1)
+
+
+def zone_self_distance(
+    model: Any, data: Any, p: np.ndarray, B: np.ndarray, spec: Any, reach: float
+) -> np.ndarray:
+    """(Z,) per zone, the distance [m] its rays have to the robot's own geoms (inf: none).
+
+    The simulation's rays (:func:`springskin.sensing.system.zone_rays`, ``rays_per_zone`` per
+    zone) from ``p`` along the rows of the sensor frame ``B``, cast against ``model`` (the
+    robot alone) up to ``reach``: what the self-mask compares a zone's return with.
+    """
+    rays, zone = _zone_rays(spec)
+    own = np.full(spec.zones[0] * spec.zones[1], np.inf)
+    start = p + RAY_START * B[2]
+    dirs = np.ascontiguousarray(rays @ B)
+    geomid = np.zeros(len(dirs), np.int32)
+    hit = np.zeros(len(dirs))
+    mujoco.mj_multiRay(
+        model, data, start, dirs.reshape(-1), None, 1, -1, geomid, hit, None, len(dirs),
+        float(reach),
+    )  # fmt: skip
+    ok = (geomid >= 0) & (hit >= 0) & (hit + RAY_START <= reach)
+    np.minimum.at(own, zone[ok], hit[ok] + RAY_START)
+    return own
+
+
 def seen_mask(
     model: Any,
     data: Any,
@@ -312,8 +373,9 @@ def seen_mask(
 ) -> np.ndarray:
     """(M,) which world points ``X`` one sensor at ``p`` looking along ``n`` sees.
 
-    Inside a zone (the field of view), within ``[spec.min_range, min(spec.range, reach)]`` and
-    with the line to it clear of the robot's geoms (see the module's docstring).
+    Inside a zone (the field of view), within ``[spec.min_range, min(spec.range, reach)]``,
+    with the line to it clear of the robot's geoms and, with ``spec.self_mask``, nearer than
+    its zone's own distance to the robot minus ``spec.mask_tol`` (see the module's docstring).
     """
     B = np.array(sensor_axes(*(float(c) for c in n))).reshape(3, 3)
     v = (X - p) @ B.T
@@ -328,6 +390,12 @@ def seen_mask(
     out = np.zeros(len(X), dtype=bool)
     if len(idx) == 0:
         return out
+    if getattr(spec, "self_mask", True):
+        own = zone_self_distance(model, data, p, B, spec, min(spec.range, reach))
+        z = point_zone(v[idx], spec)
+        idx = idx[own[z] - float(getattr(spec, "mask_tol", 0.0)) > dist[idx]]
+        if len(idx) == 0:
+            return out
     start = p + RAY_START * B[2]
     d = X[idx] - start
     length = np.linalg.norm(d, axis=1)
