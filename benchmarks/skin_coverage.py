@@ -1,15 +1,16 @@
 """The youBot's real-sensor skin: how many sensors its zones need, laid out and measured.
 
 Run ``python benchmarks/skin_coverage.py [--json docs/skin_coverage.json] [--write-skin]``.
-It lays out up to ``--max`` sensors beside full17's 17 for the VL53L5CX's 45° x 45° zones
-(:func:`springskin.robot.coverage.tof_layout`, the command of :data:`DESIGN`), measures the
-threshold shells' coverage of every prefix of that layout (the greedy search adds one sensor
-at a time, so a prefix is the layout of fewer sensors) and takes the smallest N whose widest
-blind region is at most the smallest obstacle of the case studies (:data:`OBSTACLE`); with
-``--write-skin`` it writes that skin as ``src/springskin/skins/tof<17+N>.toml`` through
-``springskin skin`` itself. Then it measures full17 and that skin with the three multizone
-models, writes the JSON and regenerates the tables in ``docs/sensor-models.md`` between the
-``skin coverage`` markers from it.
+It lays out up to ``--max`` sensors beside full17's 17 for the VL53L5CX's 45° x 45° field of
+view in its 4x4 mode, the strictest model: its wide zones are the ones the robot's own links
+mask most (:func:`springskin.robot.coverage.tof_layout`, the command of :data:`DESIGN`).
+It measures the threshold shells' coverage of every prefix of that layout (the greedy search
+adds one sensor at a time, so a prefix is the layout of fewer sensors) and takes the smallest
+N whose widest blind region is at most the smallest obstacle of the case studies
+(:data:`OBSTACLE`); with ``--write-skin`` it writes that skin as
+``src/springskin/skins/tof<17+N>.toml`` through ``springskin skin`` itself. Then it measures
+full17 and that skin with the three multizone models, writes the JSON and regenerates the
+tables in ``docs/sensor-models.md`` between the ``skin coverage`` markers from it.
 """
 
 from __future__ import annotations
@@ -36,10 +37,12 @@ MODELS = ("vl53l5cx-4x4", "vl53l5cx-8x8", "vl53l7cx-8x8")
 OBSTACLE = 0.04
 #: case 3's start (initial_ik done): the pose the layout is measured in.
 Q_CASE3 = "0,0,0,-0.8766,0.4385,-0.6385,1.6138,0"
-#: The layout: case 3's threshold (f = 0.1 m on every link, the smallest of the cases but the
-#: self-collision scene's 0.08 m and case 5's gripper's 0.02 m) and springs.
+#: The layout: the 4x4 zones (the strictest: a zone the robot's own link masks is lost whole,
+#: and a 4x4 zone is four 8x8 ones), case 3's threshold (f = 0.1 m on every link, the smallest
+#: of the cases but the self-collision scene's 0.08 m and case 5's gripper's 0.02 m) and
+#: springs.
 DESIGN = {
-    "model": "vl53l5cx-8x8",
+    "model": "vl53l5cx-4x4",
     "keep": "full17",
     "q": Q_CASE3,
     "threshold": 0.1,
@@ -55,12 +58,14 @@ END = "<!-- /coverage table -->"
 SKINS = Path("src/springskin/skins")
 HEADER = """\
 # The youBot's real-sensor skin: full17's 17 sensors and {added} more, placed and tilted so that
-# the zones of VL53L5CX sensors (45 x 45 degrees; the VL53L7CX's 60 degrees see more) see the
-# threshold shells of every link at f = 0.1 m (case 3's) with case 3's start pose: no blind
-# region wider than 4 cm (case 5's box, the smallest obstacle of the cases), shell points
-# nearer than 2 cm to another link or the floor left out. Made by benchmarks/skin_coverage.py
-# (docs/sensor-models.md), which found {added} the fewest added sensors that do it and wrote
-# this file with the command below. The springs are case 3's; scenarios set their own.
+# the zones of VL53L5CX sensors in their 4x4 mode (45 x 45 degrees, 11 degrees a zone; a zone
+# the robot's own link masks sees nothing, so the 8x8 zones and the VL53L7CX's 60 degrees see
+# more) see the threshold shells of every link at f = 0.1 m (case 3's) with case 3's start
+# pose: no blind region wider than 4 cm (case 5's box, the smallest obstacle of the cases),
+# shell points nearer than 2 cm to another link or the floor left out. Made by
+# benchmarks/skin_coverage.py (docs/sensor-models.md), which found {added} the fewest added
+# sensors that do it and wrote this file with the command below. The springs are case 3's;
+# scenarios set their own.
 """
 
 
@@ -185,8 +190,9 @@ def main() -> None:
         path.write_text(HEADER.format(name=name, added=added) + path.read_text())
     res["design"] = {**DESIGN, "sensors_added": added, "skin": name}
     res["skins"] = {s: {m: measure(s, m) for m in MODELS} for s in (DESIGN["keep"], name)}
-    res = _json_safe(res)
-    args.json.write_text(json.dumps(res, indent=1, sort_keys=True) + "\n")
+    text = json.dumps(_json_safe(res), indent=1, sort_keys=True) + "\n"
+    args.json.write_text(text)
+    res = json.loads(text)  # the table from the JSON as written (its keys sorted)
     text = args.doc.read_text()
     block = f"{BEGIN}\n{table(res)}\n{END}"
     if BEGIN in text:

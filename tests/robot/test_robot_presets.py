@@ -55,8 +55,8 @@ def test_preset_sensors_sit_on_their_links_with_outward_normals(
     for k, link in enumerate(skin.links):
         if link == "gripper":
             continue  # between the fingertips, at the ee site: see the full17 tests
-        # tof66's sensors are tilted by up to 40° for their zones (springskin.robot.coverage)
-        tilt = 40.0 if name == "tof66" else 0.0
+        # tof87's sensors are tilted by up to 40° for their zones (springskin.robot.coverage)
+        tilt = 40.0 if name == "tof87" else 0.0
         _surface_geom(model, posed, geom_sdf, link, pts.pos[k], pts.normal[k], tilt)
     np.testing.assert_allclose(np.linalg.norm(skin.normals, axis=1), 1.0, atol=1e-12)
     assert np.all(skin.threshold <= skin.rest_length)

@@ -178,7 +178,7 @@ def test_with_params_rejects_a_link_without_sensors(arm16: Skin) -> None:
 
 
 def test_preset_names_are_the_shipped_files() -> None:
-    assert PRESET_NAMES == ("base8", "base_arm16", "full17", "tof66")
+    assert PRESET_NAMES == ("base8", "base_arm16", "full17", "tof87")
     for name in PRESET_NAMES:
         assert preset(name).name == name
 

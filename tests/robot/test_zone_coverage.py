@@ -1,4 +1,4 @@
-"""Zone coverage of threshold shells, the layout that maximises it, and the shipped tof66 skin.
+"""Zone coverage of threshold shells, the layout that maximises it, and the shipped tof87 skin.
 
 Known answers on small inline models: one sensor facing a flat shell sees exactly the square
 its field of view cuts out of it; a geom between a sensor and the shell hides what is behind
@@ -229,12 +229,12 @@ Q_CASE3 = np.array([0, 0, 0, -0.8766, 0.4385, -0.6385, 1.6138, 0])
 def test_the_shipped_real_sensor_skin_leaves_no_blind_region_wider_than_4_cm(model, info) -> None:
     from springskin.robot.skin_source import moving_links
 
-    tof = preset("tof66", info.link_names)
+    tof = preset("tof87", info.link_names)
     full = preset("full17")
-    assert len(tof) == 66
+    assert len(tof) == 87
     assert tof.sensors[: len(full)] == full.sensors  # the cases' switches and springs apply
     links = moving_links(model, info.link_names)
-    for kind in ("vl53l5cx-8x8", "vl53l7cx-8x8"):
+    for kind in ("vl53l5cx-4x4", "vl53l5cx-8x8", "vl53l7cx-8x8"):
         cmap = zone_coverage(
             model, tof, tof_spec(kind), links, qpos=Q_CASE3, threshold=0.1, obstacle=0.04
         )

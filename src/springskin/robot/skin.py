@@ -328,14 +328,15 @@ def _preset_files() -> dict[str, Path]:
     return {Path(str(f)).stem: Path(str(f)) for f in root.iterdir() if str(f).endswith(".toml")}
 
 
-PRESET_NAMES: tuple[str, ...] = ("base8", "base_arm16", "full17", "tof66")
+PRESET_NAMES: tuple[str, ...] = ("base8", "base_arm16", "full17", "tof87")
 
 
 def preset(name: str, links: Iterable[str] | None = None) -> Skin:
-    """A shipped skin preset by name (``base8``, ``base_arm16``, ``full17``, ``tof66``).
+    """A shipped skin preset by name (``base8``, ``base_arm16``, ``full17``, ``tof87``).
 
-    ``tof66`` is full17 with 49 more sensors laid out for the VL53L5CX's zones
-    (:mod:`springskin.robot.coverage`; its file says how).
+    ``tof87`` is full17 with 70 more sensors laid out for the VL53L5CX's 4x4 zones, with the
+    zones the robot's own links mask counted blind (:mod:`springskin.robot.coverage`; its
+    file says how).
 
     Raises:
         InvalidName: not a preset; the message lists them.

@@ -492,7 +492,7 @@ class RobotSpec(_Strict):
     )
     skin: str = Field(
         default="base8",
-        description="sensor skin: a preset (base8, base_arm16, full17, tof66), a skin TOML file "
+        description="sensor skin: a preset (base8, base_arm16, full17, tof87), a skin TOML file "
         "relative to this file, or auto:N (N sensors laid out automatically)",
     )
     skin_params: dict[SkinOverride, float | bool] = Field(
