@@ -3,8 +3,7 @@
 With full17 the VL53L5CX's 8x8 zones let the gripper run into case 3's ball (118 contact
 events in dynamic mode, docs/memory.md); on tof87, laid out for the 4x4 zones with the zones
 the robot's own links mask counted blind (docs/sensor-models.md), the arm goes around it with
-the 8x8 and with the 4x4 zones (on the earlier layout, which ignored the self-mask, a finger
-in a gripper sensor's 4x4 zone masked the ball with it and the gripper touched it).
+the 8x8 and with the 4x4 zones.
 """
 
 from __future__ import annotations
