@@ -45,7 +45,12 @@ TARGETS: dict[str, tuple[str, tuple[str, ...]]] = {
     "readings": ("src/springskin/control/readings.py", ("tests/control/test_readings.py",)),
     "accounting": (
         "src/springskin/sim/accounting.py",
-        ("tests/sim/test_accounting.py", "tests/sim/test_contact_scan.py"),
+        # the clearances are checked against mj_geomDistance in test_physics
+        (
+            "tests/sim/test_accounting.py",
+            "tests/sim/test_contact_scan.py",
+            "tests/sim/test_physics.py",
+        ),
     ),
     "schedule": ("src/springskin/sensing/schedule.py", ("tests/sensing/test_tof_timing.py",)),
     "escape": ("src/springskin/control/escape.py", ("tests/control/test_escape.py",)),
