@@ -185,16 +185,26 @@ class ZoneLayout:
         coordinates, the optical frame as the sensor frame), normalised.
 
         Raises:
-            BadMessage: no size or a singular ``K``.
+            BadMessage: no size, or a ``K`` that is singular, ill-conditioned or not finite
+                (its zone directions would not be).
         """
         w, h = int(msg.width), int(msg.height)
         K = np.asarray(msg.k, float).reshape(3, 3)
+        bad = BadMessage(
+            f"CameraInfo: expected a size and a finite, well-conditioned K, got {w}x{h}"
+        )
         if w < 1 or h < 1 or not np.isfinite(K).all() or abs(np.linalg.det(K)) < 1e-12:
-            raise BadMessage(f"CameraInfo: expected a size and an invertible K, got {w}x{h}")
+            raise bad
+        if np.linalg.cond(K) > 1e12:
+            raise bad
         jj, ii = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
         pix = np.column_stack([jj.ravel(), ii.ravel(), np.ones(w * h)])
-        axes = pix @ np.linalg.inv(K).T
-        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        with np.errstate(all="ignore"):
+            axes = pix @ np.linalg.inv(K).T
+            norm = np.linalg.norm(axes, axis=1, keepdims=True)
+            axes /= norm
+        if not (np.isfinite(axes).all() and (norm > 0).all()):
+            raise bad
         axes.setflags(write=False)
         return ZoneLayout(h, w, axes)
 
@@ -248,6 +258,8 @@ def frame_from_image(
 
 
 _FLOAT_TYPES = {7: "f4", 8: "f8"}  # sensor_msgs/PointField FLOAT32, FLOAT64
+#: A cloud's point nearer the sensor than this is a failed zone: its direction is lost [m].
+_MIN_POINT = 1e-9
 
 
 def frame_from_cloud(
@@ -291,9 +303,10 @@ def frame_from_cloud(
         )
     else:
         pts = np.frombuffer(raw, dtype, n)
-    p = np.column_stack([pts["x"], pts["y"], pts["z"]]).astype(float)
-    d = np.linalg.norm(p, axis=1)
-    valid = np.isfinite(d) & (d > 0)
+    with np.errstate(over="ignore", invalid="ignore"):  # a garbage point is a failed zone
+        p = np.column_stack([pts["x"], pts["y"], pts["z"]]).astype(float)
+        d = np.linalg.norm(p, axis=1)
+    valid = np.isfinite(d) & (d > _MIN_POINT)  # no direction to a point at the origin
     direction = np.zeros((n, 3))
     direction[valid] = p[valid] / d[valid, None]
     d[d >= max_range] = math.inf
@@ -312,7 +325,8 @@ def frame_from_range(msg: Any) -> ZoneFrame:
     if math.isnan(r):
         valid = False
     elif r == -math.inf:  # too close to measure: the closest it could be
-        r = max(float(msg.min_range), 0.0)
+        lo = float(msg.min_range)
+        r = lo if math.isfinite(lo) and lo > 0.0 else 0.0
     elif r == math.inf or (msg.max_range > 0 and r > msg.max_range):
         r = math.inf
     else:
