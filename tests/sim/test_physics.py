@@ -159,14 +159,14 @@ def test_recorded_clearance_equals_mujocos_exact_distance() -> None:
     acc = sim.accounting
     record = acc.tick_clearance
 
-    def measuring_record(k: int, last: int, out: list[np.ndarray]) -> None:
+    def measuring_record(k: int, last: int, out: list[np.ndarray], at: int | None = None) -> None:
         # the state after tick k's step, when the loop records its clearance (the loop brings
         # the geometry to the joint positions only before the next tick's sensing)
         fromto = np.zeros(6)
         exact.append(
             min(mujoco.mj_geomDistance(m, d, int(g), obstacle, 10.0, fromto) for g in rw.geoms)
         )
-        record(k, last, out)
+        record(k, last, out, at=at)
 
     acc.tick_clearance = measuring_record
     rec = sim.run()

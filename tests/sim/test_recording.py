@@ -244,7 +244,8 @@ def test_analysis_and_report_import_of_sim_only_the_recording_and_the_scenario()
                         found[f"{pkg}/{path.name}:{node.lineno}"] = mod
                     if mod.startswith(("springskin.robot", "springskin.controller")):
                         robot_commands = ("robot_commands.py", "robot_check.py", "tune.py")
-                        if path.name not in ("picture.py", *robot_commands):
+                        pictures = ("picture.py", "coverage_picture.py")  # draw robot models
+                        if path.name not in (*pictures, *robot_commands):
                             found[f"{pkg}/{path.name}:{node.lineno}"] = mod
     assert found == {}
 

@@ -9,10 +9,22 @@ so the numpy code calls it, and :data:`sensor_basis` is its one compiled form
 from __future__ import annotations
 
 import math
+from typing import Protocol
+
+import numpy as np
 
 from springskin._jit import njit_reference
 
-__all__ = ["sensor_axes", "sensor_basis"]
+__all__ = ["ZoneGrid", "sensor_axes", "sensor_basis", "zone_rays"]
+
+
+class ZoneGrid(Protocol):
+    """What :func:`zone_rays` reads of a time-of-flight model (``ToFSpec`` has it)."""
+
+    zones: tuple[int, int]
+    fov_deg: float
+    rays_per_zone: int
+    circular: bool
 
 
 def sensor_axes(n0: float, n1: float, n2: float) -> tuple:
@@ -43,3 +55,45 @@ def sensor_axes(n0: float, n1: float, n2: float) -> tuple:
 
 #: :func:`sensor_axes` compiled, one dispatcher for every kernel that calls it (so one cache).
 sensor_basis = njit_reference(sensor_axes)
+
+
+def zone_rays(spec: ZoneGrid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""Ray directions of one sensor in its own frame (z along the normal).
+
+    The zone grid spans ``fov_deg`` in x and y (rows along y); zone (i, j) covers the angles
+    between its grid lines and casts an s x s grid of rays at the centres of its sub-cells
+    (``s**2 = rays_per_zone``), on the tangent plane (equal steps of :math:`\tan\theta`).
+    A circular field of view keeps the rays within its cone (at least the axis ray).
+
+    Args:
+        spec: the zone grid (a :class:`springskin.sensing.tof.ToFSpec`).
+
+    Returns:
+        (R, 3) unit ray directions, (R,) their zone, (Z, 3) unit zone axes.
+    """
+    rows, cols = spec.zones
+    s = math.isqrt(spec.rays_per_zone)
+    half = math.tan(math.radians(spec.fov_deg) / 2.0)
+    rays, zone, axes = [], [], []
+    for i in range(rows):
+        for j in range(cols):
+            z = i * cols + j
+            cx = -half + (j + 0.5) * 2 * half / cols
+            cy = -half + (i + 0.5) * 2 * half / rows
+            axes.append((cx, cy, 1.0))
+            for a in range(s):
+                for b in range(s):
+                    x = -half + (j + (b + 0.5) / s) * 2 * half / cols
+                    y = -half + (i + (a + 0.5) / s) * 2 * half / rows
+                    if spec.circular and math.hypot(x, y) > half * (1 + 1e-12):
+                        continue
+                    rays.append((x, y, 1.0))
+                    zone.append(z)
+            if spec.circular and z not in zone:
+                rays.append((cx, cy, 1.0))
+                zone.append(z)
+    r = np.array(rays, float)
+    r /= np.linalg.norm(r, axis=1, keepdims=True)
+    ax = np.array(axes, float)
+    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
+    return r, np.array(zone, np.int64), ax

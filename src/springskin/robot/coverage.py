@@ -63,7 +63,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from springskin.control.frames import sensor_axes
+from springskin.control.frames import sensor_axes, zone_rays
 from springskin.errors import InvalidName, InvalidParameter
 from springskin.robot.skin import Sensor, Skin, auto_layout
 from springskin.robot.surface import (
@@ -313,8 +313,6 @@ def _sensor_world(
 def _zone_rays(spec: Any) -> tuple[np.ndarray, np.ndarray]:
     key = (tuple(spec.zones), float(spec.fov_deg), bool(spec.circular), int(spec.rays_per_zone))
     if key not in _ZONE_RAYS:
-        from springskin.sensing.system import zone_rays
-
         rays, zone, _ = zone_rays(spec)
         _ZONE_RAYS[key] = (rays, zone)
     return _ZONE_RAYS[key]

@@ -47,7 +47,7 @@ import mujoco
 import numpy as np
 
 from springskin._jit import jit_enabled
-from springskin.control.frames import sensor_axes
+from springskin.control.frames import sensor_axes, zone_rays
 from springskin.control.memory import ZoneFrames
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES
@@ -142,45 +142,6 @@ class IdealSensors:
     def memory_geometry(self) -> None:
         """Ideal sensors have no zones."""
         return None
-
-
-def zone_rays(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    r"""Ray directions of one sensor in its own frame (z along the normal).
-
-    The zone grid spans ``fov_deg`` in x and y (rows along y); zone (i, j) covers the angles
-    between its grid lines and casts an s x s grid of rays at the centres of its sub-cells
-    (``s**2 = rays_per_zone``), on the tangent plane (equal steps of :math:`\tan\theta`).
-    A circular field of view keeps the rays within its cone (at least the axis ray).
-
-    Returns:
-        (R, 3) unit ray directions, (R,) their zone, (Z, 3) unit zone axes.
-    """
-    rows, cols = spec.zones
-    s = math.isqrt(spec.rays_per_zone)
-    half = math.tan(math.radians(spec.fov_deg) / 2.0)
-    rays, zone, axes = [], [], []
-    for i in range(rows):
-        for j in range(cols):
-            z = i * cols + j
-            cx = -half + (j + 0.5) * 2 * half / cols
-            cy = -half + (i + 0.5) * 2 * half / rows
-            axes.append((cx, cy, 1.0))
-            for a in range(s):
-                for b in range(s):
-                    x = -half + (j + (b + 0.5) / s) * 2 * half / cols
-                    y = -half + (i + (a + 0.5) / s) * 2 * half / rows
-                    if spec.circular and math.hypot(x, y) > half * (1 + 1e-12):
-                        continue
-                    rays.append((x, y, 1.0))
-                    zone.append(z)
-            if spec.circular and z not in zone:
-                rays.append((cx, cy, 1.0))
-                zone.append(z)
-    r = np.array(rays, float)
-    r /= np.linalg.norm(r, axis=1, keepdims=True)
-    ax = np.array(axes, float)
-    ax /= np.linalg.norm(ax, axis=1, keepdims=True)
-    return r, np.array(zone, np.int64), ax
 
 
 def zone_geometry(spec: ToFSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
