@@ -146,13 +146,18 @@ class Simulation:
         """The simulated sensors of one robot (:func:`springskin.sim.assembly.make_sensors`)."""
         return make_sensors(self.scn, self.world, rw, skin)
 
+    @property
+    def ticks(self) -> int:
+        """Control ticks in the run (its ``duration``, which may override the scenario's)."""
+        return int(round(self.duration / self.scn.t_s))
+
     def run(self, progress: Callable[[int, int], None] | None = None) -> Recording:
         """Run the scenario to its end.
 
         Args:
             progress: called as ``progress(done_ticks, total_ticks)`` now and then.
         """
-        T = int(round(self.duration / self.scn.t_s))
+        T = self.ticks
         loop = self._begin(T, record=True)
         wall0 = time.perf_counter()
         for k in range(T):
@@ -175,7 +180,7 @@ class Simulation:
         Yields:
             After every ``block`` ticks (and the last, shorter one), a :class:`Block`.
         """
-        T = int(round(self.duration / self.scn.t_s)) if ticks is None else int(ticks)
+        T = self.ticks if ticks is None else int(ticks)
         if T <= 0 or block <= 0:
             raise SpringskinError(f"blocks: ticks and block must be positive, got {T}, {block}")
         loop = self._begin(T, record=False, block=block)
@@ -215,7 +220,8 @@ class Simulation:
             obstacle_pos=np.zeros((T if record else 0, len(self.world.movers), 3)),
             clearance=[np.zeros(width) for _ in self.runs],
             self_clearance=[np.full(len(frames), np.inf) for _ in self.runs],
-            step_ns=[np.zeros(width, np.int64) for _ in self.runs],
+            # a recorded run logs each step's time with its tick; a run by blocks keeps a block's
+            step_ns=[np.zeros(0 if record else block, np.int64) for _ in self.runs],
             nonfinite=[0 for _ in self.runs],
             mocap_ids=np.array([mv.mocap_id for mv in self.world.movers], int),
             kinematic=self.mode == "kinematic",
