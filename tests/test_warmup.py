@@ -57,6 +57,7 @@ INNER_OR_TEST_ONLY = {
     "sensing._raycast.ray_geom",
     "sensing._raycast.cast_zones",
     "sensing._raycast.cone_candidates",
+    "control._memory_kernel._closing_speeds",  # inside the memory's update kernel
     "sensing._raycast.zone_reading",
     "sensing._raycast.hash_uniform",
     "control.frames.sensor_axes",
