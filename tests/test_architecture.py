@@ -145,7 +145,7 @@ def test_the_graph_is_read() -> None:
     # the parse sees what is there: a known edge and a known lazy (function-level) import
     assert ("springskin.control.types", "Command", 0) not in EDGES["springskin.control.nsb"]
     assert any(t == "springskin.control.types" for t, _, _ in EDGES["springskin.control.nsb"])
-    assert any(t == "springskin.peers" for t, _, _ in EDGES["springskin.controller"])
+    assert any(t == "springskin.cli" for t, _, _ in EDGES["springskin.console"])
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
@@ -174,6 +174,22 @@ def test_imports_go_down_the_layers(module: str) -> None:
             continue
         assert LAYER[other] < LAYER[pkg] or LAYER[other] == 0, (
             f"{module}:{line} imports {target}, a layer above or beside it"
+        )
+
+
+def test_the_table_of_names_names_by_path_only_what_it_may_not_import() -> None:
+    # an entry "module:attribute" of control's one table of names is an import the graph
+    # above does not see: it is allowed only for a package above control (the peers), which
+    # control must not import; anything control may import it imports
+    from springskin.control.registry import CONTROLLERS
+
+    by_path = {name: entry for name, entry in CONTROLLERS.items() if isinstance(entry, str)}
+    assert by_path == {"qp-damper": "springskin.peers:QPDamper.from_params"}
+    for name, entry in by_path.items():
+        module = entry.partition(":")[0]
+        assert module in MODULES, f"{name}: {module} is not a module of springskin"
+        assert LAYER[_package(module)] > LAYER["springskin.control"], (
+            f"{name}: {module} may be imported by springskin.control; import it instead"
         )
 
 

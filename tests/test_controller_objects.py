@@ -124,11 +124,43 @@ def test_jit_is_an_argument_not_a_parameter() -> None:
         assert ctl.controller.jit is jit and "jit" not in ctl.params.extra
 
 
-def test_building_a_controller_registers_nothing() -> None:
-    before = registry.controller_names()
+def _module_state() -> dict[str, object]:
+    """What the table of names and its modules hold (a copy, to compare before and after)."""
+    import springskin.controller as controller_module
+    import springskin.peers as peers
+
+    state: dict[str, object] = {"table": dict(registry.CONTROLLERS)}
+    for module in (registry, peers, controller_module):
+        for key, value in vars(module).items():
+            if isinstance(value, dict | list | set | np.ndarray):
+                state[f"{module.__name__}.{key}"] = value.copy()
+            elif not callable(value) and not key.startswith("__"):
+                state[f"{module.__name__}.{key}"] = value
+    return state
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return type(a) is type(b) and np.array_equal(a, b)  # type: ignore[arg-type]
+    return a is b or a == b
+
+
+@pytest.mark.parametrize("kinematic", [False, True], ids=["dynamic", "kinematic"])
+def test_building_a_controller_or_loading_a_scenario_changes_no_module_state(kinematic) -> None:
+    before = _module_state()
+    names = registry.controller_names()
     SkinController("youbot", skin="auto:8", controller="qp-damper")
     SkinController("youbot", skin="auto:8", controller=QPDamper())
-    assert registry.controller_names() == before
+    SkinController("youbot", skin="auto:8", controller="apf", params={"eta": 0.2})
+    rec = simulate(
+        resolve_scenario("case1"), controller="qp-damper", kinematic=kinematic, duration=0.05
+    )
+    assert rec.controller_names == ("qp-damper",)
+    after = _module_state()
+    assert after.keys() == before.keys()
+    changed = [k for k in before if not _same(before[k], after[k])]
+    assert changed == []
+    assert registry.controller_names() == names == tuple(registry.CONTROLLERS)
 
 
 # -- a law of one's own ----------------------------------------------------------------------

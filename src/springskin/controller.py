@@ -36,12 +36,12 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from springskin.control import Limits, TickInput, make_controller
+from springskin.control import Limits, TickInput
 from springskin.control.health import HealthParams, SensorHealth, SkinHealth
 from springskin.control.laws import ControllerSpec, Law, Own
 from springskin.control.memory import SkinMemory, ZoneFrames
 from springskin.control.params import ControllerParams, Springs
-from springskin.control.registry import controller_names, spec_for
+from springskin.control.registry import spec_for
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Command, Controller
 from springskin.errors import InvalidFile, InvalidName, InvalidParameter, SpringskinError
@@ -104,9 +104,8 @@ class SkinController:
             :class:`~springskin.control.laws.APF`, :class:`~springskin.peers.QPDamper`), a
             law of one's own (:class:`~springskin.control.laws.Law`: an object with
             ``qdot(tick)``), or a name as a scenario file gives it (``nsb-linear``,
-            ``nsb-arctan``, ``nsb-crisp``, ``apf``, ``qp-damper``, or one registered with
-            :func:`~springskin.control.registry.register`), mapped to its object by
-            :func:`controller_spec`.
+            ``nsb-arctan``, ``nsb-crisp``, ``apf``, ``qp-damper``), mapped to its object by
+            the one table of names, :data:`springskin.control.registry.CONTROLLERS`.
         params: with a name only: the controller's
             :class:`~springskin.control.params.ControllerParams`, or a flat mapping as a
             scenario's ``[robot.params]`` (``gamma_o``, ``gamma_g``, ``K``, ``eps``, extras);
@@ -120,8 +119,8 @@ class SkinController:
         dt: the control period :math:`t_s` [s].
         base_dir: folder relative robot and skin paths are resolved against.
         seed: seed of an automatic skin layout.
-        jit: use the compiled kernels, of the controller and the kinematics (None: a name's
-            ``jit`` parameter if it has one, else :func:`springskin._jit.jit_enabled`).
+        jit: use the compiled kernels, of the controller and the kinematics (None:
+            :func:`springskin._jit.jit_enabled`); how to run, never a controller parameter.
         memory: a :class:`~springskin.control.memory.SkinMemory` of the skin's zone returns:
             every collision geom of the robot then gets a virtual sensor on the remembered
             points (:mod:`springskin.sensing.body`), appended to the skin's rows
@@ -221,8 +220,7 @@ class SkinController:
                     "params", f"a ControllerParams or a mapping, got {type(params).__name__}"
                 )
             self.params = params.for_controller(controller)
-            spec = controller_spec(controller, self.params, registered=True)
-            law_jit = self.params.extra.get("jit") if jit is None else jit
+            spec = spec_for(controller, self.params)
         else:
             if params is not None:
                 raise InvalidParameter(
@@ -231,17 +229,10 @@ class SkinController:
             spec = _as_spec(controller)
             make = getattr(spec, "params", None)
             self.params = make() if callable(make) else ControllerParams(None, None, {})
-            law_jit = jit
-        #: the controller object (None for a name registered with a factory of its own)
-        self.spec: ControllerSpec | None = spec
-        if spec is None:  # a factory registered by name: it reads its parameters itself
-            self.controller = make_controller(
-                controller, n=info.n, limits=limits, dt=dt, task=task, params=self.params
-            )
-            self.name = controller
-        else:
-            self.controller = spec.build(n=info.n, limits=limits, dt=dt, task=task, jit=law_jit)
-            self.name = spec.name
+        #: the controller object (a name's, from the table of names, or the one given)
+        self.spec: ControllerSpec = spec
+        self.controller = spec.build(n=info.n, limits=limits, dt=dt, task=task, jit=jit)
+        self.name = spec.name
         self.kin = kinematics_for(self.robot, jit=jit)
         self.kin.tick(np.zeros(info.n), self.skin, frame)  # binds the skin and frame once
         # bound once: what TickInput carries every tick but never changes
@@ -683,39 +674,23 @@ class SkinController:
         self._R_hold = self._R_explicit = _vector("R", R, (3, 3)).copy()
 
 
-def controller_spec(
-    name: str, params: ControllerParams | None = None, *, registered: bool = False
-) -> ControllerSpec | None:
+def controller_spec(name: str, params: ControllerParams | None = None) -> ControllerSpec:
     """The controller object of a name and its parameters, as a scenario file gives them.
 
-    The built-in names are in :data:`springskin.control.registry.BUILT_IN`, the peers' in
-    :data:`springskin.peers.PEERS` (imported here, on use: nothing is registered).
+    Every name is in one table, :data:`springskin.control.registry.CONTROLLERS` (this is its
+    :func:`~springskin.control.registry.spec_for`, for a caller that holds a name).
 
     Args:
         name: ``nsb-linear``, ``nsb-arctan``, ``nsb-crisp``, ``apf``, ``qp-damper``.
         params: the typed parameters; defaults when None.
-        registered: return None for a name registered with a factory of its own (instead of
-            refusing it).
 
     Raises:
-        InvalidName: an unknown name (the message lists the valid ones).
+        InvalidName: an unknown name (the message lists every valid one).
         InvalidParameter: an unknown or invalid parameter (the message names it).
     """
-    from springskin.peers import PEERS
-
     if not isinstance(name, str):
         raise InvalidParameter("controller", f"a name or a controller object, got {name!r}")
-    if params is None:
-        params = ControllerParams.from_flat(name, {})
-    spec = spec_for(name, params)
-    if spec is not None:
-        return spec
-    if name in PEERS:
-        return PEERS[name](params)
-    names = controller_names()
-    if registered and name in names:
-        return None
-    raise InvalidName("controller", name, sorted({*names, *PEERS}))
+    return spec_for(name, params)
 
 
 def _as_spec(controller: Any) -> ControllerSpec:

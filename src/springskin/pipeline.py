@@ -153,9 +153,6 @@ def check_controllers(names: list[str]) -> None:
 
 
 def _check_controller(name: str) -> None:
-    from springskin.peers import register_peers
-
-    register_peers()
     names = controller_names()
     if name not in names:
         raise InvalidName("controller", name, names)

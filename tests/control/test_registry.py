@@ -6,23 +6,25 @@ import pytest
 import springskin.control as control
 from springskin.control import (
     CONTROLLER_NAMES,
+    CONTROLLERS,
     Controller,
     Limits,
     NSBController,
     controller_names,
     make_controller,
-    register,
+    spec_for,
 )
 from springskin.control import registry as registry_module
 from springskin.control.params import ControllerParams
-from springskin.errors import InvalidName, SpringskinError
+from springskin.errors import InvalidName, InvalidParameter, SpringskinError
 
 LIM = Limits.unbounded(1.0, 3)
 
 
 def test_builtin_names_and_types():
-    assert CONTROLLER_NAMES == ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
-    for name in CONTROLLER_NAMES:
+    assert CONTROLLER_NAMES == ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf", "qp-damper")
+    assert controller_names() == CONTROLLER_NAMES == tuple(CONTROLLERS)
+    for name in CONTROLLER_NAMES[:4]:  # qp-damper needs its solver (tests/peers)
         ctrl = make_controller(name, n=3, limits=LIM, dt=0.01)
         assert ctrl.name == name
         assert isinstance(ctrl, Controller)
@@ -32,8 +34,10 @@ def test_builtin_names_and_types():
 def test_unknown_name_lists_valid_ones():
     with pytest.raises(InvalidName) as info:
         make_controller("nsb-fuzzy", n=3, limits=LIM, dt=0.01)
-    for name in CONTROLLER_NAMES:
+    for name in CONTROLLER_NAMES:  # qp-damper too: every name is in the one table
         assert name in str(info.value)
+    with pytest.raises(InvalidName, match="qp-damper"):
+        spec_for("qp_damper")
     with pytest.raises(InvalidName, match="planar"):
         make_controller("nsb-linear", n=3, limits=LIM, dt=0.01, task="joint")
 
@@ -103,31 +107,28 @@ def test_parameters_reach_the_controller():
     assert make_controller("nsb-linear", n=3, limits=LIM, dt=0.01, eps=0.05).combination.eps == 0.05
 
 
-def test_register_extends_the_registry(monkeypatch):
-    monkeypatch.setattr(registry_module, "_REGISTRY", dict(registry_module._REGISTRY))
-    seen = {}
-
-    def factory(**params):
-        seen.update(params)
-        return make_controller("nsb-crisp", **{k: params[k] for k in ("n", "limits", "dt")})
-
-    register("test-peer", factory)
-    assert controller_names()[-1] == "test-peer"
-    make_controller("test-peer", n=3, limits=LIM, dt=0.01, horizon=5)
-    # a factory gets typed, grouped parameters: its own extras apart from gains and lambda
-    p = seen["params"]
-    assert isinstance(p, ControllerParams) and dict(p.extra) == {"horizon": 5}
-    assert p.gains.gamma_o == 1.0 and seen["task"] == "position"
-    assert set(seen) == {"n", "limits", "dt", "task", "params"}
-    with pytest.raises(SpringskinError, match="already registered"):
-        register("test-peer", factory)
-    register("test-peer", factory, replace=True)
-    with pytest.raises(SpringskinError):
-        register("", factory)
-    with pytest.raises(SpringskinError):
-        register("x", "not callable")
+def test_the_table_of_names_is_read_only_and_nothing_adds_to_it():
+    assert not hasattr(registry_module, "register") and not hasattr(control, "register")
+    with pytest.raises(TypeError):
+        CONTROLLERS["test-peer"] = CONTROLLERS["nsb-crisp"]  # type: ignore[index]
     with pytest.raises(InvalidName, match="test-peer"):
-        make_controller("nope", n=3, limits=LIM, dt=0.01)
+        make_controller("test-peer", n=3, limits=LIM, dt=0.01)
+    # every entry gives an object of that name, a peer's too (imported on use)
+    for name in CONTROLLER_NAMES:
+        assert spec_for(name).name == name
+
+
+def test_jit_is_how_to_run_not_a_controller_parameter():
+    for name in CONTROLLER_NAMES:
+        with pytest.raises(InvalidParameter, match="jit: not a controller parameter") as info:
+            spec_for(name, ControllerParams.from_flat(name, {"jit": 1.0}))
+        assert "SkinController(..., jit=...)" in str(info.value) and info.value.name == "jit"
+    with pytest.raises(InvalidParameter, match="jit: not a controller parameter"):
+        make_controller("apf", n=3, limits=LIM, dt=0.01, params=ControllerParams(extra={"jit": 1}))
+    # the keyword is the run option: it reaches the controller, both ways
+    for jit in (False, True):
+        assert make_controller("nsb-crisp", n=3, limits=LIM, dt=0.01, jit=jit).jit is jit
+        assert make_controller("apf", n=3, limits=LIM, dt=0.01, eta=0.2, jit=jit).jit is jit
 
 
 def test_public_names_exist():

@@ -10,13 +10,12 @@ from springskin.control import Limits, make_controller
 from springskin.control.params import Combination, ControllerParams, Gains
 from springskin.control.skeleton import ControllerSkeleton
 from springskin.errors import InvalidName, InvalidParameter
-from springskin.peers import qp_damper_available, register_peers
+from springskin.peers import qp_damper_available
 
 pytestmark = pytest.mark.usefixtures("backend")
 
 NAMES = ["nsb-linear", "nsb-arctan", "nsb-crisp", "apf"]
 if qp_damper_available():
-    register_peers()
     NAMES.append("qp-damper")
 EXTRA = {
     "nsb-linear": {"eps": 0.05, "escape_gain": 0.5, "joint_weights": [1.0, 2.0, 3.0, 1.0]},

@@ -3,14 +3,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from springskin.peers import qp_damper_available, register_peers
+from springskin.peers import qp_damper_available
 from springskin.sim.runner import simulate
 from springskin.sim.scenario import resolve_scenario
 
 
 @pytest.mark.skipif(not qp_damper_available(), reason="qpsolvers[daqp] is not installed")
 def test_case1_with_qp_damper_has_no_collision():
-    register_peers()
     rec = simulate(resolve_scenario("case1"), controller="qp-damper", kinematic=True, duration=20)
     assert rec.controller_names == ("qp-damper",)
     run = rec.robots[0]

@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 import springskin.peers as peers
-from springskin.control import InvalidParameter, Limits, controller_names, make_controller
+from springskin.control import (
+    CONTROLLERS,
+    InvalidParameter,
+    Limits,
+    controller_names,
+    make_controller,
+)
 from springskin.errors import SpringskinError
 
 LIM = Limits.unbounded(np.full(3, 1.0))
@@ -29,12 +35,10 @@ def run_python(code: str) -> str:
 
 
 @needs_daqp
-def test_register_peers_is_idempotent_and_makes_qp_damper_available():
-    peers.register_peers()
-    peers.register_peers()
+def test_qp_damper_is_a_name_of_the_one_table_without_registering():
     names = controller_names()
-    assert names.count("qp-damper") == 1
-    assert names[:4] == ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
+    assert names == ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf", "qp-damper")
+    assert CONTROLLERS["qp-damper"] == "springskin.peers:QPDamper.from_params"
     ctrl = make_controller("qp-damper", n=3, limits=LIM, dt=0.01, task="planar", gamma_g=3.0)
     assert isinstance(ctrl, peers.QPDamperController)
     assert (ctrl.name, ctrl.task.name, ctrl.gamma_g, ctrl.dt) == ("qp-damper", "planar", 3.0, 0.01)
@@ -68,18 +72,18 @@ def test_factory_passes_damper_parameters_and_ignores_the_nsb_ones():
         make_controller("qp-damper", n=3, limits=LIM, dt=0.01, xi=-1.0)
 
 
-def test_importing_control_loads_no_solver_and_peers_loads_it_lazily():
+def test_importing_control_loads_no_solver_and_no_peer_until_its_name_is_used():
     loaded = run_python(
         """
         import sys
         import springskin.control
+        from springskin.control import spec_for
         before = [m for m in ("qpsolvers", "daqp", "scipy", "mujoco") if m in sys.modules]
-        import springskin.peers
-        from springskin.control import controller_names
-        registered = "qp-damper" in controller_names()  # importing registers nothing
-        springskin.peers.register_peers()
+        spec_for("nsb-linear")
+        peers_before = "springskin.peers" in sys.modules  # the table imports it on use
+        spec_for("qp-damper")
         after = [m for m in ("qpsolvers", "daqp", "scipy", "mujoco", "mink") if m in sys.modules]
-        print(before, after, registered, "qp-damper" in controller_names())
+        print(before, after, peers_before, "springskin.peers" in sys.modules)
         """
     )
     assert loaded == "[] [] False True"
@@ -94,7 +98,6 @@ def test_a_missing_solver_is_a_one_line_springskin_error():
         import springskin.peers
         from springskin.control import Limits, make_controller
         from springskin.errors import SpringskinError
-        springskin.peers.register_peers()
         try:
             make_controller("qp-damper", n=2, limits=Limits.unbounded(np.ones(2)), dt=0.01)
         except SpringskinError as err:

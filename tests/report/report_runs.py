@@ -140,10 +140,8 @@ def controller_params(controller: str) -> dict[str, Any]:
 
     from springskin.control import Limits, make_controller
     from springskin.control.params import ControllerParams
-    from springskin.peers import register_peers
     from springskin.sim.assembly import controller_params as recorded
 
-    register_peers()
     law = controller if controller in controller_names() else "nsb-arctan"
     flat = {"gamma_o": 1.0, "gamma_g": 2.0} if law.startswith("nsb") else {"gamma_g": 2.0}
     typed = ControllerParams.from_flat(law, flat).for_controller(law)

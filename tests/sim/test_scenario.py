@@ -135,6 +135,25 @@ def test_a_bad_path_point_is_named_by_its_index(tmp_path: Path) -> None:
         load_scenario(write(tmp_path, text))
 
 
+@pytest.mark.parametrize("kinematic", [False, True], ids=["dynamic", "kinematic"])
+@pytest.mark.parametrize("controller", ["nsb-linear", "apf", "qp-damper"])
+def test_jit_in_a_files_params_says_where_it_goes_now(tmp_path: Path, controller, kinematic):
+    from springskin.sim.runner import Simulation
+
+    own = f'skin = "base8"\ncontroller = "{controller}"\nparams = {{ jit = 1 }}'
+    text = GOOD.replace('skin = "base8"', own)
+    path = write(tmp_path, text)
+    with pytest.raises(InvalidFile) as err:
+        Simulation(load_scenario(path), kinematic=kinematic)
+    assert err.value.field == "robot[0] ('youbot').params.jit"
+    msg = str(err.value)
+    assert msg.startswith(str(path)) and "not a controller parameter" in msg
+    assert "SkinController(..., jit=...)" in msg and "SPRINGSKIN_NO_JIT=1" in msg
+    # the shipped files never set it (they all load, tests/sim/test_case_studies.py)
+    for name in shipped_scenarios():
+        assert all("jit" not in r.params for r in resolve_scenario(name).robot), name
+
+
 def test_a_misspelt_controller_parameter_suggests_the_right_one(tmp_path: Path) -> None:
     from springskin.sim.runner import Simulation
 

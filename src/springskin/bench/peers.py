@@ -32,7 +32,6 @@ from springskin.bench.controller import N_JOINTS, _limits, _tick
 from springskin.bench.mink import bench_mink
 from springskin.control import make_controller
 from springskin.errors import SpringskinError
-from springskin.peers import register_peers
 
 #: The controllers of the step comparison: label -> (registry name, extra parameters).
 STEP_CONTROLLERS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -197,7 +196,6 @@ def bench_peers(
         ``{"step": {N: {controller: stats, ratios}}, "in_loop": ..., "against_mink": ...}``;
         stats are ``median_us``, ``p99_us``, ``mean_us``.
     """
-    register_peers()
     res: dict[str, Any] = {"n": N_JOINTS, "step": bench_steps(Ns, ticks)}
     if loop_seconds > 0:
         res["in_loop"] = bench_in_loop(loop_seconds)

@@ -301,11 +301,6 @@ def _jerk(cmd: np.ndarray, ref: np.ndarray, dt: float) -> float:
     return float(np.sqrt(np.mean(jerk[keep] ** 2))) if keep.any() else 0.0
 
 
-def _run_registered(job: Job) -> dict[str, Any]:
-    _register()
-    return _run(job)
-
-
 def _mink_run(scn: Scenario) -> dict[str, Any]:
     """Mink on the scene with its collision limit on the exact geometry, integrated kinematically.
 
@@ -410,12 +405,6 @@ def _mink_run(scn: Scenario) -> dict[str, Any]:
     }
 
 
-def _register() -> None:
-    from springskin.peers import register_peers
-
-    register_peers()  # qp-damper becomes a controller name (a no-op when it is one)
-
-
 def _median(values: list[float | None]) -> float | None:
     kept = [v for v in values if v is not None]
     return float(np.median(kept)) if kept else None
@@ -472,7 +461,7 @@ def _run_ray(
     ray, owned = connect_ray(address, workers)
     try:
         cpus = int(ray.cluster_resources().get("CPU", 0))
-        remote = ray.remote(num_cpus=1)(_run_registered)
+        remote = ray.remote(num_cpus=1)(_run)
         pending = [remote.remote(j) for j in jobs]
         while pending:
             finished, pending = ray.wait(pending, num_returns=1)
@@ -568,13 +557,10 @@ def run_skinbench(
     if ray_address is not None:
         backend = _run_ray(ray_address, jobs, workers, done)
     elif workers <= 1:
-        _register()
         for job in jobs:
             done(_run(job))
     else:
-        with ProcessPoolExecutor(
-            workers, mp_context=get_context("spawn"), initializer=_register
-        ) as pool:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
             for row in pool.map(_run, jobs):
                 done(row)
     order = {(j[0], j[1], j[2], EXACT if CONTESTANTS[j[2]][0] == "mink" else j[5]): k

@@ -51,10 +51,10 @@ from springskin.control.nsb import NSBController, null_projector, row_pinv
 from springskin.control.readings import classify_readings
 from springskin.control.registry import (
     CONTROLLER_NAMES,
-    ControllerFactory,
+    CONTROLLERS,
     controller_names,
     make_controller,
-    register,
+    spec_for,
 )
 from springskin.control.safety import SafetyEnvelope
 from springskin.control.tasks import (
@@ -90,9 +90,9 @@ __all__ = [
     "APFController",
     "ArctanCombination",
     "CONTROLLER_NAMES",
+    "CONTROLLERS",
     "Command",
     "Controller",
-    "ControllerFactory",
     "CrispCombination",
     "DampedLeastSquares",
     "Diagnostics",
@@ -114,8 +114,8 @@ __all__ = [
     "make_path_task",
     "null_projector",
     "orientation_error",
-    "register",
     "row_pinv",
+    "spec_for",
     "spring_task",
     "total_variation",
 ]

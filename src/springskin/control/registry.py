@@ -1,19 +1,24 @@
 """Controllers by name: the one table from a scenario's ``controller`` to a controller object.
 
 A scenario file names its controller (``controller = "nsb-linear"``) and gives its parameters
-flat (``[robot.params]``); :data:`BUILT_IN` maps each name and its typed parameters to the
-object of :mod:`springskin.control.laws` (``nsb-linear`` with ``eps`` to
-``NSB(combination=Linear(eps))``), which builds the controller. :func:`make_controller` builds
-any name; :func:`register` adds a name of one's own (a factory). A factory receives the
-controller's typed parameters, grouped as the thesis groups them
-(:class:`~springskin.control.params.ControllerParams`: gains, combination, and the
-controller-specific ``extra``), never a flat union of everybody's keywords.
+flat (``[robot.params]``); :data:`CONTROLLERS` maps each name and its typed parameters to the
+controller object (``nsb-linear`` with ``eps`` to ``NSB(combination=Linear(eps))`` of
+:mod:`springskin.control.laws`, ``qp-damper`` to :class:`springskin.peers.QPDamper`), which
+builds the controller. :func:`spec_for` gives a name's object, :func:`make_controller` builds
+it. The table is read-only and nothing adds to it: a law of one's own is passed as an object
+(``SkinController(..., controller=NSB(...))`` or a :class:`~springskin.control.laws.Law`), not
+registered under a name. A maker receives the controller's typed parameters, grouped as the
+thesis groups them (:class:`~springskin.control.params.ControllerParams`: gains, combination,
+and the controller-specific ``extra``), never a flat union of everybody's keywords.
 
-Built in (:data:`CONTROLLER_NAMES`):
+The names (:data:`CONTROLLER_NAMES`):
 
 - ``nsb-arctan``, ``nsb-linear``, ``nsb-crisp``: :class:`~springskin.control.nsb.NSBController`
   with the arctan (``K``), linear (``eps``) or crisp task combination function.
 - ``apf``: :class:`~springskin.control.apf.APFController`.
+- ``qp-damper``: the peer of :mod:`springskin.peers` (a layer above this package, so its
+  entry names its maker by module path, imported when the name is used: importing
+  :mod:`springskin.control` imports no peer).
 
 ``extra`` keyword arguments: ``dls_damping`` and ``dls_threshold`` (the path task's
 :class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller;
@@ -21,15 +26,18 @@ Built in (:data:`CONTROLLER_NAMES`):
 ``escape_gain``, ``closing_gain`` and ``closing_bandwidth`` for the NSB controllers (the
 deadlock escape and the springs that see motion, off by default); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
-``feedforward``; ``jit`` for all of them (the compiled step or springs, or the numpy
-reference; unset: :func:`springskin._jit.jit_enabled`). Parameters a controller does not use
-(``K`` for ``nsb-linear``, ``gamma_o`` for ``apf``, ...) are accepted and ignored; unknown ones
-are an error.
+``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
+for ``apf``, ...) are accepted and ignored; unknown ones are an error. ``jit`` is not a
+parameter: it says how to run, not what the law is, and is an argument of
+:func:`make_controller`, of ``build`` and of
+:class:`~springskin.controller.SkinController` (``SPRINGSKIN_NO_JIT=1`` for a whole run).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import importlib
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 from springskin.control import validate as _validate
@@ -37,43 +45,43 @@ from springskin.control.laws import APF, NSB, ControllerSpec
 from springskin.control.params import ControllerParams
 from springskin.control.tasks import PATH_TASK_NAMES
 from springskin.control.types import Controller, InvalidParameter, Limits
-from springskin.errors import InvalidName, SpringskinError, did_you_mean
+from springskin.errors import InvalidName, did_you_mean
 
 __all__ = [
-    "CONTROLLER_NAMES",
-    "ControllerFactory",
+    "APF_PARAMETERS",
     "COMMON_KEYS",
+    "CONTROLLERS",
+    "CONTROLLER_NAMES",
+    "NSB_PARAMETERS",
+    "SpecMaker",
     "check_parameters",
     "controller_names",
     "make_controller",
-    "register",
     "spec_for",
-    "BUILT_IN",
 ]
-
-#: A controller factory: called with keyword arguments ``n``, ``limits``, ``dt``, ``task`` and
-#: ``params`` (a :class:`~springskin.control.params.ControllerParams`, already validated); it
-#: validates ``params.extra`` itself.
-ControllerFactory = Callable[..., Controller]
-
-#: The built-in controllers (see :func:`controller_names` for all registered ones).
-CONTROLLER_NAMES: tuple[str, ...] = ("nsb-arctan", "nsb-linear", "nsb-crisp", "apf")
 
 _DLS_KEYS = ("dls_damping", "dls_threshold")
 #: Options of springskin beyond the thesis (NSB controllers only; 0 or absent: off).
 _NSB_OPTION_KEYS = ("escape_gain", "closing_gain", "closing_bandwidth")
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
 #: The controller-specific parameters the NSB controllers accept (besides COMMON_KEYS).
-NSB_PARAMETERS: tuple[str, ...] = _DLS_KEYS + ("joint_weights", "jit") + _NSB_OPTION_KEYS
+NSB_PARAMETERS: tuple[str, ...] = _DLS_KEYS + ("joint_weights",) + _NSB_OPTION_KEYS
 #: The controller-specific parameters ``apf`` accepts (besides COMMON_KEYS).
-APF_PARAMETERS: tuple[str, ...] = _APF_KEYS + _DLS_KEYS + ("jit",)
+APF_PARAMETERS: tuple[str, ...] = _APF_KEYS + _DLS_KEYS
 
 
 #: The parameters every controller accepts (validated by :func:`make_controller`).
 COMMON_KEYS = ("gamma_o", "gamma_g", "K", "eps")
 
+#: Where ``jit`` goes instead of a controller's parameters (for the message that refuses it).
+JIT_IS_A_RUN_OPTION = (
+    "not a controller parameter: jit says how to run, not what the law is; pass "
+    "SkinController(..., jit=...) or make_controller(..., jit=...), or set "
+    "SPRINGSKIN_NO_JIT=1 for the numpy reference"
+)
 
-def check_parameters(name: str, extra: dict[str, Any], allowed: tuple[str, ...]) -> None:
+
+def check_parameters(name: str, extra: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
     """Refuse unknown controller parameters, listing every parameter the controller accepts.
 
     Args:
@@ -83,9 +91,15 @@ def check_parameters(name: str, extra: dict[str, Any], allowed: tuple[str, ...])
             ``gamma_g``, ``K`` and ``eps``, are listed with them).
 
     Raises:
-        InvalidParameter: a key is unknown; the message suggests the closest valid one.
+        InvalidParameter: a key is unknown; the message suggests the closest valid one
+            (``jit``: where it goes now).
     """
     unknown = sorted(set(extra) - set(allowed))
+    if "jit" in unknown:
+        err = InvalidParameter("jit", "")
+        err.expected = "no jit among a controller's parameters"
+        err.args = (f"jit: {JIT_IS_A_RUN_OPTION}",)
+        raise err
     if unknown:
         every = sorted(set(allowed) | set(COMMON_KEYS), key=str.lower)
         hint = did_you_mean(unknown[0], every)
@@ -99,97 +113,76 @@ def check_parameters(name: str, extra: dict[str, Any], allowed: tuple[str, ...])
         raise err
 
 
-_check_extra = check_parameters
-
-
 def _nsb(kind: str) -> SpecMaker:
     def maker(params: ControllerParams) -> NSB:
-        extra = dict(params.extra)
-        extra.pop("jit", None)
-        _check_extra(f"nsb-{kind}", extra, NSB_PARAMETERS)
+        check_parameters(f"nsb-{kind}", params.extra, NSB_PARAMETERS)
         return NSB.from_params(kind, params)
 
     return maker
 
 
 def _apf(params: ControllerParams) -> APF:
-    extra = dict(params.extra)
-    extra.pop("jit", None)
-    _check_extra("apf", extra, APF_PARAMETERS)
+    check_parameters("apf", params.extra, APF_PARAMETERS)
     return APF.from_params(params)
 
 
-#: A name's entry: its parameters (a scenario's ``[robot.params]``, typed) to the object.
+#: A name's maker: its parameters (a scenario's ``[robot.params]``, typed) to the object.
 SpecMaker = Callable[[ControllerParams], ControllerSpec]
 
-#: The one table of names: a scenario's ``controller`` and its parameters to the controller
-#: object (:mod:`springskin.control.laws`). The peer ``qp-damper`` (:mod:`springskin.peers`,
-#: a layer above) is found by :func:`springskin.controller.controller_spec` without being
-#: registered here.
-BUILT_IN: dict[str, SpecMaker] = {
-    "nsb-arctan": _nsb("arctan"),
-    "nsb-linear": _nsb("linear"),
-    "nsb-crisp": _nsb("crisp"),
-    "apf": _apf,
-}
+#: The one table of names: every ``controller`` a scenario file may write, to the maker of its
+#: object. A maker is a function, or ``"module:attribute"`` for a controller of a layer above
+#: :mod:`springskin.control` (the peers), imported the first time the name is used. Read-only:
+#: nothing adds to it, nothing changes it.
+CONTROLLERS: Mapping[str, SpecMaker | str] = MappingProxyType(
+    {
+        "nsb-arctan": _nsb("arctan"),
+        "nsb-linear": _nsb("linear"),
+        "nsb-crisp": _nsb("crisp"),
+        "apf": _apf,
+        "qp-damper": "springskin.peers:QPDamper.from_params",
+    }
+)
 
-
-def _spec_factory(maker: SpecMaker) -> ControllerFactory:
-    def factory(
-        *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
-    ) -> Controller:
-        return maker(params).build(n=n, limits=limits, dt=dt, task=task, jit=_jit_of(params))
-
-    return factory
-
-
-def _jit_of(params: ControllerParams) -> bool | None:
-    """The ``jit`` a flat table carries (scenario files may set it), None when absent."""
-    return params.extra.get("jit")
-
-
-_REGISTRY: dict[str, ControllerFactory] = {
-    name: _spec_factory(maker) for name, maker in BUILT_IN.items()
-}
-
-
-def spec_for(name: str, params: ControllerParams) -> ControllerSpec | None:
-    """The object of a built-in name and its parameters; None for a name not built in.
-
-    Raises:
-        InvalidParameter: an unknown or invalid parameter (the message names it).
-    """
-    maker = BUILT_IN.get(name)
-    return None if maker is None else maker(params.for_controller(name))
+#: Every controller name, in the table's order.
+CONTROLLER_NAMES: tuple[str, ...] = tuple(CONTROLLERS)
 
 
 def controller_names() -> tuple[str, ...]:
-    """All registered controller names: the built-in ones first, then in registration order."""
-    return tuple(_REGISTRY)
+    """Every controller name a scenario file may write (:data:`CONTROLLER_NAMES`)."""
+    return CONTROLLER_NAMES
 
 
-def register(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
-    """Register a controller factory under ``name``.
+def _maker(name: str) -> SpecMaker:
+    try:
+        entry = CONTROLLERS[name]
+    except (KeyError, TypeError):
+        raise InvalidName("controller", str(name), CONTROLLER_NAMES) from None
+    if not isinstance(entry, str):
+        return entry
+    module, _, attribute = entry.partition(":")
+    found: Any = importlib.import_module(module)
+    for part in attribute.split("."):
+        found = getattr(found, part)
+    return found
+
+
+def spec_for(name: str, params: ControllerParams | None = None) -> ControllerSpec:
+    """The controller object of a name and its parameters, as a scenario file gives them.
 
     Args:
-        name: the controller name, e.g. ``qp-damper``.
-        factory: called as ``factory(n=..., limits=..., dt=..., task=..., params=...)`` with
-            ``params`` a validated :class:`~springskin.control.params.ControllerParams`; it
-            must validate ``params.extra`` itself (raise a ``SpringskinError`` naming an
-            unknown key) and return a :class:`~springskin.control.types.Controller`.
-        replace: allow replacing an existing registration.
+        name: one of :data:`CONTROLLER_NAMES`.
+        params: the typed parameters; defaults when None.
 
     Raises:
-        SpringskinError: ``name`` is empty or taken (without ``replace``), or ``factory`` is
-            not callable.
+        InvalidName: an unknown name (the message lists every valid one).
+        InvalidParameter: an unknown or invalid parameter (the message names it).
     """
-    if not isinstance(name, str) or not name:
-        raise InvalidParameter("name", f"a non-empty string, got {name!r}")
-    if not callable(factory):
-        raise InvalidParameter("factory", f"a callable, got {type(factory).__name__}")
-    if name in _REGISTRY and not replace:
-        raise SpringskinError(f"controller {name!r} is already registered (pass replace=True)")
-    _REGISTRY[name] = factory
+    make = _maker(name)
+    if params is None:
+        params = ControllerParams.from_flat(name, {})
+    elif not isinstance(params, ControllerParams):
+        raise InvalidParameter("params", f"a ControllerParams, got {type(params).__name__}")
+    return make(params.for_controller(name))
 
 
 def make_controller(
@@ -200,17 +193,20 @@ def make_controller(
     dt: float,
     task: str = "position",
     params: ControllerParams | None = None,
+    jit: bool | None = None,
     **flat: Any,
 ) -> Controller:
     r"""Build a controller by name.
 
     Args:
-        name: one of :func:`controller_names`.
+        name: one of :data:`CONTROLLER_NAMES`.
         n: number of joints.
         limits: joint limits for ``n`` joints.
         dt: tick length :math:`t_s` [s].
         task: path task, one of ``position``, ``pose``, ``planar``.
         params: the typed parameters (defaults when None).
+        jit: the compiled kernels, or the numpy reference (None:
+            :func:`springskin._jit.jit_enabled`); how to run, not a parameter of the law.
         **flat: instead of ``params``, the flat table of a scenario's ``[robot.params]``:
             ``gamma_o``, ``gamma_g`` [1/s], ``K`` [1/m], ``eps`` [m] and the controller's
             extras (see the module docstring), read by
@@ -223,11 +219,9 @@ def make_controller(
         InvalidName: unknown controller or task name (the message lists the valid ones).
         SpringskinError: a parameter is unknown, ill-typed or out of range (the message
             names it), or both ``params`` and flat parameters are given.
+        PeerUnavailable: ``qp-damper`` without its solver installed.
     """
-    try:
-        factory = _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise InvalidName("controller", str(name), _REGISTRY) from None
+    make = _maker(name)
     if not isinstance(task, str) or task not in PATH_TASK_NAMES:
         raise InvalidName("path task", str(task), PATH_TASK_NAMES)
     n = _validate.positive_int("n", n)
@@ -244,4 +238,5 @@ def make_controller(
         )
     elif not isinstance(params, ControllerParams):
         raise InvalidParameter("params", f"a ControllerParams, got {type(params).__name__}")
-    return factory(n=n, limits=limits, dt=dt, task=task, params=params.for_controller(name))
+    spec = make(params.for_controller(name))
+    return spec.build(n=n, limits=limits, dt=dt, task=task, jit=jit)

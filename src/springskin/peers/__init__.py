@@ -9,15 +9,14 @@
   installed).
 
 :class:`QPDamper` is ``qp-damper`` as an object (``SkinController(..., controller=QPDamper())``);
-:data:`PEERS` maps the name to it, where :func:`springskin.controller.controller_spec` finds it
-without registering anything. :func:`register_peers` adds ``qp-damper`` to the controller
-registry too (importing this package does not; a second call does nothing), so that
-``make_controller("qp-damper", ...)`` works like the built-in names. Its ``extra``
-parameters: ``d_i``, ``d_s``, ``d_s_fraction``, ``xi``, ``mu``, ``solver``, ``via_qpsolvers``,
-``primal_tol`` (see :class:`QPDamperController`) and ``jit`` (the compiled readings and
-springs); ``gamma_o``, ``K``, ``eps``,
-``dls_damping`` and ``dls_threshold`` are accepted and ignored, as for the built-in
-controllers that do not use them.
+the name ``qp-damper`` maps to :meth:`QPDamper.from_params` in the one table of names,
+:data:`springskin.control.registry.CONTROLLERS` (which imports this package when the name is
+first used; nothing is registered), so ``make_controller("qp-damper", ...)`` works like the
+built-in names. Its ``extra`` parameters: ``d_i``, ``d_s``, ``d_s_fraction``, ``xi``, ``mu``,
+``solver``, ``via_qpsolvers``, ``primal_tol`` (see :class:`QPDamperController`); ``gamma_o``,
+``K``, ``eps``, ``dls_damping`` and ``dls_threshold`` are accepted and ignored, as for the
+built-in controllers that do not use them. ``jit`` (the compiled readings and springs) is an
+argument of :meth:`QPDamper.build`, not a parameter.
 
 This package imports numpy and :mod:`springskin.control` only; the solvers, MuJoCo and mink
 are imported where they are used.
@@ -31,8 +30,8 @@ from typing import ClassVar
 
 from springskin.control import validate as _validate
 from springskin.control.params import ControllerParams, Gains
-from springskin.control.registry import check_parameters, controller_names, register
-from springskin.control.types import Controller, InvalidParameter, Limits
+from springskin.control.registry import check_parameters
+from springskin.control.types import InvalidParameter, Limits
 from springskin.peers.qp_damper import (
     DAMPER_DEFAULTS,
     MIN_DAMPER_SPAN,
@@ -45,8 +44,6 @@ from springskin.peers.qp_damper import (
 __all__ = [
     "DAMPER_DEFAULTS",
     "MIN_DAMPER_SPAN",
-    "PEERS",
-    "PEER_CONTROLLERS",
     "QPDamper",
     "QP_DAMPER_KEYS",
     "DamperProblem",
@@ -54,12 +51,7 @@ __all__ = [
     "QPDamperController",
     "mink_available",
     "qp_damper_available",
-    "qp_damper_factory",
-    "register_peers",
 ]
-
-#: The controller names :func:`register_peers` adds.
-PEER_CONTROLLERS: tuple[str, ...] = ("qp-damper",)
 
 #: The ``extra`` parameters ``qp-damper`` reads.
 QP_DAMPER_KEYS: tuple[str, ...] = (
@@ -74,7 +66,7 @@ QP_DAMPER_KEYS: tuple[str, ...] = (
 )
 _IGNORED_KEYS = ("dls_damping", "dls_threshold")
 #: Every controller-specific parameter ``qp-damper`` accepts (besides the common ones).
-QP_DAMPER_PARAMETERS: tuple[str, ...] = QP_DAMPER_KEYS + _IGNORED_KEYS + ("jit",)
+QP_DAMPER_PARAMETERS: tuple[str, ...] = QP_DAMPER_KEYS + _IGNORED_KEYS
 
 
 @dataclass(frozen=True)
@@ -154,37 +146,9 @@ class QPDamper:
         return cls(gamma_g=(params.gains or Gains()).gamma_g, **kw)
 
 
-#: The peers by name, as :data:`springskin.control.registry.BUILT_IN` holds the built-in ones.
-PEERS = {"qp-damper": QPDamper.from_params}
-
-
-def qp_damper_factory(
-    *, n: int, limits: Limits, dt: float, task: str, params: ControllerParams
-) -> Controller:
-    """The registry factory of ``qp-damper`` (see :func:`register_peers`).
-
-    Raises:
-        InvalidParameter: an unknown or invalid parameter (the message names it).
-        PeerUnavailable: qpsolvers or daqp is not installed.
-    """
-    return QPDamper.from_params(params).build(
-        n=n, limits=limits, dt=dt, task=task, jit=params.extra.get("jit")
-    )
-
-
 def mink_available() -> bool:
     """True when the ``mink`` package can be imported (for :mod:`springskin.bench.mink`)."""
     try:
         return importlib.util.find_spec("mink") is not None
     except (ImportError, ValueError):  # a broken or blocked installation
         return False
-
-
-def register_peers() -> None:
-    """Register the peer controllers (``qp-damper``) by name; calling it again does nothing.
-
-    A name already registered (by an earlier call, or by the user) is left as it is.
-    """
-    names = controller_names()
-    if "qp-damper" not in names:
-        register("qp-damper", qp_damper_factory)

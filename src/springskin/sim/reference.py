@@ -183,7 +183,9 @@ def _controllers() -> str:
     ]
     lines = [
         f"Every controller accepts {common}; the others are its own. A key a controller does "
-        "not know is an error that lists the valid ones.",
+        "not know is an error that lists the valid ones. `jit` is not a parameter: it says "
+        "how to run, not what the law is (`SPRINGSKIN_NO_JIT=1` for the numpy reference; "
+        "`SkinController(..., jit=...)` in Python).",
         "",
         "| controller | what it is | its own parameters |",
         "|---|---|---|",

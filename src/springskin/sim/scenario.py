@@ -1082,13 +1082,10 @@ def name_problems(scn: Scenario) -> list[tuple[str, str]]:
         ``(field path, message)`` pairs; each message lists the valid names and suggests the
         closest one.
     """
-    from springskin.control import controller_names
-    from springskin.peers import register_peers
+    from springskin.control import CONTROLLER_NAMES as controllers
     from springskin.robot.model import ROBOT_MODELS
     from springskin.robot.skin import PRESET_NAMES
 
-    register_peers()  # qp-damper is a controller name too
-    controllers = controller_names()
     out: list[tuple[str, str]] = []
 
     def unknown(kind: str, name: str, valid: Any) -> str:

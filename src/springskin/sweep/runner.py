@@ -67,24 +67,11 @@ TIMING_KEYS = ("control_step_us_median", "control_step_us_p99", "realtime_factor
 RAY_EXTRA = "cluster"
 
 
-def _register_peers() -> None:
-    """Register the controllers of :mod:`springskin.peers` when that package is present."""
-    try:
-        from springskin.peers import register_peers
-    except ImportError:
-        return
-    try:
-        register_peers()
-    except SpringskinError:  # already registered in this process
-        pass
-
-
 def available_controllers() -> list[str]:
-    """Every registered controller name (with ``qp-damper`` when springskin.peers is there)."""
-    from springskin.control import controller_names
+    """Every controller name (:data:`springskin.control.registry.CONTROLLER_NAMES`)."""
+    from springskin.control import CONTROLLER_NAMES
 
-    _register_peers()
-    return list(controller_names())
+    return list(CONTROLLER_NAMES)
 
 
 def scene_result(seed: int, controller: str, metrics: dict[str, Any]) -> dict[str, Any]:
@@ -136,7 +123,6 @@ def run_scene(
     from springskin.analysis.metrics import run_metrics
     from springskin.sim.runner import Simulation
 
-    _register_peers()
     scn = generate_scene(seed, dynamic=dynamic)
     info = scene_info(seed, scn)
     if sensor_model is not None or latency_margin:
@@ -165,7 +151,7 @@ def run_scene(
 
 
 def _usable_by_default() -> list[str]:
-    """All registered controllers, less ``qp-damper`` when its solver is not installed."""
+    """Every controller name, less ``qp-damper`` when its solver is not installed."""
     names = available_controllers()
     try:
         from springskin.peers import qp_damper_available
@@ -202,9 +188,7 @@ def _run_local(
         for s in seeds:
             done(run_scene(s, controllers, dynamic, *extra))
         return
-    with ProcessPoolExecutor(
-        max_workers=workers, mp_context=get_context("spawn"), initializer=_register_peers
-    ) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         # at most a few scenes queued per worker, so that memory stays flat for huge sweeps
         todo = iter(seeds)
         pending = set()
@@ -299,7 +283,7 @@ def run_sweep(
     Args:
         scenes: number of scenes (scene i has the seed ``seed * 100000 + i``).
         seed: the sweep's seed (>= 0).
-        controllers: controller names; when None, every registered one (``qp-damper`` when
+        controllers: controller names; when None, every one (``qp-damper`` when
             :mod:`springskin.peers` and its solver are installed).
         workers: local worker processes (all cores when None; 1 runs in this process).
             With Ray and ``ray_address == "local"``, the CPUs of the local Ray instance.
@@ -427,7 +411,7 @@ def replay_scene(
 
     Args:
         seed: the scene seed (as listed in ``sweep.json``).
-        controllers: controller names; all registered ones when None.
+        controllers: controller names; all of them when None.
         out: output folder.
         console: progress bars and tables (quiet when None).
         dynamic: simulate the dynamics.
@@ -495,7 +479,7 @@ def sweep_command(
     Args:
         scenes: number of random scenes.
         seed: the sweep's seed (scene i has the seed ``seed * 100000 + i``).
-        controllers: comma-separated controller names; all registered ones when None.
+        controllers: comma-separated controller names; all of them when None.
         workers: local worker processes (all cores when None).
         ray: None for the local pool; ``auto``, ``local`` or ``host:port`` for Ray.
         out: output folder (``runs/sweep-<seed>`` or ``runs/sweep-replay-<scene seed>``).
