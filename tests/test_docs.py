@@ -52,6 +52,8 @@ def test_the_results_tables_of_the_studies_are_generated() -> None:
         "docs/closing_study.json",
         "docs/epsilon_sweep.json",
         "docs/apf_tuning.json",
+        "docs/tof_tick.json",
+        "docs/raycast.json",
     ):
         assert json in made, json
 
