@@ -53,6 +53,7 @@ def test_the_results_tables_of_the_studies_are_generated() -> None:
         "docs/epsilon_sweep.json",
         "docs/apf_tuning.json",
         "docs/tof_tick.json",
+        "docs/speed.json",
         "docs/raycast.json",
     ):
         assert json in made, json
