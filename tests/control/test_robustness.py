@@ -18,6 +18,9 @@ pytestmark = pytest.mark.usefixtures("backend")
 seeds = st.integers(0, 2**32 - 1)
 FIELDS = ("distance", "direction", "sensor_jac", "jac_g", "x", "x_d")
 bad_values = st.sampled_from([np.nan, np.inf, -np.inf])
+#: springskin's own laws; the peer qp-damper keeps avoiding on a broken path task instead of
+#: stopping (tests/peers/test_qp_damper.py::test_non_finite_path_task_keeps_avoidance_only)
+LAWS = tuple(name for name in CONTROLLER_NAMES if name != "qp-damper")
 
 
 @settings(max_examples=150, deadline=None)
@@ -25,7 +28,7 @@ bad_values = st.sampled_from([np.nan, np.inf, -np.inf])
     seed=seeds,
     N=st.integers(1, 20),
     n=st.integers(2, 9),
-    name=st.sampled_from(CONTROLLER_NAMES),
+    name=st.sampled_from(LAWS),
     task=st.sampled_from(["position", "planar", "pose"]),
     fields=st.lists(st.sampled_from(FIELDS), min_size=1, max_size=4, unique=True),
     bad=bad_values,
@@ -75,9 +78,7 @@ def test_nonfinite_inputs_never_leak(seed, N, n, name, task, fields, bad, share,
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    seed=seeds, N=st.integers(1, 30), n=st.integers(2, 9), name=st.sampled_from(CONTROLLER_NAMES)
-)
+@given(seed=seeds, N=st.integers(1, 30), n=st.integers(2, 9), name=st.sampled_from(LAWS))
 def test_flags_are_respected(seed, N, n, name):
     rng = np.random.default_rng(seed)
     robot = LinearRobot.random(rng, N, n)
