@@ -1,11 +1,14 @@
 """SkinBench in dynamic mode: nsb-linear with and without its options, ideal and 8x8 sensors.
 
-Run ``python benchmarks/skinbench_dynamic.py [--scenes 3] [--person-scenes 8]
-[--json docs/skinbench_dynamic.json]``: every family (``person-approach`` with more scenes,
-so that both walking speeds come up), ``nsb-linear`` and ``nsb-linear+escape+closing`` (the
-deadlock escape and the closing springs), each on ``ideal`` sensors and on the VL53L5CX in
-8x8 mode at its real timing with the skin's memory (on by default for time-of-flight models;
-the script checks that it is), MuJoCo's forward dynamics, one worker. It writes the JSON and
+Run ``python benchmarks/skinbench_dynamic.py [--scenes 3] [--person-scenes 8] [--skin tof87]
+[--families F,G] [--json docs/skinbench_dynamic.json]``: every family (``person-approach``
+with more scenes, so that both walking speeds come up), ``nsb-linear`` and
+``nsb-linear+escape+closing`` (the deadlock escape and the closing springs), each on
+``ideal`` sensors and on the VL53L5CX in 8x8 mode at its real timing with the skin's memory
+(on by default for time-of-flight models; the script checks that it is), MuJoCo's forward
+dynamics, one worker. The robot wears the shipped real-sensor skin ``tof87`` (full17 and 70
+more sensors, laid out for the zones) with each family's springs; ``--skin family`` keeps
+the families' own skins (``base8``, ``full17``). It writes the JSON and
 prints, per family, the collisions on feasible scenes; ``python
 benchmarks/skinbench_table.py docs/skinbench_dynamic.json`` renders the table of
 docs/skinbench.md (``python tools/doc_tables.py`` puts it there).
@@ -19,16 +22,22 @@ import tempfile
 import time
 from pathlib import Path
 
-from springskin.bench.skinbench import FAMILIES, _summary, run_skinbench, skinbench_scene
+from springskin.bench.skinbench import (
+    FAMILIES,
+    VERSION,
+    _summary,
+    run_skinbench,
+    skinbench_scene,
+)
 from springskin.sim.runner import Simulation
 
 CONTESTANTS = ["nsb-linear", "nsb-linear+escape+closing"]
 SENSOR_MODELS = ["ideal", "vl53l5cx-8x8"]
 
 
-def memory_on() -> bool:
+def memory_on(skin: str | None) -> bool:
     """Whether a SkinBench run on the 8x8 model builds the controller with its memory."""
-    scn = skinbench_scene("clutter", 0, mode="dynamic", sensor_model="vl53l5cx-8x8")
+    scn = skinbench_scene("clutter", 0, mode="dynamic", sensor_model="vl53l5cx-8x8", skin=skin)
     return Simulation(scn, controller="nsb-linear").runs[0].ctl.memory is not None
 
 
@@ -36,21 +45,28 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenes", type=int, default=3)
     ap.add_argument("--person-scenes", type=int, default=8)
+    ap.add_argument("--skin", default="tof87", help="a skin preset or file, or 'family'")
+    ap.add_argument("--families", default=None, help="comma-separated (default: all)")
     ap.add_argument("--json", type=Path, default=Path("docs/skinbench_dynamic.json"))
     args = ap.parse_args()
-    memory = memory_on()
+    skin = None if args.skin == "family" else args.skin
+    chosen = list(FAMILIES) if args.families is None else args.families.split(",")
+    memory = memory_on(skin)
     print(f"memory on in the 8x8 runs: {memory}", flush=True)
     t0 = time.perf_counter()
 
     def progress(done: int, total: int) -> None:
         print(f"  {done}/{total} runs, {time.perf_counter() - t0:.0f} s", flush=True)
 
-    runs = {}
     person = "person-approach"
-    others = [f for f in FAMILIES if f != person]
+    others = [f for f in chosen if f != person]
+    groups = [(others, args.scenes), ([person] if person in chosen else [], args.person_scenes)]
+    rows, wall = [], 0.0
     with tempfile.TemporaryDirectory() as tmp:
-        for fams, n in ((others, args.scenes), ([person], args.person_scenes)):
-            runs[n if fams == others else -1] = run_skinbench(
+        for fams, n in groups:
+            if not fams:
+                continue
+            got = run_skinbench(
                 Path(tmp),
                 scenes=n,
                 workers=1,
@@ -59,17 +75,22 @@ def main() -> None:
                 mode="dynamic",
                 sensor_models=SENSOR_MODELS,
                 progress=progress,
+                skin=skin,
             )
-    first, extra = runs[args.scenes], runs[-1]
-    rows = first["runs"] + extra["runs"]
-    order = list(FAMILIES)
+            rows += got["runs"]
+            wall += got["wall_s"]
+    order = [f for f in FAMILIES if f in chosen]
     rows.sort(key=lambda r: order.index(r["family"]))  # stable: each family's own order kept
     res = {
-        **first,
+        "version": VERSION,
+        "mode": "dynamic",
+        "sensor_models": SENSOR_MODELS,
+        "skin": args.skin,
+        "backend": {"backend": "local", "workers": 1},
         "scenes_per_family": {f: args.person_scenes if f == person else args.scenes for f in order},
         "runs": rows,
         "summary": _summary(rows),
-        "wall_s": first["wall_s"] + extra["wall_s"],
+        "wall_s": wall,
     }
     res["memory"] = memory
     args.json.write_text(json.dumps(res, indent=1) + "\n")

@@ -200,6 +200,7 @@ RUN_KEYS = {
     "contestant",
     "sensor_model",
     "memory",
+    "skin",
     "feasible",
     "feasible_by",
     "success",
@@ -240,6 +241,7 @@ def _check_schema(res: dict, out) -> None:
         "mode",
         "sensor_models",
         "memory",
+        "skin",
         "backend",
         "runs",
         "summary",
@@ -458,3 +460,34 @@ def test_a_time_of_flight_scene_reads_its_sensors_at_real_timing(mode):
     k = int(np.flatnonzero(seen.any(axis=0))[0])
     changes = np.count_nonzero(np.diff(r["distance"][:, k][seen[:, k]]))
     assert changes < 0.1 * seen[:, k].sum()
+
+
+def test_a_scene_on_another_skin_keeps_the_familys_springs_and_names_it(tmp_path):
+    from springskin.sim.runner import Simulation
+
+    for family, own in (("pinch", "base8"), ("lowered-object", "full17")):
+        scn = skinbench_scene(family, 0, sensor_model="vl53l5cx-8x8", skin="tof87")
+        ctl = Simulation(scn, controller="nsb-linear").runs[0].ctl
+        skin = ctl.skin
+        assert len(skin) == 87 and scn.robot[0].skin == "tof87"
+        base = np.array([link == "base_link" for link in skin.links])
+        # the base's sensors keep the family's springs (and the person family's range)
+        assert np.allclose(skin.rest_length[base], 0.9) and np.allclose(skin.threshold[base], 0.4)
+        assert skinbench_scene(family, 0).robot[0].skin == own
+    assert skin.range[base].max() == pytest.approx(1.0)
+    far = skinbench_scene("person-approach", 0, skin="tof87")
+    far_skin = Simulation(far, controller="nsb-linear").runs[0].ctl.skin
+    assert far_skin.range.max() == pytest.approx(2.5)
+    res = run_skinbench(
+        tmp_path,
+        scenes=1,
+        workers=1,
+        contestants=["nsb-linear"],
+        families=["pinch"],
+        duration=0.1,
+        sensor_models=["vl53l5cx-8x8"],
+        skin="tof87",
+    )
+    assert res["skin"] == "tof87" and [r["skin"] for r in res["runs"]] == ["tof87"]
+    with pytest.raises(SpringskinError, match="skin"):
+        run_skinbench(tmp_path, scenes=1, skin="no-such-skin")

@@ -136,6 +136,7 @@ def skinbench_scene(
     duration: float | None = None,
     sensor_model: str = "ideal",
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> Scenario:
     """Scene ``index`` of ``family`` with controller ``params``.
 
@@ -148,19 +149,21 @@ def skinbench_scene(
         sensor_model: ``ideal`` (or :data:`EXACT`: the same scene) or a time-of-flight model.
         memory: the skin's memory on or off (None: the scene's default, on with
             time-of-flight sensors).
+        skin: the robot on another skin (a preset such as ``tof87``, or a file;
+            :func:`springskin.sim.assembly.with_skin`: the family's springs apply to its
+            sensors); None: the family's (``base8`` or ``full17``).
 
     Raises:
-        SpringskinError: an unknown family, a bad index or an unknown sensor model (the mode
-            is checked by :func:`run_skinbench`).
+        SpringskinError: an unknown family, a bad index, an unknown sensor model or skin (the
+            mode is checked by :func:`run_skinbench`).
     """
-    from springskin.sim.assembly import with_memory
-
-    scn = with_memory(_scene(family, index, params, mode, duration), memory)
-    if sensor_model in ("ideal", EXACT):
-        return scn
+    from springskin.sim.assembly import with_memory, with_skin
     from springskin.sim.variants import with_sensor_model
 
-    return with_sensor_model(scn, sensor_model)
+    scn = with_memory(_scene(family, index, params, mode, duration), memory)
+    if sensor_model not in ("ideal", EXACT):
+        scn = with_sensor_model(scn, sensor_model)
+    return with_skin(scn, skin)
 
 
 def _scene(
@@ -200,15 +203,15 @@ def _scene(
     return parse_scenario(data, name)
 
 
-Job = tuple  # (family, index, contestant, mode, duration[, sensor model[, memory]])
+Job = tuple  # (family, index, contestant, mode, duration[, sensor model[, memory[, skin]]])
 
 
 def _run(job: Job) -> dict[str, Any]:
     """One contestant on one scene.
 
-    ``job``: ``(family, index, contestant, mode, duration[, sensor model[, memory]])``, the
-    sensor model ``ideal`` and the memory the scene's default when not given. The row's
-    ``memory`` says whether the skin's memory ran.
+    ``job``: ``(family, index, contestant, mode, duration[, sensor model[, memory[, skin]]])``,
+    the sensor model ``ideal``, the memory and the skin the scene's default when not given.
+    The row's ``memory`` says whether the skin's memory ran, its ``skin`` which skin it was.
     """
     from springskin.analysis.metrics import run_metrics
     from springskin.sim.runner import Simulation
@@ -216,6 +219,7 @@ def _run(job: Job) -> dict[str, Any]:
     family, index, contestant, mode, duration = job[:5]
     sensor_model = job[5] if len(job) > 5 else "ideal"
     memory = job[6] if len(job) > 6 else None
+    skin = job[7] if len(job) > 7 else None
     controller, params = CONTESTANTS[contestant]
     scn = skinbench_scene(
         family,
@@ -225,6 +229,7 @@ def _run(job: Job) -> dict[str, Any]:
         duration=duration,
         sensor_model=sensor_model,
         memory=memory,
+        skin=skin,
     )
     dims = 2 if scn.robot[0].task == "planar" else 3
     t0 = time.perf_counter()
@@ -268,6 +273,7 @@ def _run(job: Job) -> dict[str, Any]:
         "contestant": contestant,
         "sensor_model": EXACT if controller == "mink" else sensor_model,
         "memory": remembers,
+        "skin": scn.robot[0].skin if skin is None else skin,
         "feasible": feasible,
         "feasible_by": how,
         "success": success,
@@ -497,6 +503,7 @@ def run_skinbench(
     progress: Callable[[int, int], None] | None = None,
     sensor_models: list[str] | None = None,
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> dict[str, Any]:
     """Run every contestant on ``scenes`` scenes of every family; write skinbench.json/png.
 
@@ -516,14 +523,17 @@ def run_skinbench(
             :data:`DEFAULT_SENSOR_MODELS`); the oracle runs once whatever they are.
         memory: the skin's memory on or off in every run (None: the scenes' default, on with
             the time-of-flight models); each run's row says whether it ran.
+        skin: every robot on this skin (:func:`skinbench_scene`; None: the families' own);
+            each run's row names its skin.
 
     Returns:
-        ``{"version", "scenes_per_family", "mode", "sensor_models", "memory", "backend",
-        "runs", "summary", "wall_s"}``; ``memory``: ``"on"``, ``"off"`` or ``"default"``.
+        ``{"version", "scenes_per_family", "mode", "sensor_models", "memory", "skin",
+        "backend", "runs", "summary", "wall_s"}``; ``memory``: ``"on"``, ``"off"`` or
+        ``"default"``; ``skin``: the name given, or ``"family"``.
 
     Raises:
-        SpringskinError: an unknown family, contestant, sensor model or mode, or Ray missing
-            or unreachable.
+        SpringskinError: an unknown family, contestant, sensor model, skin or mode, or Ray
+            missing or unreachable.
     """
     from springskin.peers import mink_available, qp_damper_available
     from springskin.sensing.tof import SENSOR_KINDS
@@ -549,8 +559,10 @@ def run_skinbench(
             raise SpringskinError(f"{kind}: expected one of {', '.join(known)}, got {bad[0]!r}")
     if not kinds:
         raise SpringskinError("sensor model: expected at least one, got none")
+    if skin is not None:
+        skinbench_scene(fams[0], 0, skin=skin)  # an unknown skin fails here, before any run
     jobs: list[Job] = [
-        (f, i, c, mode, duration, k, memory)
+        (f, i, c, mode, duration, k, memory, skin)
         for f in fams
         for i in range(scenes)
         for c in names
@@ -586,6 +598,7 @@ def run_skinbench(
         "mode": mode,
         "sensor_models": kinds,
         "memory": "default" if memory is None else "on" if memory else "off",
+        "skin": "family" if skin is None else skin,
         "backend": backend,
         "runs": rows,
         "summary": _summary(rows),
