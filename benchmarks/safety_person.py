@@ -1,10 +1,13 @@
 """SkinBench's person family against S_p: does a person at 1.6 m/s stay farther than C?
 
-Run ``python benchmarks/safety_person.py [--scenes 10] [--json docs/safety_person.json]``:
-for each of the first scenes of ``person-approach`` and for ``ideal`` sensors and the
-VL53L5CX in 8x8 mode (the skin's memory on, as by default), it computes S_p at the person's
-speed (:mod:`springskin.safety`, the youBot's stop measured once in dynamic mode), runs the
-scene in dynamic mode with nsb-linear and both options
+Run ``python benchmarks/safety_person.py [--scenes 10] [--skin tof87]
+[--json docs/safety_person.json]``: for each of the first scenes of ``person-approach`` and
+for ``ideal`` sensors and the VL53L5CX in 8x8 mode (the skin's memory on, as by default), on
+the youBot's shipped real-sensor skin ``tof87`` with the family's springs, it computes S_p at
+the person's speed (:mod:`springskin.safety`, the youBot's stop measured once in dynamic
+mode, the controller's processing time T_p measured once per speed and sensor model with
+:func:`springskin.safety.measure_reaction` and counted in T_r), runs the scene in dynamic
+mode with nsb-linear and both options
 (:func:`springskin.bench.separation_check.person_check`) and records the smallest distance
 between robot and person. It writes the JSON and regenerates the table in
 ``docs/safety.md`` (between the ``person table`` markers).
@@ -29,13 +32,14 @@ SENSOR_MODELS = ("ideal", "vl53l5cx-8x8")
 
 def table(res: dict) -> str:
     lines = [
-        "| scene | person m/s | sensor model | S_p at that speed [m] | skin range [m] | covered "
-        "| closest [m] | ≥ C |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scene | person m/s | sensor model | T_p [ms] | S_p at that speed [m] | skin range [m] "
+        "| covered | closest [m] | ≥ C |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in res["checks"]:
         lines.append(
-            f"| {r['index']} | {r['speed_m_s']:.1f} | `{r['sensor_model']}` | {r['S_p_m']:.2f} "
+            f"| {r['index']} | {r['speed_m_s']:.1f} | `{r['sensor_model']}` "
+            f"| {r['processing_s'] * 1e3:.0f} | {r['S_p_m']:.2f} "
             f"| {r['range_m']:.2f} | {'yes' if r['covered'] else 'no'} "
             f"| {r['min_distance_m']:.3f} | {'yes' if r['holds'] else '**no**'} |"
         )
@@ -45,7 +49,8 @@ def table(res: dict) -> str:
     lines.append(
         f"At {res['human_speed_m_s']:g} m/s: {len(covered)} of {len(at_vh)} runs covered "
         f"(range ≥ S_p), the claim holds in {sum(r['holds'] for r in covered)} of them. "
-        f"Contestant `{res['contestant']}`, {res['mode']} mode, C = {res['intrusion_m']:g} m; "
+        f"Skin `{res['skin']}`, contestant `{res['contestant']}`, {res['mode']} mode, "
+        f"C = {res['intrusion_m']:g} m; "
         f"the stop: {res['stop']['time_s'] * 1e3:.0f} ms, {res['stop']['distance_m']:.3f} m."
     )
     return "\n".join(lines)
@@ -56,6 +61,7 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=10)
     ap.add_argument("--json", type=Path, default=Path("docs/safety_person.json"))
     ap.add_argument("--doc", type=Path, default=Path("docs/safety.md"))
+    ap.add_argument("--skin", default="tof87")
     args = ap.parse_args()
     print("measuring the youBot's stop (dynamic mode) ...", flush=True)
     stop = measure_stop("youbot", skin="base8", t_s=0.001)
@@ -63,10 +69,11 @@ def main() -> None:
     checks = []
     for i in range(args.scenes):
         for kind in SENSOR_MODELS:
-            c = person_check(i, kind, stop=stop)
+            c = person_check(i, kind, stop=stop, skin=args.skin)
             checks.append(c.as_dict())
             print(
-                f"scene {i} at {c.speed_m_s:g} m/s, {kind}: S_p {c.S_p_m:.2f} m, range "
+                f"scene {i} at {c.speed_m_s:g} m/s, {kind}: T_p {c.processing_s * 1e3:.0f} ms, "
+                f"S_p {c.S_p_m:.2f} m, range "
                 f"{c.range_m:.2f} m, closest {c.min_distance_m:.3f} m "
                 f"({'holds' if c.holds else 'fails'})",
                 flush=True,
@@ -75,6 +82,7 @@ def main() -> None:
         "family": "person-approach",
         "contestant": checks[0]["contestant"],
         "mode": checks[0]["mode"],
+        "skin": args.skin,
         "human_speed_m_s": HUMAN_SPEED,
         "intrusion_m": checks[0]["intrusion_m"],
         "stop": {"time_s": stop.time_s, "distance_m": stop.distance_m, "mode": stop.mode},

@@ -129,3 +129,69 @@ def test_the_command_prints_each_term_and_refuses_an_unknown_model() -> None:
     bad = runner.invoke(app, ["safety", "youbot", "--sensor-model", "vl99"])
     assert bad.exit_code == 2
     assert "vl53l5cx-8x8" in bad.output  # the valid names are listed
+
+
+SPRINGS = {"rest_length": 0.9, "threshold": 0.4, "range": 2.5}
+STOWED = [0.0, 0.0, 0.0, 0.0, 1.4, 1.0, 0.5, 0.0]
+
+
+def _reaction(mode: str, kind: str = "ideal", **params: float):
+    from springskin.safety import measure_reaction
+
+    return measure_reaction(
+        "youbot",
+        skin="base8",
+        sensor_model=kind,
+        human_speed=HUMAN_SPEED,
+        t_s=0.005,
+        params={"eps": 0.08, **params},
+        skin_params=SPRINGS,
+        initial_q=STOWED,
+        mode=mode,
+    )
+
+
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_the_controller_acts_on_a_person_only_when_a_spring_passes_its_threshold(mode) -> None:
+    # the thesis's springs: nothing happens until a reading is within f + eps, however far
+    # the skin sees; the person walks the difference meanwhile
+    plain = _reaction(mode)
+    assert plain.mode == mode and plain.seen_m > 2.3  # read as soon as within the 2.5 m range
+    assert 0.4 < plain.acted_m <= 0.4 + 0.08 + HUMAN_SPEED * 0.005
+    walked = (plain.seen_m - plain.acted_m) / HUMAN_SPEED
+    assert plain.processing_s == pytest.approx(walked, abs=0.02)
+    # closing springs reach ahead by closing_gain times the estimated closing speed
+    closing = _reaction(mode, closing_gain=1.0)
+    assert closing.acted_m > 1.5 and closing.processing_s < 0.5 * plain.processing_s
+    assert closing.processing_s > 0.05  # the observer needs time to see the closing speed
+
+
+def test_the_processing_time_is_part_of_t_r_and_s_p_grows_with_it(stop) -> None:
+    from springskin.errors import InvalidParameter
+
+    react = _reaction("dynamic", "vl53l5cx-8x8", closing_gain=1.0)
+    assert np.isfinite(react.processing_s) and react.processing_s > 0.1
+    kw = {"skin": "base8", "sensor_model": "vl53l5cx-8x8", "t_s": 0.005, "stop": stop}
+    without = separation_distance("youbot", **kw)
+    with_p = separation_distance("youbot", reaction=react, **kw)
+    assert with_p.reaction_time_s == pytest.approx(
+        without.reaction_time_s + react.processing_s, rel=1e-12
+    )
+    s_h = {t.symbol: t for t in with_p.terms}["S_h"]
+    assert s_h.value == pytest.approx(
+        HUMAN_SPEED * (with_p.reaction_time_s + stop.time_s), rel=1e-12
+    )
+    assert "processing" in s_h.source and "measured" in s_h.source
+    grown = (HUMAN_SPEED + with_p.robot_speed_m_s) * react.processing_s
+    assert with_p.total - without.total >= grown  # and Z_d grows with the distance
+    assert with_p.as_dict()["reaction"]["processing_s"] == react.processing_s
+    with pytest.raises(InvalidParameter, match="measured with 'ideal'"):
+        separation_distance("youbot", skin="base8", sensor_model="ideal", stop=stop, reaction=react)
+    with pytest.raises(InvalidParameter, match="human_speed"):
+        _reaction_at(0.0)
+
+
+def _reaction_at(speed: float):
+    from springskin.safety import measure_reaction
+
+    return measure_reaction("youbot", skin="base8", sensor_model="ideal", human_speed=speed)

@@ -5,12 +5,15 @@ its skin and a sensor model. The claim it supports: **with the skin's range at l
 :math:`S_p`, **a person approaching at** :math:`v_h` **never comes closer than** :math:`C`
 (the intrusion distance). :func:`person_check` checks it on one ``person-approach`` scene
 (:mod:`springskin.bench.families`: a person walking at the holding base, its skin's range
-:data:`~springskin.bench.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot's
-``base8`` skin with the sensor model at the scene's control period and the person's own
-speed as :math:`v_h`, runs the scene (a contestant of SkinBench, by default nsb-linear with
-the escape and the closing springs; with a time-of-flight model the skin's memory is on, as
-by default), and compares the smallest exact distance between the robot and the person over
-the run with :math:`C`.
+:data:`~springskin.bench.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot on
+its shipped real-sensor skin ``tof87`` (by default; the family's springs on it) with the
+sensor model at the scene's control period and the person's own speed as :math:`v_h`, the
+controller's processing time :math:`T_p` part of :math:`T_r`
+(:func:`springskin.safety.measure_reaction`: a person walking head-on at the same robot,
+skin, springs, contestant and sensor model; measured once per speed and sensor model), runs
+the scene (a contestant of SkinBench, by default nsb-linear with the escape and the closing
+springs; with a time-of-flight model the skin's memory is on, as by default), and compares
+the smallest exact distance between the robot and the person over the run with :math:`C`.
 
 The claim *covers* a scene when the sensed range (the skin's, cut to the sensor model's
 own) is at least :math:`S_p` at the person's speed; it *holds* when the smallest distance
@@ -20,6 +23,7 @@ the person is seen); the skin's controller moves away instead, which the check m
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
@@ -27,11 +31,45 @@ from springskin.bench.families import PERSON_RANGE, SCENE_T_S
 from springskin.errors import SpringskinError
 
 if TYPE_CHECKING:
-    from springskin.safety import StopMeasurement
+    from springskin.safety import ReactionMeasurement, StopMeasurement
 
 __all__ = ["PersonCheck", "person_check"]
 
 FAMILY = "person-approach"
+#: The skin the check runs on by default: the youBot's shipped real-sensor skin.
+SKIN = "tof87"
+#: The family's pose of the robot (the arm stowed) and its base's springs.
+_STOWED_Q = (0.0, 0.0, 0.0, 0.0, 1.4, 1.0, 0.5, 0.0)
+_SPRINGS = (("rest_length", 0.9), ("threshold", 0.4), ("range", PERSON_RANGE))
+
+
+@functools.lru_cache(maxsize=32)
+def reaction(
+    skin: str, sensor_model: str, speed: float, contestant: str, mode: str
+) -> ReactionMeasurement:
+    """The controller's reaction to a person walking head-on at ``speed`` (cached).
+
+    :func:`springskin.safety.measure_reaction` with the family's robot: the pose with the arm
+    stowed, the base's springs (range :data:`~springskin.bench.families.PERSON_RANGE`) on
+    every sensor of ``skin``, the contestant's controller and parameters, the scene's
+    control period.
+    """
+    from springskin.bench.skinbench import CONTESTANTS
+    from springskin.safety import measure_reaction
+
+    controller, params = CONTESTANTS[contestant]
+    return measure_reaction(
+        "youbot",
+        skin=skin,
+        sensor_model=sensor_model,
+        human_speed=speed,
+        t_s=SCENE_T_S,
+        controller=controller,
+        params={"gamma_o": 1.0, "gamma_g": 2.0, "eps": 0.08, **params},
+        skin_params=dict(_SPRINGS),
+        initial_q=list(_STOWED_Q),
+        mode=mode,
+    )
 
 
 @dataclass(frozen=True)
@@ -44,6 +82,9 @@ class PersonCheck:
         sensor_model: the sensor model.
         contestant: the SkinBench contestant that ran.
         mode: the simulator's mode.
+        skin: the skin the robot wore.
+        processing_s: the controller's measured processing time :math:`T_p`, part of
+            :math:`T_r` [s].
         S_p_m: :math:`S_p` at the person's speed [m].
         range_m: the skin's sensed range [m].
         intrusion_m: :math:`C` [m].
@@ -57,6 +98,8 @@ class PersonCheck:
     sensor_model: str
     contestant: str
     mode: str
+    skin: str
+    processing_s: float
     S_p_m: float
     range_m: float
     intrusion_m: float
@@ -86,6 +129,7 @@ def person_check(
     mode: str = "dynamic",
     intrusion: float = 0.0,
     stop: StopMeasurement | None = None,
+    skin: str = SKIN,
 ) -> PersonCheck:
     """Run ``person-approach`` scene ``index`` and compare it with :math:`S_p`.
 
@@ -97,9 +141,11 @@ def person_check(
         intrusion: :math:`C` [m].
         stop: the youBot's stop (:func:`springskin.safety.measure_stop`); measured here
             (dynamic mode) when None.
+        skin: the robot's skin (the family's springs on its sensors; ``base8``: the
+            family's own).
 
     Raises:
-        SpringskinError: a bad index, sensor model, contestant or mode.
+        SpringskinError: a bad index, sensor model, contestant, mode or skin.
     """
     from springskin.analysis.metrics import run_metrics
     from springskin.bench.skinbench import CONTESTANTS, MODES, scene_draw, skinbench_scene
@@ -114,17 +160,21 @@ def person_check(
     draw = scene_draw(FAMILY, index)
     speed = float(draw.obstacles[0]["motion"]["speed"])
     stop = stop or measure_stop("youbot", skin="base8", t_s=0.001)
+    scn = skinbench_scene(
+        FAMILY, index, CONTESTANTS[contestant][1], mode=mode, sensor_model=sensor_model, skin=skin
+    )
+    react = reaction(skin, sensor_model, speed, contestant, mode)
     sp = separation_distance(
         "youbot",
-        skin="base8",
+        skin=skin,
         sensor_model=sensor_model,
         t_s=SCENE_T_S,
         human_speed=speed,
         intrusion=intrusion,
         stop=stop,
+        reaction=react,
     )
-    controller, params = CONTESTANTS[contestant]
-    scn = skinbench_scene(FAMILY, index, params, mode=mode, sensor_model=sensor_model)
+    controller = CONTESTANTS[contestant][0]
     m = run_metrics(simulate(scn, controller=controller, kinematic=mode == "kinematic"))
     return PersonCheck(
         index=index,
@@ -132,6 +182,8 @@ def person_check(
         sensor_model=sensor_model,
         contestant=contestant,
         mode=mode,
+        skin=skin,
+        processing_s=float(react.processing_s),
         S_p_m=sp.total,
         range_m=sensed_range(sensor_model, PERSON_RANGE),
         intrusion_m=float(intrusion),

@@ -2,10 +2,12 @@
 
 from springskin.safety.separation import (
     HUMAN_SPEED,
+    ReactionMeasurement,
     SeparationDistance,
     StopMeasurement,
     Term,
     max_point_speed,
+    measure_reaction,
     measure_stop,
     reaction_time,
     sensed_range,
@@ -14,10 +16,12 @@ from springskin.safety.separation import (
 
 __all__ = [
     "HUMAN_SPEED",
+    "ReactionMeasurement",
     "SeparationDistance",
     "StopMeasurement",
     "Term",
     "max_point_speed",
+    "measure_reaction",
     "measure_stop",
     "reaction_time",
     "sensed_range",

@@ -24,7 +24,13 @@ For a sensor skin the terms come from springskin's own models, each with its sou
 * the reaction time :math:`T_r` is the bound on the age of the reading the controller holds
   (:func:`springskin.sensing.schedule.max_age`: a person entering just after a frame started
   waits up to a frame period, at the slowest clock, to be sampled; then the measurement, the
-  wait for the bus and the read) plus one control period;
+  wait for the bus and the read) plus one control period, plus the controller's own
+  *processing* :math:`T_p` when it is measured (:func:`measure_reaction`): ISO/TS 15066's
+  :math:`T_r` includes the processing of the detection until the robot acts, and a spring
+  controller does not act on the first reading of a person: it acts when a spring (grown by
+  the closing speed, with ``closing_gain``) is compressed past its threshold, after its
+  closing-speed observer has converged; with the VL53L5CX's 8x8 zones that took 0.3-0.4 s
+  after the first reading in SkinBench's person family, more than the sensing's 0.24 s;
 * :math:`v_r` is the largest speed of any point of the robot's collision geometry under the
   joint speed limits, over sampled poses (:func:`max_point_speed`);
 * :math:`T_s` and :math:`S_s` are *measured* in the simulator (:func:`measure_stop`): every
@@ -41,8 +47,10 @@ For a sensor skin the terms come from springskin's own models, each with its sou
   reviewer who wants to count it.
 
 What this does not cover: the blind sectors between sensors, the controller's own
-deceleration (the command is assumed to drop to zero when the person is detected), and a
-person faster than :math:`v_h`.
+deceleration (the command is assumed to drop to zero when the controller reacts), and a
+person faster than :math:`v_h`. :math:`S_p` is a *stopping* distance: a robot that stops in
+time is at rest when a person who walks on reaches it; keeping such a person out needs the
+robot to move out of the way (the spring controller flees), which no term bounds.
 """
 
 from __future__ import annotations
@@ -64,10 +72,12 @@ from springskin.sim.scenario import parse_scenario
 __all__ = [
     "HUMAN_SPEED",
     "STOP_SPEED_SHARE",
+    "ReactionMeasurement",
     "SeparationDistance",
     "StopMeasurement",
     "Term",
     "max_point_speed",
+    "measure_reaction",
     "measure_stop",
     "reaction_time",
     "sensed_range",
@@ -122,6 +132,36 @@ class StopMeasurement:
 
 
 @dataclass(frozen=True)
+class ReactionMeasurement:
+    r"""How long the controller takes to act on a person it reads (:func:`measure_reaction`).
+
+    Attributes:
+        processing_s: :math:`T_p`, from the first tick with a reading of the person to the
+            first tick the controller acts on it (:math:`\lambda > 0`) [s]; ``inf`` when it
+            never acted before the person reached the robot.
+        seen_m: the nearest reading of the person at its first reading [m].
+        acted_m: the nearest reading when the controller acted [m] (``nan``: never).
+        sensor_model: the sensor model.
+        human_speed_m_s: the person's speed [m/s].
+        mode: ``dynamic`` or ``kinematic``.
+    """
+
+    processing_s: float
+    seen_m: float
+    acted_m: float
+    sensor_model: str
+    human_speed_m_s: float
+    mode: str
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready form (``inf`` and ``nan`` as None)."""
+        return {
+            k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+            for k, v in self.__dict__.items()
+        }
+
+
+@dataclass(frozen=True)
 class SeparationDistance:
     """:math:`S_p` for one robot, skin and sensor model, term by term.
 
@@ -134,6 +174,8 @@ class SeparationDistance:
         stop: the measured stop.
         terms: the six terms, in the standard's order.
         sensor_range_m: the sensors' range [m]: the skin must see a person at :math:`S_p`.
+        reaction: the controller's measured reaction (its :math:`T_p` is part of
+            :math:`T_r`), or None when not measured (:math:`T_p` = 0).
     """
 
     robot: str
@@ -144,6 +186,7 @@ class SeparationDistance:
     stop: StopMeasurement
     terms: tuple[Term, ...]
     sensor_range_m: float
+    reaction: ReactionMeasurement | None = None
 
     @property
     def total(self) -> float:
@@ -171,6 +214,7 @@ class SeparationDistance:
                 {"symbol": t.symbol, "value_m": t.value, "formula": t.formula, "source": t.source}
                 for t in self.terms
             ],
+            "reaction": None if self.reaction is None else self.reaction.as_dict(),
         }
 
 
@@ -360,6 +404,122 @@ def measure_stop(
     )
 
 
+def measure_reaction(
+    robot: str = "youbot",
+    *,
+    skin: str = "base8",
+    sensor_model: str = "vl53l5cx-8x8",
+    human_speed: float = HUMAN_SPEED,
+    t_s: float = 0.005,
+    controller: str = "nsb-linear",
+    params: dict[str, float] | None = None,
+    skin_params: dict[str, float] | None = None,
+    initial_q: list[float] | None = None,
+    mode: str = "dynamic",
+) -> ReactionMeasurement:
+    r"""Walk a person head-on at the still robot and measure when its controller acts.
+
+    The person (a cylinder of radius 0.25 m, 1.7 m tall, SkinBench's) walks along
+    :math:`-x` at ``human_speed`` at the robot's base, from beyond the skin's sensed range;
+    the robot holds its controlled point (a position task) with ``controller`` and
+    ``params``, the skin's springs ``skin_params`` (rest length, threshold, range), reading
+    ``sensor_model`` at its real timing (the memory as by default). :math:`T_p` is the time
+    from the first tick that holds a reading of the person to the first tick with
+    :math:`\lambda > 0`, when the avoidance starts to act. A spring controller acts once a
+    spring is compressed past its threshold: without ``closing_gain`` that is
+    :math:`f + \epsilon` from a sensor, whatever the range; with it the threshold grows by
+    ``closing_gain`` times the closing speed its observer has estimated by then.
+
+    Args:
+        robot: a shipped robot or a robot file.
+        skin: its skin.
+        sensor_model: ``ideal`` or a time-of-flight model.
+        human_speed: the person's speed [m/s].
+        t_s: the control period [s].
+        controller: the control law's name.
+        params: its parameters (``closing_gain``, ``escape_gain``, ...).
+        skin_params: the springs of every sensor (``rest_length``, ``threshold``, ``range``).
+        initial_q: the robot's pose (None: each joint at 0, or mid-range when 0 is outside).
+        mode: ``dynamic`` (the default) or ``kinematic``.
+
+    Raises:
+        InvalidName: an unknown sensor model.
+        InvalidParameter: a speed that is not positive.
+    """
+    if sensor_model not in SENSOR_KINDS:
+        from springskin.errors import InvalidName
+
+        raise InvalidName("sensor model", sensor_model, SENSOR_KINDS)
+    if not (np.isfinite(human_speed) and human_speed > 0):
+        raise InvalidParameter("human_speed", f"a finite speed > 0 [m/s], got {human_speed}")
+    probe = SkinController(robot, skin, task="position", dt=t_s)
+    info = probe.kin.info
+    if initial_q is None:
+        lo, hi = info.q_min, info.q_max
+        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+        q0 = np.where((lo <= 0) & (hi >= 0), 0.0, mid)
+    else:
+        q0 = np.asarray(initial_q, float)
+    springs = dict(skin_params or {})
+    reach = float(springs.get("range", np.max(probe.skin.range)))
+    start = max(4.0, sensed_range(sensor_model, reach) + 1.5)  # out of sight at first
+    fp = probe.kin.frame_pose(q0, probe.frame)
+    person = {
+        "name": "person",
+        "type": "cylinder",
+        "size": [0.25, 0.85],
+        "pos": [start, 0.0, 0.85],
+        "kind": "person",
+        "motion": {"waypoints": [[-2.0, 0.0, 0.85]], "speed": float(human_speed)},
+    }
+    data = {
+        "name": "reaction-test",
+        "t_s": t_s,
+        "duration": round((start - 0.35) / human_speed, 3),
+        "physics_dt": 0.001,
+        "seed": 1,
+        "mode": mode,
+        "figures": [],
+        "sensor_model": {"kind": sensor_model, "fov_deg": 360.0, "self_sensing": False},
+        "robot": [
+            {
+                "model": robot,
+                "skin": skin,
+                "skin_params": springs,
+                "controller": controller,
+                "params": dict(params or {}),
+                "task": "position",
+                "initial_q": q0.tolist(),
+                "path": {"points": [fp.pos.tolist()]},
+            }
+        ],
+        "obstacle": [person],
+    }
+    if sensor_model == "ideal":
+        data["sensor_model"].pop("kind")
+    scn = parse_scenario(data, "(reaction test)")
+    sim = Simulation(scn, controller=controller, kinematic=mode == "kinematic")
+    rec = sim.run()
+    r = rec.robots[0].rec
+    dist = np.where(np.isfinite(r["distance"]), r["distance"], np.inf)
+    nearest = dist.min(axis=1)
+    read = np.flatnonzero(np.isfinite(nearest))
+    acted = np.flatnonzero(r["lam"] > 0.0)
+    if read.size == 0 or acted.size == 0:
+        return ReactionMeasurement(
+            float("inf"), float("nan"), float("nan"), sensor_model, float(human_speed), mode
+        )
+    k0, k1 = int(read[0]), int(acted[0])
+    return ReactionMeasurement(
+        processing_s=float(max(k1 - k0, 0) * t_s),
+        seen_m=float(nearest[k0]),
+        acted_m=float(nearest[k1]),
+        sensor_model=sensor_model,
+        human_speed_m_s=float(human_speed),
+        mode=scn.mode,
+    )
+
+
 def reaction_time(sensor_model: str, t_s: float) -> float:
     """:math:`T_r` [s]: the bound on the held reading's age plus one control period ``t_s``.
 
@@ -404,6 +564,7 @@ def separation_distance(
     robot_uncertainty: float = 0.0,
     mode: str = "dynamic",
     stop: StopMeasurement | None = None,
+    reaction: ReactionMeasurement | None = None,
 ) -> SeparationDistance:
     """:math:`S_p` of ISO/TS 15066 for a robot with a skin of ``sensor_model`` sensors.
 
@@ -417,10 +578,14 @@ def separation_distance(
         robot_uncertainty: :math:`Z_r` [m].
         mode: the simulator's mode for the stop.
         stop: a stop measured before (:func:`measure_stop`); measured here when None.
+        reaction: the controller's reaction measured before (:func:`measure_reaction`, for
+            the same sensor model): its processing time :math:`T_p` is added to
+            :math:`T_r`; None: :math:`T_p` = 0 (only the sensing's delay counted).
 
     Raises:
         InvalidName: an unknown sensor model.
-        InvalidParameter: a negative speed or intrusion.
+        InvalidParameter: a negative speed or intrusion, or a reaction measured with
+            another sensor model.
     """
     if sensor_model not in SENSOR_KINDS:
         from springskin.errors import InvalidName
@@ -435,6 +600,10 @@ def separation_distance(
     for name, v in checked:
         if not np.isfinite(v) or v < 0 or (name == "t_s" and v == 0):
             raise InvalidParameter(name, f"a finite value >= 0 [m/s, m or s], got {v}")
+    if reaction is not None and reaction.sensor_model != sensor_model:
+        raise InvalidParameter(
+            "reaction", f"one measured with {sensor_model!r}, got one of {reaction.sensor_model!r}"
+        )
     ctl = SkinController(robot, skin, task="position", dt=t_s)
     stop = stop or measure_stop(robot, skin=skin, t_s=t_s, mode=mode)
     v_r = max_point_speed(ctl, np.asarray(ctl.limits.qdot_max, float))
@@ -464,7 +633,22 @@ def separation_distance(
             return 0.0
 
         noise_src = "ideal sensors: no noise"
-    T_r = reaction_time(sensor_model, t_s)
+    T_p = 0.0 if reaction is None else float(reaction.processing_s)
+    T_r = reaction_time(sensor_model, t_s) + T_p
+    if reaction is None:
+        processing = "; processing: not measured (0)"
+    elif np.isfinite(T_p):
+        processing = (
+            f" + processing {T_p * 1e3:.0f} ms (measured, {reaction.mode}: the controller "
+            f"acted {T_p * 1e3:.0f} ms after its first reading of a person at "
+            f"{reaction.human_speed_m_s:g} m/s, read at {reaction.seen_m:.2f} m, acting at "
+            f"{reaction.acted_m:.2f} m)"
+        )
+    else:
+        processing = (
+            f" + processing: the controller never acted on a person at "
+            f"{reaction.human_speed_m_s:g} m/s before it reached the robot (measured)"
+        )
     T_s = stop.time_s
     S_h = human_speed * (T_r + T_s)
     S_r = v_r * T_r
@@ -480,7 +664,7 @@ def separation_distance(
             S_h,
             f"v_h (T_r + T_s) = {human_speed:g} m/s × ({T_r:.3f} + {T_s:.3f}) s",
             "v_h: ISO/TS 15066 default (ISO 13855); T_r: " + sensing + f" + control "
-            f"period {t_s * 1e3:g} ms; T_s: measured stop ({stop.mode})",
+            f"period {t_s * 1e3:g} ms" + processing + f"; T_s: measured stop ({stop.mode})",
         ),
         Term(
             "S_r",
@@ -513,4 +697,5 @@ def separation_distance(
         stop=stop,
         terms=terms,
         sensor_range_m=rng,
+        reaction=reaction,
     )
