@@ -1,16 +1,19 @@
 """SkinBench's person family against S_p: does a person at 1.6 m/s stay farther than C?
 
-Run ``python benchmarks/safety_person.py [--scenes 10] [--skin tof87]
-[--json docs/safety_person.json]``: for each of the first scenes of ``person-approach`` and
-for ``ideal`` sensors and the VL53L5CX in 8x8 mode (the skin's memory on, as by default), on
-the youBot's shipped real-sensor skin ``tof87`` with the family's springs, it computes S_p at
-the person's speed (:mod:`springskin.safety`, the youBot's stop measured once in dynamic
-mode, the controller's processing time T_p measured once per speed and sensor model with
+Run ``python benchmarks/safety_person.py [--scenes 10] [--skin tof87] [--closing-gain S]
+[--range M] [--json docs/safety_person.json] [--doc docs/safety.md | none]``: for each of
+the first scenes of ``person-approach`` and for ``ideal`` sensors and the VL53L5CX in 8x8
+mode (the skin's memory on, as by default), on the youBot's shipped real-sensor skin
+``tof87`` with the family's springs, it computes S_p at the person's speed
+(:mod:`springskin.safety`: the youBot's stop measured once in dynamic mode, the controller's
+processing time T_p measured once per speed and sensor model with
 :func:`springskin.safety.measure_reaction` and counted in T_r), runs the scene in dynamic
 mode with nsb-linear and both options
 (:func:`springskin.bench.separation_check.person_check`) and records the smallest distance
 between robot and person. It writes the JSON and regenerates the table in
-``docs/safety.md`` (between the ``person table`` markers).
+``docs/safety.md`` (between the ``person table`` markers; ``--doc none``: no page).
+``--closing-gain`` and ``--range`` change the contestant's closing springs and the base
+springs' range from the family's (1 s, 2.5 m), for the question what it takes to cover S_p.
 """
 
 from __future__ import annotations
@@ -62,14 +65,19 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=Path("docs/safety_person.json"))
     ap.add_argument("--doc", type=Path, default=Path("docs/safety.md"))
     ap.add_argument("--skin", default="tof87")
+    ap.add_argument("--closing-gain", type=float, default=None)
+    ap.add_argument("--range", type=float, default=None)
     args = ap.parse_args()
+    params = None if args.closing_gain is None else {"closing_gain": args.closing_gain}
     print("measuring the youBot's stop (dynamic mode) ...", flush=True)
     stop = measure_stop("youbot", skin="base8", t_s=0.001)
     t0 = time.perf_counter()
     checks = []
     for i in range(args.scenes):
         for kind in SENSOR_MODELS:
-            c = person_check(i, kind, stop=stop, skin=args.skin)
+            c = person_check(
+                i, kind, stop=stop, skin=args.skin, params=params, skin_range=args.range
+            )
             checks.append(c.as_dict())
             print(
                 f"scene {i} at {c.speed_m_s:g} m/s, {kind}: T_p {c.processing_s * 1e3:.0f} ms, "
@@ -83,6 +91,7 @@ def main() -> None:
         "contestant": checks[0]["contestant"],
         "mode": checks[0]["mode"],
         "skin": args.skin,
+        "params": params or {},
         "human_speed_m_s": HUMAN_SPEED,
         "intrusion_m": checks[0]["intrusion_m"],
         "stop": {"time_s": stop.time_s, "distance_m": stop.distance_m, "mode": stop.mode},
@@ -90,6 +99,9 @@ def main() -> None:
         "wall_s": time.perf_counter() - t0,
     }
     args.json.write_text(json.dumps(res, indent=1) + "\n")
+    if str(args.doc) == "none":
+        print(f"wrote {args.json} ({res['wall_s']:.0f} s)")
+        return
     from springskin.bench.doctable import write_block
 
     write_block(args.doc, BEGIN, END, table(res))

@@ -61,3 +61,11 @@ def test_a_person_at_the_default_approach_speed_does_not_touch_the_real_sensor_s
 def test_a_bad_contestant_is_a_clear_error() -> None:
     with pytest.raises(SpringskinError, match="contestant: expected one of"):
         person_check(0, "ideal", contestant="mink (exact geometry)")
+
+
+def test_closing_springs_that_reach_farther_act_sooner_and_a_bad_range_is_refused() -> None:
+    base = reaction(SKIN, "ideal", HUMAN_SPEED, CONTESTANT, "dynamic")
+    far = reaction(SKIN, "ideal", HUMAN_SPEED, CONTESTANT, "dynamic", (("closing_gain", 3.0),))
+    assert far.processing_s < 0.6 * base.processing_s and far.acted_m > base.acted_m
+    with pytest.raises(SpringskinError, match="skin_range: expected a finite range > 0"):
+        person_check(0, "ideal", skin_range=-1.0)

@@ -45,19 +45,28 @@ _SPRINGS = (("rest_length", 0.9), ("threshold", 0.4), ("range", PERSON_RANGE))
 
 @functools.lru_cache(maxsize=32)
 def reaction(
-    skin: str, sensor_model: str, speed: float, contestant: str, mode: str
+    skin: str,
+    sensor_model: str,
+    speed: float,
+    contestant: str,
+    mode: str,
+    extra: tuple[tuple[str, float], ...] = (),
+    skin_range: float = PERSON_RANGE,
 ) -> ReactionMeasurement:
     """The controller's reaction to a person walking head-on at ``speed`` (cached).
 
     :func:`springskin.safety.measure_reaction` with the family's robot: the pose with the arm
-    stowed, the base's springs (range :data:`~springskin.bench.families.PERSON_RANGE`) on
-    every sensor of ``skin``, the contestant's controller and parameters, the scene's
-    control period.
+    stowed, the base's springs (range ``skin_range``, the family's
+    :data:`~springskin.bench.families.PERSON_RANGE` by default) on every sensor of ``skin``,
+    the contestant's controller and parameters (``extra`` over them), the scene's control
+    period.
     """
     from springskin.bench.skinbench import CONTESTANTS
     from springskin.safety import measure_reaction
 
     controller, params = CONTESTANTS[contestant]
+    params = {**params, **dict(extra)}
+    springs = {**dict(_SPRINGS), "range": float(skin_range)}
     return measure_reaction(
         "youbot",
         skin=skin,
@@ -66,7 +75,7 @@ def reaction(
         t_s=SCENE_T_S,
         controller=controller,
         params={"gamma_o": 1.0, "gamma_g": 2.0, "eps": 0.08, **params},
-        skin_params=dict(_SPRINGS),
+        skin_params=springs,
         initial_q=list(_STOWED_Q),
         mode=mode,
     )
@@ -130,6 +139,8 @@ def person_check(
     intrusion: float = 0.0,
     stop: StopMeasurement | None = None,
     skin: str = SKIN,
+    params: dict[str, float] | None = None,
+    skin_range: float | None = None,
 ) -> PersonCheck:
     """Run ``person-approach`` scene ``index`` and compare it with :math:`S_p`.
 
@@ -143,6 +154,9 @@ def person_check(
             (dynamic mode) when None.
         skin: the robot's skin (the family's springs on its sensors; ``base8``: the
             family's own).
+        params: controller parameters over the contestant's (``closing_gain``, ...).
+        skin_range: the base's springs' range [m] (None: the family's
+            :data:`~springskin.bench.families.PERSON_RANGE`).
 
     Raises:
         SpringskinError: a bad index, sensor model, contestant, mode or skin.
@@ -160,10 +174,19 @@ def person_check(
     draw = scene_draw(FAMILY, index)
     speed = float(draw.obstacles[0]["motion"]["speed"])
     stop = stop or measure_stop("youbot", skin="base8", t_s=0.001)
-    scn = skinbench_scene(
-        FAMILY, index, CONTESTANTS[contestant][1], mode=mode, sensor_model=sensor_model, skin=skin
-    )
-    react = reaction(skin, sensor_model, speed, contestant, mode)
+    extra = tuple(sorted((params or {}).items()))
+    reach = PERSON_RANGE if skin_range is None else float(skin_range)
+    if not (reach > 0 and reach < float("inf")):
+        raise SpringskinError(f"skin_range: expected a finite range > 0 [m], got {skin_range!r}")
+    merged = {**CONTESTANTS[contestant][1], **dict(extra)}
+    scn = skinbench_scene(FAMILY, index, merged, mode=mode, sensor_model=sensor_model, skin=skin)
+    if skin_range is not None:
+        robots = [
+            r.model_copy(update={"skin_params": {**(r.skin_params or {}), "range": reach}})
+            for r in scn.robot
+        ]
+        scn = scn.model_copy(update={"robot": robots})
+    react = reaction(skin, sensor_model, speed, contestant, mode, extra, reach)
     sp = separation_distance(
         "youbot",
         skin=skin,
@@ -185,7 +208,7 @@ def person_check(
         skin=skin,
         processing_s=float(react.processing_s),
         S_p_m=sp.total,
-        range_m=sensed_range(sensor_model, PERSON_RANGE),
+        range_m=sensed_range(sensor_model, reach),
         intrusion_m=float(intrusion),
         min_distance_m=float(m["min_clearance_m"]),
         collisions=int(m["collisions"]),
