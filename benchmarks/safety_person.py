@@ -51,8 +51,11 @@ def table(res: dict) -> str:
     lines.append("")
     lines.append(
         f"At {res['human_speed_m_s']:g} m/s: {len(covered)} of {len(at_vh)} runs covered "
-        f"(range ≥ S_p), the claim holds in {sum(r['holds'] for r in covered)} of them. "
-        f"Skin `{res['skin']}`, contestant `{res['contestant']}`, {res['mode']} mode, "
+        f"(range ≥ S_p), the claim holds in {sum(r['holds'] for r in covered)} of those; the "
+        f"person stayed beyond C in {sum(r['holds'] for r in at_vh)} of all {len(at_vh)}. "
+        f"Skin `{res['skin']}`, contestant `{res['contestant']}`"
+        + "".join(f", {k} {v:g}" for k, v in sorted(res.get("params", {}).items()))
+        + f", {res['mode']} mode, "
         f"C = {res['intrusion_m']:g} m; "
         f"the stop: {res['stop']['time_s'] * 1e3:.0f} ms, {res['stop']['distance_m']:.3f} m."
     )
