@@ -555,7 +555,9 @@ def skin_cmd(
 @_friendly
 def safety(
     robot: Annotated[str, typer.Argument(help="A shipped robot or an MJCF/URDF file.")] = "youbot",
-    skin: Annotated[str, typer.Option(help="Skin preset, TOML file or auto:N.")] = "base8",
+    skin: Annotated[
+        str, typer.Option(help="Skin preset, TOML file or auto:N (tof87: the real-sensor one).")
+    ] = "tof87",
     sensor_model: Annotated[
         str, typer.Option(help="ideal or a time-of-flight model (e.g. vl53l5cx-8x8).")
     ] = "vl53l5cx-8x8",
