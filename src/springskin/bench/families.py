@@ -182,11 +182,9 @@ def _kinematics() -> Any:
 
 def _arm_ik(q_seed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
     """Move the arm joints only so that the end effector reaches ``target``; and if it did."""
-    from springskin.sim.assembly import solve_arm_ik
+    from springskin.robot.ik import reach_with_arm
 
-    kin = _kinematics()
-    q = solve_arm_ik(kin, np.asarray(q_seed, float), target, kin.info.ee_site, np.arange(3, 8))
-    return q, float(np.linalg.norm(target - kin.frame_pose(q, kin.info.ee_site).pos)) < 1e-4
+    return reach_with_arm(_kinematics(), np.asarray(q_seed, float), target)
 
 
 def _distances(points: np.ndarray, ob: dict[str, Any]) -> np.ndarray:

@@ -20,6 +20,7 @@ import numpy as np
 from springskin.control import Controller, Limits
 from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
+from springskin.robot.ik import arm_start, reach_gap
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.resolve import RobotFileWarning, resolve_robot
 from springskin.robot.skin import Skin
@@ -34,7 +35,6 @@ from springskin.sim.world import RobotInWorld, World
 __all__ = [
     "SELF_SENSING_SKIP",
     "RobotRun",
-    "arm_start",
     "ik_miss",
     "controller_params",
     "make_memory",
@@ -45,7 +45,6 @@ __all__ = [
     "with_memory",
     "with_skin",
     "inherited_link",
-    "reach_gap",
     "robot_skin",
     "scenario_skin",
 ]
@@ -225,37 +224,6 @@ def controller_params(ctl: SkinController) -> dict[str, Any]:
     }
 
 
-def solve_arm_ik(
-    kin: MujocoKinematics, q0: np.ndarray, target: np.ndarray, frame: str, arm: np.ndarray
-) -> np.ndarray:
-    """Move only the joints in ``arm`` so that ``frame`` reaches ``target`` (damped LS)."""
-    q = q0.copy()
-    lo, hi = kin.info.q_min, kin.info.q_max
-    for _ in range(500):
-        fp = kin.frame_pose(q, frame)
-        e = target - fp.pos
-        if np.linalg.norm(e) < 1e-6:
-            break
-        J = fp.jac[:3][:, arm]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
-        q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
-    return q
-
-
-def arm_start(
-    kin: MujocoKinematics, q0: np.ndarray, point: np.ndarray, frame: str
-) -> tuple[np.ndarray, float]:
-    """``initial_ik``'s start: the arm (not the base) moved so ``frame`` reaches ``point``.
-
-    Returns:
-        The joint values and the distance by which ``frame`` still misses ``point`` [m].
-    """
-    info = kin.info
-    arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
-    q = solve_arm_ik(kin, q0, point, frame, arm)
-    return q, float(np.linalg.norm(kin.frame_pose(q, frame).pos - point))
-
-
 def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tuple[str, str] | None:
     """The problem of an ``initial_ik`` that stops farther than ``tolerance`` from its point.
 
@@ -273,50 +241,6 @@ def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tup
         f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.3g} m from it "
         f"(goal_tolerance is {tolerance:g} m); move the point within reach or set initial_q",
     )
-
-
-def reach_gap(
-    kin: MujocoKinematics,
-    q0: np.ndarray,
-    goal: np.ndarray,
-    frame: str,
-    *,
-    planar: bool = False,
-    iterations: int = 400,
-) -> float:
-    """How far ``goal`` lies outside the reach of ``frame``, obstacles ignored [m].
-
-    Damped least squares over every joint from ``q0``, each step clipped to the joint limits,
-    until the position error stops shrinking; the error left is the gap (0 for a goal the
-    robot can reach). A local method: from a pose folded far from the goal it may stop in a
-    local minimum, so the gap is an upper bound of the true one.
-
-    Args:
-        kin: the robot's kinematics.
-        q0: (n,) the start, e.g. the run's final joint positions.
-        goal: (3,) or (2,) for ``planar`` (x, y only) [m].
-        frame: the controlled frame.
-        planar: compare x and y only.
-        iterations: the most steps taken.
-    """
-    q = np.array(q0, float)
-    lo, hi = kin.info.q_min, kin.info.q_max
-    rows = slice(0, 2) if planar else slice(0, 3)
-    goal = np.asarray(goal, float)[: 2 if planar else 3]
-    best = np.inf
-    for _ in range(iterations):
-        fp = kin.frame_pose(q, frame)
-        e = goal - fp.pos[rows]
-        err = float(np.linalg.norm(e))
-        if err < 1e-6:
-            return 0.0
-        if err > best - 1e-9:
-            break
-        best = err
-        J = fp.jac[rows]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(len(e)), e)
-        q = np.clip(q + np.clip(dq, -0.2, 0.2), lo, hi)
-    return best
 
 
 def robot_skin(

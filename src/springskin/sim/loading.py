@@ -41,12 +41,13 @@ from springskin.errors import (
     file_error,
     in_file_order,
 )
+from springskin.robot.ik import arm_start
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.resolve import RobotModel
 from springskin.robot.skin import Sensor, Skin, read_toml
 from springskin.robot.skin_schema import SensorSpec, schema_problems
 from springskin.robot.skin_source import resolve_skin
-from springskin.sim.assembly import arm_start, ik_miss, make_sensors
+from springskin.sim.assembly import ik_miss, make_sensors
 from springskin.sim.checks import param_error, start_problems
 from springskin.sim.robots import resolve_one
 from springskin.sim.scenario import (

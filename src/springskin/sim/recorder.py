@@ -168,7 +168,7 @@ class RobotRecording:
         reach_gap_m: how far the goal (the path's last point) lies outside the robot's reach:
             the smallest distance from the controlled point to the goal that joint motion
             within the limits reaches from the final pose, obstacles ignored
-            (:func:`springskin.sim.assembly.reach_gap`) [m]; None when not computed (the
+            (:func:`springskin.robot.ik.reach_gap`) [m]; None when not computed (the
             goal was reached).
         health: the skin's health at the end of the run, one dict per sensor (``name``,
             ``state``, counts of ticks ``failed_ticks``, ``stuck_ticks``, ``blind_ticks``,

@@ -82,6 +82,7 @@ import mujoco
 import numpy as np
 
 from springskin.errors import SpringskinError
+from springskin.robot.ik import reach_with_arm
 from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX, robot_info
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
@@ -278,20 +279,8 @@ def _skin(kind: str) -> Skin:
 
 
 def _arm_ik(q_seed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Move the arm joints only so that the end effector reaches ``target`` (damped LS)."""
-    kin = _kinematics()
-    q = q_seed.copy()
-    lo, hi = kin.info.q_min[3:], kin.info.q_max[3:]
-    for _ in range(300):
-        fp = kin.frame_pose(q, kin.info.ee_site)
-        e = target - fp.pos
-        if float(np.linalg.norm(e)) < 1e-6:
-            return q, True
-        J = fp.jac[:3, 3:]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
-        q[3:] = np.clip(q[3:] + np.clip(dq, -0.2, 0.2), lo, hi)
-    err = float(np.linalg.norm(target - kin.frame_pose(q, kin.info.ee_site).pos))
-    return q, err < 1e-4
+    """Move the arm joints only so that the end effector reaches ``target``; and if it did."""
+    return reach_with_arm(_kinematics(), q_seed, target, iterations=300)
 
 
 # -- obstacles ---------------------------------------------------------------------------------
