@@ -15,10 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from springskin.bench.families import WHOLE_BODY, obstacle_positions
 from springskin.bench.skinbench import VERSION, scene_draw, scene_feasibility
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.sweep.scenes import robot_hull
+from springskin.scenes.families import WHOLE_BODY
+from springskin.scenes.primitives import obstacle_positions, robot_hull
 
 
 def main(out: Path, scenes: int = 3) -> None:

@@ -5,7 +5,7 @@
 The base holds its place (``nsb-linear``, the ``base8`` skin of case 1, sensing range 1 m); a
 ball of radius 0.15 m rolls at it at 0.5 to 1.1 times the flee speed (the base's speed
 limit, 0.8 m/s), on its centre line and 0.2 and 0.4 m beside it
-(:func:`springskin.bench.scenes.mover_scene`). For each ``closing_gain`` (and with the deadlock
+(:func:`springskin.scenes.traps.mover_scene`). For each ``closing_gain`` (and with the deadlock
 escape off and on: holding its place, the base must step aside to let the ball pass) it reports the
 collision rate (runs with any contact) and the clearance (smallest exact distance, 0 on
 contact). Writes ``closing_study.json``.
@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from springskin.analysis.metrics import run_metrics
-from springskin.bench.scenes import mover_scene
 from springskin.robot.model import DEFAULT_QDOT_MAX
+from springskin.scenes.traps import mover_scene
 from springskin.sim.runner import simulate
 
 FLEE = DEFAULT_QDOT_MAX["youbot"][0]  # the base's speed limit [m/s]

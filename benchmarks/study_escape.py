@@ -2,7 +2,7 @@
 
     python benchmarks/study_escape.py [--workers 2] [--out docs]
 
-Scenes of :mod:`springskin.bench.scenes`: the symmetric pillar head-on (dynamic and kinematic
+Scenes of :mod:`springskin.scenes.traps`: the symmetric pillar head-on (dynamic and kinematic
 mode), a wall with a gap off the path axis on the side the escape takes and on the other,
 and a U-shaped trap (kinematic mode). Writes ``escape_study.json`` and prints the table of the
 README.
@@ -16,7 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from springskin.analysis.metrics import run_metrics
-from springskin.bench.scenes import pillar_scene, u_trap_scene, wall_gap_scene
+from springskin.scenes.traps import pillar_scene, u_trap_scene, wall_gap_scene
 from springskin.sim.runner import simulate
 
 SCENES = {

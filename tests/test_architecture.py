@@ -33,7 +33,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("springskin.controller",),
     ("springskin.sim",),
     ("springskin.analysis", "springskin.safety"),
-    ("springskin.report",),
+    ("springskin.report", "springskin.scenes"),
     ("springskin.pipeline",),
     ("springskin.sweep",),
     ("springskin.bench",),  # SkinBench runs its scenes on the sweep's process pool

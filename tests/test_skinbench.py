@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from springskin.bench.families import WHOLE_BODY, Draw, feasibility
 from springskin.bench.skinbench import (
     CONTESTANTS,
     DEFAULT_SENSOR_MODELS,
@@ -23,6 +22,8 @@ from springskin.bench.skinbench import (
 )
 from springskin.cli import app
 from springskin.errors import SpringskinError
+from springskin.scenes.families import WHOLE_BODY, Draw
+from springskin.scenes.feasibility import feasibility
 from springskin.sim.runner import simulate
 
 
@@ -339,19 +340,17 @@ def test_jerk_leaves_out_the_paths_own_steps_and_sees_chattering():
 
 
 def test_every_person_approach_walks_at_a_standard_speed_hits_a_still_base_and_is_seen_far():
-    from springskin.bench.families import (
+    from springskin.scenes.families import PERSON_RANGE, PERSON_SPEEDS
+    from springskin.scenes.feasibility import CHECK_DT, _clearance
+    from springskin.scenes.primitives import (
         _ARM_STOWED,
-        CHECK_DT,
-        PERSON_RANGE,
-        PERSON_SPEEDS,
-        _clearance,
-        _kinematics,
         obstacle_positions,
+        robot_hull,
+        youbot_kinematics,
     )
-    from springskin.sweep.scenes import robot_hull
 
     assert PERSON_SPEEDS == (1.6, 2.0)  # ISO/TS 15066's approach speed, ISO 13855's walking
-    kin, hull = _kinematics(), robot_hull()
+    kin, hull = youbot_kinematics(), robot_hull()
     pts = kin.sensor_points(np.array([0.0, 0.0, 0.0, *_ARM_STOWED]), hull).pos
     speeds = set()
     for i in range(8):
@@ -387,7 +386,7 @@ def test_the_rule_counts_the_sensors_reaction_time():
     # seen at 1.5 m, a person at 1.6 m/s can be sidestepped 10 ms after (ideal sensors: a
     # tick's reading and a control period), not 0.25 s after (the 8x8 zones' held reading's
     # age bound and a control period)
-    from springskin.bench.families import reaction_steps
+    from springskin.scenes.feasibility import reaction_steps
 
     assert reaction_steps("ideal") == 1 and reaction_steps("vl53l5cx-8x8") == 13
     walker = _walker_at_the_base(1.6, 1.5)
@@ -399,7 +398,7 @@ def test_the_rule_refuses_a_person_seen_too_late_and_accepts_one_seen_in_time():
     # at 2 m/s a person seen at the base8 skin's 1 m leaves no escape to any sensing robot
     # (version 0.2's rule, acting the instant the sensor could see, at full speed at once,
     # called it feasible); seen from the person family's range it does
-    from springskin.bench.families import PERSON_RANGE
+    from springskin.scenes.families import PERSON_RANGE
 
     for kind in DEFAULT_SENSOR_MODELS:
         assert feasibility(_walker_at_the_base(2.0, 1.0), kind) == (False, "escape")
@@ -407,14 +406,14 @@ def test_the_rule_refuses_a_person_seen_too_late_and_accepts_one_seen_in_time():
 
 
 def test_the_rule_counts_the_bases_acceleration(monkeypatch):
-    import springskin.bench.families as families
+    import springskin.scenes.feasibility as rule
 
     walker = _walker_at_the_base(2.0, 1.0)
     assert not feasibility(walker, "ideal")[0]
     # at the measured stop's rate the base takes 0.6 s to reach its limit; were that
     # instant, the same scene would pass
-    assert 1.0 < families._base_acceleration() < 2.0
-    monkeypatch.setattr(families, "_base_acceleration", lambda: 1e9)
+    assert 1.0 < rule._base_acceleration() < 2.0
+    monkeypatch.setattr(rule, "_base_acceleration", lambda: 1e9)
     assert feasibility(walker, "ideal") == (True, "escape")
 
 

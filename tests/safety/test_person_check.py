@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import pytest
 
-from springskin.bench.families import PERSON_RANGE, SCENE_T_S
 from springskin.bench.separation_check import person_check
 from springskin.bench.skinbench import scene_draw
 from springskin.errors import SpringskinError
 from springskin.safety import HUMAN_SPEED, measure_stop, sensed_range, separation_distance
+from springskin.scenes.families import PERSON_RANGE, SCENE_T_S
 
 #: A person-approach scene whose person walks at 1.6 m/s.
 SCENE = 4

@@ -7,7 +7,7 @@ offsets); this is its hardest head-on point that both options together pass.
 from __future__ import annotations
 
 from springskin.analysis.metrics import run_metrics
-from springskin.bench.scenes import mover_scene
+from springskin.scenes.traps import mover_scene
 from springskin.sim.runner import simulate
 
 SPEED = 0.9 * 0.8  # 0.9 times the base's speed limit [m/s]

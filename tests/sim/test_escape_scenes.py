@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from springskin.analysis.metrics import run_metrics
-from springskin.bench.scenes import pillar_scene, u_trap_scene, wall_gap_scene
+from springskin.scenes.traps import pillar_scene, u_trap_scene, wall_gap_scene
 from springskin.sim.runner import simulate
 
 GOAL = 0.02  # [m]: reached

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from springskin.bench.scenes import base_scene
+from springskin.scenes.traps import base_scene
 from springskin.sim.runner import simulate
 from springskin.sim.variants import with_sensor_model
 

@@ -10,8 +10,9 @@ import pytest
 
 from springskin.robot.model import robot_info
 from springskin.robot.skin import preset
+from springskin.scenes.feasibility import coverage_gaps, flee_speed
+from springskin.scenes.feasibility import scenario_feasibility as feasibility
 from springskin.sim.scenario import parse_scenario, resolve_scenario
-from springskin.sweep.scenes import coverage_gaps, feasibility, flee_speed
 
 BASE: dict[str, Any] = {
     "name": "hand",

@@ -9,20 +9,16 @@ import pytest
 
 from springskin.errors import SpringskinError
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.sim.scenario import parse_scenario
-from springskin.sweep import scenes
-from springskin.sweep.scenes import (
+from springskin.scenes.primitives import obstacle_distances, robot_hull
+from springskin.scenes.random_scenes import (
     DROPOUT,
     NOISE_STD,
-    SCENE_STRIDE,
     T_S,
     generate_scene,
     generate_scene_data,
-    robot_hull,
-    scene_info,
-    scene_seed,
-    scene_toml,
 )
+from springskin.sim.scenario import parse_scenario
+from springskin.sweep.scenes import SCENE_STRIDE, scene_info, scene_seed, scene_toml
 
 SEEDS = range(200)
 
@@ -83,7 +79,7 @@ def test_obstacles_start_clear_of_the_robot(data: dict[int, dict]) -> None:
         q0 = np.asarray(d["robot"][0]["initial_q"])
         pts = kin.sensor_points(q0, hull).pos
         for ob in d["obstacle"]:
-            gap = scenes._distances(pts, ob) - hull.radii
+            gap = obstacle_distances(pts, ob) - hull.radii
             assert gap.min() > 0.1, (d["seed"], ob["name"])
 
 

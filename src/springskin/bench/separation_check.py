@@ -4,8 +4,8 @@ r"""SkinBench's person family against the protective separation distance of ISO/
 its skin and a sensor model. The claim it supports: **with the skin's range at least**
 :math:`S_p`, **a person approaching at** :math:`v_h` **never comes closer than** :math:`C`
 (the intrusion distance). :func:`person_check` checks it on one ``person-approach`` scene
-(:mod:`springskin.bench.families`: a person walking at the holding base, its skin's range
-:data:`~springskin.bench.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot's
+(:mod:`springskin.scenes.families`: a person walking at the holding base, its skin's range
+:data:`~springskin.scenes.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot's
 ``base8`` skin with the sensor model at the scene's control period and the person's own
 speed as :math:`v_h`, runs the scene (a contestant of SkinBench, by default nsb-linear with
 the escape and the closing springs; with a time-of-flight model the skin's memory is on, as
@@ -23,8 +23,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
-from springskin.bench.families import PERSON_RANGE, SCENE_T_S
 from springskin.errors import SpringskinError
+from springskin.scenes.families import PERSON_RANGE, SCENE_T_S
 
 if TYPE_CHECKING:
     from springskin.safety import StopMeasurement

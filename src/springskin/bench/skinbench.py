@@ -5,7 +5,7 @@ Version 0.3 (:data:`VERSION`). Each scene is drawn from a family by ``(family, i
 every machine and in every version with the same :data:`VERSION`. Seven base-only families
 (the youBot's base with the ``base8`` skin, planar task) and two whole-body ones (the ``full17``
 skin, the end effector's 3-D position task with base and arm free): see
-:mod:`springskin.bench.families` for the families (:data:`FAMILIES`) and the **feasibility
+:mod:`springskin.scenes.families` for the families (:data:`FAMILIES`) and the **feasibility
 rule** (a sufficient test that a collision-free motion exists on the known geometry: for
 moving obstacles, that the robot, moving as planned until a sensor can see the obstacle, can
 then keep going, stop, or translate its base at its velocity limit so as to keep a margin
@@ -53,17 +53,17 @@ from typing import Any
 
 import numpy as np
 
-from springskin.bench.families import (
+from springskin.errors import SpringskinError
+from springskin.scenes.families import (
     FAMILIES,
     SCENE_T_S,
     VERSION,
     WHOLE_BODY,
     Draw,
-    feasibility,
     robot_dict,
 )
-from springskin.bench.scenes import base_scene
-from springskin.errors import SpringskinError
+from springskin.scenes.feasibility import feasibility
+from springskin.scenes.traps import base_scene
 from springskin.sim.scenario import Scenario, parse_scenario
 
 __all__ = [
@@ -118,7 +118,7 @@ def scene_draw(family: str, index: int) -> Draw:
 
 @functools.lru_cache(maxsize=256)
 def scene_feasibility(family: str, index: int, sensor_model: str = "ideal") -> tuple[bool, str]:
-    """The feasibility rule (:func:`springskin.bench.families.feasibility`) on one scene.
+    """The feasibility rule (:func:`springskin.scenes.feasibility.feasibility`) on one scene.
 
     ``sensor_model``: what the skin senses with (:data:`EXACT`, the oracle's, counts as
     ``ideal``).

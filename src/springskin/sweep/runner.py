@@ -30,8 +30,9 @@ from rich.console import Console
 
 from springskin.errors import InvalidName, SpringskinError
 from springskin.progress import phase
+from springskin.scenes.random_scenes import generate_scene, generate_scene_data
 from springskin.sweep.report import SUCCESS_TOLERANCE_M, print_summary, summarize
-from springskin.sweep.scenes import generate_scene, generate_scene_data, scene_info, scene_seed
+from springskin.sweep.scenes import scene_info, scene_seed
 
 __all__ = [
     "RAY_EXTRA",

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from springskin.scenes.primitives import _ARM_STOWED, box
 from springskin.sim.scenario import Scenario, parse_scenario
 
 __all__ = [
     "PATH_SPEED",
     "base_scene",
-    "box",
     "mover_scene",
     "pillar_scene",
     "u_trap_scene",
@@ -26,16 +26,6 @@ __all__ = [
 
 #: The planned speed of every scene's path [m/s].
 PATH_SPEED = 0.25
-
-
-def box(name: str, x0: float, x1: float, y0: float, y1: float, h: float = 0.5) -> dict:
-    """An axis-aligned box obstacle standing on the floor, from its extent [m]."""
-    return {
-        "name": name,
-        "type": "box",
-        "size": [(x1 - x0) / 2, (y1 - y0) / 2, h / 2],
-        "pos": [(x0 + x1) / 2, (y0 + y1) / 2, h / 2],
-    }
 
 
 def base_scene(
@@ -74,7 +64,7 @@ def base_scene(
                 "name": "youbot",
                 "skin": "base8",
                 "skin_params": {"rest_length": 0.9, "threshold": 0.4, "range": skin_range},
-                "initial_q": [0.0, 0.0, 0.0, 0.0, 1.4, 1.0, 0.5, 0.0],
+                "initial_q": [0.0, 0.0, 0.0, *_ARM_STOWED],
                 "controller": "nsb-linear",
                 "task": "planar",
                 "params": {"gamma_o": 1.0, "gamma_g": 2.0, "eps": 0.08, **(params or {})},

@@ -1,4 +1,4 @@
-r"""SkinBench's scene families and the feasibility rule.
+r"""SkinBench's scene families.
 
 A family draws a scene (:class:`Draw`) from a :class:`numpy.random.Generator`;
 :func:`springskin.bench.skinbench.skinbench_scene` seeds the generator from the family's name,
@@ -43,47 +43,11 @@ task of the end effector, base and arm free, 8 DOF; :math:`\gamma_o` = 2, :math:
   (capsule, radius 0.02-0.03 m) lies across the middle of that path at its height, pointing
   away from the base; the goal is 0.15 m or more from the bar.
 
-Feasibility rule
-----------------
-A scene is **feasible** when a sufficient test finds a collision-free motion of the robot on
-the known geometry (:func:`feasibility`; checked on the covering spheres of the robot's
-collision geometry, :func:`springskin.sweep.scenes.robot_hull`, at every
-:data:`CHECK_DT` with a margin :data:`MARGIN`):
-
-- *scenes with moving obstacles*: the robot moves as planned (a base task: its base centre
-  on the planned path, the arm stowed; a whole-body task: still in its initial
-  configuration) until a moving obstacle comes within the skin's sensed range of a sensor
-  (the skin's range cut to the sensor model's own, :func:`springskin.safety.sensed_range`),
-  and on for the reaction time :math:`T_r` of the sensor model
-  (:func:`springskin.safety.reaction_time`: the bound on the held reading's age plus a
-  control period; :func:`reaction_steps`); from then on it either keeps that motion, stops,
-  or translates its base (joints locked) in one of 16 horizontal directions towards
-  :data:`ESCAPE_SPEED` (the base's velocity limit), changing its velocity at the base's
-  acceleration (its limit over the stop measured by :func:`springskin.safety.measure_stop`,
-  about 1.3 m/s², :func:`_base_acceleration`). The scene is feasible when one of these 18
-  motions keeps the margin from every obstacle (moving and standing) for the whole scene.
-  This asks only that a collision-free motion exists from what the skin can know, when it
-  can know it (the robot need not reach its goal meanwhile; every moving obstacle leaves
-  the goal before the end by construction). Feasibility is therefore per sensor model: a
-  scene a robot with ideal sensors escapes may be too fast for the 8x8 zones' timing.
-  (Version 0.2 let the robot act the instant a sensor could see, at full speed at once:
-  there every person walking at the base at 2.0 m/s seen from 1 m was "feasible".) The
-  skin's blind sectors are not modelled (between the base's sensors they close within
-  about 0.25 m of the base).
-- *scenes with standing obstacles only*: the goal is reachable with clearance.
-  Base families, by construction: the pillar and the clutter leave gaps of 0.7 m or more
-  (the base is 0.38 m wide), the passage's gap is 1.4 m or more, and the goal is free.
-  ``bar-across-reach``, by a simple planner: the end effector's straight path, or a detour
-  over the bar (lifted 0.12 m or 0.2 m above the path's height), solved point by point
-  (every 1 cm) with damped least squares on the arm's joints, the base still, keeps the
-  margin from the bar everywhere.
-
-The rule is sufficient, not necessary: an infeasible scene may still be solvable.
+Which scenes are feasible says :mod:`springskin.scenes.feasibility`.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -91,35 +55,36 @@ from typing import Any
 
 import numpy as np
 
-from springskin.bench.scenes import box
+from springskin.scenes.primitives import (
+    _ARM_PARAMS,
+    _ARM_RAISED,
+    _ARM_SPRING,
+    _ARM_SPRUNG,
+    _BASE_SKIN,
+    Obstacle,
+    box,
+    robot_hull,
+    youbot_kinematics,
+)
+from springskin.scenes.primitives import arm_ik as _arm_ik
+from springskin.scenes.primitives import rounded as _r
 
 __all__ = [
-    "CHECK_DT",
-    "ESCAPE_SPEED",
+    "BASE_PATH_SPEED",
     "FAMILIES",
-    "MARGIN",
     "PERSON_RANGE",
     "PERSON_SPEEDS",
     "SCENE_T_S",
     "VERSION",
     "WHOLE_BODY",
     "Draw",
-    "feasibility",
-    "obstacle_positions",
-    "reaction_steps",
     "robot_dict",
 ]
 
 #: The scene families' version: scenes with the same (family, index, VERSION) are the same.
 VERSION = "0.3"
-#: The feasibility test's time step [s].
-CHECK_DT = 0.02
 #: The scenes' control period [s].
 SCENE_T_S = 0.005
-#: The feasibility test's margin between the robot's covering spheres and an obstacle [m].
-MARGIN = 0.02
-#: The base's escape speed in the feasibility test: the youBot's base limit [m/s].
-ESCAPE_SPEED = 0.8
 #: The planned speed of the base families' paths [m/s].
 BASE_PATH_SPEED = 0.25
 #: The walking speeds of ``person-approach`` [m/s]: ISO/TS 15066's default approach speed of
@@ -131,13 +96,7 @@ PERSON_SPEEDS = (1.6, 2.0)
 #: within the VL53L5CX's datasheet range (4 m in the dark).
 PERSON_RANGE = 2.5
 
-_ARM_STOWED = (0.0, 1.4, 1.0, 0.5, 0.0)
-_ARM_RAISED = (0.0, 1.3, -1.2, 0.6, 0.0)
-_ARM_PARAMS = {"gamma_o": 2.0, "gamma_g": 2.0, "K": 100.0, "eps": 0.05}
-_BASE_SKIN = {"rest_length": 0.9, "threshold": 0.4, "range": 1.0}
-_ARM_SPRING = {"rest_length": 0.25, "threshold": 0.15}
-_ARM_SPRUNG = ("arm_link_2", "arm_link_3", "gripper")
-_EE_SPEED = 0.05
+_EE_SPEED = 0.05  # the whole-body families' end-effector path speed [m/s]
 
 
 @dataclass
@@ -158,7 +117,7 @@ class Draw:
             a walking person at the protective separation distance).
     """
 
-    obstacles: list[dict[str, Any]]
+    obstacles: list[Obstacle]
     duration: float
     whole_body: bool = False
     goal_x: float = 0.0
@@ -167,46 +126,6 @@ class Draw:
     ee_path: list[list[float]] = field(default_factory=list)
     static_feasible: str = "construction"
     skin_range: float = 1.0
-
-
-def _r(x: float) -> float:
-    return round(float(x), 4)
-
-
-@functools.cache
-def _kinematics() -> Any:
-    from springskin.robot.kinematics import MujocoKinematics
-
-    return MujocoKinematics("youbot")
-
-
-def _arm_ik(q_seed: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Move the arm joints only so that the end effector reaches ``target``; and if it did."""
-    from springskin.robot.ik import reach_with_arm
-
-    return reach_with_arm(_kinematics(), np.asarray(q_seed, float), target)
-
-
-def _distances(points: np.ndarray, ob: dict[str, Any]) -> np.ndarray:
-    """Signed distances from points to an obstacle dict at its ``pos`` [m]."""
-    import mujoco
-
-    from springskin.sensing.geometry import point_distances
-    from springskin.sim.world import GEOM_TYPES
-
-    quat, mat = np.zeros(4), np.zeros(9)
-    euler = np.deg2rad(np.asarray(ob.get("euler", (0.0, 0.0, 0.0)), float))
-    mujoco.mju_euler2Quat(quat, euler, "xyz")
-    mujoco.mju_quat2Mat(mat, quat)
-    size = list(ob["size"]) + [0.0] * (3 - len(ob["size"]))
-    res = point_distances(
-        points,
-        np.array([int(GEOM_TYPES[ob["type"]])]),
-        np.array([size], float),
-        np.asarray(ob["pos"], float)[None, :],
-        mat.reshape(1, 3, 3),
-    )
-    return res.distance[:, 0]
 
 
 # -- base families -----------------------------------------------------------------------------
@@ -331,10 +250,8 @@ def _arm_start(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _lowered(rng: np.random.Generator) -> Draw:
-    from springskin.sweep.scenes import robot_hull
-
     q0, ee0 = _arm_start(rng)
-    pts = _kinematics().sensor_points(q0, robot_hull()).pos
+    pts = youbot_kinematics().sensor_points(q0, robot_hull()).pos
     links = np.array(robot_hull().links)
     part = str(rng.choice(["arm_link_3", "arm_link_4", "gripper"]))
     cand = pts[links == part]
@@ -432,189 +349,3 @@ def robot_dict(draw: Draw, params: dict[str, Any] | None) -> dict[str, Any]:
         "params": {**_ARM_PARAMS, **(params or {})},
         "path": path,
     }
-
-
-# -- feasibility -------------------------------------------------------------------------------
-@functools.cache
-def _skins() -> dict[str, Any]:
-    from springskin.robot.model import robot_info
-    from springskin.robot.skin import preset
-
-    links = robot_info("youbot").link_names
-    per_link = {link: dict(_ARM_SPRING) for link in _ARM_SPRUNG}
-    return {
-        "base": preset("base8", links).with_params(**_BASE_SKIN),
-        "arm": preset("full17", links).with_params(per_link=per_link, **_BASE_SKIN),
-    }
-
-
-def obstacle_positions(ob: dict[str, Any], times: np.ndarray) -> np.ndarray:
-    """(T, 3) positions of an obstacle dict over ``times``."""
-    from springskin.sim.trajectory import PolylineTrajectory
-
-    p = np.asarray(ob["pos"], float)
-    m = ob.get("motion")
-    if m is None:
-        return np.tile(p, (len(times), 1))
-    traj = PolylineTrajectory(
-        np.vstack([p, np.asarray(m["waypoints"], float)]),
-        speed=m["speed"],
-        start_time=m.get("start_time", 0.0),
-    )
-    return np.array([traj(float(t))[0] for t in times])
-
-
-def _clearance(points: np.ndarray, radii: np.ndarray, ob: dict, shift: np.ndarray) -> np.ndarray:
-    """(T,) clearance of the robot's spheres, moved by ``shift`` (T, 3), to an obstacle [m].
-
-    The obstacle stands at its ``pos``; ``shift`` is the robot's motion relative to it.
-    """
-    T, P = len(shift), len(points)
-    pts = (points[None, :, :] + shift[:, None, :]).reshape(-1, 3)
-    d = _distances(pts, ob).reshape(T, P) - radii[None, :]
-    return d.min(axis=1)
-
-
-@functools.cache
-def _base_acceleration() -> float:
-    r"""The base's acceleration in the escape [m/s²]: its speed limit over the measured stop.
-
-    :func:`springskin.safety.measure_stop` (dynamic mode) drives every joint at its limit
-    and commands zero: the base comes from :data:`ESCAPE_SPEED` to rest within the stop's
-    time :math:`T_s`, so a change of velocity :math:`\Delta v` is taken to need
-    :math:`T_s \|\Delta v\| / v_{max}`.
-    """
-    from springskin.safety import measure_stop
-
-    return ESCAPE_SPEED / measure_stop("youbot", skin="base8", t_s=0.001).time_s
-
-
-def _ramp(v0: np.ndarray, v1: np.ndarray, t: np.ndarray, accel: float) -> np.ndarray:
-    """(T, 3) displacements at times ``t`` >= 0 of a velocity going from v0 to v1 at ``accel``."""
-    dv = v1 - v0
-    size = float(np.linalg.norm(dv))
-    if size == 0.0:
-        return v0[None, :] * t[:, None]
-    T = size / accel
-    g = np.where(t < T, t * t / (2.0 * T), t - T / 2.0)  # the change's share, integrated [s]
-    return v0[None, :] * t[:, None] + dv[None, :] * g[:, None]
-
-
-def reaction_steps(sensor_model: str) -> int:
-    """How many :data:`CHECK_DT` steps the robot waits, after a sensor could see, to act.
-
-    :math:`T_r` of :func:`springskin.safety.reaction_time` (the held reading's age bound
-    plus a control period of :data:`SCENE_T_S`), rounded up to the test's steps.
-    """
-    from springskin.safety import reaction_time
-
-    return math.ceil(reaction_time(sensor_model, SCENE_T_S) / CHECK_DT - 1e-9)
-
-
-def _escape_feasible(draw: Draw, sensor_model: str = "ideal") -> bool:
-    from springskin.safety import sensed_range
-    from springskin.sweep.scenes import robot_hull
-
-    kin, hull = _kinematics(), robot_hull()
-    if draw.whole_body:
-        q0 = np.asarray(draw.q0, float)
-        skin = _skins()["arm"]
-    else:
-        q0 = np.array([0.0, 0.0, 0.0, *_ARM_STOWED])
-        skin = _skins()["base"]
-    pts = kin.sensor_points(q0, hull).pos.copy()
-    sensors = kin.sensor_points(q0, skin).pos.copy()
-    skin_range = float(np.max(skin.range)) if draw.whole_body else draw.skin_range
-    reach = sensed_range(sensor_model, skin_range)
-    times = np.arange(0.0, draw.duration + 1e-9, CHECK_DT)
-    plan = np.zeros((len(times), 3))  # the robot's planned displacement
-    if not draw.whole_body and not draw.hold:
-        plan[:, 0] = np.minimum(BASE_PATH_SPEED * times, draw.goal_x)
-    tracks = [obstacle_positions(ob, times) for ob in draw.obstacles]
-    moving = [i for i, ob in enumerate(draw.obstacles) if "motion" in ob]
-    # when a sensor first could see a moving obstacle (its surface within the range)
-    seen = len(times) - 1
-    for i in moving:
-        ob = draw.obstacles[i]
-        rel = plan - (tracks[i] - tracks[i][0])
-        d = _distances((sensors[None] + rel[:, None]).reshape(-1, 3), ob).reshape(len(times), -1)
-        hits = np.flatnonzero(d.min(axis=1) <= reach)
-        if hits.size:
-            seen = min(seen, int(hits[0]))
-    # the robot acts T_r later, and changes its velocity at the base's acceleration
-    act = min(seen + reaction_steps(sensor_model), len(times) - 1)
-    v_plan = (plan[act] - plan[act - 1]) / CHECK_DT if act > 0 else np.zeros(3)
-    after = times[act:] - times[act]
-    accel = _base_acceleration()
-
-    def turn(v_new: np.ndarray) -> np.ndarray:
-        moved = plan.copy()
-        moved[act:] = plan[act] + _ramp(v_plan, v_new, after, accel)
-        return moved
-
-    candidates = [plan, turn(np.zeros(3))]
-    for a in np.arange(16) * (2 * math.pi / 16):
-        candidates.append(turn(ESCAPE_SPEED * np.array([math.cos(a), math.sin(a), 0.0])))
-    for motion in candidates:
-        ok = True
-        for ob, track in zip(draw.obstacles, tracks, strict=True):
-            rel = motion - (track - track[0])
-            if _clearance(pts, hull.radii, ob, rel).min() < MARGIN:
-                ok = False
-                break
-        if ok:
-            return True
-    return False
-
-
-def _planner_feasible(draw: Draw) -> bool:
-    """The straight path or a detour over the obstacles keeps the margin (arm IK, base still)."""
-    from springskin.sweep.scenes import robot_hull
-
-    kin, hull = _kinematics(), robot_hull()
-    a, b = (np.asarray(p, float) for p in (draw.ee_path[0], draw.ee_path[-1]))
-    routes = [[a, b]]
-    for lift in (0.12, 0.2):
-        up = np.array([0.0, 0.0, lift])
-        routes.append([a, a + (b - a) * 0.2 + up, a + (b - a) * 0.8 + up, b])
-    for route in routes:
-        q = np.asarray(draw.q0, float)
-        ok = True
-        for p0, p1 in zip(route[:-1], route[1:], strict=True):
-            n = max(1, math.ceil(float(np.linalg.norm(p1 - p0)) / 0.01))
-            for s in np.linspace(0.0, 1.0, n + 1)[1:]:
-                q, reached = _arm_ik(q, p0 + s * (p1 - p0))
-                pts = kin.sensor_points(q, hull).pos
-                clear = min(
-                    _clearance(pts, hull.radii, ob, np.zeros((1, 3))).min() for ob in draw.obstacles
-                )
-                if not reached or clear < MARGIN:
-                    ok = False
-                    break
-            if not ok:
-                break
-        if ok:
-            return True
-    return False
-
-
-def feasibility(draw: Draw, sensor_model: str = "ideal") -> tuple[bool, str]:
-    """Whether the rule of the module docstring finds the scene feasible, and by which test.
-
-    Args:
-        draw: the scene.
-        sensor_model: what the skin senses with (its range and its reaction time; the oracle
-            reading the exact geometry counts as ``ideal``).
-
-    Returns:
-        ``(feasible, how)``: ``how`` is ``"escape"`` (moving obstacles), ``"planner"`` or
-        ``"construction"`` (standing obstacles only).
-
-    Raises:
-        InvalidName: an unknown sensor model.
-    """
-    if any("motion" in ob for ob in draw.obstacles):
-        return _escape_feasible(draw, sensor_model), "escape"
-    if draw.static_feasible == "planner":
-        return _planner_feasible(draw), "planner"
-    return True, "construction"
