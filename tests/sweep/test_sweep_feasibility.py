@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from springskin.errors import InvalidName, SpringskinError
 from springskin.robot.model import robot_info
 from springskin.robot.skin import preset
 from springskin.scenes.feasibility import coverage_gaps, flee_speed
@@ -67,18 +68,66 @@ def test_mover_that_ends_on_the_goal_is_infeasible_and_one_that_passes_is_not() 
     assert feasibility(scene(passes)).feasible
 
 
-def test_ball_faster_than_the_flee_speed_is_infeasible() -> None:
+def walker(x: float, speed: float) -> dict[str, Any]:
+    """A person (cylinder, radius 0.25 m) walking head-on down the x axis from ``x``."""
+    return {
+        "name": "person",
+        "type": "cylinder",
+        "size": [0.25, 0.85],
+        "pos": [x, 0.0, 0.85],
+        "motion": {"waypoints": [[-6.0, 0.0, 0.85]], "speed": speed, "start_time": 0.5},
+    }
+
+
+def test_a_ball_faster_than_the_springs_flee_is_feasible_when_the_base_can_step_aside() -> None:
+    # the springs' flee speed is 0.38 m/s; a ball crossing the path at 0.5 m/s is seen from
+    # 1 m and the base drives out of its way at up to 0.8 m/s (the rule before this one,
+    # obstacle speed against flee speed, called it infeasible)
     fast = sphere([1.0, -3.0, 0.15], motion={"waypoints": [[1.0, 3.0, 0.15]], "speed": 0.5})
-    slow = sphere([1.0, -3.0, 0.15], motion={"waypoints": [[1.0, 3.0, 0.15]], "speed": 0.3})
     f = feasibility(scene(fast))
-    assert not f.feasible and f.reasons[0].startswith("(ii)")
-    assert f.max_obstacle_speed_mps == 0.5
-    assert feasibility(scene(slow)).feasible
+    assert f.max_obstacle_speed_mps == 0.5 > f.flee_speed_mps
+    assert f.feasible and f.test == "escape" and f.reasons == ()
+
+
+def test_a_person_walking_head_on_at_the_driving_base_leaves_no_escape() -> None:
+    f = feasibility(scene(walker(6.0, 2.0)))
+    assert not f.feasible and f.test == "escape"
+    assert len(f.reasons) == 1 and f.reasons[0].startswith("(ii) no escape")
+    # the same person at a walk the base outpaces sideways (it ends its walk on the goal:
+    # rule (i) still applies, rule (ii) no more)
+    slow = feasibility(scene(walker(6.0, 0.6)))
+    assert [r[:4] for r in slow.reasons] == ["(i) "]
+
+
+def test_the_rule_judges_the_sensor_model_the_scene_runs_with() -> None:
+    # the base holds its place, its sensors see 1.5 m: a person at 1.6 m/s is avoidable 10 ms
+    # after ideal sensors see it, not 0.25 s after the 8x8 zones' held reading could
+    hold = scene(
+        walker(4.0, 1.6),
+        path={"points": [[0.0, 0.0]], "speed": 0.4},
+        skin_params={"rest_length": 0.9, "threshold": 0.4, "range": 1.5},
+    )
+    ideal, zones = feasibility(hold), feasibility(hold, "vl53l5cx-8x8")
+    assert ideal.feasible and ideal.sensor_model == "ideal"
+    assert not zones.feasible and zones.reasons[0].startswith("(ii)")
+    assert zones.as_dict()["feasibility_sensor_model"] == "vl53l5cx-8x8"
+    # standing obstacles only: nothing to escape, the rule does not depend on the sensors
+    still = scene(sphere([1.0, 0.6, 0.15]))
+    assert feasibility(still, "vl53l5cx-8x8").test == "construction"
+    assert feasibility(still, "vl53l5cx-8x8").feasible
+
+
+def test_an_unknown_sensor_model_or_robot_is_a_clear_error() -> None:
+    with pytest.raises(InvalidName, match="sensor"):
+        feasibility(scene(sphere([1.0, 0.6, 0.15])), "no-such-sensor")
+    scn = scene(walker(6.0, 0.6))
+    other = scn.robot[0].model_copy(update={"model": "panda"})
+    with pytest.raises(SpringskinError, match="youBot only"):
+        feasibility(scn.model_copy(update={"robot": [other]}))
 
 
 def test_both_reasons_are_listed() -> None:
-    fast = sphere([1.0, -3.0, 0.15], motion={"waypoints": [[1.0, 3.0, 0.15]], "speed": 0.6})
-    f = feasibility(scene(sphere([2.0, 0.3, 0.15]), fast))
+    f = feasibility(scene(sphere([2.0, 0.3, 0.15]), walker(6.0, 2.0)))
     assert [r[:4] for r in f.reasons] == ["(i) ", "(ii)"]
 
 

@@ -117,13 +117,13 @@ def test_summary_is_readable_at_80_columns(one_worker: dict[str, Any]) -> None:
 def test_infeasible_counts_add_up() -> None:
     scenes = [
         {"feasible": False, "infeasible_reasons": ["(i) goal taken"]},
-        {"feasible": False, "infeasible_reasons": ["(ii) outrun"]},
-        {"feasible": False, "infeasible_reasons": ["(i) goal taken", "(ii) outrun"]},
+        {"feasible": False, "infeasible_reasons": ["(ii) no escape"]},
+        {"feasible": False, "infeasible_reasons": ["(i) goal taken", "(ii) no escape"]},
         {"feasible": True, "infeasible_reasons": []},
     ]
     summary = {"scene_list": scenes, "counts": {"infeasible": 3}, "failed": {"infeasible": [1]}}
     line = _infeasible_line(summary)
-    assert line.startswith("infeasible: 3 scenes (1 goal taken, 1 outrun, 1 both)")
+    assert line.startswith("infeasible: 3 scenes (1 goal taken, 1 no escape, 1 both)")
 
 
 def test_bad_requests_fail_with_one_clear_error(tmp_path: Path) -> None:

@@ -70,7 +70,7 @@ import numpy as np
 
 from springskin.errors import SpringskinError
 from springskin.robot.ik import arm_start
-from springskin.robot.kinematics import Kinematics
+from springskin.robot.kinematics import MujocoKinematics
 from springskin.robot.model import DEFAULT_QDOT_MAX, robot_info
 from springskin.robot.skin import PRESET_NAMES, Skin, load_skin, preset
 from springskin.scenes.families import BASE_PATH_SPEED, SCENE_T_S, Draw
@@ -373,6 +373,8 @@ class Feasibility:
         return {
             "feasible": self.feasible,
             "infeasible_reasons": list(self.reasons),
+            "feasibility_test": self.test,
+            "feasibility_sensor_model": self.sensor_model,
             "flee_speed_mps": round(self.flee_speed_mps, 6),
             "max_obstacle_speed_mps": round(self.max_obstacle_speed_mps, 6),
             "goal_clearance_m": round(clear, 6) if math.isfinite(clear) else None,
@@ -436,15 +438,9 @@ def _escape_of(
     from springskin.safety import sensed_range
 
     r = scn.robot[i]
-    where = f"{scn.source}: robot[{i}] ({r.name!r})"
-    if r.model != "youbot":
-        raise SpringskinError(
-            f"{where}: the feasibility rule's escape test knows the youBot only, got {r.model!r}"
-        )
-    if r.initial_q is None:
-        raise SpringskinError(f"{where}.initial_q: the feasibility rule needs the start")
-    kin: Kinematics = youbot_kinematics()
-    q0 = np.asarray(r.initial_q, float)
+    kin: MujocoKinematics = youbot_kinematics()
+    # without initial_q the robot starts where its model stands (the world's qpos0)
+    q0 = np.asarray(kin.model.qpos0[: kin.info.n] if r.initial_q is None else r.initial_q, float)
     points = np.asarray(r.path.points, float)
     if r.initial_ik and r.task != "planar":
         q0 = arm_start(kin, q0, points[0], kin.info.ee_site)[0]
@@ -479,7 +475,7 @@ def scenario_feasibility(scn: Scenario, sensor_model: str = "ideal") -> Feasibil
     Raises:
         InvalidName: an unknown sensor model.
         SpringskinError: moving obstacles about a robot the escape test does not know (not
-            the youBot, or without ``initial_q``).
+            the youBot).
     """
     from springskin.safety import sensed_range
 
@@ -488,6 +484,12 @@ def scenario_feasibility(scn: Scenario, sensor_model: str = "ideal") -> Feasibil
     obstacles = _obstacles(scn)
     speeds = [float(o.motion.speed) for o in scn.obstacle if o.motion and o.kind != "target"]
     moving = bool(speeds)
+    for i, r in enumerate(scn.robot):
+        if moving and r.model != "youbot":
+            raise SpringskinError(
+                f"{scn.source}: robot[{i}] ({r.name!r}).model: the feasibility rule's escape "
+                f"test knows the youBot only, got {r.model!r}"
+            )
     v_flee, worst = math.inf, (math.inf, math.inf, 0.0)
     for i, r in enumerate(scn.robot):
         skin = _robot_skin(scn, i)
@@ -510,12 +512,11 @@ def scenario_feasibility(scn: Scenario, sensor_model: str = "ideal") -> Feasibil
             )
         if d_goal - r_goal < worst[0]:
             worst = (d_goal - r_goal, d_goal, r_goal)
-    fastest = max(speeds, default=0.0)
-    if fastest > v_flee:
-        reasons.append(
-            f"(ii) outrun: an obstacle moves at {fastest:.3f} m/s, faster than the flee speed "
-            f"{v_flee:.3f} m/s"
-        )
+        if moving and not _escape_of(scn, i, skin, obstacles, sensor_model):
+            reasons.append(
+                f"(ii) no escape: with {sensor_model} sensing, none of the escape test's 18 "
+                f"motions keeps robot {r.name!r} {MARGIN} m from every obstacle"
+            )
     return Feasibility(
         feasible=not reasons,
         flee_speed_mps=float(v_flee),

@@ -60,9 +60,12 @@ RULES = {
     "infeasible": "a scene is infeasible if (i) at the end time some obstacle's surface is "
     "closer to the path's last point than r_goal, the largest rest length of the enabled "
     "sensors on the link carrying the controlled point (base springs for a planar task, the "
-    "gripper's for an end-effector task), or (ii) some moving obstacle is faster than the "
-    "flee speed v_flee = min(gamma_o * min_k r_k / 2, base velocity limit), the fastest the "
-    "spring task moves the most tightly sprung sensor away; decided from the scene's "
+    "gripper's for an end-effector task), or (ii) with moving obstacles, no escape: the robot "
+    "keeps its planned motion until a sensor could see a moving obstacle (within the skin's "
+    "range cut to the sensor model's) and for the sensor model's reaction time after, then "
+    "keeps that motion, stops or drives its base towards 0.8 m/s in one of 16 directions at "
+    "the base's measured acceleration, and none of these 18 motions keeps 0.02 m from every "
+    "obstacle (SkinBench's rule, for the sweep's sensor model); decided from the scene's "
     "parameters before it runs; infeasible scenes run but are reported apart, never as "
     "controller failures",
     "success": f"no collision, no self-collision and final path error < {SUCCESS_TOLERANCE_M} m",
@@ -169,7 +172,7 @@ def summarize(
         "infeasible_goal_taken": sum(
             1 for i in infeasible if any(r.startswith("(i)") for r in i["infeasible_reasons"])
         ),
-        "infeasible_outrun": sum(
+        "infeasible_no_escape": sum(
             1 for i in infeasible if any(r.startswith("(ii)") for r in i["infeasible_reasons"])
         ),
     }
@@ -298,8 +301,8 @@ def _infeasible_line(summary: dict[str, Any]) -> str:
 
     both = sum(1 for i in infos if has(i, "(i)") and has(i, "(ii)"))
     goal = sum(1 for i in infos if has(i, "(i)")) - both
-    outrun = sum(1 for i in infos if has(i, "(ii)")) - both
-    parts = [f"{goal} goal taken", f"{outrun} outrun"] + ([f"{both} both"] if both else [])
+    trapped = sum(1 for i in infos if has(i, "(ii)")) - both
+    parts = [f"{goal} goal taken", f"{trapped} no escape"] + ([f"{both} both"] if both else [])
     n = summary["counts"]["infeasible"]
     return f"infeasible: {n} scenes ({', '.join(parts)}): {_seeds(summary['failed']['infeasible'])}"
 

@@ -139,7 +139,7 @@ def run_scene(
 
     _register_peers()
     scn = generate_scene(seed, dynamic=dynamic)
-    info = scene_info(seed, scn)
+    info = scene_info(seed, scn, sensor_model or "ideal")
     if sensor_model is not None or latency_margin:
         from springskin.sim.variants import with_sensor_model
 
@@ -466,7 +466,7 @@ def replay_scene(
             console=console,
         )
         results.append(scene_result(seed, name, run.metrics))
-    replay = {"scene": scene_info(seed, scn), "results": results}
+    replay = {"scene": scene_info(seed, scn, sensor_model or "ideal"), "results": results}
     (out / "replay.json").write_text(json.dumps(replay, indent=1, allow_nan=False))
     if console is not None:
         from springskin.sweep.report import print_replay
