@@ -58,7 +58,7 @@ import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -75,6 +75,7 @@ from springskin.robot.surface import (
 
 __all__ = [
     "CoverageMap",
+    "ZoneModel",
     "LinkZoneCoverage",
     "offset_area",
     "point_zone",
@@ -87,6 +88,31 @@ __all__ = [
     "zone_coverage",
     "zone_self_distance",
 ]
+
+
+class ZoneModel(Protocol):
+    """What the coverage reads of a time-of-flight model (a ``springskin.sensing.tof.ToFSpec``).
+
+    The sensing layer sits beside this one, so the model is described here, not imported.
+    """
+
+    @property
+    def zones(self) -> tuple[int, int]: ...  # noqa: D102
+    @property
+    def fov_deg(self) -> float: ...  # noqa: D102
+    @property
+    def circular(self) -> bool: ...  # noqa: D102
+    @property
+    def rays_per_zone(self) -> int: ...  # noqa: D102
+    @property
+    def range(self) -> float: ...  # noqa: D102
+    @property
+    def min_range(self) -> float: ...  # noqa: D102
+    @property
+    def self_mask(self) -> bool: ...  # noqa: D102
+    @property
+    def mask_tol(self) -> float: ...  # noqa: D102
+
 
 _SPHERE, _CAPSULE, _CYLINDER, _BOX, _MESH = 2, 3, 5, 6, 7  # mujoco.mjtGeom values
 #: Default sample spacing of the shells [m].
@@ -222,16 +248,18 @@ def sample_offset_surface(
     raise InvalidParameter("geom type", f"sphere, capsule, cylinder, box or mesh, got {gtype}")
 
 
-def _geom_frame(data: Any, g: int) -> tuple[np.ndarray, np.ndarray]:
+def _geom_frame(data: mujoco.MjData, g: int) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(data.geom_xpos[g]), np.asarray(data.geom_xmat[g]).reshape(3, 3)
 
 
-def _collidable(model: Any, bid: int) -> list[int]:
+def _collidable(model: mujoco.MjModel, bid: int) -> list[int]:
     gs = [int(g) for g in np.flatnonzero(model.geom_bodyid == bid)]
     return [g for g in gs if model.geom_contype[g] or model.geom_conaffinity[g]] or gs
 
 
-def _signed_distance(model: Any, data: Any, g: int, X: np.ndarray) -> np.ndarray:
+def _signed_distance(
+    model: mujoco.MjModel, data: mujoco.MjData, g: int, X: np.ndarray
+) -> np.ndarray:
     """Signed distance of world points to a primitive geom (+inf for a mesh: never inside)."""
     gtype = int(model.geom_type[g])
     if gtype not in (_SPHERE, _CAPSULE, _CYLINDER, _BOX):
@@ -241,8 +269,8 @@ def _signed_distance(model: Any, data: Any, g: int, X: np.ndarray) -> np.ndarray
 
 
 def shell_points(
-    model: Any,
-    data: Any,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     link: str,
     f: float,
     *,
@@ -297,7 +325,11 @@ def shell_points(
 
 
 def _sensor_world(
-    data: Any, model: Any, links: Sequence[str], pos: np.ndarray, nrm: np.ndarray
+    data: mujoco.MjData,
+    model: mujoco.MjModel,
+    links: Sequence[str],
+    pos: np.ndarray,
+    nrm: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     P, N = np.zeros((len(links), 3)), np.zeros((len(links), 3))
     for k, link in enumerate(links):
@@ -310,7 +342,7 @@ def _sensor_world(
     return P, N
 
 
-def _zone_rays(spec: Any) -> tuple[np.ndarray, np.ndarray]:
+def _zone_rays(spec: ZoneModel) -> tuple[np.ndarray, np.ndarray]:
     key = (tuple(spec.zones), float(spec.fov_deg), bool(spec.circular), int(spec.rays_per_zone))
     if key not in _ZONE_RAYS:
         rays, zone, _ = zone_rays(spec)
@@ -321,7 +353,7 @@ def _zone_rays(spec: Any) -> tuple[np.ndarray, np.ndarray]:
 _ZONE_RAYS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def point_zone(v: np.ndarray, spec: Any) -> np.ndarray:
+def point_zone(v: np.ndarray, spec: ZoneModel) -> np.ndarray:
     r"""(M,) the zone (``row * columns + column``) of points ``v`` (M, 3) in the sensor frame.
 
     The zone grid of :func:`springskin.sensing.system.zone_rays`: equal steps of
@@ -337,7 +369,12 @@ def point_zone(v: np.ndarray, spec: Any) -> np.ndarray:
 
 
 def zone_self_distance(
-    model: Any, data: Any, p: np.ndarray, B: np.ndarray, spec: Any, reach: float
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    p: np.ndarray,
+    B: np.ndarray,
+    spec: ZoneModel,
+    reach: float,
 ) -> np.ndarray:
     """(Z,) per zone, the distance [m] its rays have to the robot's own geoms (inf: none).
 
@@ -361,12 +398,12 @@ def zone_self_distance(
 
 
 def seen_mask(
-    model: Any,
-    data: Any,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     X: np.ndarray,
     p: np.ndarray,
     n: np.ndarray,
-    spec: Any,
+    spec: ZoneModel,
     reach: float,
 ) -> np.ndarray:
     """(M,) which world points ``X`` one sensor at ``p`` looking along ``n`` sees.
@@ -465,7 +502,7 @@ def blind_width(X: np.ndarray, seen: np.ndarray, chunk: int = 2048) -> float:
     return 2.0 * math.sqrt(worst)
 
 
-def posed_data(model: Any, qpos: np.ndarray | None) -> Any:
+def posed_data(model: mujoco.MjModel, qpos: np.ndarray | None) -> mujoco.MjData:
     """An ``MjData`` with ``qpos`` (the model's reference pose when None) and its kinematics."""
     data = mujoco.MjData(model)
     if qpos is not None:
@@ -497,8 +534,8 @@ def _thresholds(skin: Skin | None, links: Sequence[str], threshold: float | None
 
 
 def _shells(
-    model: Any,
-    data: Any,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     links: Sequence[str],
     fs: Sequence[float],
     spacing: float,
@@ -543,9 +580,9 @@ def _report(
 
 
 def zone_coverage(
-    model: Any,
+    model: mujoco.MjModel,
     skin: Skin,
-    spec: Any,
+    spec: ZoneModel,
     links: Sequence[str],
     *,
     qpos: np.ndarray | None = None,
@@ -583,9 +620,9 @@ def zone_coverage(
 
 
 def sensor_masks(
-    model: Any,
+    model: mujoco.MjModel,
     skin: Skin,
-    spec: Any,
+    spec: ZoneModel,
     links: Sequence[str],
     **kw: Any,
 ) -> tuple[CoverageMap, np.ndarray]:
@@ -690,10 +727,10 @@ def _lazy_greedy(
 
 
 def tof_layout(
-    model: Any,
+    model: mujoco.MjModel,
     links: Sequence[str],
     n: int,
-    spec: Any,
+    spec: ZoneModel,
     *,
     qpos: np.ndarray | None = None,
     threshold: float = 0.15,

@@ -13,12 +13,15 @@ The springs of an automatic skin start at :data:`AUTO_SPRINGS` and are usually s
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import mujoco
 
 from springskin.errors import InvalidName, InvalidParameter
 from springskin.robot.skin import PRESET_NAMES, Skin, auto_layout, load_skin, preset
+
+if TYPE_CHECKING:
+    from springskin.robot.coverage import ZoneModel
 
 __all__ = [
     "AUTO_DEFAULT_N",
@@ -68,7 +71,7 @@ def resolve_skin(
     *,
     base_dir: Path | None = None,
     seed: int = 0,
-    zones: Any = None,
+    zones: ZoneModel | None = None,
 ) -> Skin:
     """A skin for the robot of ``model``.
 

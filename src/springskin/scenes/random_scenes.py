@@ -39,8 +39,9 @@ obstacles start outside every sensor's threshold band :math:`f_k + \epsilon` (th
 free), stand a passage for the robot apart from one another (base scenes), and leave the goal
 free; moving ones head for a point of the path (base) or of the arm (arm) at a random time, at a
 speed drawn uniformly in [0.1, :data:`SPEED_OVER_FLEE`] (base) or [0.5, :data:`SPEED_OVER_FLEE`]
-(arm) times the flee speed defined below, and end their motion away from the goal, except that
-with probability :data:`PARK_PROBABILITY` the first one parks on the goal.
+(arm) times the flee speed (:func:`~springskin.scenes.feasibility.flee_speed`), and end their
+motion away from the goal, except that with probability :data:`PARK_PROBABILITY` the first one
+parks on the goal.
 
 Which of them no controller could solve says :mod:`springskin.scenes.feasibility`.
 """
@@ -48,6 +49,7 @@ Which of them no controller could solve says :mod:`springskin.scenes.feasibility
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -168,7 +170,9 @@ def _shape(rng: np.random.Generator, scale: float) -> tuple[str, list[float], fl
     return kind, [r, h], h + r
 
 
-def _obstacle(name: str, kind: str, size: list[float], pos: np.ndarray, euler: Any) -> Obstacle:
+def _obstacle(
+    name: str, kind: str, size: list[float], pos: np.ndarray, euler: Sequence[float] | np.ndarray
+) -> Obstacle:
     return {
         "name": name,
         "type": kind,

@@ -12,7 +12,7 @@ import json
 import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -32,8 +32,19 @@ from springskin.sim.scenario import MemorySpec, RobotSpec, Scenario
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
 
+if TYPE_CHECKING:
+    from springskin.control.latency import LatencyMargin
+    from springskin.control.memory import MemoryParams
+    from springskin.sensing.faults import FaultySensors
+    from springskin.sensing.system import IdealSensors, MixedSensors, ToFSensors
+    from springskin.sensing.tof import ToFSpec
+
+    #: A robot's simulated sensors, as :func:`make_sensors` builds them.
+    SensorSystem = IdealSensors | ToFSensors | MixedSensors | FaultySensors
+
 __all__ = [
     "SELF_SENSING_SKIP",
+    "JointSlices",
     "RobotRun",
     "ik_miss",
     "controller_params",
@@ -53,6 +64,46 @@ __all__ = [
 SELF_SENSING_SKIP = 2
 
 
+@dataclass(frozen=True)
+class JointSlices:
+    """Where a robot's joints sit in MjData: slices when evenly spaced (views), else indices."""
+
+    qpos: slice | np.ndarray
+    dof: slice | np.ndarray
+    act_pos: slice | np.ndarray
+    act_vel: slice | np.ndarray
+
+    @staticmethod
+    def _one(idx: np.ndarray) -> slice | np.ndarray:
+        idx = np.asarray(idx, int)
+        if len(idx) == 1:
+            return slice(int(idx[0]), int(idx[0]) + 1)
+        if len(idx) > 1:
+            step = int(idx[1] - idx[0])
+            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+                return slice(int(idx[0]), int(idx[-1]) + 1, step)
+        return idx
+
+    def views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Writable views of the robot's qpos, qvel and servo controls in ``d``.
+
+        Raises:
+            SpringskinError: the robot's joints or actuators are not evenly spaced in MjData
+                (the world builder attaches each robot as one block, so they are).
+        """
+        parts = ((d.qpos, self.qpos), (d.qvel, self.dof), (d.ctrl, self.act_pos))
+        parts += ((d.ctrl, self.act_vel),)
+        if not all(isinstance(idx, slice) for _, idx in parts):
+            raise SpringskinError("robot joints and actuators must be evenly spaced in MjData")
+        return tuple(arr[idx] for arr, idx in parts)
+
+    @classmethod
+    def of(cls, rw: RobotInWorld) -> JointSlices:
+        """The slices of a robot in its world."""
+        one = cls._one
+        return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
+
+
 @dataclass
 class RobotRun:
     """One robot's run-time pieces and its recorded signals.
@@ -69,7 +120,7 @@ class RobotRun:
     world: RobotInWorld
     ctl: SkinController
     path: PolylineTrajectory
-    sensors: object  # springskin.sensing.system: IdealSensors, ToFSensors or MixedSensors
+    sensors: SensorSystem
     switches: list[tuple[int, float, np.ndarray]]
     R_d: np.ndarray
     z_planar: float
@@ -79,9 +130,9 @@ class RobotRun:
     qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
     range_cut: np.ndarray | None = None
     log: list[tuple] = field(default_factory=list)
-    slices: object | None = None
+    slices: JointSlices | None = None
     target: Target = field(default_factory=lambda: Target(np.zeros(3)))
-    margin: object | None = None  # springskin.control.latency.LatencyMargin when on
+    margin: LatencyMargin | None = None  # when on
 
     @property
     def name(self) -> str:
@@ -293,7 +344,7 @@ def robot_skin(
     return skin
 
 
-def zones_of(kind: str | None) -> Any:
+def zones_of(kind: str | None) -> ToFSpec | None:
     """The time-of-flight model ``auto:N`` is laid out for (None for ideal sensors)."""
     if kind is None or kind == "ideal":
         return None
@@ -528,7 +579,12 @@ def inherited_link(model: mujoco.MjModel, link: str, named: set[str]) -> str | N
 
 
 def make_memory(
-    scn: Scenario, r: RobotSpec, i: int, ctl: SkinController, sensors: Any, override: bool | None
+    scn: Scenario,
+    r: RobotSpec,
+    i: int,
+    ctl: SkinController,
+    sensors: SensorSystem,
+    override: bool | None,
 ) -> None:
     """Give a robot's controller its memory when it runs (zone sensors only).
 
@@ -555,7 +611,7 @@ def make_memory(
         raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
 
 
-def memory_params(spec: MemorySpec) -> tuple[Any, tuple[float, float] | None]:
+def memory_params(spec: MemorySpec) -> tuple[MemoryParams, tuple[float, float] | None]:
     """The :class:`~springskin.control.memory.MemoryParams` of a ``[robot.memory]`` section.
 
     Returns:
@@ -588,7 +644,12 @@ def memory_params(spec: MemorySpec) -> tuple[Any, tuple[float, float] | None]:
 
 
 def _warn_self_seen_at_rest(
-    world: World, rw: RobotInWorld, ctl: SkinController, sensors: Any, skin: Skin, q0: np.ndarray
+    world: World,
+    rw: RobotInWorld,
+    ctl: SkinController,
+    sensors: SensorSystem,
+    skin: Skin,
+    q0: np.ndarray,
 ) -> None:
     """Warn when sensors see the robot's own body within their rest length at the start.
 
@@ -632,7 +693,7 @@ def _allowed(m: mujoco.MjModel, body: int, geom: int) -> bool:
     return bool(np.any(m.exclude_signature == sig))
 
 
-def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> object:
+def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> SensorSystem:
     """The simulated proximity sensors of one robot: what they see, and what they do not.
 
     A sensor sees the obstacles, the other robots and, with ``self_sensing``, its own robot's

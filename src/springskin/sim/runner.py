@@ -56,6 +56,7 @@ from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
 from springskin.sim.assembly import (
     SELF_SENSING_SKIP,
+    JointSlices,
     RobotRun,
     make_run,
     make_sensors,
@@ -230,7 +231,7 @@ class Simulation:
             run.log = []
             run.rec = self._recording_buffers(run, len(frames))
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
-            run.slices = _Slices.of(run.world)
+            run.slices = JointSlices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
         loop.views = [run.slices.views(d) for run in self.runs]
         self._prime(loop)
@@ -504,45 +505,6 @@ class Block:
     collisions: list[int]
     self_collisions: list[int]
     qdot: list[np.ndarray]
-
-
-@dataclass(frozen=True)
-class _Slices:
-    """Where a robot's joints sit in MjData: slices when evenly spaced (views), else indices."""
-
-    qpos: slice | np.ndarray
-    dof: slice | np.ndarray
-    act_pos: slice | np.ndarray
-    act_vel: slice | np.ndarray
-
-    @staticmethod
-    def _one(idx: np.ndarray) -> slice | np.ndarray:
-        idx = np.asarray(idx, int)
-        if len(idx) == 1:
-            return slice(int(idx[0]), int(idx[0]) + 1)
-        if len(idx) > 1:
-            step = int(idx[1] - idx[0])
-            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
-                return slice(int(idx[0]), int(idx[-1]) + 1, step)
-        return idx
-
-    def views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
-        """Writable views of the robot's qpos, qvel and servo controls in ``d``.
-
-        Raises:
-            SpringskinError: the robot's joints or actuators are not evenly spaced in MjData
-                (the world builder attaches each robot as one block, so they are).
-        """
-        parts = ((d.qpos, self.qpos), (d.qvel, self.dof), (d.ctrl, self.act_pos))
-        parts += ((d.ctrl, self.act_vel),)
-        if not all(isinstance(idx, slice) for _, idx in parts):
-            raise SpringskinError("robot joints and actuators must be evenly spaced in MjData")
-        return tuple(arr[idx] for arr, idx in parts)
-
-    @classmethod
-    def of(cls, rw: RobotInWorld) -> _Slices:
-        one = cls._one
-        return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
 
 
 def simulate(
