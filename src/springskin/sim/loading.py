@@ -47,7 +47,7 @@ from springskin.robot.resolve import RobotModel
 from springskin.robot.skin import Sensor, Skin, read_toml
 from springskin.robot.skin_schema import SensorSpec, schema_problems
 from springskin.robot.skin_source import resolve_skin
-from springskin.sim.assembly import ik_miss, make_sensors
+from springskin.sim.assembly import ik_miss
 from springskin.sim.checks import param_error, start_problems
 from springskin.sim.robots import resolve_one
 from springskin.sim.scenario import (
@@ -57,6 +57,7 @@ from springskin.sim.scenario import (
     check_file,
     shipped_scenarios,
 )
+from springskin.sim.sensors import make_sensors
 from springskin.sim.world import build_world
 
 __all__ = [

@@ -46,6 +46,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -55,11 +56,9 @@ from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
 from springskin.sim.assembly import (
-    SELF_SENSING_SKIP,
     JointSlices,
     RobotRun,
     make_run,
-    make_sensors,
     robot_skin,
     scenario_skin,
 )
@@ -76,7 +75,11 @@ from springskin.sim.recorder import (
     replay_frames,
 )
 from springskin.sim.scenario import Scenario
+from springskin.sim.sensors import SELF_SENSING_SKIP, make_sensors
 from springskin.sim.world import RobotInWorld, build_world
+
+if TYPE_CHECKING:
+    from springskin.sim.sensors import SensorSystem
 
 __all__ = [
     "Block",
@@ -143,8 +146,8 @@ class Simulation:
             raise file_error(scn.source, problems) from None
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
-    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:
-        """The simulated sensors of one robot (:func:`springskin.sim.assembly.make_sensors`)."""
+    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> SensorSystem:
+        """The simulated sensors of one robot (:func:`springskin.sim.sensors.make_sensors`)."""
         return make_sensors(self.scn, self.world, rw, skin)
 
     @property
