@@ -10,8 +10,8 @@ on two slide joints with a wheel and an arm capsule on a hinge (two sensors: one
 one at the arm's tip), a standing sphere, a box that moves on a mocap body, a floor. The
 motion is scripted; the sensors' distances are the exact distances to the sphere. The metrics
 are written by hand (plain dicts, as ``metrics.json`` holds them); each robot's controller
-parameters are recorded by the simulator's own :func:`springskin.sim.assembly.controller_params`
-from the registry's control law.
+parameters are recorded by the simulator's own
+:func:`springskin.sim.params_record.controller_params` from the registry's control law.
 """
 
 from __future__ import annotations
@@ -131,7 +131,7 @@ def scripted_scenario(
 
 
 def controller_params(controller: str) -> dict[str, Any]:
-    """Typed parameters as :func:`springskin.sim.assembly.controller_params` records them.
+    """Typed parameters as :func:`springskin.sim.params_record.controller_params` records them.
 
     The control law is the registry's (with the scenario's gains, on the box robot's three
     joints); a name the registry does not know (a test's ``"a"``) gets ``nsb-arctan``'s law.
@@ -141,7 +141,7 @@ def controller_params(controller: str) -> dict[str, Any]:
     from springskin.control import Limits, make_controller
     from springskin.control.params import ControllerParams
     from springskin.peers import register_peers
-    from springskin.sim.assembly import controller_params as recorded
+    from springskin.sim.params_record import controller_params as recorded
 
     register_peers()
     law = controller if controller in controller_names() else "nsb-arctan"

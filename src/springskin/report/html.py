@@ -287,7 +287,7 @@ def _controller_params(recordings: Mapping[str, Recording]) -> str:
 
     Read from every recording's robots (:attr:`RobotRecording.params
     <springskin.sim.recorder.RobotRecording.params>`, as
-    :func:`springskin.sim.assembly.controller_params` writes them: what the control law ran
+    :func:`springskin.sim.params_record.controller_params` writes them: what the control law ran
     with); the control law's ``repr`` (every value it runs with) sits in the row's ``title``.
     """
     rows = []

@@ -160,7 +160,8 @@ class RobotRecording:
         bodies: each of its bodies' name (without the world's prefix) -> world body id.
         qpos_adr: (n,) where its joints sit in the world's ``qpos``.
         skin: the sensor skin.
-        params: the controller's typed parameters as plain data (:func:`controller_params`).
+        params: the controller's typed parameters as plain data
+            (:func:`springskin.sim.params_record.controller_params`).
         rec: the recorded signals by name (``q``, ``x``, ``distance``, ``lam``, ...).
         events: the collision events of this robot, in time order.
         zone_axes: (Z, 3) the zone axes of its time-of-flight sensors in the sensor frame
