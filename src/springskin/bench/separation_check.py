@@ -4,8 +4,8 @@ r"""SkinBench's person family against the protective separation distance of ISO/
 its skin and a sensor model. The claim it supports: **with the skin's range at least**
 :math:`S_p`, **a person approaching at** :math:`v_h` **never comes closer than** :math:`C`
 (the intrusion distance). :func:`person_check` checks it on one ``person-approach`` scene
-(:mod:`springskin.bench.families`: a person walking at the holding base, its skin's range
-:data:`~springskin.bench.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot on
+(:mod:`springskin.scenes.families`: a person walking at the holding base, its skin's range
+:data:`~springskin.scenes.families.PERSON_RANGE`): it computes :math:`S_p` for the youBot on
 its shipped real-sensor skin ``tof87`` (by default; the family's springs on it) with the
 sensor model at the scene's control period and the person's own speed as :math:`v_h`, the
 controller's processing time :math:`T_p` part of :math:`T_r`
@@ -27,8 +27,8 @@ import functools
 from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING
 
-from springskin.bench.families import PERSON_RANGE, SCENE_T_S
 from springskin.errors import SpringskinError
+from springskin.scenes.families import PERSON_RANGE, SCENE_T_S
 
 if TYPE_CHECKING:
     from springskin.safety import ReactionMeasurement, StopMeasurement
@@ -57,7 +57,7 @@ def reaction(
 
     :func:`springskin.safety.measure_reaction` with the family's robot: the pose with the arm
     stowed, the base's springs (range ``skin_range``, the family's
-    :data:`~springskin.bench.families.PERSON_RANGE` by default) on every sensor of ``skin``,
+    :data:`~springskin.scenes.families.PERSON_RANGE` by default) on every sensor of ``skin``,
     the contestant's controller and parameters (``extra`` over them), the scene's control
     period.
     """
@@ -156,7 +156,7 @@ def person_check(
             family's own).
         params: controller parameters over the contestant's (``closing_gain``, ...).
         skin_range: the base's springs' range [m] (None: the family's
-            :data:`~springskin.bench.families.PERSON_RANGE`).
+            :data:`~springskin.scenes.families.PERSON_RANGE`).
 
     Raises:
         SpringskinError: a bad index, sensor model, contestant, mode or skin.

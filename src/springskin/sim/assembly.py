@@ -9,10 +9,9 @@ Every error names the scenario file and the field.
 from __future__ import annotations
 
 import json
-import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -20,23 +19,29 @@ import numpy as np
 from springskin.control import Controller, Limits
 from springskin.controller import SkinController, Target
 from springskin.errors import InvalidFile, InvalidName, SpringskinError
+from springskin.robot.ik import arm_start, reach_gap
 from springskin.robot.kinematics import MujocoKinematics
-from springskin.robot.resolve import RobotFileWarning, resolve_robot
+from springskin.robot.resolve import resolve_robot
 from springskin.robot.skin import Skin
 from springskin.robot.skin_source import resolve_skin
-from springskin.sensing import SensorModel
 from springskin.sim.checks import param_error
-from springskin.sim.recorder import CollisionEvent, RobotRecording, SkinRecord, plain
+from springskin.sim.params_record import controller_health, controller_params
+from springskin.sim.recorder import CollisionEvent, RobotRecording, SkinRecord
 from springskin.sim.scenario import MemorySpec, RobotSpec, Scenario
+from springskin.sim.sensors import make_sensors, warn_self_seen_at_rest
 from springskin.sim.trajectory import PolylineTrajectory
 from springskin.sim.world import RobotInWorld, World
 
+if TYPE_CHECKING:
+    from springskin.control.latency import LatencyMargin
+    from springskin.control.memory import MemoryParams
+    from springskin.sensing.tof import ToFSpec
+    from springskin.sim.sensors import SensorSystem
+
 __all__ = [
-    "SELF_SENSING_SKIP",
+    "JointSlices",
     "RobotRun",
-    "arm_start",
     "ik_miss",
-    "controller_params",
     "make_memory",
     "make_run",
     "make_sensors",
@@ -45,13 +50,49 @@ __all__ = [
     "with_memory",
     "with_skin",
     "inherited_link",
-    "reach_gap",
     "robot_skin",
     "scenario_skin",
 ]
 
-#: Chain distance (in jointed links) up to which a sensor does not see its own robot's links.
-SELF_SENSING_SKIP = 2
+
+@dataclass(frozen=True)
+class JointSlices:
+    """Where a robot's joints sit in MjData: slices when evenly spaced (views), else indices."""
+
+    qpos: slice | np.ndarray
+    dof: slice | np.ndarray
+    act_pos: slice | np.ndarray
+    act_vel: slice | np.ndarray
+
+    @staticmethod
+    def _one(idx: np.ndarray) -> slice | np.ndarray:
+        idx = np.asarray(idx, int)
+        if len(idx) == 1:
+            return slice(int(idx[0]), int(idx[0]) + 1)
+        if len(idx) > 1:
+            step = int(idx[1] - idx[0])
+            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
+                return slice(int(idx[0]), int(idx[-1]) + 1, step)
+        return idx
+
+    def views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
+        """Writable views of the robot's qpos, qvel and servo controls in ``d``.
+
+        Raises:
+            SpringskinError: the robot's joints or actuators are not evenly spaced in MjData
+                (the world builder attaches each robot as one block, so they are).
+        """
+        parts = ((d.qpos, self.qpos), (d.qvel, self.dof), (d.ctrl, self.act_pos))
+        parts += ((d.ctrl, self.act_vel),)
+        if not all(isinstance(idx, slice) for _, idx in parts):
+            raise SpringskinError("robot joints and actuators must be evenly spaced in MjData")
+        return tuple(arr[idx] for arr, idx in parts)
+
+    @classmethod
+    def of(cls, rw: RobotInWorld) -> JointSlices:
+        """The slices of a robot in its world."""
+        one = cls._one
+        return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
 
 
 @dataclass
@@ -70,7 +111,7 @@ class RobotRun:
     world: RobotInWorld
     ctl: SkinController
     path: PolylineTrajectory
-    sensors: object  # springskin.sensing.system: IdealSensors, ToFSensors or MixedSensors
+    sensors: SensorSystem
     switches: list[tuple[int, float, np.ndarray]]
     R_d: np.ndarray
     z_planar: float
@@ -80,9 +121,9 @@ class RobotRun:
     qdot_cmd: np.ndarray = field(default_factory=lambda: np.zeros(0))
     range_cut: np.ndarray | None = None
     log: list[tuple] = field(default_factory=list)
-    slices: object | None = None
+    slices: JointSlices | None = None
     target: Target = field(default_factory=lambda: Target(np.zeros(3)))
-    margin: object | None = None  # springskin.control.latency.LatencyMargin when on
+    margin: LatencyMargin | None = None  # when on
 
     @property
     def name(self) -> str:
@@ -170,90 +211,8 @@ class RobotRun:
             events=tuple(self.events),
             zone_axes=None if axes is None else np.array(axes, float),
             reach_gap_m=self.goal_gap(goal_tolerance),
-            health=_health(self.ctl),
+            health=controller_health(self.ctl),
         )
-
-
-def _health(ctl: SkinController) -> tuple[dict[str, Any], ...] | None:
-    """The controller's skin health as plain data (None without the health checks)."""
-    h = ctl.health()
-    return None if h is None else tuple(asdict(s) for s in h)
-
-
-def _span(a: np.ndarray) -> float | list[float] | None:
-    """One value when every sensor has it, else ``[lowest, highest]``; None for no sensor."""
-    a = np.asarray(a, float)
-    if a.size == 0:
-        return None
-    lo, hi = float(a.min()), float(a.max())
-    return plain(lo) if lo == hi else [plain(lo), plain(hi)]
-
-
-def controller_params(ctl: SkinController) -> dict[str, Any]:
-    r"""A controller's parameters as plain data, grouped as the thesis groups them.
-
-    Read from the control law's own ``params`` (what it runs with, defaults included, not what
-    the scenario set; the controller's when the law has none), its skin and its ``repr``:
-    ``springs`` (:math:`r_k`, f and the range :math:`f_s` [m]: one value, or the lowest and
-    highest over the sensors), ``combination`` (its kind and K [1/m] or :math:`\epsilon` [m];
-    kind ``none`` for a law without one: ``apf``, ``qp-damper``), ``gains`` (:math:`\gamma_o`,
-    :math:`\gamma_g` [1/s]; None where the law has none), ``options`` (the controller-specific
-    extras: APF's :math:`\eta`, :math:`\rho_0`, ...) and ``controller`` (the control law's
-    ``repr``: every value it runs with).
-    """
-    skin = ctl.skin
-    params = getattr(ctl.controller, "params", ctl.params)  # a user's own law may have none
-    comb, gains = params.combination, params.gains
-    combination: dict[str, Any] = {"kind": "none" if comb is None else comb.kind}
-    if comb is not None and comb.kind == "arctan":
-        combination["K"] = plain(comb.K)
-    elif comb is not None and comb.kind == "linear":
-        combination["eps"] = plain(comb.eps)
-    return {
-        "springs": {
-            "r_k": _span(skin.rest_length),
-            "f": _span(skin.threshold),
-            "f_s": _span(skin.range),
-        },
-        "combination": combination,
-        "gains": {
-            "gamma_o": None if gains is None else plain(gains.gamma_o),
-            "gamma_g": None if gains is None else plain(gains.gamma_g),
-        },
-        "options": plain(dict(params.extra)),
-        "controller": repr(ctl.controller),
-    }
-
-
-def solve_arm_ik(
-    kin: MujocoKinematics, q0: np.ndarray, target: np.ndarray, frame: str, arm: np.ndarray
-) -> np.ndarray:
-    """Move only the joints in ``arm`` so that ``frame`` reaches ``target`` (damped LS)."""
-    q = q0.copy()
-    lo, hi = kin.info.q_min, kin.info.q_max
-    for _ in range(500):
-        fp = kin.frame_pose(q, frame)
-        e = target - fp.pos
-        if np.linalg.norm(e) < 1e-6:
-            break
-        J = fp.jac[:3][:, arm]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), e)
-        q[arm] = np.clip(q[arm] + np.clip(dq, -0.2, 0.2), lo[arm], hi[arm])
-    return q
-
-
-def arm_start(
-    kin: MujocoKinematics, q0: np.ndarray, point: np.ndarray, frame: str
-) -> tuple[np.ndarray, float]:
-    """``initial_ik``'s start: the arm (not the base) moved so ``frame`` reaches ``point``.
-
-    Returns:
-        The joint values and the distance by which ``frame`` still misses ``point`` [m].
-    """
-    info = kin.info
-    arm = np.array([j for j, t in enumerate(info.joint_names) if not t.startswith("base")])
-    q = solve_arm_ik(kin, q0, point, frame, arm)
-    return q, float(np.linalg.norm(kin.frame_pose(q, frame).pos - point))
 
 
 def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tuple[str, str] | None:
@@ -273,50 +232,6 @@ def ik_miss(where: str, point: np.ndarray, miss: float, tolerance: float) -> tup
         f"the arm cannot reach path.points[0] = {shown}: it stops {miss:.3g} m from it "
         f"(goal_tolerance is {tolerance:g} m); move the point within reach or set initial_q",
     )
-
-
-def reach_gap(
-    kin: MujocoKinematics,
-    q0: np.ndarray,
-    goal: np.ndarray,
-    frame: str,
-    *,
-    planar: bool = False,
-    iterations: int = 400,
-) -> float:
-    """How far ``goal`` lies outside the reach of ``frame``, obstacles ignored [m].
-
-    Damped least squares over every joint from ``q0``, each step clipped to the joint limits,
-    until the position error stops shrinking; the error left is the gap (0 for a goal the
-    robot can reach). A local method: from a pose folded far from the goal it may stop in a
-    local minimum, so the gap is an upper bound of the true one.
-
-    Args:
-        kin: the robot's kinematics.
-        q0: (n,) the start, e.g. the run's final joint positions.
-        goal: (3,) or (2,) for ``planar`` (x, y only) [m].
-        frame: the controlled frame.
-        planar: compare x and y only.
-        iterations: the most steps taken.
-    """
-    q = np.array(q0, float)
-    lo, hi = kin.info.q_min, kin.info.q_max
-    rows = slice(0, 2) if planar else slice(0, 3)
-    goal = np.asarray(goal, float)[: 2 if planar else 3]
-    best = np.inf
-    for _ in range(iterations):
-        fp = kin.frame_pose(q, frame)
-        e = goal - fp.pos[rows]
-        err = float(np.linalg.norm(e))
-        if err < 1e-6:
-            return 0.0
-        if err > best - 1e-9:
-            break
-        best = err
-        J = fp.jac[rows]
-        dq = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(len(e)), e)
-        q = np.clip(q + np.clip(dq, -0.2, 0.2), lo, hi)
-    return best
 
 
 def robot_skin(
@@ -369,7 +284,7 @@ def robot_skin(
     return skin
 
 
-def zones_of(kind: str | None) -> Any:
+def zones_of(kind: str | None) -> ToFSpec | None:
     """The time-of-flight model ``auto:N`` is laid out for (None for ideal sensors)."""
     if kind is None or kind == "ideal":
         return None
@@ -494,7 +409,7 @@ def make_run(
         from springskin.control.latency import LatencyMargin
 
         margin = LatencyMargin(scn.sensor_model.margin_max, scn.sensor_model.obstacle_speed)
-    _warn_self_seen_at_rest(world, rw, ctl, sensors, skin, q0)
+    warn_self_seen_at_rest(world, rw, ctl, sensors, skin, q0)
     return RobotRun(
         margin=margin,
         range_cut=None if np.all(rng == rng.max()) else rng,
@@ -604,7 +519,12 @@ def inherited_link(model: mujoco.MjModel, link: str, named: set[str]) -> str | N
 
 
 def make_memory(
-    scn: Scenario, r: RobotSpec, i: int, ctl: SkinController, sensors: Any, override: bool | None
+    scn: Scenario,
+    r: RobotSpec,
+    i: int,
+    ctl: SkinController,
+    sensors: SensorSystem,
+    override: bool | None,
 ) -> None:
     """Give a robot's controller its memory when it runs (zone sensors only).
 
@@ -631,7 +551,7 @@ def make_memory(
         raise InvalidFile(scn.source, f"robot[{i}].memory", str(err)) from None
 
 
-def memory_params(spec: MemorySpec) -> tuple[Any, tuple[float, float] | None]:
+def memory_params(spec: MemorySpec) -> tuple[MemoryParams, tuple[float, float] | None]:
     """The :class:`~springskin.control.memory.MemoryParams` of a ``[robot.memory]`` section.
 
     Returns:
@@ -661,120 +581,3 @@ def memory_params(spec: MemorySpec) -> tuple[Any, tuple[float, float] | None]:
     )
     springs = None if spec.threshold is None else (spec.threshold, spec.rest_length)
     return params, springs
-
-
-def _warn_self_seen_at_rest(
-    world: World, rw: RobotInWorld, ctl: SkinController, sensors: Any, skin: Skin, q0: np.ndarray
-) -> None:
-    """Warn when sensors see the robot's own body within their rest length at the start.
-
-    Their springs are then compressed with nothing near: the robot pushes against itself.
-    """
-    try:
-        sp = ctl.prepare(q0)
-        reading = sensors.read(world.data, sp.pos, sp.normal, 0.0)
-    except SpringskinError:
-        return
-    if reading.geom is None:  # time-of-flight sensors report no geoms
-        ctl.reset()
-        return
-    own = {int(g) for g in rw.geoms}
-    seen = []
-    for k, (d, g) in enumerate(zip(reading.distance, reading.geom, strict=True)):
-        if int(g) in own and np.isfinite(d) and d < skin.rest_length[k]:
-            seen.append(f"{skin.names[k]} sees {world.geom_name(int(g))} at {d:.3f} m")
-    ctl.reset()
-    if seen:
-        warnings.warn(
-            f"robot {rw.spec.name!r}: at its initial pose {len(seen)} sensors see its own body "
-            f"within their rest length r_k ({'; '.join(seen[:5])}"
-            + ("; ..." if len(seen) > 5 else "")
-            + "): their springs start compressed with nothing near; set [sensor_model] "
-            "self_sensing = false, move those sensors, or start from another pose",
-            RobotFileWarning,
-            stacklevel=3,
-        )
-
-
-def _allowed(m: mujoco.MjModel, body: int, geom: int) -> bool:
-    """Whether the robot's allowed-collision matrix hides a geom from a sensor's body.
-
-    A pair excluded from contacts (touching by construction) is not an obstacle either.
-    """
-    if m.nexclude == 0:
-        return False
-    b2 = int(m.geom_bodyid[geom])
-    sig = (min(body, b2) << 16) + max(body, b2)
-    return bool(np.any(m.exclude_signature == sig))
-
-
-def make_sensors(scn: Scenario, world: World, rw: RobotInWorld, skin: Skin) -> object:
-    """The simulated proximity sensors of one robot: what they see, and what they do not.
-
-    A sensor sees the obstacles, the other robots and, with ``self_sensing``, its own robot's
-    links farther than :data:`SELF_SENSING_SKIP` jointed links along the chain.
-    """
-    m = world.model
-    own = set(int(g) for g in rw.geoms)
-    others = [int(g) for o in world.robots if o is not rw for g in o.geoms]
-    seen = list(world.obstacle_geoms) + others
-    if scn.sensor_model.self_sensing:
-        seen += sorted(own)
-    seen_arr = np.array(seen, int)
-    bodies = np.array([rw.bodies[link] for link in skin.links], int)
-
-    def rigid(b: int) -> int:
-        while m.body_jntnum[b] == 0 and m.body_parentid[b] != 0:
-            b = int(m.body_parentid[b])
-        return b
-
-    def chain(b: int) -> list[int]:
-        # the jointed bodies up to the world, and a robot's root welded to the world
-        out = []
-        while b > 0:
-            if m.body_jntnum[b] > 0 or m.body_parentid[b] == 0:
-                out.append(b)
-            b = int(m.body_parentid[b])
-        return out
-
-    exclude = np.zeros((len(skin), len(seen_arr)), bool)
-    for k, b in enumerate(bodies):
-        rb = rigid(int(b))
-        up = chain(rb)
-        for j, g in enumerate(seen_arr):
-            if int(g) not in own:
-                continue
-            rg = rw.rigid_of_geom[int(g)]
-            up_g = chain(rg)
-            if rg in up:
-                dist = up.index(rg)
-            elif rb in up_g:
-                dist = up_g.index(rb)
-            else:
-                dist = SELF_SENSING_SKIP + 1
-            exclude[k, j] = dist <= SELF_SENSING_SKIP or _allowed(m, int(b), int(g))
-    sm = scn.sensor_model
-    model = SensorModel(
-        range=float(np.max(skin.range)),
-        fov_deg=sm.fov_deg,
-        noise_std=sm.noise_std,
-        dropout=sm.dropout,
-        seed=scn.seed * 1009 + rw.index,
-    )
-    # [sensor-model hook] ideal (ProximitySensors) or time-of-flight, per group
-    from springskin.sensing.system import make_sensor_system
-
-    try:
-        system = make_sensor_system(
-            m, seen_arr, exclude, sorted(own), skin.links, skin.names,
-            float(np.max(skin.range)), sm, model, scn.seed * 1009 + rw.index,
-        )  # fmt: skip
-    except SpringskinError as err:
-        raise InvalidFile(scn.source, "sensor_model", str(err)) from None
-    if not sm.faults:
-        return system
-    # [sensor-model hook] faults put into the readings
-    from springskin.sensing.faults import FaultySensors, faults_of
-
-    faults = faults_of(sm.faults, skin.links, skin.names, scn.source)
-    return FaultySensors(system, faults, seed=scn.seed * 1013 + rw.index)

@@ -160,7 +160,8 @@ class RobotRecording:
         bodies: each of its bodies' name (without the world's prefix) -> world body id.
         qpos_adr: (n,) where its joints sit in the world's ``qpos``.
         skin: the sensor skin.
-        params: the controller's typed parameters as plain data (:func:`controller_params`).
+        params: the controller's typed parameters as plain data
+            (:func:`springskin.sim.params_record.controller_params`).
         rec: the recorded signals by name (``q``, ``x``, ``distance``, ``lam``, ...).
         events: the collision events of this robot, in time order.
         zone_axes: (Z, 3) the zone axes of its time-of-flight sensors in the sensor frame
@@ -168,7 +169,7 @@ class RobotRecording:
         reach_gap_m: how far the goal (the path's last point) lies outside the robot's reach:
             the smallest distance from the controlled point to the goal that joint motion
             within the limits reaches from the final pose, obstacles ignored
-            (:func:`springskin.sim.assembly.reach_gap`) [m]; None when not computed (the
+            (:func:`springskin.robot.ik.reach_gap`) [m]; None when not computed (the
             goal was reached).
         health: the skin's health at the end of the run, one dict per sensor (``name``,
             ``state``, counts of ticks ``failed_ticks``, ``stuck_ticks``, ``blind_ticks``,

@@ -46,6 +46,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -55,10 +56,9 @@ from springskin.robot.kinematics import SensorPoints
 from springskin.robot.skin import Skin
 from springskin.sim.accounting import CLEARANCE_EVERY, CollisionEvent, ContactAccounting
 from springskin.sim.assembly import (
-    SELF_SENSING_SKIP,
+    JointSlices,
     RobotRun,
     make_run,
-    make_sensors,
     robot_skin,
     scenario_skin,
 )
@@ -75,7 +75,11 @@ from springskin.sim.recorder import (
     replay_frames,
 )
 from springskin.sim.scenario import Scenario
+from springskin.sim.sensors import SELF_SENSING_SKIP, make_sensors
 from springskin.sim.world import RobotInWorld, build_world
+
+if TYPE_CHECKING:
+    from springskin.sim.sensors import SensorSystem
 
 __all__ = [
     "Block",
@@ -142,8 +146,8 @@ class Simulation:
             raise file_error(scn.source, problems) from None
         self.accounting = ContactAccounting(self.world, [run.events for run in self.runs])
 
-    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> object:
-        """The simulated sensors of one robot (:func:`springskin.sim.assembly.make_sensors`)."""
+    def _make_sensors(self, rw: RobotInWorld, skin: Skin) -> SensorSystem:
+        """The simulated sensors of one robot (:func:`springskin.sim.sensors.make_sensors`)."""
         return make_sensors(self.scn, self.world, rw, skin)
 
     @property
@@ -230,7 +234,7 @@ class Simulation:
             run.log = []
             run.rec = self._recording_buffers(run, len(frames))
             run.q_ref = d.qpos[run.world.qpos_adr].copy()
-            run.slices = _Slices.of(run.world)
+            run.slices = JointSlices.of(run.world)
         # views into MjData's arrays (the buffers stay put); fancy indexing would copy
         loop.views = [run.slices.views(d) for run in self.runs]
         self._prime(loop)
@@ -504,45 +508,6 @@ class Block:
     collisions: list[int]
     self_collisions: list[int]
     qdot: list[np.ndarray]
-
-
-@dataclass(frozen=True)
-class _Slices:
-    """Where a robot's joints sit in MjData: slices when evenly spaced (views), else indices."""
-
-    qpos: slice | np.ndarray
-    dof: slice | np.ndarray
-    act_pos: slice | np.ndarray
-    act_vel: slice | np.ndarray
-
-    @staticmethod
-    def _one(idx: np.ndarray) -> slice | np.ndarray:
-        idx = np.asarray(idx, int)
-        if len(idx) == 1:
-            return slice(int(idx[0]), int(idx[0]) + 1)
-        if len(idx) > 1:
-            step = int(idx[1] - idx[0])
-            if step > 0 and np.array_equal(idx, idx[0] + step * np.arange(len(idx))):
-                return slice(int(idx[0]), int(idx[-1]) + 1, step)
-        return idx
-
-    def views(self, d: mujoco.MjData) -> tuple[np.ndarray, ...]:
-        """Writable views of the robot's qpos, qvel and servo controls in ``d``.
-
-        Raises:
-            SpringskinError: the robot's joints or actuators are not evenly spaced in MjData
-                (the world builder attaches each robot as one block, so they are).
-        """
-        parts = ((d.qpos, self.qpos), (d.qvel, self.dof), (d.ctrl, self.act_pos))
-        parts += ((d.ctrl, self.act_vel),)
-        if not all(isinstance(idx, slice) for _, idx in parts):
-            raise SpringskinError("robot joints and actuators must be evenly spaced in MjData")
-        return tuple(arr[idx] for arr, idx in parts)
-
-    @classmethod
-    def of(cls, rw: RobotInWorld) -> _Slices:
-        one = cls._one
-        return cls(one(rw.qpos_adr), one(rw.dof_adr), one(rw.act_pos), one(rw.act_vel))
 
 
 def simulate(

@@ -30,8 +30,9 @@ from rich.console import Console
 
 from springskin.errors import InvalidName, SpringskinError
 from springskin.progress import phase
+from springskin.scenes.random_scenes import generate_scene, generate_scene_data
 from springskin.sweep.report import SUCCESS_TOLERANCE_M, print_summary, summarize
-from springskin.sweep.scenes import generate_scene, generate_scene_data, scene_info, scene_seed
+from springskin.sweep.scenes import scene_info, scene_seed
 
 __all__ = [
     "RAY_EXTRA",
@@ -124,7 +125,7 @@ def run_scene(
     from springskin.sim.runner import Simulation
 
     scn = generate_scene(seed, dynamic=dynamic)
-    info = scene_info(seed, scn)
+    info = scene_info(seed, scn, sensor_model or "ideal")
     if sensor_model is not None or latency_margin:
         from springskin.sim.variants import with_sensor_model
 
@@ -449,7 +450,7 @@ def replay_scene(
             console=console,
         )
         results.append(scene_result(seed, name, run.metrics))
-    replay = {"scene": scene_info(seed, scn), "results": results}
+    replay = {"scene": scene_info(seed, scn, sensor_model or "ideal"), "results": results}
     (out / "replay.json").write_text(json.dumps(replay, indent=1, allow_nan=False))
     if console is not None:
         from springskin.sweep.report import print_replay
