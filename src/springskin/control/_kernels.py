@@ -25,14 +25,18 @@ pass over the sensors, since a separate shared pass would cost the kernel a seco
 array), and the solve for more than three task rows (Jacobi eigenvalue and LU here, LAPACK in
 numpy). The tests compare the kernel with the numpy step number for number.
 
-Signatures are short: a controller packs its constants once, at construction, into one float
-array (:func:`nsb_constants`, laid out by the ``C_*`` offsets below), and hands each tick's
-inputs over as two tuples, the readings (:data:`READINGS`) and the pose (:data:`POSE`).
+Signatures are short: a controller makes its constants once, at construction, as a named tuple
+(:class:`NSBConstants`, whose fields the kernels read by name), and hands each tick's inputs
+over as two tuples, the readings (:data:`READINGS`) and the pose (:data:`POSE`). Codes are
+named too: the path task (:data:`TASK_POSE` ...), the combination formula
+(:data:`~springskin.control.combination.CRISP` ...) and the safety reason
+(:data:`~springskin.control.safety.ZEROED_COMMAND` ...).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -46,6 +50,11 @@ __all__ = [
     "READINGS",
     "SAFETY_REASONS",
     "TASK_CODES",
+    "TASK_PLANAR",
+    "TASK_POSE",
+    "TASK_POSITION",
+    "ClosingConstants",
+    "NSBConstants",
     "closing",
     "closing_constants",
     "combination",
@@ -56,8 +65,6 @@ __all__ = [
     "step",
 ]
 
-#: Path task name -> the kernel's task code (its dimension).
-TASK_CODES = {"planar": 2, "position": 3, "pose": 6}
 #: The kernel's safety code -> the ``limited`` reason of :class:`~springskin.control.Diagnostics`.
 SAFETY_REASONS = safety.REASONS
 #: The readings tuple of :func:`step`, in this order (the :class:`~springskin.control.TickInput`
@@ -66,21 +73,66 @@ READINGS = ("distance", "direction", "valid", "enabled", "threshold", "rest_leng
 #: The pose tuple of :func:`step`, in this order.
 POSE = ("q", "x", "x_d", "R", "R_d", "jac_g", "xdot_d")
 
-# Offsets in the constants array of nsb_constants (scalars first, then four (n,) rows).
-C_GAMMA_O = 0
-C_GAMMA_G = 1
-C_JO_TINY = 2
-C_MU2 = 3
-C_INV_T2 = 4
-C_INV_DT = 5
-C_ESCAPE_GAIN = 6
-C_ESCAPE_ALPHA = 7
-C_COMB_CODE = 8
-C_COMB_PARAM = 9
-C_TASK = 10
-C_WEIGHTED = 11
-C_N = 12
-C_HEAD = 13  # then path_scale, lo_dt, hi_dt, inv_vmax, n entries each
+#: The path task codes (each the task's dimension m: its rows of the error and of J_g).
+TASK_PLANAR = 2
+TASK_POSITION = 3
+TASK_POSE = 6
+#: Path task name -> the kernel's task code.
+TASK_CODES = {"planar": TASK_PLANAR, "position": TASK_POSITION, "pose": TASK_POSE}
+
+
+class NSBConstants(NamedTuple):
+    r"""An NSB controller's kernel constants, made once at construction (:func:`nsb_constants`).
+
+    The kernels take them as a plain tuple (``tuple(constants)``) and name the fields again
+    inside (``NSBConstants(*consts)``, a compiled field access): numba types a plain tuple of
+    numbers and arrays in its C dispatcher, a named tuple in Python (about 1 µs a call).
+
+    Attributes:
+        gamma_o: the avoidance gain :math:`\gamma_o` [1/s].
+        gamma_g: the path gain :math:`\gamma_g` [1/s].
+        jo_tiny: below this squared norm of :math:`J_o` the avoidance task is absent.
+        mu2_max: the largest squared damping of the least-squares solver.
+        inv_t2: one over the squared singular-value threshold where damping starts.
+        inv_dt: one over the tick length [1/s].
+        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
+        escape_alpha: the escape tangent filter's factor.
+        comb_code: the task combination function's formula, :data:`~springskin.control.
+            combination.CRISP`, :data:`~springskin.control.combination.ARCTAN` or
+            :data:`~springskin.control.combination.LINEAR`.
+        comb_param: its parameter (K or eps; ignored by crisp).
+        task: the path task code, :data:`TASK_PLANAR`, :data:`TASK_POSITION` or
+            :data:`TASK_POSE`.
+        weighted: True when some joint weight is not 1 (``path_scale`` not all ones).
+        path_scale: (n,) :math:`S = W^{-1/2}` of the joint weights (all ones: unweighted).
+        lo_dt: (n,) lower position limits divided by the tick length.
+        hi_dt: (n,) upper position limits divided by the tick length.
+        inv_vmax: (n,) one over the joint speed limits.
+    """
+
+    gamma_o: float
+    gamma_g: float
+    jo_tiny: float
+    mu2_max: float
+    inv_t2: float
+    inv_dt: float
+    escape_gain: float
+    escape_alpha: float
+    comb_code: int
+    comb_param: float
+    task: int
+    weighted: bool
+    path_scale: np.ndarray
+    lo_dt: np.ndarray
+    hi_dt: np.ndarray
+    inv_vmax: np.ndarray
+
+
+def _row(values: np.ndarray) -> np.ndarray:
+    """A read-only float64 copy of an (n,) row (one array type for every kernel call)."""
+    out = np.array(values, dtype=np.float64)
+    out.setflags(write=False)
+    return out
 
 
 def nsb_constants(
@@ -100,47 +152,32 @@ def nsb_constants(
     inv_vmax: np.ndarray,
     escape_gain: float,
     escape_alpha: float,
-) -> np.ndarray:
-    """Pack an NSB controller's kernel constants into one read-only float array.
+) -> NSBConstants:
+    """An NSB controller's kernel constants, each field of the type the kernel compiles for.
 
-    Args:
-        gamma_o: the avoidance gain [1/s].
-        gamma_g: the path gain [1/s].
-        jo_tiny: below this squared norm of J_o the avoidance task is absent.
-        mu2_max: the largest squared damping of the least-squares solver.
-        inv_t2: one over the squared singular-value threshold where damping starts.
-        comb_code: the task combination function's code (:mod:`~springskin.control.combination`).
-        comb_param: its parameter (K or eps).
-        task_code: the path task code of :data:`TASK_CODES` (2 planar, 3 position, 6 pose).
-        path_scale: (n,) :math:`S = W^{-1/2}` of the joint weights (all ones: unweighted).
-        lo_dt: (n,) lower position limits divided by the tick length.
-        hi_dt: (n,) upper position limits divided by the tick length.
-        inv_dt: one over the tick length [1/s].
-        inv_vmax: (n,) one over the joint speed limits.
-        escape_gain: :math:`k_e` of :mod:`springskin.control.escape` (0: off).
-        escape_alpha: the escape tangent filter's factor.
-
-    Returns:
-        ``(C_HEAD + 4 n,)`` float64, laid out by the ``C_*`` offsets.
+    The arguments are the fields of :class:`NSBConstants` (``task_code`` its ``task``);
+    ``weighted`` follows from ``path_scale``. Numbers become Python floats and ints, the rows
+    read-only float64 copies, so that every controller calls the same compiled signature.
     """
-    n = path_scale.shape[0]
-    head = np.zeros(C_HEAD)
-    head[C_GAMMA_O] = gamma_o
-    head[C_GAMMA_G] = gamma_g
-    head[C_JO_TINY] = jo_tiny
-    head[C_MU2] = mu2_max
-    head[C_INV_T2] = inv_t2
-    head[C_INV_DT] = inv_dt
-    head[C_ESCAPE_GAIN] = escape_gain
-    head[C_ESCAPE_ALPHA] = escape_alpha
-    head[C_COMB_CODE] = comb_code
-    head[C_COMB_PARAM] = comb_param
-    head[C_TASK] = task_code
-    head[C_WEIGHTED] = float(bool(np.any(path_scale != 1.0)))
-    head[C_N] = n
-    out = np.concatenate([head, path_scale, lo_dt, hi_dt, inv_vmax]).astype(np.float64)
-    out.setflags(write=False)
-    return out
+    path_scale = _row(path_scale)
+    return NSBConstants(
+        gamma_o=float(gamma_o),
+        gamma_g=float(gamma_g),
+        jo_tiny=float(jo_tiny),
+        mu2_max=float(mu2_max),
+        inv_t2=float(inv_t2),
+        inv_dt=float(inv_dt),
+        escape_gain=float(escape_gain),
+        escape_alpha=float(escape_alpha),
+        comb_code=int(comb_code),
+        comb_param=float(comb_param),
+        task=int(task_code),
+        weighted=bool(np.any(path_scale != 1.0)),
+        path_scale=path_scale,
+        lo_dt=_row(lo_dt),
+        hi_dt=_row(hi_dt),
+        inv_vmax=_row(inv_vmax),
+    )
 
 
 _usable_reading = njit_reference(_readings.usable_reading)
@@ -409,7 +446,7 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
 
     Args:
-        consts: the controller's constants (:func:`nsb_constants`).
+        consts: the controller's constants, ``tuple(NSBConstants)`` (:func:`nsb_constants`).
         pose: the tuple :data:`POSE` (joint positions, the controlled point and its target).
         J_o: (n,) the avoidance Jacobian, from :func:`springs`.
         norm2: its squared norm.
@@ -421,33 +458,30 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
         the task error and the index of the reason in :data:`SAFETY_REASONS`.
     """
+    c = NSBConstants(*consts)
     q, x, x_d, R, R_d, jac_g, xdot_d = pose
     n = q.shape[0]
-    m = int(consts[C_TASK])
-    path_scale = consts[C_HEAD : C_HEAD + n]
-    lo_dt = consts[C_HEAD + n : C_HEAD + 2 * n]
-    hi_dt = consts[C_HEAD + 2 * n : C_HEAD + 3 * n]
-    inv_vmax = consts[C_HEAD + 3 * n : C_HEAD + 4 * n]
-    mu2_max = consts[C_MU2]
-    inv_t2 = consts[C_INV_T2]
-    gamma_g = consts[C_GAMMA_G]
-    weighted = consts[C_WEIGHTED] != 0.0
+    m = c.task
+    path_scale = c.path_scale
+    weighted = c.weighted
+    mu2_max = c.mu2_max
+    inv_t2 = c.inv_t2
     e = np.empty(m)
     for i in range(min(m, 3)):
         e[i] = x_d[i] - x[i]
-    if m == 6:
+    if m == TASK_POSE:
         e[3], e[4], e[5] = _rotation_error(R, R_d)
-    qdot_g, v = _path_velocity(jac_g[:m], xdot_d, e, gamma_g, path_scale, weighted, mu2_max, inv_t2)
+    qdot_g, v = _path_velocity(
+        jac_g[:m], xdot_d, e, c.gamma_g, path_scale, weighted, mu2_max, inv_t2
+    )
     qdot_o = np.empty(n)
     qdot = qdot_g.copy()
-    if norm2 >= consts[C_JO_TINY]:
+    if norm2 >= c.jo_tiny:
         corr = qdot_o  # the correction first, then qdot_o in its place
-        _avoidance_correction(
-            J_o, qdot_g, path_scale, weighted, consts[C_GAMMA_O], sigma, norm2, corr
-        )
+        _avoidance_correction(J_o, qdot_g, path_scale, weighted, c.gamma_o, sigma, norm2, corr)
         escaping = False
         qdot_e = qdot_o  # a placeholder of the right type when the escape is off
-        if consts[C_ESCAPE_GAIN] > 0.0:
+        if c.escape_gain > 0.0:
             if lam != 0.0:
                 escaping, qdot_e = escape_velocity(
                     J_o,
@@ -458,24 +492,24 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
                     path_scale,
                     mu2_max,
                     inv_t2,
-                    consts[C_ESCAPE_GAIN],
-                    consts[C_JO_TINY],
-                    consts[C_ESCAPE_ALPHA],
+                    c.escape_gain,
+                    c.jo_tiny,
+                    c.escape_alpha,
                     escape_state,
                 )
             else:
                 escape_state[1] = 0.0
         for j in range(n):
-            c = corr[j]
+            cj = corr[j]
             if escaping:
-                c = c + qdot_e[j]
-            qdot_o[j] = qdot_g[j] + c
-            qdot[j] = _blend(lam, qdot_g[j], c)
+                cj = cj + qdot_e[j]
+            qdot_o[j] = qdot_g[j] + cj
+            qdot[j] = _blend(lam, qdot_g[j], cj)
     else:
         qdot_o[:] = qdot_g
         escape_state[1] = 0.0
     out = np.empty(n)
-    code = _limit(qdot, q, lo_dt, hi_dt, inv_vmax, consts[C_INV_DT], out)
+    code = _limit(qdot, q, c.lo_dt, c.hi_dt, c.inv_vmax, c.inv_dt, out)
     return out, qdot_o, qdot_g, e, code
 
 
@@ -488,7 +522,7 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
     ``[qdot | qdot_o | qdot_g | J_o | e | energy]``, ``bbuf`` (2N,) ``[active | failed]``.
 
     Args:
-        consts: the controller's constants (:func:`nsb_constants`).
+        consts: the controller's constants, ``tuple(NSBConstants)`` (:func:`nsb_constants`).
         readings: the tuple :data:`READINGS`.
         pose: the tuple :data:`POSE`.
         fbuf: the float output buffer.
@@ -496,10 +530,12 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
         escape_state: (5,) the escape's state, updated in place.
 
     Returns:
-        ``(code, sigma, lam, d_min)``.
+        ``(code, sigma, lam, d_min)``, ``code`` the index of the safety reason in
+        :data:`SAFETY_REASONS`.
     """
     energy, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
-    lam = combination(int(consts[C_COMB_CODE]), consts[C_COMB_PARAM], margin)
+    c = NSBConstants(*consts)
+    lam = combination(c.comb_code, c.comb_param, margin)
     qdot, qdot_o, qdot_g, e, code = command(consts, pose, J_o, norm2, sigma, lam, escape_state)
     n = qdot.shape[0]
     N = energy.shape[0]
@@ -515,11 +551,25 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
     return code, sigma, lam, d_min
 
 
-def closing_constants(bandwidth: float, jump: float, gain: float) -> np.ndarray:
-    """Pack the closing-speed observers' constants ``[omega, jump, k_c]`` (read-only)."""
-    out = np.array([bandwidth, jump, gain], dtype=np.float64)
-    out.setflags(write=False)
-    return out
+class ClosingConstants(NamedTuple):
+    r"""The closing-speed observers' constants (:class:`~springskin.control.closing.ClosingSpeed`).
+
+    Passed to :func:`closing` as a plain tuple, as :class:`NSBConstants` is.
+
+    Attributes:
+        bandwidth: the observers' bandwidth :math:`\omega` [rad/s].
+        jump: a reading farther than this from its observer's estimate restarts it [m].
+        gain: :math:`k_c` [s], the growth of a spring per m/s of closing speed.
+    """
+
+    bandwidth: float
+    jump: float
+    gain: float
+
+
+def closing_constants(bandwidth: float, jump: float, gain: float) -> ClosingConstants:
+    """The closing-speed observers' constants, as Python floats (one compiled signature)."""
+    return ClosingConstants(float(bandwidth), float(jump), float(gain))
 
 
 _approach_rate = njit_reference(growth.approach_rate)
@@ -534,7 +584,7 @@ def closing(consts, readings, state, prev_p, dt):
     Each sensor goes through :func:`~springskin.control.growth.observer_step`, compiled.
 
     Args:
-        consts: ``[omega, jump, k_c]`` (:func:`closing_constants`).
+        consts: ``tuple(ClosingConstants)`` (:func:`closing_constants`).
         readings: ``(distance, valid, enabled, rest_length, threshold, sensor_pos,
             direction)`` of this tick, as in :class:`~springskin.control.TickInput`.
         state: (4, N) ``[d_hat; v_hat; u1; u_hat]``, the observers and the sensors' own
@@ -546,9 +596,10 @@ def closing(consts, readings, state, prev_p, dt):
         ``(rest_length', threshold')``: the grown springs.
     """
     distance, valid, enabled, rest_length, threshold, sensor_pos, direction = readings
-    w = consts[0]
-    jump = consts[1]
-    gain = consts[2]
+    c = ClosingConstants(*consts)
+    w = c.bandwidth
+    jump = c.jump
+    gain = c.gain
     N = distance.shape[0]
     rest = np.empty(N)
     thr = np.empty(N)

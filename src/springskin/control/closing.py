@@ -92,7 +92,8 @@ class ClosingSpeed:
         if self.jit:
             from springskin.control import _kernels
 
-            self._consts = _kernels.closing_constants(bandwidth, JUMP, gain)
+            # a plain tuple: the dispatcher types it without Python (ClosingConstants' fields)
+            self._consts = tuple(_kernels.closing_constants(bandwidth, JUMP, gain))
             self._kernel = _kernels.closing
             self._apply = self._apply_kernel
         else:

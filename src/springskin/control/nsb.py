@@ -72,6 +72,7 @@ from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.law import JO_TINY, avoidance_coefficient, avoidance_correction, blend
 from springskin.control.params import Combination, Gains
+from springskin.control.safety import ZEROED_COMMAND
 from springskin.control.skeleton import ControllerSkeleton, kernel_readings, zero_reason
 from springskin.control.tasks import Sensed
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
@@ -197,7 +198,7 @@ class NSBController(ControllerSkeleton):
             self.joint_weights = _validate.positive_vector("joint_weights", joint_weights, self.n)
             self._path_scale = 1.0 / np.sqrt(np.array(self.joint_weights))
         self._path_scale.setflags(write=False)
-        self._weighted = bool(np.any(self._path_scale != 1.0))  # as the kernel's C_WEIGHTED
+        self._weighted = bool(np.any(self._path_scale != 1.0))  # as NSBConstants.weighted
         self._scale_list = self._path_scale.tolist()
         self.combination = combination
         self.gamma_o = _validate.positive("gamma_o", gamma_o)
@@ -222,11 +223,11 @@ class NSBController(ControllerSkeleton):
             self._step = self._closing_step
 
     def _bind_kernel(self) -> None:
-        """Pack the kernel's constants once and bind the compiled step."""
+        """Make the kernel's constants once and bind the compiled step."""
         kernels = _load_kernels()
         self._m = kernels.TASK_CODES[self.task.name]
         lo_dt, hi_dt = self.safety.bounds_per_tick
-        self._consts = kernels.nsb_constants(
+        self._constants = kernels.nsb_constants(
             gamma_o=self.gamma_o,
             gamma_g=self.gamma_g,
             jo_tiny=JO_TINY,
@@ -243,6 +244,8 @@ class NSBController(ControllerSkeleton):
             escape_gain=self.escape_gain,
             escape_alpha=self._escape_alpha,
         )
+        # A plain tuple: numba's dispatcher types it in C, a named tuple in Python (~1 µs).
+        self._consts = tuple(self._constants)
         self._kernel = kernels.step
         self._reasons = kernels.SAFETY_REASONS
         self._step = self._kernel_step
@@ -394,7 +397,7 @@ class NSBController(ControllerSkeleton):
             fbuf[3 * n : 4 * n],
         )
         limited = self._reasons[code]
-        if code == 4:
+        if code == ZEROED_COMMAND:  # which input was non-finite
             limited = zero_reason(qdot_g, J_o, sigma)
         diag = Diagnostics(
             sigma,

@@ -37,7 +37,18 @@ import numpy as np
 from springskin.control import validate as _validate
 from springskin.control.types import InvalidParameter, Limits
 
-__all__ = ["REASONS", "SCALAR_MAX_N", "SafetyEnvelope", "limit"]
+__all__ = [
+    "POSITION",
+    "REASONS",
+    "SCALAR_MAX_N",
+    "VELOCITY",
+    "VELOCITY_POSITION",
+    "WITHIN",
+    "ZEROED_COMMAND",
+    "ZEROED_POSITION",
+    "SafetyEnvelope",
+    "limit",
+]
 
 #: Up to this many joints the envelope works on Python floats.
 SCALAR_MAX_N = 16
@@ -46,6 +57,17 @@ SCALAR_MAX_N = 16
 # its limit (an error analysis of |v_i| * (1/ratio) gives at most 5 ulp).
 _SHRINK = 1.0 - 2.0**-47
 
+
+#: The return codes of :func:`limit` (and of the compiled NSB step), each the index of its
+#: reason in :data:`REASONS`: within the limits, clamped to a position limit, scaled to the
+#: speed limits, both (``POSITION + VELOCITY``), zeroed for a non-finite command, zeroed for a
+#: non-finite joint position.
+WITHIN = 0
+POSITION = 1
+VELOCITY = 2
+VELOCITY_POSITION = POSITION + VELOCITY
+ZEROED_COMMAND = 4
+ZEROED_POSITION = 5
 
 #: The reasons :func:`limit` reports, by its return code.
 REASONS = (
@@ -79,7 +101,8 @@ def limit(
         out: (n,) receives the limited command (zeros when zeroed).
 
     Returns:
-        The index of the reason in :data:`REASONS`.
+        The code of the reason (:data:`WITHIN` ... :data:`ZEROED_POSITION`), its index in
+        :data:`REASONS`.
     """
     n = len(out)
     sq = 0.0
@@ -90,11 +113,11 @@ def limit(
     if not math.isfinite(sq):
         for j in range(n):
             out[j] = 0.0
-        return 4
+        return ZEROED_COMMAND
     if not math.isfinite(sp):
         for j in range(n):
             out[j] = 0.0
-        return 5
+        return ZEROED_POSITION
     clamped = False
     ratio = 0.0
     for j in range(n):
@@ -115,12 +138,12 @@ def limit(
         if r > ratio:
             ratio = r
         out[j] = v
-    code = 1 if clamped else 0
+    code = POSITION if clamped else WITHIN
     if ratio > 1.0:
         f = _SHRINK / ratio
         for j in range(n):
             out[j] *= f
-        code += 2
+        code += VELOCITY
     return code
 
 
