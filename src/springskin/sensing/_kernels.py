@@ -59,6 +59,12 @@ BAD_NORMALS = 1
 BAD_POSITIONS = 2
 BAD_DATA = 3
 
+# The field of view test of sensing_tables' ``cone``: none, a hemisphere (the side the normal
+# points to), a cone of half angle acos(cos_half) about the normal.
+CONE_NONE = 0
+CONE_HEMISPHERE = 1
+CONE_HALF_ANGLE = 2
+
 # Offsets in the settings array of sensing_tables.
 S_CONE = 0
 S_COS_HALF = 1
@@ -419,9 +425,9 @@ def sensing_tables(
         par: (G, N_PAR) shape parameters (:func:`shape_tables`).
         ints: (G, 4) shape kinds and axis orders.
         exclude: (N, G) True where a shape is invisible to a sensor, or (0, 0) for none.
-        cone: 0 no field of view test, 1 a hemisphere, 2 a cone of half angle
-            ``acos(cos_half)``.
-        cos_half: cosine of the cone's half angle (used with ``cone == 2``).
+        cone: the field of view test, :data:`CONE_NONE`, :data:`CONE_HEMISPHERE` or
+            :data:`CONE_HALF_ANGLE` (half angle ``acos(cos_half)``).
+        cos_half: cosine of the cone's half angle (used with :data:`CONE_HALF_ANGLE`).
         reach: the sensing range [m].
         noise_std: noise standard deviation [m].
         dropout: probability of a failed reading.
@@ -484,7 +490,7 @@ def sense(
     for g in range(n_shapes):
         if not 0 <= ids[g] < rows:
             return BAD_DATA, dist, direction, geom
-    if cone == 2:
+    if cone == CONE_HALF_ANGLE:
         for k in range(n):
             a0, a1, a2 = normals[k, 0], normals[k, 1], normals[k, 2]
             if not math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) > 1e-12:
@@ -501,7 +507,7 @@ def sense(
         p0, p1, p2 = positions[k, 0], positions[k, 1], positions[k, 2]
         a0, a1, a2 = normals[k, 0], normals[k, 1], normals[k, 2]
         thresh = 0.0
-        if cone == 2:
+        if cone == CONE_HALF_ANGLE:
             thresh = cos_half * math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
         best = np.inf
         best_g = -1
@@ -520,7 +526,7 @@ def sense(
                     continue
             d, v0, v1, v2 = _nearest(p0, p1, p2, xpos, xmat, row, par, ints, g)
             # Outside the shape, its nearest point must lie in the cone.
-            if cone != 0 and d > 0.0 and v0 * a0 + v1 * a1 + v2 * a2 < thresh:
+            if cone != CONE_NONE and d > 0.0 and v0 * a0 + v1 * a1 + v2 * a2 < thresh:
                 continue
             if d < best:
                 best, best_g = d, g

@@ -307,8 +307,14 @@ class ProximitySensors:
             self._one_call = not (
                 self._fb_ids.size or sensor_model.noise_std > 0.0 or sensor_model.dropout > 0.0
             )
-            # The cone as the kernel's code: 0 none, 1 a hemisphere, 2 cos_half * |n|.
-            self._cone_code = 0 if not self._cone else (1 if self._cos_half == 0.0 else 2)
+            # The field of view test as the kernel's code.
+            self._cone_code = (
+                _kernels.CONE_NONE
+                if not self._cone
+                else (
+                    _kernels.CONE_HEMISPHERE if self._cos_half == 0.0 else _kernels.CONE_HALF_ANGLE
+                )
+            )
             self._excl_kernel = _NO_EXCLUSION
             if self.exclude is not None:
                 self._excl_kernel = np.ascontiguousarray(self.exclude[:, self._prim_cols])
@@ -422,9 +428,9 @@ class ProximitySensors:
             self._raise(status, data, positions)
         if self._fb_ids.size:
             thresh: float | np.ndarray | None = None
-            if self._cone_code == 1:
+            if self._cone_code == kern.CONE_HEMISPHERE:
                 thresh = 0.0
-            elif self._cone_code == 2:
+            elif self._cone_code == kern.CONE_HALF_ANGLE:
                 thresh = self._cos_half * np.sqrt(np.einsum("ij,ij->i", normals, normals))
             unseen = np.where(geom < 0, np.inf, 0.0)
             self._fallback(data, positions, normals, thresh, dist, dirs, geom, unseen)
