@@ -56,6 +56,10 @@ def test_every_kernel_is_stamped_with_its_callees_as_they_are_now():
     expected = {"combination.py", "tasks.py", "readings.py", "law.py", "dls.py", "escape.py"}
     assert expected | {"safety.py"} <= files
     assert "_kernels.py" not in files  # its own file: numba's stamp
+    # the ellipsoid's Newton loop reads shapes.py's tolerances, which numba freezes into it
+    sensing = importlib.import_module("springskin.sensing._kernels")
+    files = {name for name, _ in _jit.dependency_stamp(sensing._ellipsoid_first_octant.py_func)}
+    assert "shapes.py" in files
 
 
 REF = "def bump(x):\n    return x + {inc}\n"
@@ -78,11 +82,11 @@ print(kern.twice(1.0), _jit.compiled_count())
 """
 
 
-def _probe(root: Path) -> tuple[float, int]:
+def _probe(root: Path, probe: str = PROBE) -> tuple[float, int]:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), str(SRC)]))
     env.pop("NUMBA_CACHE_DIR", None)
     out = subprocess.run(
-        [sys.executable, "-c", PROBE], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
     ).stdout.split()
     return float(out[0]), int(out[1])
 
@@ -101,3 +105,40 @@ def test_editing_a_reference_module_recompiles_the_kernel_that_calls_it(tmp_path
     assert value == 8.0  # numba's own stamp alone would load the cached kernel: 4.0
     assert compiled == 2
     assert _probe(tmp_path) == (8.0, 0)
+
+
+CONSTS = "STEP = {step}\nSCALE = {scale}\n"
+KERN_CONSTS = """
+from springskin._jit import njit
+from springskin_probe import consts
+from springskin_probe.consts import STEP
+
+
+@njit
+def shifted(x):
+    return x + STEP + consts.SCALE
+"""
+PROBE_CONSTS = """
+from springskin import _jit
+from springskin_probe import kern_consts
+
+print(kern_consts.shifted(1.0), _jit.compiled_count())
+"""
+
+
+def test_editing_a_constant_a_kernel_reads_from_another_module_recompiles_it(tmp_path):
+    """numba freezes a global's value into the kernel: its file stamps the cache too.
+
+    Both ways a kernel reads another module's value, imported by name and as an attribute.
+    """
+    pkg = tmp_path / "springskin_probe"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "kern_consts.py").write_text(textwrap.dedent(KERN_CONSTS))
+    (pkg / "consts.py").write_text(CONSTS.format(step="1.0", scale="10.0"))
+    assert _probe(tmp_path, PROBE_CONSTS) == (12.0, 1)
+    assert _probe(tmp_path, PROBE_CONSTS) == (12.0, 0)  # loaded from the cache
+    (pkg / "consts.py").write_text(CONSTS.format(step="2.0", scale="10.0"))
+    assert _probe(tmp_path, PROBE_CONSTS) == (13.0, 1)  # numba's stamp alone: 12.0, cached
+    (pkg / "consts.py").write_text(CONSTS.format(step="2.0", scale="20.0"))
+    assert _probe(tmp_path, PROBE_CONSTS) == (23.0, 1)

@@ -16,8 +16,10 @@ code of every kernel it calls, and those (:func:`njit_reference` compiles refere
 functions) often live in other files: an edit of ``control/tasks.py`` would leave the cached
 ``control/_kernels.step`` running the old formula. Each springskin kernel is therefore cached
 in a folder of its own, named by a hash of its *dependency stamp*: the content of its own file
-and of every file its callees come from (found by walking the names its code uses), with the
-numba and Python versions. An edit of any of those files gives the kernel a new folder, so it
+and of every file its callees come from (found by walking the names its code uses), of every
+file it takes a constant from (numba freezes a global's value, such as a tolerance or a kind
+code imported from another module, into the compiled code), with the numba and Python
+versions. An edit of any of those files gives the kernel a new folder, so it
 is compiled afresh, and only the kernels that call into the edited file are. The folder is
 set through numba's public configuration (``numba.config.CACHE_DIR``, the value of
 ``NUMBA_CACHE_DIR``) for the moment the kernel is made, under :func:`cache_root`:
@@ -152,13 +154,43 @@ def jit_enabled() -> bool:
     return importlib.util.find_spec("numba") is not None
 
 
+@functools.cache
+def _imports_of(path: str, mtime_ns: int, size: int) -> dict[str, str]:
+    """Each name a source file imports from a springskin module (``from M import name``) -> M."""
+    import ast
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            tree = ast.parse(f.read())
+    except (OSError, SyntaxError, ValueError):
+        return {}
+    out: dict[str, str] = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            if node.module.startswith("springskin"):
+                for alias in node.names:
+                    out[alias.asname or alias.name] = node.module
+    return out
+
+
+def _module_file(name: str) -> str | None:
+    """The source file of an imported springskin module, or None."""
+    import sys
+
+    path = getattr(sys.modules.get(name), "__file__", None)
+    return os.path.abspath(path) if path else None
+
+
 def _source_files(fn: Any, seen: set[int] | None = None) -> set[str]:
-    """The source files of every kernel that ``fn`` calls, directly or further down.
+    """The source files of every kernel that ``fn`` calls, and of the values it reads.
 
     Walks the global names (and ``module.attribute`` names) that ``fn``'s code and the code
     objects nested in it use; every numba dispatcher among them contributes its function's
-    file and, recursively, its own callees'. ``fn``'s own file is not included unless a
-    callee lives there too.
+    file and, recursively, its own callees'. numba also freezes the other globals a kernel
+    reads (numbers, tuples, classes) into its compiled code, so a value that ``fn``'s file
+    imports from another springskin module (``from M import NAME``), or reads as an attribute
+    of one (``M.NAME``), contributes that module's file. ``fn``'s own file is not included
+    unless a callee lives there too.
     """
     import types
 
@@ -174,15 +206,29 @@ def _source_files(fn: Any, seen: set[int] | None = None) -> set[str]:
         code = stack.pop()
         names.update(code.co_names)
         stack += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+    own = fn.__code__.co_filename
+    imported = {}
+    if os.path.isfile(own):
+        st = os.stat(own)
+        imported = _imports_of(own, st.st_mtime_ns, st.st_size)
     found: list[Any] = []
+    files: set[str] = set()
     for name in names:
         obj = fn.__globals__.get(name)
         if isinstance(obj, Dispatcher):
             found.append(obj)
         elif isinstance(obj, types.ModuleType):  # module.attribute: the attribute is a name too
-            attrs = (getattr(obj, n, None) for n in names)
-            found += [a for a in attrs if isinstance(a, Dispatcher)]
-    files: set[str] = set()
+            for attr in (getattr(obj, n, None) for n in names):
+                if isinstance(attr, Dispatcher):
+                    found.append(attr)
+                elif attr is not None and obj.__name__.startswith("springskin"):
+                    path = _module_file(obj.__name__)  # a value read as M.NAME
+                    if path is not None:
+                        files.add(path)
+        elif obj is not None and name in imported:  # a value imported by name
+            path = _module_file(imported[name])
+            if path is not None:
+                files.add(path)
     for callee in found:
         files.add(os.path.abspath(callee.py_func.__code__.co_filename))
         files |= _source_files(callee.py_func, seen)
