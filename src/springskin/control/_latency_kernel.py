@@ -6,12 +6,30 @@ compiled; the loop only adds the closing speed :math:`v_k^\top J_{s_k} \dot q` a
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from springskin._jit import njit, njit_reference
 from springskin.control import growth
 
-__all__ = ["inflate"]
+__all__ = ["LatencyConstants", "inflate"]
+
+
+class LatencyConstants(NamedTuple):
+    r"""The constants of a :class:`~springskin.control.latency.LatencyMargin`.
+
+    :func:`inflate` takes them as a plain tuple (``tuple(constants)``), which numba's
+    dispatcher types in C, and names the fields again inside.
+
+    Attributes:
+        margin_max: the bound :math:`m_{\max}` [m].
+        obstacle_speed: the assumed obstacle speed towards the robot :math:`u_o` [m/s].
+    """
+
+    margin_max: float
+    obstacle_speed: float
+
 
 _margin_seen = njit_reference(growth.margin_seen)
 _sensor_margin = njit_reference(growth.sensor_margin, margin_seen=_margin_seen)
@@ -19,7 +37,7 @@ _sensor_margin = njit_reference(growth.sensor_margin, margin_seen=_margin_seen)
 
 @njit
 def inflate(
-    consts: np.ndarray,
+    consts: tuple[float, float],
     threshold: np.ndarray,
     rest_length: np.ndarray,
     direction: np.ndarray,
@@ -32,7 +50,7 @@ def inflate(
     """:func:`~springskin.control.latency.latency_margin` added to f and r, into ``out``.
 
     Args:
-        consts: ``[margin_max, obstacle_speed]`` of the :class:`LatencyMargin
+        consts: ``tuple(LatencyConstants)`` of the :class:`LatencyMargin
             <springskin.control.latency.LatencyMargin>`.
         threshold: (N,) :math:`f_k` [m].
         rest_length: (N,) :math:`r_k` [m].
@@ -43,8 +61,9 @@ def inflate(
         valid: (N,) False for failed readings.
         out: (2, N) receives ``[f'; r']``.
     """
-    margin_max = consts[0]
-    obstacle_speed = consts[1]
+    c = LatencyConstants(*consts)
+    margin_max = c.margin_max
+    obstacle_speed = c.obstacle_speed
     n_joints = qdot.shape[0]
     for k in range(threshold.shape[0]):
         v0, v1, v2 = direction[k, 0], direction[k, 1], direction[k, 2]

@@ -103,8 +103,10 @@ class LatencyMargin:
         if self.jit:  # the backend, chosen once
             from springskin.control import _latency_kernel
 
-            self._consts = np.array([self.margin_max, self.obstacle_speed])
-            self._consts.setflags(write=False)
+            # a plain tuple: the dispatcher types it without Python (LatencyConstants' fields)
+            self._consts = tuple(
+                _latency_kernel.LatencyConstants(float(self.margin_max), float(self.obstacle_speed))
+            )
             self._kernel = _latency_kernel.inflate
             self._apply = self._apply_kernel
         else:

@@ -16,6 +16,7 @@ Returned arrays are allocated by the kernels at every call, so the caller owns t
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -65,13 +66,27 @@ CONE_NONE = 0
 CONE_HEMISPHERE = 1
 CONE_HALF_ANGLE = 2
 
-# Offsets in the settings array of sensing_tables.
-S_CONE = 0
-S_COS_HALF = 1
-S_REACH = 2
-S_NOISE_STD = 3
-S_DROPOUT = 4
-S_SIZE = 5
+
+class SensingSettings(NamedTuple):
+    """A sensor set's settings, the last entry of :func:`sensing_tables`' record.
+
+    The kernels take them as a plain tuple (``tuple(settings)``, which numba's dispatcher
+    types in C) and name the fields again inside (``SensingSettings(*settings)``).
+
+    Attributes:
+        cone: the field of view test, :data:`CONE_NONE`, :data:`CONE_HEMISPHERE` or
+            :data:`CONE_HALF_ANGLE` (half angle ``acos(cos_half)``).
+        cos_half: cosine of the cone's half angle (used with :data:`CONE_HALF_ANGLE`).
+        reach: the sensing range [m].
+        noise_std: noise standard deviation [m].
+        dropout: probability of a failed reading.
+    """
+
+    cone: int
+    cos_half: float
+    reach: float
+    noise_std: float
+    dropout: float
 
 
 def shape_tables(
@@ -417,7 +432,7 @@ def sensing_tables(
     reach: float,
     noise_std: float,
     dropout: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, float, float, float, float]]:
     """Pack a sensor set's kernel constants, once, into the record :func:`sense` reads.
 
     Args:
@@ -425,25 +440,19 @@ def sensing_tables(
         par: (G, N_PAR) shape parameters (:func:`shape_tables`).
         ints: (G, 4) shape kinds and axis orders.
         exclude: (N, G) True where a shape is invisible to a sensor, or (0, 0) for none.
-        cone: the field of view test, :data:`CONE_NONE`, :data:`CONE_HEMISPHERE` or
-            :data:`CONE_HALF_ANGLE` (half angle ``acos(cos_half)``).
-        cos_half: cosine of the cone's half angle (used with :data:`CONE_HALF_ANGLE`).
-        reach: the sensing range [m].
-        noise_std: noise standard deviation [m].
-        dropout: probability of a failed reading.
+        cone: :attr:`SensingSettings.cone`.
+        cos_half: :attr:`SensingSettings.cos_half`.
+        reach: :attr:`SensingSettings.reach` [m].
+        noise_std: :attr:`SensingSettings.noise_std` [m].
+        dropout: :attr:`SensingSettings.dropout`.
 
     Returns:
-        ``(ids, par, ints, exclude, settings)``, settings the float array laid out by the
-        ``S_*`` offsets.
+        ``(ids, par, ints, exclude, settings)``, settings ``tuple(SensingSettings)``.
     """
-    settings = np.zeros(S_SIZE)
-    settings[S_CONE] = cone
-    settings[S_COS_HALF] = cos_half
-    settings[S_REACH] = reach
-    settings[S_NOISE_STD] = noise_std
-    settings[S_DROPOUT] = dropout
-    settings.setflags(write=False)
-    return ids, par, ints, exclude, settings
+    settings = SensingSettings(
+        int(cone), float(cos_half), float(reach), float(noise_std), float(dropout)
+    )
+    return ids, par, ints, exclude, tuple(settings)
 
 
 @njit
@@ -452,7 +461,7 @@ def sense(
     normals: np.ndarray,
     xpos: np.ndarray,
     xmat: np.ndarray,
-    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[float, ...]],
 ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     """The nearest seen primitive of every sensor, before noise and dropout.
 
@@ -476,9 +485,10 @@ def sense(
         (N, 3) direction into it (zeros where none) and the (N,) geom id seen (-1 where none).
     """
     ids, par, ints, exclude, settings = tables
-    cone = int(settings[S_CONE])
-    cos_half = settings[S_COS_HALF]
-    reach = settings[S_REACH]
+    s = SensingSettings(*settings)
+    cone = s.cone
+    cos_half = s.cos_half
+    reach = s.reach
     n, n_shapes = positions.shape[0], ids.shape[0]
     dist = np.empty(n)
     direction = np.zeros((n, 3))
@@ -548,7 +558,7 @@ def finish(
     found: tuple[np.ndarray, np.ndarray, np.ndarray],
     noise: np.ndarray,
     uniform: np.ndarray,
-    settings: np.ndarray,
+    settings: tuple[int, float, float, float, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Obstacle points, noise and dropout, as the end of ``ProximitySensors._read_numpy``.
 
@@ -560,15 +570,16 @@ def finish(
             reading failed).
         noise: (N,) standard normal draws, or empty for no noise.
         uniform: (N,) uniform draws in [0, 1), or empty for no dropout.
-        settings: the settings of :func:`sensing_tables` (noise, dropout, range).
+        settings: ``tuple(SensingSettings)``, of :func:`sensing_tables` (noise, dropout, range).
 
     Returns:
         The (N,) distance read, the (N, 3) obstacle points and the (N,) validity.
     """
     dist, direction, geom = found
-    noise_std = settings[S_NOISE_STD]
-    dropout = settings[S_DROPOUT]
-    reach = settings[S_REACH]
+    s = SensingSettings(*settings)
+    noise_std = s.noise_std
+    dropout = s.dropout
+    reach = s.reach
     n = positions.shape[0]
     distance = np.empty(n)
     point = np.empty((n, 3))
@@ -601,7 +612,7 @@ def read(
     normals: np.ndarray,
     xpos: np.ndarray,
     xmat: np.ndarray,
-    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[float, ...]],
     out: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
 ) -> int:
     """:func:`sense` then :func:`finish` without noise or dropout, in one call.
