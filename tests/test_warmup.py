@@ -34,6 +34,7 @@ INNER_OR_TEST_ONLY = {
     "control.growth.closing_speed",
     "control.growth.margin_seen",
     "control.growth.sensor_margin",
+    "control.growth.pick",
     "control.law.avoidance_coefficient",
     "control.law.blend",
     "control.law.avoidance_correction",

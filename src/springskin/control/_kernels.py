@@ -573,7 +573,8 @@ def closing_constants(bandwidth: float, jump: float, gain: float) -> ClosingCons
 
 
 _approach_rate = njit_reference(growth.approach_rate)
-_observer_step = njit_reference(growth.observer_step)
+_pick = njit_reference(growth.pick)
+_observer_step = njit_reference(growth.observer_step, select=_pick)
 _closing_speed = njit_reference(growth.closing_speed)
 
 

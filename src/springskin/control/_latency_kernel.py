@@ -31,8 +31,9 @@ class LatencyConstants(NamedTuple):
     obstacle_speed: float
 
 
+_pick = njit_reference(growth.pick)
 _margin_seen = njit_reference(growth.margin_seen)
-_sensor_margin = njit_reference(growth.sensor_margin, margin_seen=_margin_seen)
+_sensor_margin = njit_reference(growth.sensor_margin, margin_seen=_margin_seen, select=_pick)
 
 
 @njit

@@ -47,14 +47,13 @@ shrink the spring that makes it flee), and nothing changes while the robot moves
 what it sees (:math:`\hat u_k \ge 0`, approaching a standing obstacle grows the spring as
 before). A restarted observer restarts :math:`\hat u_k` at 0 too.
 
-Each formula is written once, in plain float arithmetic for one sensor, in
-:mod:`springskin.control.growth`: the rate of approach
-(:func:`~springskin.control.growth.approach_rate`), the observer's tick
+Each formula is written once, element by element, in :mod:`springskin.control.growth`: the
+rate of approach (:func:`~springskin.control.growth.approach_rate`), the observer's tick
 (:func:`~springskin.control.growth.observer_step`) and the closing speed
 (:func:`~springskin.control.growth.closing_speed`). :meth:`ClosingSpeed.update`, the numpy
-reference, loops over the sensors in Python; the compiled loop
+reference, calls them once on the arrays of all sensors; the compiled loop
 :func:`springskin.control._kernels.closing` compiles these very functions
-(:func:`springskin._jit.njit_reference`).
+(:func:`springskin._jit.njit_reference`) and calls them per sensor.
 """
 
 from __future__ import annotations
@@ -110,30 +109,28 @@ class ClosingSpeed:
     @property
     def closing(self) -> np.ndarray:
         """(N,) the closing speeds :math:`c_k` [m/s] of the last tick (a copy)."""
-        _, v_hat, _, u_hat = self._state.tolist()
-        return np.array([closing_speed(v, u) for v, u in zip(v_hat, u_hat, strict=True)])
+        return closing_speed(self._state[1], self._state[3])
 
     def update(self, inp: TickInput) -> np.ndarray:
         r"""Advance the observers with this tick's readings (the numpy reference).
 
-        A Python loop over the sensors, each through :func:`observer_step`.
+        :func:`approach_rate` and :func:`observer_step` once, on the arrays of all sensors.
 
         Returns:
             (N,) the growth :math:`\Delta_k = k_c c_k` [m].
         """
         dt = self._advance(inp)
-        ok = (inp.valid & inp.enabled).tolist()
-        d = np.asarray(inp.distance, float).tolist()
+        ok = np.asarray(inp.valid, bool) & np.asarray(inp.enabled, bool)
+        d = np.asarray(inp.distance, float)
         p = np.array(inp.sensor_pos, float)
+        v = np.asarray(inp.direction, float)
+        d_hat, v_hat, u1, u_hat = self._state
+        # both sides of each choice are computed (the untracked ones from NaN or inf)
         with np.errstate(invalid="ignore", over="ignore"):
-            dp = (p - self._p).tolist()
-        v = np.asarray(inp.direction, float).tolist()
-        state = self._state.T.tolist()
-        w, jump = self.bandwidth, JUMP
-        for k, (s, dk, okk, vk, dpk) in enumerate(zip(state, d, ok, v, dp, strict=True)):
-            u = approach_rate(vk[0], vk[1], vk[2], dpk[0], dpk[1], dpk[2], dt)
-            state[k] = observer_step(s[0], s[1], s[2], s[3], dk, okk, u, w, dt, jump)
-        self._state = np.array(state, float).T.reshape(4, -1).copy()
+            dp = p - self._p
+            u = approach_rate(v[:, 0], v[:, 1], v[:, 2], dp[:, 0], dp[:, 1], dp[:, 2], dt)
+            step = observer_step(d_hat, v_hat, u1, u_hat, d, ok, u, self.bandwidth, dt, JUMP)
+        self._state = np.array(step, float).reshape(4, -1)
         self._p = p
         return self.gain * self.closing
 

@@ -3,20 +3,46 @@ r"""How far a spring grows, per sensor: the plain formulas of the two growing sp
 Two options grow each spring's rest length and threshold by a per-sensor amount: the
 closing-speed observers (:mod:`springskin.control.closing`, where the math is) and the
 latency-aware margin (:mod:`springskin.control.latency`). Their per-sensor formulas live here,
-each written once in plain float arithmetic: the numpy references
+each written once, element by element and without branches: the numpy references
 (:class:`~springskin.control.closing.ClosingSpeed`,
-:func:`~springskin.control.latency.latency_margin`) call them sensor by sensor, and the
-compiled loops (:func:`springskin.control._kernels.closing`,
+:func:`~springskin.control.latency.latency_margin`) call them once on the arrays of all
+sensors, and the compiled loops (:func:`springskin.control._kernels.closing`,
 :func:`springskin.control._latency_kernel.inflate`) compile these very functions
-(:func:`springskin._jit.njit_reference`). This module imports nothing of springskin, so that
-the kernels can depend on it without the modules that choose the kernels.
+(:func:`springskin._jit.njit_reference`) and call them on each sensor's floats. A choice
+between two values is :func:`select` (``np.where`` on arrays), which the kernels replace by
+its scalar twin :func:`pick`; the other operations (``np.isfinite``, ``np.minimum``, ``&``)
+mean the same on floats in a kernel and on arrays. Where a branch is not taken its value is
+still computed on arrays and then dropped, so the references compute under
+``np.errstate(invalid="ignore", over="ignore")``. This module imports nothing of springskin,
+so that the kernels can depend on it without the modules that choose the kernels.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
-__all__ = ["approach_rate", "closing_speed", "margin_seen", "observer_step", "sensor_margin"]
+import numpy as np
+
+__all__ = [
+    "approach_rate",
+    "closing_speed",
+    "margin_seen",
+    "observer_step",
+    "pick",
+    "select",
+    "sensor_margin",
+]
+
+
+def select(cond: Any, a: Any, b: Any) -> Any:
+    """``a`` where ``cond`` holds, else ``b``, element by element (``np.where``)."""
+    return np.where(cond, a, b)
+
+
+def pick(cond: bool, a: float, b: float) -> float:
+    """:func:`select` on floats: what the kernels compile in its place (no array)."""
+    return a if cond else b
 
 
 def approach_rate(
@@ -24,7 +50,8 @@ def approach_rate(
 ) -> float:
     r"""A sensor's own rate of approach :math:`u_k = v_k^\top \Delta p_{s_k} / \Delta t` [m/s].
 
-    Positive towards what it sees; plain float arithmetic, written once for both backends.
+    Positive towards what it sees; on floats or on arrays of all sensors, written once for
+    both backends.
 
     Args:
         v0: :math:`v_{k,x}`, the direction it sees (towards the obstacle).
@@ -50,11 +77,11 @@ def observer_step(
     dt: float,
     jump: float,
 ) -> tuple[float, float, float, float]:
-    r"""One tick of one sensor's observer (the module docstring's update), in plain floats.
+    r"""One tick of the observers (the module docstring's update), of one sensor or all.
 
-    Written once: the numpy reference calls it per sensor, the compiled
+    Written once: the numpy reference calls it on the arrays of all sensors, the compiled
     :func:`springskin.control._kernels.closing` compiles it
-    (:func:`springskin._jit.njit_reference`).
+    (:func:`springskin._jit.njit_reference`) and calls it per sensor.
 
     Args:
         d_hat: :math:`\hat d_k` [m] (NaN: no estimate yet).
@@ -74,21 +101,24 @@ def observer_step(
         The new ``(d_hat, v_hat, u1, u_hat)``: restarted at ``(d, 0, 0, 0)`` (``d_hat`` NaN
         for an unusable reading) where the reading is not tracked.
     """
-    ok = ok and math.isfinite(d)
+    ok = ok & np.isfinite(d)
     r = d - d_hat
-    if ok and abs(r) <= jump:  # False where the estimate is NaN (none yet)
-        v = v_hat + (w * w * dt) * r
-        if not math.isfinite(u):
-            u = 0.0
-        a = w * dt
-        u1 = u1 + a * (u - u1)
-        return d_hat + (v + 2.0 * w * r) * dt, v, u1, u_hat + a * (u1 - u_hat)
-    return (d if ok else math.nan), 0.0, 0.0, 0.0
+    tracked = ok & (np.abs(r) <= jump)  # False where the estimate is NaN (none yet)
+    v = v_hat + (w * w * dt) * r
+    u = select(np.isfinite(u), u, 0.0)
+    a = w * dt
+    u1 = u1 + a * (u - u1)
+    return (
+        select(tracked, d_hat + (v + 2.0 * w * r) * dt, select(ok, d, math.nan)),
+        select(tracked, v, 0.0),
+        select(tracked, u1, 0.0),
+        select(tracked, u_hat + a * (u1 - u_hat), 0.0),
+    )
 
 
 def closing_speed(v_hat: float, u_hat: float) -> float:
     r"""The closing speed :math:`c_k = \max(-\hat v_k - \min(\hat u_k, 0),\ 0)` [m/s]."""
-    return max(-v_hat - min(u_hat, 0.0), 0.0)
+    return np.maximum(-v_hat - np.minimum(u_hat, 0.0), 0.0)
 
 
 def margin_seen(valid: bool, age: float, direction_abs_sum: float) -> bool:
@@ -99,7 +129,7 @@ def margin_seen(valid: bool, age: float, direction_abs_sum: float) -> bool:
         age: its age [s] (inf: no reading yet).
         direction_abs_sum: :math:`|v_{k,x}| + |v_{k,y}| + |v_{k,z}|` (0: no direction).
     """
-    return valid and math.isfinite(age) and direction_abs_sum > 0.0
+    return valid & np.isfinite(age) & (direction_abs_sum > 0.0)
 
 
 def sensor_margin(
@@ -112,8 +142,8 @@ def sensor_margin(
 ) -> float:
     r"""One sensor's margin :math:`m_k = \min(m_{\max}, (\max(0, c_k) + u_o)\, a_k)` [m].
 
-    Only a reading that is *seen* (:func:`margin_seen`) gets one; every other gets 0. Plain
-    float arithmetic, written once for both backends.
+    Only a reading that is *seen* (:func:`margin_seen`) gets one; every other gets 0. On
+    floats or on arrays of all sensors, written once for both backends.
 
     Args:
         valid: False for a failed reading.
@@ -124,6 +154,5 @@ def sensor_margin(
         margin_max: :math:`m_{\max}` [m].
         obstacle_speed: :math:`u_o` [m/s].
     """
-    if margin_seen(valid, age, direction_abs_sum):
-        return min((max(closing, 0.0) + obstacle_speed) * age, margin_max)
-    return 0.0
+    m = np.minimum((np.maximum(closing, 0.0) + obstacle_speed) * age, margin_max)
+    return select(margin_seen(valid, age, direction_abs_sum), m, 0.0)

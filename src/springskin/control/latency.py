@@ -21,9 +21,9 @@ end); the rest length may then exceed the sensor's range, which only means the s
 compressed as soon as anything is seen.
 
 Off by default; ``[sensor_model] latency_margin = true`` (or ``--latency-margin``) turns it
-on. The margin of one sensor, with the rule of which readings get one, is written once as the
-plain function :func:`~springskin.control.growth.sensor_margin`: :func:`latency_margin` (the
-numpy reference) calls it per sensor, and :mod:`._latency_kernel` compiles it
+on. The margin, with the rule of which readings get one, is written once, element by element,
+as :func:`~springskin.control.growth.sensor_margin`: :func:`latency_margin` (the numpy
+reference) calls it on the arrays of all sensors, and :mod:`._latency_kernel` compiles it
 (:func:`springskin._jit.njit_reference`) into the loop that :class:`LatencyMargin` uses when
 ``jit`` is on.
 """
@@ -51,7 +51,7 @@ def latency_margin(
     r"""The margin :math:`m_k` of every sensor [m] (the numpy reference).
 
     The closing speeds :math:`v_k^\top J_{s_k} \dot q` as array products, then
-    :func:`~springskin.control.growth.sensor_margin` per sensor.
+    :func:`~springskin.control.growth.sensor_margin` on the arrays of all sensors.
 
     Args:
         direction: (N, 3) unit directions towards the obstacles (zeros where none).
@@ -65,21 +65,18 @@ def latency_margin(
     Returns:
         (N,) margins in [0, margin_max].
     """
+    # the margins of the readings not seen are computed too (from inf ages), then dropped
     with np.errstate(invalid="ignore", over="ignore"):
         closing = np.einsum("ij,ij->i", direction, sensor_jac @ qdot)  # (N,) v_k^T J_s qdot
-    return np.array(
-        [
-            sensor_margin(ok, a, s, c, margin_max, obstacle_speed)
-            for ok, a, s, c in zip(
-                np.asarray(valid, bool).tolist(),
-                np.asarray(age, float).tolist(),
-                np.abs(direction).sum(axis=1).tolist(),
-                closing.tolist(),
-                strict=True,
-            )
-        ],
-        dtype=float,
-    )
+        m = sensor_margin(
+            np.asarray(valid, bool),
+            np.asarray(age, float),
+            np.abs(direction).sum(axis=1),
+            closing,
+            margin_max,
+            obstacle_speed,
+        )
+    return np.asarray(m, dtype=float)
 
 
 class LatencyMargin:
