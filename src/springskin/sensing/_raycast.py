@@ -417,10 +417,11 @@ def tof_tick(
             latency, timeout, reach, min_range, noise, noise_rel, dropout, mask_tol, offset,
             bias, bias_slope) and ``ipar`` = (seed, self_mask, ring size).
         state: the schedule and the held readings, updated in place: ``(start, delay,
-            frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay, slot_dist,
-            slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-            work, cand)``; ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
-            (:class:`.schedule.FrameSchedule`), ``next_entry`` each sensor's first entry not
+            frame, count, base, next_entry, last_cast, slot_frame, slot_t, slot_delay,
+            slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone,
+            held_zones, work, cand)``; ``start``, ``delay``, ``frame``, ``count`` and ``base``
+            are the delivered frames (:class:`.schedule.FrameSchedule`: entry e of sensor k
+            is column ``e - base[k]``), ``next_entry`` each sensor's first entry not
             yet started; ``last_cast``, ``slot_frame`` and ``held_frame`` count entries of
             that table; ``held`` is (N, 3): the held reading's sample time, distance and
             validity.
@@ -431,9 +432,9 @@ def tof_tick(
     """
     ids, kinds, sizes, rbound, is_self, rays, ray_zone, axes, fpar, ipar = consts
     (
-        start, delay, frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay,
-        slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-        work, cand,
+        start, delay, frame, count, base, next_entry, last_cast, slot_frame, slot_t,
+        slot_delay, slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone,
+        held_zones, work, cand,
     ) = state  # fmt: skip
     distance, direction, valid, age = out
     period, timeout = fpar[0], fpar[2]
@@ -448,8 +449,9 @@ def tof_tick(
     for k in range(positions.shape[0]):
         # the newest delivered frame whose start has come
         e = next_entry[k]
+        b = base[k]
         started = -1
-        while e < count[k] and start[k, e] <= late:
+        while e - b < count[k] and start[k, e - b] <= late:
             started = e
             e += 1
         next_entry[k] = e
@@ -461,11 +463,11 @@ def tof_tick(
             s = started % ring
             d, z, ok = zone_reading(
                 other, own, mask, tol, min_range, reach, noise, noise_rel, dropout, seed, k,
-                frame[k, started], slot_zones[k, s], bias, bias_slope,
+                frame[k, started - b], slot_zones[k, s], bias, bias_slope,
             )  # fmt: skip
             slot_frame[k, s] = started
             slot_t[k, s] = t
-            slot_delay[k, s] = delay[k, started]
+            slot_delay[k, s] = delay[k, started - b]
             slot_dist[k, s] = d
             slot_zone[k, s] = z
             slot_valid[k, s] = ok

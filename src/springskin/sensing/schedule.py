@@ -32,6 +32,18 @@ is ready is overwritten and never reaches the controller. A frame reaches the co
 when its read ends. With one sensor per bus and ``read_s`` below a period, every frame
 arrives ``budget_s + read_s`` after it sampled; five VL53L5CX in 8x8 mode on one bus, each
 read 19 ms, share the bus at about :math:`1/(5 \cdot 0.019) \approx 10.5` Hz each.
+
+A run as long as one likes. The clocks and the bus are sequential: a frame's start needs the
+previous one's, a read needs the bus's state when it is free. :class:`FrameStream` keeps just
+that state at the cut (each clock's generator, its last start and its wander so far; each
+bus's turn, when it is free and each sensor's first frame not yet read) and produces the
+frames in order, a stretch at a time: a bus read is made only once every sensor on the bus has
+a frame ready later than it, so it is the read a table reaching to infinity would have. A read
+ends less than :func:`max_delay` after its frame started, so every frame starting that long
+before the reads made so far is settled. :class:`RollingSchedule` is the window the simulator
+ticks through: the frames not yet started, extended a stretch (:data:`CHUNK_S`) before they
+run out, the ones already cast dropped. Its size and the work of each extension stay the same
+however long the run, and its frames are :func:`frame_schedule`'s, bit for bit.
 """
 
 from __future__ import annotations
@@ -43,27 +55,44 @@ import numpy as np
 
 from springskin.sensing.tof import ToFSpec
 
-__all__ = ["FrameSchedule", "clock_rates", "frame_schedule", "max_age", "max_delay"]
+__all__ = [
+    "CHUNK_S",
+    "FrameSchedule",
+    "FrameStream",
+    "RollingSchedule",
+    "clock_rates",
+    "frame_schedule",
+    "max_age",
+    "max_delay",
+]
 
 #: The stream of the phases (the seed's first draw, as before clocks were modelled).
 _PHASE_STREAM = 0x70F
 #: The stream of the clock errors and the period wander.
 _CLOCK_STREAM = 0xC10C
+#: The stretch of time a :class:`RollingSchedule` adds at a time [s] (at least 16 periods).
+CHUNK_S = 1.0
 
 
 @dataclass(frozen=True)
 class FrameSchedule:
     """The frames N sensors deliver up to a horizon, per sensor in order.
 
+    Row k holds sensor k's delivered frames from its entry ``base[k]`` on (entry e: its e-th
+    delivered frame, counted from the start of the run): :func:`frame_schedule` from the first
+    (``base`` 0), a :class:`RollingSchedule` from the first not yet cast.
+
     Attributes:
         start: (N, M) sample time of each delivered frame [s] (inf past ``count``).
         delay: (N, M) time from its sample to its arrival at the controller [s].
         frame: (N, M) the frame's index j in its sensor's sequence (frames lost on the bus
             leave gaps; -1 past ``count``).
-        count: (N,) delivered frames per sensor within the horizon.
+        count: (N,) delivered frames per sensor in the table (its entries ``base[k]`` to
+            ``base[k] + count[k] - 1``).
         horizon: every frame that starts at or before this time is in the table [s].
         phase: (N,) each sensor's first frame start [s].
         rate_hz: (N,) each sensor's mean rate, ``rate_hz / (1 + ...)`` without the wander.
+        base: (N,) the entry of each row's first column (zeros when None is given).
     """
 
     start: np.ndarray
@@ -73,6 +102,11 @@ class FrameSchedule:
     horizon: float
     phase: np.ndarray
     rate_hz: np.ndarray
+    base: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.base is None:
+            object.__setattr__(self, "base", np.zeros(self.count.size, np.int64))
 
 
 def _phases(spec: ToFSpec, n: int, seed: int) -> np.ndarray:
@@ -110,57 +144,207 @@ def max_age(spec: ToFSpec) -> float:
     return max_delay(spec) + spec.period_s * slow + spec.bus_size * spec.read_s
 
 
-def _frame_starts(
-    spec: ToFSpec, phase: float, clock: float, k: int, seed: int, until: float
-) -> np.ndarray:
-    """Frame start times of one sensor up to ``until`` (the first past it included)."""
-    period = spec.period_s / clock
-    count = int(math.ceil((until - phase) / (period * (1.0 - spec.clock_drift)))) + 2
-    count = max(count, 2)
-    j = np.arange(count, dtype=float)
-    if spec.clock_drift == 0.0:
-        return phase + j * period
-    rng = np.random.default_rng(np.random.SeedSequence([seed, _CLOCK_STREAM, k]))
-    wander = rng.uniform(-spec.clock_drift, spec.clock_drift, count - 1)
-    offset = np.concatenate([[0.0], np.cumsum(wander)])
-    return phase + (j + offset) * period
+def _buses(spec: ToFSpec, n: int) -> list[range]:
+    """The sensors of each bus, in skin order, ``spec.bus_size`` to a bus."""
+    return [range(b0, min(n, b0 + spec.bus_size)) for b0 in range(0, n, spec.bus_size)]
 
 
-def _read_bus(ready: list[np.ndarray], read_s: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The reads of one bus: per sensor, the frames read (indices) and when each read ends.
+class FrameStream:
+    """The frames ``n`` sensors of ``spec`` deliver, produced in order, a stretch at a time.
 
-    ``ready[i]`` holds the ready times of sensor i's frames, increasing. The host polls the
-    sensors in turn: when the bus is free it reads the next sensor in order after the last
-    one read that has a frame ready (its newest), or, when none has, the first to get one.
+    The state kept between stretches is the state at the cut, not the frames before it: per
+    sensor its clock's generator, the number of frame starts drawn and the wander summed so
+    far, and the starts from its first frame not yet read on (a few periods); per bus the
+    sensor read last and when the bus is free again. So :meth:`advance` costs the frames it
+    adds, whenever it is called, and the state stays the same size.
+
+    Args:
+        spec: the sensor model (its clock, budget, bus).
+        n: sensors, assigned to buses in order, ``spec.bus_size`` to a bus.
+        seed: the seed of the phases, the clock errors and the wander.
+
+    Attributes:
+        phase: (N,) each sensor's first frame start [s].
+        rate_hz: (N,) each sensor's mean rate [Hz].
+        settled: every delivered frame starting at or before this time has been produced [s].
     """
-    n = len(ready)
-    if n == 1 and (ready[0].size < 2 or np.diff(ready[0]).min() >= read_s):
-        # alone on a bus that keeps up: every frame is read as soon as it is ready
-        return [(np.arange(ready[0].size), ready[0] + read_s)]
-    out: list[tuple[list[int], list[float]]] = [([], []) for _ in range(n)]
-    size = [r.size for r in ready]
-    nxt = [0] * n  # each sensor's first frame neither read nor overwritten
-    free = -math.inf
-    last = n - 1
-    while True:
-        waiting = [i for i in range(n) if nxt[i] < size[i]]
-        if not waiting:
-            break
-        t = free
-        now = [i for i in waiting if ready[i][nxt[i]] <= t]
-        if not now:
-            t = min(float(ready[i][nxt[i]]) for i in waiting)
-            now = [i for i in waiting if ready[i][nxt[i]] <= t]
-        i = min(now, key=lambda x: (x - last - 1) % n)  # the next in turn
-        r, j = ready[i], nxt[i]
-        while j + 1 < size[i] and r[j + 1] <= t:
-            j += 1  # the older frames were overwritten
-        free = t + read_s
-        out[i][0].append(j)
-        out[i][1].append(free)
-        nxt[i] = j + 1
-        last = i
-    return [(np.array(f, np.int64), np.array(e, float)) for f, e in out]
+
+    def __init__(self, spec: ToFSpec, n: int, seed: int) -> None:
+        self.spec = spec
+        self.n = int(n)
+        self.seed = int(seed)
+        self.phase = _phases(spec, self.n, self.seed)
+        self.clock = clock_rates(spec, self.n, self.seed)
+        self.rate_hz = spec.rate_hz * self.clock
+        self._rng = (
+            [
+                np.random.default_rng(np.random.SeedSequence([self.seed, _CLOCK_STREAM, k]))
+                for k in range(self.n)
+            ]
+            if spec.clock_drift != 0.0
+            else None
+        )
+        self._made = [0] * self.n  # frame starts drawn per sensor
+        self._wander = [0.0] * self.n  # the wander summed up to the last start drawn
+        self._j0 = [0] * self.n  # the frame index of each buffer's first entry
+        self._start = [np.zeros(0) for _ in range(self.n)]  # starts from _j0 on
+        self._ready = [np.zeros(0) for _ in range(self.n)]  # ready times (one fewer)
+        self._buses = _buses(spec, self.n)
+        self._free = [-math.inf] * len(self._buses)  # when each bus is free again
+        self._last = [len(b) - 1 for b in self._buses]  # the member read last
+        self._next = [0] * self.n  # each sensor's first frame neither read nor overwritten
+        self.settled = -math.inf
+
+    def __repr__(self) -> str:
+        return (
+            f"FrameStream(kind={self.spec.kind!r}, n={self.n}, seed={self.seed}, "
+            f"settled={self.settled:.6g})"
+        )
+
+    def buffered(self) -> int:
+        """The frame starts held in the state, all sensors together (it does not grow)."""
+        return sum(s.size for s in self._start)
+
+    def _draw(self, k: int, until: float) -> None:
+        """Draw sensor k's frame starts until a frame is ready at or after ``until``."""
+        spec = self.spec
+        period = spec.period_s / self.clock[k]
+        while self._ready[k].size == 0 or self._ready[k][-1] < until:
+            a = self._made[k]
+            last = self._start[k][-1] if self._start[k].size else self.phase[k]
+            m = max(int(math.ceil((until - last) / (period * (1.0 - spec.clock_drift)))) + 2, 16)
+            j = np.arange(a, a + m, dtype=float)
+            if self._rng is None:
+                new = self.phase[k] + j * period
+            else:
+                rng, d = self._rng[k], spec.clock_drift
+                if a == 0:  # the first start has no wander
+                    offset = np.concatenate([[0.0], np.cumsum(rng.uniform(-d, d, m - 1))])
+                else:  # the running sum carried on, term by term
+                    w = rng.uniform(-d, d, m)
+                    offset = np.cumsum(np.concatenate([[self._wander[k]], w]))[1:]
+                self._wander[k] = float(offset[-1])
+                new = self.phase[k] + (j + offset) * period
+            self._made[k] = a + m
+            s = np.concatenate([self._start[k], new])
+            self._start[k] = s
+            # a frame is ready its budget after it started, on the sensor's own clock
+            self._ready[k] = s[:-1] + spec.budget_s * (s[1:] - s[:-1]) * spec.rate_hz
+
+    def _read(self, b: int, out: list[tuple[list, list, list]]) -> float:
+        """Make bus b's reads that every member's drawn frames decide; returns their limit.
+
+        The host polls the sensors in turn: when the bus is free it reads the next sensor in
+        order after the last one read that has a frame ready (its newest), or, when none has,
+        the first to get one. A read at time t is made only when every member has a frame
+        ready after t drawn, so no frame still to be drawn could change it.
+        """
+        read_s = self.spec.read_s
+        members = self._buses[b]
+        nb = len(members)
+        ready = [self._ready[k] for k in members]
+        start = [self._start[k] for k in members]
+        j0 = [self._j0[k] for k in members]
+        nxt = [self._next[k] for k in members]
+        limit = min(float(r[-1]) for r in ready)
+        free, last = self._free[b], self._last[b]
+        if nb == 1:
+            r = ready[0][nxt[0] - j0[0] :]
+            if r.size >= 2 and r[0] >= free and (r[1:] - r[:-1]).min() >= read_s:
+                # alone on a bus that keeps up: every frame is read as soon as it is ready
+                j = np.arange(nxt[0], j0[0] + ready[0].size - 1)
+                s = start[0][j - j0[0]]
+                end = r[:-1] + read_s
+                o = out[members[0]]
+                o[0].append(j)
+                o[1].append(s)
+                o[2].append(end - s)
+                self._free[b] = float(end[-1])
+                self._last[b] = 0
+                self._next[members[0]] = int(j[-1]) + 1
+                return limit
+        got: list[tuple[list[int], list[float], list[float]]] = [([], [], []) for _ in range(nb)]
+        while True:
+            head = [float(ready[i][nxt[i] - j0[i]]) for i in range(nb)]
+            t = free
+            now = [i for i in range(nb) if head[i] <= t]
+            if not now:
+                t = min(head)
+                now = [i for i in range(nb) if head[i] <= t]
+            if t >= limit:
+                break  # a frame not yet drawn may be ready by then
+            i = min(now, key=lambda x: (x - last - 1) % nb)  # the next in turn
+            r, j = ready[i], nxt[i] - j0[i]
+            while r[j + 1] <= t:
+                j += 1  # the older frames were overwritten
+            free = t + read_s
+            s = start[i][j]
+            got[i][0].append(j0[i] + j)
+            got[i][1].append(s)
+            got[i][2].append(free - s)
+            nxt[i] = j0[i] + j + 1
+            last = i
+        for i, k in enumerate(members):
+            if got[i][0]:
+                out[k][0].append(np.array(got[i][0], np.int64))
+                out[k][1].append(np.array(got[i][1], float))
+                out[k][2].append(np.array(got[i][2], float))
+            self._next[k] = nxt[i]
+        self._free[b], self._last[b] = free, last
+        return limit
+
+    def advance(self, until: float) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Produce the delivered frames up to ``until`` at least (``settled >= until`` after).
+
+        Returns:
+            Per sensor the frames produced by this call, in order: their index j in the
+            sensor's sequence, their sample time [s] and their delay to the controller [s].
+        """
+        spec = self.spec
+        # a frame starting at `until` is read, if at all, within max_delay of its start
+        need = until + max_delay(spec) + spec.bus_size * spec.read_s + spec.period_s
+        out: list[tuple[list, list, list]] = [([], [], []) for _ in range(self.n)]
+        settled = math.inf
+        for b, members in enumerate(self._buses):
+            for k in members:
+                self._draw(k, need)
+            limit = self._read(b, out)
+            settled = min(settled, limit - max_delay(spec) - spec.period_s)
+            for k in members:  # drop the frames read or overwritten
+                cut = self._next[k] - self._j0[k]
+                self._start[k] = self._start[k][cut:]
+                self._ready[k] = self._ready[k][cut:]
+                self._j0[k] = self._next[k]
+        self.settled = max(self.settled, float(until) if settled == math.inf else settled)
+        empty = (np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
+        return [
+            (np.concatenate(j), np.concatenate(s), np.concatenate(d)) if j else empty
+            for j, s, d in out
+        ]
+
+
+def _table(
+    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
+    horizon: float,
+    stream: FrameStream,
+    base: np.ndarray,
+) -> FrameSchedule:
+    """A :class:`FrameSchedule` of per-sensor (frame, start, delay) rows."""
+    n = len(rows)
+    width = max((f.size for f, _, _ in rows), default=0)
+    start = np.full((n, width), np.inf)
+    delay = np.zeros((n, width))
+    frame = np.full((n, width), -1, np.int64)
+    count = np.zeros(n, np.int64)
+    for k, (f, s, d) in enumerate(rows):
+        c = f.size
+        count[k] = c
+        start[k, :c] = s
+        delay[k, :c] = d
+        frame[k, :c] = f
+    return FrameSchedule(
+        start, delay, frame, count, float(horizon), stream.phase, stream.rate_hz, base
+    )
 
 
 def frame_schedule(spec: ToFSpec, n: int, seed: int, horizon: float) -> FrameSchedule:
@@ -174,38 +358,73 @@ def frame_schedule(spec: ToFSpec, n: int, seed: int, horizon: float) -> FrameSch
 
     Returns:
         The schedule; the same (seed, spec, n) give the same frames for any horizon that
-        covers them.
+        covers them (and a :class:`RollingSchedule` gives them too).
     """
-    phase = _phases(spec, n, seed)
-    clock = clock_rates(spec, n, seed)
-    # frames starting past the horizon can delay no frame within it by more than this
-    until = horizon + max_delay(spec) + spec.bus_size * spec.read_s + spec.period_s
-    starts = [_frame_starts(spec, phase[k], clock[k], k, seed, until) for k in range(n)]
-    ready = []
-    for k in range(n):
-        s = starts[k]
-        span = np.diff(s, append=s[-1] + spec.period_s / clock[k])
-        ready.append(s + spec.budget_s * span * spec.rate_hz)  # the budget on its own clock
-    per: list[tuple[np.ndarray, np.ndarray]] = [(np.zeros(0, np.int64), np.zeros(0))] * n
-    for b0 in range(0, n, spec.bus_size):
-        members = list(range(b0, min(n, b0 + spec.bus_size)))
-        reads = _read_bus([ready[k] for k in members], spec.read_s)
-        for k, r in zip(members, reads, strict=True):
-            per[k] = r
-    kept = []
-    for k in range(n):
-        j, end = per[k]
-        keep = starts[k][j] <= horizon
-        kept.append((j[keep], end[keep]))
-    width = max((j.size for j, _ in kept), default=0)
-    start = np.full((n, width), np.inf)
-    delay = np.zeros((n, width))
-    frame = np.full((n, width), -1, np.int64)
-    count = np.zeros(n, np.int64)
-    for k, (j, end) in enumerate(kept):
-        c = j.size
-        count[k] = c
-        start[k, :c] = starts[k][j]
-        delay[k, :c] = end - starts[k][j]
-        frame[k, :c] = j
-    return FrameSchedule(start, delay, frame, count, float(horizon), phase, spec.rate_hz * clock)
+    stream = FrameStream(spec, n, seed)
+    rows = []
+    for f, s, d in stream.advance(float(horizon)):
+        keep = s <= horizon
+        rows.append((f[keep], s[keep], d[keep]))
+    return _table(rows, horizon, stream, np.zeros(int(n), np.int64))
+
+
+class RollingSchedule:
+    """The frames still to come, as a :class:`FrameSchedule` window that does not grow.
+
+    :attr:`table` holds, per sensor, its delivered frames from the first one the simulator
+    still needs on, up to at least :attr:`table.horizon <FrameSchedule.horizon>`; each entry
+    keeps its index in the whole run (``base``), so the tick's counters go on across
+    extensions. :meth:`extend` drops the entries before the ones still needed and adds a
+    stretch of ``chunk_s``: the table's width stays within the frames of that stretch and
+    the few pending, and an extension's work is the stretch's frames, however long the run.
+
+    Args:
+        spec: the sensor model.
+        n: sensors.
+        seed: the seed of the phases, the clock errors and the wander.
+        chunk_s: the stretch added by an extension [s] (at least 16 frame periods).
+    """
+
+    def __init__(self, spec: ToFSpec, n: int, seed: int, chunk_s: float = CHUNK_S) -> None:
+        self.stream = FrameStream(spec, n, seed)
+        self.chunk_s = max(float(chunk_s), 16.0 * spec.period_s)
+        self.extensions = 0
+        empty = (np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
+        self.table = _table([empty] * self.stream.n, 0.0, self.stream, np.zeros(n, np.int64))
+        self._add(self.chunk_s, self.table.base)
+
+    def __repr__(self) -> str:
+        sc = self.table
+        return (
+            f"RollingSchedule(n={self.stream.n}, chunk_s={self.chunk_s:g}, "
+            f"horizon={sc.horizon:.6g}, width={sc.start.shape[1]}, "
+            f"extensions={self.extensions})"
+        )
+
+    def extend(self, t: float, keep_from: np.ndarray) -> FrameSchedule:
+        """Cover time ``t`` and a stretch after it; returns the new :attr:`table`.
+
+        Args:
+            t: the table is to hold every frame starting up to ``t`` [s] (and ``chunk_s`` more).
+            keep_from: (N,) per sensor the first entry still needed (the earlier ones are
+                dropped); at most each row's end.
+        """
+        keep = np.maximum(np.asarray(keep_from, np.int64), self.table.base)
+        self._add(max(float(t), self.table.horizon) + self.chunk_s, keep)
+        self.extensions += 1
+        return self.table
+
+    def _add(self, horizon: float, keep: np.ndarray) -> None:
+        sc = self.table
+        new = self.stream.advance(horizon)
+        rows = []
+        for k, (f, s, d) in enumerate(new):
+            lo, hi = int(keep[k] - sc.base[k]), int(sc.count[k])
+            rows.append(
+                (
+                    np.concatenate([sc.frame[k, lo:hi], f]),
+                    np.concatenate([sc.start[k, lo:hi], s]),
+                    np.concatenate([sc.delay[k, lo:hi], d]),
+                )
+            )
+        self.table = _table(rows, horizon, self.stream, keep.copy())

@@ -52,7 +52,7 @@ from springskin.control.memory import ZoneFrames
 from springskin.errors import SpringskinError
 from springskin.sensing.geometry import PRIMITIVE_TYPES
 from springskin.sensing.proximity import ProximitySensors
-from springskin.sensing.schedule import frame_schedule, max_delay
+from springskin.sensing.schedule import RollingSchedule, max_delay
 from springskin.sensing.tof import SENSOR_KINDS, TOF_KINDS, ToFSpec, tof_spec
 
 __all__ = [
@@ -72,8 +72,6 @@ __all__ = [
 #: distances are counted from the sensor point.
 RAY_OFFSET = 1e-6
 _M64 = (1 << 64) - 1
-#: The schedule's first horizon [s]; it grows (doubling) as a run goes on.
-_HORIZON = 10.0
 
 
 @dataclass(slots=True)
@@ -348,7 +346,8 @@ class ToFSensors:
     def reset(self) -> None:
         """Restart the schedule: no frame cast, no reading held (the phases stay)."""
         n, q, z = self.n, self.ring, self.n_zones
-        self.schedule = frame_schedule(self.spec, n, self.seed, _HORIZON)
+        self.rolling = RollingSchedule(self.spec, n, self.seed)
+        self.schedule = self.rolling.table
         self.phase = self.schedule.phase
         self.next_entry = np.zeros(n, np.int64)
         self.last_cast = np.full(n, -1, np.int64)
@@ -370,19 +369,18 @@ class ToFSensors:
         self.casts = 0
 
     def _pack(self) -> None:
-        """The compiled tick's state record (again after the schedule grew)."""
+        """The compiled tick's state record (again after the schedule rolled on)."""
         sc = self.schedule
         self._state = (
-            sc.start, sc.delay, sc.frame, sc.count, self.next_entry, self.last_cast,
+            sc.start, sc.delay, sc.frame, sc.count, sc.base, self.next_entry, self.last_cast,
             self.slot_frame, self.slot_t, self.slot_delay, self.slot_dist, self.slot_zone,
             self.slot_valid, self.slot_zones, self.held, self.held_frame, self.held_zone,
             self.held_zones, self._work, self._cand,
         )  # fmt: skip
 
     def _extend(self, t: float) -> None:
-        """Grow the schedule to cover ``t`` (the frames already in it stay the same)."""
-        horizon = max(2.0 * self.schedule.horizon, float(t) + _HORIZON)
-        self.schedule = frame_schedule(self.spec, self.n, self.seed, horizon)
+        """Roll the schedule on to cover ``t``: the entries already started are dropped."""
+        self.schedule = self.rolling.extend(t, self.next_entry)
         self._pack()
 
     def zone_distances(self) -> np.ndarray:
@@ -438,7 +436,7 @@ class ToFSensors:
                 f"and {normals.shape}"
             )
         n = self.n
-        if t > self.schedule.horizon:
+        if t + 1e-9 * self.spec.period_s > self.schedule.horizon:  # the tick's tolerance
             self._extend(t)
         out = SensorReading(np.empty(n), np.empty((n, 3)), np.empty(n, np.bool_), np.empty(n))
         self._tick(float(t), data, positions, normals, out)
@@ -538,29 +536,29 @@ class ToFSensors:
         """:meth:`read` in numpy and MuJoCo calls (the reference of the compiled tick).
 
         Per sensor: the delivered frame that started last (the schedule's entry whose start has
-        come, the newest if several) is cast if it was not yet, into slot ``entry % ring``,
-        sampled at this tick's time; every cast entry whose delay has passed since it was
-        sampled becomes, in order, the held reading; the held reading is reported with its age
-        and fails past the timeout.
+        come, the newest if several; entry e is column ``e - base`` of the rolling table) is
+        cast if it was not yet, into slot ``entry % ring``, sampled at this tick's time; every
+        cast entry whose delay has passed since it was sampled becomes, in order, the held
+        reading; the held reading is reported with its age and fails past the timeout.
         """
         s = self.spec
         timeout = s.timeout
         sc = self.schedule
         tol = 1e-9 * s.period_s
         for k in range(self.n):
-            e, last = int(self.next_entry[k]), -1
-            while e < sc.count[k] and sc.start[k, e] <= t + tol:
+            e, last, b = int(self.next_entry[k]), -1, int(sc.base[k])
+            while e - b < sc.count[k] and sc.start[k, e - b] <= t + tol:
                 last, e = e, e + 1
             self.next_entry[k] = e
             if last < 0:
                 continue
-            f = int(sc.frame[k, last])
+            f = int(sc.frame[k, last - b])
             other, own = self._cast_numpy(data, positions[k], normals[k])
             zones, d, z, ok = self._zones_numpy(other, own, int(k), f)
             slot = last % self.ring
             self.slot_frame[k, slot] = last
             self.slot_t[k, slot] = t
-            self.slot_delay[k, slot] = sc.delay[k, last]
+            self.slot_delay[k, slot] = sc.delay[k, last - b]
             self.slot_dist[k, slot] = d
             self.slot_zone[k, slot] = z
             self.slot_valid[k, slot] = ok
