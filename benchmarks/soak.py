@@ -102,6 +102,25 @@ def _rss_mb() -> float:
     return float("nan")  # pragma: no cover - not Linux
 
 
+def _commit() -> str:
+    """The commit measured (``+`` when the tree had changes), or ``?`` outside a checkout."""
+    import subprocess
+
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+    except OSError:  # pragma: no cover - no git
+        return "?"
+    return (head + ("+" if dirty else "")) or "?"
+
+
 def _digest(d) -> str:
     return hashlib.sha256(d.qpos.tobytes() + d.qvel.tobytes()).hexdigest()[:16]
 
@@ -124,6 +143,7 @@ def soak(minutes: float, seed: int, progress=None) -> tuple[list[dict], list[str
                 "rss_mb": _rss_mb(),
                 "tick_median_us": float(np.median(b.tick_ns)) / 1e3,
                 "tick_p99_us": float(np.percentile(b.tick_ns, 99)) / 1e3,
+                "tick_max_us": float(np.max(b.tick_ns)) / 1e3,
                 "step_p99_us": float(np.percentile(b.step_ns[0], 99)) / 1e3,
                 "min_clearance_m": float(np.nanmin(c)) if np.isfinite(c).any() else None,
                 "collisions": b.collisions[0],
@@ -278,7 +298,8 @@ def main() -> None:
     ) as p:
         _, again = soak(rep, a.seed, p)
     same = again == digests[: len(again)]
-    data = {"minutes": a.minutes, "seed": a.seed, "blocks": rows, "digests": digests}
+    data = {"minutes": a.minutes, "seed": a.seed, "commit": _commit(), "blocks": rows}
+    data["digests"] = digests
     from springskin.bench.timing import environment
 
     data["summary"] = summarise(rows, same, rep)
