@@ -190,8 +190,91 @@ def summarise(rows: list[dict], same: bool, repeat_minutes: float) -> dict:
     }
 
 
+def command(data: dict) -> str:
+    """The command that made the JSON."""
+    s = data["summary"]
+    return (
+        f"python benchmarks/soak.py --minutes {data['minutes']:g} "
+        f"--repeat-minutes {s['repeat_minutes']:g} --seed {data['seed']} "
+        "--json docs/soak.json --plot docs/soak.png"
+    )
+
+
+def _tenths(rows: list[dict], key: str) -> list[float]:
+    """The median of ``key`` over each tenth of the blocks."""
+    parts = np.array_split(np.array([r[key] for r in rows], float), min(10, len(rows)))
+    return [float(np.median(x)) for x in parts]
+
+
+def _steps(rows: list[dict], mb: float = 2.0) -> list[tuple[float, float]]:
+    """``(t, rise)``: the blocks after the first tenth whose resident memory rose by ``mb``+."""
+    first = max(1, len(rows) // 10)
+    rss = [r["rss_mb"] for r in rows]
+    return [
+        (rows[i]["t_s"], rss[i] - rss[i - 1])
+        for i in range(first, len(rows))
+        if rss[i] - rss[i - 1] >= mb
+    ]
+
+
+def findings(data: dict) -> str:
+    """What the run shows, in words, from the JSON."""
+    s, rows = data["summary"], data["blocks"]
+    minutes = s["simulated_s"] / 60
+    mc = s["min_clearance_m"]
+    same = s["same_with_same_seed"]
+    out = [
+        f"Run as `{command(data)}` on commit `{data.get('commit', '?')}`: {minutes:g} min of "
+        f"simulated time ({s['ticks']:,} ticks), {s['wall_s'] / 60:.1f} min of wall time.",
+        "",
+        f"- **{'No drift' if same else 'DRIFT'}, {s['nonfinite']} non-finite commands, "
+        f"{s['collisions']} collisions.** The same seed gives "
+        + (
+            "the same state at every 10 s block, bit for bit,"
+            if same
+            else "a DIFFERENT state at some block"
+        )
+        + f" for the {s['repeat_minutes']:g} min run twice; the joint state was "
+        f"{'finite throughout' if s['finite_state'] else 'NOT finite at some block'}; "
+        + ("no obstacle came within reach" if mc is None else f"the closest pass {mc:.3f} m")
+        + f" ({s['self_collisions']} self-collisions).",
+    ]
+    steps = _steps(rows)
+    big = max(steps, key=lambda x: x[1]) if steps else None
+    out.append(
+        f"- **Resident memory {s['rss_start_mb']:.0f} MB after the first tenth, "
+        f"{s['rss_end_mb']:.0f} MB at the end ({s['rss_growth_mb']:+.1f} MB).** "
+        + (
+            "No block after the first tenth added 2 MB or more"
+            if big is None
+            else f"{len(steps)} block(s) after the first tenth added 2 MB or more, the "
+            f"largest {big[1]:.1f} MB at {big[0]:.0f} s"
+        )
+        + "; per tenth (median of its blocks): "
+        + " → ".join(f"{x:.0f}" for x in _tenths(rows, "rss_mb"))
+        + " MB."
+    )
+    slow = max(rows, key=lambda r: r.get("tick_max_us", r["tick_p99_us"]))
+    load = data.get("env", {}).get("load_average")
+    out.append(
+        "- **Tick times** (wall times on a machine shared with other jobs"
+        + ("" if load is None else f", load average {load[0]:.1f} at the end")
+        + "; read the trend, not the level): the whole tick's p99 per 10 s, median over each "
+        "tenth of the run: "
+        + " → ".join(f"{x:.0f}" for x in _tenths(rows, "tick_p99_us"))
+        + f" µs; the median tick {s['tick_median_us']:.0f} µs"
+        + (
+            f"; the slowest tick {slow['tick_max_us'] / 1e3:.1f} ms, in the block ending at "
+            f"{slow['t_s']:.0f} s."
+            if "tick_max_us" in slow
+            else "."
+        )
+    )
+    return "\n".join(out)
+
+
 def table(data: dict) -> str:
-    """The page's table."""
+    """The page's table, then what it shows (both from the JSON)."""
     s = data["summary"]
     mc = s["min_clearance_m"]
     rows = [
@@ -222,7 +305,7 @@ def table(data: dict) -> str:
     ]
     lines = ["| figure | measured |", "|---|---|"]
     lines += [f"| {a} | {b} |" for a, b in rows]
-    return "\n".join(lines)
+    return "\n".join(lines) + "\n\n" + findings(data)
 
 
 def plot(data: dict, path: Path) -> None:
@@ -262,17 +345,25 @@ def summary_line(data: dict) -> str:
     )
 
 
-def write_page(data: dict) -> None:
-    """Regenerate docs/soak.md's table and the README's short form between their markers."""
-    short = (
+def readme(data: dict) -> str:
+    """The README's lines on the soak."""
+    m = data["summary"]["simulated_s"] / 60
+    return (
+        f"{m:g} min of simulated time at 1 kHz with moving obstacles, the 8x8 zones and the "
+        "memory, watched for growth, slow ticks, non-finite values and drift "
+        f"(`{command(data)}`; [Long runs](docs/soak.md)):\n\n"
         "| soak | resident memory after the first tenth | tick p99, first → last tenth | "
         "collisions | non-finite | same seed, same run |\n|---|---|---|---|---|---|\n"
         + summary_line(data)
     )
+
+
+def write_page(data: dict) -> None:
+    """Regenerate docs/soak.md's table and the README's lines between their markers."""
     from springskin.bench.doctable import write_block
 
     write_block(PAGE, BEGIN, END, table(data))
-    write_block(README, README_BEGIN, README_END, short)
+    write_block(README, README_BEGIN, README_END, readme(data))
 
 
 def main() -> None:
@@ -287,6 +378,7 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--plot", type=Path, default=None)
     a = ap.parse_args()
+    commit = _commit()  # the code measured, before the run (the tree may change during it)
     console = Console(stderr=True)
     with phase(
         console, f"soak, {a.minutes:g} min", total=int(a.minutes * 60000), unit="ticks"
@@ -298,7 +390,7 @@ def main() -> None:
     ) as p:
         _, again = soak(rep, a.seed, p)
     same = again == digests[: len(again)]
-    data = {"minutes": a.minutes, "seed": a.seed, "commit": _commit(), "blocks": rows}
+    data = {"minutes": a.minutes, "seed": a.seed, "commit": commit, "blocks": rows}
     data["digests"] = digests
     from springskin.bench.timing import environment
 
