@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import time
 from pathlib import Path
 
@@ -125,8 +126,13 @@ def _digest(d) -> str:
     return hashlib.sha256(d.qpos.tobytes() + d.qvel.tobytes()).hexdigest()[:16]
 
 
-def soak(minutes: float, seed: int, progress=None) -> tuple[list[dict], list[str]]:
-    """Run the soak; returns a row per block and the state digest at each block's end."""
+def soak(
+    minutes: float, seed: int, progress=None, wall_limit_s: float = math.inf
+) -> tuple[list[dict], list[str]]:
+    """Run the soak; returns a row per block and the state digest at each block's end.
+
+    It stops after the block during which ``wall_limit_s`` of wall time passed.
+    """
     from springskin.sim.runner import Simulation
 
     scn = scenario(minutes, seed)
@@ -156,6 +162,8 @@ def soak(minutes: float, seed: int, progress=None) -> tuple[list[dict], list[str
         digests.append(_digest(d))
         if progress is not None:
             progress(b.first + b.ticks, sim_ticks(scn))
+        if rows[-1]["wall_s"] > wall_limit_s:
+            break
     return rows, digests
 
 
@@ -193,10 +201,12 @@ def summarise(rows: list[dict], same: bool, repeat_minutes: float) -> dict:
 def command(data: dict) -> str:
     """The command that made the JSON."""
     s = data["summary"]
+    limit = data.get("wall_limit_min")
     return (
         f"python benchmarks/soak.py --minutes {data['minutes']:g} "
         f"--repeat-minutes {s['repeat_minutes']:g} --seed {data['seed']} "
-        "--json docs/soak.json --plot docs/soak.png"
+        + ("" if limit is None else f"--wall-limit {limit:g} ")
+        + "--json docs/soak.json --plot docs/soak.png"
     )
 
 
@@ -225,7 +235,13 @@ def findings(data: dict) -> str:
     same = s["same_with_same_seed"]
     out = [
         f"Run as `{command(data)}` on commit `{data.get('commit', '?')}`: {minutes:g} min of "
-        f"simulated time ({s['ticks']:,} ticks), {s['wall_s'] / 60:.1f} min of wall time.",
+        f"simulated time ({s['ticks']:,} ticks)"
+        + (
+            f" (the wall limit stopped it before the {data['minutes']:g} min asked for)"
+            if s["simulated_s"] < 60.0 * data["minutes"] - 1.0
+            else ""
+        )
+        + f", {s['wall_s'] / 60:.1f} min of wall time.",
         "",
         f"- **{'No drift' if same else 'DRIFT'}, {s['nonfinite']} non-finite commands, "
         f"{s['collisions']} collisions.** The same seed gives "
@@ -377,13 +393,20 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--plot", type=Path, default=None)
+    ap.add_argument(
+        "--wall-limit",
+        type=float,
+        default=None,
+        help="stop the run after this many minutes of wall time (the JSON says how far it got)",
+    )
     a = ap.parse_args()
     commit = _commit()  # the code measured, before the run (the tree may change during it)
     console = Console(stderr=True)
     with phase(
         console, f"soak, {a.minutes:g} min", total=int(a.minutes * 60000), unit="ticks"
     ) as p:
-        rows, digests = soak(a.minutes, a.seed, p)
+        limit = math.inf if a.wall_limit is None else 60.0 * a.wall_limit
+        rows, digests = soak(a.minutes, a.seed, p, limit)
     rep = min(a.repeat_minutes, a.minutes)
     with phase(
         console, f"the same seed again, {rep:g} min", total=int(rep * 60000), unit="ticks"
@@ -395,6 +418,7 @@ def main() -> None:
     from springskin.bench.timing import environment
 
     data["summary"] = summarise(rows, same, rep)
+    data["wall_limit_min"] = a.wall_limit
     data["env"] = environment()
     print(table(data))
     if a.json is not None:
