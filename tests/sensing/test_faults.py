@@ -91,6 +91,26 @@ def test_ghosts_come_at_their_rate_one_frame_each():
     assert (lengths == 10).mean() > 0.7  # mostly one (0.8 of them: 0.2 is the next's chance)
 
 
+def test_empty_reads_nothing_on_every_zone_with_fresh_stamps():
+    s, out = _read(_f("empty"))
+    r = out[200]
+    assert np.isinf(r.distance[[1, 2]]).all() and r.valid[[1, 2]].all()
+    assert (r.age[[1, 2]] <= 1e-3).all()
+    assert np.isinf(s.zone_frames().zones[[1, 2]]).all()
+    assert np.isfinite(s.zone_frames().zones[[0, 3]]).all() and np.isfinite(out[50].distance).all()
+
+
+def test_ghosts_of_several_frames_last_them_whole():
+    _, out = _read(_f("ghost", rate_hz=5.0, value_m=0.05, frames=2), T=20000)
+    d = np.array([r.distance[1] for r in out[100:]])
+    ghost = d == 0.05
+    edges = np.flatnonzero(np.diff(ghost.astype(int)) != 0)
+    lengths = np.diff(edges)[::2] if ghost[0] == 0 else np.diff(edges)[1::2]
+    assert len(lengths) > 50
+    assert (lengths % 20 == 0).all()  # two frames each (10 ticks a frame), or runs of them
+    assert (lengths == 20).mean() > 0.8
+
+
 def test_sunlight_fails_about_its_share_of_frames_for_its_duration():
     _, out = _read(_f("sunlight", invalid=0.5, end_s=10.1, ghost=0.0), T=12000)
     fails = np.array([not r.valid[1] for r in out])
@@ -141,7 +161,7 @@ def _errors(tmp_path: Path, faults: str) -> list[str]:
         (
             'faults = [{ kind = "stuk", sensors = ["base_front"] }]',
             "sensor_model.faults[0].kind: unknown value 'stuk'; did you mean 'stuck'? valid: "
-            "stuck, dead, ghost, sunlight, clock, bias",
+            "stuck, dead, empty, ghost, sunlight, clock, bias",
         ),
         ('faults = [{ kind = "dead" }]', "sensor_model.faults[0]: a fault needs links or sensors"),
         (

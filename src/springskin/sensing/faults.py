@@ -17,9 +17,12 @@ Kinds and their parameters:
   ``start_s`` when unset. Its frames keep coming (fresh stamps), their zones all the held
   value.
 - ``dead``: no reading: every frame failed (``valid`` False, NaN; zones NaN).
+- ``empty``: stuck at "nothing seen": every frame valid, fresh, and no target on every zone
+  (inf), whatever is in front of it.
 - ``ghost``: crosstalk: a frame now and then (``rate_hz`` per sensor [1/s]: each frame with
   the probability ``rate_hz`` times its period) reads ``value_m`` [m] (0.05 when unset) along
-  the sensor's normal although nothing is there, for that frame.
+  the sensor's normal although nothing is there, for that frame and the next ``frames`` - 1
+  (``frames`` 1 when unset: a single-frame ghost).
 - ``sunlight``: a burst of ambient light: each frame fails with probability ``invalid``,
   else its finite distances get Gaussian noise ``noise_m`` [m], and with probability
   ``ghost`` it reads a near return uniform in [0.02, ``value_m``] (0.3 m when unset).
@@ -45,7 +48,7 @@ from springskin.errors import InvalidFile
 __all__ = ["FAULT_KINDS", "Fault", "FaultySensors", "faults_of"]
 
 #: The fault kinds of ``[[sensor_model.faults]]``.
-FAULT_KINDS = ("stuck", "dead", "ghost", "sunlight", "clock", "bias")
+FAULT_KINDS = ("stuck", "dead", "empty", "ghost", "sunlight", "clock", "bias")
 
 
 @dataclass(frozen=True)
@@ -58,12 +61,16 @@ class Fault:
     end_s: float
     value_m: float | None = None
     rate_hz: float = 2.0
+    frames: int = 1
     invalid: float = 0.5
     noise_m: float = 0.05
     ghost: float = 0.2
     drift: float = 0.0
     jump_s: float = 0.0
     bias_m: float = 0.0
+
+    #: the parameters a fault's spec may set (unset: the defaults above)
+    PARAMS = ("rate_hz", "frames", "invalid", "noise_m", "ghost", "drift", "jump_s", "bias_m")
 
 
 def faults_of(
@@ -98,11 +105,7 @@ def faults_of(
             np.int64,
         )  # fmt: skip
         end = np.inf if f.duration_s is None else f.start_s + f.duration_s
-        extra = {
-            k: getattr(f, k)
-            for k in ("rate_hz", "invalid", "noise_m", "ghost", "drift", "jump_s", "bias_m")
-            if getattr(f, k, None) is not None
-        }
+        extra = {k: getattr(f, k) for k in Fault.PARAMS if getattr(f, k, None) is not None}
         out.append(Fault(f.kind, idx, float(f.start_s), float(end), f.value_m, **extra))
     return out
 
@@ -137,6 +140,9 @@ class FaultySensors:
         self._frames: ZoneFrames | None = None
         self._zones: np.ndarray | None = None
         self._draw: dict[int, np.ndarray] = {}
+        #: per ghost fault: the frames each sensor's ghost has still to come, and whether
+        #: its frame now is one
+        self._left: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._t_last: float | None = None
         self._gap = np.zeros(0)
 
@@ -200,9 +206,25 @@ class FaultySensors:
                 d[idx], ok[idx], v[idx] = np.nan, False, 0.0
                 if zones is not None:
                     zones[idx] = np.nan
+            elif f.kind == "empty":
+                d[idx], ok[idx], v[idx] = np.inf, True, nrm[idx]
+                age[idx] = np.minimum(age[idx], 1e-3)  # fresh stamps on "nothing"
+                if zones is not None:
+                    zones[idx] = np.inf
             elif f.kind == "ghost":
                 draw = self._frame_draw(i, idx, new, lambda m: self._rng.random(m))
                 hit = draw < f.rate_hz * self._gap[idx]
+                if f.frames > 1:  # a ghost lasts its frames: a hit starts one
+                    left, on = self._left.setdefault(
+                        i, (np.zeros(idx.size, np.int64), np.zeros(idx.size, bool))
+                    )
+                    nw = new[idx]
+                    cont = nw & (left > 0)
+                    start = nw & hit & ~cont
+                    left[cont] -= 1
+                    left[start] = f.frames - 1
+                    on[nw] = (cont | start)[nw]  # between frames: as the frame was
+                    hit = on.copy()
                 near = 0.05 if f.value_m is None else f.value_m
                 self._ghost(idx[hit], near, d, v, ok, nrm, zones)
             elif f.kind == "sunlight":

@@ -626,21 +626,22 @@ class SensorGroupSpec(_Strict):
         return self
 
 
-FaultKind = Literal["stuck", "dead", "ghost", "sunlight", "clock", "bias"]
+FaultKind = Literal["stuck", "dead", "empty", "ghost", "sunlight", "clock", "bias"]
 
 
 class FaultSpec(_Strict):
     """A sensor fault put into the simulated readings (:mod:`springskin.sensing.faults`).
 
     ``kind``: ``stuck`` (repeats ``value_m``, or its reading at ``start_s``), ``dead`` (no
-    reading), ``ghost`` (a near reading ``value_m`` that is not there, ``rate_hz`` frames a
-    second), ``sunlight`` (frames fail with probability ``invalid``, else get ``noise_m`` and
+    reading), ``empty`` (stuck at "nothing seen": no target on any zone), ``ghost`` (a near
+    reading ``value_m`` that is not there, ``rate_hz`` ghosts a second, each ``frames`` frames
+    in a row), ``sunlight`` (frames fail with probability ``invalid``, else get ``noise_m`` and
     ghosts with probability ``ghost`` up to ``value_m``), ``clock`` (stamps fall behind by
     ``drift`` times the time since ``start_s`` plus ``jump_s``), ``bias`` (``bias_m`` on every
     distance). It picks sensors by ``links`` or ``sensors`` (names).
     """
 
-    kind: FaultKind = Field(description="stuck, dead, ghost, sunlight, clock or bias")
+    kind: FaultKind = Field(description="stuck, dead, empty, ghost, sunlight, clock or bias")
     links: list[str] = Field(default_factory=list, description="links whose sensors it hits")
     sensors: list[str] = Field(default_factory=list, description="sensors it hits, by name")
     start_s: float = Field(default=0.0, ge=0, le=1e6, description="when it starts [s]")
@@ -655,7 +656,10 @@ class FaultSpec(_Strict):
         "(0.05 unset); sunlight: the farthest ghost (0.3 unset) [m]",
     )
     rate_hz: float | None = Field(
-        default=None, ge=0, le=10000, description="ghost: ghost frames per second (2 unset) [1/s]"
+        default=None, ge=0, le=10000, description="ghost: ghosts per second (2 unset) [1/s]"
+    )
+    frames: int | None = Field(
+        default=None, ge=1, le=1000, description="ghost: frames in a row per ghost (1 unset)"
     )
     invalid: float | None = Field(
         default=None, ge=0, le=1, description="sunlight: probability a frame fails (0.5 unset)"
@@ -691,12 +695,13 @@ class FaultSpec(_Strict):
         own = {
             "stuck": {"value_m"},
             "dead": set(),
-            "ghost": {"value_m", "rate_hz"},
+            "empty": set(),
+            "ghost": {"value_m", "rate_hz", "frames"},
             "sunlight": {"value_m", "invalid", "noise_m", "ghost"},
             "clock": {"drift", "jump_s"},
             "bias": {"bias_m"},
         }[self.kind]
-        params = {"value_m", "rate_hz", "invalid", "noise_m", "ghost", "drift", "jump_s"}
+        params = {"value_m", "rate_hz", "frames", "invalid", "noise_m", "ghost", "drift", "jump_s"}
         stray = sorted((self.model_fields_set & (params | {"bias_m"})) - own)
         if stray:
             raise ValueError(
