@@ -264,6 +264,7 @@ class SkinController:
         if memory is not None:
             self.use_memory(memory, memory_springs, jit=jit)
         self.health_checks: SkinHealth | None = None
+        self._sensor_body: np.ndarray | None = None  # each sensor's body id (_occluders)
         if health is True:
             health = HealthParams()
         if health is not None and health is not False:
@@ -420,6 +421,8 @@ class SkinController:
                 age.__class__ is not _ndarray or age.shape != self._Nshape or age.dtype != _float
             ):
                 age = _vector("age", age, self._Nshape)
+            if self.memory is not None:  # "nothing seen" against what the memory holds
+                health.check_empty(frames, self.memory, sp.pos, sp.normal, self._occluders())
             distance, valid = health.filter(t, self._q, distance, direction, valid, age, sp.jac)
             if frames is not None and health.any_withheld:
                 buf = self._zones_buf
@@ -445,6 +448,19 @@ class SkinController:
         return self._step_checked(
             distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
         )
+
+    def _occluders(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+        """The robot's geoms as spheres for the "nothing seen" check (its masked zones)."""
+        body = self.body
+        if body is None:
+            return None
+        if self._sensor_body is None:
+            m = self.robot.model
+            self._sensor_body = np.array(
+                [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ln) for ln in self.skin.links],
+                np.int64,
+            )
+        return self.kin.data.geom_xpos[body.ids], body.rbound, body.body, self._sensor_body
 
     def _step_checked(
         self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames

@@ -86,14 +86,14 @@ def health_table(metrics: Mapping[str, Any]) -> Table | None:
     if not rows:
         return None
     table = Table(title="skin health", **COMPACT)
-    for head in ("sensor", "state", "failed", "stuck", "blind", "stale", "ghosts held"):
+    for head in ("sensor", "state", "failed", "stuck", "empty", "blind", "stale", "ghosts held"):
         table.add_column(head, justify="left" if head in ("sensor", "state") else "right")
     for h in rows:
         who = h["name"] if "robot" not in h else f"{h['robot']}/{h['name']}"
         table.add_row(
-            who, h["state"], *(str(h[k]) for k in ("failed_ticks", "stuck_ticks",
-                                                   "blind_ticks", "stale_ticks",
-                                                   "ghost_frames")),
+            who, h["state"], *(str(h.get(k, 0)) for k in ("failed_ticks", "stuck_ticks",
+                                                          "empty_ticks", "blind_ticks",
+                                                          "stale_ticks", "ghost_frames")),
         )  # fmt: skip
     return table
 

@@ -183,15 +183,17 @@ def robot_metrics(recording: Recording, run: RobotRecording) -> dict[str, Any]:
 def _unhealthy(health: Any, ticks: int) -> list[dict[str, Any]]:
     """The sensors whose health was not ok during the run.
 
-    Stuck, blind, stale or ghost-held at some tick, not ok at the end, or failed in more
-    than 1 % of the ticks (a sensor fails until its first reading, and a zone sensor's frame
-    fails now and then: those alone are not listed).
+    Stuck (at a value or at "nothing seen"), blind, stale or ghost-held at some tick, not ok
+    at the end, or failed in more than 1 % of the ticks (a sensor fails until its first
+    reading, and a zone sensor's frame fails now and then: those alone are not listed).
     """
-    counts = ("stuck_ticks", "ghost_frames", "blind_ticks", "stale_ticks")
+    counts = ("stuck_ticks", "empty_ticks", "ghost_frames", "blind_ticks", "stale_ticks")
     return [
         dict(h)
         for h in health
-        if h["state"] != "ok" or any(h[c] for c in counts) or h["failed_ticks"] > 0.01 * ticks
+        if h["state"] != "ok"
+        or any(h.get(c, 0) for c in counts)
+        or h["failed_ticks"] > 0.01 * ticks
     ]
 
 

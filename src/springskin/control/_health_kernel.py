@@ -37,11 +37,12 @@ def tick(
     """One tick of the checks, in place (arguments as the arrays of ``SkinHealth``).
 
     ``fpar``: max_age_s, stuck_tol_m, stuck_motion_m, ghost_jump_m, blind_after_s,
-    ghost_agree_m;
+    ghost_agree_m, ghost_hold_s, ghost_frames;
     ``ipar``: stuck check on, ghost filter on, a previous q known, ages given; out: a
-    sensor blind, a frame withheld. ``F`` (9, N)
-    float rows: d, ref, moved, last, pending, st, failed_since, range, (zero ages); ``B``
-    (5, N) bool rows: ok, withhold, stuck, held, blind.
+    sensor blind, a frame withheld. ``F`` (11, N)
+    float rows: d, ref, moved, last, pending, st, failed_since, range, (zero ages), agreed
+    frames, hold start; ``B`` (7, N) bool rows: ok, withhold, stuck, held, blind, empty
+    (in), suspect (in).
     """
     d, ref, moved, last, pending, st, failed_since, rng = (
         F[0],
@@ -54,8 +55,10 @@ def tick(
         F[7],
     )
     ok, withhold, stuck, held, blind = B[0], B[1], B[2], B[3], B[4]
+    empty, suspect = B[5], B[6]
+    agreed, held_t = F[9], F[10]
     max_age, tol, motion, jump, blind_after = fpar[0], fpar[1], fpar[2], fpar[3], fpar[4]
-    agree = fpar[5]
+    agree, hold_s, n_agree = fpar[5], fpar[6], fpar[7]
     n_s = distance.shape[0]
     nq = q.shape[0]
     has_prev = ipar[2] != 0
@@ -64,7 +67,7 @@ def tick(
     ipar[5] = 0
     for k in range(n_s):
         dk = distance[k]
-        okk = valid[k] and not math.isnan(dk)
+        okk = valid[k] and not math.isnan(dk) and not empty[k]
         new = True
         if has_age:
             if okk and abs(age[k]) > max_age:
@@ -95,13 +98,21 @@ def tick(
         out = dk
         if ipar[1] != 0:  # ghosts
             cur = min(dk, rng[k]) if okk else np.nan
-            if held[k] and new:
-                held[k] = False
+            if held[k] and new and not cur < pending[k] - jump:  # nearer still: a ghost on it
                 if cur <= pending[k] + agree:
-                    last[k] = cur
+                    agreed[k] += 1.0
+                    if agreed[k] >= n_agree or t - held_t[k] >= hold_s - _TIME_TOL:
+                        held[k] = False
+                        last[k] = cur
+                    else:
+                        pending[k] = cur
+                else:
+                    held[k] = False
             if new and okk and not held[k] and cur < last[k] - jump:
                 held[k] = True
                 pending[k] = cur
+                agreed[k] = 1.0
+                held_t[k] = t
                 counts[2, k] += 1
             if held[k]:
                 out = np.inf if last[k] >= rng[k] else last[k]
@@ -116,7 +127,7 @@ def tick(
         elif math.isinf(failed_since[k]):
             failed_since[k] = t
         blind[k] = (not okk) and t - failed_since[k] >= blind_after
-        withhold[k] = (not okk) or held[k]
+        withhold[k] = (not okk) or held[k] or suspect[k]
         if blind[k]:
             ipar[4] = 1
         if withhold[k]:
@@ -127,6 +138,8 @@ def tick(
             counts[1, k] += 1
         if blind[k]:
             counts[3, k] += 1
+        if empty[k]:
+            counts[5, k] += 1
     for j in range(nq):
         q_prev[j] = q[j]
     ipar[2] = 1

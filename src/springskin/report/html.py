@@ -403,6 +403,7 @@ def _metrics(per: Mapping[str, Mapping[str, Any]]) -> str:
 _HEALTH_COLUMNS = (
     ("failed_ticks", "failed [ticks]"),
     ("stuck_ticks", "stuck [ticks]"),
+    ("empty_ticks", "stuck at nothing [ticks]"),
     ("blind_ticks", "side guarded [ticks]"),
     ("stale_ticks", "too old [ticks]"),
     ("ghost_frames", "ghosts held [frames]"),
@@ -425,7 +426,7 @@ def _health(per: Mapping[str, Mapping[str, Any]]) -> str:
                     (
                         _e(h["name"] if "robot" not in h else f"{h['robot']}/{h['name']}"),
                         _e(h["state"]),
-                        *(_e(h[k]) for k, _ in _HEALTH_COLUMNS),
+                        *(_e(h.get(k, 0)) for k, _ in _HEALTH_COLUMNS),
                     )
                     for h in rows
                 ],

@@ -171,8 +171,9 @@ class RobotRecording:
             (:func:`springskin.sim.assembly.reach_gap`) [m]; None when not computed (the
             goal was reached).
         health: the skin's health at the end of the run, one dict per sensor (``name``,
-            ``state``, counts of ticks ``failed_ticks``, ``stuck_ticks``, ``blind_ticks``,
-            ``stale_ticks`` and ``ghost_frames`` held back); None without the health checks.
+            ``state``, counts of ticks ``failed_ticks``, ``stuck_ticks``, ``empty_ticks``
+            (stuck at "nothing seen"), ``blind_ticks``, ``stale_ticks`` and ``ghost_frames``
+            held back); None without the health checks.
     """
 
     name: str
