@@ -225,10 +225,11 @@ def test_the_controller_without_health_checks_is_unchanged_and_with_them_reports
 
 
 def _two_sensors(jit: bool, empty_reach=None):
-    """Two sensors side by side looking along +x, one 15° zone each, 1 m reach."""
+    """Two sensors side by side looking along +x, one zone each (its clearing cone 15°, the
+    spread of its return 3°), 1 m reach."""
     axes = np.array([[[0.0, 0.0, 1.0]]] * 2)
-    ang = np.full((2, 1), np.radians(15.0))
-    mem = SkinMemory(axes, ang, ang, np.full(2, 1.0), empty_reach=empty_reach, jit=jit)
+    clear, spread = np.full((2, 1), np.radians(15.0)), np.full((2, 1), np.radians(3.0))
+    mem = SkinMemory(axes, clear, spread, np.full(2, 1.0), empty_reach=empty_reach, jit=jit)
     pos = np.array([[0.0, 0.05, 0.0], [0.0, -0.05, 0.0]])
     nrm = np.tile([1.0, 0.0, 0.0], (2, 1))
     return mem, pos, nrm

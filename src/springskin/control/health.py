@@ -1,7 +1,8 @@
 r"""The skin's health: stuck sensors, ghost returns, stale readings, and a blind side.
 
-A reading the law trusts must be one the sensor took now of what is there. Four checks run
-before the law sees a tick's readings (:meth:`SkinHealth.filter`), each answering one fault:
+A reading the law trusts must be one the sensor took now of what is there. Five checks run
+before the law sees a tick's readings (:meth:`SkinHealth.check_empty` and
+:meth:`SkinHealth.filter`), each answering one fault:
 
 - **Stale or future stamps** (a drifting clock, a stalled bus): a reading whose age is above
   ``max_age_s``, or below ``-max_age_s`` (a stamp ahead of the host's clock), fails (NaN).
@@ -15,28 +16,40 @@ before the law sees a tick's readings (:meth:`SkinHealth.filter`), each answerin
   :math:`|\sum \delta_k|`; past ``stuck_motion_m`` the sensor is *stuck*: it fails (NaN) until
   its reading moves again by more than ``stuck_tol_m``. A reading of "nothing seen" (inf) is
   never called stuck: in free space it legitimately stays inf (see the reliability page).
+- **Stuck at "nothing seen"** (with a memory, :meth:`SkinHealth.check_empty`): a frame with
+  no finite zone contradicts what a sensor's last frame that saw something (any sensor's,
+  its own included) returned at most ``empty_confirm_s`` before, when such a return, as a
+  ball of its zone's width plus ``empty_speed`` times its age, lies wholly in the frame's
+  field of view and nearer than it saw free; ``empty_frames`` such frames in a row and the
+  sensor is *empty*: failed until it sees something. A contradicted frame is withheld from
+  the memory.
 - **Ghosts** (crosstalk, sunlight: a near return that is not there): a reading nearer than
-  the previous frame's by more than ``ghost_jump_m`` (the previous frame's "nothing seen"
-  counts as ``ghost_range_m``) is held back for that frame (the law sees the previous
-  frame's distance) and accepted when the next frame is as near (no farther than it plus
-  ``ghost_agree_m``; an obstacle closing in is nearer still). A
-  single-frame ghost never reaches a spring; a real obstacle that appears that suddenly is
-  acted on one frame later (1 tick for ideal sensors, a measurement period for
-  time-of-flight ones). An obstacle entering a cone from its far end, at most its closing
-  speed times a frame nearer per frame, passes unchanged.
+  the last accepted frame's by more than ``ghost_jump_m`` (the previous frame's "nothing
+  seen" counts as ``ghost_range_m``) is held back (the law sees the last accepted frame's
+  distance) until ``ghost_frames`` frames in a row agree (each no farther than the held one
+  plus ``ghost_agree_m``, and not nearer than it by more than ``ghost_jump_m``; an obstacle
+  closing in is nearer still), or at the first agreeing frame ``ghost_hold_s`` after the
+  jump; a frame that does not agree ends the hold. A ghost of fewer than ``ghost_frames``
+  frames never reaches a spring; a real obstacle that appears that suddenly is acted on
+  :math:`\min((\text{ghost\_frames} - 1) T, \lceil \text{ghost\_hold\_s} / T \rceil T)`
+  later (:math:`T` the frame period: 2 ms for ideal sensors, 33 ms for the VL53L5CX 4x4
+  zones, 67 ms for the 8x8). An obstacle entering a cone from its far end, at most its
+  closing speed times a frame nearer per frame, passes unchanged.
 - **Blind side** (a sensor failed, stuck or dead for ``blind_after_s`` in a row): the command
   may not move that sensor's point along its own normal :math:`n_k`, into the cone it can no
   longer see: with the row :math:`a_k = n_k^\top J_{s_k}`, a command with
   :math:`a_k \dot q > 0` loses that part, :math:`\dot q \leftarrow \dot q - a_k^+ (a_k \dot
   q)` (then the speed and position limits again). The robot may still move sideways and away.
 
-A failed, stuck or held sensor's zone frame is withheld from the memory that tick (its zones
-NaN: they neither place nor clear points), so a stuck value never clears what other sensors
-saw, and a ghost is not remembered.
+A failed, stuck, empty, contradicted or held sensor's zone frame is withheld from the memory
+that tick (its zones NaN: they neither place nor clear points), so a stuck value or a stuck
+"nothing" never clears what other sensors saw, and a ghost is not remembered.
 
 :meth:`SkinHealth.report` gives, per sensor, its state now and counts over the run: ticks
-failed, ticks stuck, ghost frames held back, ticks blind-guarded. Numpy only; the per-tick
-work is a few array operations over the N sensors, on buffers allocated once.
+failed, ticks stuck, ghost frames held back, ticks blind-guarded, ticks stale, ticks empty.
+The filter is a compiled tick beside its numpy reference; :meth:`SkinHealth.check_empty` is
+numpy on both backends (it runs on new "nothing seen" frames only, over the sensors' last
+returns of the last ``empty_confirm_s``).
 """
 
 from __future__ import annotations
@@ -186,6 +199,10 @@ class SkinHealth:
         self.empty, self.suspect = B[5], B[6]
         self._zframe = np.full(n, -1, np.int64)  # the last zone frame looked at
         self._empty_n = np.zeros(n, np.int64)  # contradicted frames in a row
+        # each sensor's last frame that saw something (check_empty): sample time, returns
+        self._lf_t = np.full(n, -np.inf)
+        self._lf_pts: np.ndarray | None = None
+        self._lf_rad = self._lf_ok = None
         self._q = np.zeros(0)  # the last tick's q (sized at the first)
         self._delta = np.empty(n)
         # failed, stuck, ghost, blind, stale, empty
@@ -309,24 +326,26 @@ class SkinHealth:
         normal: np.ndarray,
         occluders: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
-        """Check each new "nothing seen" frame against the memory (before :meth:`filter`).
+        """Check each new "nothing seen" frame against what was seen (before :meth:`filter`).
 
         A sensor's new zone frame with no finite zone and some no-target zone (inf)
-        *contradicts* the memory when a point seen at most ``empty_confirm_s`` before the
-        frame (a remembered one, or a return of another sensor's frame this tick) lies,
-        with its radius plus ``empty_speed`` times its age, inside the clearing cone of one
-        of the frame's inf zones and nearer than what that zone saw free (its reach, less
-        the clear margin; for a sensor whose self-returns are masked, up to the nearest of
-        the robot's other bodies in the zone, see ``occluders``). A surface point there,
-        moving no faster than ``empty_speed``, is still in the zone: the zone should have
-        seen it or something in front of it. A contradicted frame is withheld from the
-        memory (its "nothing" rays do not clear the point); ``empty_frames`` contradicted
-        frames in a row and the sensor is *empty* (stuck at "nothing seen"): failed until a
-        frame of it sees something.
+        *contradicts* what was seen when a return of a sensor's last frame that saw
+        something (any sensor's, this one's included), taken at most ``empty_confirm_s``
+        before this frame, lies inside the clearing cone of one of this frame's inf zones,
+        nearer than what that zone saw free (its reach less the clear margin; for a sensor
+        whose self-returns are masked, up to the nearest of the robot's other bodies in the
+        zone, see ``occluders``), with a margin: the width of the return's own zone at its
+        distance (the surface is somewhere in that zone) plus ``empty_speed`` times its age.
+        Both frames are placed with the sensor poses at their sample times (the memory's
+        pose ring). A surface there, moving no faster than ``empty_speed``, is still in the
+        zone: the zone should have seen it or something in front of it. A contradicted frame
+        is withheld from the memory (its "nothing" rays do not clear what was seen);
+        ``empty_frames`` contradicted frames in a row and the sensor is *empty* (stuck at
+        "nothing seen"): failed until a frame of it sees something.
 
         Args:
             frames: the newest zone frame of each sensor (None: no zone data this tick).
-            memory: the controller's memory (its points and its zone geometry).
+            memory: the controller's memory (its zone geometry and its pose ring).
             pos: (N, 3) the sensor positions now [m].
             normal: (N, 3) their outward normals now.
             occluders: the robot's own geoms, for sensors whose self-returns are masked
@@ -351,45 +370,46 @@ class SkinHealth:
         # a frame that sees something: the run of "nothing" ends, and so does "empty"
         self._empty_n[some] = 0
         self.empty[some] = False
-        if not blank.any():
-            return
         ts = frames.sample_t
         p, mp = self.params, memory.params
-        # what the others saw: the remembered points, and this tick's returns (a frame
-        # taken in the same update as this one, after it, would not be in the memory yet)
-        alive = np.flatnonzero(memory.alive)
-        P, R, T = [memory.pos[alive]], [memory.radius[alive]], [memory.seen_t[alive]]
+        # each sensor's last frame that saw something: its returns as balls in the world,
+        # placed with the pose at its sample time, each as wide as its zone at that distance
+        if self._lf_pts is None or self._lf_pts.shape[1] != z.shape[1]:
+            zn = z.shape[1]
+            self._lf_pts = np.zeros((self.n, zn, 3))
+            self._lf_rad = np.zeros((self.n, zn))
+            self._lf_ok = np.zeros((self.n, zn), bool)
+        sin_spread = np.sqrt(np.maximum(1.0 - memory.cos_spread**2, 0.0))
         for j in np.flatnonzero(some):
+            sj, nj = self._pose(memory, j, ts[j], pos, normal)
             fin = np.isfinite(z[j]) & (z[j] <= memory.reach[j])
-            if fin.any():
-                dz = z[j, fin]
-                dirs = memory.axes[j, fin] @ sensor_basis(normal[j])
-                P.append(pos[j] + dz[:, None] * dirs)
-                R.append(dz * memory.sin_spread[j, fin])
-                T.append(np.full(dz.size, ts[j]))
-        P, R, T = np.concatenate(P), np.concatenate(R), np.concatenate(T)
+            dz = np.where(fin, z[j], 0.0)
+            self._lf_pts[j] = sj + dz[:, None] * (memory.axes[j] @ sensor_basis(nj))
+            self._lf_rad[j] = dz * sin_spread[j]
+            self._lf_ok[j] = fin
+            self._lf_t[j] = ts[j]
+        if not blank.any():
+            return
         for k in np.flatnonzero(blank):
             hit = False
-            el = ts[k] - T  # how long ago each was seen, before this frame
-            new_pts = (el >= -TIME_TOL) & (el <= p.empty_confirm_s)
-            if new_pts.any():
-                dirs = memory.axes[k] @ sensor_basis(normal[k])  # (Z, 3)
-                free = self._free_reach(k, memory, pos[k], dirs, occluders)  # (Z,)
-                rel = P[new_pts] - pos[k]
-                # how far its surface can be from the point: its radius, and how far an
-                # obstacle at empty_speed moved since
-                rad = R[new_pts] + p.empty_speed * np.maximum(el[new_pts], 0.0)
+            el = ts[k] - self._lf_t  # how long before this frame each sensor's was taken
+            src = (el >= -TIME_TOL) & (el <= p.empty_confirm_s)
+            if src.any():
+                ok = self._lf_ok[src]
+                P = self._lf_pts[src][ok]
+                # how far the surface can be from the point: its zone's width there, and how
+                # far an obstacle at empty_speed moved since
+                rad = (self._lf_rad[src] + p.empty_speed * np.maximum(el[src], 0.0)[:, None])[ok]
+                sk, nk = self._pose(memory, k, ts[k], pos, normal)
+                basis = sensor_basis(nk)
+                dirs = memory.axes[k] @ basis  # (Z, 3)
+                free = self._free_reach(k, memory, sk, dirs, occluders).min()
+                rel = (P - sk) @ basis.T  # in the sensor's frame
                 dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
-                near = (dist > rad) & (dist + rad < free.max() - mp.clear_margin)
+                near = (dist > rad) & (dist + rad < free - mp.clear_margin)
                 if near.any():
-                    rel, dist, rad = rel[near], dist[near], rad[near]
-                    cos = (rel @ dirs.T) / dist[:, None]
-                    # the point's ball inside the cone: its angle plus its radius's
-                    ang = np.arccos(np.clip(cos, -1.0, 1.0))
-                    ang += np.arcsin(rad / dist)[:, None]
-                    inside = ang <= np.arccos(memory.cos_clear[k])[None, :]
-                    inside &= (dist + rad)[:, None] < free[None, :] - mp.clear_margin
-                    hit = bool((inside & zmask[k][None, :]).any())
+                    u, sr = rel[near] / dist[near, None], rad[near] / dist[near]
+                    hit = self._in_view(k, memory, u, sr, zmask[k])
             if hit:
                 self.suspect[k] = True
                 self._empty_n[k] += 1
@@ -397,6 +417,46 @@ class SkinHealth:
                     self.empty[k] = True
             else:
                 self._empty_n[k] = 0
+
+    @staticmethod
+    def _in_view(k, memory, u, sr, inf) -> bool:
+        """Some ball lies in sensor k's field of view, in its no-target zones only.
+
+        The field of view: the square pyramid its no-target zones tile (each zone a square
+        of half side its clearing angle), half-angle the largest zone axis angle plus its
+        clearing angle, along x and y. A ball (unit direction u in the sensor's frame,
+        angular radius asin(sr)) is in it when at least that far from each of its four side
+        planes, and meets no zone that is not no-target (that zone's circumscribing cone).
+        """
+        ax = memory.axes[k]
+        use = inf  # the zones that read "nothing" span it (the others are NaN)
+        clear = np.arccos(memory.cos_clear[k])
+        hx = np.max(np.abs(np.arctan2(ax[use, 0], ax[use, 2])) + clear[use])
+        hy = np.max(np.abs(np.arctan2(ax[use, 1], ax[use, 2])) + clear[use])
+        ch, sh = np.cos([hx, hy]), np.sin([hx, hy])
+        # the signed sine of the angle to each side plane (negative inside)
+        side = np.stack(
+            [
+                ch[0] * u[:, 0] - sh[0] * u[:, 2],
+                -ch[0] * u[:, 0] - sh[0] * u[:, 2],
+                ch[1] * u[:, 1] - sh[1] * u[:, 2],
+                -ch[1] * u[:, 1] - sh[1] * u[:, 2],
+            ]
+        )
+        ok = (side <= -sr[None, :]).all(axis=0)
+        bad = ~inf
+        if bad.any():  # a failed zone: the ball must not meet it
+            ang = np.arccos(np.clip(u @ ax[bad].T, -1.0, 1.0))
+            ok &= (ang - np.arcsin(sr)[:, None] > np.arccos(memory.cos_spread[k, bad])).all(1)
+        return bool(ok.any())
+
+    @staticmethod
+    def _pose(memory, k, ts, pos, normal) -> tuple[np.ndarray, np.ndarray]:
+        """Sensor k's position and normal at time ts (now when not in the memory's ring)."""
+        pose = memory._pose_at(k, ts) if memory._ipar[1] else None
+        if pose is None or ts > memory.hist_t[int(memory._ipar[0])] + TIME_TOL:
+            return pos[k], normal[k]
+        return pose
 
     @staticmethod
     def _free_reach(k, memory, s, dirs, occluders) -> np.ndarray:
