@@ -73,13 +73,35 @@ def test_a_dead_sensor_on_the_path_side_guards_its_side():
     assert me.state == "blind" and me.stuck_ticks == 0
 
 
+@pytest.mark.parametrize("mode", ["dynamic", "kinematic"])
+def test_a_sensor_stuck_at_nothing_seen_is_found_by_what_it_saw_in_its_cone(mode):
+    """Stuck at "nothing seen" from 7.5 s, after it first saw the sphere (6.7 s).
+
+    Its "nothing" says nothing is wrong: without the checks its springs relax, the points it
+    remembered expire (3 s) and the base drives into the sphere. With them, what its last
+    frame saw 17 ms before still lies in its view (an obstacle at 0.5 m/s could not have
+    left it): after 3 frames it is empty, failed and its side guarded; no contact.
+    """
+    empty = (tuple({"kind": "empty", "sensors": PATH_SIDE, "start_s": 7.5}.items()),)
+    assert run_metrics(_run(empty, False, mode)[0])["collisions"] > 0
+    rec, health = _run(empty, True, mode)
+    assert run_metrics(rec)["collisions"] == 0
+    me = _state(health, "base_front_left")
+    assert me.state == "empty" and me.empty_ticks > 0.9 * (DURATION - 7.6) * 1000
+    assert me.blind_ticks > 0.9 * (DURATION - 7.7) * 1000
+    assert all(h.empty_ticks == 0 for h in health if h.name != "base_front_left")
+
+
 def test_without_faults_the_checks_change_nothing_that_matters():
     rec, health = _run((), True, "dynamic")
     m = run_metrics(rec)
     ref = run_metrics(_run((), False, "dynamic")[0])
     assert m["collisions"] == ref["collisions"] == 0
     assert m["min_clearance_m"] == pytest.approx(ref["min_clearance_m"], abs=0.005)
-    assert all(h.stuck_ticks == 0 and h.blind_ticks == 0 and h.stale_ticks == 0 for h in health)
+    assert all(
+        h.stuck_ticks == 0 and h.blind_ticks == 0 and h.stale_ticks == 0 and h.empty_ticks == 0
+        for h in health
+    )
 
 
 ALL = (
@@ -105,6 +127,28 @@ def test_single_frame_ghosts_do_not_throw_the_robot():
         r = _run(GHOSTS, health, "dynamic", "ideal", 12.0)[0].robots[0].rec
         speeds[health] = np.abs(r["qdot_cmd"] - base["qdot_cmd"]).max()
         devs[health] = np.linalg.norm(r["x"][:, :2] - base["x"][:, :2], axis=1).max()
+    assert speeds[False] > 0.8 and devs[False] > 0.002
+    assert speeds[True] < 0.4 and devs[True] < 0.5 * devs[False]
+
+
+GHOST_PAIRS = (GHOSTS[0] + (("frames", 2),),)
+
+
+def test_ghost_pairs_do_not_throw_the_robot_and_the_sphere_is_still_avoided():
+    """Ideal sensors, ghosts at 5 cm twice a second on every sensor, two frames each.
+
+    A one-frame hold lets each pair through on its second frame; held until three frames
+    agree, a pair is dropped. The sphere, which enters the cones as suddenly, is taken
+    two ticks late: no contact.
+    """
+    base = _run((), False, "dynamic", "ideal", 12.0)[0].robots[0].rec
+    speeds, devs = {}, {}
+    for health in (False, True):
+        rec, _ = _run(GHOST_PAIRS, health, "dynamic", "ideal", 12.0)
+        r = rec.robots[0].rec
+        speeds[health] = np.abs(r["qdot_cmd"] - base["qdot_cmd"]).max()
+        devs[health] = np.linalg.norm(r["x"][:, :2] - base["x"][:, :2], axis=1).max()
+        assert run_metrics(rec)["collisions"] == 0
     assert speeds[False] > 0.8 and devs[False] > 0.002
     assert speeds[True] < 0.4 and devs[True] < 0.5 * devs[False]
 
@@ -138,10 +182,12 @@ def test_stamps_falling_behind_fail_past_max_age():
 
 
 def test_a_bias_step_is_not_detected():
-    """A consistent offset looks like a farther obstacle: documented as not detected."""
+    """A consistent offset looks like a farther obstacle: documented as not detected; its
+    effect is bounded by the springs' margin (the clearance falls, no contact)."""
     rec, health = _run(_fault("bias", bias_m=0.3), True, "dynamic")
     me = _state(health, "base_front_left")
     assert me.stuck_ticks == 0 and me.blind_ticks == 0 and me.stale_ticks == 0
+    assert me.empty_ticks == 0 and run_metrics(rec)["collisions"] == 0
     assert (
         run_metrics(rec)["min_clearance_m"]
         < run_metrics(_run((), True, "dynamic")[0])["min_clearance_m"]
