@@ -46,7 +46,7 @@ import re
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import (
     BaseModel,
@@ -60,6 +60,9 @@ from pydantic import (
 
 from springskin.errors import InvalidFile, InvalidName, file_error, in_file_order
 from springskin.robot.skin import read_toml, schema_problems
+
+if TYPE_CHECKING:
+    from springskin.control.health import HealthParams
 
 __all__ = [
     "Scenario",
@@ -427,13 +430,44 @@ class HealthSpec(_Strict):
         description="own motion calling an unchanged reading stuck [m]",
     )
     ghost_jump_m: float = Field(
-        default=0.25, gt=0, le=10, description="a reading this much nearer is held a frame [m]"
+        default=0.25, gt=0, le=10, description="a reading this much nearer is held [m]"
+    )
+    ghost_frames: int = Field(
+        default=3,
+        ge=2,
+        le=100,
+        description="frames in a row (the jump's included) that must agree before a near jump "
+        "is taken (2: a single-frame hold)",
+    )
+    ghost_hold_s: float = Field(
+        default=0.05, gt=0, le=10, description="the longest a near jump is held [s]"
+    )
+    empty: bool = Field(
+        default=True,
+        description='check a sensor\'s "nothing seen" against what the skin saw in its cone '
+        "(needs the memory)",
+    )
+    empty_frames: int = Field(
+        default=3,
+        ge=1,
+        le=1000,
+        description='contradicted frames in a row that fail a sensor as stuck at "nothing"',
+    )
+    empty_confirm_s: float = Field(
+        default=0.1, gt=0, le=10, description="how recent a contradicting return must be [s]"
+    )
+    empty_speed: float = Field(
+        default=0.5,
+        gt=0,
+        le=100,
+        description="the obstacle speed bound of that check: a return seen e ago may have "
+        "moved this times e [m/s]",
     )
     blind_after_s: float = Field(
         default=0.1, gt=0, le=1e6, description="a sensor failed this long guards its side [s]"
     )
 
-    def params(self) -> Any:
+    def params(self) -> HealthParams | None:
         """The :class:`~springskin.control.health.HealthParams`, or None when off."""
         if not self.enabled:
             return None
@@ -443,6 +477,12 @@ class HealthSpec(_Strict):
             max_age_s=self.max_age_s,
             stuck_motion_m=self.stuck_motion_m,
             ghost_jump_m=self.ghost_jump_m,
+            ghost_frames=self.ghost_frames,
+            ghost_hold_s=self.ghost_hold_s,
+            empty=self.empty,
+            empty_frames=self.empty_frames,
+            empty_confirm_s=self.empty_confirm_s,
+            empty_speed=self.empty_speed,
             blind_after_s=self.blind_after_s,
         )
 
