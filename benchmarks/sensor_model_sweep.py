@@ -7,6 +7,13 @@ the rates on the feasible scenes to a JSON (``--json``), regenerates the table i
 ``docs/sensor-models.md`` between the ``sweep table`` markers from it, prints the table and
 writes ``sensor_models.png`` (collision and success rates per model, memory on and off).
 
+The time-of-flight models run on the shipped real-sensor skin, ``tof87`` (``--skin``; the
+scenes' springs stay, :func:`springskin.sim.assembly.with_skin`): the scenes' own skins,
+``base8`` and ``full17``, leave sectors no zone sees (``--skin scene`` runs them). The ideal
+sensors run on the scenes' own skins, as the sweep draws them: they are the reference the
+issue's targets compare with. ``--models`` and ``--memory`` run a part of the settings; the
+rows of settings not run are left out of the JSON.
+
 Run: ``python benchmarks/sensor_model_sweep.py --scenes 200 --seed 1 --workers 2
 --json docs/sensor_model_sweep.json --figure docs/sweep_sensor_models_memory.png``
 """
@@ -19,6 +26,10 @@ from pathlib import Path
 
 #: The time-of-flight models, in table order.
 TOF_MODELS = ("vl53l1x", "vl53l5cx-4x4", "vl53l5cx-8x8", "vl53l7cx-8x8")
+#: The skin of the time-of-flight settings by default: the shipped real-sensor skin.
+TOF_SKIN = "tof87"
+#: ``--skin`` value that keeps the scenes' own skins.
+SCENE_SKIN = "scene"
 #: (folder, sensor model, memory), in the order run: the memory on first. The ideal sensors
 #: have no zones to remember: they run once, without the memory.
 SETTINGS = (("ideal", "ideal", False),) + tuple(
@@ -34,27 +45,41 @@ BEGIN = (
 END = "<!-- /sweep table -->"
 
 
+def _folder(folder: str, kind: str, skin: str) -> str:
+    """A setting's folder: a time-of-flight one on another skin than the scenes' is marked."""
+    return folder if kind == "ideal" or skin == SCENE_SKIN else f"{folder}-{Path(skin).stem}"
+
+
 def run(
-    scenes: int, seed: int, workers: int | None, out: Path, dynamic: bool, controllers: list[str]
+    scenes: int,
+    seed: int,
+    workers: int | None,
+    out: Path,
+    dynamic: bool,
+    controllers: list[str],
+    skin: str = TOF_SKIN,
+    settings: tuple = SETTINGS,
 ) -> dict[str, dict]:
     """Run (or load) every setting's sweep; returns folder -> sweep.json content."""
     from springskin.sweep import run_sweep
 
     results = {}
-    for folder, kind, memory in SETTINGS:
-        path = out / folder / "sweep.json"
+    for folder, kind, memory in settings:
+        where = out / _folder(folder, kind, skin)
+        path = where / "sweep.json"
         if not path.exists():
-            print(f"sweep {folder} ...", flush=True)
+            print(f"sweep {where.name} ...", flush=True)
             run_sweep(
                 scenes,
                 seed,
                 controllers,
                 workers,
                 None,
-                out / folder,
+                where,
                 dynamic=dynamic,
                 sensor_model=kind,
                 memory=memory,
+                skin=None if kind == "ideal" or skin == SCENE_SKIN else skin,
             )
         results[folder] = json.loads(path.read_text())
     return results
@@ -86,6 +111,7 @@ def collect(results: dict[str, dict]) -> dict:
                 {
                     "sensor_model": kind,
                     "memory": bool(res["memory"]),
+                    "skin": res.get("skin") and Path(res["skin"]).stem,
                     "controller": name,
                     "feasible": _group(per["feasible"]),
                     "all_collision_rate": _all_rate(res, name),
@@ -118,14 +144,16 @@ def _m(v: float | None) -> str:
 def table(data: dict) -> str:
     """The markdown table of the feasible scenes, memory on and off, against ideal."""
     lines = [
-        "| sensor model | memory | controller | collisions | success | clearance p5 / p50 [m] |",
-        "|---|---|---|---|---|---|",
+        "| sensor model | skin | memory | controller | collisions | success "
+        "| clearance p5 / p50 [m] |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in data["rows"]:
         f = r["feasible"]
         memory = "—" if r["sensor_model"] == "ideal" else "on" if r["memory"] else "off"
         lines.append(
-            f"| {r['sensor_model']} | {memory} | {r['controller']} | "
+            f"| {r['sensor_model']} | {r.get('skin') or 'base8 / full17'} | {memory} | "
+            f"{r['controller']} | "
             f"{_pct(f['collision_rate'])} | {_pct(f['success_rate'])} | "
             f"{_m(f['clearance_p5_m'])} / {_m(f['clearance_p50_m'])} |"
         )
@@ -213,9 +241,25 @@ def main() -> None:
     p.add_argument("--json", type=Path, default=None, help="write the rates here")
     p.add_argument("--doc", type=Path, default=Path("docs/sensor-models.md"))
     p.add_argument("--figure", type=Path, default=None, help="default: OUT/sensor_models.png")
+    p.add_argument(
+        "--skin",
+        default=TOF_SKIN,
+        help=f"skin of the time-of-flight settings (preset or file; '{SCENE_SKIN}': the "
+        "scenes' own, base8 and full17)",
+    )
+    p.add_argument(
+        "--models", default=",".join(TOF_MODELS), help="time-of-flight models to run (and ideal)"
+    )
+    p.add_argument("--memory", choices=("on", "off", "both"), default="both")
     a = p.parse_args()
     names = [c.strip() for c in a.controllers.split(",") if c.strip()]
-    results = run(a.scenes, a.seed, a.workers, a.out, a.mode == "dynamic", names)
+    models = {m.strip() for m in a.models.split(",") if m.strip()}
+    unknown = models - set(TOF_MODELS) - {"ideal"}
+    if unknown:
+        p.error(f"--models: unknown {', '.join(sorted(unknown))}; valid: {', '.join(TOF_MODELS)}")
+    keep = {"on": (True,), "off": (False,), "both": (True, False)}[a.memory]
+    settings = tuple(s for s in SETTINGS if s[1] == "ideal" or (s[1] in models and s[2] in keep))
+    results = run(a.scenes, a.seed, a.workers, a.out, a.mode == "dynamic", names, a.skin, settings)
     data = collect(results)
     if a.json is not None:
         a.json.write_text(json.dumps(data, indent=1) + "\n")

@@ -920,6 +920,14 @@ def sweep(
         bool, typer.Option(help="Turn on the controllers' latency-aware margin.")
     ] = False,
     memory: MemoryOption = None,
+    skin: Annotated[
+        str | None,
+        typer.Option(
+            help="Every robot of every scene on this skin (preset, TOML); the scenes' springs "
+            "stay.",
+            show_default="base8 and full17",
+        ),
+    ] = None,
 ) -> None:
     """Every controller on many random scenes: success rates.
 
@@ -941,6 +949,7 @@ def sweep(
         dynamic=dynamic,
         console=console,
         memory=memory,
+        skin=skin,
     )
 
 

@@ -115,6 +115,7 @@ def run_scene(
     sensor_model: str | None = None,
     latency_margin: bool = False,
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> dict[str, Any]:
     """Run the controllers on one scene; the unit of work of both back ends.
 
@@ -126,6 +127,8 @@ def run_scene(
         latency_margin: turn on the latency-aware margin.
         memory: the skin's memory on or off (None: the scene's default, on with
             time-of-flight sensors).
+        skin: every robot on this skin (a preset or a file; the scene's springs stay, see
+            :func:`~springskin.sim.assembly.with_skin`); None keeps the scene's own.
 
     Returns:
         ``scene``: the scene's record (:func:`~springskin.sweep.scenes.scene_info`);
@@ -143,6 +146,10 @@ def run_scene(
         from springskin.sim.variants import with_sensor_model
 
         scn = with_sensor_model(scn, sensor_model, latency_margin or None)
+    if skin is not None:
+        from springskin.sim.assembly import with_skin
+
+        scn = with_skin(scn, skin)
     out: dict[str, Any] = {"scene": info, "results": [], "timing": []}
     for name in controllers:
         t0 = time.perf_counter()
@@ -290,6 +297,7 @@ def run_sweep(
     sensor_model: str | None = None,
     latency_margin: bool = False,
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> dict[str, Any]:
     """Run every controller on ``scenes`` random scenes; write ``out/sweep.json``.
 
@@ -312,13 +320,17 @@ def run_sweep(
         latency_margin: turn on the controllers' latency-aware margin.
         memory: the skin's memory on or off (None: the scenes' default, on with
             time-of-flight sensors); ``sweep.json`` says under ``memory`` whether it ran.
+        skin: every robot of every scene on this skin (a preset or a skin file; the scenes'
+            springs stay); None keeps the scenes' own (``base8`` and ``full17``).
+            ``sweep.json`` has it under ``skin``. The feasibility rule still judges the
+            scene as drawn, on its own skin.
 
     Returns:
         The content of ``sweep.json`` (see :mod:`springskin.sweep.report`).
 
     Raises:
-        SpringskinError: no scenes, a bad seed or worker count, an unknown controller, or
-            ``ray`` missing or its cluster unreachable when asked for.
+        SpringskinError: no scenes, a bad seed or worker count, an unknown controller, an
+            unknown skin, or ``ray`` missing or its cluster unreachable when asked for.
     """
     if scenes < 1:
         raise SpringskinError(f"--scenes must be >= 1, got {scenes}")
@@ -333,8 +345,9 @@ def run_sweep(
                 f"--sensor-model: unknown sensor model {sensor_model!r}; valid: "
                 f"{', '.join(SENSOR_KINDS)}"
             )
-    extra = (sensor_model, bool(latency_margin), memory)
     seeds = [scene_seed(seed, i) for i in range(scenes)]
+    skin = _check_skin(seeds[0], dynamic, skin)
+    extra = (sensor_model, bool(latency_margin), memory, skin)
     memory_runs = _memory_runs(seeds[0], dynamic, sensor_model, memory)
     ray, owned = connect_ray(ray_address, workers) if ray_address is not None else (None, False)
     n_workers = workers or os.cpu_count() or 1
@@ -372,6 +385,7 @@ def run_sweep(
         "sensor_model": sensor_model or "ideal",
         "latency_margin": bool(latency_margin),
         "memory": memory_runs,
+        "skin": skin,
     }
     run_info = {
         **backend,
@@ -388,6 +402,21 @@ def run_sweep(
         print_summary(summary, console)
         console.print(f"wrote {out / 'sweep.json'}")
     return summary
+
+
+def _check_skin(seed: int, dynamic: bool, skin: str | None) -> str | None:
+    """The skin as the workers take it: a file as an absolute path, None kept.
+
+    Raises:
+        InvalidName: neither a preset, nor an existing file, nor ``auto:N`` (checked here, on
+            the first scene, so that a bad name fails before any worker starts).
+    """
+    if skin is None:
+        return None
+    from springskin.sim.assembly import with_skin
+
+    scn = with_skin(generate_scene(seed, dynamic=dynamic), skin)
+    return scn.robot[0].skin
 
 
 def _memory_runs(seed: int, dynamic: bool, sensor_model: str | None, memory: bool | None) -> bool:
@@ -418,6 +447,7 @@ def replay_scene(
     sensor_model: str | None = None,
     latency_margin: bool = False,
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> dict[str, Any]:
     """Run one scene of a sweep alone, through the normal pipeline (figures, report).
 
@@ -434,6 +464,7 @@ def replay_scene(
         sensor_model: the sensor model (None: the scene's own, ideal).
         latency_margin: turn on the latency-aware margin.
         memory: the skin's memory on or off (None: the scene's default).
+        skin: every robot on this skin (None: the scene's own).
 
     Returns:
         The content of ``replay.json``.
@@ -451,9 +482,10 @@ def replay_scene(
         from springskin.sim.variants import with_sensor_model
 
         scn = with_sensor_model(scn, sensor_model, latency_margin or None)
-    from springskin.sim.assembly import with_memory
+    from springskin.sim.assembly import with_memory, with_skin
 
-    scn = with_memory(scn, memory)
+    info = scene_info(seed, scn)  # judged on the scene's own skin, as in the sweep
+    scn = with_memory(with_skin(scn, skin), memory)
     results = []
     for name in names:
         run = run_scenario(
@@ -465,7 +497,7 @@ def replay_scene(
             console=console,
         )
         results.append(scene_result(seed, name, run.metrics))
-    replay = {"scene": scene_info(seed, scn), "results": results}
+    replay = {"scene": info, "results": results}
     (out / "replay.json").write_text(json.dumps(replay, indent=1, allow_nan=False))
     if console is not None:
         from springskin.sweep.report import print_replay
@@ -489,6 +521,7 @@ def sweep_command(
     sensor_model: str | None = None,
     latency_margin: bool = False,
     memory: bool | None = None,
+    skin: str | None = None,
 ) -> dict[str, Any]:
     """The body of ``springskin sweep``: a sweep, or with ``replay`` one scene alone.
 
@@ -507,6 +540,7 @@ def sweep_command(
         latency_margin: turn on the controllers' latency-aware margin.
         memory: the skin's memory on or off (None: the scenes' default, on with
             time-of-flight sensors).
+        skin: every robot of every scene on this skin (None: the scenes' own).
 
     Returns:
         The content of ``sweep.json`` (or of ``replay.json``).
@@ -525,6 +559,7 @@ def sweep_command(
             sensor_model=sensor_model,
             latency_margin=latency_margin,
             memory=memory,
+            skin=skin,
         )
     where = Path(out) if out is not None else Path("runs") / f"sweep-{seed}"
     return run_sweep(
@@ -539,4 +574,5 @@ def sweep_command(
         sensor_model=sensor_model,
         latency_margin=latency_margin,
         memory=memory,
+        skin=skin,
     )
