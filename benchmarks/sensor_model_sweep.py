@@ -11,8 +11,8 @@ The time-of-flight models run on the shipped real-sensor skin, ``tof87`` (``--sk
 scenes' springs stay, :func:`springskin.sim.assembly.with_skin`): the scenes' own skins,
 ``base8`` and ``full17``, leave sectors no zone sees (``--skin scene`` runs them). The ideal
 sensors run on the scenes' own skins, as the sweep draws them: they are the reference the
-issue's targets compare with. ``--models`` and ``--memory`` run a part of the settings; the
-rows of settings not run are left out of the JSON.
+issue's targets compare with. ``--models`` and ``--memory`` run (or load) a part of the
+settings; the rows of settings not run are left out of the JSON.
 
 Run: ``python benchmarks/sensor_model_sweep.py --scenes 200 --seed 1 --workers 2
 --json docs/sensor_model_sweep.json --figure docs/sweep_sensor_models_memory.png``
@@ -248,17 +248,20 @@ def main() -> None:
         "scenes' own, base8 and full17)",
     )
     p.add_argument(
-        "--models", default=",".join(TOF_MODELS), help="time-of-flight models to run (and ideal)"
+        "--models",
+        default=",".join(("ideal", *TOF_MODELS)),
+        help="the sensor models to run or load (ideal and the time-of-flight ones)",
     )
     p.add_argument("--memory", choices=("on", "off", "both"), default="both")
     a = p.parse_args()
     names = [c.strip() for c in a.controllers.split(",") if c.strip()]
     models = {m.strip() for m in a.models.split(",") if m.strip()}
-    unknown = models - set(TOF_MODELS) - {"ideal"}
+    valid = ("ideal", *TOF_MODELS)
+    unknown = models - set(valid)
     if unknown:
-        p.error(f"--models: unknown {', '.join(sorted(unknown))}; valid: {', '.join(TOF_MODELS)}")
+        p.error(f"--models: unknown {', '.join(sorted(unknown))}; valid: {', '.join(valid)}")
     keep = {"on": (True,), "off": (False,), "both": (True, False)}[a.memory]
-    settings = tuple(s for s in SETTINGS if s[1] == "ideal" or (s[1] in models and s[2] in keep))
+    settings = tuple(s for s in SETTINGS if s[1] in models and (s[1] == "ideal" or s[2] in keep))
     results = run(a.scenes, a.seed, a.workers, a.out, a.mode == "dynamic", names, a.skin, settings)
     data = collect(results)
     if a.json is not None:
