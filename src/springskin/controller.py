@@ -427,7 +427,7 @@ class SkinController:
                     buf = self._zones_buf = np.empty_like(frames.zones)
                 np.copyto(buf, frames.zones)
                 buf[health.withhold] = np.nan  # neither placed nor clearing
-                frames = ZoneFrames(frames.frame, frames.sample_t, buf)
+                frames = ZoneFrames(frames.frame, frames.sample_t, buf, frames.free)
             cmd = self._step_checked(
                 distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
             )

@@ -121,6 +121,37 @@ def test_a_point_is_cleared_by_a_ray_that_passes_through_it(jit):
 
 
 @JITS
+def test_a_no_target_zone_clears_up_to_the_free_distance_its_frame_reports(jit):
+    """A self-masked sensor (``empty_reach`` 0): a no-target zone clears nothing unless its
+    frame says how far its rays went free: a zone the self-mask discarded only up to its own
+    link, a zone that saw nothing up to the reach (the trail of an obstacle that has gone)."""
+    axes = np.array([[[0.0, 0.0, 1.0]]])
+    ang = np.full((1, 1), math.radians(5.0))
+    mem = SkinMemory(axes, ang, ang, np.array([1.0]), empty_reach=np.zeros(1), jit=jit)
+    s, n = np.zeros((1, 3)), np.array([[1.0, 0.0, 0.0]])
+
+    def empty(counter: int, free: float | None) -> ZoneFrames:
+        f = frame(counter, 0.01 * counter, np.inf)
+        return f if free is None else ZoneFrames(f.frame, f.sample_t, f.zones, np.array([[free]]))
+
+    mem.update(0.0, s, n, frame(0, 0.0, 0.5))
+    mem.update(0.01, s, n, empty(1, None))  # the frame does not say: nothing cleared
+    assert mem.count == 1
+    mem.update(0.02, s, n, empty(2, 0.45))  # masked: its rays stopped at the own link at 0.45
+    assert mem.count == 1
+    mem.update(0.03, s, n, empty(3, np.nan))  # unknown: nothing cleared
+    assert mem.count == 1
+    mem.update(0.04, s, n, empty(4, 0.6))  # the own link lies beyond the point: cleared
+    assert mem.count == 0
+    mem.update(0.05, s, n, frame(5, 0.05, 0.5))
+    mem.update(0.06, s, n, empty(6, np.inf))  # nothing within the reach: cleared
+    assert mem.count == 0
+    with pytest.raises(InvalidParameter, match="frames.free"):
+        f = frame(7, 0.07, np.inf)
+        mem.update(0.07, s, n, ZoneFrames(f.frame, f.sample_t, f.zones, np.zeros((2, 1))))
+
+
+@JITS
 def test_clearing_takes_only_points_within_the_zone_and_its_reach(jit):
     mem = one_zone_memory(jit, half_deg=5.0, reach=0.6)
     s = np.zeros((1, 3))
@@ -227,7 +258,10 @@ def compare_backends(seed: int, tracking: bool) -> bool:
         zones = rng.uniform(0.02, 1.2, size=(N, 16))
         zones[rng.random((N, 16)) < 0.1] = np.nan
         zones[rng.random((N, 16)) < 0.1] = np.inf
-        fr = ZoneFrames(counters.copy(), sample.copy(), zones)
+        free = None  # half the frames say how far their no-target zones saw free
+        if rng.random() < 0.5:
+            free = np.where(rng.random((N, 16)) < 0.5, np.inf, rng.uniform(0, 1.2, (N, 16)))
+        fr = ZoneFrames(counters.copy(), sample.copy(), zones, free)
         for m in mems:
             m.update(t, pos, nrm, fr)
         a, b = mems

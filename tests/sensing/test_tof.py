@@ -273,6 +273,30 @@ def test_self_hits_are_seen_without_the_mask_and_removed_with_it() -> None:
     assert _settle(solo, d, pos=pos).distance[0] == np.inf
 
 
+@pytest.mark.parametrize("jit", [False, True], ids=["numpy", "kernel"])
+def test_a_masked_zone_tells_the_memory_how_far_it_saw_free(jit) -> None:
+    """The frames a memory takes: a zone the self-mask discarded reads no target and is free
+    up to the own box (its expected self-distance less the mask's tolerance), never up to the
+    wall behind it; the zones that see the wall read it; a sensor that sees nothing at all is
+    free up to inf."""
+    m, d, own = _wall()
+    s = _sensor(m, own, jit=jit, **EXACT)
+    # the own box 0.15 m ahead on one side of the field of view, the wall behind it
+    _settle(s, d, pos=np.array([[0.0, 0.1, 0.0]]))
+    fr = s.zone_frames()
+    zones, free = fr.zones[0], fr.free[0]
+    masked = np.isfinite(free)
+    assert 0 < masked.sum() < zones.size  # some zones see the own box, some the wall
+    assert np.all(zones[masked] == np.inf)
+    tol = s.spec.mask_tol
+    assert np.all((free[masked] >= 0.15 - tol - 1e-9) & (free[masked] < 0.3))
+    assert np.all(np.isfinite(zones[~masked]) & (zones[~masked] > 0.5))
+    away = _sensor(m, own, jit=jit, **EXACT)
+    _settle(away, d, pos=np.array([[0.0, 0.0, 0.0]]), normal=np.array([[0.0, 0.0, 1.0]]))
+    fr = away.zone_frames()
+    assert np.all(fr.zones[0] == np.inf) and np.all(fr.free[0] == np.inf)
+
+
 @pytest.mark.parametrize(
     ("dropout", "reflectance"), [(None, None), (0.1, 0.88), (0.1, 0.05), (0.0, 1.0)]
 )

@@ -39,6 +39,7 @@ def update(
     sin_spread: np.ndarray,
     reach: np.ndarray,
     empty_reach: np.ndarray,
+    clear_free: np.ndarray,
     fpar: np.ndarray,
     ipar: np.ndarray,
     last_frame: np.ndarray,
@@ -122,7 +123,7 @@ def update(
                 d = zones[k, z]
                 if d != d:
                     continue
-                upto = (min(d, reach[k]) if d < np.inf else empty_reach[k]) - margin
+                upto = (min(d, reach[k]) if d < np.inf else clear_free[k, z]) - margin
                 if not dist < upto:
                     continue
                 a0, a1, a2 = axes[k, z, 0], axes[k, z, 1], axes[k, z, 2]

@@ -24,8 +24,10 @@ Forgetting. A point is removed
 
 - when a later ray passes through it: it lies within a zone's *clearing cone* (the cone
   inscribed in the zone, half-angle ``clear_angle``) nearer than that zone's distance minus
-  ``clear_margin`` (a no-target zone, ``inf``, clears up to ``empty_reach``, the sensor's
-  reach unless its returns are self-masked; a failed zone, ``NaN``, clears nothing);
+  ``clear_margin`` (a no-target zone, ``inf``, clears up to the free distance its frame
+  reports, :attr:`ZoneFrames.free`, at most the sensor's reach; when the frame does not say,
+  up to ``empty_reach``, the sensor's reach unless its returns are self-masked; a failed
+  zone, ``NaN``, clears nothing);
 - after ``retention_s`` without being seen again;
 - when the memory is full and a new point needs its slot (the oldest goes first).
 
@@ -56,11 +58,18 @@ standing surface, which the reference's rays would have met, gives none. A point
 rate. A standing point's rate is 0: its radius is exactly as without the tracking.
 
 Self-returns are not remembered because the sensing system's self-mask already discards the
-zones the robot's own geometry explains. They arrive as no-target zones, indistinguishable
-from empty ones, yet their rays stopped at the robot's own link: such a zone must not clear
-what lies behind that link. A sensor whose returns are self-masked therefore has
-``empty_reach = 0`` (:meth:`springskin.sensing.system.ToFSensors.memory_geometry`): its
-no-target zones clear nothing, its finite returns clear up to their distance.
+zones the robot's own geometry explains. They arrive as no-target zones, yet their rays
+stopped at the robot's own link: such a zone must not clear what lies behind that link. The
+mask knows how far that is (the zone's expected self-distance, from the robot model at the
+frame's pose), so the frame says it: :attr:`ZoneFrames.free` is that distance less the mask's
+tolerance for a masked zone and ``inf`` for a zone that saw nothing within reach, and a
+no-target zone clears up to it. Without it (a driver that reports zones only) a self-masked
+sensor has ``empty_reach = 0``
+(:meth:`springskin.sensing.system.ToFSensors.memory_geometry`): its no-target zones clear
+nothing, its finite returns clear up to their distance. That conservative rule kept a moving
+obstacle's trail for the whole retention wherever the rays behind it met nothing (an obstacle
+in the air, or one that passed in front of open space): the trail held the robot off its
+path after the obstacle had gone (docs/memory.md, "The trail of a moving obstacle").
 
 Two backends with the same numbers: :meth:`SkinMemory._update_numpy` (vectorized over the
 points, the reference) and the compiled kernel :func:`springskin.control._memory_kernel.update`.
@@ -169,11 +178,18 @@ class ZoneFrames:
             latency).
         zones: (N, Z) zone distances [m] along the zone axes: ``inf`` nothing seen within
             range, ``NaN`` a failed zone (or a zone the sensor does not have).
+        free: (N, Z) for a zone that reads ``inf``, how far its rays are known to have passed
+            through free space [m]: ``inf`` for a zone that saw nothing within the sensor's
+            reach, the expected self-distance (less the mask's tolerance) for a zone the
+            self-mask discarded (its rays stopped at the robot's own link), 0 when nothing is
+            known. The memory's no-target zones clear up to it (at most the reach); None
+            (a driver that does not say): up to the memory's ``empty_reach``.
     """
 
     frame: np.ndarray
     sample_t: np.ndarray
     zones: np.ndarray
+    free: np.ndarray | None = None
 
 
 def sensor_basis(normal: np.ndarray) -> np.ndarray:
@@ -271,6 +287,9 @@ class SkinMemory:
         self.last_frame = np.full(n, -1, np.int64)
         #: ``[obstacle_speed, inflate_max, approach_max]``: how a point's radius grows with age
         self.grow = np.array([p.obstacle_speed, p.inflate_max, p.approach_max])
+        #: (N, Z) how far each no-target zone of the frame being taken clears [m]: its frame's
+        #: ``free`` (at most the reach), else ``empty_reach``
+        self._free = np.repeat(self.empty_reach[:, None], z, axis=1)
         self.jit = jit_enabled() if jit is None else bool(jit)
         if self.jit:
             from springskin.control import _memory_kernel
@@ -330,6 +349,7 @@ class SkinMemory:
                 "sensor_pos, sensor_normal",
                 f"shapes ({n}, 3), got {sensor_pos.shape} and {sensor_normal.shape}",
             )
+        free = self._free
         if frames is None:
             frame, sample_t, zones = self.last_frame, np.zeros(n), np.zeros((n, self.n_zones))
         else:
@@ -340,6 +360,14 @@ class SkinMemory:
                     f"frame ({n},), sample_t ({n},), zones ({n}, {self.n_zones}); got "
                     f"{frame.shape}, {sample_t.shape}, {zones.shape}",
                 )
+            if frames.free is None:
+                free[:] = self.empty_reach[:, None]
+            elif np.shape(frames.free) != (n, self.n_zones):
+                raise InvalidParameter(
+                    "frames.free", f"shape ({n}, {self.n_zones}), got {np.shape(frames.free)}"
+                )
+            else:  # a NaN says nothing: clears nothing
+                np.minimum(np.nan_to_num(frames.free, nan=0.0), self.reach[:, None], out=free)
         self._update(float(t), sensor_pos, sensor_normal, frame, sample_t, zones)
 
     def points(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -372,6 +400,7 @@ class SkinMemory:
             self.sin_spread,
             self.reach,
             self.empty_reach,
+            self._free,
             self._fpar,
             self._ipar,
             self.last_frame,
@@ -485,7 +514,7 @@ class SkinMemory:
                 d = dz[z]
                 if d != d:
                     continue
-                upto = (min(d, self.reach[k]) if d < np.inf else self.empty_reach[k]) - margin
+                upto = (min(d, self.reach[k]) if d < np.inf else self._free[k, z]) - margin
                 inside = alive & (dist < upto) & (dist > 0.0)
                 if inside.any():
                     cos = (rel[inside] @ dirs[z]) / dist[inside]

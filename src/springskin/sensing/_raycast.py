@@ -356,10 +356,14 @@ def zone_reading(
     zone_out: np.ndarray,
     bias: float,
     bias_slope: float,
+    free_out: np.ndarray,
 ) -> tuple[float, int, bool]:
     """Zone distances of one frame (into ``zone_out``; NaN where a zone failed) and the reading.
 
     A zone's distance d reads ``d + bias + bias_slope d`` plus its noise (:mod:`.tof`).
+    ``free_out`` gets how far each zone's rays are known to have passed through free space
+    when it reads no target: inf, except for a zone the self-mask discarded, whose rays
+    stopped at the robot's own link: its expected self-distance less the mask's tolerance.
 
     Returns:
         The reading's distance (inf: nothing seen; NaN: every zone failed), its zone (-1 when
@@ -370,8 +374,10 @@ def zone_reading(
     any_valid = False
     for z in range(other.shape[0]):
         d = min(other[z], own[z])
+        free_out[z] = np.inf
         if mask and own[z] - tol <= d:
             d = np.inf  # the calibrated mask: the robot's own body explains this return
+            free_out[z] = max(own[z] - tol, 0.0)
         u_drop = hash_uniform(seed, sensor, frame, 3 * z)
         if d < min_range or u_drop <= dropout:
             zone_out[z] = np.nan
@@ -419,7 +425,9 @@ def tof_tick(
         state: the schedule and the held readings, updated in place: ``(start, delay,
             frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay, slot_dist,
             slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-            work, cand)``; ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
+            work, cand, slot_free, held_free)``; ``slot_free`` and ``held_free`` the zones'
+            free distances (:func:`zone_reading`) beside ``slot_zones`` and ``held_zones``;
+            ``start``, ``delay``, ``frame`` and ``count`` are the delivered frames
             (:class:`.schedule.FrameSchedule`), ``next_entry`` each sensor's first entry not
             yet started; ``last_cast``, ``slot_frame`` and ``held_frame`` count entries of
             that table; ``held`` is (N, 3): the held reading's sample time, distance and
@@ -433,7 +441,7 @@ def tof_tick(
     (
         start, delay, frame, count, next_entry, last_cast, slot_frame, slot_t, slot_delay,
         slot_dist, slot_zone, slot_valid, slot_zones, held, held_frame, held_zone, held_zones,
-        work, cand,
+        work, cand, slot_free, held_free,
     ) = state  # fmt: skip
     distance, direction, valid, age = out
     period, timeout = fpar[0], fpar[2]
@@ -461,7 +469,7 @@ def tof_tick(
             s = started % ring
             d, z, ok = zone_reading(
                 other, own, mask, tol, min_range, reach, noise, noise_rel, dropout, seed, k,
-                frame[k, started], slot_zones[k, s], bias, bias_slope,
+                frame[k, started], slot_zones[k, s], bias, bias_slope, slot_free[k, s],
             )  # fmt: skip
             slot_frame[k, s] = started
             slot_t[k, s] = t
@@ -483,6 +491,7 @@ def tof_tick(
             held[k, 2] = 1.0 if slot_valid[k, s] else 0.0
             held_zone[k] = slot_zone[k, s]
             held_zones[k] = slot_zones[k, s]
+            held_free[k] = slot_free[k, s]
             held_frame[k] = f
         a = t - held[k, 0]
         age[k] = a

@@ -170,16 +170,19 @@ class FaultySensors:
             self._gap[new] = gap[new]
             self._last_st[new] = st[new]
         fr = self.inner.zone_frames()
-        zones = None
+        zones = free = None
         if fr is not None:
             zones = fr.zones.copy()
-            fr = ZoneFrames(fr.frame.copy(), fr.sample_t.copy(), zones)
+            free = None if fr.free is None else fr.free.copy()
+            fr = ZoneFrames(fr.frame.copy(), fr.sample_t.copy(), zones, free)
         nrm = np.asarray(normals, float)
         for i, f in enumerate(self.faults):
             if not f.start_s <= t < f.end_s or f.sensors.size == 0:
                 self._held.pop(i, None)
                 continue
             idx = f.sensors
+            if free is not None:  # a faulty sensor's empty zones clear nothing it remembered
+                free[idx] = 0.0
             if f.kind == "stuck":
                 if i not in self._held:
                     if f.value_m is None:

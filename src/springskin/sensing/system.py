@@ -364,6 +364,8 @@ class ToFSensors:
         self.held_frame = np.full(n, -1, np.int64)
         self.held_zone = np.full(n, -1, np.int64)
         self.held_zones = np.full((n, z), np.nan)
+        self.slot_free = np.full((n, q, z), np.inf)
+        self.held_free = np.full((n, z), np.inf)
         self._work = np.empty((2, z))
         self._cand = np.empty(self.ids.size, np.int64)  # the cone's geoms (cast_zones)
         self._pack()
@@ -376,7 +378,7 @@ class ToFSensors:
             sc.start, sc.delay, sc.frame, sc.count, self.next_entry, self.last_cast,
             self.slot_frame, self.slot_t, self.slot_delay, self.slot_dist, self.slot_zone,
             self.slot_valid, self.slot_zones, self.held, self.held_frame, self.held_zone,
-            self.held_zones, self._work, self._cand,
+            self.held_zones, self._work, self._cand, self.slot_free, self.held_free,
         )  # fmt: skip
 
     def _extend(self, t: float) -> None:
@@ -392,15 +394,18 @@ class ToFSensors:
     def zone_frames(self) -> ZoneFrames:
         """The held frame of every sensor, as a memory takes it.
 
-        Frame counter, sample time [s] and zone distances [m] (views, not copies).
+        Frame counter, sample time [s], zone distances [m] and, for the zones that read no
+        target, how far their rays passed through free space [m] (inf; a zone the self-mask
+        discarded: its expected self-distance less ``mask_tol``) (views, not copies).
         """
-        return ZoneFrames(self.held_frame, self.held[:, 0], self.held_zones)
+        return ZoneFrames(self.held_frame, self.held[:, 0], self.held_zones, self.held_free)
 
     def memory_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The zone geometry of the N sensors for a memory (see :func:`zone_geometry`).
 
         With the self-mask a masked zone reads as no target although its rays stopped at the
-        robot's own link, so no-target zones clear nothing (``empty_reach`` 0).
+        robot's own link, so no-target zones clear nothing (``empty_reach`` 0) unless their
+        frame says how far they saw free (:meth:`zone_frames`, which does).
 
         Returns:
             ``(axes, clear_angle, spread, reach, empty_reach)``: (N, Z, 3), (N, Z) [rad],
@@ -498,12 +503,18 @@ class ToFSensors:
 
     def _zones_numpy(
         self, other: np.ndarray, own: np.ndarray, k: int, frame: int
-    ) -> tuple[np.ndarray, float, int, bool]:
-        """Zone distances of a frame and its reading (as :func:`._raycast.zone_reading`)."""
+    ) -> tuple[np.ndarray, float, int, bool, np.ndarray]:
+        """Zone distances of a frame, its reading and the zones' free distances.
+
+        As :func:`._raycast.zone_reading`.
+        """
         s = self.spec
         d = np.minimum(other, own)
+        free = np.full(self.n_zones, np.inf)
         if s.self_mask:
-            d = np.where(own - s.mask_tol <= d, np.inf, d)
+            masked = own - s.mask_tol <= d
+            free = np.where(masked, np.maximum(own - s.mask_tol, 0.0), free)
+            d = np.where(masked, np.inf, d)
         zones = np.full(self.n_zones, np.nan)
         best, best_z, any_valid = np.inf, -1, False
         for z in range(self.n_zones):
@@ -522,10 +533,10 @@ class ToFSensors:
             if dz < best or best_z < 0:
                 best, best_z = dz, z
         if not any_valid:
-            return zones, np.nan, -1, False
+            return zones, np.nan, -1, False, free
         if best == np.inf:
-            return zones, np.inf, -1, True
-        return zones, best, best_z, True
+            return zones, np.inf, -1, True, free
+        return zones, best, best_z, True, free
 
     def _tick_numpy(
         self,
@@ -556,7 +567,7 @@ class ToFSensors:
                 continue
             f = int(sc.frame[k, last])
             other, own = self._cast_numpy(data, positions[k], normals[k])
-            zones, d, z, ok = self._zones_numpy(other, own, int(k), f)
+            zones, d, z, ok, free = self._zones_numpy(other, own, int(k), f)
             slot = last % self.ring
             self.slot_frame[k, slot] = last
             self.slot_t[k, slot] = t
@@ -565,6 +576,7 @@ class ToFSensors:
             self.slot_zone[k, slot] = z
             self.slot_valid[k, slot] = ok
             self.slot_zones[k, slot] = zones
+            self.slot_free[k, slot] = free
             self.last_cast[k] = last
             self.casts += 1
         for k in np.flatnonzero(self.last_cast > self.held_frame):
@@ -582,6 +594,7 @@ class ToFSensors:
                 )
                 self.held_zone[k] = self.slot_zone[k, slot]
                 self.held_zones[k] = self.slot_zones[k, slot]
+                self.held_free[k] = self.slot_free[k, slot]
                 self.held_frame[k] = f
         age = t - self.held[:, 0]
         ok = (self.held[:, 2] > 0.5) & (age <= timeout)
@@ -647,13 +660,18 @@ class MixedSensors:
         if self.n_zones == 0:
             return None
         n = self.n
-        out = ZoneFrames(np.full(n, -1, np.int64), np.zeros(n), np.full((n, self.n_zones), np.nan))
+        nz = self.n_zones
+        out = ZoneFrames(
+            np.full(n, -1, np.int64), np.zeros(n), np.full((n, nz), np.nan), np.zeros((n, nz))
+        )
         for idx, s in self.parts:
             f = s.zone_frames()
             if f is not None:
                 out.frame[idx] = f.frame
                 out.sample_t[idx] = f.sample_t
                 out.zones[idx, : f.zones.shape[1]] = f.zones
+                if f.free is not None:
+                    out.free[idx, : f.free.shape[1]] = f.free
         return out
 
     def memory_geometry(self) -> tuple[np.ndarray, ...] | None:
