@@ -22,6 +22,7 @@ from ros2_helpers import BASE_SCENE, rclpy_context
 
 pytest.importorskip("rclpy", reason="rclpy is not installed (extra 'ros2', Python 3.11)")
 
+from springskin.control.memory import ZoneFrames
 from springskin.ros2.config import SensorInput, parse_config  # noqa: E402
 from springskin.ros2.demo import config_from_scenario  # noqa: E402
 from springskin.ros2.memory import NodeMemory  # noqa: E402
@@ -65,7 +66,9 @@ def recorded():
     def rec_update(t, pos, nrm, frames):
         f = frames
         log.append((t, last_q[0], f.frame.copy(), f.sample_t.copy(), f.zones.copy(), pos, nrm))
-        return update(t, pos, nrm, frames)
+        # as the zone images carry the frames: zones only, no free distances (a masked zone's
+        # self-distance has no place in them), so both memories clear by the same rule
+        return update(t, pos, nrm, ZoneFrames(f.frame, f.sample_t, f.zones))
 
     def rec_reset():
         log.clear()  # the simulator starts afresh after its dry tick
