@@ -43,6 +43,8 @@ BEGIN = (
     "from docs/sensor_model_sweep.json -->"
 )
 END = "<!-- /sweep table -->"
+#: The JSON of the table the page had first (the rows on the scenes' own skins).
+DEFAULT_JSON = Path("docs/sensor_model_sweep.json")
 
 
 def _folder(folder: str, kind: str, skin: str) -> str:
@@ -222,11 +224,16 @@ def figure(data: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def write_doc(data: dict, doc: Path) -> None:
-    """The table in ``doc`` between the sweep-table markers (appended when absent)."""
+def begin_marker(json_path: Path) -> str:
+    """The opening marker of the table rendered from ``json_path`` (as given, relative)."""
+    return BEGIN.replace("docs/sensor_model_sweep.json", Path(json_path).as_posix())
+
+
+def write_doc(data: dict, doc: Path, json_path: Path = DEFAULT_JSON) -> None:
+    """The table in ``doc`` between the markers naming ``json_path`` (appended when absent)."""
     from springskin.bench.doctable import write_block
 
-    write_block(doc, BEGIN, END, table(data), append=True)
+    write_block(doc, begin_marker(json_path), END, table(data), append=True)
 
 
 def main() -> None:
@@ -266,7 +273,7 @@ def main() -> None:
     data = collect(results)
     if a.json is not None:
         a.json.write_text(json.dumps(data, indent=1) + "\n")
-        write_doc(data, a.doc)
+        write_doc(data, a.doc, a.json)
         print(f"wrote {a.json} and the table in {a.doc}")
     print(table(data))
     fig = a.figure or a.out / "sensor_models.png"
