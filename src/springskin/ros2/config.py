@@ -16,6 +16,8 @@ ros2_control (its controller yaml beside it) is ``examples/ros2/youbot.toml``::
     controller = "nsb-arctan"
     task = "planar"
     params = { gamma_o = 1.0, gamma_g = 2.0, K = 20.0 }
+    [robot.health]           # the skin's health checks, as a scenario's (off by default)
+    enabled = true
     [robot.path]             # the path to follow until a target pose arrives
     points = [[0.5, 0.5], [4.5, 5.3]]
     speed = 0.25

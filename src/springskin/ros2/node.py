@@ -25,7 +25,10 @@ Publishes, every ``1 / rate_hz`` (a timer on the node's clock; with ``use_sim_ti
   frame (x forward, y left, yaw rate);
 * ``diagnostic_msgs/DiagnosticArray`` on ``diagnostics``: σ [m²], λ, the closest reading [m],
   the active sensors, whether the safety envelope changed the command, the age of the
-  joint state used [s], the tick's wall time [µs].
+  joint state used [s], the tick's wall time [µs]; with ``[robot.health]`` the sensors the
+  health checks refuse or hold back (``health``: name -> ``stuck``, ``failed``, ``blind``,
+  ``ghost-held``), and in each sensor's status its state and counts
+  (:meth:`springskin.SkinController.health`).
 
 * ``sensor_msgs/JointState`` on ``heartbeat`` (``commands_stamped``): the same command with
   the joints' names, stamped with the tick's time, every tick: a robot-side watchdog
@@ -41,9 +44,11 @@ stale command. A single failed reading (every zone NaN or invalid) reaches the c
 failed reading, as the simulator's model hands it over. A message stamped before the one held
 is dropped (out of order), unless the held one lies in the future (the clock jumped back). A
 message that cannot be decoded is counted and named, never raised. When the clock jumps back,
-the path keeps its progress (its start moves back with the clock). One status per sensor
-(rate, age, state) joins the diagnostics every ``1 / sensor_diagnostics_hz`` and at once when
-a sensor is at fault.
+the path keeps its progress (its start moves back with the clock). With ``[robot.health]``
+the controller's health checks (:mod:`springskin.control.health`) see each reading with its
+age: a stuck sensor's reading fails, and after ``blind_after_s`` its side is guarded. One
+status per sensor (rate, age, state) joins the diagnostics every ``1 / sensor_diagnostics_hz``
+and at once when a sensor is at fault.
 """
 
 from __future__ import annotations
@@ -207,6 +212,7 @@ class SkinNode(Node):
         self.dirs[:, 2] = 1.0
         self.valid = np.ones(self.N, bool)
         self.r_stamp = np.full(self.N, -math.inf)
+        self.age = np.empty(self.N)  # each reading's age at the tick [s] (the health checks')
         self.skin_range = np.asarray(self.tick.skin.range, float)
         # the base's pose from odometry (topics.odom), or from joint states like the others
         self.odom_idx = [names.index(j) for j in BASE_JOINTS] if cfg.topics.odom else []
@@ -488,6 +494,7 @@ class SkinNode(Node):
             x_d, R_d, xdot_d = self._desired(now, self.z0)
             c0 = time.perf_counter_ns()
             mem = self.memory
+            np.subtract(now, self.r_stamp, out=self.age)  # no reading yet: inf
             cmd = self.tick.step(
                 self.q,
                 self.dist,
@@ -499,6 +506,7 @@ class SkinNode(Node):
                 self.dirs,
                 memory=mem,
                 rounds=mem.rounds(self.t0) if mem is not None else (),
+                age=self.age,
             )
             step_us = (time.perf_counter_ns() - c0) / 1e3
             qdot = cmd.qdot
@@ -510,6 +518,12 @@ class SkinNode(Node):
             message = "avoiding" if active else "following the path"
             if failed:
                 message += f"; failed readings: {', '.join(failed)}"
+            checks = self.tick.ctl.health_checks
+            if checks is not None:  # the sensors the health checks refused or hold back
+                states = checks.state()
+                unwell = {s: x for s, x in zip(names, states, strict=True) if x != "ok"}
+                if unwell:
+                    message += "; health: " + ", ".join(f"{s} {x}" for s, x in unwell.items())
             values = {
                 "sigma_m2": float(g.sigma),
                 "lambda": float(g.lam),
@@ -522,6 +536,8 @@ class SkinNode(Node):
             }
             if mem is not None:
                 values["memory_points"] = mem.memory.count
+            if checks is not None:
+                values["health"] = unwell
         self.ticks += 1
         self._publish(now_t, qdot, level, message, values)
         return qdot
@@ -529,9 +545,11 @@ class SkinNode(Node):
     def sensor_statuses(self, now: float) -> list[Any]:
         """One ``DiagnosticStatus`` per sensor: its kind, topic, measured rate, age, faults."""
         tol = self.cfg.inputs.future_tolerance_s
+        health = self.tick.ctl.health()  # None without [robot.health]
         out = []
-        for st in self.sensors:
+        for k, st in enumerate(self.sensors):
             why = st.fault(now, tol)
+            h = health[k] if health is not None else None
             d = DiagnosticStatus()
             d.name = f"springskin: {self.cfg.name}/{st.name}"
             d.hardware_id = st.topic
@@ -540,8 +558,13 @@ class SkinNode(Node):
             failed_zones = int((~frame.valid).sum()) if frame is not None else None
             if why is not None:
                 d.level, d.message = DiagnosticStatus.ERROR, why
-            elif frame is not None and not self.valid[self.sensors.index(st)]:
+            elif frame is not None and not self.valid[k]:
                 d.level, d.message = DiagnosticStatus.WARN, "failed reading (no valid zone)"
+            elif h is not None and h.state != "ok":
+                # the health checks refused the reading (stuck, stale, blind) or hold it back
+                bad = h.state != "ghost-held"
+                d.level = DiagnosticStatus.ERROR if bad else DiagnosticStatus.WARN
+                d.message = f"health: {h.state}" + (" (reading failed)" if bad else "")
             elif st.error:
                 d.level, d.message = DiagnosticStatus.WARN, st.error
             else:
@@ -557,6 +580,15 @@ class SkinNode(Node):
                 "bad_messages": st.bad,
                 "last_error": st.error,
             }
+            if h is not None:
+                values["health"] = h.state
+                values["health_counts"] = {
+                    "failed_ticks": h.failed_ticks,
+                    "stuck_ticks": h.stuck_ticks,
+                    "ghost_frames": h.ghost_frames,
+                    "blind_ticks": h.blind_ticks,
+                    "stale_ticks": h.stale_ticks,
+                }
             d.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in values.items()]
             out.append(d)
         return out

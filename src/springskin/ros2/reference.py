@@ -30,7 +30,7 @@ from springskin.ros2.memory import NodeMemory, memory_wanted
 from springskin.ros2.tick import ControllerTick, desired_path
 from springskin.ros2.zones import ZoneFrame, ZoneLayout
 from springskin.sim.runner import Recording, Simulation
-from springskin.sim.scenario import Scenario
+from springskin.sim.scenario import HealthSpec, Scenario
 
 __all__ = ["NodeInTheLoop", "simulate_node_in_process"]
 
@@ -45,7 +45,10 @@ class NodeInTheLoop:
 
     def __init__(self, cfg: NodeConfig, t_s: float, sensors: Any = None) -> None:
         self.cfg = cfg
-        self.tick = ControllerTick(cfg.robot, cfg.dt, base_dir=cfg.base_dir, source=cfg.source)
+        # the simulator's own controller runs the scenario's health checks on the readings
+        # (with their ages) before this stand-in sees them: the tick's own stay off
+        robot = cfg.robot.model_copy(update={"health": HealthSpec()})
+        self.tick = ControllerTick(robot, cfg.dt, base_dir=cfg.base_dir, source=cfg.source)
         self.every = max(1, int(round(cfg.dt / t_s)))
         self.t_s = t_s
         #: the simulator's time-of-flight sensors (their held frames), None: ideal ones

@@ -100,6 +100,7 @@ class ControllerTick:
                 frame=spec.frame,
                 limits=self.limits,
                 dt=dt,
+                health=spec.health.params(),
             )
         except InvalidName as err:
             if err.kind == "controller":
@@ -145,6 +146,7 @@ class ControllerTick:
         world_direction: np.ndarray | None = None,
         memory: NodeMemory | None = None,
         rounds: Sequence[Any] = (),
+        age: np.ndarray | None = None,
     ) -> Command:
         """One tick: ``SkinController.prepare(q)`` then ``step`` with the zones' axes.
 
@@ -165,6 +167,8 @@ class ControllerTick:
                 (:meth:`springskin.ros2.memory.NodeMemory.rounds`), the oldest first: all but
                 the last update the memory at this tick's sensor poses, the last goes with the
                 step.
+            age: (N,) each reading's age [s] (the node's clock minus its stamp), for the
+                health checks (``[robot.health]``); None: every reading new.
         """
         ctl = self.ctl
         sp = ctl.prepare(np.asarray(q, float))
@@ -189,7 +193,7 @@ class ControllerTick:
                 world = sp.normal.copy()
                 d = np.asarray(direction, float)[seen]
                 world[seen] = world_directions(d, sp.normal[seen])
-        return ctl.step(distance, world, valid, target, t, enabled=enabled, frames=frames)
+        return ctl.step(distance, world, valid, target, t, enabled=enabled, frames=frames, age=age)
 
     def use_memory(self, memory: NodeMemory, *, self_springs: bool) -> None:
         """Give the controller the node's memory (whole-body springs from its points).
