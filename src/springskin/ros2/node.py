@@ -321,7 +321,11 @@ class SkinNode(Node):
             self._warn("joint_states without positions")
             return
         pos = msg.position
-        self.q[self.from_js] = [pos[i] for i in self._src]
+        q = [pos[i] for i in self._src]
+        if not all(math.isfinite(v) for v in q):
+            self._warn("joint_states with a non-finite position: ignored")
+            return
+        self.q[self.from_js] = q
         self.js_stamp = _seconds(msg.header.stamp)
         self.q_stamp = min(self.js_stamp, self.odom_stamp)
         if self.first_state == -math.inf:
@@ -330,6 +334,10 @@ class SkinNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         yaw = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
+        if not (math.isfinite(p.x) and math.isfinite(p.y) and math.isfinite(yaw)):
+            with self.lock:
+                self._warn("odometry with a non-finite pose: ignored")
+            return
         with self.lock:
             self.q[self.odom_idx] = (p.x, p.y, yaw)
             self.odom_stamp = _seconds(msg.header.stamp)
@@ -403,7 +411,12 @@ class SkinNode(Node):
 
     def _on_target(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
-        self.target = (np.array([p.x, p.y, p.z]), _quat_to_R(o.w, o.x, o.y, o.z))
+        x, R = np.array([p.x, p.y, p.z]), _quat_to_R(o.w, o.x, o.y, o.z)
+        if not (np.isfinite(x).all() and np.isfinite(R).all()):
+            with self.lock:
+                self._warn("target pose not finite: ignored")
+            return
+        self.target = (x, R)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -510,6 +523,10 @@ class SkinNode(Node):
             )
             step_us = (time.perf_counter_ns() - c0) / 1e3
             qdot = cmd.qdot
+            if not np.isfinite(qdot).all():  # never sent: what no input should reach
+                qdot = self.tick.zero()
+                self.zero_ticks += 1
+                self._warn("zero command: the controller's command was not finite")
             g = cmd.diagnostics
             names = self.tick.skin.names
             active = [s for s, a in zip(names, g.active, strict=True) if a]
