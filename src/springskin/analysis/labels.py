@@ -98,6 +98,9 @@ PARAMETER_LABELS: dict[str, tuple[str, str]] = {
     "escape_gain": ("escape gain k_e", ""),
     "closing_gain": ("closing gain k_c", "s"),
     "closing_bandwidth": ("closing bandwidth ω", "rad/s"),
+    "sidestep_gain": ("sidestep gain k_s", ""),
+    "sidestep_speed": ("sidestep retreat speed v_r", "m/s"),
+    "sidestep_bandwidth": ("sidestep bandwidth ω", "rad/s"),
     # every built-in controller's path task
     "dls_damping": ("DLS damping μ_max", ""),
     "dls_threshold": ("DLS threshold ε_s", ""),

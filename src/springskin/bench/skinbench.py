@@ -88,6 +88,10 @@ CLEARANCE_MAX = 0.6
 CONTESTANTS: dict[str, tuple[str, dict[str, float]]] = {
     "nsb-linear": ("nsb-linear", {}),
     "nsb-linear+escape+closing": ("nsb-linear", {"escape_gain": 1.0, "closing_gain": 1.0}),
+    "nsb-linear+escape+closing+sidestep": (
+        "nsb-linear",
+        {"escape_gain": 1.0, "closing_gain": 1.0, "sidestep_gain": 2.0},
+    ),
     "qp-damper": ("qp-damper", {}),
     "mink (exact geometry)": ("mink", {}),
 }

@@ -44,6 +44,7 @@ from springskin.control.laws import (
     Law,
     Linear,
     Own,
+    Sidestep,
     Tick,
 )
 from springskin.control.metrics import chattering, total_variation
@@ -86,6 +87,7 @@ __all__ = [
     "Law",
     "Linear",
     "Own",
+    "Sidestep",
     "Tick",
     "APFController",
     "ArctanCombination",

@@ -5,7 +5,7 @@ construction, and builds the per-tick controller for a robot (its joint count, l
 length and path task)::
 
     NSB(combination=Linear(eps=0.08), gains=Gains(1, 2), escape=Escape(1.0),
-        closing=Closing(1.0, 10.0))
+        closing=Closing(1.0, 10.0), sidestep=Sidestep(2.0))
     APF(eta=0.02)
     QPDamper(xi=1.0)  # springskin.peers (its solver, daqp, comes with the sim extra)
 
@@ -62,6 +62,7 @@ __all__ = [
     "Linear",
     "Own",
     "OwnLawController",
+    "Sidestep",
     "Tick",
 ]
 
@@ -171,6 +172,39 @@ class Closing:
 
 
 @dataclass(frozen=True)
+class Sidestep:
+    r"""Step out of a fast obstacle's line (:mod:`springskin.control.sidestep`).
+
+    Attributes:
+        gain: :math:`k_s \ge 0` (dimensionless; the push turns by up to :math:`\arctan k_s`).
+        speed: :math:`v_r` [m/s], the robot's straight retreat speed, > 0.
+        bandwidth: :math:`\omega` [rad/s] of the obstacle-point observers, > 0.
+    """
+
+    gain: float = 2.0
+    speed: float = 0.8
+    bandwidth: float = 5.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "gain", _validate.nonnegative("sidestep_gain", self.gain))
+        object.__setattr__(self, "speed", _validate.positive("sidestep_speed", self.speed))
+        object.__setattr__(
+            self, "bandwidth", _validate.positive("sidestep_bandwidth", self.bandwidth)
+        )
+
+    def extra(self) -> dict[str, float]:
+        """As a flat table's keys."""
+        return {
+            "sidestep_gain": self.gain,
+            "sidestep_speed": self.speed,
+            "sidestep_bandwidth": self.bandwidth,
+        }
+
+
+_SIDESTEP_KEYS = ("sidestep_gain", "sidestep_speed", "sidestep_bandwidth")
+
+
+@dataclass(frozen=True)
 class DLS:
     """The path task's damped least squares: damping and singular-value threshold."""
 
@@ -228,6 +262,7 @@ class NSB:
         closing: springs grown by closing speed, or None (the thesis's law).
         dls: the path task's damped least squares.
         joint_weights: per-joint costs (one per joint, > 0), or None.
+        sidestep: step out of a fast obstacle's line, or None (the thesis's law).
     """
 
     combination: Linear | Arctan | Crisp = field(default_factory=Linear)
@@ -236,6 +271,7 @@ class NSB:
     closing: Closing | None = None
     dls: DLS = field(default_factory=DLS)
     joint_weights: tuple[float, ...] | None = None
+    sidestep: Sidestep | None = None
 
     def __post_init__(self) -> None:
         _check("NSB.combination", self.combination, (Linear, Arctan, Crisp),
@@ -247,6 +283,8 @@ class NSB:
             _check("NSB.escape", self.escape, Escape, "an Escape or None")
         if self.closing is not None:
             _check("NSB.closing", self.closing, Closing, "a Closing or None")
+        if self.sidestep is not None:
+            _check("NSB.sidestep", self.sidestep, Sidestep, "a Sidestep or None")
         _check("NSB.dls", self.dls, DLS, "a DLS")
         object.__setattr__(self, "joint_weights", _weights("joint_weights", self.joint_weights))
 
@@ -265,6 +303,8 @@ class NSB:
         if self.closing is not None:
             options["closing_gain"] = self.closing.gain
             options["closing_bandwidth"] = self.closing.bandwidth
+        if self.sidestep is not None:
+            options.update(self.sidestep.extra())
         return NSBController(
             n,
             limits,
@@ -292,6 +332,8 @@ class NSB:
         if self.closing is not None:
             extra["closing_gain"] = self.closing.gain
             extra["closing_bandwidth"] = self.closing.bandwidth
+        if self.sidestep is not None:
+            extra.update(self.sidestep.extra())
         return ControllerParams(self.gains, self.combination.combination(), extra)
 
     @classmethod
@@ -304,6 +346,11 @@ class NSB:
         closing = None
         if "closing_gain" in extra or "closing_bandwidth" in extra:
             closing = Closing(extra.get("closing_gain", 0.0), extra.get("closing_bandwidth", 10.0))
+        sidestep = None
+        if any(k in extra for k in _SIDESTEP_KEYS):
+            sidestep = Sidestep(
+                **{k.removeprefix("sidestep_"): extra[k] for k in _SIDESTEP_KEYS if k in extra}
+            )
         return cls(
             comb[kind](),
             params.gains or Gains(),
@@ -311,6 +358,7 @@ class NSB:
             closing,
             DLS.from_extra(extra),
             extra.get("joint_weights"),
+            sidestep,
         )
 
 

@@ -41,7 +41,9 @@ on the base joints hands the reach to the arm. ``None`` (all ones) is the thesis
 Two more options of springskin, both off (0) by default, which is the thesis's law:
 ``escape_gain`` slides around an obstacle the path runs into head-on, in the avoidance task's
 null space (:mod:`springskin.control.escape`); ``closing_gain`` grows each spring with its
-sensor's measured closing speed (:mod:`springskin.control.closing`).
+sensor's measured closing speed (:mod:`springskin.control.closing`); ``sidestep_gain`` turns
+the springs' pushes out of the line of an obstacle approaching faster than the robot can
+retreat (:mod:`springskin.control.sidestep`).
 
 Two backends, chosen once at construction (``jit``): the numpy reference below
 (:class:`~springskin.control.skeleton.ControllerSkeleton` classifies the readings and evaluates
@@ -72,6 +74,7 @@ from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
 from springskin.control.law import JO_TINY, avoidance_coefficient, avoidance_correction, blend
 from springskin.control.params import Combination, Gains
+from springskin.control.sidestep import SidestepTracker
 from springskin.control.skeleton import ControllerSkeleton, kernel_readings, zero_reason
 from springskin.control.tasks import Sensed
 from springskin.control.types import Command, Diagnostics, InvalidParameter, Limits, TickInput
@@ -149,6 +152,10 @@ class NSBController(ControllerSkeleton):
         closing_gain: :math:`k_c \ge 0` [s], springs grown by each sensor's closing speed
             (:mod:`springskin.control.closing`); 0 is the thesis's law.
         closing_bandwidth: :math:`\omega` [rad/s] of the closing-speed observers, > 0.
+        sidestep_gain: :math:`k_s \ge 0`, the sidestep of :mod:`springskin.control.sidestep`;
+            0 is the thesis's law.
+        sidestep_speed: :math:`v_r` [m/s], the robot's straight retreat speed, > 0.
+        sidestep_bandwidth: :math:`\omega` [rad/s] of the sidestep's observers, > 0.
         jit: step with the compiled kernel of :mod:`springskin.control._kernels` (same law,
             same numbers to rounding, a few times faster); None follows
             :func:`springskin._jit.jit_enabled`. False runs the numpy reference, as does a
@@ -176,6 +183,9 @@ class NSBController(ControllerSkeleton):
         escape_gain: float = 0.0,
         closing_gain: float = 0.0,
         closing_bandwidth: float = 10.0,
+        sidestep_gain: float = 0.0,
+        sidestep_speed: float = 0.8,
+        sidestep_bandwidth: float = 5.0,
         jit: bool | None = None,
     ) -> None:
         if not callable(combination):
@@ -215,11 +225,21 @@ class NSBController(ControllerSkeleton):
             if self.closing_gain > 0.0
             else None
         )
+        self.sidestep_gain = _validate.nonnegative("sidestep_gain", sidestep_gain)
+        self.sidestep_speed = _validate.positive("sidestep_speed", sidestep_speed)
+        self.sidestep_bandwidth = _validate.positive("sidestep_bandwidth", sidestep_bandwidth)
+        self._sidestep = (
+            SidestepTracker(
+                self.sidestep_gain, self.sidestep_speed, self.sidestep_bandwidth, self.dt
+            )
+            if self.sidestep_gain > 0.0
+            else None
+        )
         if self.jit:
             self._bind_kernel()
         self._law_step = self._step  # the step of the chosen backend
-        if self._closing is not None:
-            self._step = self._closing_step
+        if self._closing is not None or self._sidestep is not None:
+            self._step = self._options_step
 
     def _bind_kernel(self) -> None:
         """Pack the kernel's constants once and bind the compiled step."""
@@ -264,6 +284,10 @@ class NSBController(ControllerSkeleton):
             "closing_gain": self.closing_gain,
             "closing_bandwidth": self.closing_bandwidth,
         }
+        if self.sidestep_gain > 0.0:
+            extra["sidestep_gain"] = self.sidestep_gain
+            extra["sidestep_speed"] = self.sidestep_speed
+            extra["sidestep_bandwidth"] = self.sidestep_bandwidth
         if self.joint_weights is not None:
             extra["joint_weights"] = self.joint_weights
         return Gains(self.gamma_o, self.gamma_g), typed, extra
@@ -278,13 +302,16 @@ class NSBController(ControllerSkeleton):
             "escape_gain": self.escape_gain,
             "closing_gain": self.closing_gain,
             "closing_bandwidth": self.closing_bandwidth,
+            "sidestep_gain": self.sidestep_gain,
         }
 
     def _reset_state(self) -> None:
-        """Forget the escape's side and the closing-speed estimates."""
+        """Forget the escape's side, the closing-speed estimates and the sidestep's."""
         self._escape = new_escape_state()
         if self._closing is not None:
             self._closing.reset()
+        if self._sidestep is not None:
+            self._sidestep.reset()
 
     @property
     def escape_side(self) -> int:
@@ -301,16 +328,26 @@ class NSBController(ControllerSkeleton):
         """(N,) each sensor's closing speed [m/s] at the last tick; None when the option is off."""
         return None if self._closing is None else self._closing.closing
 
-    # -- the tick ----------------------------------------------------------------------------
-    def _closing_step(self, inp: TickInput) -> Command:
-        """The backend's step on this tick's input with the springs grown by closing speed.
+    @property
+    def sidestep_activation(self) -> np.ndarray | None:
+        """(N,) each sensor's sidestep activation :math:`a_k` at the last tick; None: off."""
+        return None if self._sidestep is None else self._sidestep.activation.copy()
 
-        The input is validated first (when N changes, as the law's step does), since the
-        observers read its sensor points and directions.
+    # -- the tick ----------------------------------------------------------------------------
+    def _options_step(self, inp: TickInput) -> Command:
+        """The backend's step on this tick's input, the options applied first (when on).
+
+        The closing springs grow the rest lengths and thresholds, then the sidestep turns
+        the directions. The input is validated first (when N changes, as the law's step
+        does), since the observers read its sensor points and directions.
         """
         if len(inp.distance) != self._N:
             self._resize(inp)
-        return self._law_step(self._closing.apply(inp))
+        if self._closing is not None:
+            inp = self._closing.apply(inp)
+        if self._sidestep is not None:
+            inp = self._sidestep.apply(inp)
+        return self._law_step(inp)
 
     def _law(self, inp: TickInput, sensed: Sensed) -> Command:
         """The NSB law on numpy arrays: the reference the compiled step is tested against."""

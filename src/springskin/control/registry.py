@@ -23,8 +23,9 @@ The names (:data:`CONTROLLER_NAMES`):
 ``extra`` keyword arguments: ``dls_damping`` and ``dls_threshold`` (the path task's
 :class:`~springskin.control.dls.DampedLeastSquares`) for every built-in controller;
 ``joint_weights`` (per-joint costs, see :class:`~springskin.control.nsb.NSBController`);
-``escape_gain``, ``closing_gain`` and ``closing_bandwidth`` for the NSB controllers (the
-deadlock escape and the springs that see motion, off by default); for
+``escape_gain``, ``closing_gain``, ``closing_bandwidth``, ``sidestep_gain``,
+``sidestep_speed`` and ``sidestep_bandwidth`` for the NSB controllers (the deadlock escape,
+the springs that see motion and the sidestep, off by default); for
 ``apf`` also ``k_p`` (default ``gamma_g``), ``eta``, ``rho_0``, ``damping``, ``rho_min`` and
 ``feedforward``. Parameters a controller does not use (``K`` for ``nsb-linear``, ``gamma_o``
 for ``apf``, ...) are accepted and ignored; unknown ones are an error. ``jit`` is not a
@@ -62,7 +63,14 @@ __all__ = [
 
 _DLS_KEYS = ("dls_damping", "dls_threshold")
 #: Options of springskin beyond the thesis (NSB controllers only; 0 or absent: off).
-_NSB_OPTION_KEYS = ("escape_gain", "closing_gain", "closing_bandwidth")
+_NSB_OPTION_KEYS = (
+    "escape_gain",
+    "closing_gain",
+    "closing_bandwidth",
+    "sidestep_gain",
+    "sidestep_speed",
+    "sidestep_bandwidth",
+)
 _APF_KEYS = ("k_p", "eta", "rho_0", "damping", "rho_min", "feedforward", "joint_weights")
 #: The controller-specific parameters the NSB controllers accept (besides COMMON_KEYS).
 NSB_PARAMETERS: tuple[str, ...] = _DLS_KEYS + ("joint_weights",) + _NSB_OPTION_KEYS
