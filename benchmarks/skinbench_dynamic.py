@@ -3,12 +3,15 @@
 Run ``python benchmarks/skinbench_dynamic.py [--scenes 3] [--person-scenes 8] [--skin tof87]
 [--families F,G] [--json docs/skinbench_dynamic.json]``: every family (``person-approach``
 with more scenes, so that both walking speeds come up), ``nsb-linear`` and
-``nsb-linear+escape+closing`` (the deadlock escape and the closing springs), each on
+``nsb-linear+escape+closing`` (the deadlock escape and the closing springs) and
+``nsb-linear+escape+closing+sidestep`` (and the sidestep), each on
 ``ideal`` sensors and on the VL53L5CX in 8x8 mode at its real timing with the skin's memory
 (on by default for time-of-flight models; the script checks that it is), MuJoCo's forward
 dynamics, one worker. The robot wears the shipped real-sensor skin ``tof87`` (full17 and 70
 more sensors, laid out for the zones) with each family's springs; ``--skin family`` keeps
-the families' own skins (``base8``, ``full17``). It writes the JSON and
+the families' own skins (``base8``, ``full17``). ``--contestants C --keep OLD.json`` runs only
+C and keeps the other contestants' runs of OLD.json (the same scenes, sensor models and skin:
+checked). It writes the JSON and
 prints, per family, the collisions on feasible scenes; ``python
 benchmarks/skinbench_table.py docs/skinbench_dynamic.json`` renders the table of
 docs/skinbench.md (``python tools/doc_tables.py`` puts it there).
@@ -31,7 +34,7 @@ from springskin.bench.skinbench import (
 )
 from springskin.sim.runner import Simulation
 
-CONTESTANTS = ["nsb-linear", "nsb-linear+escape+closing"]
+CONTESTANTS = ["nsb-linear", "nsb-linear+escape+closing", "nsb-linear+escape+closing+sidestep"]
 SENSOR_MODELS = ["ideal", "vl53l5cx-8x8"]
 
 
@@ -41,6 +44,18 @@ def memory_on(skin: str | None) -> bool:
     return Simulation(scn, controller="nsb-linear").runs[0].ctl.memory is not None
 
 
+def keep_others(res: dict, old: dict) -> dict:
+    """``res`` with the runs of ``old`` whose contestant ``res`` did not run (same setup)."""
+    for key in ("version", "mode", "sensor_models", "skin", "scenes_per_family", "memory"):
+        if res[key] != old[key]:
+            raise SystemExit(f"--keep: {key} differs ({old[key]!r}, now {res[key]!r})")
+    ran = {r["contestant"] for r in res["runs"]}
+    rows = [r for r in old["runs"] if r["contestant"] not in ran] + res["runs"]
+    order = list(FAMILIES)
+    rows.sort(key=lambda r: order.index(r["family"]))
+    return res | {"runs": rows, "summary": _summary(rows), "wall_s": res["wall_s"] + old["wall_s"]}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenes", type=int, default=3)
@@ -48,9 +63,12 @@ def main() -> None:
     ap.add_argument("--skin", default="tof87", help="a skin preset or file, or 'family'")
     ap.add_argument("--families", default=None, help="comma-separated (default: all)")
     ap.add_argument("--json", type=Path, default=Path("docs/skinbench_dynamic.json"))
+    ap.add_argument("--contestants", default=None, help="comma-separated (default: all three)")
+    ap.add_argument("--keep", type=Path, default=None, help="a JSON whose other runs to keep")
     args = ap.parse_args()
     skin = None if args.skin == "family" else args.skin
     chosen = list(FAMILIES) if args.families is None else args.families.split(",")
+    contestants = CONTESTANTS if args.contestants is None else args.contestants.split(",")
     memory = memory_on(skin)
     print(f"memory on in the 8x8 runs: {memory}", flush=True)
     t0 = time.perf_counter()
@@ -70,7 +88,7 @@ def main() -> None:
                 Path(tmp),
                 scenes=n,
                 workers=1,
-                contestants=CONTESTANTS,
+                contestants=contestants,
                 families=fams,
                 mode="dynamic",
                 sensor_models=SENSOR_MODELS,
@@ -93,6 +111,8 @@ def main() -> None:
         "wall_s": wall,
     }
     res["memory"] = memory
+    if args.keep is not None:
+        res = keep_others(res, json.loads(args.keep.read_text()))
     args.json.write_text(json.dumps(res, indent=1) + "\n")
     for s in res["summary"]:
         hit = sum(

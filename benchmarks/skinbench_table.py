@@ -12,6 +12,7 @@ from pathlib import Path
 
 LABELS = {
     "nsb-linear+escape+closing": "nsb-linear + options",
+    "nsb-linear+escape+closing+sidestep": "nsb-linear + options + sidestep",
     "mink (exact geometry)": "mink, exact geometry",
 }
 

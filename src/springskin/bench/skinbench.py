@@ -20,7 +20,8 @@ unsynchronised clocks, the bus's reads, dropout and bias); by default ``ideal`` 
 ``vl53l5cx-8x8``. The oracle reads no sensor and runs once (its sensor model: ``exact``).
 
 Contestants (:data:`CONTESTANTS`): ``nsb-linear`` as the thesis has it, ``nsb-linear`` with
-the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain`` 1 s), and
+the deadlock escape and the closing springs (``escape_gain`` 1, ``closing_gain`` 1 s), the same
+with the sidestep too (``sidestep_gain`` 2, :mod:`springskin.control.sidestep`), and
 ``qp-damper`` on the same readings (when daqp is installed): these read the sensors only.
 ``mink (exact geometry)`` is the oracle: mink's differential IK with its collision limit
 given every obstacle's exact geometry (:func:`_mink_run`; when mink is installed); mink
