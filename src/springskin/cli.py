@@ -849,7 +849,11 @@ def _skinbench(
         )
     from rich import box
 
-    short = {"nsb-linear+escape+closing": "nsb + options", "mink (exact geometry)": "mink exact"}
+    short = {
+        "nsb-linear+escape+closing": "nsb + options",
+        "nsb-linear+escape+closing+sidestep": "nsb + options + sidestep",
+        "mink (exact geometry)": "mink exact",
+    }
     table = Table(
         title=f"SkinBench {VERSION}, {scenes} scene(s) per family, {mode} mode, sensors: "
         f"{', '.join(res['sensor_models'])}, memory: {res['memory']}",
