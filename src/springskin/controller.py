@@ -557,6 +557,13 @@ class SkinController:
         rb = self.robot.model.geom_rbound
         self._pair_rb = rb[gs] + rb[gas] if pairs else None
         self._fromto = np.zeros(6)
+        # the same pairs as Python lists, read element by element every tick: (row, geom,
+        # partner, reach, geom's body, partner's body) per pair
+        body = self.robot.model.geom_bodyid
+        self._pair_list = [
+            (int(r), int(g), int(a), float(x), int(body[g]), int(body[a]))
+            for r, g, a, x in zip(rows, gs, gas, rest[rows], strict=True)
+        ]
 
     def _step_memory(
         self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
@@ -606,35 +613,55 @@ class SkinController:
         return cmd
 
     def _self_rows(self, link, dist, direc, jac) -> None:
-        """Put each geom's nearest distant own geom into its row when nearer than its point."""
+        """Put each geom's nearest distant own geom into its row when nearer than its point.
+
+        The pairs whose bounding spheres come nearer than the row's point (and than the
+        spring's reach) are culled in one array expression; each of those gets MuJoCo's
+        exact distance in table order (a pair nearer than the row's point so far takes the
+        row); the rows taken get their two-point Jacobians in one call.
+        """
         m, d = self.kin.model, self.kin.data
         rows, gs, gas, reach = self._pairs
         xpos, ft = d.geom_xpos, self._fromto
         c = xpos[gs] - xpos[gas]
         low = np.sqrt(np.einsum("ij,ij->i", c, c)) - self._pair_rb
-        for i in np.flatnonzero(low <= np.minimum(reach, dist[rows])):
-            g, gid, a = int(rows[i]), int(gs[i]), int(gas[i])
-            r = reach[i]
-            if not low[i] <= min(r, dist[g]):  # an earlier pair of this row got nearer
+        cand = np.flatnonzero(low <= np.minimum(reach, dist[rows])).tolist()
+        if not cand:
+            return
+        low_l, pairs, distance = low.tolist(), self._pair_list, mujoco.mj_geomDistance
+        near = dist.tolist()  # each row's nearest so far
+        taken: dict[int, tuple] = {}  # row -> (pair, from-to points, direction)
+        for i in cand:
+            g, gid, a, r = pairs[i][:4]
+            lim = min(r, near[g])
+            if not low_l[i] <= lim:  # an earlier pair of this row got nearer
                 continue
-            dd = mujoco.mj_geomDistance(m, d, gid, a, r, ft)
-            if not dd < min(r, dist[g]):
+            dd = distance(m, d, gid, a, r, ft)
+            if not dd < lim:
                 continue
-            v = ft[3:] - ft[:3]
-            nv = math.sqrt(v @ v)
+            p = ft.tolist()
+            x, y, z = p[3] - p[0], p[4] - p[1], p[5] - p[2]
+            nv = math.sqrt(x * x + y * y + z * z)
             if dd <= 0 or nv < 1e-9:  # touching: along the centres
-                v = -c[i]
-                nv = math.sqrt(v @ v)
-            else:
-                v = v.copy()
-            link[g] = ft[:3]
-            dist[g] = max(dd, 0.0)
-            direc[g] = v / nv if nv > 0 else 0.0
-            two = self.kin.point_jacobians(
-                np.array([m.geom_bodyid[gid], m.geom_bodyid[a]], np.int64),
-                np.ascontiguousarray(ft.reshape(2, 3)),
-            )
-            jac[g] = two[0] - two[1]
+                x, y, z = (-e for e in c[i].tolist())
+                nv = math.sqrt(x * x + y * y + z * z)
+            near[g] = max(dd, 0.0)
+            u = (x / nv, y / nv, z / nv) if nv > 0 else (0.0, 0.0, 0.0)
+            taken[g] = (i, p, u)
+        if not taken:
+            return
+        g_rows = list(taken)
+        bodies, points = [], []
+        for g in g_rows:
+            i, p, _ = taken[g]
+            bodies += pairs[i][4:]
+            points += p
+        pts = np.array(points).reshape(-1, 3)
+        two = self.kin.point_jacobians(np.array(bodies, np.int64), pts)
+        link[g_rows] = pts[0::2]
+        dist[g_rows] = [near[g] for g in g_rows]
+        direc[g_rows] = [taken[g][2] for g in g_rows]
+        jac[g_rows] = two[0::2] - two[1::2]
 
     def health(self) -> list[SensorHealth] | None:
         """The skin's health: each sensor's state now and its counts since :meth:`reset`.
