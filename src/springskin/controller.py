@@ -557,6 +557,7 @@ class SkinController:
         rb = self.robot.model.geom_rbound
         self._pair_rb = rb[gs] + rb[gas] if pairs else None
         self._fromto = np.zeros(6)
+        self._pair_geoms = np.concatenate([gs, gas])
         # the same pairs as Python lists, read element by element every tick: (row, geom,
         # partner, reach, geom's body, partner's body) per pair
         body = self.robot.model.geom_bodyid
@@ -621,18 +622,23 @@ class SkinController:
         row); the rows taken get their two-point Jacobians in one call.
         """
         m, d = self.kin.model, self.kin.data
-        rows, gs, gas, reach = self._pairs
-        xpos, ft = d.geom_xpos, self._fromto
-        c = xpos[gs] - xpos[gas]
-        low = np.sqrt(np.einsum("ij,ij->i", c, c)) - self._pair_rb
-        cand = np.flatnonzero(low <= np.minimum(reach, dist[rows])).tolist()
+        rows, _, _, reach = self._pairs
+        P, ft = len(rows), self._fromto
+        both = d.geom_xpos[self._pair_geoms]  # both geoms of every pair, in one gather
+        c = both[:P] - both[P:]
+        low = np.einsum("ij,ij->i", c, c)
+        np.sqrt(low, out=low)
+        low -= self._pair_rb
+        lim = dist[rows]
+        np.minimum(reach, lim, out=lim)
+        cand = (low <= lim).nonzero()[0].tolist()
         if not cand:
             return
         low_l, pairs, distance = low.tolist(), self._pair_list, mujoco.mj_geomDistance
         near = dist.tolist()  # each row's nearest so far
         taken: dict[int, tuple] = {}  # row -> (pair, from-to points, direction)
         for i in cand:
-            g, gid, a, r = pairs[i][:4]
+            g, gid, a, r, _, _ = pairs[i]
             lim = min(r, near[g])
             if not low_l[i] <= lim:  # an earlier pair of this row got nearer
                 continue
@@ -650,18 +656,22 @@ class SkinController:
             taken[g] = (i, p, u)
         if not taken:
             return
-        g_rows = list(taken)
-        bodies, points = [], []
-        for g in g_rows:
-            i, p, _ = taken[g]
+        # the rows taken in one array: their from-to points, then directions, then distances
+        k, flat, bodies = len(taken), [], []
+        for i, p, _ in taken.values():
+            flat += p
             bodies += pairs[i][4:]
-            points += p
-        pts = np.array(points).reshape(-1, 3)
+        for _, _, u in taken.values():
+            flat += u
+        flat += (near[g] for g in taken)
+        arr = np.array(flat)
+        pts = arr[: 6 * k].reshape(2 * k, 3)
         two = self.kin.point_jacobians(np.array(bodies, np.int64), pts)
-        link[g_rows] = pts[0::2]
-        dist[g_rows] = [near[g] for g in g_rows]
-        direc[g_rows] = [taken[g][2] for g in g_rows]
-        jac[g_rows] = two[0::2] - two[1::2]
+        idx = np.fromiter(taken, np.int64, k)
+        link[idx] = pts[0::2]
+        direc[idx] = arr[6 * k : 9 * k].reshape(k, 3)
+        dist[idx] = arr[9 * k :]
+        jac[idx] = two[0::2] - two[1::2]
 
     def health(self) -> list[SensorHealth] | None:
         """The skin's health: each sensor's state now and its counts since :meth:`reset`.
