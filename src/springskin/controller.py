@@ -573,6 +573,14 @@ class SkinController:
         rb = self.robot.model.geom_rbound
         self._pair_rb = rb[gs] + rb[gas] if pairs else None
         self._fromto = np.zeros(6)
+        self._pair_geoms = np.concatenate([gs, gas])
+        # the same pairs as Python lists, read element by element every tick: (row, geom,
+        # partner, reach, geom's body, partner's body) per pair
+        body = self.robot.model.geom_bodyid
+        self._pair_list = [
+            (int(r), int(g), int(a), float(x), int(body[g]), int(body[a]))
+            for r, g, a, x in zip(rows, gs, gas, rest[rows], strict=True)
+        ]
 
     def _step_memory(
         self, distance, direction, valid, x_d, twist, R_d, t, enabled, springs, frames
@@ -622,35 +630,64 @@ class SkinController:
         return cmd
 
     def _self_rows(self, link, dist, direc, jac) -> None:
-        """Put each geom's nearest distant own geom into its row when nearer than its point."""
+        """Put each geom's nearest distant own geom into its row when nearer than its point.
+
+        The pairs whose bounding spheres come nearer than the row's point (and than the
+        spring's reach) are culled in one array expression; each of those gets MuJoCo's
+        exact distance in table order (a pair nearer than the row's point so far takes the
+        row); the rows taken get their two-point Jacobians in one call.
+        """
         m, d = self.kin.model, self.kin.data
-        rows, gs, gas, reach = self._pairs
-        xpos, ft = d.geom_xpos, self._fromto
-        c = xpos[gs] - xpos[gas]
-        low = np.sqrt(np.einsum("ij,ij->i", c, c)) - self._pair_rb
-        for i in np.flatnonzero(low <= np.minimum(reach, dist[rows])):
-            g, gid, a = int(rows[i]), int(gs[i]), int(gas[i])
-            r = reach[i]
-            if not low[i] <= min(r, dist[g]):  # an earlier pair of this row got nearer
+        rows, _, _, reach = self._pairs
+        P, ft = len(rows), self._fromto
+        both = d.geom_xpos[self._pair_geoms]  # both geoms of every pair, in one gather
+        c = both[:P] - both[P:]
+        low = np.einsum("ij,ij->i", c, c)
+        np.sqrt(low, out=low)
+        low -= self._pair_rb
+        lim = dist[rows]
+        np.minimum(reach, lim, out=lim)
+        cand = (low <= lim).nonzero()[0].tolist()
+        if not cand:
+            return
+        low_l, pairs, distance = low.tolist(), self._pair_list, mujoco.mj_geomDistance
+        near = dist.tolist()  # each row's nearest so far
+        taken: dict[int, tuple] = {}  # row -> (pair, from-to points, direction)
+        for i in cand:
+            g, gid, a, r, _, _ = pairs[i]
+            lim = min(r, near[g])
+            if not low_l[i] <= lim:  # an earlier pair of this row got nearer
                 continue
-            dd = mujoco.mj_geomDistance(m, d, gid, a, r, ft)
-            if not dd < min(r, dist[g]):
+            dd = distance(m, d, gid, a, r, ft)
+            if not dd < lim:
                 continue
-            v = ft[3:] - ft[:3]
-            nv = math.sqrt(v @ v)
+            p = ft.tolist()
+            x, y, z = p[3] - p[0], p[4] - p[1], p[5] - p[2]
+            nv = math.sqrt(x * x + y * y + z * z)
             if dd <= 0 or nv < 1e-9:  # touching: along the centres
-                v = -c[i]
-                nv = math.sqrt(v @ v)
-            else:
-                v = v.copy()
-            link[g] = ft[:3]
-            dist[g] = max(dd, 0.0)
-            direc[g] = v / nv if nv > 0 else 0.0
-            two = self.kin.point_jacobians(
-                np.array([m.geom_bodyid[gid], m.geom_bodyid[a]], np.int64),
-                np.ascontiguousarray(ft.reshape(2, 3)),
-            )
-            jac[g] = two[0] - two[1]
+                x, y, z = (-e for e in c[i].tolist())
+                nv = math.sqrt(x * x + y * y + z * z)
+            near[g] = max(dd, 0.0)
+            u = (x / nv, y / nv, z / nv) if nv > 0 else (0.0, 0.0, 0.0)
+            taken[g] = (i, p, u)
+        if not taken:
+            return
+        # the rows taken in one array: their from-to points, then directions, then distances
+        k, flat, bodies = len(taken), [], []
+        for i, p, _ in taken.values():
+            flat += p
+            bodies += pairs[i][4:]
+        for _, _, u in taken.values():
+            flat += u
+        flat += (near[g] for g in taken)
+        arr = np.array(flat)
+        pts = arr[: 6 * k].reshape(2 * k, 3)
+        two = self.kin.point_jacobians(np.array(bodies, np.int64), pts)
+        idx = np.fromiter(taken, np.int64, k)
+        link[idx] = pts[0::2]
+        direc[idx] = arr[6 * k : 9 * k].reshape(k, 3)
+        dist[idx] = arr[9 * k :]
+        jac[idx] = two[0::2] - two[1::2]
 
     def health(self) -> list[SensorHealth] | None:
         """The skin's health: each sensor's state now and its counts since :meth:`reset`.
