@@ -273,31 +273,17 @@ def _base_scene(rng: np.random.Generator, parking: bool) -> dict[str, Any]:
             u = _unit(rng)
             target = np.array([*(c + rng.uniform(-0.1, 0.1, 2)), half_h])
             lead = max(v * t_cross, 1.0)
-            start = target - lead * u
             end = np.array([goal[0], goal[1], half_h]) if park else target + rng.uniform(1.5, 4) * u
-            ob = _with_motion(
-                _obstacle(f"mover{j}", kind, size, start, euler),
-                end,
-                v,
-                max(0.0, t_cross - lead / v),
-            )
+            ob = _crossing(_obstacle(f"mover{j}", kind, size, target - lead * u, euler), end, v,
+                           t_cross, lead)  # fmt: skip
             if pose.band(ob, eps) < 2 * _BAND_SLACK:
                 continue
             late = (position_at(ob, t) for t in (duration - SETTLE, duration))
             if park or all(goal_free(ob, at) for at in late):
                 obstacles.append(ob)
                 break
-    robot = {
-        "name": "youbot",
-        "skin": "base8",
-        "skin_params": dict(_BASE_SKIN),
-        "initial_q": [float(x) for x in q0],
-        "controller": "nsb-linear",
-        "task": "planar",
-        "params": dict(_BASE_PARAMS),
-        "path": {"points": points.tolist(), "speed": speed},
-    }
-    return {"duration": rounded(duration), "robot": [robot], "obstacle": obstacles}
+    path = {"points": points.tolist(), "speed": speed}
+    return _scene(duration, "base8", None, q0, "planar", _BASE_PARAMS, path, obstacles)
 
 
 def _arm_scene(rng: np.random.Generator, parking: bool) -> dict[str, Any]:
@@ -362,32 +348,51 @@ def _arm_scene(rng: np.random.Generator, parking: bool) -> dict[str, Any]:
             u = _unit(rng, 0.3)
             t_cross = rng.uniform(1.0, duration - QUIET_END - 0.5)
             lead = max(v * t_cross, rng.uniform(0.5, 0.8))
-            start = target - lead * u
             end = goal.copy() if park else target + rng.uniform(0.8, 1.5) * u
-            ob = _with_motion(
-                _obstacle(f"mover{j}", kind, size, start, euler),
-                end,
-                v,
-                max(0.0, t_cross - lead / v),
-            )
+            ob = _crossing(_obstacle(f"mover{j}", kind, size, target - lead * u, euler), end, v,
+                           t_cross, lead)  # fmt: skip
             if float(end[2]) <= _bounding(ob) or pose.clearance(ob) < _MOVER_START:
                 continue
             late = [position_at(ob, t) for t in (duration - SETTLE, duration)]
             if park or all(free(ob, at) and goal_free(ob, at) for at in late):
                 obstacles.append(ob)
                 break
-    robot = {
-        "name": "youbot",
-        "skin": "full17",
-        "skin_params": dict(_BASE_SKIN),
-        "skin_per_link": {link: dict(_ARM_SPRING) for link in _ARM_SPRUNG},
+    per_link = {link: dict(_ARM_SPRING) for link in _ARM_SPRUNG}
+    return _scene(duration, "full17", per_link, q0, "position", _ARM_PARAMS, path, obstacles)
+
+
+def _scene(
+    duration: float,
+    skin: str,
+    per_link: dict[str, Any] | None,
+    q0: np.ndarray,
+    task: str,
+    params: dict[str, Any],
+    path: dict[str, Any],
+    obstacles: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """A scene's data: the youBot on ``skin`` with nsb-linear, its path and the obstacles."""
+    robot: dict[str, Any] = {"name": "youbot", "skin": skin, "skin_params": dict(_BASE_SKIN)}
+    if per_link is not None:
+        robot["skin_per_link"] = per_link
+    robot |= {
         "initial_q": [float(x) for x in q0],
         "controller": "nsb-linear",
-        "task": "position",
-        "params": dict(_ARM_PARAMS),
+        "task": task,
+        "params": dict(params),
         "path": path,
     }
     return {"duration": rounded(duration), "robot": [robot], "obstacle": obstacles}
+
+
+def _crossing(
+    ob: dict[str, Any], end: np.ndarray, v: float, t_cross: float, lead: float
+) -> dict[str, Any]:
+    """``ob``, placed ``lead`` before the point it crosses, moving on to ``end`` at ``v``.
+
+    It starts so as to reach that point at ``t_cross`` (at once when the lead is longer).
+    """
+    return _with_motion(ob, end, v, max(0.0, t_cross - lead / v))
 
 
 def _bounding(ob: dict[str, Any]) -> float:
