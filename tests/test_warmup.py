@@ -17,6 +17,7 @@ INNER_OR_TEST_ONLY = {
     "robot._kernels._point_columns",
     "control._kernels.springs",
     "control._kernels.command",
+    "control._kernels.unpack_nsb",
     "control.combination.combination_value",
     "control.combination.crisp",
     "control.combination.arctan",

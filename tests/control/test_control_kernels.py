@@ -245,3 +245,107 @@ def test_kernel_readings_are_the_kernels_fields_in_order():
     assert len(got) == len(kernels.READINGS)
     for field, value in zip(kernels.READINGS, got, strict=True):
         assert value is getattr(inp, field), field
+
+
+def _constants_of(draw_floats, ints, n, rows):
+    """An NSBConstants with the given scalars (floats, then comb_code, task, weighted) and rows."""
+    floats = iter(draw_floats)
+    values = {}
+    for f in kernels.NSB_SCALARS:
+        if f == "comb_code":
+            values[f] = ints[0]
+        elif f == "task":
+            values[f] = ints[1]
+        elif f == "weighted":
+            values[f] = ints[2] % 2 == 1
+        else:
+            values[f] = next(floats)
+    for i, f in enumerate(kernels.NSB_ROWS):
+        values[f] = rows[i * n : (i + 1) * n]
+    return kernels.NSBConstants(**values)
+
+
+def _assert_fields_equal(got, want):
+    assert type(got).__name__ == "NSBConstants"
+    for f in kernels.NSBConstants._fields:
+        a, b = getattr(got, f), getattr(want, f)
+        if f in kernels.NSB_ROWS:
+            np.testing.assert_array_equal(a, b, err_msg=f)
+        else:
+            assert a == b and type(a) is type(b), (f, a, b)
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False)
+
+
+@given(
+    st.integers(1, 10).flatmap(
+        lambda n: st.tuples(
+            st.just(n),
+            st.lists(finite, min_size=9, max_size=9),
+            st.tuples(st.integers(0, 2), st.sampled_from([2, 3, 6]), st.integers(0, 1)),
+            st.lists(finite, min_size=4 * n, max_size=4 * n),
+        )
+    )
+)
+@settings(max_examples=60, deadline=None)
+def test_packed_constants_unpack_to_every_field(case):
+    """pack_nsb then the compiled unpack_nsb gives every field of NSBConstants back."""
+    n, floats, ints, rows = case
+    c = _constants_of(floats, ints, n, np.array(rows, dtype=np.float64))
+    packed = kernels.pack_nsb(c)
+    assert packed.shape == (len(kernels.NSB_SCALARS) + len(kernels.NSB_ROWS) * n,)
+    assert not packed.flags.writeable
+    _assert_fields_equal(kernels.unpack_nsb(packed), c)
+
+
+def test_every_field_lands_in_its_own_place():
+    """Distinct values in every field: a field read at another's offset would show."""
+    n = 3
+    k = len(kernels.NSB_SCALARS)
+    c = _constants_of(
+        [float(10 + i) for i in range(k)], (1, 6, 1), n, np.arange(100.0, 100.0 + 4 * n)
+    )
+    got = kernels.unpack_nsb(kernels.pack_nsb(c))
+    _assert_fields_equal(got, c)
+    # the layout is the field order: scalars at their index, then the rows of n each
+    packed = kernels.pack_nsb(c)
+    for i, f in enumerate(kernels.NSB_SCALARS):
+        assert packed[i] == float(getattr(c, f)), f
+    for i, f in enumerate(kernels.NSB_ROWS):
+        np.testing.assert_array_equal(packed[k + i * n : k + (i + 1) * n], getattr(c, f))
+
+
+def test_the_packed_layout_follows_the_field_list():
+    """The scalars and rows split NSBConstants' fields in order, and unpack_nsb builds each field
+    by name: a field added, removed or moved is packed and unpacked from the same list."""
+    import inspect
+    import re
+
+    fields = kernels.NSBConstants._fields
+    assert kernels.NSB_SCALARS + kernels.NSB_ROWS == fields  # rows last, as pack_nsb lays out
+    assert set(kernels.NSB_ROWS) == {"path_scale", "lo_dt", "hi_dt", "inv_vmax"}
+    src = inspect.getsource(kernels.unpack_nsb.py_func)
+    built = re.findall(r"^\s+(\w+)=", src, flags=re.MULTILINE)
+    assert sorted(built) == sorted(fields)
+    for f in kernels.NSB_SCALARS:  # each position is derived from the field order
+        assert getattr(kernels, "_" + f.upper()) == kernels.NSB_SCALARS.index(f), f
+    for f in kernels.NSB_ROWS:
+        assert getattr(kernels, "_" + f.upper()) == kernels.NSB_ROWS.index(f), f
+
+
+@pytest.mark.parametrize("weights", [None, (1.0, 4.0, 1.0, 2.0, 1.0)])
+def test_a_controllers_packed_constants_are_its_constants(weights):
+    """The array the NSB controller hands its kernel unpacks to the constants it made."""
+    from springskin.control import ArctanCombination
+    from springskin.control.nsb import NSBController
+
+    lim = Limits(np.full(5, 1.5), np.full(5, -2.0), np.linspace(1.0, 2.0, 5))
+    ctrl = NSBController(
+        5, lim, 0.01, ArctanCombination(3.0), joint_weights=weights, escape_gain=0.3, jit=True
+    )
+    if not ctrl.jit:
+        pytest.skip("kernels switched off")
+    got = kernels.unpack_nsb(ctrl._consts)
+    _assert_fields_equal(got, ctrl._constants)
+    assert got.weighted is (weights is not None)

@@ -26,8 +26,10 @@ array), and the solve for more than three task rows (Jacobi eigenvalue and LU he
 numpy). The tests compare the kernel with the numpy step number for number.
 
 Signatures are short: a controller makes its constants once, at construction, as a named tuple
-(:class:`NSBConstants`, whose fields the kernels read by name), and hands each tick's inputs
-over as two tuples, the readings (:data:`READINGS`) and the pose (:data:`POSE`). Codes are
+(:class:`NSBConstants`, whose fields the kernels read by name), packs them into one float
+array (:func:`pack_nsb`, laid out by the named tuple's own field order) that the kernels name
+again (:func:`unpack_nsb`), and hands each tick's inputs over as two tuples, the readings
+(:data:`READINGS`) and the pose (:data:`POSE`). Codes are
 named too: the path task (:data:`TASK_POSE` ...), the combination formula
 (:data:`~springskin.control.combination.CRISP` ...) and the safety reason
 (:data:`~springskin.control.safety.ZEROED_COMMAND` ...).
@@ -36,7 +38,7 @@ named too: the path task (:data:`TASK_POSE` ...), the combination formula
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, get_type_hints
 
 import numpy as np
 
@@ -55,14 +57,18 @@ __all__ = [
     "TASK_POSITION",
     "ClosingConstants",
     "NSBConstants",
+    "NSB_ROWS",
+    "NSB_SCALARS",
     "closing",
     "closing_constants",
     "combination",
     "command",
     "nsb_constants",
+    "pack_nsb",
     "sensed_springs",
     "springs",
     "step",
+    "unpack_nsb",
 ]
 
 #: The kernel's safety code -> the ``limited`` reason of :class:`~springskin.control.Diagnostics`.
@@ -84,9 +90,10 @@ TASK_CODES = {"planar": TASK_PLANAR, "position": TASK_POSITION, "pose": TASK_POS
 class NSBConstants(NamedTuple):
     r"""An NSB controller's kernel constants, made once at construction (:func:`nsb_constants`).
 
-    The kernels take them as a plain tuple (``tuple(constants)``) and name the fields again
-    inside (``NSBConstants(*consts)``, a compiled field access): numba types a plain tuple of
-    numbers and arrays in its C dispatcher, a named tuple in Python (about 1 µs a call).
+    The kernels take them packed into one float array (:func:`pack_nsb`) and name the fields
+    again inside (:func:`unpack_nsb`, a compiled field access): numba's dispatcher types each
+    item of a tuple argument on every call (a plain tuple of these 16 fields 2.5-3 µs, a named
+    tuple in Python besides), one array in about 1.3 µs.
 
     Attributes:
         gamma_o: the avoidance gain :math:`\gamma_o` [1/s].
@@ -126,6 +133,46 @@ class NSBConstants(NamedTuple):
     lo_dt: np.ndarray
     hi_dt: np.ndarray
     inv_vmax: np.ndarray
+
+
+_HINTS = get_type_hints(NSBConstants)
+#: The fields of :class:`NSBConstants` that are (n,) rows, in field order.
+NSB_ROWS = tuple(f for f in NSBConstants._fields if _HINTS[f] is np.ndarray)
+#: The fields that are numbers, in field order: the head of the packed array, then the rows.
+NSB_SCALARS = tuple(f for f in NSBConstants._fields if f not in NSB_ROWS)
+_K = len(NSB_SCALARS)
+_R = len(NSB_ROWS)
+# Positions in the packed array, derived from the field order (numba freezes these ints into
+# the compiled unpack_nsb): the scalar fields' at their index, the rows' by their number.
+_GAMMA_O = NSB_SCALARS.index("gamma_o")
+_GAMMA_G = NSB_SCALARS.index("gamma_g")
+_JO_TINY = NSB_SCALARS.index("jo_tiny")
+_MU2_MAX = NSB_SCALARS.index("mu2_max")
+_INV_T2 = NSB_SCALARS.index("inv_t2")
+_INV_DT = NSB_SCALARS.index("inv_dt")
+_ESCAPE_GAIN = NSB_SCALARS.index("escape_gain")
+_ESCAPE_ALPHA = NSB_SCALARS.index("escape_alpha")
+_COMB_CODE = NSB_SCALARS.index("comb_code")
+_COMB_PARAM = NSB_SCALARS.index("comb_param")
+_TASK = NSB_SCALARS.index("task")
+_WEIGHTED = NSB_SCALARS.index("weighted")
+_PATH_SCALE = NSB_ROWS.index("path_scale")
+_LO_DT = NSB_ROWS.index("lo_dt")
+_HI_DT = NSB_ROWS.index("hi_dt")
+_INV_VMAX = NSB_ROWS.index("inv_vmax")
+
+
+def pack_nsb(constants: NSBConstants) -> np.ndarray:
+    """:class:`NSBConstants` as one read-only float array, the form the kernels take.
+
+    Laid out by the field order: the :data:`NSB_SCALARS` first (ints and bools as floats),
+    then the :data:`NSB_ROWS` of n entries each. :func:`unpack_nsb` names them again.
+    """
+    head = np.array([float(getattr(constants, f)) for f in NSB_SCALARS])
+    out = np.concatenate([head, *(np.asarray(getattr(constants, f)) for f in NSB_ROWS)])
+    out = out.astype(np.float64)
+    out.setflags(write=False)
+    return out
 
 
 def _row(values: np.ndarray) -> np.ndarray:
@@ -177,6 +224,35 @@ def nsb_constants(
         lo_dt=_row(lo_dt),
         hi_dt=_row(hi_dt),
         inv_vmax=_row(inv_vmax),
+    )
+
+
+@njit
+def unpack_nsb(consts):
+    """The :class:`NSBConstants` of a packed array (:func:`pack_nsb`), inside a kernel.
+
+    Each field is built by its name (a field added to :class:`NSBConstants` and not here
+    fails to compile) from its position in the field order; the rows are views.
+    """
+    n = (consts.shape[0] - _K) // _R
+    rows = consts[_K:].reshape((_R, n))
+    return NSBConstants(
+        gamma_o=consts[_GAMMA_O],
+        gamma_g=consts[_GAMMA_G],
+        jo_tiny=consts[_JO_TINY],
+        mu2_max=consts[_MU2_MAX],
+        inv_t2=consts[_INV_T2],
+        inv_dt=consts[_INV_DT],
+        escape_gain=consts[_ESCAPE_GAIN],
+        escape_alpha=consts[_ESCAPE_ALPHA],
+        comb_code=int(consts[_COMB_CODE]),
+        comb_param=consts[_COMB_PARAM],
+        task=int(consts[_TASK]),
+        weighted=consts[_WEIGHTED] != 0.0,
+        path_scale=rows[_PATH_SCALE],
+        lo_dt=rows[_LO_DT],
+        hi_dt=rows[_HI_DT],
+        inv_vmax=rows[_INV_VMAX],
     )
 
 
@@ -446,7 +522,7 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     """Path error, CLIK, NSB combination and safety envelope for one tick.
 
     Args:
-        consts: the controller's constants, ``tuple(NSBConstants)`` (:func:`nsb_constants`).
+        consts: the controller's constants, packed (:func:`pack_nsb` of :func:`nsb_constants`).
         pose: the tuple :data:`POSE` (joint positions, the controlled point and its target).
         J_o: (n,) the avoidance Jacobian, from :func:`springs`.
         norm2: its squared norm.
@@ -458,7 +534,7 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
         ``(qdot, qdot_o, qdot_g, e, code)``: the safe command, the two behaviour velocities,
         the task error and the index of the reason in :data:`SAFETY_REASONS`.
     """
-    c = NSBConstants(*consts)
+    c = unpack_nsb(consts)
     q, x, x_d, R, R_d, jac_g, xdot_d = pose
     n = q.shape[0]
     m = c.task
@@ -522,7 +598,7 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
     ``[qdot | qdot_o | qdot_g | J_o | e | energy]``, ``bbuf`` (2N,) ``[active | failed]``.
 
     Args:
-        consts: the controller's constants, ``tuple(NSBConstants)`` (:func:`nsb_constants`).
+        consts: the controller's constants, packed (:func:`pack_nsb` of :func:`nsb_constants`).
         readings: the tuple :data:`READINGS`.
         pose: the tuple :data:`POSE`.
         fbuf: the float output buffer.
@@ -534,7 +610,7 @@ def step(consts, readings, pose, fbuf, bbuf, escape_state):
         :data:`SAFETY_REASONS`.
     """
     energy, active, failed, J_o, sigma, norm2, d_min, margin = springs(readings)
-    c = NSBConstants(*consts)
+    c = unpack_nsb(consts)
     lam = combination(c.comb_code, c.comb_param, margin)
     qdot, qdot_o, qdot_g, e, code = command(consts, pose, J_o, norm2, sigma, lam, escape_state)
     n = qdot.shape[0]

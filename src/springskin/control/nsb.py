@@ -244,8 +244,8 @@ class NSBController(ControllerSkeleton):
             escape_gain=self.escape_gain,
             escape_alpha=self._escape_alpha,
         )
-        # A plain tuple: numba's dispatcher types it in C, a named tuple in Python (~1 µs).
-        self._consts = tuple(self._constants)
+        # One float array: numba's dispatcher types each item of a tuple on every call.
+        self._consts = kernels.pack_nsb(self._constants)
         self._kernel = kernels.step
         self._reasons = kernels.SAFETY_REASONS
         self._step = self._kernel_step
