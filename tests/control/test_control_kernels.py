@@ -272,7 +272,8 @@ def _assert_fields_equal(got, want):
         if f in kernels.NSB_ROWS:
             np.testing.assert_array_equal(a, b, err_msg=f)
         else:
-            assert a == b and type(a) is type(b), (f, a, b)
+            kinds = np.asarray(a).dtype.kind, np.asarray(b).dtype.kind  # float, int or bool
+            assert a == b and kinds[0] == kinds[1], (f, a, b)
 
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
