@@ -55,6 +55,8 @@ def test_the_results_tables_of_the_studies_are_generated() -> None:
         "docs/tof_tick.json",
         "docs/speed.json",
         "docs/raycast.json",
+        "docs/case_studies.json",
+        "docs/sensor_timing.json",
     ):
         assert json in made, json
 
