@@ -159,8 +159,15 @@ def table(data: dict) -> str:
             f"{_pct(f['collision_rate'])} | {_pct(f['success_rate'])} | "
             f"{_m(f['clearance_p5_m'])} / {_m(f['clearance_p50_m'])} |"
         )
+    counts = sorted({r["feasible"]["scenes"] for r in data["rows"]})
+    feasible = "-".join(str(c) for c in (counts[0], counts[-1]) if c is not None)
+    if len(counts) == 1:
+        feasible = str(counts[0])
     lines.append(
-        f"\n({data['feasible_scenes']} feasible scenes of {data['scenes']}, seed {data['seed']}, "
+        f"\n({feasible} feasible scenes of {data['scenes']}, seed {data['seed']}, "
+        f"{data['mode']} mode; feasible by the sensing-aware rule for each row's sensor model)"
+        if len(counts) > 1
+        else f"\n({feasible} feasible scenes of {data['scenes']}, seed {data['seed']}, "
         f"{data['mode']} mode)"
     )
     return "\n".join(lines)
