@@ -154,3 +154,35 @@ def test_a_time_of_flight_skin_over_ros2_sends_zone_images_and_matches_one_proce
     )
     for key in KEYS:
         assert ros[key] == pytest.approx(ref[key], abs=0.005), key
+
+
+def test_case1_with_8x8_zone_images_over_ros2_holds_as_in_one_process(tmp_path) -> None:
+    """``ros2-demo case1 --sensor-model vl53l5cx-8x8``: the whole case, as issue #27 asks.
+
+    Each base and arm sensor is a zone-image topic at its own unsynchronised 15 Hz, stamped at
+    the frame's sample time; the node runs the skin's memory from the images. No contact, and
+    within 2 cm of the same sensor model in one process (measured: 1 mm on the clearance,
+    2.3 mm on the maximum path error; about 25 s of exchanges on an idle 2-core machine).
+    """
+    from typer.testing import CliRunner
+
+    from springskin.cli import app
+
+    out = tmp_path / "demo"
+    args = ["ros2-demo", "case1", "--out", str(out), "--sensor-model", "vl53l5cx-8x8"]
+    args += ["--domain-id", str(1 + (os.getpid() + 7) % 100)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    cfg = load_config(out / "node.toml")
+    assert {cfg.inputs.of(s).kind for s in ("base_front", "base_left")} == {"zones-image"}
+    assert cfg.robot.memory.enabled is True
+    ros = json.loads((out / "metrics.json").read_text())
+    one = json.loads((out / "in_process_metrics.json").read_text())
+    assert ros["steps"] == 32000 and ros["ros2"]["exchanges"] == 3199
+    assert ros["ros2"]["zero_answers"] == 0
+    assert ros["ros2"]["memory_points_max"] >= 20  # the node remembered the sphere
+    assert ros["collisions"] == one["collisions"] == 0
+    assert ros["self_collisions"] == one["self_collisions"] == 0
+    assert ros["final_error_m"] < 0.01
+    for key in KEYS:
+        assert ros[key] == pytest.approx(one[key], abs=0.02), key
