@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,14 +101,12 @@ def table(data: dict) -> str:
         + " | ".join(cell if n == sc["N"] else "" for n in NS)
         + " |"
     )
-    env = data.get("environment", {})
-    load = env.get("load_average") or [math.nan]
+    from springskin.bench.doctable import environment_line
+
     lines += [
         "",
         f"Medians of {data.get('ticks', '?')} calls per cell (the full tick: half as many); "
-        f"{env.get('cpus', '?')} cores ({env.get('machine', '?')}), load average "
-        f"{load[0]:.1f}; Python {env.get('python', '?')}, numpy {env.get('numpy', '?')}, "
-        f"MuJoCo {env.get('mujoco', '?')}, numba {env.get('numba', '?')}.",
+        + environment_line(data.get("environment", {})),
     ]
     return "\n".join(lines)
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,16 +74,10 @@ def table(data: dict) -> str:
             f"| {ROWS.get(label, label)} | {sensors} | {_us(row['median_us'])} "
             f"| {_us(row['p99_us'])} | {row['median_us'] / ideal:.2f}x |"
         )
-    env = data.get("environment", {})
-    load = env.get("load_average") or [math.nan]
+    from springskin.bench.doctable import environment_line
+
     calls = tof["ideal"]["calls"]
-    lines += [
-        "",
-        f"{calls} ticks per row; {env.get('cpus', '?')} cores ({env.get('machine', '?')}), "
-        f"load average {load[0]:.1f}; Python {env.get('python', '?')}, numpy "
-        f"{env.get('numpy', '?')}, MuJoCo {env.get('mujoco', '?')}, numba "
-        f"{env.get('numba', '?')}.",
-    ]
+    lines += ["", f"{calls} ticks per row; " + environment_line(data.get("environment", {}))]
     return "\n".join(lines)
 
 

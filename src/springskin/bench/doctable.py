@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["write_block"]
+__all__ = ["environment_line", "write_block"]
 
 
 def write_block(path: Path, begin: str, end: str, body: str, *, append: bool = False) -> None:
@@ -38,3 +38,18 @@ def write_block(path: Path, begin: str, end: str, body: str, *, append: bool = F
     else:
         raise SystemExit(f"{path}: no {begin!r} marker")
     Path(path).write_text(text)
+
+
+def environment_line(env: dict) -> str:
+    """The machine a benchmark ran on, as its table's footnote says it (cores, load, versions).
+
+    Args:
+        env: the benchmark JSON's ``environment`` (``cpus``, ``machine``, ``load_average``,
+            ``python``, ``numpy``, ``mujoco``, ``numba``); a missing entry shows as ``?``.
+    """
+    load = env.get("load_average") or [float("nan")]
+    return (
+        f"{env.get('cpus', '?')} cores ({env.get('machine', '?')}), load average {load[0]:.1f}; "
+        f"Python {env.get('python', '?')}, numpy {env.get('numpy', '?')}, "
+        f"MuJoCo {env.get('mujoco', '?')}, numba {env.get('numba', '?')}."
+    )
