@@ -270,7 +270,6 @@ _avoidance_correction = njit_reference(
     law.avoidance_correction, avoidance_coefficient=_avoidance_coefficient
 )
 _blend = njit_reference(law.blend)
-_avoidance_first = njit_reference(law.avoidance_first)
 _crisp = njit_reference(_comb.crisp)
 _arctan = njit_reference(_comb.arctan)
 _linear = njit_reference(_comb.linear)
@@ -553,7 +552,6 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
     )
     qdot_o = np.empty(n)
     qdot = qdot_g.copy()
-    shrunk = False
     if norm2 >= c.jo_tiny:
         corr = qdot_o  # the correction first, then qdot_o in its place
         _avoidance_correction(J_o, qdot_g, path_scale, weighted, c.gamma_o, sigma, norm2, corr)
@@ -583,16 +581,11 @@ def command(consts, pose, J_o, norm2, sigma, lam, escape_state):
                 cj = cj + qdot_e[j]
             qdot_o[j] = qdot_g[j] + cj
             qdot[j] = _blend(lam, qdot_g[j], cj)
-        shrunk = _avoidance_first(
-            lam, J_o, path_scale, weighted, c.gamma_o, sigma, norm2, c.inv_vmax, qdot
-        )
     else:
         qdot_o[:] = qdot_g
         escape_state[1] = 0.0
     out = np.empty(n)
     code = _limit(qdot, q, c.lo_dt, c.hi_dt, c.inv_vmax, c.inv_dt, out)
-    if shrunk and (code == safety.WITHIN or code == safety.POSITION):
-        code += safety.VELOCITY  # the speed limits shaped the command
     return out, qdot_o, qdot_g, e, code
 
 

@@ -23,12 +23,10 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["JO_TINY", "avoidance_coefficient", "avoidance_correction", "avoidance_first", "blend"]
+__all__ = ["JO_TINY", "avoidance_coefficient", "avoidance_correction", "blend"]
 
 #: Below this squared norm of :math:`J_o` [m⁴] the avoidance task is treated as absent.
 JO_TINY = 1e-12
-#: :func:`avoidance_first` keeps the path's share this much inside the speed limits.
-_INSIDE = 1.0 - 2.0**-30
 
 
 def avoidance_coefficient(gamma_o: float, sigma: float, push: float, norm2: float) -> float:
@@ -105,79 +103,3 @@ def blend(lam: float, qdot_g: Any, corr: Any) -> Any:
     if lam == 0.0:
         return qdot_g
     return qdot_g + lam * corr
-
-
-def avoidance_first(
-    lam: float,
-    J_o: Any,
-    scale: Any,
-    weighted: bool,
-    gamma_o: float,
-    sigma: float,
-    norm2: float,
-    inv_vmax: Any,
-    qdot: Any,
-) -> bool:
-    r"""Over the speed limits, shrink the rest of the command before the springs' push.
-
-    The safety envelope scales a command over the speed limits as a whole, and with it the
-    avoidance task's own decay :math:`a = \lambda\, \gamma_o (0 - \sigma)\, W^{-1} J_o^T /
-    (J_o W^{-1} J_o^T)`, when the rest :math:`b = \dot q - a` (the path behaviour in the
-    avoidance task's null space, the escape, :math:`(1 - \lambda) \dot q_g`) is what made
-    it too fast: a path error grown while an obstacle pushed the robot back asks metres per
-    second of the base, and an obstacle that keeps coming (sweep scene 100052, a sphere at
-    0.39 m/s) wins over a push cut by half. Here the command becomes :math:`a + s\, b` with
-    the largest :math:`s \in [0, 1]` that keeps every joint within its limit; :math:`s = 0`
-    (the push alone) when :math:`a` itself is over them, which the envelope then scales.
-    A command within the limits is left as it is. In place on ``qdot``; plain loops (the
-    compiled step compiles it). :math:`s` is shrunk by :data:`_INSIDE` so that rounding
-    leaves no joint over its limit (the envelope then changes nothing, and both backends
-    agree that the speed limits shaped the command: the caller reports ``"velocity"``).
-
-    Args:
-        lam: :math:`\lambda \in [0, 1]`.
-        J_o: (n,) the avoidance Jacobian.
-        scale: (n,) :math:`S = W^{-1/2}` (read only when ``weighted``).
-        weighted: apply the joint weights.
-        gamma_o: :math:`\gamma_o` [1/s].
-        sigma: :math:`\sigma` [m²].
-        norm2: :math:`\|J_o\|^2` (used unweighted), >= :data:`JO_TINY`.
-        inv_vmax: (n,) one over the speed limits.
-        qdot: (n,) the blended command, changed in place.
-
-    Returns:
-        Whether the command was over the limits (and so changed).
-    """
-    n = len(qdot)
-    over = False
-    for j in range(n):
-        v = qdot[j] if qdot[j] >= 0.0 else -qdot[j]
-        if v * inv_vmax[j] > 1.0:
-            over = True
-    if not over or lam == 0.0:
-        return False
-    norm2_w = 0.0
-    if weighted:
-        for j in range(n):
-            norm2_w += J_o[j] * J_o[j] * scale[j] * scale[j]
-    coef = -lam * gamma_o * sigma / (norm2_w if weighted else norm2)
-    s = 1.0
-    for j in range(n):
-        a = J_o[j] * coef
-        if weighted:
-            a *= scale[j] * scale[j]
-        b = qdot[j] - a
-        vmax = 1.0 / inv_vmax[j]
-        if a > vmax or a < -vmax:
-            s = 0.0
-        elif b > 0.0:
-            s = min(s, (vmax - a) / b)
-        elif b < 0.0:
-            s = min(s, (-vmax - a) / b)
-    s *= _INSIDE
-    for j in range(n):
-        a = J_o[j] * coef
-        if weighted:
-            a *= scale[j] * scale[j]
-        qdot[j] = a + s * (qdot[j] - a)
-    return True

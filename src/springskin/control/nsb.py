@@ -72,13 +72,7 @@ from springskin.control.combination import (
 )
 from springskin.control.dls import DampedLeastSquares, path_velocity
 from springskin.control.escape import TANGENT_TAU, escape_velocity, new_escape_state
-from springskin.control.law import (
-    JO_TINY,
-    avoidance_coefficient,
-    avoidance_correction,
-    avoidance_first,
-    blend,
-)
+from springskin.control.law import JO_TINY, avoidance_coefficient, avoidance_correction, blend
 from springskin.control.params import Combination, Gains
 from springskin.control.safety import ZEROED_COMMAND
 from springskin.control.sidestep import SidestepTracker
@@ -378,7 +372,6 @@ class NSBController(ControllerSkeleton):
         )
         J_o = spring.J_o
         sigma = spring.sigma
-        shrunk = False
         if spring.norm2 >= JO_TINY:
             corr = np.empty(self.n)  # J_o^+_W (gamma_o (0 - sigma) - J_o qdot_g)
             avoidance_correction(
@@ -413,24 +406,10 @@ class NSBController(ControllerSkeleton):
                     self._escape[1] = 0.0
             qdot_o = qdot_g + corr
             qdot = blend(lam, qdot_g, corr)
-            qdot = qdot.copy() if qdot is qdot_g else qdot
-            shrunk = avoidance_first(
-                lam,
-                J_o.tolist(),
-                self._scale_list,
-                self._weighted,
-                self.gamma_o,
-                sigma,
-                spring.norm2,
-                self.safety.inv_vmax.tolist(),
-                qdot,
-            )
         else:
             qdot_o = qdot = qdot_g
             self._escape[1] = 0.0
         out, limited = self._safe(qdot, inp.q, qdot_g, spring)
-        if shrunk and limited in (None, "position"):  # the speed limits shaped the command
-            limited = "velocity+position" if limited else "velocity"
         return self._command(sensed, out, limited, lam, qdot_o, qdot_g, e)
 
     def _kernel_step(self, inp: TickInput) -> Command:
